@@ -1,0 +1,63 @@
+cmake_minimum_required(VERSION 3.22)
+project(ejectid LANGUAGES CXX)
+
+# Data flows footage/ -> digitised/ -> identify/ (uses model/) -> reports/.
+# model/ knows nothing of film or Ceres; footage/ alone links OpenCV's video
+# and image code; identify/ alone links Ceres.
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+option(EJECTID_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(EJECTID_FUZZ "Build libFuzzer targets (clang only)" OFF)
+option(EJECTID_BENCHMARKS "Build Google Benchmark targets" ON)
+if(EJECTID_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(glog REQUIRED)
+find_package(Ceres 2.1 REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d)
+find_package(GTest REQUIRED)
+if(EJECTID_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+endif()
+
+include_directories(${CMAKE_CURRENT_SOURCE_DIR})
+enable_testing()
+include(GoogleTest)
+
+# ejectid_test(name src... LIBS lib...): one GoogleTest binary registered with ctest.
+function(ejectid_test name)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    EJECTID_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES ENVIRONMENT "EJECTID_BIN=${CMAKE_BINARY_DIR}/ejectid")
+endfunction()
+
+add_subdirectory(common)
+add_subdirectory(model)
+add_subdirectory(digitised)
+add_subdirectory(footage)
+add_subdirectory(identify)
+add_subdirectory(reports)
+add_subdirectory(cli)
+add_subdirectory(tests)

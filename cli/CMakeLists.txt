@@ -1,0 +1,1 @@
+# cli: targets added as the stage is built

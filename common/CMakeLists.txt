@@ -1,0 +1,2 @@
+add_library(ejectid_common atomic_write.cc)
+target_include_directories(ejectid_common PUBLIC ${CMAKE_SOURCE_DIR})

@@ -1,0 +1,1 @@
+# digitised: targets added as the stage is built

@@ -1,0 +1,1 @@
+# footage: targets added as the stage is built

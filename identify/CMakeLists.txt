@@ -1,0 +1,1 @@
+# identify: targets added as the stage is built

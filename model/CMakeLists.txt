@@ -1,0 +1,1 @@
+# model: targets added as the stage is built

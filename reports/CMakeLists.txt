@@ -1,0 +1,1 @@
+# reports: targets added as the stage is built

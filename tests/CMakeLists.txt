@@ -1,0 +1,1 @@
+# tests: targets added as the stage is built
