@@ -1,1 +1,3 @@
-# digitised: targets added as the stage is built
+add_library(ejectid_digitised digitised_csv.cc)
+target_link_libraries(ejectid_digitised PUBLIC ejectid_common)
+ejectid_test(digitised_csv_test digitised_csv_test.cc LIBS ejectid_digitised)
