@@ -1,0 +1,3 @@
+#include "digitised/digitised_csv.h"
+
+#include <gtest/gtest.h>

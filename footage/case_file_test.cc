@@ -1,0 +1,3 @@
+#include "footage/case_file.h"
+
+#include <gtest/gtest.h>
