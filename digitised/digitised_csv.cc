@@ -1,1 +1,313 @@
-// Implementation in progress.
+#include "digitised/digitised_csv.h"
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <iterator>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <system_error>
+
+#include "common/atomic_write.h"
+#include "common/input_error.h"
+
+namespace ejectid::digitised {
+namespace {
+
+constexpr char kFormatTag[] = "ejectid-digitised/";
+constexpr char kFormatVersion[] = "1";
+constexpr char kCasePrefix[] = "case:";
+// No position, angle or time on a range film comes near this; beyond it a
+// value is a unit mix-up or garbage, not a measurement.
+constexpr double kMaxMagnitude = 1e9;
+
+// The spec's columns, in the order the writer puts them.
+enum Column { kT, kX, kZ, kTheta, kSigmaX, kSigmaZ, kSigmaTheta, kStatus, kNumColumns };
+constexpr const char* kColumnNames[kNumColumns] = {
+    "t_s",       "x_m",       "z_m",             "theta_deg",
+    "sigma_x_m", "sigma_z_m", "sigma_theta_deg", "status"};
+
+std::string Where(const std::string& name, int line) {
+  return name + ":" + std::to_string(line);
+}
+
+// Returns the 1-based line and column of the first byte that is not part of
+// valid UTF-8 (overlong forms, surrogates and code points past U+10FFFF
+// included), or of a NUL byte, which no text file holds.
+std::optional<std::pair<int, int>> FindBadByte(const std::string& text) {
+  int line = 1, col = 1;
+  const auto* s = reinterpret_cast<const unsigned char*>(text.data());
+  const size_t n = text.size();
+  for (size_t i = 0; i < n;) {
+    const unsigned char c = s[i];
+    size_t len = 0;
+    uint32_t min = 0;
+    if (c == 0) return std::make_pair(line, col);
+    if (c < 0x80) {
+      len = 1;
+    } else if ((c & 0xE0) == 0xC0) {
+      len = 2, min = 0x80;
+    } else if ((c & 0xF0) == 0xE0) {
+      len = 3, min = 0x800;
+    } else if ((c & 0xF8) == 0xF0) {
+      len = 4, min = 0x10000;
+    } else {
+      return std::make_pair(line, col);
+    }
+    if (i + len > n) return std::make_pair(line, col);
+    uint32_t cp = len == 1 ? c : c & (0x7F >> len);
+    for (size_t k = 1; k < len; ++k) {
+      if ((s[i + k] & 0xC0) != 0x80) return std::make_pair(line, col);
+      cp = (cp << 6) | (s[i + k] & 0x3F);
+    }
+    if (len > 1 && (cp < min || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)))
+      return std::make_pair(line, col);
+    if (c == '\n') {
+      ++line;
+      col = 1;
+    } else {
+      ++col;
+    }
+    i += len;
+  }
+  return std::nullopt;
+}
+
+std::string Trim(const std::string& s) {
+  const size_t b = s.find_first_not_of(" \t");
+  if (b == std::string::npos) return "";
+  const size_t e = s.find_last_not_of(" \t");
+  return s.substr(b, e - b + 1);
+}
+
+// Splits one CSV line into fields: commas separate, a field may be
+// double-quoted (other tools quote text columns) with "" for a quote.
+std::vector<std::string> SplitFields(const std::string& line, const std::string& where) {
+  std::vector<std::string> fields;
+  std::string field;
+  bool quoted = false, was_quoted = false;
+  for (size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"') {
+        if (i + 1 < line.size() && line[i + 1] == '"') {
+          field += '"';
+          ++i;
+        } else {
+          quoted = false;
+        }
+      } else {
+        field += c;
+      }
+    } else if (c == '"' && Trim(field).empty()) {
+      quoted = was_quoted = true;
+      field.clear();
+    } else if (c == ',') {
+      fields.push_back(was_quoted ? field : Trim(field));
+      field.clear();
+      was_quoted = false;
+    } else if (!was_quoted) {
+      field += c;
+    } else if (c != ' ' && c != '\t') {
+      throw InputError(where, "text after a closing quote in field " +
+                                  std::to_string(fields.size() + 1));
+    }
+  }
+  if (quoted) throw InputError(where, "unterminated quote");
+  fields.push_back(was_quoted ? field : Trim(field));
+  return fields;
+}
+
+double ParseNumber(const std::string& field, const char* column, const std::string& where) {
+  if (field.empty()) throw InputError(where, std::string(column) + ": empty, expected a number");
+  const char* begin = field.data();
+  const char* end = field.data() + field.size();
+  if (*begin == '+') ++begin;  // from_chars refuses a leading '+'; spreadsheets write one
+  double value = 0;
+  const auto [ptr, ec] = std::from_chars(begin, end, value);
+  if (ec == std::errc::result_out_of_range)
+    throw InputError(where, std::string(column) + ": '" + field + "' is out of range");
+  if (ec != std::errc() || ptr != end)
+    throw InputError(where, std::string(column) + ": expected a number, got '" + field + "'");
+  if (!std::isfinite(value))
+    throw InputError(where, std::string(column) + ": '" + field + "' is not a finite number");
+  if (std::abs(value) > kMaxMagnitude)
+    throw InputError(where, std::string(column) + ": " + field + " is implausibly large (|value| > 1e9)");
+  return value;
+}
+
+// Shortest text that reads back as the same double.
+std::string Shortest(double v) {
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, res.ptr);
+}
+
+std::string Fixed(double v, int decimals) {
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, decimals);
+  return std::string(buf, res.ptr);
+}
+
+std::string QuoteIfNeeded(const std::string& s) {
+  if (s.find_first_of(",\"\r\n") == std::string::npos && s == Trim(s)) return s;
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"') out += '"';
+    out += c == '\n' || c == '\r' ? ' ' : c;
+  }
+  return out + "\"";
+}
+
+}  // namespace
+
+Record ParseDigitised(const std::string& input, const std::string& name) {
+  // Tolerate a UTF-8 byte-order mark, which spreadsheet exports add.
+  const std::string text =
+      input.rfind("\xEF\xBB\xBF", 0) == 0 ? input.substr(3) : input;
+  if (const auto bad = FindBadByte(text))
+    throw InputError(Where(name, bad->first),
+                     "column " + std::to_string(bad->second) +
+                         ": not UTF-8 text (invalid byte)");
+  if (Trim(text).find_first_not_of("\r\n") == std::string::npos)
+    throw InputError(name, "empty file");
+
+  Record record;
+  std::vector<std::string> header;
+  int index[kNumColumns];
+  std::fill(std::begin(index), std::end(index), -1);
+  std::istringstream in(text);
+  std::string line;
+  int line_no = 0, previous_t_line = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const std::string where = Where(name, line_no);
+    const std::string trimmed = Trim(line);
+    if (trimmed.empty()) continue;
+    if (trimmed[0] == '#') {
+      std::string body = trimmed.substr(1);
+      if (!body.empty() && body[0] == ' ') body.erase(0, 1);
+      const std::string content = Trim(body);
+      if (content.rfind(kFormatTag, 0) == 0) {
+        const std::string version = content.substr(sizeof(kFormatTag) - 1);
+        if (version != kFormatVersion)
+          throw InputError(where, "unsupported format version '" + content +
+                                      "' (this reader knows ejectid-digitised/1)");
+      } else if (content.rfind(kCasePrefix, 0) == 0) {
+        record.case_id = Trim(content.substr(sizeof(kCasePrefix) - 1));
+      } else {
+        record.comments.push_back(body);
+      }
+      continue;
+    }
+    std::vector<std::string> fields = SplitFields(line, where);
+    if (header.empty()) {
+      header = fields;
+      std::set<std::string> seen;
+      for (size_t i = 0; i < header.size(); ++i) {
+        if (header[i].empty())
+          throw InputError(where, "header: column " + std::to_string(i + 1) + " has no name");
+        if (!seen.insert(header[i]).second)
+          throw InputError(where, "header: column '" + header[i] + "' appears twice");
+        for (int c = 0; c < kNumColumns; ++c)
+          if (header[i] == kColumnNames[c]) index[c] = static_cast<int>(i);
+      }
+      // status may be left out by other tools: every sample is then "ok".
+      for (int c = 0; c < kStatus; ++c)
+        if (index[c] < 0)
+          throw InputError(where, std::string("header: missing required column '") +
+                                      kColumnNames[c] + "'");
+      continue;
+    }
+    if (fields.size() != header.size())
+      throw InputError(where, "expected " + std::to_string(header.size()) +
+                                  " fields (as in the header), got " +
+                                  std::to_string(fields.size()));
+    Sample s;
+    double* const numbers[kStatus] = {&s.t_s,       &s.x_m,       &s.z_m,
+                                      &s.theta_deg, &s.sigma_x_m, &s.sigma_z_m,
+                                      &s.sigma_theta_deg};
+    for (int c = 0; c < kStatus; ++c)
+      *numbers[c] = ParseNumber(fields[index[c]], kColumnNames[c], where);
+    for (int c = kSigmaX; c <= kSigmaTheta; ++c)
+      if (*numbers[c] <= 0)
+        throw InputError(where, std::string(kColumnNames[c]) + ": " + fields[index[c]] +
+                                    " must be > 0 (a standard deviation)");
+    if (index[kStatus] >= 0) {
+      const std::string& status = fields[index[kStatus]];
+      if (status == "ok") {
+        s.status = SampleStatus::kOk;
+      } else if (status == "suspect") {
+        s.status = SampleStatus::kSuspect;
+      } else {
+        throw InputError(where, "status: unknown value '" + status +
+                                    "' (expected ok or suspect)");
+      }
+    }
+    if (!record.samples.empty() && !(s.t_s > record.samples.back().t_s))
+      throw InputError(where, "t_s: " + fields[index[kT]] +
+                                  " is not after the previous sample's t_s (line " +
+                                  std::to_string(previous_t_line) +
+                                  "); times must strictly increase");
+    previous_t_line = line_no;
+    for (size_t i = 0; i < header.size(); ++i) {
+      bool known = false;
+      for (int c = 0; c < kNumColumns; ++c) known = known || index[c] == static_cast<int>(i);
+      // An empty extra field is the writer's "no value": keep it out.
+      if (!known && !fields[i].empty()) s.extra[header[i]] = fields[i];
+    }
+    record.samples.push_back(std::move(s));
+  }
+  if (header.empty()) throw InputError(name, "no header row (only comments)");
+  if (record.samples.empty()) throw InputError(name, "no samples (a header but no rows)");
+  return record;
+}
+
+Record ReadDigitised(const std::filesystem::path& file) {
+  std::error_code ec;
+  if (!std::filesystem::exists(file, ec))
+    throw InputError(file.string(), "no such file");
+  if (std::filesystem::is_directory(file, ec))
+    throw InputError(file.string(), "is a folder, expected a digitised CSV file");
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file.string(), "cannot open for reading");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) throw InputError(file.string(), "read failed");
+  return ParseDigitised(text, file.string());
+}
+
+void WriteDigitised(const Record& record, const std::filesystem::path& file) {
+  std::set<std::string> extras;
+  for (const Sample& s : record.samples)
+    for (const auto& [key, value] : s.extra) extras.insert(key);
+  WriteFileAtomically(file, [&](std::ostream& out) {
+    out << "# " << kFormatTag << kFormatVersion << "\n";
+    const auto one_line = [](std::string s) {
+      for (char& c : s)
+        if (c == '\n' || c == '\r') c = ' ';
+      return s;
+    };
+    if (!record.case_id.empty()) out << "# " << kCasePrefix << " " << one_line(record.case_id) << "\n";
+    for (const std::string& comment : record.comments) out << "# " << one_line(comment) << "\n";
+    for (int c = 0; c < kNumColumns; ++c) out << (c ? "," : "") << kColumnNames[c];
+    for (const std::string& key : extras) out << "," << QuoteIfNeeded(key);
+    out << "\n";
+    for (const Sample& s : record.samples) {
+      // Positions to a micrometre and angles to 1e-5 deg are far below any
+      // film's resolution; sigmas keep every digit so that none rounds to 0.
+      out << Fixed(s.t_s, 6) << ',' << Fixed(s.x_m, 6) << ',' << Fixed(s.z_m, 6) << ','
+          << Fixed(s.theta_deg, 5) << ',' << Shortest(s.sigma_x_m) << ','
+          << Shortest(s.sigma_z_m) << ',' << Shortest(s.sigma_theta_deg) << ','
+          << (s.status == SampleStatus::kOk ? "ok" : "suspect");
+      for (const std::string& key : extras) {
+        const auto it = s.extra.find(key);
+        out << ',' << (it == s.extra.end() ? "" : QuoteIfNeeded(it->second));
+      }
+      out << '\n';
+    }
+  });
+}
+
+}  // namespace ejectid::digitised

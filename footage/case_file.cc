@@ -1,1 +1,479 @@
-// Implementation in progress.
+#include "footage/case_file.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <iterator>
+#include <set>
+#include <sstream>
+#include <system_error>
+
+#include "common/atomic_write.h"
+#include "common/input_error.h"
+
+namespace ejectid::footage {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr char kCaseFormat[] = "ejectid-case/1";
+constexpr char kCaseFileName[] = "case.yaml";
+// Nothing on a range (metres, degrees, pixels, frames) comes near this; a
+// larger value is a unit mix-up or garbage.
+constexpr double kMaxMagnitude = 1e9;
+// Survey points closer than this to the line through the two farthest
+// apart (relative to their distance) cannot fix a plane's homography.
+constexpr double kCollinearTolerance = 1e-6;
+
+// Returns the 1-based line and column of the first byte that is not valid
+// UTF-8 (overlong forms, surrogates, > U+10FFFF included), or of a NUL.
+std::optional<std::pair<int, int>> FindBadByte(const std::string& text) {
+  int line = 1, col = 1;
+  const auto* s = reinterpret_cast<const unsigned char*>(text.data());
+  const size_t n = text.size();
+  for (size_t i = 0; i < n;) {
+    const unsigned char c = s[i];
+    size_t len = 0;
+    uint32_t min = 0;
+    if (c == 0) return std::make_pair(line, col);
+    if (c < 0x80) {
+      len = 1;
+    } else if ((c & 0xE0) == 0xC0) {
+      len = 2, min = 0x80;
+    } else if ((c & 0xF0) == 0xE0) {
+      len = 3, min = 0x800;
+    } else if ((c & 0xF8) == 0xF0) {
+      len = 4, min = 0x10000;
+    } else {
+      return std::make_pair(line, col);
+    }
+    if (i + len > n) return std::make_pair(line, col);
+    uint32_t cp = len == 1 ? c : c & (0x7F >> len);
+    for (size_t k = 1; k < len; ++k) {
+      if ((s[i + k] & 0xC0) != 0x80) return std::make_pair(line, col);
+      cp = (cp << 6) | (s[i + k] & 0x3F);
+    }
+    if (len > 1 && (cp < min || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)))
+      return std::make_pair(line, col);
+    if (c == '\n') {
+      ++line;
+      col = 1;
+    } else {
+      ++col;
+    }
+    i += len;
+  }
+  return std::nullopt;
+}
+
+std::string ReadWholeFile(const fs::path& file) {
+  std::error_code ec;
+  if (!fs::exists(file, ec)) throw InputError(file.string(), "no such file");
+  if (fs::is_directory(file, ec)) throw InputError(file.string(), "is a folder, expected a file");
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file.string(), "cannot open for reading");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) throw InputError(file.string(), "read failed");
+  return text;
+}
+
+// Reads typed fields from a YAML map, naming the file and the field's path
+// ("survey[2].x_m") and its line in every error.
+class Reader {
+ public:
+  explicit Reader(std::string file) : file_(std::move(file)) {}
+
+  [[noreturn]] void Fail(const std::string& path, const YAML::Node& node,
+                         const std::string& what) const {
+    std::string where = file_ + ": " + path;
+    const YAML::Mark mark = node.Mark();
+    if (!mark.is_null()) where += " (line " + std::to_string(mark.line + 1) + ")";
+    throw InputError(where, what);
+  }
+  [[noreturn]] void FailNoMark(const std::string& path, const std::string& what) const {
+    throw InputError(file_ + ": " + path, what);
+  }
+
+  static std::string Join(const std::string& parent, const std::string& key) {
+    return parent.empty() ? key : parent + "." + key;
+  }
+
+  // The child `key` of map `map`; an undefined node when absent.
+  static YAML::Node Child(const YAML::Node& map, const std::string& key) {
+    for (const auto& kv : map)
+      if (kv.first.IsScalar() && kv.first.Scalar() == key) return kv.second;
+    return YAML::Node(YAML::NodeType::Undefined);
+  }
+
+  YAML::Node Map(const YAML::Node& parent, const std::string& parent_path,
+                 const std::string& key, bool required) const {
+    const YAML::Node node = Child(parent, key);
+    const std::string path = Join(parent_path, key);
+    if (!node.IsDefined() || node.IsNull()) {
+      if (required) Fail(path, parent, "missing field");
+      return YAML::Node(YAML::NodeType::Undefined);
+    }
+    if (!node.IsMap()) Fail(path, node, "expected a map of fields");
+    return node;
+  }
+
+  YAML::Node Sequence(const YAML::Node& parent, const std::string& parent_path,
+                      const std::string& key) const {
+    const YAML::Node node = Child(parent, key);
+    const std::string path = Join(parent_path, key);
+    if (!node.IsDefined() || node.IsNull()) Fail(path, parent, "missing field");
+    if (!node.IsSequence()) Fail(path, node, "expected a list");
+    return node;
+  }
+
+  std::string String(const YAML::Node& parent, const std::string& parent_path,
+                     const std::string& key) const {
+    const YAML::Node node = Child(parent, key);
+    const std::string path = Join(parent_path, key);
+    if (!node.IsDefined() || node.IsNull()) Fail(path, parent, "missing field");
+    if (!node.IsScalar()) Fail(path, node, "expected text");
+    if (node.Scalar().empty()) Fail(path, node, "is empty");
+    return node.Scalar();
+  }
+
+  double NumberAt(const YAML::Node& node, const std::string& path) const {
+    if (!node.IsScalar()) Fail(path, node, "expected a number");
+    std::string text = node.Scalar();
+    // YAML 1.2 core schema spellings of the special values: reject them by
+    // name rather than let them through as NaN or inf.
+    static const std::set<std::string> kSpecial = {
+        ".nan", ".NaN", ".NAN", ".inf", ".Inf", ".INF", "+.inf", "+.Inf", "+.INF",
+        "-.inf", "-.Inf", "-.INF", "nan", "NaN", "inf", "-inf", "+inf", "Infinity", "-Infinity"};
+    if (kSpecial.count(text)) Fail(path, node, "'" + text + "' is not a finite number");
+    const char* begin = text.data();
+    const char* end = text.data() + text.size();
+    if (begin != end && *begin == '+') ++begin;
+    double value = 0;
+    const auto [ptr, ec] = std::from_chars(begin, end, value);
+    if (ec == std::errc::result_out_of_range) Fail(path, node, "'" + text + "' is out of range");
+    if (ec != std::errc() || ptr != end || begin == end)
+      Fail(path, node, "expected a number, got '" + text + "'");
+    if (!std::isfinite(value)) Fail(path, node, "'" + text + "' is not a finite number");
+    if (std::abs(value) > kMaxMagnitude)
+      Fail(path, node, text + " is implausibly large (|value| > 1e9)");
+    return value;
+  }
+
+  std::optional<double> OptionalNumber(const YAML::Node& parent, const std::string& parent_path,
+                                       const std::string& key) const {
+    const YAML::Node node = Child(parent, key);
+    if (!node.IsDefined() || node.IsNull()) return std::nullopt;
+    return NumberAt(node, Join(parent_path, key));
+  }
+
+  double Number(const YAML::Node& parent, const std::string& parent_path,
+                const std::string& key) const {
+    const YAML::Node node = Child(parent, key);
+    if (!node.IsDefined() || node.IsNull()) Fail(Join(parent_path, key), parent, "missing field");
+    return NumberAt(node, Join(parent_path, key));
+  }
+
+  double Positive(const YAML::Node& parent, const std::string& parent_path,
+                  const std::string& key) const {
+    const double v = Number(parent, parent_path, key);
+    if (!(v > 0)) Fail(Join(parent_path, key), Child(parent, key), "must be > 0, got " + Child(parent, key).Scalar());
+    return v;
+  }
+
+  double InRange(const YAML::Node& parent, const std::string& parent_path,
+                 const std::string& key, double lo, double hi) const {
+    const double v = Number(parent, parent_path, key);
+    if (v < lo || v > hi) {
+      std::ostringstream what;
+      what << "must be in [" << lo << ", " << hi << "], got " << Child(parent, key).Scalar();
+      Fail(Join(parent_path, key), Child(parent, key), what.str());
+    }
+    return v;
+  }
+
+ private:
+  std::string file_;
+};
+
+// True when every point lies on one line: the plane y = 0 is then not
+// pinned down and the camera cannot be calibrated from the survey.
+bool Collinear(const std::vector<SurveyTarget>& survey) {
+  size_t a = 0, b = 0;
+  double best = 0;
+  for (size_t i = 0; i < survey.size(); ++i)
+    for (size_t j = i + 1; j < survey.size(); ++j) {
+      const double d = std::hypot(survey[i].x_m - survey[j].x_m, survey[i].z_m - survey[j].z_m);
+      if (d > best) best = d, a = i, b = j;
+    }
+  if (best == 0) return true;
+  const double ux = (survey[b].x_m - survey[a].x_m) / best;
+  const double uz = (survey[b].z_m - survey[a].z_m) / best;
+  double off = 0;
+  for (const SurveyTarget& p : survey)
+    off = std::max(off, std::abs((p.x_m - survey[a].x_m) * uz - (p.z_m - survey[a].z_m) * ux));
+  return off <= kCollinearTolerance * best;
+}
+
+Case FromYaml(const YAML::Node& root, const std::string& name) {
+  const Reader r(name);
+  Case c;
+  c.format = r.String(root, "", "format");
+  if (c.format != kCaseFormat)
+    r.Fail("format", Reader::Child(root, "format"),
+           "unsupported format '" + c.format + "' (this reader knows " + kCaseFormat + ")");
+  c.id = r.String(root, "", "id");
+  if (Reader::Child(root, "seat").IsDefined()) c.seat = r.String(root, "", "seat");
+
+  const YAML::Node film = r.Map(root, "", "film", true);
+  c.film_file = r.String(film, "film", "file");
+  c.fps = r.Positive(film, "film", "fps");
+  c.ignition_frame = r.OptionalNumber(film, "film", "ignition_frame");
+
+  if (const YAML::Node cam = r.Map(root, "", "camera", false); cam.IsDefined()) {
+    CameraIntrinsics k;
+    k.fx = r.Positive(cam, "camera", "fx");
+    k.fy = r.Positive(cam, "camera", "fy");
+    k.cx = r.Number(cam, "camera", "cx");
+    k.cy = r.Number(cam, "camera", "cy");
+    const YAML::Node dist = Reader::Child(cam, "dist");
+    if (dist.IsDefined() && !dist.IsNull()) {
+      if (!dist.IsSequence()) r.Fail("camera.dist", dist, "expected a list of numbers");
+      for (size_t i = 0; i < dist.size(); ++i)
+        k.dist.push_back(r.NumberAt(dist[i], "camera.dist[" + std::to_string(i) + "]"));
+      // The lengths OpenCV's distortion models accept.
+      static const std::set<size_t> kLengths = {4, 5, 8, 12, 14};
+      if (!kLengths.count(k.dist.size()))
+        r.Fail("camera.dist", dist,
+               "expected 4, 5, 8, 12 or 14 coefficients (k1 k2 p1 p2 [k3...]), got " +
+                   std::to_string(k.dist.size()));
+    }
+    c.camera = k;
+  }
+
+  const YAML::Node survey = r.Sequence(root, "", "survey");
+  std::set<std::string> names;
+  for (size_t i = 0; i < survey.size(); ++i) {
+    const std::string path = "survey[" + std::to_string(i) + "]";
+    if (!survey[i].IsMap()) r.Fail(path, survey[i], "expected a map of fields");
+    SurveyTarget t;
+    t.name = r.String(survey[i], path, "name");
+    if (!names.insert(t.name).second)
+      r.Fail(path + ".name", survey[i], "duplicate survey target name '" + t.name + "'");
+    t.x_m = r.Number(survey[i], path, "x_m");
+    t.z_m = r.Number(survey[i], path, "z_m");
+    t.radius_m = r.Positive(survey[i], path, "radius_m");
+    t.u_px = r.OptionalNumber(survey[i], path, "u_px");
+    t.v_px = r.OptionalNumber(survey[i], path, "v_px");
+    c.survey.push_back(t);
+  }
+  if (c.survey.size() < 4)
+    r.Fail("survey", survey,
+           "needs at least 4 targets to calibrate the camera, got " + std::to_string(c.survey.size()));
+  if (Collinear(c.survey))
+    r.Fail("survey", survey, "targets lie on one line; they must span the plane y = 0");
+
+  const YAML::Node targets = r.Sequence(root, "", "targets");
+  names.clear();
+  for (size_t i = 0; i < targets.size(); ++i) {
+    const std::string path = "targets[" + std::to_string(i) + "]";
+    if (!targets[i].IsMap()) r.Fail(path, targets[i], "expected a map of fields");
+    SeatTarget t;
+    t.name = r.String(targets[i], path, "name");
+    if (!names.insert(t.name).second)
+      r.Fail(path + ".name", targets[i], "duplicate seat target name '" + t.name + "'");
+    t.x_es_m = r.Number(targets[i], path, "x_es_m");
+    t.y_es_m = r.Number(targets[i], path, "y_es_m");
+    t.z_es_m = r.Number(targets[i], path, "z_es_m");
+    t.radius_m = r.Positive(targets[i], path, "radius_m");
+    c.targets.push_back(t);
+  }
+  if (c.targets.empty()) r.Fail("targets", targets, "needs at least one seat target");
+
+  const YAML::Node flight = r.Map(root, "", "flight", true);
+  // A seat leaves an aircraft below Mach 3 or so; angles are plain degrees.
+  c.flight.speed_mps = r.InRange(flight, "flight", "speed_mps", 0, 1000);
+  c.flight.alpha_deg = r.InRange(flight, "flight", "alpha_deg", -180, 180);
+  c.flight.pitch_deg = r.InRange(flight, "flight", "pitch_deg", -180, 180);
+  c.flight.bank_deg = r.InRange(flight, "flight", "bank_deg", -180, 180);
+  c.flight.altitude_m = r.InRange(flight, "flight", "altitude_m", 0, 30000);
+  c.flight.wind_mps = r.OptionalNumber(flight, "flight", "wind_mps");
+
+  if (const YAML::Node atm = r.Map(root, "", "atmosphere", false); atm.IsDefined()) {
+    Atmosphere a;
+    a.temperature_K = r.Positive(atm, "atmosphere", "temperature_K");
+    a.pressure_Pa = r.Positive(atm, "atmosphere", "pressure_Pa");
+    c.atmosphere = a;
+  }
+  return c;
+}
+
+// Shortest text that reads back as the same double.
+std::string Num(double v) {
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, res.ptr);
+}
+
+// A YAML double-quoted scalar (also a JSON string): safe for any text.
+std::string Quote(const std::string& s) {
+  std::string out = "\"";
+  for (const char ch : s) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += ch;
+    } else if (c < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", c);
+      out += buf;
+    } else {
+      out += ch;
+    }
+  }
+  return out + "\"";
+}
+
+std::string OptNum(const std::optional<double>& v) { return v ? Num(*v) : "null"; }
+
+}  // namespace
+
+Case ParseCase(const std::string& input, const std::string& name) {
+  const std::string text = input.rfind("\xEF\xBB\xBF", 0) == 0 ? input.substr(3) : input;
+  if (const auto bad = FindBadByte(text))
+    throw InputError(name + ":" + std::to_string(bad->first),
+                     "column " + std::to_string(bad->second) + ": not UTF-8 text (invalid byte)");
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw InputError(name + ":" + std::to_string(e.mark.line + 1),
+                     "column " + std::to_string(e.mark.column + 1) + ": not valid YAML: " + e.msg);
+  }
+  if (!root.IsDefined() || root.IsNull()) throw InputError(name, "empty file");
+  if (!root.IsMap()) throw InputError(name, "expected a map of fields at the top level");
+  try {
+    return FromYaml(root, name);
+  } catch (const YAML::Exception& e) {
+    // yaml-cpp throws on malformed node access; still the user's input.
+    throw InputError(name + ":" + std::to_string(e.mark.line + 1), e.msg);
+  }
+}
+
+Case ReadCase(const fs::path& dir_or_file) {
+  std::error_code ec;
+  const fs::path file =
+      fs::is_directory(dir_or_file, ec) ? dir_or_file / kCaseFileName : dir_or_file;
+  Case c = ParseCase(ReadWholeFile(file), file.string());
+  c.dir = file.parent_path();
+  return c;
+}
+
+void WriteCase(const Case& c, const fs::path& dir) {
+  fs::create_directories(dir);
+  std::ostringstream o;
+  o << "format: " << Quote(c.format) << "\n"
+    << "id: " << Quote(c.id) << "\n"
+    << "seat: " << Quote(c.seat) << "\n"
+    << "film:\n"
+    << "  file: " << Quote(c.film_file) << "\n"
+    << "  fps: " << Num(c.fps) << "\n";
+  if (c.ignition_frame) o << "  ignition_frame: " << Num(*c.ignition_frame) << "\n";
+  if (c.camera) {
+    o << "camera:\n"
+      << "  fx: " << Num(c.camera->fx) << "\n  fy: " << Num(c.camera->fy) << "\n"
+      << "  cx: " << Num(c.camera->cx) << "\n  cy: " << Num(c.camera->cy) << "\n";
+    if (!c.camera->dist.empty()) {
+      o << "  dist: [";
+      for (size_t i = 0; i < c.camera->dist.size(); ++i) o << (i ? ", " : "") << Num(c.camera->dist[i]);
+      o << "]\n";
+    }
+  }
+  o << "survey:\n";
+  for (const SurveyTarget& t : c.survey) {
+    o << "  - {name: " << Quote(t.name) << ", x_m: " << Num(t.x_m) << ", z_m: " << Num(t.z_m)
+      << ", radius_m: " << Num(t.radius_m);
+    if (t.u_px) o << ", u_px: " << Num(*t.u_px);
+    if (t.v_px) o << ", v_px: " << Num(*t.v_px);
+    o << "}\n";
+  }
+  o << "targets:\n";
+  for (const SeatTarget& t : c.targets)
+    o << "  - {name: " << Quote(t.name) << ", x_es_m: " << Num(t.x_es_m)
+      << ", y_es_m: " << Num(t.y_es_m) << ", z_es_m: " << Num(t.z_es_m)
+      << ", radius_m: " << Num(t.radius_m) << "}\n";
+  o << "flight:\n"
+    << "  speed_mps: " << Num(c.flight.speed_mps) << "\n"
+    << "  alpha_deg: " << Num(c.flight.alpha_deg) << "\n"
+    << "  pitch_deg: " << Num(c.flight.pitch_deg) << "\n"
+    << "  bank_deg: " << Num(c.flight.bank_deg) << "\n"
+    << "  altitude_m: " << Num(c.flight.altitude_m) << "\n"
+    << "  wind_mps: " << OptNum(c.flight.wind_mps) << "\n";
+  if (c.atmosphere)
+    o << "atmosphere:\n"
+      << "  temperature_K: " << Num(c.atmosphere->temperature_K) << "\n"
+      << "  pressure_Pa: " << Num(c.atmosphere->pressure_Pa) << "\n";
+  WriteFileAtomically(dir / kCaseFileName, o.str());
+}
+
+std::vector<FrameTimestamp> ReadTimestamps(const fs::path& file) {
+  const std::string name = file.string();
+  const std::string text = ReadWholeFile(file);
+  if (const auto bad = FindBadByte(text))
+    throw InputError(name + ":" + std::to_string(bad->first),
+                     "column " + std::to_string(bad->second) + ": not UTF-8 text (invalid byte)");
+  std::vector<FrameTimestamp> out;
+  std::istringstream in(text);
+  std::string line;
+  int line_no = 0;
+  bool header_seen = false;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const size_t first = line.find_first_not_of(" \t");
+    if (first == std::string::npos || line[first] == '#') continue;
+    const std::string where = name + ":" + std::to_string(line_no);
+    std::vector<std::string> fields;
+    std::stringstream ss(line);
+    for (std::string f; std::getline(ss, f, ',');) {
+      const size_t b = f.find_first_not_of(" \t"), e = f.find_last_not_of(" \t");
+      fields.push_back(b == std::string::npos ? "" : f.substr(b, e - b + 1));
+    }
+    if (!line.empty() && line.back() == ',') fields.push_back("");
+    if (!header_seen && fields.size() == 2 && fields[0] == "frame" && fields[1] == "t_s") {
+      header_seen = true;
+      continue;
+    }
+    header_seen = true;
+    if (fields.size() != 2)
+      throw InputError(where, "expected 2 fields (frame,t_s), got " + std::to_string(fields.size()));
+    FrameTimestamp ts{};
+    {
+      const auto [ptr, ec] = std::from_chars(fields[0].data(), fields[0].data() + fields[0].size(), ts.frame);
+      if (ec != std::errc() || ptr != fields[0].data() + fields[0].size() || fields[0].empty())
+        throw InputError(where, "frame: expected a whole number, got '" + fields[0] + "'");
+      if (ts.frame < 0) throw InputError(where, "frame: must be >= 0, got " + fields[0]);
+    }
+    {
+      const char* b = fields[1].data();
+      const char* e = b + fields[1].size();
+      if (b != e && *b == '+') ++b;
+      const auto [ptr, ec] = std::from_chars(b, e, ts.t_s);
+      if (ec != std::errc() || ptr != e || b == e)
+        throw InputError(where, "t_s: expected a number, got '" + fields[1] + "'");
+      if (!std::isfinite(ts.t_s)) throw InputError(where, "t_s: '" + fields[1] + "' is not a finite number");
+      if (std::abs(ts.t_s) > kMaxMagnitude)
+        throw InputError(where, "t_s: " + fields[1] + " is implausibly large (|value| > 1e9)");
+    }
+    if (!out.empty() && ts.frame <= out.back().frame)
+      throw InputError(where, "frame: " + fields[0] + " does not follow frame " +
+                                  std::to_string(out.back().frame) + "; frames must increase");
+    if (!out.empty() && !(ts.t_s > out.back().t_s))
+      throw InputError(where, "t_s: " + fields[1] + " is not after the previous frame's; times must increase");
+    out.push_back(ts);
+  }
+  if (out.empty()) throw InputError(name, "no timestamps");
+  return out;
+}
+
+}  // namespace ejectid::footage

@@ -60,7 +60,14 @@ struct Case {
 // of the wrong type, non-finite or out of range (fps <= 0, radius <= 0,
 // fewer than 4 survey targets, a survey whose points are collinear, no seat
 // targets, an unknown format version).
+// `seat` may be left out (the built-in k36dm); fields the spec does not
+// name are ignored, so that a later version's file still reads. Errors name
+// the field's path with 0-based list indices: "survey[2].x_m".
 Case ReadCase(const std::filesystem::path& dir_or_file);
+
+// The same from text in memory; `name` stands for the file in errors.
+// `dir` of the result is empty.
+Case ParseCase(const std::string& text, const std::string& name);
 
 // Writes `<dir>/case.yaml` atomically.
 void WriteCase(const Case& c, const std::filesystem::path& dir);

@@ -1,3 +1,320 @@
 #include "footage/case_file.h"
 
 #include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <string>
+
+#include "common/input_error.h"
+
+namespace ejectid::footage {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The spec's example (shared/spec/case-format.md), with its `dist`
+// placeholders replaced by numbers, since `[k1, ...]` only names them.
+constexpr char kSpecExample[] = R"(format: ejectid-case/1
+id: range-2018-03            # free text, used in reports
+seat: k36dm                  # built-in seat definition, or `seat.yaml`
+film:
+  file: film.mkv
+  fps: 500.0                 # nominal frame rate
+  ignition_frame: 12.0       # frame (fractional allowed) at t = 0;
+                             # omit it and the tool finds the flash
+camera:                      # optional: OpenCV pinhole + distortion
+  fx: 1450.0
+  fy: 1450.0
+  cx: 640.0
+  cy: 360.0
+  dist: [-0.1, 0.01, 0.0, 0.0, 0.0] # optional
+survey:                      # >= 4 reference targets in the plane y = 0
+  - {name: P1, x_m: -6.0, z_m: 0.0, radius_m: 0.35, u_px: 1101.0, v_px: 655.1}
+  - {name: P2, x_m: 14.0, z_m: 0.0, radius_m: 0.35, u_px: 212.4, v_px: 650.2}
+  - {name: P3, x_m: -6.0, z_m: 30.0, radius_m: 0.35}  # u_px/v_px optional:
+  - {name: P4, x_m: 14.0, z_m: 30.0, radius_m: 0.35}  # a guess, a few px off
+targets:                     # targets on the seat, seat axes, origin at C
+  - {name: head, x_es_m: 0.10, y_es_m: 0.30, z_es_m: 0.95, radius_m: 0.06}
+  - {name: base, x_es_m: 0.35, y_es_m: 0.30, z_es_m: 0.05, radius_m: 0.06}
+flight:                      # the aircraft at the moment of ignition
+  speed_mps: 0.0
+  alpha_deg: 0.0
+  pitch_deg: 0.0
+  bank_deg: 0.0
+  altitude_m: 2.6            # height of C0 above the ground at ignition
+                             # (on the runway: the cockpit's height)
+  wind_mps: null             # headwind if measured; null: unknown
+atmosphere:                  # optional; ISA sea level when absent
+  temperature_K: 288.15
+  pressure_Pa: 101325.0
+)";
+
+// The same case with one line's text replaced (the first match of `from`).
+std::string Edited(const std::string& from, const std::string& to) {
+  std::string s = kSpecExample;
+  const size_t at = s.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) s.replace(at, from.size(), to);
+  return s;
+}
+
+std::string ErrorOf(const std::string& text) {
+  try {
+    ParseCase(text, "case.yaml");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no InputError for:\n" << text;
+  return "";
+}
+
+// The message names the file, the field, and says what is wrong.
+#define EXPECT_ERROR(text, field_re, what_re)                                     \
+  do {                                                                            \
+    const std::string msg = ErrorOf(text);                                        \
+    EXPECT_TRUE(std::regex_search(msg, std::regex(std::string("^case\\.yaml: ") + \
+                                                  field_re + "( \\(line \\d+\\))?: " + what_re))) \
+        << msg;                                                                   \
+  } while (0)
+
+fs::path TempDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("ejectid_case_test_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+TEST(CaseFileTest, ParsesSpecExample) {
+  const Case c = ParseCase(kSpecExample, "case.yaml");
+  EXPECT_EQ(c.format, "ejectid-case/1");
+  EXPECT_EQ(c.id, "range-2018-03");
+  EXPECT_EQ(c.seat, "k36dm");
+  EXPECT_EQ(c.film_file, "film.mkv");
+  EXPECT_DOUBLE_EQ(c.fps, 500.0);
+  ASSERT_TRUE(c.ignition_frame.has_value());
+  EXPECT_DOUBLE_EQ(*c.ignition_frame, 12.0);
+  ASSERT_TRUE(c.camera.has_value());
+  EXPECT_DOUBLE_EQ(c.camera->cy, 360.0);
+  EXPECT_EQ(c.camera->dist.size(), 5u);
+  ASSERT_EQ(c.survey.size(), 4u);
+  EXPECT_EQ(c.survey[1].name, "P2");
+  EXPECT_DOUBLE_EQ(*c.survey[1].u_px, 212.4);
+  EXPECT_FALSE(c.survey[2].u_px.has_value());
+  ASSERT_EQ(c.targets.size(), 2u);
+  EXPECT_DOUBLE_EQ(c.targets[0].z_es_m, 0.95);
+  EXPECT_DOUBLE_EQ(c.flight.altitude_m, 2.6);
+  EXPECT_FALSE(c.flight.wind_mps.has_value());
+  ASSERT_TRUE(c.atmosphere.has_value());
+  EXPECT_DOUBLE_EQ(c.atmosphere->pressure_Pa, 101325.0);
+}
+
+TEST(CaseFileTest, ParsesJson) {
+  const Case c = ParseCase(R"({"format": "ejectid-case/1", "id": "j",
+    "film": {"file": "frames", "fps": 1000},
+    "survey": [{"name": "A", "x_m": 0, "z_m": 0, "radius_m": 0.3},
+               {"name": "B", "x_m": 10, "z_m": 0, "radius_m": 0.3},
+               {"name": "C", "x_m": 0, "z_m": 10, "radius_m": 0.3},
+               {"name": "D", "x_m": 10, "z_m": 10, "radius_m": 0.3}],
+    "targets": [{"name": "h", "x_es_m": 0, "y_es_m": 0.3, "z_es_m": 1, "radius_m": 0.05}],
+    "flight": {"speed_mps": 120, "alpha_deg": 2, "pitch_deg": 3, "bank_deg": 0,
+               "altitude_m": 500, "wind_mps": 4.5}})",
+                           "case.yaml");
+  EXPECT_EQ(c.seat, "k36dm");  // the default when left out
+  EXPECT_DOUBLE_EQ(c.fps, 1000.0);
+  EXPECT_FALSE(c.ignition_frame.has_value());
+  EXPECT_FALSE(c.camera.has_value());
+  EXPECT_FALSE(c.atmosphere.has_value());
+  EXPECT_DOUBLE_EQ(*c.flight.wind_mps, 4.5);
+}
+
+TEST(CaseFileTest, WriteThenReadRoundTripsExactly) {
+  Case c = ParseCase(kSpecExample, "case.yaml");
+  c.id = "odd \"id\": with\\ colon";
+  c.flight.wind_mps = -3.0 / 7.0;  // needs all 17 digits
+  c.survey[0].x_m = 0.1 + 0.2;
+  c.fps = 1.0 / 3.0;
+  const fs::path dir = TempDir("round_trip");
+  WriteCase(c, dir);
+  const Case back = ReadCase(dir);
+  EXPECT_EQ(back.dir, dir);
+  EXPECT_EQ(back.id, c.id);
+  EXPECT_EQ(back.fps, c.fps);
+  EXPECT_EQ(back.ignition_frame, c.ignition_frame);
+  EXPECT_EQ(back.camera->dist, c.camera->dist);
+  ASSERT_EQ(back.survey.size(), c.survey.size());
+  for (size_t i = 0; i < c.survey.size(); ++i) {
+    EXPECT_EQ(back.survey[i].name, c.survey[i].name);
+    EXPECT_EQ(back.survey[i].x_m, c.survey[i].x_m);
+    EXPECT_EQ(back.survey[i].z_m, c.survey[i].z_m);
+    EXPECT_EQ(back.survey[i].u_px, c.survey[i].u_px);
+    EXPECT_EQ(back.survey[i].v_px, c.survey[i].v_px);
+  }
+  EXPECT_EQ(back.targets[1].x_es_m, c.targets[1].x_es_m);
+  EXPECT_EQ(back.flight.wind_mps, c.flight.wind_mps);
+  EXPECT_EQ(back.atmosphere->temperature_K, c.atmosphere->temperature_K);
+  // The file path itself works as well as the folder.
+  EXPECT_EQ(ReadCase(dir / "case.yaml").id, c.id);
+  // No temporary is left beside it.
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(dir)) files += entry.is_regular_file();
+  EXPECT_EQ(files, 1);
+  fs::remove_all(dir);
+}
+
+TEST(CaseFileTest, RoundTripsWithoutOptionalParts) {
+  Case c = ParseCase(kSpecExample, "case.yaml");
+  c.camera.reset();
+  c.atmosphere.reset();
+  c.ignition_frame.reset();
+  const fs::path dir = TempDir("optional");
+  WriteCase(c, dir);
+  const Case back = ReadCase(dir);
+  EXPECT_FALSE(back.camera.has_value());
+  EXPECT_FALSE(back.atmosphere.has_value());
+  EXPECT_FALSE(back.ignition_frame.has_value());
+  fs::remove_all(dir);
+}
+
+TEST(CaseFileTest, MissingFileNamesIt) {
+  const fs::path dir = TempDir("missing");
+  try {
+    ReadCase(dir);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.where(), (dir / "case.yaml").string());
+    EXPECT_EQ(e.reason(), "no such file");
+  }
+  fs::remove_all(dir);
+}
+
+TEST(CaseFileTest, RejectsEmptyFile) {
+  EXPECT_EQ(ErrorOf(""), "case.yaml: empty file");
+  EXPECT_EQ(ErrorOf("# only a comment\n"), "case.yaml: empty file");
+}
+
+TEST(CaseFileTest, RejectsNonMapTopLevel) {
+  EXPECT_EQ(ErrorOf("- a\n- b\n"), "case.yaml: expected a map of fields at the top level");
+}
+
+TEST(CaseFileTest, RejectsYamlSyntaxNamingLine) {
+  const std::string msg = ErrorOf("format: ejectid-case/1\nid: [unclosed\n");
+  EXPECT_TRUE(std::regex_search(msg, std::regex("^case\\.yaml:\\d+: column \\d+: not valid YAML"))) << msg;
+}
+
+TEST(CaseFileTest, RejectsMissingFields) {
+  EXPECT_ERROR(Edited("id: range-2018-03", ""), "id", "missing field");
+  EXPECT_ERROR(Edited("  fps: 500.0", ""), "film\\.fps", "missing field");
+  EXPECT_ERROR(Edited("  altitude_m: 2.6", ""), "flight\\.altitude_m", "missing field");
+  EXPECT_ERROR(Edited(", radius_m: 0.35}  # u_px/v_px optional:", "}"), "survey\\[2\\]\\.radius_m",
+               "missing field");
+  EXPECT_ERROR(Edited("name: base, ", ""), "targets\\[1\\]\\.name", "missing field");
+}
+
+TEST(CaseFileTest, RejectsWrongTypes) {
+  EXPECT_ERROR(Edited("x_m: -6.0, z_m: 30.0", "x_m: -6.0, z_m: high"), "survey\\[2\\]\\.z_m",
+               "expected a number, got 'high'");
+  EXPECT_ERROR(Edited("  fps: 500.0", "  fps: [500]"), "film\\.fps", "expected a number");
+  EXPECT_ERROR(Edited("  file: film.mkv", "  file: {a: 1}"), "film\\.file", "expected text");
+  EXPECT_ERROR(Edited("film:\n  file: film.mkv\n  fps: 500.0", "film: 3\nx:\n  fps: 500.0"), "film",
+               "expected a map of fields");
+  EXPECT_ERROR(Edited("  dist: [-0.1, 0.01, 0.0, 0.0, 0.0]", "  dist: [-0.1, x, 0.0, 0.0, 0.0]"),
+               "camera\\.dist\\[1\\]", "expected a number");
+  EXPECT_ERROR(Edited("targets:", "targets: 7\nold_targets:"), "targets", "expected a list");
+}
+
+TEST(CaseFileTest, RejectsNanAndInf) {
+  EXPECT_ERROR(Edited("  fps: 500.0", "  fps: .nan"), "film\\.fps", "'\\.nan' is not a finite number");
+  EXPECT_ERROR(Edited("  cx: 640.0", "  cx: -.inf"), "camera\\.cx", "'-\\.inf' is not a finite number");
+  EXPECT_ERROR(Edited("  wind_mps: null", "  wind_mps: nan"), "flight\\.wind_mps", "'nan' is not a finite");
+  EXPECT_ERROR(Edited("  fps: 500.0", "  fps: 1e999"), "film\\.fps", "'1e999' is out of range");
+}
+
+TEST(CaseFileTest, RejectsOutOfRange) {
+  EXPECT_ERROR(Edited("  fps: 500.0", "  fps: 0"), "film\\.fps", "must be > 0, got 0");
+  EXPECT_ERROR(Edited("  fps: 500.0", "  fps: -25"), "film\\.fps", "must be > 0");
+  EXPECT_ERROR(Edited("radius_m: 0.06}\n  - {name: base", "radius_m: 0}\n  - {name: base"),
+               "targets\\[0\\]\\.radius_m", "must be > 0");
+  EXPECT_ERROR(Edited("P2, x_m: 14.0, z_m: 0.0, radius_m: 0.35", "P2, x_m: 14.0, z_m: 0.0, radius_m: -1"),
+               "survey\\[1\\]\\.radius_m", "must be > 0");
+  EXPECT_ERROR(Edited("  fx: 1450.0", "  fx: 0"), "camera\\.fx", "must be > 0");
+  EXPECT_ERROR(Edited("  altitude_m: 2.6", "  altitude_m: -5"), "flight\\.altitude_m", "must be in \\[0, 30000\\]");
+  EXPECT_ERROR(Edited("  pressure_Pa: 101325.0", "  pressure_Pa: 0"), "atmosphere\\.pressure_Pa", "must be > 0");
+  EXPECT_ERROR(Edited("  dist: [-0.1, 0.01, 0.0, 0.0, 0.0]", "  dist: [-0.1, 0.01]"), "camera\\.dist",
+               "expected 4, 5, 8, 12 or 14 coefficients");
+}
+
+TEST(CaseFileTest, RejectsHugeValues) {
+  EXPECT_ERROR(Edited("x_m: -6.0, z_m: 30.0", "x_m: -6.0e12, z_m: 30.0"), "survey\\[2\\]\\.x_m",
+               "-6\\.0e12 is implausibly large");
+}
+
+TEST(CaseFileTest, RejectsFewerThanFourSurveyTargets) {
+  EXPECT_ERROR(Edited("  - {name: P4, x_m: 14.0, z_m: 30.0, radius_m: 0.35}", ""), "survey",
+               "needs at least 4 targets to calibrate the camera, got 3");
+}
+
+TEST(CaseFileTest, RejectsCollinearSurvey) {
+  std::string s = Edited("P3, x_m: -6.0, z_m: 30.0", "P3, x_m: 2.0, z_m: 0.0");
+  s.replace(s.find("P4, x_m: 14.0, z_m: 30.0"), 24, "P4, x_m: 30.0, z_m: 0.0");
+  EXPECT_ERROR(s, "survey", "targets lie on one line");
+}
+
+TEST(CaseFileTest, RejectsDuplicateTargetNames) {
+  EXPECT_ERROR(Edited("name: P4", "name: P1"), "survey\\[3\\]\\.name", "duplicate survey target name 'P1'");
+}
+
+TEST(CaseFileTest, RejectsNoSeatTargets) {
+  EXPECT_ERROR(Edited("targets:                     # targets on the seat, seat axes, origin at C\n"
+                      "  - {name: head, x_es_m: 0.10, y_es_m: 0.30, z_es_m: 0.95, radius_m: 0.06}\n"
+                      "  - {name: base, x_es_m: 0.35, y_es_m: 0.30, z_es_m: 0.05, radius_m: 0.06}",
+                      "targets: []"),
+               "targets", "needs at least one seat target");
+}
+
+TEST(CaseFileTest, RejectsUnknownFormat) {
+  EXPECT_ERROR(Edited("format: ejectid-case/1", "format: ejectid-case/9"), "format",
+               "unsupported format 'ejectid-case/9'");
+}
+
+TEST(CaseFileTest, RejectsNonUtf8NamingLineAndColumn) {
+  EXPECT_EQ(ErrorOf(Edited("id: range-2018-03", "id: range\xE9")),
+            "case.yaml:2: column 10: not UTF-8 text (invalid byte)");
+}
+
+TEST(CaseFileTest, ReadsTimestamps) {
+  const fs::path dir = TempDir("timestamps");
+  std::ofstream(dir / "timestamps.csv") << "frame,t_s\r\n0,-0.024\r\n1,-0.022\r\n# gap\n5,-0.014\n";
+  const std::vector<FrameTimestamp> ts = ReadTimestamps(dir / "timestamps.csv");
+  ASSERT_EQ(ts.size(), 3u);
+  EXPECT_EQ(ts[2].frame, 5);
+  EXPECT_DOUBLE_EQ(ts[2].t_s, -0.014);
+  fs::remove_all(dir);
+}
+
+TEST(CaseFileTest, RejectsBadTimestamps) {
+  const fs::path dir = TempDir("bad_timestamps");
+  const fs::path file = dir / "timestamps.csv";
+  const auto error_of = [&](const std::string& text) -> std::string {
+    std::ofstream(file) << text;
+    try {
+      ReadTimestamps(file);
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  const std::string f = file.string();
+  EXPECT_EQ(error_of("frame,t_s\n0,0.1\n1,0.1\n"),
+            f + ":3: t_s: 0.1 is not after the previous frame's; times must increase");
+  EXPECT_EQ(error_of("0,0.1\n0,0.2\n"), f + ":2: frame: 0 does not follow frame 0; frames must increase");
+  EXPECT_EQ(error_of("0,0.1,7\n"), f + ":1: expected 2 fields (frame,t_s), got 3");
+  EXPECT_EQ(error_of("0.5,0.1\n"), f + ":1: frame: expected a whole number, got '0.5'");
+  EXPECT_EQ(error_of("0,inf\n"), f + ":1: t_s: 'inf' is not a finite number");
+  EXPECT_EQ(error_of("frame,t_s\n"), f + ": no timestamps");
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace ejectid::footage
