@@ -1,1 +1,30 @@
-# cli: targets added as the stage is built
+# The `ejectid` executable: one subcommand per stage (see commands.h).
+#
+# How a stage plugs in:
+#  1. Overwrite cli/<name>_command.cc (a placeholder until then) with your
+#     Register<Name>(CLI::App&).
+#  2. In your stage's CMakeLists.txt, append the libraries the command needs:
+#       set(EJECTID_STAGE_LIBS ${EJECTID_STAGE_LIBS} ejectid_mystage PARENT_SCOPE)
+#     This folder is added last (top-level CMakeLists.txt), so the list is
+#     complete when the executable is defined below.
+
+# The dispatcher and its error handling, as a library so it can be tested
+# with fake subcommands.
+add_library(ejectid_cli dispatch.cc placeholder.cc)
+target_link_libraries(ejectid_cli PUBLIC ejectid_common CLI11::CLI11 glog::glog)
+
+add_executable(ejectid
+  main.cc
+  simulate_command.cc
+  render_command.cc
+  digitise_command.cc
+  identify_command.cc
+  report_command.cc
+  demo_command.cc
+  effects_command.cc
+  envelope_command.cc)
+target_link_libraries(ejectid PRIVATE ejectid_cli ${EJECTID_STAGE_LIBS})
+# build/ejectid: where the scripts and the end-to-end tests (EJECTID_BIN) look.
+set_target_properties(ejectid PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+ejectid_test(dispatch_test dispatch_test.cc LIBS ejectid_cli)

@@ -1,0 +1,32 @@
+// ejectid: fits a physical model of an ejection seat to test-range film.
+// One executable; each pipeline stage adds a subcommand (cli/commands.h).
+
+#include <glog/logging.h>
+
+#include <iostream>
+
+#include "cli/commands.h"
+#include "cli/dispatch.h"
+
+int main(int argc, char** argv) {
+  FLAGS_logtostderr = true;
+  FLAGS_minloglevel = google::GLOG_WARNING;
+  google::InitGoogleLogging(argv[0]);
+
+  CLI::App app{"ejectid: fit a 6-DOF model of the K-36DM ejection seat to test-range film"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "ejectid 0.1");
+  bool verbose = false;
+  ejectid::cli::AddGlobalFlags(app, &verbose);
+
+  ejectid::cli::RegisterSimulate(app);
+  ejectid::cli::RegisterRender(app);
+  ejectid::cli::RegisterDigitise(app);
+  ejectid::cli::RegisterIdentify(app);
+  ejectid::cli::RegisterReport(app);
+  ejectid::cli::RegisterDemo(app);
+  ejectid::cli::RegisterEffects(app);
+  ejectid::cli::RegisterEnvelope(app);
+
+  return ejectid::cli::Dispatch(app, argc, argv, &verbose, std::cout, std::cerr);
+}
