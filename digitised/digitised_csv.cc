@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <iterator>
 #include <optional>
@@ -184,6 +185,16 @@ Record ParseDigitised(const std::string& input, const std::string& name) {
     ++line_no;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     const std::string where = Where(name, line_no);
+    // A lone CR or other control byte cannot be written back faithfully
+    // and is never part of a measurement: reject rather than guess.
+    for (size_t i = 0; i < line.size(); ++i) {
+      const auto c = static_cast<unsigned char>(line[i]);
+      if ((c < 0x20 && c != '\t') || c == 0x7F) {
+        char hex[8];
+        std::snprintf(hex, sizeof hex, "0x%02X", c);
+        throw InputError(where, "column " + std::to_string(i + 1) + ": control character " + hex);
+      }
+    }
     const std::string trimmed = Trim(line);
     if (trimmed.empty()) continue;
     if (trimmed[0] == '#') {
@@ -278,36 +289,46 @@ Record ReadDigitised(const std::filesystem::path& file) {
   return ParseDigitised(text, file.string());
 }
 
-void WriteDigitised(const Record& record, const std::filesystem::path& file) {
+std::string FormatDigitised(const Record& record) {
   std::set<std::string> extras;
   for (const Sample& s : record.samples)
     for (const auto& [key, value] : s.extra) extras.insert(key);
-  WriteFileAtomically(file, [&](std::ostream& out) {
-    out << "# " << kFormatTag << kFormatVersion << "\n";
-    const auto one_line = [](std::string s) {
-      for (char& c : s)
-        if (c == '\n' || c == '\r') c = ' ';
-      return s;
-    };
-    if (!record.case_id.empty()) out << "# " << kCasePrefix << " " << one_line(record.case_id) << "\n";
-    for (const std::string& comment : record.comments) out << "# " << one_line(comment) << "\n";
-    for (int c = 0; c < kNumColumns; ++c) out << (c ? "," : "") << kColumnNames[c];
-    for (const std::string& key : extras) out << "," << QuoteIfNeeded(key);
-    out << "\n";
-    for (const Sample& s : record.samples) {
-      // Positions to a micrometre and angles to 1e-5 deg are far below any
-      // film's resolution; sigmas keep every digit so that none rounds to 0.
-      out << Fixed(s.t_s, 6) << ',' << Fixed(s.x_m, 6) << ',' << Fixed(s.z_m, 6) << ','
-          << Fixed(s.theta_deg, 5) << ',' << Shortest(s.sigma_x_m) << ','
-          << Shortest(s.sigma_z_m) << ',' << Shortest(s.sigma_theta_deg) << ','
-          << (s.status == SampleStatus::kOk ? "ok" : "suspect");
-      for (const std::string& key : extras) {
-        const auto it = s.extra.find(key);
-        out << ',' << (it == s.extra.end() ? "" : QuoteIfNeeded(it->second));
-      }
-      out << '\n';
+  std::ostringstream out;
+  out << "# " << kFormatTag << kFormatVersion << "\n";
+  const auto one_line = [](std::string s) {
+    for (char& c : s)
+      if (c == '\n' || c == '\r') c = ' ';
+    return s;
+  };
+  if (!record.case_id.empty()) out << "# " << kCasePrefix << " " << one_line(record.case_id) << "\n";
+  for (const std::string& comment : record.comments) out << "# " << one_line(comment) << "\n";
+  for (int c = 0; c < kNumColumns; ++c) out << (c ? "," : "") << kColumnNames[c];
+  for (const std::string& key : extras) out << "," << QuoteIfNeeded(key);
+  out << "\n";
+  // Times to a microsecond, unless two samples are closer than that: then
+  // every digit, so the times read back strictly increasing.
+  bool t_collides = false;
+  for (size_t i = 1; i < record.samples.size(); ++i)
+    t_collides = t_collides ||
+                 Fixed(record.samples[i].t_s, 6) == Fixed(record.samples[i - 1].t_s, 6);
+  for (const Sample& s : record.samples) {
+    // Positions to a micrometre and angles to 1e-5 deg are far below any
+    // film's resolution; sigmas keep every digit so that none rounds to 0.
+    out << (t_collides ? Shortest(s.t_s) : Fixed(s.t_s, 6)) << ',' << Fixed(s.x_m, 6) << ',' << Fixed(s.z_m, 6) << ','
+        << Fixed(s.theta_deg, 5) << ',' << Shortest(s.sigma_x_m) << ','
+        << Shortest(s.sigma_z_m) << ',' << Shortest(s.sigma_theta_deg) << ','
+        << (s.status == SampleStatus::kOk ? "ok" : "suspect");
+    for (const std::string& key : extras) {
+      const auto it = s.extra.find(key);
+      out << ',' << (it == s.extra.end() ? "" : QuoteIfNeeded(it->second));
     }
-  });
+    out << '\n';
+  }
+  return out.str();
+}
+
+void WriteDigitised(const Record& record, const std::filesystem::path& file) {
+  WriteFileAtomically(file, FormatDigitised(record));
 }
 
 }  // namespace ejectid::digitised

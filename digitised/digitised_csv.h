@@ -35,7 +35,11 @@ struct Record {
 Record ReadDigitised(const std::filesystem::path& file);
 Record ParseDigitised(const std::string& text, const std::string& name);
 
-// Writes atomically (temporary name, then rename).
+// Writes atomically (temporary name, then rename), as FormatDigitised.
 void WriteDigitised(const Record& record, const std::filesystem::path& file);
+// The file's text: t_s, x_m, z_m to 6 decimals, theta_deg to 5, sigmas in
+// their shortest round-trip form (so none rounds to 0), extra columns in
+// name order.
+std::string FormatDigitised(const Record& record);
 
 }  // namespace ejectid::digitised

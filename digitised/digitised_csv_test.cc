@@ -236,6 +236,14 @@ TEST(DigitisedCsvTest, RejectsNonUtf8NamingLineAndColumn) {
             "\xCE\xB8 in degrees");
 }
 
+// Found by fuzzing: a lone CR inside a column name could not be written
+// back as it was read.
+TEST(DigitisedCsvTest, RejectsControlCharacters) {
+  EXPECT_EQ(ErrorOf("t_s\r/status,x_m\n"), "run.csv:1: column 4: control character 0x0D");
+  EXPECT_EQ(ErrorOf(std::string(kHeader) + "0,0,0,0,1,1,1,ok\x1b\n"),
+            "run.csv:2: column 17: control character 0x1B");
+}
+
 TEST(DigitisedCsvTest, RejectsUnknownFormatVersion) {
   EXPECT_NE(ErrorOf("# ejectid-digitised/2\n").find("run.csv:1: unsupported format version"),
             std::string::npos);

@@ -369,8 +369,7 @@ Case ReadCase(const fs::path& dir_or_file) {
   return c;
 }
 
-void WriteCase(const Case& c, const fs::path& dir) {
-  fs::create_directories(dir);
+std::string FormatCase(const Case& c) {
   std::ostringstream o;
   o << "format: " << Quote(c.format) << "\n"
     << "id: " << Quote(c.id) << "\n"
@@ -413,7 +412,12 @@ void WriteCase(const Case& c, const fs::path& dir) {
     o << "atmosphere:\n"
       << "  temperature_K: " << Num(c.atmosphere->temperature_K) << "\n"
       << "  pressure_Pa: " << Num(c.atmosphere->pressure_Pa) << "\n";
-  WriteFileAtomically(dir / kCaseFileName, o.str());
+  return o.str();
+}
+
+void WriteCase(const Case& c, const fs::path& dir) {
+  fs::create_directories(dir);
+  WriteFileAtomically(dir / kCaseFileName, FormatCase(c));
 }
 
 std::vector<FrameTimestamp> ReadTimestamps(const fs::path& file) {

@@ -69,8 +69,11 @@ Case ReadCase(const std::filesystem::path& dir_or_file);
 // `dir` of the result is empty.
 Case ParseCase(const std::string& text, const std::string& name);
 
-// Writes `<dir>/case.yaml` atomically.
+// Writes `<dir>/case.yaml` atomically (creating `dir`), as FormatCase.
 void WriteCase(const Case& c, const std::filesystem::path& dir);
+// The text of case.yaml: every number in its shortest round-trip form,
+// every string double-quoted, so ParseCase(FormatCase(c)) gives back c.
+std::string FormatCase(const Case& c);
 
 // timestamps.csv (`frame,t_s`): frame index -> time from the camera's time
 // code. Throws InputError naming file:line on bad rows, frames not

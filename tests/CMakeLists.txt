@@ -1,1 +1,9 @@
-# tests: targets added as the stage is built
+# End-to-end tests and tools that span stages, one block per area.
+
+# Fuzzing: libFuzzer targets for the parsers (scripts/fuzz.sh).
+if(EJECTID_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+
+# The calibration report rendered in headless Chromium.
+add_subdirectory(report)

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Installs, as root with apt-get, every Debian 12 package ejectid needs to
+# build, test and run its demo. Only what is missing is installed, and
+# `apt-get update` runs only then, so a second run is fast and offline.
+set -euo pipefail
+
+packages=(
+  build-essential cmake ccache
+  libceres-dev libeigen3-dev libgoogle-glog-dev libgflags-dev
+  libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libfmt-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  libopencv-dev ffmpeg gnuplot-nox
+  clang libclang-rt-14-dev  # fuzzing (libFuzzer) and the sanitizer build
+  chromium                  # headless screenshot of the HTML report in a test
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg -s "$p" >/dev/null 2>&1 ||
+     ! dpkg -s "$p" 2>/dev/null | grep -q '^Status: install ok installed'; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "setup-debian: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+if [ "$(id -u)" -ne 0 ]; then
+  echo "setup-debian: missing ${missing[*]}; run as root (sudo bash $0)" >&2
+  exit 1
+fi
+echo "setup-debian: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+apt-get update
+apt-get install -y --no-install-recommends "${missing[@]}"

@@ -1,0 +1,22 @@
+# libFuzzer targets (configure with -DEJECTID_FUZZ=ON and clang++; see
+# scripts/fuzz.sh). The parsers' sources are compiled into each target with
+# coverage instrumentation; the system libraries (yaml-cpp) are not.
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "EJECTID_FUZZ needs clang++ (-DCMAKE_CXX_COMPILER=clang++)")
+endif()
+
+# ejectid_fuzzer(name src... LIBS lib...)
+function(ejectid_fuzzer name)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined
+                         -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS})
+endfunction()
+
+set(EJECTID_FUZZ_COMMON ${CMAKE_SOURCE_DIR}/common/atomic_write.cc)
+ejectid_fuzzer(digitised_fuzz digitised_fuzz.cc
+  ${CMAKE_SOURCE_DIR}/digitised/digitised_csv.cc ${EJECTID_FUZZ_COMMON})
+ejectid_fuzzer(case_fuzz case_fuzz.cc
+  ${CMAKE_SOURCE_DIR}/footage/case_file.cc ${EJECTID_FUZZ_COMMON} LIBS yaml-cpp)

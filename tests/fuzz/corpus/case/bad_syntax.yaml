@@ -1,0 +1,2 @@
+format: ejectid-case/1
+id: [unclosed
