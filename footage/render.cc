@@ -1,0 +1,786 @@
+#include "footage/render.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <glog/logging.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "common/atomic_write.h"
+#include "common/input_error.h"
+#include "footage/camera_model.h"
+#include "footage/seat_drawing.h"
+
+namespace ejectid::footage {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// Smooth value noise in [-1, 1] from a periodic random lattice.
+class ValueNoise {
+ public:
+  explicit ValueNoise(unsigned seed) : lattice_(kSize * kSize) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(-1.f, 1.f);
+    for (float& v : lattice_) v = u(rng);
+  }
+  float operator()(double x, double y) const {
+    const double fx = std::floor(x), fy = std::floor(y);
+    const int ix = static_cast<int>(fx) & (kSize - 1), iy = static_cast<int>(fy) & (kSize - 1);
+    const int jx = (ix + 1) & (kSize - 1), jy = (iy + 1) & (kSize - 1);
+    double sx = x - fx, sy = y - fy;
+    sx = sx * sx * (3 - 2 * sx);
+    sy = sy * sy * (3 - 2 * sy);
+    const double a = At(ix, iy) + sx * (At(jx, iy) - At(ix, iy));
+    const double b = At(ix, jy) + sx * (At(jx, jy) - At(ix, jy));
+    return static_cast<float>(a + sy * (b - a));
+  }
+  float Fractal(double x, double y, int octaves) const {
+    float sum = 0, amp = 0.5f;
+    for (int o = 0; o < octaves; ++o) {
+      sum += amp * (*this)(x, y);
+      x = 2.03 * x + 17.1;
+      y = 2.03 * y + 5.3;
+      amp *= 0.5f;
+    }
+    return sum;
+  }
+
+ private:
+  static constexpr int kSize = 256;
+  float At(int x, int y) const { return lattice_[y * kSize + x]; }
+  std::vector<float> lattice_;
+};
+
+// Ideal normalised coordinates of every distorted pixel centre.
+struct UndistortMap {
+  cv::Mat1f nx, ny;
+  void Build(const PinholeCamera& cam, int w, int h) {
+    nx.create(h, w);
+    ny.create(h, w);
+    if (cam.dist.empty()) {
+      for (int v = 0; v < h; ++v)
+        for (int u = 0; u < w; ++u) {
+          nx(v, u) = static_cast<float>((u - cam.cx) / cam.fx);
+          ny(v, u) = static_cast<float>((v - cam.cy) / cam.fy);
+        }
+      return;
+    }
+    std::vector<cv::Point2f> pts;
+    pts.reserve(static_cast<size_t>(w) * h);
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) pts.emplace_back(static_cast<float>(u), static_cast<float>(v));
+    const cv::Matx33d K(cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
+    std::vector<cv::Point2f> und;
+    cv::undistortPoints(pts, und, K, cam.dist, cv::noArray(), cv::noArray(),
+                        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 1e-9));
+    for (int v = 0, i = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u, ++i) {
+        nx(v, u) = und[i].x;
+        ny(v, u) = und[i].y;
+      }
+  }
+  // Normalised coordinates at a sub-pixel offset (du, dv in [-0.5, 0.5]).
+  Eigen::Vector2d At(int u, int v, double du, double dv) const {
+    const int u1 = std::min(u + 1, nx.cols - 1), u0 = std::max(u - 1, 0);
+    const int v1 = std::min(v + 1, nx.rows - 1), v0 = std::max(v - 1, 0);
+    const double dxu = (nx(v, u1) - nx(v, u0)) / std::max(1, u1 - u0);
+    const double dyu = (ny(v, u1) - ny(v, u0)) / std::max(1, u1 - u0);
+    const double dxv = (nx(v1, u) - nx(v0, u)) / std::max(1, v1 - v0);
+    const double dyv = (ny(v1, u) - ny(v0, u)) / std::max(1, v1 - v0);
+    return {nx(v, u) + du * dxu + dv * dxv, ny(v, u) + du * dyu + dv * dyv};
+  }
+};
+
+struct SmokePuff {
+  double t_born;
+  Eigen::Vector3d p_W0, v_W0;
+  double radius0, density;
+  double noise_offset;
+};
+
+struct Renderer {
+  const Case& c;
+  const RenderOptions& opt;
+  PinholeCamera cam;
+  UndistortMap map;
+  ValueNoise noise;
+  cv::Mat1f background;
+  std::vector<SmokePuff> puffs;
+  std::vector<FilmEvent> events;
+
+  Renderer(const Case& c_in, const RenderOptions& o, unsigned seed)
+      : c(c_in), opt(o), noise(seed * 7919u + 13u) {}
+
+  Eigen::Vector3d RayW(const Eigen::Vector2d& n) const {
+    return cam.R_KW.transpose() * Eigen::Vector3d(n.x(), n.y(), 1.0);
+  }
+
+  double SkyOrGround(const Eigen::Vector3d& d_W) const {
+    const double ground_z = -c.flight.altitude_m;
+    const Eigen::Vector3d d = d_W.normalized();
+    if (d.z() < 0 && cam.p_WK.z() > ground_z) {
+      const double s = (ground_z - cam.p_WK.z()) / d.z();
+      const Eigen::Vector3d g = cam.p_WK + s * d;
+      const double tex = 18 * noise.Fractal(g.x() * 0.35, g.y() * 0.35, 4) +
+                         8 * noise.Fractal(g.x() * 3.1 + 40, g.y() * 3.1, 2);
+      const double haze = std::min(1.0, s / 400.0);
+      return (1 - haze) * (92 + tex) + haze * 175;
+    }
+    const double elev = std::asin(std::clamp(d.z(), -1.0, 1.0));
+    const double az = std::atan2(d.x(), -d.y());
+    const double cloud = noise.Fractal(az * 6 + 100, elev * 9, 5);
+    return 188 - 40 * elev + 22 * std::max(0.0, cloud);
+  }
+
+  // Survey boards, poles and quadrant discs in the plane y = 0; NaN: none.
+  double SurveyPlane(const Eigen::Vector3d& d_W) const {
+    if (std::abs(d_W.y()) < 1e-12) return NAN;
+    const double s = -cam.p_WK.y() / d_W.y();
+    if (s <= 0) return NAN;
+    const double x = cam.p_WK.x() + s * d_W.x(), z = cam.p_WK.z() + s * d_W.z();
+    const double ground_z = -c.flight.altitude_m;
+    for (const SurveyTarget& t : c.survey) {
+      const double dx = x - t.x_m, dz = z - t.z_m;
+      const double r = t.radius_m;
+      if (dx * dx + dz * dz < r * r) return QuadrantShade(dx, dz);
+      if (std::abs(dx) < 1.3 * r && std::abs(dz) < 1.3 * r) return 128;
+      if (std::abs(dx) < 0.06 && z < t.z_m && z > ground_z) return 58;
+    }
+    return NAN;
+  }
+
+  void BuildBackground() {
+    const int w = opt.width_px, h = opt.height_px;
+    background.create(h, w);
+    // Survey boards in the image, where the plane needs fine sampling.
+    std::vector<cv::Rect> boards;
+    for (const SurveyTarget& t : c.survey) {
+      const Eigen::Vector2d p = cam.Project({t.x_m, 0, t.z_m});
+      const Eigen::Vector2d q = cam.Project({t.x_m + 1.4 * t.radius_m, 0, t.z_m});
+      const int r = static_cast<int>((q - p).norm() * 1.5) + 4;
+      boards.emplace_back(static_cast<int>(p.x()) - r, static_cast<int>(p.y()) - r, 2 * r, 2 * r);
+      const Eigen::Vector2d g = cam.Project({t.x_m, 0, -c.flight.altitude_m});
+      boards.emplace_back(static_cast<int>(g.x()) - 4, static_cast<int>(std::min(p.y(), g.y())),
+                          8, static_cast<int>(std::abs(g.y() - p.y())) + 2);
+    }
+    for (int v = 0; v < h; ++v) {
+      for (int u = 0; u < w; ++u) {
+        bool fine = false;
+        for (const cv::Rect& b : boards) fine = fine || b.contains({u, v});
+        const int n = fine ? 6 : 2;
+        double sum = 0;
+        for (int i = 0; i < n; ++i)
+          for (int j = 0; j < n; ++j) {
+            const Eigen::Vector3d d = RayW(map.At(u, v, (i + 0.5) / n - 0.5, (j + 0.5) / n - 0.5));
+            const double s = SurveyPlane(d);
+            sum += std::isnan(s) ? SkyOrGround(d) : s;
+          }
+        background(v, u) = static_cast<float>(sum / (n * n));
+      }
+    }
+  }
+
+  static double QuadrantShade(double a, double b) { return a * b > 0 ? 236.0 : 22.0; }
+
+  // Flame of a burning charge in the seat's mid plane (seat axes a = x_es,
+  // b = z_es); brightness or NaN.
+  double Flame(double t_s, double a, double b) const {
+    for (const FilmEvent& e : events) {
+      if (e.flame_length_m <= 0 || t_s < e.t_s || t_s > e.t_s + e.burn_s) continue;
+      const Eigen::Vector2d dir(e.flame_dir_S.x(), e.flame_dir_S.z());
+      const Eigen::Vector2d rel(a - e.p_S_source.x(), b - e.p_S_source.z());
+      const double along = rel.dot(dir.normalized());
+      const double across = std::abs(rel.x() * dir.normalized().y() - rel.y() * dir.normalized().x());
+      if (along < 0 || along > e.flame_length_m) continue;
+      const double half_width = 0.09 * (1 - along / e.flame_length_m) + 0.02;
+      if (across < half_width) return 255 + 200 * (1 - along / e.flame_length_m);
+    }
+    return NAN;
+  }
+
+  // One sample of the seat (side plate, targets, pilot, flame); NaN: the
+  // ray misses the seat.
+  double SeatSample(const Eigen::Matrix3d& G_side_inv, const Eigen::Matrix3d& G_mid_inv,
+                    const Eigen::Vector2d& n, double t_s) const {
+    const Eigen::Vector3d h(n.x(), n.y(), 1.0);
+    Eigen::Vector3d ab = G_side_inv * h;
+    if (ab.z() > 0) {
+      const double a = ab.x() / ab.z(), b = ab.y() / ab.z();
+      if (InSeatSide(a, b)) {
+        for (const SeatTarget& t : c.targets) {
+          const double da = a - t.x_es_m, db = b - t.z_es_m;
+          if (da * da + db * db < t.radius_m * t.radius_m) return QuadrantShade(da, db);
+        }
+        return kSeatShade;
+      }
+    }
+    ab = G_mid_inv * h;
+    if (ab.z() > 0) {
+      const double a = ab.x() / ab.z(), b = ab.y() / ab.z();
+      const double pilot = PilotShade(a, b);
+      if (!std::isnan(pilot)) return pilot;
+      const double flame = Flame(t_s, a, b);
+      if (!std::isnan(flame)) return flame;
+    }
+    return NAN;
+  }
+
+  // Homography of a seat plane y_es = y (coordinates x_es, z_es) into
+  // normalised camera coordinates, and its inverse.
+  Eigen::Matrix3d SeatPlaneInv(const SeatPose& pose, double y_es) const {
+    const Eigen::Matrix3d R_KS = cam.R_KW * pose.R_WS;
+    Eigen::Matrix3d G;
+    G.col(0) = R_KS.col(0);
+    G.col(1) = R_KS.col(2);
+    G.col(2) = cam.R_KW * (pose.p_WC - cam.p_WK) + y_es * R_KS.col(1);
+    return G.inverse();
+  }
+
+  // Renders the seat over `img` for one exposure.
+  // Returns the region drawn (empty if none).
+  cv::Rect DrawSeat(cv::Mat1f& img, const std::vector<SeatPose>& poses) const {
+    double u0 = 1e9, v0 = 1e9, u1 = -1e9, v1 = -1e9;
+    for (const SeatPose& p : poses) {
+      for (double a : {-0.7, 1.1})
+        for (double b : {-1.0, 1.4}) {
+          const Eigen::Vector3d q = p.p_WC + p.R_WS * Eigen::Vector3d(a, kSideY, b);
+          if (cam.ToCamera(q).z() <= 0.1) return {};
+          const Eigen::Vector2d px = cam.Project(q);
+          u0 = std::min(u0, px.x());
+          v0 = std::min(v0, px.y());
+          u1 = std::max(u1, px.x());
+          v1 = std::max(v1, px.y());
+        }
+    }
+    const cv::Rect roi = cv::Rect(static_cast<int>(std::floor(u0)) - 2, static_cast<int>(std::floor(v0)) - 2,
+                                  static_cast<int>(u1 - u0) + 5, static_cast<int>(v1 - v0) + 5) &
+                         cv::Rect(0, 0, img.cols, img.rows);
+    if (roi.area() <= 0) return {};
+    std::vector<Eigen::Matrix3d> side, mid;
+    for (const SeatPose& p : poses) {
+      side.push_back(SeatPlaneInv(p, kSideY));
+      mid.push_back(SeatPlaneInv(p, 0.0));
+    }
+    constexpr int kSub = 4;
+    const int n_samples = kSub * kSub * static_cast<int>(poses.size());
+    for (int v = roi.y; v < roi.y + roi.height; ++v) {
+      for (int u = roi.x; u < roi.x + roi.width; ++u) {
+        double sum = 0;
+        int hits = 0;
+        for (int i = 0; i < kSub; ++i)
+          for (int j = 0; j < kSub; ++j) {
+            const Eigen::Vector2d n = map.At(u, v, (i + 0.5) / kSub - 0.5, (j + 0.5) / kSub - 0.5);
+            for (size_t k = 0; k < poses.size(); ++k) {
+              const double s = SeatSample(side[k], mid[k], n, poses[k].t_s);
+              if (!std::isnan(s)) {
+                sum += s;
+                ++hits;
+              }
+            }
+          }
+        if (hits == 0) continue;
+        img(v, u) = static_cast<float>((sum + (n_samples - hits) * img(v, u)) / n_samples);
+      }
+    }
+    return roi;
+  }
+
+  // Smoke optical depth at a pixel, at time t.
+  double SmokeDepth(double u, double v, double t_s, const std::vector<std::pair<Eigen::Vector2d, double>>& disc,
+                    const std::vector<double>& dens, const std::vector<double>& offs) const {
+    double tau = 0;
+    for (size_t i = 0; i < disc.size(); ++i) {
+      const double du = u - disc[i].first.x(), dv = v - disc[i].first.y();
+      const double r = disc[i].second;
+      const double q = (du * du + dv * dv) / (r * r);
+      if (q >= 1) continue;
+      const double tex = 0.6 + 0.8 * noise.Fractal(du / r * 2.2 + offs[i], dv / r * 2.2 + t_s * 3, 3);
+      tau += dens[i] * (1 - q) * (1 - q) * std::max(0.0, tex);
+    }
+    return tau;
+  }
+
+  struct SmokeView {
+    std::vector<std::pair<Eigen::Vector2d, double>> disc;  // centre px, radius px
+    std::vector<double> dens, offs;
+  };
+
+  SmokeView SmokeAt(double t_s) const {
+    SmokeView view;
+    for (const SmokePuff& p : puffs) {
+      const double age = t_s - p.t_born;
+      if (age <= 0) continue;
+      const double decay = std::exp(-age / 0.12);  // the puff slows in the air
+      const Eigen::Vector3d p_W =
+          p.p_W0 + p.v_W0 * 0.12 * (1 - decay) + Eigen::Vector3d(0.6, 0, 0.8) * age;
+      const double radius = p.radius0 + 2.2 * std::sqrt(age);
+      const double density = p.density * std::pow(p.radius0 / radius, 2.0) * std::exp(-age / 1.5);
+      if (density < 0.02) continue;
+      const Eigen::Vector3d p_K = cam.ToCamera(p_W);
+      if (p_K.z() < 1) continue;
+      const Eigen::Vector2d centre = cam.Project(p_W);
+      const double r_px = radius * cam.fx / p_K.z();
+      view.disc.emplace_back(centre, r_px);
+      view.dens.push_back(density);
+      view.offs.push_back(p.noise_offset);
+    }
+    return view;
+  }
+
+  void DrawSmoke(cv::Mat1f& img, double t_s, double flash) const {
+    const SmokeView view = SmokeAt(t_s);
+    if (view.disc.empty()) return;
+    cv::Rect2d box;
+    for (size_t i = 0; i < view.disc.size(); ++i) {
+      const auto& [cen, r] = view.disc[i];
+      const cv::Rect2d one(cen.x() - r, cen.y() - r, 2 * r, 2 * r);
+      box = i == 0 ? one : (box | one);
+    }
+    const cv::Rect roi = cv::Rect(static_cast<int>(box.x), static_cast<int>(box.y),
+                                  static_cast<int>(box.width) + 2, static_cast<int>(box.height) + 2) &
+                         cv::Rect(0, 0, img.cols, img.rows);
+    const double shade = std::min(255.0, 168 + 120 * flash);
+    for (int v = roi.y; v < roi.y + roi.height; ++v)
+      for (int u = roi.x; u < roi.x + roi.width; ++u) {
+        const double tau = SmokeDepth(u, v, t_s, view.disc, view.dens, view.offs);
+        if (tau <= 0) continue;
+        const double alpha = 1 - std::exp(-tau);
+        img(v, u) = static_cast<float>((1 - alpha) * img(v, u) + alpha * shade);
+      }
+  }
+
+  // Transmission of smoke averaged over a target disc of radius r_px.
+  double Transmission(const Eigen::Vector2d& centre, double r_px, double t_s) const {
+    const SmokeView view = SmokeAt(t_s);
+    if (view.disc.empty()) return 1;
+    double sum = 0;
+    int n = 0;
+    for (int i = -2; i <= 2; ++i)
+      for (int j = -2; j <= 2; ++j) {
+        if (i * i + j * j > 5) continue;
+        sum += std::exp(-SmokeDepth(centre.x() + 0.45 * i * r_px, centre.y() + 0.45 * j * r_px, t_s,
+                                    view.disc, view.dens, view.offs));
+        ++n;
+      }
+    return sum / n;
+  }
+
+  // Flash brightness (fraction of white) averaged over [t0, t1]: each
+  // charge lights the scene with an exponential decay.
+  double FlashOver(double t0, double t1) const {
+    constexpr double kTau = 0.004;
+    double sum = 0;
+    for (const FilmEvent& e : events) {
+      const double a = std::max(t0, e.t_s), b = t1;
+      if (b <= a) continue;
+      sum += e.flash * kTau * (std::exp(-(a - e.t_s) / kTau) - std::exp(-(b - e.t_s) / kTau));
+    }
+    return sum / (t1 - t0);
+  }
+
+  void EmitSmoke(const std::function<SeatPose(double)>& pose_at, std::mt19937& rng) {
+    std::normal_distribution<double> g(0, 1);
+    for (const FilmEvent& e : events) {
+      if (e.smoke <= 0) continue;
+      const int n = std::max(1, static_cast<int>(e.burn_s / 0.006));
+      for (int i = 0; i < n; ++i) {
+        const double t = e.t_s + e.burn_s * i / n;
+        const SeatPose p = pose_at(t), q = pose_at(t + 1e-3);
+        const Eigen::Vector3d v_seat = (q.p_WC - p.p_WC) / 1e-3;
+        SmokePuff puff;
+        puff.t_born = t;
+        puff.p_W0 = p.p_WC + p.R_WS * e.p_S_source +
+                    Eigen::Vector3d(0.15 * g(rng), 0.15 * g(rng), 0.15 * g(rng));
+        const Eigen::Vector3d exhaust = p.R_WS * e.flame_dir_S * (e.flame_length_m > 0 ? 25.0 : 6.0);
+        puff.v_W0 = 0.5 * v_seat + exhaust + Eigen::Vector3d(3 * g(rng), 0.5 * g(rng), 3 * g(rng));
+        puff.radius0 = e.smoke_radius_m * (0.7 + 0.3 * std::abs(g(rng)));
+        puff.density = e.smoke * (2.0 + 0.8 * g(rng)) / std::sqrt(n / 8.0 + 1);
+        puff.noise_offset = 50 * std::abs(g(rng));
+        puffs.push_back(puff);
+      }
+    }
+  }
+};
+
+// Shot and read noise: sigma^2 = read^2 + gain * signal. Unit normal
+// deviates are drawn once into a pool larger than the frame; each frame
+// reads it at a random offset, so that neighbouring frames' noise is
+// independent without drawing 1.3 M deviates per frame.
+class SensorNoise {
+ public:
+  SensorNoise(const RenderOptions& o, unsigned seed) : pool_(o.height_px + kMargin, o.width_px + kMargin) {
+    cv::RNG cvrng(seed * 1000003ull + 7);
+    cvrng.fill(pool_, cv::RNG::NORMAL, 0.0, 1.0);
+    for (int i = 0; i < 1024; ++i) {
+      const double signal = i * 0.5;
+      sigma_[i] = static_cast<float>(std::sqrt(o.read_noise_dn * o.read_noise_dn + o.shot_noise_gain * signal));
+    }
+  }
+  void AddTo(const cv::Mat1f& img, cv::Mat1b& out, std::mt19937& rng) const {
+    std::uniform_int_distribution<int> off(0, kMargin - 1);
+    const int dx = off(rng), dy = off(rng);
+    const bool flip = off(rng) % 2 == 1;  // the sign too, so offsets repeat rarely
+    out.create(img.size());
+    for (int v = 0; v < img.rows; ++v) {
+      const float* in = img.ptr<float>(v);
+      const float* n = pool_.ptr<float>(v + dy) + dx;
+      uchar* o = out.ptr<uchar>(v);
+      for (int u = 0; u < img.cols; ++u) {
+        const float s = in[u];
+        const int i = std::clamp(static_cast<int>(s * 2), 0, 1023);
+        o[u] = cv::saturate_cast<uchar>(s + (flip ? -n[u] : n[u]) * sigma_[i]);
+      }
+    }
+  }
+
+ private:
+  static constexpr int kMargin = 96;
+  cv::Mat1f pool_;
+  float sigma_[1024];
+};
+
+double Wrap180(double a) {
+  a = std::fmod(a + 180.0, 360.0);
+  if (a <= 0) a += 360.0;
+  return a - 180.0;
+}
+
+void CheckOptions(const RenderOptions& o) {
+  auto bad = [](const char* field, const std::string& why) { throw InputError(std::string("render options: ") + field, why); };
+  if (o.width_px < 64 || o.height_px < 64 || o.width_px > 8192 || o.height_px > 8192)
+    bad("frame size", "out of 64..8192 px");
+  if (!(o.fps > 0 && o.fps <= 1e5)) bad("fps", "must be in (0, 1e5]");
+  if (!(o.duration_s > 0 && o.duration_s <= 60)) bad("duration_s", "must be in (0, 60]");
+  if (!(o.pre_roll_s >= 0)) bad("pre_roll_s", "must be >= 0");
+  if (!(o.shutter > 0 && o.shutter <= 1)) bad("shutter", "must be in (0, 1]");
+  if (o.jpeg_quality < 0 || o.jpeg_quality > 100) bad("jpeg_quality", "must be 0..100");
+  if (!(o.duplicate_rate >= 0 && o.duplicate_rate < 0.2) || !(o.drop_rate >= 0 && o.drop_rate < 0.2))
+    bad("duplicate_rate/drop_rate", "must be in [0, 0.2)");
+}
+
+}  // namespace
+
+double PitchDeg(const Eigen::Matrix3d& R_WS) {
+  const Eigen::Vector3d x_es = R_WS.col(0);
+  return std::atan2(x_es.z(), x_es.x()) * 180.0 / kPi;
+}
+
+RenderOptions CleanRenderOptions() {
+  RenderOptions o;
+  o.motion_blur = false;
+  o.read_noise_dn = 0;
+  o.shot_noise_gain = 0;
+  o.jpeg_quality = 0;
+  o.shake_px = 0;
+  o.duplicate_rate = 0;
+  o.drop_rate = 0;
+  return o;
+}
+
+Case DefaultCase(const FlightCondition& flight, const RenderOptions& opt) {
+  Case c;
+  c.id = fmt::format("synthetic-seed{}", opt.seed);
+  c.film_file = "film.mkv";
+  c.fps = opt.fps;
+  c.flight = flight;
+  // Poles on both sides of the run, targets from near the ground up to the
+  // top of the climb, all in the plane y = 0.
+  const double ground_z = -flight.altitude_m;
+  int k = 1;
+  for (double x : {-9.0, 9.5}) {
+    for (double z : {ground_z + 1.2, 9.0, 19.0, 29.0}) {
+      c.survey.push_back({fmt::format("P{}", k++), x, z, 0.35, std::nullopt, std::nullopt});
+    }
+  }
+  c.targets = SeatTargetsK36();
+  return c;
+}
+
+std::vector<FilmEvent> DefaultEvents() {
+  std::vector<FilmEvent> events;
+  FilmEvent catapult;
+  catapult.name = "catapult";
+  catapult.t_s = 0;
+  catapult.burn_s = 0.15;
+  catapult.flash = 0.5;
+  catapult.p_S_source = {-0.05, 0.0, -0.3};
+  catapult.smoke = 1.2;
+  catapult.smoke_radius_m = 0.6;
+  events.push_back(catapult);
+  FilmEvent rocket;
+  rocket.name = "rocket";
+  rocket.t_s = 0.2;
+  rocket.burn_s = 0.25;
+  rocket.flash = 0.35;
+  rocket.p_S_source = {0.15, 0.0, -0.12};
+  rocket.smoke = 0.8;
+  rocket.smoke_radius_m = 0.35;
+  rocket.flame_length_m = 0.9;
+  rocket.flame_dir_S = Eigen::Vector3d(0.2, 0, -1).normalized();
+  events.push_back(rocket);
+  FilmEvent headrest;
+  headrest.name = "headrest";
+  headrest.t_s = 1.0;
+  headrest.burn_s = 0.02;
+  headrest.flash = 0.15;
+  headrest.p_S_source = {0.05, 0.15, 1.25};
+  headrest.smoke = 1.5;
+  headrest.smoke_radius_m = 0.25;
+  headrest.flame_dir_S = Eigen::Vector3d(0, 0, 1);
+  events.push_back(headrest);
+  return events;
+}
+
+SeatPose AnalyticZeroZeroPose(double t_s) {
+  SeatPose p;
+  p.t_s = t_s;
+  const double t = std::max(0.0, t_s);
+  // Up the rails and the rocket's push, then a ballistic arc: z(t) rises
+  // to ~31 m at 1.5 s; x drifts aft; pitch falls at ~150 deg/s once free.
+  const double z = 24.0 * t * t / (1 + 2.2 * t) + 18.0 * t * (1 - std::exp(-t / 0.25)) - 2.2 * t * t;
+  const double x = -1.6 * t * t - 0.25 * t;
+  const double theta_deg = 16.0 - 150.0 * (t - 0.15 * (1 - std::exp(-t / 0.15)));
+  p.p_WC = {x, 0.0, z};
+  const double th = theta_deg * kPi / 180.0;
+  // x_es = (cos, 0, sin), y_es = +y, z_es = x_es x y_es... right-handed.
+  p.R_WS << std::cos(th), 0, -std::sin(th), 0, 1, 0, std::sin(th), 0, std::cos(th);
+  return p;
+}
+
+void RenderFilm(const Case& c_in, const std::function<SeatPose(double t_s)>& pose_at,
+                const std::vector<FilmEvent>& events, const RenderOptions& opt,
+                const std::filesystem::path& case_dir, const std::filesystem::path& truth_dir) {
+  CheckOptions(opt);
+  if (c_in.survey.size() < 4) throw InputError("render: case", "fewer than 4 survey targets");
+  if (c_in.targets.empty()) throw InputError("render: case", "no seat targets");
+  std::filesystem::create_directories(case_dir);
+  std::filesystem::create_directories(truth_dir);
+  Case c = c_in;
+  c.fps = opt.fps;
+  if (c.film_file.empty()) c.film_file = "film.mkv";
+
+  Renderer r(c, opt, opt.seed);
+  r.events = events;
+  r.cam.fx = r.cam.fy = opt.camera.focal_px;
+  r.cam.cx = (opt.width_px - 1) / 2.0 + opt.camera.principal_offset_px.x();
+  r.cam.cy = (opt.height_px - 1) / 2.0 + opt.camera.principal_offset_px.y();
+  r.cam.dist = opt.camera.dist;
+  r.cam.p_WK = opt.camera.p_WK;
+  r.cam.R_KW = LookAt(opt.camera.p_WK, opt.camera.p_W_look);
+  r.map.Build(r.cam, opt.width_px, opt.height_px);
+  r.BuildBackground();
+  if (opt.optics_blur_px > 0)
+    cv::GaussianBlur(r.background, r.background, cv::Size(0, 0), opt.optics_blur_px);
+
+  std::mt19937 rng(opt.seed);
+  std::normal_distribution<double> gauss(0, 1);
+  std::uniform_real_distribution<double> unif(0, 1);
+  r.EmitSmoke(pose_at, rng);
+
+  // The survey as the range knows it: image guesses a few px off.
+  for (SurveyTarget& s : c.survey) {
+    const Eigen::Vector2d px = r.cam.Project({s.x_m, 0, s.z_m});
+    s.u_px = std::round((px.x() + opt.survey_guess_px * gauss(rng)) * 10) / 10;
+    s.v_px = std::round((px.y() + opt.survey_guess_px * gauss(rng)) * 10) / 10;
+  }
+  const double ignition_exposure = opt.pre_roll_s * opt.fps;
+  if (opt.write_ignition_frame) c.ignition_frame = ignition_exposure; else c.ignition_frame.reset();
+  if (opt.write_intrinsics) {
+    CameraIntrinsics k;
+    k.fx = r.cam.fx;
+    k.fy = r.cam.fy;
+    k.cx = r.cam.cx;
+    k.cy = r.cam.cy;
+    k.dist = r.cam.dist;
+    c.camera = k;
+  } else {
+    c.camera.reset();
+  }
+
+  const std::filesystem::path film_path = case_dir / c.film_file;
+  const std::filesystem::path film_tmp = case_dir / ("tmp-" + c.film_file);
+  cv::VideoWriter writer(film_tmp.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('F', 'F', 'V', '1'),
+                         opt.fps, cv::Size(opt.width_px, opt.height_px), false);
+  if (!writer.isOpened()) throw std::runtime_error("cannot write film " + film_tmp.string());
+
+  const int n_exposures = static_cast<int>(std::ceil((opt.pre_roll_s + opt.duration_s) * opt.fps));
+  const double dt = 1.0 / opt.fps;
+  std::ostringstream traj, targets_csv, stamps;
+  traj << "frame,t_s,x_m,z_m,theta_deg\n";
+  targets_csv << "frame,target,u_px,v_px,visible_fraction\n";
+  stamps << "frame,t_s\n";
+  nlohmann::json duplicated = nlohmann::json::array(), dropped = nlohmann::json::array();
+  Eigen::Vector2d shake(0, 0);
+  const double rho = opt.shake_corr_frames > 0 ? std::exp(-1.0 / opt.shake_corr_frames) : 0;
+  double theta_prev = NAN;
+  int frame = 0;
+  std::string last_traj_row;
+  std::vector<std::string> last_target_rows;
+  cv::Mat1b last_frame;
+  bool last_fault = true;
+  cv::Mat1f img, shaken_img;
+  cv::Mat1b out;
+  SensorNoise noise(opt, opt.seed);
+  for (int e = 0; e < n_exposures; ++e) {
+    const double t_mid = (e - ignition_exposure) * dt;
+    shake = rho * shake + std::sqrt(1 - rho * rho) * opt.shake_px / std::sqrt(2.0) *
+                              Eigen::Vector2d(gauss(rng), gauss(rng));
+    // Frame faults only once the run is under way, never two in a row.
+    const double fault_draw = unif(rng);
+    if (t_mid > 0.02 && !last_fault && frame > 0) {
+      if (fault_draw < opt.drop_rate) {
+        dropped.push_back({{"exposure", e}, {"t_s", t_mid}, {"after_frame", frame - 1}});
+        last_fault = true;
+        continue;
+      }
+      if (fault_draw < opt.drop_rate + opt.duplicate_rate) {
+        writer.write(last_frame);
+        duplicated.push_back(frame);
+        traj << frame << last_traj_row;
+        for (const std::string& row : last_target_rows) targets_csv << frame << row;
+        ++frame;
+        last_fault = true;
+        continue;
+      }
+    }
+    last_fault = false;
+    const double half = opt.motion_blur ? 0.5 * opt.shutter * dt : 0.0;
+    // Sub-exposure samples: enough that blur steps stay below ~0.3 px.
+    int n_t = 1;
+    if (opt.motion_blur) {
+      const SeatPose a = pose_at(t_mid - half), b = pose_at(t_mid + half);
+      double motion = 0;
+      for (const SeatTarget& t : c.targets) {
+        const Eigen::Vector3d p_S(t.x_es_m, t.y_es_m, t.z_es_m);
+        motion = std::max(motion, (r.cam.Project(a.p_WC + a.R_WS * p_S) -
+                                   r.cam.Project(b.p_WC + b.R_WS * p_S)).norm());
+      }
+      n_t = std::clamp(static_cast<int>(std::ceil(motion / 0.25)), 1, 16);
+    }
+    std::vector<SeatPose> poses;
+    for (int k = 0; k < n_t; ++k) {
+      const double t = n_t == 1 ? t_mid : t_mid - half + 2 * half * (k + 0.5) / n_t;
+      SeatPose p = pose_at(t);
+      p.t_s = t;
+      poses.push_back(p);
+    }
+    r.background.copyTo(img);
+    {
+      // Only the seat's region changes; the background already has the PSF.
+      const cv::Rect drawn = r.DrawSeat(img, poses);
+      if (drawn.area() > 0 && opt.optics_blur_px > 0) {
+        const int m = static_cast<int>(std::ceil(3 * opt.optics_blur_px)) + 1;
+        const cv::Rect roi = cv::Rect(drawn.x - m, drawn.y - m, drawn.width + 2 * m, drawn.height + 2 * m) &
+                             cv::Rect(0, 0, img.cols, img.rows);
+        cv::Mat1f diff = img(roi) - r.background(roi);
+        cv::GaussianBlur(diff, diff, cv::Size(0, 0), opt.optics_blur_px);
+        cv::add(r.background(roi), diff, img(roi));
+      }
+    }
+    const double exp_half = 0.5 * opt.shutter * dt;
+    const double flash = r.FlashOver(t_mid - exp_half, t_mid + exp_half);
+    r.DrawSmoke(img, t_mid, flash);
+    if (flash > 1e-4) img = img * (1 + 0.6 * flash) + 255.0 * flash;
+    const bool shaken = opt.shake_px > 0;
+    if (shaken) {
+      const cv::Matx23d A(1, 0, shake.x(), 0, 1, shake.y());
+      cv::warpAffine(img, shaken_img, A, img.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+      std::swap(img, shaken_img);
+    }
+    if (opt.read_noise_dn > 0 || opt.shot_noise_gain > 0) {
+      noise.AddTo(img, out, rng);
+    } else {
+      img.convertTo(out, CV_8U);
+    }
+    if (opt.jpeg_quality > 0) {
+      std::vector<uchar> buf;
+      cv::imencode(".jpg", out, buf, {cv::IMWRITE_JPEG_QUALITY, opt.jpeg_quality});
+      out = cv::imdecode(buf, cv::IMREAD_GRAYSCALE);
+    }
+    writer.write(out);
+    last_frame = out.clone();
+
+    // Truth at mid-exposure.
+    const SeatPose p = pose_at(t_mid);
+    double theta = PitchDeg(p.R_WS);
+    if (!std::isnan(theta_prev)) theta = theta_prev + Wrap180(theta - theta_prev);
+    theta_prev = theta;
+    last_traj_row = fmt::format(",{:.7f},{:.6f},{:.6f},{:.5f}\n", t_mid, p.p_WC.x(), p.p_WC.z(), theta);
+    traj << frame << last_traj_row;
+    last_target_rows.clear();
+    const Eigen::Vector2d offset = shaken ? shake : Eigen::Vector2d::Zero();
+    for (const SeatTarget& t : c.targets) {
+      const Eigen::Vector3d p_W = p.p_WC + p.R_WS * Eigen::Vector3d(t.x_es_m, t.y_es_m, t.z_es_m);
+      const Eigen::Vector3d p_K = r.cam.ToCamera(p_W);
+      const Eigen::Vector2d px = r.cam.Project(p_W) + offset;
+      const double r_px = t.radius_m * r.cam.fx / p_K.z();
+      double vis = r.Transmission(px, r_px, t_mid);
+      if (px.x() < r_px || px.y() < r_px || px.x() > opt.width_px - 1 - r_px ||
+          px.y() > opt.height_px - 1 - r_px)
+        vis = 0;
+      // The flash's glare hides a target as smoke does.
+      vis *= std::max(0.0, 1 - 2.5 * flash);
+      last_target_rows.push_back(fmt::format(",{},{:.4f},{:.4f},{:.3f}\n", t.name, px.x(), px.y(), vis));
+    }
+    for (const SurveyTarget& s : c.survey) {
+      const Eigen::Vector2d px = r.cam.Project({s.x_m, 0, s.z_m}) + offset;
+      const double vis = r.Transmission(px, s.radius_m * r.cam.fx / r.cam.ToCamera({s.x_m, 0, s.z_m}).z(),
+                                        t_mid) * std::max(0.0, 1 - 2.5 * flash);
+      last_target_rows.push_back(fmt::format(",{},{:.4f},{:.4f},{:.3f}\n", s.name, px.x(), px.y(), vis));
+    }
+    for (const std::string& row : last_target_rows) targets_csv << frame << row;
+    stamps << fmt::format("{},{:.7f}\n", frame, t_mid);
+    ++frame;
+  }
+  writer.release();
+  std::filesystem::rename(film_tmp, film_path);
+  if (opt.write_timestamps) WriteFileAtomically(case_dir / "timestamps.csv", stamps.str());
+  WriteCase(c, case_dir);
+
+  WriteFileAtomically(truth_dir / "trajectory.csv", traj.str());
+  WriteFileAtomically(truth_dir / "targets.csv", targets_csv.str());
+  nlohmann::json film;
+  film["seed"] = opt.seed;
+  film["fps"] = opt.fps;
+  film["frames"] = frame;
+  film["exposures"] = n_exposures;
+  film["width_px"] = opt.width_px;
+  film["height_px"] = opt.height_px;
+  film["ignition_frame"] = ignition_exposure;
+  film["duplicated_frames"] = duplicated;
+  film["dropped_exposures"] = dropped;
+  film["shutter"] = opt.shutter;
+  film["motion_blur"] = opt.motion_blur;
+  film["optics_blur_px"] = opt.optics_blur_px;
+  film["read_noise_dn"] = opt.read_noise_dn;
+  film["shot_noise_gain"] = opt.shot_noise_gain;
+  film["jpeg_quality"] = opt.jpeg_quality;
+  film["shake_px"] = opt.shake_px;
+  nlohmann::json smoke = nlohmann::json::array();
+  for (const FilmEvent& e : events)
+    smoke.push_back({{"name", e.name}, {"t_s", e.t_s}, {"burn_s", e.burn_s}, {"flash", e.flash},
+                     {"smoke", e.smoke}, {"flame_length_m", e.flame_length_m}});
+  film["events"] = smoke;
+  nlohmann::json camera;
+  camera["fx"] = r.cam.fx;
+  camera["fy"] = r.cam.fy;
+  camera["cx"] = r.cam.cx;
+  camera["cy"] = r.cam.cy;
+  camera["dist"] = r.cam.dist;
+  camera["p_WK"] = {r.cam.p_WK.x(), r.cam.p_WK.y(), r.cam.p_WK.z()};
+  std::vector<double> R(r.cam.R_KW.data(), r.cam.R_KW.data() + 9);
+  camera["R_KW_colmajor"] = R;
+  film["camera"] = camera;
+  WriteFileAtomically(truth_dir / "film.json", film.dump(2) + "\n");
+}
+
+}  // namespace ejectid::footage

@@ -1,0 +1,42 @@
+#pragma once
+// How the synthetic K-36DM looks from its left side: the side plate (in
+// the plane y_es = kSideY, where the targets sit) and the pilot (in the
+// seat's mid plane y_es = 0), in seat axes (a = x_es, b = z_es), m.
+
+#include <cmath>
+#include <vector>
+
+#include "footage/case_file.h"
+
+namespace ejectid::footage {
+
+inline constexpr double kSideY = 0.30;      // m, the side plate's y_es
+inline constexpr double kSeatShade = 50.0;  // DN, the side plate
+
+// Seat base and seat back of the side plate.
+inline bool InSeatSide(double a, double b) {
+  const bool base = a > -0.15 && a < 0.52 && b > -0.06 && b < 0.20;
+  const bool back = a > -0.15 && a < 0.10 && b > -0.06 && b < 1.28;
+  return base || back;
+}
+
+// Pilot: torso, thighs, lower legs, helmet; NaN outside.
+inline double PilotShade(double a, double b) {
+  const double ha = a - 0.14, hb = b - 1.02;
+  if (ha * ha + hb * hb < 0.14 * 0.14) return 165.0;
+  const bool torso = a > 0.0 && a < 0.30 && b > 0.15 && b < 0.90;
+  const bool thighs = a > 0.05 && a < 0.58 && b > 0.10 && b < 0.30;
+  const bool shins = a > 0.45 && a < 0.62 && b > -0.40 && b < 0.20;
+  if (torso || thighs || shins) return 82.0;
+  return NAN;
+}
+
+// Four quadrant targets spread over the side plate's height and depth.
+inline std::vector<SeatTarget> SeatTargetsK36(double radius_m = 0.10) {
+  return {{"base_front", 0.40, kSideY, 0.07, radius_m},
+          {"base_rear", -0.04, kSideY, 0.07, radius_m},
+          {"back", -0.03, kSideY, 0.62, radius_m},
+          {"head", -0.03, kSideY, 1.17, radius_m}};
+}
+
+}  // namespace ejectid::footage
