@@ -15,6 +15,7 @@ target_link_libraries(ejectid_cli PUBLIC ejectid_common CLI11::CLI11 glog::glog)
 
 add_executable(ejectid
   main.cc
+  case_setup.cc
   simulate_command.cc
   render_command.cc
   digitise_command.cc
@@ -23,7 +24,7 @@ add_executable(ejectid
   demo_command.cc
   effects_command.cc
   envelope_command.cc)
-target_link_libraries(ejectid PRIVATE ejectid_cli ${EJECTID_STAGE_LIBS})
+target_link_libraries(ejectid PRIVATE ejectid_cli ejectid_case ${EJECTID_STAGE_LIBS})
 # build/ejectid: where the scripts and the end-to-end tests (EJECTID_BIN) look.
 set_target_properties(ejectid PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 

@@ -1,11 +1,83 @@
-// Placeholder until the stage lands: its owner overwrites this file with the
-// real command (see cli/commands.h).
+// ejectid simulate: a forward run of the seat model.
+
+#include <fmt/format.h>
+
+#include <iostream>
+
+#include "cli/case_setup.h"
 #include "cli/commands.h"
+#include "common/atomic_write.h"
+#include "common/input_error.h"
+#include "model/fitted_params.h"
+#include "model/run.h"
 
 namespace ejectid::cli {
+namespace {
+
+struct SimulateArgs {
+  std::string case_file, seat_file, params_file, out;
+  double speed = 0, altitude = 0, bank = 0, wind = 0, t_end = 3.0, dt = 1e-3, step = 5e-4;
+  bool force = false;
+};
+
+void RunSimulate(const SimulateArgs& a, const CLI::App& sub) {
+  model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
+  model::Flight flight;
+  double wind = a.wind;
+  if (!a.case_file.empty()) {
+    const footage::Case c = footage::ReadCase(a.case_file);
+    seat = SeatFromCase(c);
+    flight = FlightFromCase(c);
+    wind = DeclaredWind(c);
+  }
+  if (!a.seat_file.empty()) seat = model::ReadSeatDefinition(a.seat_file);
+  if (a.case_file.empty()) {
+    flight = model::LevelFlight(seat.aircraft, a.speed, a.altitude, a.bank);
+    if (model::LevelFlightIsStalled(seat.aircraft, a.speed, a.altitude))
+      std::cerr << fmt::format(
+          "ejectid: note: {} m/s is below level-flight speed; alpha held at {} deg\n", a.speed,
+          seat.aircraft.alpha_max_deg);
+  }
+  model::ParamVector<double> p = model::NominalParams(seat, wind);
+  if (!a.params_file.empty()) {
+    const model::FittedParams fitted = model::ReadFittedParams(a.params_file);
+    p = fitted.values;
+    if (sub.count("--wind") > 0) p[model::kWind] = wind;
+  }
+  if (a.t_end <= 0 || a.t_end > 600) throw InputError("--t-end", "must be in (0, 600] s");
+  if (a.dt <= 0 || a.dt > 1) throw InputError("--dt", "must be in (0, 1] s");
+  if (a.step <= 0 || a.step > 0.01) throw InputError("--step", "must be in (0, 0.01] s");
+  PrepareOutputDir(a.out, a.force);
+  const model::DenseRun run = model::RunDense(seat, p, flight, {}, a.t_end, a.dt, a.step);
+  if (run.sim.status != model::SimStatus::kOk)
+    throw CommandFailed("simulation failed: " + run.sim.message);
+  model::WriteTrajectoryCsv(run, std::filesystem::path(a.out) / "trajectory.csv");
+  model::WriteEventsCsv(run.sim, std::filesystem::path(a.out) / "events.csv");
+  std::cout << fmt::format("wrote {}/trajectory.csv ({} samples) and {}/events.csv\n", a.out,
+                           run.sim.samples.size(), a.out);
+}
+
+}  // namespace
 
 void RegisterSimulate(CLI::App& app) {
-  RegisterPlaceholder(app, "simulate", "Integrate the seat model from a parameter set");
+  auto args = std::make_shared<SimulateArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "simulate", "Integrate the seat-pilot model through its four phases (forward simulation)");
+  CLI::Option* case_opt =
+      sub->add_option("--case", args->case_file, "case.yaml (or its folder) for the flight condition");
+  sub->add_option("--speed", args->speed, "aircraft speed, m/s (level flight trim)");
+  sub->add_option("--altitude", args->altitude, "height of C0 above ground, m");
+  sub->add_option("--bank", args->bank, "bank angle, deg (right wing down +)");
+  sub->add_option("--wind", args->wind, "headwind, m/s");
+  sub->add_option("--seat", args->seat_file, "seat definition YAML (default: built-in k36dm)");
+  sub->add_option("--params", args->params_file, "fitted.json from `ejectid identify`");
+  sub->add_option("--t-end", args->t_end, "end of the run, s")->capture_default_str();
+  sub->add_option("--dt", args->dt, "output interval, s")->capture_default_str();
+  sub->add_option("--step", args->step, "integration step, s")->capture_default_str();
+  sub->add_option("--out", args->out, "output folder")->required();
+  sub->add_flag("--force", args->force, "overwrite a previous run's outputs");
+  case_opt->excludes("--speed")->excludes("--altitude")->excludes("--bank");
+  sub->callback([args, sub] { RunSimulate(*args, *sub); });
 }
 
 }  // namespace ejectid::cli

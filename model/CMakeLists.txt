@@ -1,1 +1,21 @@
-# model: targets added as the stage is built
+# The seat-pilot model: no film, no Ceres solver. The simulator is a template
+# (simulator_impl.h) instantiated here for double and by identify/ for its Jet.
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/seats/k36dm.yaml EJECTID_K36DM_YAML)
+configure_file(seats/k36dm_yaml.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/model/k36dm_yaml.h @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS seats/k36dm.yaml)
+
+add_library(ejectid_model params.cc seat_definition.cc flight.cc simulator.cc loads.cc run.cc
+            fitted_params.cc)
+target_include_directories(ejectid_model PUBLIC ${CMAKE_SOURCE_DIR}
+                           ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(ejectid_model PUBLIC ejectid_common Eigen3::Eigen yaml-cpp fmt::fmt
+                      nlohmann_json::nlohmann_json)
+set(EJECTID_STAGE_LIBS ${EJECTID_STAGE_LIBS} ejectid_model PARENT_SCOPE)
+
+# Tests that need Jets include ceres/jet.h (header only) and the simulator template.
+ejectid_test(seat_definition_test seat_definition_test.cc LIBS ejectid_model)
+ejectid_test(simulator_test simulator_test.cc LIBS ejectid_model Ceres::ceres)
+if(EJECTID_BENCHMARKS)
+  add_executable(simulator_benchmark simulator_benchmark.cc)
+  target_link_libraries(simulator_benchmark PRIVATE ejectid_model Ceres::ceres benchmark::benchmark)
+endif()

@@ -1,0 +1,473 @@
+#pragma once
+// The seat-pilot system's equations of motion, one derivative function per
+// phase, templated on the scalar (double or ceres::Jet). Paper: Kowaleczko
+// et al., sections 3.1-3.3; phase II re-derived (the typeset eqs. 14/16 are
+// garbled), see the README's "Model" section.
+//
+// The state tracks point C (the lower rollers), not the centre of mass G,
+// because C is what the film measures and it stays continuous when mass is
+// burnt or jettisoned (the remaining body keeps its velocity field).
+
+#include <cmath>
+#include <vector>
+
+#include "Eigen/Dense"
+#include "model/flight.h"
+#include "model/params.h"
+#include "model/seat_definition.h"
+#include "model/table.h"
+
+namespace ejectid::model {
+
+enum class Phase : int { kRails = 1, kRotation = 2, kFree = 3, kDescent = 4 };
+
+template <typename T>
+using Vec3 = Eigen::Matrix<T, 3, 1>;
+template <typename T>
+using Mat3 = Eigen::Matrix<T, 3, 3>;
+
+// State layout. Phases I-II: [0] s (rail travel of C), [1] ds/dt, [2] eps
+// (rotation about the lower rollers, nose down +, about +y_es), [3] d eps/dt.
+// Phase III: [0..2] p_WC, [3..5] v_WC, [6..9] q_WS (w, x, y, z), [10..12]
+// w_S (angular velocity, seat axes). Phase IV: [0..2] p_WP, [3..5] v_WP of
+// the pilot. [13]: air path of the stabilising parachutes (I-III) or of the
+// main canopy (IV) since inflation began.
+inline constexpr int kStateSize = 14;
+template <typename T>
+using State = Eigen::Matrix<T, kStateSize, 1>;
+
+// A force and moment pulse on the seat (raised cosine in time, unit area
+// when `impulse` is set, else peak 1): the renderer's hidden effects and
+// the diagnosis' localised fallback are built from these.
+template <typename T>
+struct ExtraLoad {
+  Vec3<T> point_C = Vec3<T>::Zero();   // application point, seat axes from C
+  Vec3<T> force = Vec3<T>::Zero();     // N (or N s if impulse), seat axes
+  Vec3<T> moment = Vec3<T>::Zero();    // N m (or N m s), seat axes
+  T t_start_s = T(0);
+  T duration_s = T(0.02);
+  bool impulse = true;  // force/moment are impulses spread over the pulse
+};
+
+// What is switched on during a step: set at step start by the integrator's
+// events, never by comparing t inside a step (an RK stage at the end of a
+// step must not see the next regime).
+struct Mode {
+  Phase phase = Phase::kRails;
+  bool stage1 = true;       // catapult burning
+  bool stage2 = false;      // rocket burning
+  bool stage2_done = false;
+  bool headrest_gone = false;
+  bool chutes = false;      // stabilising parachutes inflating / inflated
+  bool hr_pulse = false;    // headrest-charge effect pulse active
+  bool roll_pulse = false;  // roll effect pulse active
+  std::vector<char> extra;  // per ExtraLoad: active
+};
+
+// Fixed quantities of a run: frames and flight-derived vectors, in T.
+template <typename T>
+struct RunFrame {
+  Vec3<T> v_ap_W;   // aircraft (and C0) velocity
+  Mat3<T> R_WA;     // aircraft axes in W
+  Mat3<T> R_WS0;    // seat axes at launch
+  Vec3<T> e_rail_W; // rail direction (z_es at launch)
+  Vec3<T> n_W;      // rotation axis of phase II (y_es at launch)
+  Vec3<T> wind_W;   // air velocity
+  T hr_pulse_start, roll_pulse_start;
+};
+
+inline constexpr double kEffectPulse_s = 0.02;  // headrest/roll effect pulses
+
+template <typename T>
+Mat3<T> RotationPitchUp(const T& theta) {  // about -y: x_es towards +z
+  using std::cos;
+  using std::sin;
+  Mat3<T> r;
+  r << cos(theta), T(0), -sin(theta), T(0), T(1), T(0), sin(theta), T(0), cos(theta);
+  return r;
+}
+template <typename T>
+Mat3<T> RotationBank(const T& phi) {  // about +x: right wing down for phi > 0
+  using std::cos;
+  using std::sin;
+  Mat3<T> r;
+  r << T(1), T(0), T(0), T(0), cos(phi), -sin(phi), T(0), sin(phi), cos(phi);
+  return r;
+}
+template <typename T>
+Mat3<T> RotationAboutAxis(const Vec3<T>& n, const T& angle) {  // Rodrigues
+  using std::cos;
+  using std::sin;
+  Mat3<T> k;
+  k << T(0), -n(2), n(1), n(2), T(0), -n(0), -n(1), n(0), T(0);
+  return Mat3<T>::Identity() + sin(angle) * k + (T(1) - cos(angle)) * k * k;
+}
+template <typename T>
+Mat3<T> QuaternionToRotation(const T& w, const T& x, const T& y, const T& z) {
+  using std::sqrt;
+  const T n = sqrt(w * w + x * x + y * y + z * z);
+  const T a = w / n, b = x / n, c = y / n, d = z / n;
+  Mat3<T> r;
+  r << a * a + b * b - c * c - d * d, T(2) * (b * c - a * d), T(2) * (b * d + a * c),
+      T(2) * (b * c + a * d), a * a - b * b + c * c - d * d, T(2) * (c * d - a * b),
+      T(2) * (b * d - a * c), T(2) * (c * d + a * b), a * a - b * b - c * c + d * d;
+  return r;
+}
+template <typename T>
+Eigen::Matrix<T, 4, 1> RotationToQuaternion(const Mat3<T>& r) {
+  using std::sqrt;
+  // Shepperd's method, branch chosen on values.
+  const double tr = ValuePart(r(0, 0)) + ValuePart(r(1, 1)) + ValuePart(r(2, 2));
+  Eigen::Matrix<T, 4, 1> q;
+  if (tr > 0) {
+    const T s = sqrt(T(1) + r(0, 0) + r(1, 1) + r(2, 2)) * 2.0;
+    q << 0.25 * s, (r(2, 1) - r(1, 2)) / s, (r(0, 2) - r(2, 0)) / s, (r(1, 0) - r(0, 1)) / s;
+  } else if (ValuePart(r(0, 0)) > ValuePart(r(1, 1)) && ValuePart(r(0, 0)) > ValuePart(r(2, 2))) {
+    const T s = sqrt(T(1) + r(0, 0) - r(1, 1) - r(2, 2)) * 2.0;
+    q << (r(2, 1) - r(1, 2)) / s, 0.25 * s, (r(0, 1) + r(1, 0)) / s, (r(0, 2) + r(2, 0)) / s;
+  } else if (ValuePart(r(1, 1)) > ValuePart(r(2, 2))) {
+    const T s = sqrt(T(1) + r(1, 1) - r(0, 0) - r(2, 2)) * 2.0;
+    q << (r(0, 2) - r(2, 0)) / s, (r(0, 1) + r(1, 0)) / s, 0.25 * s, (r(1, 2) + r(2, 1)) / s;
+  } else {
+    const T s = sqrt(T(1) + r(2, 2) - r(0, 0) - r(1, 1)) * 2.0;
+    q << (r(1, 0) - r(0, 1)) / s, (r(0, 2) + r(2, 0)) / s, (r(1, 2) + r(2, 1)) / s, 0.25 * s;
+  }
+  return q;
+}
+
+template <typename T>
+T Clamp01(const T& u) {
+  if (ValuePart(u) <= 0) return T(0);
+  if (ValuePart(u) >= 1) return T(1);
+  return u;
+}
+// C1 ramp from 0 to 1 over u in [0, 1].
+template <typename T>
+T SmoothStep(const T& u) {
+  const T c = Clamp01(u);
+  return c * c * (T(3) - T(2) * c);
+}
+// Raised cosine over u in [0, 1] with unit area.
+template <typename T>
+T PulseShape(const T& u) {
+  using std::cos;
+  const T c = Clamp01(u);
+  return T(1) - cos(2.0 * M_PI * c);
+}
+
+template <typename T>
+Mat3<T> PointInertia(const Vec3<T>& r) {  // S(r) = |r|^2 I - r r^T
+  return r.squaredNorm() * Mat3<T>::Identity() - r * r.transpose();
+}
+
+// Mass properties of the seat-pilot body at time t: the charges lose mass
+// linearly over their burns, the headrest leaves at t_hr (Table 1).
+template <typename T>
+struct MassProperties {
+  T mass;
+  Vec3<T> c_S;  // centre of mass from C, seat axes
+  Mat3<T> J_S;  // inertia about the centre of mass, seat axes
+};
+
+template <typename T>
+MassProperties<T> MassAt(const ParamVector<T>& p, const Mode& mode, const T& t) {
+  const T m0 = p[kPilotMass] + p[kSeatMass] + p[kEffMass];
+  const Vec3<T> c0(p[kCmX] + p[kEffCmX], T(0), p[kCmZ]);
+  // Table 1's inertia is in the paper's axes (z down): I_xz changes sign in ours.
+  Mat3<T> j0;
+  j0 << p[kIx], T(0), p[kIxz], T(0), p[kIy], T(0), p[kIxz], T(0), p[kIz];
+  Mat3<T> i_c = j0 + m0 * PointInertia(c0);
+  T m = m0;
+  Vec3<T> mc = m0 * c0;
+  auto remove = [&](const T& mi, const Vec3<T>& ri) {
+    i_c -= mi * PointInertia(ri);
+    m -= mi;
+    mc -= mi * ri;
+  };
+  const T f1 = mode.stage1 ? Clamp01(t / p[kTIDuration]) : T(1);
+  remove(p[kStage1Mass] * f1, Vec3<T>(p[kStage1X], T(0), p[kStage1Z]));
+  if (mode.stage2 || mode.stage2_done) {
+    const T f2 = mode.stage2_done ? T(1) : Clamp01((t - p[kTIDuration]) / p[kTIIDuration]);
+    remove(p[kStage2Mass] * f2, Vec3<T>(p[kStage2X], T(0), p[kStage2Z]));
+  }
+  if (mode.headrest_gone) remove(p[kHeadrestMass], Vec3<T>(p[kHeadrestX], T(0), p[kHeadrestZ]));
+  MassProperties<T> out;
+  out.mass = m;
+  out.c_S = mc / m;
+  out.J_S = i_c - m * PointInertia(out.c_S);
+  return out;
+}
+
+// Second-stage force magnitude: piecewise linear through the knots.
+template <typename T>
+T Thrust2(const ParamVector<T>& p, const T& t) {
+  const T tau = Clamp01((t - p[kTIDuration]) / p[kTIIDuration]);
+  const double u = ValuePart(tau);
+  int k = 0;
+  while (k + 2 < static_cast<int>(kThrust2Knots.size()) && u > kThrust2Knots[k + 1]) ++k;
+  const T a = p[kTII0 + k], b = p[kTII0 + k + 1];
+  const T w = (tau - kThrust2Knots[k]) / (kThrust2Knots[k + 1] - kThrust2Knots[k]);
+  return (a + (b - a) * w) * (T(1) + p[kEffThrust2Scale]);
+}
+
+// Forces in W and moments about G in seat axes, acting on the body.
+template <typename T>
+struct Loads {
+  Vec3<T> force_W = Vec3<T>::Zero();      // all but gravity and constraints
+  Vec3<T> moment_G_S = Vec3<T>::Zero();   // about G
+  Vec3<T> moment_C_W = Vec3<T>::Zero();   // about C, in W (phase II)
+  Vec3<T> catapult_W = Vec3<T>::Zero();   // the part of force_W acting at C
+};
+
+// Adds a force (world axes) acting at point p_W to `loads`.
+template <typename T>
+void AddForceAt(const Vec3<T>& f_W, const Vec3<T>& r_GP_W, const Vec3<T>& r_CP_W,
+                const Mat3<T>& R_WS, Loads<T>* loads) {
+  loads->force_W += f_W;
+  loads->moment_G_S += R_WS.transpose() * r_GP_W.cross(f_W);
+  loads->moment_C_W += r_CP_W.cross(f_W);
+}
+template <typename T>
+void AddMoment(const Vec3<T>& m_S, const Mat3<T>& R_WS, Loads<T>* loads) {
+  loads->moment_G_S += m_S;
+  loads->moment_C_W += R_WS * m_S;
+}
+
+// Everything acting on the seat but gravity and the rails. v_C_W and w_S are
+// the velocity of C and the angular velocity (seat axes).
+template <typename T>
+Loads<T> SeatLoads(const SeatDefinition& def, const ParamVector<T>& p, const RunFrame<T>& frame,
+                   const Flight& flight, const std::vector<ExtraLoad<T>>& extra, const Mode& mode,
+                   const T& t, const Vec3<T>& p_WC, const Mat3<T>& R_WS, const Vec3<T>& v_C_W,
+                   const Vec3<T>& w_S, const T& chute_path, const MassProperties<T>& mp) {
+  using std::abs;
+  using std::atan2;
+  using std::sin;
+  using std::cos;
+  using std::sqrt;
+  Loads<T> loads;
+  const Vec3<T> w_W = R_WS * w_S;
+  const Vec3<T> r_CG_W = R_WS * mp.c_S;
+  const Vec3<T> v_G_W = v_C_W + w_W.cross(r_CG_W);
+  const T rho = AirDensity(flight, T(flight.altitude_m) + p_WC(2) + r_CG_W(2));
+  const Vec3<T> zero = Vec3<T>::Zero();
+
+  // Catapult (T_I) at C along the rails; roller friction while on them.
+  if (mode.stage1) {
+    T thrust = p[kTI];
+    if (mode.phase != Phase::kFree) thrust *= T(1) - p[kEffRailFriction];
+    const Vec3<T> f = thrust * frame.e_rail_W;
+    AddForceAt<T>(f, -r_CG_W, zero, R_WS, &loads);
+    loads.catapult_W = f;
+  }
+  // Rocket (T_II), eq. 34: at phi_II to the seat back, through G unless the
+  // effect moves its line of action forward.
+  if (mode.stage2) {
+    const T phi = p[kNozzleAngle] * kDegToRad;
+    const Vec3<T> dir_S(sin(phi), T(0), cos(phi));
+    const Vec3<T> f = R_WS * (Thrust2(p, t) * dir_S);
+    const Vec3<T> offset_W = R_WS * Vec3<T>(p[kEffThrust2Offset], T(0), T(0));
+    AddForceAt<T>(f, offset_W, r_CG_W + offset_W, R_WS, &loads);
+  }
+
+  // Seat aerodynamics, eqs. 29, 36, 39, with the paper's coefficients in
+  // its axes (y right, z down): F_S = (-C_A, -C_y, +C_N) q S.
+  const Vec3<T> v_air_S = R_WS.transpose() * (v_G_W - frame.wind_W);
+  const T v2 = v_air_S.squaredNorm();
+  if (ValuePart(v2) > 1e-10) {
+    const T qbar = 0.5 * rho * v2;
+    const T alpha = atan2(-v_air_S(2), v_air_S(0));
+    const T beta = atan2(-v_air_S(1), sqrt(v_air_S(0) * v_air_S(0) + v_air_S(2) * v_air_S(2)));
+    const T ca = p[kCAScale] * def.aero.ca(alpha) + p[kCAOffset];
+    const T cn = p[kCNScale] * def.aero.cn(alpha) + p[kCNOffset];
+    const T cm = p[kCmScale] * def.aero.cm(alpha) + p[kCmOffset];
+    const T cy = def.aero.cy(beta), cl = def.aero.cl(beta), cnn = def.aero.cn_yaw(beta);
+    const T qs = qbar * p[kSes], qsd = qs * p[kDes];
+    AddForceAt<T>(R_WS * Vec3<T>(-ca * qs, -cy * qs, cn * qs), zero, r_CG_W, R_WS, &loads);
+    AddMoment<T>(Vec3<T>(cl * qsd, -cm * qsd, -cnn * qsd), R_WS, &loads);
+  }
+  // Pitch damping of a flat plate, eq. 37, with Q|Q| so that it opposes the
+  // rotation either way (the paper's Q^2 loses the sign).
+  if (mode.phase != Phase::kRails) {
+    const T q_frd = -w_S(1);
+    const T d4 = p[kDes] * p[kDes] * p[kDes] * p[kDes];
+    const T m_damp = -p[kDampCD] * rho * q_frd * abs(q_frd) / 64.0 * p[kWes] * d4;
+    AddMoment<T>(Vec3<T>(T(0), -m_damp, T(0)), R_WS, &loads);
+  }
+  // Stabilising parachutes, eqs. 30-33 and 38, each at its own point,
+  // inflating over an air path (physics notes: deployment, not a switch).
+  if (mode.chutes) {
+    const T fill = SmoothStep(chute_path / p[kChuteFill]);
+    const T drag_area = p[kSp] * p[kCxp] * (T(1) + p[kEffChuteDrag]) * fill;
+    const Vec3<T> c0(p[kCmX], T(0), p[kCmZ]);
+    for (int side = -1; side <= 1; side += 2) {
+      // Paper's h_p (from the launch centre of mass, y right, z down) to ours.
+      const Vec3<T> h_C_S = c0 + Vec3<T>(p[kChuteX], double(side) * p[kChuteY], -p[kChuteZ]);
+      const Vec3<T> r_GP_W = R_WS * (h_C_S - mp.c_S);
+      const Vec3<T> v_air = v_G_W + w_W.cross(r_GP_W) - frame.wind_W;
+      const T speed = sqrt(v_air.squaredNorm() + 1e-12);
+      const Vec3<T> f = -0.5 * rho * drag_area * speed * v_air;
+      AddForceAt<T>(f, r_GP_W, R_WS * h_C_S, R_WS, &loads);
+    }
+  }
+  // Library effects that act as pulses or steady moments.
+  if (mode.hr_pulse) {
+    const T shape = PulseShape((t - frame.hr_pulse_start) / kEffectPulse_s) / kEffectPulse_s;
+    AddMoment<T>(Vec3<T>(T(0), -p[kEffHeadrestImpulse] * shape, T(0)), R_WS, &loads);
+  }
+  if (mode.roll_pulse) {
+    const T shape = PulseShape((t - frame.roll_pulse_start) / kEffectPulse_s) / kEffectPulse_s;
+    AddMoment<T>(Vec3<T>(p[kEffRollImpulse] * shape, T(0), T(0)), R_WS, &loads);
+  }
+  if (mode.phase == Phase::kFree && ValuePart(p[kEffPitchMoment]) != 0.0)
+    AddMoment<T>(Vec3<T>(T(0), -p[kEffPitchMoment], T(0)), R_WS, &loads);
+  for (std::size_t i = 0; i < extra.size(); ++i) {
+    if (!mode.extra[i]) continue;
+    const ExtraLoad<T>& e = extra[i];
+    const T u = (t - e.t_start_s) / e.duration_s;
+    const T shape = e.impulse ? PulseShape(u) / e.duration_s : T(1);
+    const Vec3<T> r_GP_W = R_WS * (e.point_C - mp.c_S);
+    AddForceAt<T>(R_WS * (e.force * shape), r_GP_W, R_WS * e.point_C, R_WS, &loads);
+    AddMoment<T>(e.moment * shape, R_WS, &loads);
+  }
+  return loads;
+}
+
+// Outputs alongside a derivative: for loads and checks.
+template <typename T>
+struct DerivativeOutputs {
+  Vec3<T> a_G_W;             // acceleration of the centre of mass
+  Vec3<T> specific_force_S;  // (a_G - g) in seat axes, m/s^2
+  Mat3<T> R_WS;
+  Vec3<T> p_WC, v_WC, p_WG;
+  MassProperties<T> mass;
+};
+
+template <typename T>
+Mat3<T> SeatRotation(const RunFrame<T>& frame, const Mode& mode, const State<T>& x) {
+  if (mode.phase == Phase::kRails) return frame.R_WS0;
+  if (mode.phase == Phase::kRotation) return RotationAboutAxis<T>(frame.n_W, x(2)) * frame.R_WS0;
+  return QuaternionToRotation(x(6), x(7), x(8), x(9));
+}
+
+// dx/dt in phases I-III.
+template <typename T>
+State<T> SeatDerivative(const SeatDefinition& def, const ParamVector<T>& p,
+                        const RunFrame<T>& frame, const Flight& flight,
+                        const std::vector<ExtraLoad<T>>& extra, const Mode& mode, const T& t,
+                        const State<T>& x, DerivativeOutputs<T>* out = nullptr) {
+  const Vec3<T> g_W(T(0), T(0), T(-kG0));
+  const MassProperties<T> mp = MassAt(p, mode, t);
+  const Mat3<T> R_WS = SeatRotation(frame, mode, x);
+  State<T> dx = State<T>::Zero();
+  Vec3<T> p_WC, v_WC, w_S, a_G;
+  const Vec3<T> r_CG_W = R_WS * mp.c_S;
+  if (mode.phase == Phase::kFree) {
+    p_WC = x.template segment<3>(0);
+    v_WC = x.template segment<3>(3);
+    w_S = x.template segment<3>(10);
+    const Loads<T> loads =
+        SeatLoads(def, p, frame, flight, extra, mode, t, p_WC, R_WS, v_WC, w_S, x(13), mp);
+    // eq. 22 for G, eq. 23 about G; C follows rigidly.
+    a_G = loads.force_W / mp.mass + g_W;
+    const Vec3<T> dw_S = mp.J_S.inverse() * (loads.moment_G_S - w_S.cross(mp.J_S * w_S));
+    const Vec3<T> w_W = R_WS * w_S, dw_W = R_WS * dw_S;
+    const Vec3<T> a_C = a_G - dw_W.cross(r_CG_W) - w_W.cross(w_W.cross(r_CG_W));
+    dx.template segment<3>(0) = v_WC;
+    dx.template segment<3>(3) = a_C;
+    // q' = q (x) (0, w) / 2
+    const T qw = x(6), qx = x(7), qy = x(8), qz = x(9);
+    dx(6) = 0.5 * (-qx * w_S(0) - qy * w_S(1) - qz * w_S(2));
+    dx(7) = 0.5 * (qw * w_S(0) + qy * w_S(2) - qz * w_S(1));
+    dx(8) = 0.5 * (qw * w_S(1) + qz * w_S(0) - qx * w_S(2));
+    dx(9) = 0.5 * (qw * w_S(2) + qx * w_S(1) - qy * w_S(0));
+    dx.template segment<3>(10) = dw_S;
+  } else {
+    // C on the rails: p_C = C0(t) + s e_r, the aircraft flying straight.
+    const T s = x(0), ds = x(1);
+    p_WC = frame.v_ap_W * t + s * frame.e_rail_W;
+    v_WC = frame.v_ap_W + ds * frame.e_rail_W;
+    const T deps = mode.phase == Phase::kRotation ? x(3) : T(0);
+    w_S = Vec3<T>(T(0), deps, T(0));
+    const Loads<T> loads =
+        SeatLoads(def, p, frame, flight, extra, mode, t, p_WC, R_WS, v_WC, w_S, x(13), mp);
+    const Vec3<T> f_W = loads.force_W + mp.mass * g_W;
+    const Vec3<T>& e = frame.e_rail_W;
+    // Generalised forces: Q_s = F . e_r; Q_eps = n . (moments about C).
+    const T q_s = f_W.dot(e);
+    T dds, ddeps = T(0);
+    if (mode.phase == Phase::kRails) {
+      dds = q_s / mp.mass;  // eq. 7
+      // The rails' stops hold a seat that is not yet pushed out.
+      if (ValuePart(s) <= 0 && ValuePart(ds) <= 0 && ValuePart(dds) < 0) dds = T(0);
+    } else {
+      // Lagrange, two coordinates (s, eps): with rho = R c, d = n x rho,
+      //   m s'' + m (e.d) eps''            = Q_s + m eps'^2 (e.rho)
+      //   m (e.d) s'' + (I_y + m R^2) eps'' = Q_eps
+      const Vec3<T> d = frame.n_W.cross(r_CG_W);
+      const T q_eps = frame.n_W.dot(loads.moment_C_W + r_CG_W.cross(mp.mass * g_W));
+      const T m11 = mp.mass, m12 = mp.mass * e.dot(d);
+      const T m22 = mp.J_S(1, 1) + mp.mass * r_CG_W.squaredNorm();
+      const T b1 = q_s + mp.mass * deps * deps * e.dot(r_CG_W), b2 = q_eps;
+      const T det = m11 * m22 - m12 * m12;
+      dds = (b1 * m22 - m12 * b2) / det;
+      ddeps = (m11 * b2 - m12 * b1) / det;
+    }
+    dx(0) = ds;
+    dx(1) = dds;
+    dx(2) = deps;
+    dx(3) = ddeps;
+    const Vec3<T> n = frame.n_W, a_C = dds * e;
+    a_G = a_C + (ddeps * n).cross(r_CG_W) + (deps * n).cross((deps * n).cross(r_CG_W));
+  }
+  if (mode.chutes) {
+    // Air path of the parachutes: that of G, a documented simplification.
+    const Vec3<T> v_G = v_WC + (R_WS * w_S).cross(r_CG_W) - frame.wind_W;
+    using std::sqrt;
+    dx(13) = sqrt(v_G.squaredNorm() + 1e-12);
+  }
+  if (out) {
+    out->a_G_W = a_G;
+    out->specific_force_S = R_WS.transpose() * (a_G - g_W);
+    out->R_WS = R_WS;
+    out->p_WC = p_WC;
+    out->v_WC = v_WC;
+    out->p_WG = p_WC + r_CG_W;
+    out->mass = mp;
+  }
+  return dx;
+}
+
+// Phase IV: the pilot (with the rescue container) as a point mass under the
+// main canopy, which opens over an air path. Valid for the descent's
+// trajectory only: no canopy oscillation, no pilot attitude.
+template <typename T>
+State<T> DescentDerivative(const ParamVector<T>& p, const RunFrame<T>& frame,
+                           const Flight& flight, const State<T>& x,
+                           DerivativeOutputs<T>* out = nullptr) {
+  using std::sqrt;
+  const Vec3<T> g_W(T(0), T(0), T(-kG0));
+  const T m = p[kPilotMass] + p[kContainerMass] + p[kEffMass];
+  const Vec3<T> v = x.template segment<3>(3);
+  const Vec3<T> v_air = v - frame.wind_W;
+  const T speed = sqrt(v_air.squaredNorm() + 1e-12);
+  const T rho = AirDensity(flight, T(flight.altitude_m) + x(2));
+  const T cds = p[kPilotCdS] + p[kMainCdS] * SmoothStep(x(13) / p[kMainFill]);
+  const Vec3<T> f = -0.5 * rho * cds * speed * v_air;
+  State<T> dx = State<T>::Zero();
+  dx.template segment<3>(0) = v;
+  dx.template segment<3>(3) = f / m + g_W;
+  dx(13) = speed;
+  if (out) {
+    out->a_G_W = dx.template segment<3>(3);
+    out->specific_force_S = f / m;  // pilot axes not modelled: world axes
+    out->R_WS = Mat3<T>::Identity();
+    out->p_WC = x.template segment<3>(0);
+    out->v_WC = v;
+    out->p_WG = out->p_WC;
+    out->mass.mass = m;
+  }
+  return dx;
+}
+
+}  // namespace ejectid::model

@@ -1,0 +1,110 @@
+#include "model/fitted_params.h"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "common/atomic_write.h"
+#include "common/input_error.h"
+
+namespace ejectid::model {
+namespace {
+
+double Finite(const nlohmann::json& v, const std::string& name, const std::string& key) {
+  if (!v.is_number()) throw InputError(name + ": " + key, "expected a number");
+  const double d = v.get<double>();
+  if (!std::isfinite(d) || std::abs(d) > 1e12) throw InputError(name + ": " + key, "must be finite");
+  return d;
+}
+
+std::vector<std::string> Names(const nlohmann::json& j, const std::string& name,
+                               const std::string& key) {
+  std::vector<std::string> out;
+  if (!j.contains(key)) return out;
+  if (!j[key].is_array()) throw InputError(name + ": " + key, "expected a list of names");
+  for (const auto& v : j[key]) {
+    if (!v.is_string()) throw InputError(name + ": " + key, "expected a list of names");
+    out.push_back(v.get<std::string>());
+  }
+  return out;
+}
+
+}  // namespace
+
+FittedParams ParseFittedParams(const std::string& text, const std::string& name) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InputError(name, std::string("not valid JSON: ") + e.what());
+  }
+  if (!j.is_object()) throw InputError(name, "expected a JSON object");
+  if (j.value("format", "") != "ejectid-fitted/1")
+    throw InputError(name + ": format", "expected 'ejectid-fitted/1'");
+  FittedParams f;
+  f.seat = j.value("seat", "");
+  if (!j.contains("parameters") || !j["parameters"].is_object())
+    throw InputError(name + ": parameters", "missing or not an object");
+  const auto& params = j["parameters"];
+  for (auto it = params.begin(); it != params.end(); ++it)
+    if (ParamFromName(it.key()) == kNumParams)
+      throw InputError(name + ": parameters." + it.key(), "unknown parameter");
+  const auto& infos = ParamInfos();
+  for (int i = 0; i < kNumParams; ++i) {
+    const std::string key(infos[i].name);
+    if (!params.contains(key)) throw InputError(name + ": parameters." + key, "missing");
+    f.values[i] = Finite(params[key], name, "parameters." + key);
+  }
+  f.free = Names(j, name, "free");
+  f.effects = Names(j, name, "effects");
+  if (j.contains("covariance")) {
+    const auto& c = j["covariance"];
+    f.cov_names = Names(c, name, "names");
+    if (!c.contains("matrix") || !c["matrix"].is_array() || c["matrix"].size() != f.cov_names.size())
+      throw InputError(name + ": covariance.matrix", "must be square, one row per name");
+    for (std::size_t r = 0; r < f.cov_names.size(); ++r) {
+      const auto& row = c["matrix"][r];
+      if (!row.is_array() || row.size() != f.cov_names.size())
+        throw InputError(name + ": covariance.matrix[" + std::to_string(r) + "]", "wrong length");
+      std::vector<double> v;
+      for (std::size_t k = 0; k < row.size(); ++k)
+        v.push_back(Finite(row[k], name, "covariance.matrix[" + std::to_string(r) + "]"));
+      f.covariance.push_back(v);
+    }
+    for (std::size_t r = 0; r < f.covariance.size(); ++r)
+      for (std::size_t k = 0; k < r; ++k)
+        if (std::abs(f.covariance[r][k] - f.covariance[k][r]) >
+            1e-9 * (1 + std::abs(f.covariance[r][k])))
+          throw InputError(name + ": covariance.matrix", "not symmetric");
+    for (const auto& n : f.cov_names)
+      if (ParamFromName(n) == kNumParams)
+        throw InputError(name + ": covariance.names", "unknown parameter '" + n + "'");
+  }
+  return f;
+}
+
+FittedParams ReadFittedParams(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file.string(), "cannot open fitted parameters");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ParseFittedParams(ss.str(), file.string());
+}
+
+void WriteFittedParams(const FittedParams& f, const std::filesystem::path& file) {
+  nlohmann::json j;
+  j["format"] = "ejectid-fitted/1";
+  j["seat"] = f.seat;
+  nlohmann::json params = nlohmann::json::object();
+  const auto& infos = ParamInfos();
+  for (int i = 0; i < kNumParams; ++i) params[std::string(infos[i].name)] = f.values[i];
+  j["parameters"] = params;
+  j["free"] = f.free;
+  j["effects"] = f.effects;
+  j["covariance"] = {{"names", f.cov_names}, {"matrix", f.covariance}};
+  WriteFileAtomically(file, j.dump(2) + "\n");
+}
+
+}  // namespace ejectid::model

@@ -1,0 +1,98 @@
+#include "model/seat_definition.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <regex>
+#include <string>
+
+#include "common/input_error.h"
+#include "model/k36dm_yaml.h"
+
+namespace ejectid::model {
+namespace {
+
+std::string Builtin() { return kK36dmYaml; }
+
+// Expects ParseSeatDefinition to throw an InputError whose message names `field`.
+void ExpectRejected(const std::string& yaml, const std::string& field) {
+  try {
+    ParseSeatDefinition(yaml, "seat.yaml");
+    FAIL() << "accepted a seat file that should name " << field;
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("seat.yaml"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+  }
+}
+
+TEST(SeatDefinition, BuiltinHasEveryParameterWithASource) {
+  const SeatDefinition def = BuiltinSeatDefinition("k36dm");
+  EXPECT_EQ(def.name, "k36dm");
+  EXPECT_DOUBLE_EQ(def.values[kPilotMass], 78.0);
+  EXPECT_DOUBLE_EQ(def.values[kRailLength], 1.045);
+  for (int i = 0; i < kNumParams; ++i) EXPECT_FALSE(def.sources[i].empty()) << ParamInfos()[i].name;
+}
+
+TEST(SeatDefinition, AeroTablesMatchTheNotesAnchors) {
+  const SeatDefinition def = BuiltinSeatDefinition("k36dm");
+  EXPECT_NEAR(def.aero.ca(0.0), 0.6, 1e-9);
+  EXPECT_NEAR(def.aero.ca(M_PI), -0.8, 1e-9);
+  EXPECT_NEAR(def.aero.cn(M_PI / 2), 0.55, 1e-9);
+  // Periodic: +180 and -180 deg are the same point.
+  EXPECT_NEAR(def.aero.cm(M_PI - 1e-9), def.aero.cm(-M_PI + 1e-9), 1e-6);
+}
+
+TEST(SeatDefinition, UnknownBuiltinIsAnInputError) {
+  EXPECT_THROW(BuiltinSeatDefinition("aces2"), InputError);
+}
+
+TEST(SeatDefinition, MissingFieldIsNamed) {
+  const std::string yaml = std::regex_replace(Builtin(), std::regex("  I_y_kgm2: .*\n"), "");
+  ExpectRejected(yaml, "parameters.I_y_kgm2");
+}
+
+TEST(SeatDefinition, NegativeMassIsNamed) {
+  const std::string yaml = std::regex_replace(Builtin(), std::regex("m_pilot_kg: \\{value: 78"),
+                                              "m_pilot_kg: {value: -78");
+  ExpectRejected(yaml, "parameters.m_pilot_kg.value");
+}
+
+TEST(SeatDefinition, NanInATableIsNamed) {
+  const std::string yaml =
+      std::regex_replace(Builtin(), std::regex("C_A: \\[-0.8000"), "C_A: [.nan");
+  ExpectRejected(yaml, "aero.C_A[0]");
+}
+
+TEST(SeatDefinition, TextInANumberIsNamed) {
+  const std::string yaml = std::regex_replace(Builtin(), std::regex("T_I_N: \\{value: 27000"),
+                                              "T_I_N: {value: strong");
+  ExpectRejected(yaml, "parameters.T_I_N.value");
+}
+
+TEST(SeatDefinition, ShortTableIsNamed) {
+  const std::string yaml =
+      std::regex_replace(Builtin(), std::regex("C_N: \\[-0.0000, "), "C_N: [");
+  ExpectRejected(yaml, "aero.C_N");
+}
+
+TEST(SeatDefinition, UnknownParameterIsNamed) {
+  const std::string yaml = std::regex_replace(Builtin(), std::regex("parameters:\n"),
+                                              "parameters:\n  warp_factor: {value: 9, source: x}\n");
+  ExpectRejected(yaml, "parameters.warp_factor");
+}
+
+TEST(SeatDefinition, MalformedYamlNamesTheLine) {
+  try {
+    ParseSeatDefinition("format: ejectid-seat/1\nname: [unclosed\n", "seat.yaml");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("seat.yaml:"), std::string::npos) << e.what();
+  }
+}
+
+TEST(SeatDefinition, MissingFileIsNamed) {
+  EXPECT_THROW(ReadSeatDefinition("/nonexistent/seat.yaml"), InputError);
+}
+
+}  // namespace
+}  // namespace ejectid::model
