@@ -307,10 +307,16 @@ std::string FormatDigitised(const Record& record) {
   out << "\n";
   // Times to a microsecond, unless two samples are closer than that: then
   // every digit, so the times read back strictly increasing.
+  // Compared as numbers: "-0.000000" and "0.000000" collide too.
+  const auto t_written = [&](size_t i) {
+    const std::string text = Fixed(record.samples[i].t_s, 6);
+    double t = 0;
+    std::from_chars(text.data(), text.data() + text.size(), t);
+    return t;
+  };
   bool t_collides = false;
   for (size_t i = 1; i < record.samples.size(); ++i)
-    t_collides = t_collides ||
-                 Fixed(record.samples[i].t_s, 6) == Fixed(record.samples[i - 1].t_s, 6);
+    t_collides = t_collides || !(t_written(i) > t_written(i - 1));
   for (const Sample& s : record.samples) {
     // Positions to a micrometre and angles to 1e-5 deg are far below any
     // film's resolution; sigmas keep every digit so that none rounds to 0.

@@ -139,6 +139,20 @@ TEST(DigitisedCsvTest, WriteThenReadRoundTrips) {
   fs::remove_all(TempDir());
 }
 
+// Found by fuzzing: times closer than the 6 written decimals (here -1e-81
+// and 0, written "-0.000000" and "0.000000") must still read back strictly
+// increasing.
+TEST(DigitisedCsvTest, CloseTimesStillReadBackIncreasing) {
+  const Record r = ParseDigitised(std::string(kHeader) +
+                                      "-1e-81,0,0,0,1,1,1,ok\n0,0,0,0,1,1,1,ok\n"
+                                      "0.0000001,0,0,0,1,1,1,ok\n",
+                                      "close.csv");
+  const Record back = ParseDigitised(FormatDigitised(r), "rewritten.csv");
+  ASSERT_EQ(back.samples.size(), 3u);
+  EXPECT_EQ(back.samples[0].t_s, -1e-81);
+  EXPECT_EQ(back.samples[2].t_s, 1e-7);
+}
+
 TEST(DigitisedCsvTest, MissingFileNamesIt) {
   try {
     ReadDigitised("/nonexistent/dir/run.csv");
