@@ -1,0 +1,378 @@
+#include "reports/testing/synthetic_run.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <stdexcept>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+namespace ejectid::reports::testing {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+constexpr double kG = 9.80665;
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kRailExit_s = 0.17;
+constexpr double kRocketBurnout_s = 0.42;
+constexpr double kEnd_s = 1.6;
+constexpr double kDt_s = 0.001;
+constexpr double kHeadrestOnset_s = 0.92;
+
+struct Point {
+  double t, x, z, theta, nx, nz, fin, dri;
+  const char* phase;
+};
+
+// Point C's motion. `with_effect`: the truth, which has an extra pitch-down
+// after kHeadrestOnset_s that the nominal model lacks.
+std::vector<Point> Simulate(bool with_effect) {
+  const double rail_lean = 17.0 * kPi / 180.0;  // rails lean aft
+  double x = 0, z = 0, vx = 0, vz = 0;
+  double dri_d = 0, dri_v = 0;  // DRI spring: d'' + 2 zeta w d' + w^2 d = a_z
+  const double w = 52.9, zeta = 0.224;
+  std::vector<Point> out;
+  for (int i = 0; i * kDt_s <= kEnd_s + 1e-9; ++i) {
+    const double t = i * kDt_s;
+    const double ramp = std::min(1.0, std::max(0.0, (t - 0.15) / 1.0));
+    double theta_deg = 16.0 - 48.0 * ramp * ramp * (3 - 2 * ramp);
+    if (with_effect && t > kHeadrestOnset_s)
+      theta_deg -= 9.0 * (1 - std::exp(-(t - kHeadrestOnset_s) / 0.15));
+    const double th = theta_deg * kPi / 180.0;
+    double ax = 0, az = -kG;
+    const char* phase = "ballistic";
+    if (t < kRailExit_s) {
+      phase = "catapult";
+      ax = -14.0 * kG * std::sin(rail_lean);
+      az = 14.0 * kG * std::cos(rail_lean) - kG;
+    } else if (t < kRocketBurnout_s) {
+      phase = "rocket";
+      const double thrust = 11.0 * kG;  // along the seat's z_es axis
+      ax = -thrust * std::sin(th);
+      az = thrust * std::cos(th) - kG;
+    }
+    const double speed = std::hypot(vx, vz);
+    ax -= 0.012 * speed * vx;
+    az -= 0.012 * speed * vz;
+    // Specific force in seat axes, in g.
+    const double fx = ax, fz = az + kG;
+    const double nx = (fx * std::cos(th) + fz * std::sin(th)) / kG;
+    const double nz = (-fx * std::sin(th) + fz * std::cos(th)) / kG;
+    dri_v += kDt_s * (nz * kG - 2 * zeta * w * dri_v - w * w * dri_d);
+    dri_d += kDt_s * dri_v;
+    const double fin = std::hypot(x - (-7.5), z - 1.8);
+    out.push_back({t, x, z, theta_deg, nx, nz, fin, w * w * dri_d / kG, phase});
+    vx += ax * kDt_s;
+    vz += az * kDt_s;
+    x += vx * kDt_s;
+    z += vz * kDt_s;
+  }
+  return out;
+}
+
+// The nominal model, fitted: close to the truth, but its pitch has no late
+// pitch-down, and it trades a little z for it.
+std::vector<Point> NominalFit(const std::vector<Point>& truth) {
+  std::vector<Point> nominal = Simulate(false);
+  for (size_t i = 0; i < nominal.size(); ++i) {
+    nominal[i].z += 0.03 * std::max(0.0, truth[i].t - kHeadrestOnset_s);
+    nominal[i].theta -= 1.5 * std::max(0.0, truth[i].t - 0.5);
+  }
+  return nominal;
+}
+
+void WriteText(const fs::path& file, const std::string& text) {
+  std::ofstream out(file, std::ios::binary);
+  out << text;
+  if (!out) throw std::runtime_error("cannot write " + file.string());
+}
+
+std::string TrajectoryCsv(const std::vector<Point>& points) {
+  std::string s =
+      "t_s,phase,x_m,y_m,z_m,theta_deg,phi_deg,psi_deg,vx_mps,vz_mps,nx_g,nz_g,"
+      "fin_distance_m,dri\n";
+  for (size_t i = 0; i < points.size(); ++i) {
+    const Point& p = points[i];
+    const Point& q = points[std::min(i + 1, points.size() - 1)];
+    s += fmt::format("{:.3f},{},{:.5f},0,{:.5f},{:.4f},0,0,{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f}\n",
+                     p.t, p.phase, p.x, p.z, p.theta, (q.x - p.x) / kDt_s, (q.z - p.z) / kDt_s,
+                     p.nx, p.nz, p.fin, p.dri);
+  }
+  return s;
+}
+
+json Param(const std::string& name, double value, double sigma, const std::string& unit,
+           double nominal, bool determined = true) {
+  return {{"name", name},           {"value", value},
+          {"sigma", sigma},         {"sigma_raw", sigma / 1.6},
+          {"unit", unit},           {"ci95", {value - 1.96 * sigma, value + 1.96 * sigma}},
+          {"nominal", nominal},     {"determined", determined}};
+}
+
+uint32_t Crc32(const std::string& bytes) {
+  uint32_t crc = 0xffffffffu;
+  for (unsigned char b : bytes) {
+    crc ^= b;
+    for (int k = 0; k < 8; ++k) crc = crc & 1 ? (crc >> 1) ^ 0xedb88320u : crc >> 1;
+  }
+  return crc ^ 0xffffffffu;
+}
+
+void PutBe32(std::string& s, uint32_t v) {
+  for (int shift = 24; shift >= 0; shift -= 8) s += static_cast<char>(v >> shift & 0xff);
+}
+
+void PutChunk(std::string& png, const char* type, const std::string& data) {
+  PutBe32(png, static_cast<uint32_t>(data.size()));
+  const std::string body = std::string(type) + data;
+  png += body;
+  PutBe32(png, Crc32(body));
+}
+
+// A film frame as a test range would see it, cropped around the seat: the
+// seat's back and base at its pitch, two quadrant targets, and the tracker's
+// red crosses on them.
+std::string Frame(const Point& p) {
+  const int w = 360, h = 270;
+  const double scale = 110.0;  // px per m
+  std::vector<uint8_t> rgb(w * h * 3);
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      uint8_t* px = &rgb[(v * w + u) * 3];
+      px[0] = static_cast<uint8_t>(150 + 60 * v / h);
+      px[1] = static_cast<uint8_t>(180 + 50 * v / h);
+      px[2] = 235;
+    }
+  const double th = p.theta * kPi / 180.0;
+  // Seat axes in the image: the camera looks from +y, so world +x runs left.
+  auto to_px = [&](double xes, double zes, double& u, double& v) {
+    const double dx = xes * std::cos(th) - zes * std::sin(th);
+    const double dz = xes * std::sin(th) + zes * std::cos(th);
+    u = w / 2.0 - scale * (dx - 0.2);
+    v = h / 2.0 + 40 - scale * dz;
+  };
+  auto disc = [&](double cu, double cv, double r, bool quadrants) {
+    for (int v = std::max(0, int(cv - r)); v < std::min(h, int(cv + r) + 1); ++v)
+      for (int u = std::max(0, int(cu - r)); u < std::min(w, int(cu + r) + 1); ++u) {
+        if (std::hypot(u - cu, v - cv) > r) continue;
+        const bool dark = !quadrants || ((u < cu) != (v < cv));
+        uint8_t* px = &rgb[(v * w + u) * 3];
+        px[0] = px[1] = px[2] = dark ? 25 : 245;
+      }
+  };
+  for (double s = 0; s <= 1.0; s += 0.004) {  // the back, then the base
+    double u, v;
+    to_px(0.0, s, u, v);
+    disc(u, v, 4, false);
+    if (s <= 0.5) {
+      to_px(s, 0.0, u, v);
+      disc(u, v, 4, false);
+    }
+  }
+  for (auto [xes, zes] : {std::array<double, 2>{0.10, 0.95}, {0.35, 0.05}}) {
+    double u, v;
+    to_px(xes, zes, u, v);
+    disc(u, v, 9, true);
+    for (int d = -13; d <= 13; ++d)
+      for (auto [du, dv] : {std::array<int, 2>{d, 0}, {0, d}}) {
+        const int uu = int(u) + du, vv = int(v) + dv;
+        if (uu < 0 || vv < 0 || uu >= w || vv >= h) continue;
+        uint8_t* px = &rgb[(vv * w + uu) * 3];
+        px[0] = 230, px[1] = 20, px[2] = 20;
+      }
+  }
+  return EncodePng(w, h, rgb);
+}
+
+}  // namespace
+
+std::string EncodePng(int width, int height, const std::vector<std::uint8_t>& rgb) {
+  std::string png = "\x89PNG\r\n\x1a\n";
+  std::string ihdr;
+  PutBe32(ihdr, width);
+  PutBe32(ihdr, height);
+  ihdr += std::string("\x08\x02\x00\x00\x00", 5);
+  PutChunk(png, "IHDR", ihdr);
+  std::string raw;
+  for (int v = 0; v < height; ++v) {
+    raw += '\0';  // filter: none
+    raw.append(reinterpret_cast<const char*>(&rgb[v * width * 3]), width * 3);
+  }
+  // zlib stream of stored (uncompressed) deflate blocks.
+  std::string z = "\x78\x01";
+  for (size_t i = 0; i < raw.size() || i == 0; i += 65535) {
+    const size_t n = std::min<size_t>(65535, raw.size() - i);
+    z += static_cast<char>(i + n >= raw.size() ? 1 : 0);
+    z += static_cast<char>(n & 0xff);
+    z += static_cast<char>(n >> 8);
+    z += static_cast<char>(~n & 0xff);
+    z += static_cast<char>(~n >> 8 & 0xff);
+    z.append(raw, i, n);
+  }
+  uint32_t a = 1, b = 0;
+  for (unsigned char c : raw) a = (a + c) % 65521, b = (b + a) % 65521;
+  PutBe32(z, b << 16 | a);
+  PutChunk(png, "IDAT", z);
+  PutChunk(png, "IEND", "");
+  return png;
+}
+
+void WriteSyntheticRun(const fs::path& dir, const SyntheticRunOptions& options) {
+  fs::create_directories(dir);
+  const std::vector<Point> truth = Simulate(true);
+  const std::vector<Point> nominal = NominalFit(truth);
+  std::mt19937 rng(options.seed);
+  std::normal_distribution<double> unit_normal;
+
+  // The film: 200 frames/s, noise growing with distance from the camera's
+  // aim point; a few frames blurred by the rocket's flame are suspect.
+  struct Sample {
+    size_t i;
+    double x, z, theta, sx, sz, stheta;
+    bool suspect;
+  };
+  std::vector<Sample> film;
+  for (size_t i = 0; i < truth.size(); i += 5) {
+    const Point& p = truth[i];
+    Sample s{i, 0, 0, 0, 0.012 + 0.0015 * std::abs(p.z), 0.012 + 0.0015 * std::abs(p.z),
+             0.35, p.t > 0.2 && p.t < 0.23};
+    s.x = p.x + s.sx * unit_normal(rng);
+    s.z = p.z + s.sz * unit_normal(rng);
+    s.theta = p.theta + s.stheta * unit_normal(rng);
+    film.push_back(s);
+  }
+  std::string digitised =
+      "# ejectid-digitised/1\n# case: synthetic-ground-01\n"
+      "t_s,x_m,z_m,theta_deg,sigma_x_m,sigma_z_m,sigma_theta_deg,status\n";
+  for (const auto& s : film)
+    digitised += fmt::format("{:.3f},{:.4f},{:.4f},{:.3f},{:.4f},{:.4f},{:.3f},{}\n",
+                             truth[s.i].t, s.x, s.z, s.theta, s.sx, s.sz, s.stheta,
+                             s.suspect ? "suspect" : "ok");
+  WriteText(dir / "digitised.csv", digitised);
+
+  std::string residuals = "fit,t_s,channel,measured,simulated,residual,standardised,phase\n";
+  const std::vector<std::pair<std::string, const std::vector<Point>*>> fits = {
+      {"nominal", &nominal}, {"after_headrest_impulse", &truth}, {"final", &truth}};
+  for (const auto& [fit, model] : fits)
+    for (const auto& s : film) {
+      const Point& m = (*model)[s.i];
+      const std::array<std::tuple<const char*, double, double, double>, 3> channels = {
+          {{"x_m", s.x, m.x, s.sx}, {"z_m", s.z, m.z, s.sz}, {"theta_deg", s.theta, m.theta, s.stheta}}};
+      for (const auto& [channel, measured, simulated, sigma] : channels)
+        residuals += fmt::format("{},{:.3f},{},{:.5f},{:.5f},{:.5f},{:.4f},{}\n", fit, m.t,
+                                 channel, measured, simulated, measured - simulated,
+                                 (measured - simulated) / sigma, m.phase);
+    }
+  WriteText(dir / "residuals.csv", residuals);
+
+  json report = {{"format", "ejectid-report/1"}, {"case", "synthetic-ground-01"}};
+  json params = json::array({Param("T_I_N", 27480.0, 310.0, "N", 27150.0),
+                             Param("T_II_N", 19850.0, 420.0, "N", 20400.0),
+                             Param("CdS_m2", 0.412, 0.021, "m2", 0.45),
+                             Param("Iy_kgm2", 21.0, 9.5, "kg m2", 18.5, false),
+                             Param("Cm_q", -4.1, 2.2, "1/rad", -3.0, false)});
+  if (!options.with_optional_parts) {
+    report["fit"] = {{"parameters", json::array({json{{"name", "T_I_N"},
+                                                      {"value", 27480.0},
+                                                      {"sigma", 310.0},
+                                                      {"unit", "N"}}})}};
+    WriteText(dir / "report.json", report.dump(2));
+    return;
+  }
+  report["seat"] = "K-36DM";
+  report["flight"] = {{"speed_mps", 0.0},  {"alpha_deg", 0.0},    {"pitch_deg", 0.0},
+                      {"bank_deg", 0.0},   {"altitude_m", 2.6},   {"wind_mps", nullptr}};
+  report["fit"] = {
+      {"converged", true},
+      {"n_obs", static_cast<int>(film.size() * 3)},
+      {"rms", {{"x_m", 0.021}, {"z_m", 0.034}, {"theta_deg", 1.9}}},
+      {"parameters", params},
+      {"fixed", json::array({{{"name", "m_seat_kg"}, {"value", 103.0}, {"unit", "kg"}},
+                             {{"name", "x_cg_es_m"}, {"value", 0.21}, {"unit", "m"}}})},
+      {"correlation",
+       {{"names", {"T_I_N", "T_II_N", "CdS_m2", "Iy_kgm2", "Cm_q"}},
+        {"matrix",
+         {{1.0, -0.31, 0.12, 0.05, -0.02},
+          {-0.31, 1.0, 0.58, 0.11, 0.07},
+          {0.12, 0.58, 1.0, -0.21, 0.15},
+          {0.05, 0.11, -0.21, 1.0, 0.97},
+          {-0.02, 0.07, 0.15, 0.97, 1.0}}}}},
+      {"undetermined",
+       json::array({{{"parameters", {"Iy_kgm2", "Cm_q"}},
+                     {"direction",
+                      "a larger pitch inertia with proportionally stronger pitch damping "
+                      "gives the same pitch history: the film fixes only their ratio"}}})},
+      {"multistart", {{"starts", 8}, {"agreed", 7}}},
+      {"message", "function tolerance reached"}};
+  report["diagnosis"] = {
+      {"mismatch",
+       json::array({{{"channel", "theta_deg"}, {"t_start_s", 0.92}, {"t_end_s", 1.40},
+                     {"phase", "ballistic"},
+                     {"reason", "the seat pitches down faster than the model"}},
+                    {{"channel", "z_m"}, {"t_start_s", 1.05}, {"t_end_s", 1.6},
+                     {"phase", "ballistic"}, {"reason", "slow drift above the film"}}})},
+      {"effects_added",
+       json::array({{{"id", "headrest_impulse"},
+                     {"explanation",
+                      "the headrest's pyrotechnic release gave the seat a nose-down kick the "
+                      "nominal model leaves out"},
+                     {"parameters",
+                      json::array({Param("headrest_impulse_Nms", 14.2, 1.1, "N m s", 0.0)})},
+                     {"rms_after", {{"x_m", 0.014}, {"z_m", 0.016}, {"theta_deg", 0.36}}},
+                     {"delta_bic", -850.0}}})},
+      {"candidates",
+       json::array({{{"id", "headrest_impulse"}, {"physics", "pitch impulse at headrest release"},
+                     {"score", -850.0}, {"p_value", 1e-12}, {"distinguishable", true},
+                     {"decision", "added"}, {"reason", "explains the pitch window; ΔBIC −850"}},
+                    {{"id", "drogue_early"}, {"physics", "drogue chute opens before schedule"},
+                     {"score", -12.0}, {"p_value", 0.21}, {"distinguishable", true},
+                     {"decision", "not significant"}, {"reason", "improvement within noise"}},
+                    {{"id", "cg_shift"}, {"physics", "centre of mass further forward"},
+                     {"score", -610.0}, {"p_value", 1e-6}, {"distinguishable", false},
+                     {"decision", "indistinguishable"},
+                     {"reason", "same pitch signature as headrest_impulse over this film"}},
+                    {{"id", "rocket_misalignment"}, {"physics", "rocket thrust line tilted"},
+                     {"score", 35.0}, {"p_value", 0.9}, {"distinguishable", true},
+                     {"decision", "rejected"}, {"reason", "makes x worse during the burn"}}})},
+      {"fallback",
+       {{"description", "a constant extra lift after drogue deploy"}, {"axis", "z"},
+        {"t_start_s", 1.05}, {"t_end_s", 1.6}, {"size", 3.5}, {"unit", "N"}}},
+      {"verdict",
+       "The nominal K-36DM model misses a nose-down kick at headrest release (0.92 s); with "
+       "it added the film is matched within its noise."}};
+  const std::vector<std::pair<std::string, double>> events = {
+      {"catapult_ignition", 0.0}, {"rail_exit", kRailExit_s},       {"rocket_ignition", 0.175},
+      {"stabiliser_deploy", 0.35}, {"rocket_burnout", kRocketBurnout_s},
+      {"headrest_release", kHeadrestOnset_s}, {"drogue_deploy", 1.05}};
+  report["events"] = json::array();
+  std::string events_csv = "event,t_s\n";
+  for (const auto& [name, t] : events) {
+    report["events"].push_back({{"event", name}, {"t_s", t}});
+    events_csv += fmt::format("{},{:.4f}\n", name, t);
+  }
+  WriteText(dir / "events.csv", events_csv);
+  double peak_nz = 0, peak_nx = 0, peak_dri = 0, fin_min = 1e9, fin_t = 0;
+  for (const auto& p : truth) {
+    peak_nz = std::max(peak_nz, p.nz);
+    peak_nx = std::max(peak_nx, std::abs(p.nx));
+    peak_dri = std::max(peak_dri, p.dri);
+    if (p.fin < fin_min) fin_min = p.fin, fin_t = p.t;
+  }
+  report["loads"] = {{"peak_nz_g", peak_nz},         {"peak_nx_g", peak_nx}, {"dri", peak_dri},
+                     {"fin_min_distance_m", fin_min}, {"fin_min_t_s", fin_t}};
+  WriteText(dir / "report.json", report.dump(2));
+  WriteText(dir / "trajectory_nominal.csv", TrajectoryCsv(nominal));
+  WriteText(dir / "trajectory_final.csv", TrajectoryCsv(truth));
+  fs::create_directories(dir / "frames");
+  for (double t : {0.1, 0.5, 1.0}) {
+    const Point& p = truth[static_cast<size_t>(std::lround(t / kDt_s))];
+    WriteText(dir / "frames" / fmt::format("frame_{:04d}.png", std::lround(t * 200)), Frame(p));
+  }
+}
+
+}  // namespace ejectid::reports::testing
