@@ -372,11 +372,12 @@ std::string TrajectoryPlot(const RunFolder& run) {
                   "'#1b7837' notitle"};
     caption += fmt::format(
         ", with the seat's outline (back {:.1f} m along z_es, base {:.1f} m along x_es, from "
-        "C) every {:.1f} s from the {}; left: the whole film, right: its first {:.1f} s; dots: "
-        "digitised film.",
+        "C) every {:.1f} s from the {}, in green; dashed: the path of C; left: the whole film, "
+        "right: its first {:.1f} s; dots: digitised film; brown: the ground, where in view.",
         kSeatBackLength_m, kSeatBaseLength_m, kOutlineInterval_s, which, kZoom_s);
   } else {
-    caption += " from the film only (no model trajectory in the run folder).";
+    caption += " from the film only (dots; no model trajectory in the run folder); brown: the "
+               "ground, where in view.";
   }
   plots.push_back(film_plot);
   zoom_plots.push_back(film_plot);
@@ -395,8 +396,7 @@ std::string TrajectoryPlot(const RunFolder& run) {
   std::string gp =
       "set size ratio -1\nset clip two\nset xlabel 'x (m), world, + forward'\n"
       "set ylabel 'z (m), up'\n"
-      "set grid lc rgb '#e0e0e0'\nset key outside below horizontal center box lc rgb "
-      "'#c0c0c0'\n";
+      "set grid lc rgb '#e0e0e0'\nunset key\n";
   if (!outlines) {
     gp += fmt::format("set offsets graph 0.05, graph 0.05, graph 0.05, graph 0.02\nplot {}\n",
                       fmt::join(plots, ", \\\n  "));

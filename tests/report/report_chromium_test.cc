@@ -165,6 +165,9 @@ class ReportInChromiumTest : public ::testing::Test {
     return out;
   }
 
+  void CheckEveryPlotDraws(const fs::path& run, int min_plots, size_t frames,
+                           const std::string& keep_as);
+
   std::string chromium_;
   fs::path dir_;
   int runs_ = 0;
@@ -193,9 +196,10 @@ window.addEventListener('load', () => {
   return probe;
 }
 
-TEST_F(ReportInChromiumTest, EveryPlotDraws) {
-  const fs::path run = dir_ / "run";
-  reports::testing::WriteSyntheticRun(run);
+// Renders run/report.html and checks that each of its plots and frames is
+// laid out at a readable size, decoded, and has visibly drawn.
+void ReportInChromiumTest::CheckEveryPlotDraws(const fs::path& run, int min_plots, size_t frames,
+                                               const std::string& keep_as) {
   WriteCalibrationReport(run);
   const std::string html = Read(run / "report.html");
   std::ofstream(dir_ / "probe.html", std::ios::binary) << ProbeLayout(html);
@@ -214,19 +218,19 @@ TEST_F(ReportInChromiumTest, EveryPlotDraws) {
   for (size_t at = html.find("data-plot=\""); at != std::string::npos;
        at = html.find("data-plot=\"", at + 1))
     ++plots_in_html;
-  ASSERT_GE(plots_in_html, 11);
-  ASSERT_EQ(layout.at("items").size(), static_cast<size_t>(plots_in_html + 3))
-      << "every plot and the three frames are laid out";
+  ASSERT_GE(plots_in_html, min_plots);
+  ASSERT_EQ(layout.at("items").size(), static_cast<size_t>(plots_in_html) + frames)
+      << "every plot and frame is laid out";
 
-  const fs::path shot = dir_ / "report.png";
+  const fs::path shot = dir_ / (keep_as + ".png");
   RunChromium(run / "report.html", fmt::format("--screenshot='{}'", shot.string()), height);
   const Image img = DecodePng(Read(shot));
   ASSERT_EQ(img.width, kWindowWidth);
   ASSERT_GE(img.height, height);
   if (const char* keep = std::getenv("EJECTID_KEEP_SCREENSHOTS"); keep && *keep) {
     fs::create_directories(keep);
-    fs::copy_file(shot, fs::path(keep) / "report.png", fs::copy_options::overwrite_existing);
-    fs::copy_file(run / "report.html", fs::path(keep) / "report.html",
+    fs::copy_file(shot, fs::path(keep) / (keep_as + ".png"), fs::copy_options::overwrite_existing);
+    fs::copy_file(run / "report.html", fs::path(keep) / (keep_as + ".html"),
                   fs::copy_options::overwrite_existing);
   }
 
@@ -254,11 +258,29 @@ TEST_F(ReportInChromiumTest, EveryPlotDraws) {
         ++n;
       }
     const double mean = sum / n, variance = sum2 / n - mean * mean;
-    // A drawn plot has axes, tick labels and curves: a few per cent of
-    // dark pixels and a clear spread; a blank or failed one has neither.
-    EXPECT_GT(variance, 150.0) << id << ": region looks blank (variance " << variance << ")";
-    EXPECT_GT(static_cast<double>(dark) / n, 0.01) << id << ": almost nothing drawn";
+    // A drawn plot has axes, tick labels and curves: dark pixels and a
+    // clear spread; a blank or failed one has neither. (A sparse plot, the
+    // film's dots alone on a tall frame, has under 1 % dark pixels; what is
+    // drawn inside each plot is checked in calibration_report_test.)
+    EXPECT_GT(variance, 100.0) << id << ": region looks blank (variance " << variance << ")";
+    EXPECT_GT(static_cast<double>(dark) / n, 0.003) << id << ": almost nothing drawn";
   }
+}
+
+TEST_F(ReportInChromiumTest, EveryPlotDraws) {
+  const fs::path run = dir_ / "run";
+  reports::testing::WriteSyntheticRun(run);
+  CheckEveryPlotDraws(run, 11, 3, "report");
+}
+
+// A run folder with only the required parts still yields drawn plots (film,
+// trajectory, residuals), not empty frames.
+TEST_F(ReportInChromiumTest, PlotsDrawWithOptionalPartsMissing) {
+  const fs::path run = dir_ / "minimal";
+  reports::testing::SyntheticRunOptions options;
+  options.with_optional_parts = false;
+  reports::testing::WriteSyntheticRun(run, options);
+  CheckEveryPlotDraws(run, 6, 0, "report_minimal");
 }
 
 }  // namespace
