@@ -13,6 +13,11 @@
 add_library(ejectid_cli dispatch.cc placeholder.cc)
 target_link_libraries(ejectid_cli PUBLIC ejectid_common CLI11::CLI11 glog::glog)
 
+# The renderer's concealed effects (truth_effects.h): the true physics of
+# synthetic films, kept apart from the diagnosis library in identify/.
+add_library(ejectid_truth truth_effects.cc)
+target_link_libraries(ejectid_truth PUBLIC ejectid_model ejectid_common fmt::fmt)
+
 add_executable(ejectid
   main.cc
   case_setup.cc
@@ -24,8 +29,9 @@ add_executable(ejectid
   demo_command.cc
   effects_command.cc
   envelope_command.cc)
-target_link_libraries(ejectid PRIVATE ejectid_cli ejectid_case ${EJECTID_STAGE_LIBS})
+target_link_libraries(ejectid PRIVATE ejectid_cli ejectid_case ejectid_truth ${EJECTID_STAGE_LIBS})
 # build/ejectid: where the scripts and the end-to-end tests (EJECTID_BIN) look.
 set_target_properties(ejectid PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 ejectid_test(dispatch_test dispatch_test.cc LIBS ejectid_cli)
+ejectid_test(truth_effects_test truth_effects_test.cc LIBS ejectid_truth)
