@@ -6,8 +6,9 @@ ejectid_test(case_file_test case_file_test.cc LIBS ejectid_case)
 # Film: rendering and digitising (the only OpenCV users). Added below.
 
 # Film rendering and digitising: the only stage that links OpenCV.
-add_library(ejectid_footage render.cc)
+add_library(ejectid_footage render.cc film_reader.cc digitise.cc)
 target_link_libraries(ejectid_footage PUBLIC ejectid_case ejectid_digitised
   ${OpenCV_LIBS} Eigen3::Eigen glog::glog fmt::fmt nlohmann_json::nlohmann_json)
 target_include_directories(ejectid_footage PUBLIC ${OpenCV_INCLUDE_DIRS})
 set(EJECTID_STAGE_LIBS ${EJECTID_STAGE_LIBS} ejectid_footage PARENT_SCOPE)
+ejectid_test(digitise_test digitise_test.cc LIBS ejectid_footage)

@@ -497,7 +497,7 @@ Case DefaultCase(const FlightCondition& flight, const RenderOptions& opt) {
   const double ground_z = -flight.altitude_m;
   int k = 1;
   for (double x : {-9.0, 9.5}) {
-    for (double z : {ground_z + 1.2, 9.0, 19.0, 29.0}) {
+    for (double z : {ground_z + 2.0, 9.0, 19.0, 29.0}) {
       c.survey.push_back({fmt::format("P{}", k++), x, z, 0.35, std::nullopt, std::nullopt});
     }
   }

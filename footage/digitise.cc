@@ -1,0 +1,835 @@
+#include "footage/digitise.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+
+#include <Eigen/Dense>
+#include <fmt/format.h>
+#include <glog/logging.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "common/input_error.h"
+#include "footage/camera_model.h"
+#include "footage/film_reader.h"
+#include "footage/seat_drawing.h"
+
+namespace ejectid::footage {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+
+// How a quadrant target appears: image offset = A * (a, b) / radius for a
+// point (a, b) of the target's plane.
+struct QuadrantLook {
+  Eigen::Matrix2d A = Eigen::Matrix2d::Identity();
+  double background = kSeatShade;
+  Eigen::Vector2d motion_px = Eigen::Vector2d::Zero();  // blur streak over the exposure
+};
+
+// A synthetic template of the target as the camera should see it: follows
+// the seat's rotation and scale, never the image, so it cannot drift.
+cv::Mat1f MakeTemplate(const QuadrantLook& look, int half) {
+  const int n = 2 * half + 1;
+  cv::Mat1f t(n, n);
+  const Eigen::Matrix2d A_inv = look.A.inverse();
+  constexpr int kSub = 4;
+  for (int v = 0; v < n; ++v)
+    for (int u = 0; u < n; ++u) {
+      double sum = 0;
+      for (int i = 0; i < kSub; ++i)
+        for (int j = 0; j < kSub; ++j) {
+          const Eigen::Vector2d d(u - half + (i + 0.5) / kSub - 0.5, v - half + (j + 0.5) / kSub - 0.5);
+          const Eigen::Vector2d ab = A_inv * d;
+          sum += ab.squaredNorm() < 1 ? (ab.x() * ab.y() > 0 ? 236.0 : 22.0) : look.background;
+        }
+      t(v, u) = static_cast<float>(sum / (kSub * kSub));
+    }
+  const double len = look.motion_px.norm();
+  if (len > 0.5) {
+    const int k = 2 * static_cast<int>(std::ceil(len / 2)) + 1;
+    cv::Mat1f kernel = cv::Mat1f::zeros(k, k);
+    const int steps = 4 * k;
+    for (int s = 0; s < steps; ++s) {
+      const double f = (s + 0.5) / steps - 0.5;
+      const int x = static_cast<int>(std::lround(k / 2 + f * look.motion_px.x()));
+      const int y = static_cast<int>(std::lround(k / 2 + f * look.motion_px.y()));
+      kernel(std::clamp(y, 0, k - 1), std::clamp(x, 0, k - 1)) += 1.0f / steps;
+    }
+    cv::filter2D(t, t, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
+  }
+  cv::GaussianBlur(t, t, cv::Size(0, 0), 0.7);
+  return t;
+}
+
+struct Located {
+  bool ok = false;
+  Eigen::Vector2d px;
+  double score = 0, second = 0, amplitude = 0;
+  std::string reason;
+};
+
+// Template match in a window around `guess`, then the saddle point to
+// sub-pixel with cornerSubPix.
+Located LocateQuadrant(const cv::Mat& gray, const Eigen::Vector2d& guess, double search_px,
+                       const QuadrantLook& look, double radius_px, double min_score, double max_ambiguity) {
+  Located out;
+  // Mostly the disc: what surrounds a target is not known.
+  const int half = static_cast<int>(std::ceil(1.15 * radius_px + look.motion_px.norm() / 2)) + 1;
+  const int R = static_cast<int>(std::ceil(search_px));
+  const cv::Rect window(static_cast<int>(std::lround(guess.x())) - R - half,
+                        static_cast<int>(std::lround(guess.y())) - R - half, 2 * (R + half) + 1,
+                        2 * (R + half) + 1);
+  if ((window & cv::Rect(0, 0, gray.cols, gray.rows)) != window) {
+    out.reason = "out of frame";
+    return out;
+  }
+  const cv::Mat1f templ = MakeTemplate(look, half);
+  cv::Mat patch;
+  gray(window).convertTo(patch, CV_32F);
+  cv::Mat1f score;
+  cv::matchTemplate(patch, templ, score, cv::TM_CCOEFF_NORMED);
+  double best = 0;
+  cv::Point at;
+  cv::minMaxLoc(score, nullptr, &best, nullptr, &at);
+  out.score = best;
+  // Second peak away from the first: another target, or a look-alike.
+  cv::Mat1b mask(score.size(), 255);
+  cv::circle(mask, at, static_cast<int>(std::ceil(1.2 * radius_px)) + 1, 0, -1);
+  double second = 0;
+  cv::minMaxLoc(score, nullptr, &second, nullptr, nullptr, mask);
+  out.second = second;
+  if (!(best >= min_score)) {
+    out.reason = fmt::format("low match score {:.2f} (smoke, flame or blur)", best);
+    return out;
+  }
+  if (second > max_ambiguity * best) {
+    out.reason = fmt::format("ambiguous match ({:.2f} vs {:.2f})", second, best);
+    return out;
+  }
+  if (at.x == 0 || at.y == 0 || at.x == score.cols - 1 || at.y == score.rows - 1) {
+    out.reason = "jump from prediction beyond the search window";
+    return out;
+  }
+  // Contrast: least-squares amplitude of the template in the patch.
+  const cv::Mat1f p = patch(cv::Rect(at.x, at.y, templ.cols, templ.rows));
+  const double pm = cv::mean(p)[0], tm = cv::mean(templ)[0];
+  const cv::Mat1f pc = p - pm, tc = templ - tm;
+  out.amplitude = pc.dot(tc) / std::max(1e-9, tc.dot(tc));
+  std::vector<cv::Point2f> corner{cv::Point2f(static_cast<float>(window.x + at.x + half),
+                                              static_cast<float>(window.y + at.y + half))};
+  // Window inside the disc: the disc's rim pulls a larger window off the saddle.
+  const int win = std::max(2, static_cast<int>(0.6 * radius_px));
+  cv::cornerSubPix(gray, corner, cv::Size(win, win), cv::Size(-1, -1),
+                   cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-4));
+  out.px = {corner[0].x, corner[0].y};
+  const Eigen::Vector2d peak(window.x + at.x + half, window.y + at.y + half);
+  if ((out.px - peak).norm() > 0.8 * radius_px + 1) {
+    out.reason = "saddle point not found near the match";
+    return out;
+  }
+  out.ok = true;
+  return out;
+}
+
+Eigen::Matrix3d SeatRotation(double theta_deg) {
+  const double th = theta_deg * kDeg;
+  Eigen::Matrix3d R;
+  R << std::cos(th), 0, -std::sin(th), 0, 1, 0, std::sin(th), 0, std::cos(th);
+  return R;
+}
+
+struct Calibration {
+  PinholeCamera cam;  // pose and intrinsics; dist as in the case
+  cv::Matx33d K;
+  std::vector<double> dist;
+  std::vector<Eigen::Vector2d> survey_px;  // reference image positions (distorted)
+  std::vector<bool> survey_found;
+  std::vector<double> survey_radius_px;
+  std::vector<QuadrantLook> survey_look;
+};
+
+std::vector<cv::Point2f> Undistort(const Calibration& cal, const std::vector<cv::Point2f>& px) {
+  if (cal.dist.empty() || px.empty()) return px;
+  std::vector<cv::Point2f> out;
+  cv::undistortPoints(px, out, cal.K, cal.dist, cv::noArray(), cal.K);
+  return out;
+}
+
+// Focal length from the homography of the plane, principal point at the
+// image centre, square pixels (Zhang's constraints on h1, h2).
+bool FocalFromHomography(const cv::Mat& H, double cx, double cy, double* f) {
+  Eigen::Matrix3d Hs;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) Hs(i, j) = H.at<double>(i, j);
+  Eigen::Matrix3d T = Eigen::Matrix3d::Identity();
+  T(0, 2) = -cx;
+  T(1, 2) = -cy;
+  const Eigen::Matrix3d G = T * Hs;
+  const Eigen::Vector3d h1 = G.col(0), h2 = G.col(1);
+  // a * w + b = 0 with w = 1 / f^2.
+  const double a1 = h1.x() * h2.x() + h1.y() * h2.y(), b1 = h1.z() * h2.z();
+  const double a2 = h1.head<2>().squaredNorm() - h2.head<2>().squaredNorm(), b2 = h1.z() * h1.z() - h2.z() * h2.z();
+  const double w = -(a1 * b1 + a2 * b2) / (a1 * a1 + a2 * a2);
+  if (!(w > 0)) return false;
+  *f = 1 / std::sqrt(w);
+  return std::isfinite(*f);
+}
+
+Calibration Calibrate(const Case& c, const cv::Mat& gray, DigitiseQa* qa) {
+  const std::string where = (c.dir / "case.yaml").string();
+  if (c.survey.size() < 4) throw InputError(where + ": survey", fmt::format("{} targets; at least 4 are needed", c.survey.size()));
+  std::vector<cv::Point2f> world_guess, px_guess;
+  for (const SurveyTarget& s : c.survey)
+    if (s.u_px && s.v_px) {
+      world_guess.emplace_back(static_cast<float>(s.x_m), static_cast<float>(s.z_m));
+      px_guess.emplace_back(static_cast<float>(*s.u_px), static_cast<float>(*s.v_px));
+    }
+  if (world_guess.size() < 4)
+    throw InputError(where + ": survey", "u_px/v_px guesses are needed for at least 4 targets");
+  {
+    // Degenerate: collinear world points, or image guesses.
+    cv::Mat w(world_guess), p(px_guess);
+    std::vector<cv::Point2f> hull_w, hull_p;
+    cv::convexHull(world_guess, hull_w);
+    cv::convexHull(px_guess, hull_p);
+    double span_w = 0;
+    for (auto& a : world_guess)
+      for (auto& b : world_guess) span_w = std::max(span_w, static_cast<double>(cv::norm(a - b)));
+    if (cv::contourArea(hull_w) < 1e-3 * span_w * span_w || cv::contourArea(hull_p) < 25)
+      throw InputError(where + ": survey", "degenerate survey: the targets are (nearly) collinear");
+  }
+  const cv::Mat H_guess = cv::findHomography(world_guess, px_guess, 0);
+  if (H_guess.empty()) throw InputError(where + ": survey", "degenerate survey: no homography from the guesses");
+  auto apply = [](const cv::Mat& H, double x, double z) {
+    const cv::Mat v = H * (cv::Mat_<double>(3, 1) << x, z, 1);
+    return Eigen::Vector2d(v.at<double>(0) / v.at<double>(2), v.at<double>(1) / v.at<double>(2));
+  };
+  Calibration cal;
+  std::vector<cv::Point2f> world, px;
+  for (const SurveyTarget& s : c.survey) {
+    const Eigen::Vector2d g = s.u_px && s.v_px ? Eigen::Vector2d(*s.u_px, *s.v_px) : apply(H_guess, s.x_m, s.z_m);
+    const Eigen::Vector2d gx = apply(H_guess, s.x_m + s.radius_m, s.z_m) - apply(H_guess, s.x_m, s.z_m);
+    const Eigen::Vector2d gz = apply(H_guess, s.x_m, s.z_m + s.radius_m) - apply(H_guess, s.x_m, s.z_m);
+    QuadrantLook look;
+    look.A.col(0) = gx;
+    look.A.col(1) = gz;
+    look.background = 128;
+    const double radius_px = std::sqrt(std::abs(look.A.determinant()));
+    const Located loc = LocateQuadrant(gray, g, std::max(6.0, 1.5 * radius_px), look, radius_px, 0.5, 0.97);
+    cal.survey_found.push_back(loc.ok);
+    cal.survey_px.push_back(loc.ok ? loc.px : g);
+    cal.survey_radius_px.push_back(radius_px);
+    cal.survey_look.push_back(look);
+    if (loc.ok) {
+      world.emplace_back(static_cast<float>(s.x_m), static_cast<float>(s.z_m));
+      px.emplace_back(static_cast<float>(loc.px.x()), static_cast<float>(loc.px.y()));
+    } else {
+      qa->notes.push_back(fmt::format("survey target {} not found: {}", s.name, loc.reason));
+    }
+  }
+  qa->survey_found = static_cast<int>(world.size());
+  if (world.size() < 4)
+    throw InputError(where + ": survey", fmt::format("only {} survey targets found in the first frame", world.size()));
+
+  const double cx0 = (gray.cols - 1) / 2.0, cy0 = (gray.rows - 1) / 2.0;
+  if (c.camera) {
+    cal.K = cv::Matx33d(c.camera->fx, 0, c.camera->cx, 0, c.camera->fy, c.camera->cy, 0, 0, 1);
+    cal.dist = c.camera->dist;
+  }
+  std::vector<cv::Point2f> und = c.camera ? Undistort(cal, px) : px;
+  const cv::Mat H = cv::findHomography(world, und, 0);
+  if (H.empty()) throw InputError(where + ": survey", "degenerate survey: no homography");
+  if (!c.camera) {
+    double f = 0;
+    qa->focal_estimated = true;
+    if (!FocalFromHomography(H, cx0, cy0, &f) || f < 0.2 * gray.cols || f > 50 * gray.cols) {
+      f = 1.2 * std::max(gray.cols, gray.rows);
+      qa->notes.push_back("focal length not determined by the survey (camera square to the plane?); assumed 1.2 x frame size");
+    }
+    cal.K = cv::Matx33d(f, 0, cx0, 0, f, cy0, 0, 0, 1);
+  }
+  qa->focal_px = cal.K(0, 0);
+  // Camera pose: homography decomposition as the start, then solvePnP.
+  std::vector<cv::Point3f> obj;
+  for (const auto& w : world) obj.emplace_back(w.x, 0.f, w.y);
+  cv::Mat rvec, tvec;
+  {
+    const cv::Mat M = cv::Mat(cal.K).inv() * H;
+    cv::Mat r1 = M.col(0), r3 = M.col(1), t = M.col(2);
+    double lambda = 2.0 / (cv::norm(r1) + cv::norm(r3));
+    if (t.at<double>(2) * lambda < 0) lambda = -lambda;
+    cv::Mat R(3, 3, CV_64F);
+    cv::Mat c0 = r1 * lambda, c2 = r3 * lambda;
+    cv::Mat c1 = c2.cross(c0);
+    c0.copyTo(R.col(0));
+    c1.copyTo(R.col(1));
+    c2.copyTo(R.col(2));
+    cv::Mat w, u, vt;
+    cv::SVDecomp(R, w, u, vt);
+    R = u * vt;
+    cv::Rodrigues(R, rvec);
+    tvec = t * lambda;
+  }
+  cv::solvePnP(obj, px, cal.K, cal.dist, rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
+  cv::Mat R;
+  cv::Rodrigues(rvec, R);
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) cal.cam.R_KW(i, j) = R.at<double>(i, j);
+  }
+  const Eigen::Vector3d t_K(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
+  cal.cam.p_WK = -cal.cam.R_KW.transpose() * t_K;
+  cal.cam.fx = cal.K(0, 0);
+  cal.cam.fy = cal.K(1, 1);
+  cal.cam.cx = cal.K(0, 2);
+  cal.cam.cy = cal.K(1, 2);
+  cal.cam.dist = cal.dist;
+
+  // Residuals: image (px) of the pose, and in the plane (mm) through H.
+  const cv::Mat H_inv = H.inv();
+  double ss_px = 0, ss_mm = 0;
+  for (size_t i = 0; i < world.size(); ++i) {
+    const Eigen::Vector2d proj = cal.cam.Project({world[i].x, 0, world[i].y});
+    const double e_px = (proj - Eigen::Vector2d(px[i].x, px[i].y)).norm();
+    const Eigen::Vector2d back = apply(H_inv, und[i].x, und[i].y);
+    const double e_mm = 1000 * (back - Eigen::Vector2d(world[i].x, world[i].y)).norm();
+    ss_px += e_px * e_px;
+    ss_mm += e_mm * e_mm;
+    qa->calib_max_px = std::max(qa->calib_max_px, e_px);
+    qa->calib_max_mm = std::max(qa->calib_max_mm, e_mm);
+  }
+  qa->calib_rms_px = std::sqrt(ss_px / world.size());
+  qa->calib_rms_mm = std::sqrt(ss_mm / world.size());
+  return cal;
+}
+
+// Weighted rigid fit of the seat: (x, z, theta_deg) of C from the targets
+// seen, by Gauss-Newton on their undistorted image positions.
+struct RigidFit {
+  Eigen::Vector3d state;
+  Eigen::Matrix3d cov_unit;  // covariance for unit pixel noise
+  double rss = 0;            // sum of squared residuals, px^2
+  int dof = 0;
+  std::vector<double> residual_px;
+  bool ok = false;
+};
+
+RigidFit FitSeat(const Calibration& cal, const std::vector<SeatTarget>& targets, const std::vector<int>& used,
+                 const std::vector<Eigen::Vector2d>& ideal_px, const Eigen::Vector3d& start) {
+  RigidFit fit;
+  fit.state = start;
+  const int n = static_cast<int>(used.size());
+  if (n < 2) return fit;
+  auto residuals = [&](const Eigen::Vector3d& s) {
+    Eigen::VectorXd r(2 * n);
+    const Eigen::Matrix3d R_WS = SeatRotation(s.z());
+    const Eigen::Vector3d p_WC(s.x(), 0, s.y());
+    for (int k = 0; k < n; ++k) {
+      const SeatTarget& t = targets[used[k]];
+      const Eigen::Vector2d p = cal.cam.ProjectIdeal(p_WC + R_WS * Eigen::Vector3d(t.x_es_m, t.y_es_m, t.z_es_m));
+      r.segment<2>(2 * k) = p - ideal_px[k];
+    }
+    return r;
+  };
+  Eigen::MatrixXd J(2 * n, 3);
+  for (int it = 0; it < 10; ++it) {
+    const Eigen::VectorXd r0 = residuals(fit.state);
+    const double h[3] = {1e-6, 1e-6, 1e-5};
+    for (int j = 0; j < 3; ++j) {
+      Eigen::Vector3d s = fit.state;
+      s(j) += h[j];
+      J.col(j) = (residuals(s) - r0) / h[j];
+    }
+    const Eigen::Vector3d step = (J.transpose() * J).ldlt().solve(-J.transpose() * r0);
+    fit.state += step;
+    if (step.head<2>().norm() < 1e-7 && std::abs(step.z()) < 1e-6) break;
+  }
+  const Eigen::VectorXd r = residuals(fit.state);
+  fit.rss = r.squaredNorm();
+  fit.dof = 2 * n - 3;
+  fit.cov_unit = (J.transpose() * J).inverse();
+  for (int k = 0; k < n; ++k) fit.residual_px.push_back(r.segment<2>(2 * k).norm());
+  fit.ok = fit.state.allFinite() && fit.cov_unit.allFinite();
+  return fit;
+}
+
+// Local map of a seat target from its plane to the image, from a pose.
+QuadrantLook SeatTargetLook(const Calibration& cal, const SeatTarget& t, const Eigen::Vector3d& s,
+                            const Eigen::Vector3d& velocity_per_frame, double shutter) {
+  const Eigen::Matrix3d R_WS = SeatRotation(s.z());
+  const Eigen::Vector3d p_WC(s.x(), 0, s.y());
+  const Eigen::Vector3d p_S(t.x_es_m, t.y_es_m, t.z_es_m);
+  const Eigen::Vector2d c = cal.cam.Project(p_WC + R_WS * p_S);
+  QuadrantLook look;
+  look.A.col(0) = cal.cam.Project(p_WC + R_WS * (p_S + Eigen::Vector3d(t.radius_m, 0, 0))) - c;
+  look.A.col(1) = cal.cam.Project(p_WC + R_WS * (p_S + Eigen::Vector3d(0, 0, t.radius_m))) - c;
+  const Eigen::Vector3d s1 = s + velocity_per_frame * shutter;
+  const Eigen::Vector2d c1 = cal.cam.Project(Eigen::Vector3d(s1.x(), 0, s1.y()) + SeatRotation(s1.z()) * p_S);
+  look.motion_px = c1 - c;
+  return look;
+}
+
+Eigen::Vector2d SeatTargetPx(const Calibration& cal, const SeatTarget& t, const Eigen::Vector3d& s) {
+  return cal.cam.Project(Eigen::Vector3d(s.x(), 0, s.y()) + SeatRotation(s.z()) * Eigen::Vector3d(t.x_es_m, t.y_es_m, t.z_es_m));
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return NAN;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+struct FitStats {
+  double rss = 0;
+  int dof = 0;
+  Eigen::Matrix3d cov_unit = Eigen::Matrix3d::Zero();
+};
+
+void DrawOverlay(cv::Mat& canvas, const FrameResult& fr, const Calibration& cal, const Case& c) {
+  const cv::Scalar green(0, 220, 0), red(0, 0, 255), yellow(0, 220, 255);
+  for (size_t j = 0; j < fr.targets.size(); ++j) {
+    const TargetDetection& d = fr.targets[j];
+    const cv::Point2d p(d.predicted_px.x(), d.predicted_px.y());
+    const double r = d.search_px;
+    cv::rectangle(canvas, cv::Point2d(p.x - r, p.y - r), cv::Point2d(p.x + r, p.y + r), yellow, 1);
+    if (d.measured) {
+      cv::drawMarker(canvas, cv::Point2d(d.px.x(), d.px.y()), green, cv::MARKER_CROSS, 9, 1);
+    } else {
+      cv::drawMarker(canvas, p, red, cv::MARKER_TILTED_CROSS, 9, 2);
+      cv::putText(canvas, c.targets[j].name, cv::Point2d(p.x + r + 2, p.y), cv::FONT_HERSHEY_PLAIN, 0.8, red);
+    }
+  }
+  if (fr.measured) {
+    const Eigen::Matrix3d R_WS = SeatRotation(fr.x_z_theta.z());
+    const Eigen::Vector3d p_WC(fr.x_z_theta.x(), 0, fr.x_z_theta.y());
+    auto px = [&](const Eigen::Vector3d& p_S) {
+      const Eigen::Vector2d q = cal.cam.Project(p_WC + R_WS * p_S) + fr.shake_px;
+      return cv::Point2d(q.x(), q.y());
+    };
+    cv::line(canvas, px({0, 0, 0}), px({0.6, 0, 0}), red, 1);
+    cv::line(canvas, px({0, 0, 0}), px({0, 0, 0.6}), cv::Scalar(255, 80, 0), 1);
+    cv::circle(canvas, px({0, 0, 0}), 3, cv::Scalar(255, 0, 255), 1);
+  }
+  std::string label = fmt::format("frame {}", fr.frame);
+  if (fr.duplicate) label += "  DUPLICATE";
+  else if (!fr.measured) label += "  NOT MEASURED: " + fr.reason;
+  else if (fr.suspect) label += "  suspect: " + fr.reason;
+  cv::putText(canvas, label, cv::Point(10, 24), cv::FONT_HERSHEY_SIMPLEX, 0.6,
+              fr.measured && !fr.suspect ? green : red, 2);
+}
+
+// A reason without its numbers, to count frames by kind.
+std::string ReasonKind(const std::string& reason) {
+  std::string out;
+  for (char ch : reason) {
+    if (std::isdigit(static_cast<unsigned char>(ch)) || ch == '(') break;
+    out += ch;
+  }
+  while (!out.empty() && (out.back() == ' ' || out.back() == '.' || out.back() == ',')) out.pop_back();
+  return out;
+}
+
+// After the pass: ignition, dropped frames, times, pooled noise, status,
+// and the digitised record.
+void Finish(const Case& c, const DigitiseOptions& opt, const std::vector<FrameTimestamp>& stamps,
+            const std::vector<FitStats>& stats, DigitiseResult* result) {
+  DigitiseQa& qa = result->qa;
+  std::vector<FrameResult>& frames = result->frames;
+  const int n = static_cast<int>(frames.size());
+  // Flash: frame brightness against the film's start.
+  std::vector<double> early;
+  for (const FrameResult& f : frames)
+    if (f.read && !f.duplicate && early.size() < 8) early.push_back(f.brightness);
+  const double base = Median(early);
+  std::vector<double> dev;
+  for (double b : early) dev.push_back(std::abs(b - base));
+  const double flash_threshold = std::max(4.0, 8 * 1.4826 * Median(dev));
+  int first_lit = -1;
+  for (const FrameResult& f : frames)
+    if (f.read && !f.duplicate && f.brightness - base > flash_threshold) {
+      first_lit = f.frame;
+      break;
+    }
+  if (c.ignition_frame) {
+    qa.ignition_frame = *c.ignition_frame;
+  } else {
+    if (first_lit < 0)
+      throw InputError((c.dir / "case.yaml").string() + ": film.ignition_frame",
+                       "omitted, and no flash of the charge was found in the film");
+    // The flash starts within the interval before the first lit frame.
+    qa.ignition_frame = first_lit - 0.5;
+    qa.ignition_from_flash = true;
+  }
+  // Dropped frames: a step of the seat about twice its neighbours'.
+  std::vector<int> idx;
+  for (int i = 0; i < n; ++i)
+    if (frames[i].measured) idx.push_back(i);
+  std::vector<int> extra(n, 0);
+  for (size_t k = 0; k + 1 < idx.size(); ++k) {
+    const FrameResult& a = frames[idx[k]];
+    const FrameResult& b = frames[idx[k + 1]];
+    if (b.exposure - a.exposure != 1) continue;
+    const double step = (b.x_z_theta.head<2>() - a.x_z_theta.head<2>()).norm();
+    std::vector<double> around;
+    for (size_t m = (k >= 4 ? k - 4 : 0); m + 1 < idx.size() && m <= k + 4; ++m) {
+      if (m == k) continue;
+      const FrameResult& p = frames[idx[m]];
+      const FrameResult& q = frames[idx[m + 1]];
+      if (q.exposure - p.exposure == 1) around.push_back((q.x_z_theta.head<2>() - p.x_z_theta.head<2>()).norm());
+    }
+    if (around.size() < 4) continue;
+    const double med = Median(around);
+    if (med > 0.008 && step > 1.55 * med && step < 2.6 * med) {
+      qa.dropped_after_frames.push_back(a.frame);
+      for (int i = idx[k + 1]; i < n; ++i) extra[i] += 1;
+    }
+  }
+  for (int i = 0; i < n; ++i) frames[i].exposure += extra[i];
+  // Pooled target noise, locally: residuals of the rigid fits nearby.
+  double rss_all = 0, dof_all = 0;
+  for (int i = 0; i < n; ++i) {
+    rss_all += stats[i].rss;
+    dof_all += stats[i].dof;
+  }
+  qa.sigma_px = dof_all > 0 ? std::sqrt(rss_all / dof_all) : 0.15;
+  std::map<int, double> stamp;
+  for (const FrameTimestamp& t : stamps) stamp[t.frame] = t.t_s;
+  const double ign_exposure = qa.ignition_frame;  // no frame faults before ignition are assumed
+  digitised::Record& rec = result->record;
+  rec.case_id = c.id;
+  rec.comments.push_back(fmt::format("digitised by ejectid from {}", c.film_file));
+  double last_t = -1e300;
+  for (int i = 0; i < n; ++i) {
+    FrameResult& f = frames[i];
+    if (!f.read) {
+      qa.missing["unreadable frame"]++;
+      continue;
+    }
+    if (f.duplicate) {
+      qa.missing["duplicate of the previous frame"]++;
+      continue;
+    }
+    if (!stamps.empty()) {
+      auto it = stamp.find(f.frame);
+      if (it == stamp.end()) {
+        f.measured = false;
+        f.reason = "no time code";
+        qa.missing["no time code"]++;
+        continue;
+      }
+      f.t_s = it->second;
+    } else {
+      f.t_s = (f.exposure - ign_exposure) / c.fps;
+    }
+    if (!f.measured) {
+      qa.missing[ReasonKind(f.reason)]++;
+      continue;
+    }
+    double rss = 0, dof = 0;
+    for (int k = std::max(0, i - 40); k < std::min(n, i + 41); ++k) {
+      rss += stats[k].rss;
+      dof += stats[k].dof;
+    }
+    const double sigma_px = dof >= 20 ? std::sqrt(rss / dof) : qa.sigma_px;
+    const double chi2 = stats[i].dof > 0 ? stats[i].rss / (sigma_px * sigma_px) / stats[i].dof : 0;
+    if (chi2 > 6 && !f.suspect) {
+      f.suspect = true;
+      f.reason = fmt::format("poor rigid fit (chi2/dof {:.1f})", chi2);
+    }
+    if (f.brightness - base > flash_threshold && !f.suspect) {
+      f.suspect = true;
+      f.reason = "flash";
+    }
+    const Eigen::Vector3d sd = stats[i].cov_unit.diagonal().cwiseSqrt() * sigma_px;
+    f.sigma = sd;
+    if (!(f.t_s > last_t)) continue;
+    last_t = f.t_s;
+    digitised::Sample s;
+    s.t_s = f.t_s;
+    s.x_m = f.x_z_theta.x();
+    s.z_m = f.x_z_theta.y();
+    s.theta_deg = f.x_z_theta.z();
+    s.sigma_x_m = std::max(sd.x(), 1e-5);
+    s.sigma_z_m = std::max(sd.y(), 1e-5);
+    s.sigma_theta_deg = std::max(sd.z(), 1e-4);
+    s.status = f.suspect ? digitised::SampleStatus::kSuspect : digitised::SampleStatus::kOk;
+    int seen = 0;
+    for (const TargetDetection& d : f.targets) seen += d.measured;
+    s.extra["frame"] = std::to_string(f.frame);
+    s.extra["n_targets"] = std::to_string(seen);
+    rec.samples.push_back(s);
+    ++qa.measured;
+    qa.suspect += f.suspect;
+  }
+  (void)opt;
+}
+
+}  // namespace
+
+std::string DigitiseQa::Summary() const {
+  std::ostringstream s;
+  s << fmt::format("calibration: {} survey targets, residual RMS {:.3f} px (max {:.3f}), {:.1f} mm (max {:.1f})\n",
+                   survey_found, calib_rms_px, calib_max_px, calib_rms_mm, calib_max_mm);
+  s << fmt::format("focal length: {:.1f} px ({})\n", focal_px, focal_estimated ? "estimated from the survey" : "from case.yaml");
+  s << fmt::format("ignition frame: {:.2f} ({})\n", ignition_frame, ignition_from_flash ? "found from the flash" : "from case.yaml");
+  s << fmt::format("frames: {} read of {} announced, {} unreadable; {} measured, {} of them suspect\n", frames_read,
+                   frames_expected, frames_unreadable, measured, suspect);
+  s << fmt::format("target noise (pooled): {:.3f} px\n", sigma_px);
+  s << "duplicate frames: " << duplicate_frames.size();
+  for (int f : duplicate_frames) s << " " << f;
+  s << "\ndropped frames after: " << dropped_after_frames.size();
+  for (int f : dropped_after_frames) s << " " << f;
+  s << "\nnot measured:\n";
+  for (const auto& [why, n] : missing) s << fmt::format("  {}: {} frames\n", why, n);
+  for (const std::string& n : notes) s << "note: " << n << "\n";
+  return s.str();
+}
+
+DigitiseResult Digitise(const Case& c, const DigitiseOptions& opt, const ProgressCallback& progress) {
+  DigitiseResult result;
+  DigitiseQa& qa = result.qa;
+  const std::string where = (c.dir / "case.yaml").string();
+  if (c.targets.empty()) throw InputError(where + ": targets", "no seat targets");
+  if (!(c.fps > 0)) throw InputError(where + ": film.fps", "must be > 0");
+  FilmReader film(c.dir / c.film_file);
+  qa.frames_expected = film.AnnouncedFrames();
+  std::vector<FrameTimestamp> stamps;
+  if (std::filesystem::exists(c.dir / "timestamps.csv")) stamps = ReadTimestamps(c.dir / "timestamps.csv");
+
+  cv::Mat gray, prev_gray;
+  int failures = 0;
+  bool have_first = false;
+  while (!have_first) {
+    if (film.Next(&gray)) {
+      have_first = true;
+    } else if (film.AtEnd() || ++failures > opt.max_consecutive_read_failures) {
+      throw InputError(film.path().string(), "no frame of the film can be read");
+    }
+  }
+  const Calibration cal = Calibrate(c, gray, &qa);
+  const int n_targets = static_cast<int>(c.targets.size());
+
+  // The seat at rest at C0: find its pitch by scoring the targets' looks.
+  Eigen::Vector3d state(0, 0, 0);
+  {
+    double best = -1e9;
+    for (double th = -180; th < 180; th += 2) {
+      const Eigen::Vector3d s(0, 0, th);
+      double sum = 0;
+      for (const SeatTarget& t : c.targets) {
+        const QuadrantLook look = SeatTargetLook(cal, t, s, Eigen::Vector3d::Zero(), 0);
+        const Located l = LocateQuadrant(gray, SeatTargetPx(cal, t, s), 3, look,
+                                         std::sqrt(std::abs(look.A.determinant())), -1, 2);
+        sum += l.score;
+      }
+      if (sum > best) {
+        best = sum;
+        state.z() = th;
+      }
+    }
+    if (best / n_targets < opt.min_score)
+      throw InputError(film.path().string(), "the seat's targets were not found at C0 in the first frame");
+  }
+
+  cv::VideoWriter overlay;
+  const int snapshot_every = qa.frames_expected > 0 ? std::max(1, qa.frames_expected / opt.n_snapshots) : 100;
+  if (!opt.frames_dir.empty()) std::filesystem::create_directories(opt.frames_dir);
+
+  std::vector<double> amplitude_ref(n_targets, 0);
+  std::vector<std::vector<double>> amplitude_rest(n_targets);
+  std::vector<std::pair<int, Eigen::Vector3d>> history;  // (exposure-ish index, state)
+  double sigma_px_run = 0.15;
+  std::vector<FitStats> stats;  // per frame, parallel to result.frames
+  int index = 0, dup_count = 0;
+  bool first = true;
+  failures = 0;
+  while (true) {
+    if (!first) {
+      cv::Mat next;
+      if (!film.Next(&next)) {
+        if (film.AtEnd()) break;
+        FrameResult fr;
+        fr.frame = index++;
+        fr.reason = "unreadable frame";
+        ++qa.frames_unreadable;
+        result.frames.push_back(fr);
+        stats.resize(result.frames.size());
+        if (++failures > opt.max_consecutive_read_failures) {
+          qa.notes.push_back(fmt::format("film unreadable from frame {} on: taken as its end", fr.frame - failures + 1));
+          break;
+        }
+        continue;
+      }
+      failures = 0;
+      prev_gray = gray;
+      gray = next;
+    }
+    first = false;
+    FrameResult fr;
+    fr.frame = index++;
+    fr.read = true;
+    fr.targets.resize(n_targets);
+    ++qa.frames_read;
+    fr.brightness = cv::mean(gray(cv::Rect(0, 0, gray.cols, gray.rows / 2 * 2)))[0];
+    if (!prev_gray.empty() && prev_gray.size() == gray.size() &&
+        cv::norm(gray, prev_gray, cv::NORM_INF) == 0) {  // a repeat, byte for byte: a real sensor never gives this
+      fr.duplicate = true;
+      fr.reason = "duplicate of the previous frame";
+      ++dup_count;
+      qa.duplicate_frames.push_back(fr.frame);
+      result.frames.push_back(fr);
+      stats.resize(result.frames.size());
+      if (progress) progress(index, qa.frames_expected);
+      continue;
+    }
+    fr.exposure = fr.frame - dup_count;
+    // Shake: the survey targets' common shift from their reference.
+    {
+      std::vector<double> du, dv;
+      for (size_t k = 0; k < c.survey.size(); ++k) {
+        if (!cal.survey_found[k]) continue;
+        const Located l = LocateQuadrant(gray, cal.survey_px[k], 3, cal.survey_look[k], cal.survey_radius_px[k],
+                                         opt.min_score, opt.max_ambiguity);
+        if (!l.ok) continue;
+        du.push_back(l.px.x() - cal.survey_px[k].x());
+        dv.push_back(l.px.y() - cal.survey_px[k].y());
+      }
+      if (du.size() >= 2) fr.shake_px = {Median(du), Median(dv)};
+    }
+    // Prediction: a quadratic through the recent fits.
+    Eigen::Vector3d predicted = state, velocity = Eigen::Vector3d::Zero();
+    double pred_err_px = 0.5;
+    {
+      std::vector<std::pair<int, Eigen::Vector3d>> recent;
+      for (auto it = history.rbegin(); it != history.rend() && recent.size() < 8; ++it)
+        if (fr.exposure - it->first <= 20) recent.push_back(*it);
+      if (!recent.empty()) {
+        const int m = static_cast<int>(recent.size());
+        const int order = m >= 5 ? 2 : (m >= 2 ? 1 : 0);
+        Eigen::MatrixXd A(m, order + 1);
+        Eigen::MatrixXd Y(m, 3);
+        for (int i = 0; i < m; ++i) {
+          const double dt = recent[i].first - fr.exposure;
+          for (int o = 0; o <= order; ++o) A(i, o) = std::pow(dt, o);
+          Y.row(i) = recent[i].second.transpose();
+        }
+        const Eigen::MatrixXd coef = A.colPivHouseholderQr().solve(Y);
+        predicted = coef.row(0).transpose();
+        if (order >= 1) velocity = coef.row(1).transpose();
+        const int gap = fr.exposure - recent.front().first;
+        pred_err_px = 0.5 + 0.5 * gap;
+      }
+      state = predicted;
+    }
+    // Per-target detection.
+    std::vector<int> used;
+    std::vector<cv::Point2f> seen;
+    std::vector<bool> low_contrast(n_targets, false);
+    const double speed_px = (SeatTargetPx(cal, c.targets[0], predicted + velocity) - SeatTargetPx(cal, c.targets[0], predicted)).norm();
+    const double search = std::clamp(opt.min_search_px + 3 * pred_err_px + speed_px, opt.min_search_px, opt.max_search_px);
+    for (int j = 0; j < n_targets; ++j) {
+      TargetDetection& d = fr.targets[j];
+      const QuadrantLook look = SeatTargetLook(cal, c.targets[j], predicted, velocity, opt.shutter);
+      const double radius_px = std::sqrt(std::abs(look.A.determinant()));
+      d.predicted_px = SeatTargetPx(cal, c.targets[j], predicted) + fr.shake_px;
+      d.search_px = search;
+      const Located l = LocateQuadrant(gray, d.predicted_px, search, look, radius_px, opt.min_score, opt.max_ambiguity);
+      d.score = l.score;
+      if (!l.ok) {
+        d.reason = l.reason;
+        continue;
+      }
+      d.px = l.px;
+      if (amplitude_ref[j] > 0) {
+        d.contrast = l.amplitude / amplitude_ref[j];
+        if (d.contrast < opt.reject_contrast) {
+          d.reason = fmt::format("contrast {:.2f} of the target's own (smoke or flame)", d.contrast);
+          continue;
+        }
+        low_contrast[j] = d.contrast < opt.suspect_contrast || d.contrast > 1.6;
+        if (low_contrast[j]) d.reason = fmt::format("contrast {:.2f}", d.contrast);
+      } else {
+        d.contrast = 1;
+        amplitude_rest[j].push_back(l.amplitude);
+      }
+      d.measured = true;
+      used.push_back(j);
+      seen.emplace_back(static_cast<float>(l.px.x() - fr.shake_px.x()), static_cast<float>(l.px.y() - fr.shake_px.y()));
+    }
+    // Rigid fit, dropping a target that does not fit the rigid seat.
+    RigidFit fit;
+    while (true) {
+      const std::vector<cv::Point2f> und = Undistort(cal, seen);
+      std::vector<Eigen::Vector2d> ideal;
+      for (const auto& p : und) ideal.emplace_back(p.x, p.y);
+      fit = FitSeat(cal, c.targets, used, ideal, predicted);
+      if (!fit.ok || used.size() < 3) break;
+      const auto worst = std::max_element(fit.residual_px.begin(), fit.residual_px.end());
+      if (*worst < opt.outlier_sigma * sigma_px_run) break;
+      const size_t k = static_cast<size_t>(worst - fit.residual_px.begin());
+      TargetDetection& d = fr.targets[used[k]];
+      d.measured = false;
+      d.reason = fmt::format("{:.2f} px off the rigid seat (distance between targets)", *worst);
+      used.erase(used.begin() + static_cast<long>(k));
+      seen.erase(seen.begin() + static_cast<long>(k));
+    }
+    FitStats st;
+    if (!fit.ok) {
+      fr.reason = used.empty() ? "no target measured" : "fewer than 2 targets measured";
+      for (const auto& d : fr.targets)
+        if (!d.measured && !d.reason.empty()) {
+          fr.reason += ": " + d.reason;
+          break;
+        }
+    } else {
+      fr.measured = true;
+      fr.x_z_theta = fit.state;
+      state = fit.state;
+      history.emplace_back(fr.exposure, fit.state);
+      if (fit.dof > 0) sigma_px_run = 0.95 * sigma_px_run + 0.05 * std::sqrt(fit.rss / fit.dof);
+      for (int j = 0; j < n_targets; ++j) {
+        if (!fr.targets[j].measured || low_contrast[j]) {
+          fr.suspect = true;
+          if (fr.reason.empty())
+            fr.reason = c.targets[j].name + ": " + (fr.targets[j].reason.empty() ? "not measured" : fr.targets[j].reason);
+        }
+      }
+      if (used.size() < 3) fr.suspect = true;
+      st.rss = fit.rss;
+      st.dof = fit.dof;
+      st.cov_unit = fit.cov_unit;
+      for (int j = 0; j < n_targets; ++j)
+        if (amplitude_ref[j] == 0 && amplitude_rest[j].size() >= 5) amplitude_ref[j] = Median(amplitude_rest[j]);
+    }
+    if (!opt.overlay_file.empty() || !opt.frames_dir.empty()) {
+      cv::Mat canvas;
+      cv::cvtColor(gray, canvas, cv::COLOR_GRAY2BGR);
+      DrawOverlay(canvas, fr, cal, c);
+      if (!opt.overlay_file.empty()) {
+        if (!overlay.isOpened()) {
+          overlay.open(opt.overlay_file.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
+                       std::min(c.fps, 60.0), canvas.size(), true);
+          if (!overlay.isOpened()) throw std::runtime_error("cannot write " + opt.overlay_file.string());
+        }
+        overlay.write(canvas);
+      }
+      if (!opt.frames_dir.empty() && fr.frame % snapshot_every == snapshot_every / 2 && fr.measured)
+        cv::imwrite((opt.frames_dir / fmt::format("frame_{:04d}.png", fr.frame)).string(), canvas);
+    }
+    result.frames.push_back(fr);
+    stats.resize(result.frames.size());
+    stats.back() = st;
+    if (progress) progress(index, qa.frames_expected);
+  }
+  overlay.release();
+  stats.resize(result.frames.size());
+  Finish(c, opt, stamps, stats, &result);
+  return result;
+}
+
+}  // namespace ejectid::footage

@@ -1,0 +1,278 @@
+#include "footage/digitise.h"
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "common/input_error.h"
+#include "footage/render.h"
+
+namespace ejectid::footage {
+namespace {
+
+struct TruthTarget {
+  double u, v, visible;
+};
+struct TruthFrame {
+  double t_s, x_m, z_m, theta_deg;
+};
+
+struct Truth {
+  std::map<int, TruthFrame> frames;
+  std::map<std::pair<int, std::string>, TruthTarget> targets;
+  nlohmann::json film;
+};
+
+std::vector<std::string> Split(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string f;
+  while (std::getline(ss, f, ',')) out.push_back(f);
+  return out;
+}
+
+Truth ReadTruth(const std::filesystem::path& dir) {
+  Truth t;
+  std::ifstream traj(dir / "trajectory.csv");
+  std::string line;
+  std::getline(traj, line);
+  while (std::getline(traj, line)) {
+    const auto f = Split(line);
+    t.frames[std::stoi(f[0])] = {std::stod(f[1]), std::stod(f[2]), std::stod(f[3]), std::stod(f[4])};
+  }
+  std::ifstream tg(dir / "targets.csv");
+  std::getline(tg, line);
+  while (std::getline(tg, line)) {
+    const auto f = Split(line);
+    t.targets[{std::stoi(f[0]), f[1]}] = {std::stod(f[2]), std::stod(f[3]), std::stod(f[4])};
+  }
+  std::ifstream film(dir / "film.json");
+  film >> t.film;
+  return t;
+}
+
+struct Rendered {
+  Case c;
+  Truth truth;
+  DigitiseResult result;
+};
+
+Rendered RenderAndDigitise(const std::string& name, RenderOptions opt) {
+  const auto root = std::filesystem::temp_directory_path() / ("ejectid_digitise_test_" + name);
+  std::filesystem::remove_all(root);
+  FlightCondition flight;
+  flight.altitude_m = 2.6;
+  RenderFilm(DefaultCase(flight, opt), AnalyticZeroZeroPose, DefaultEvents(), opt, root / "case", root / "truth");
+  Rendered r;
+  r.c = ReadCase(root / "case");
+  r.truth = ReadTruth(root / "truth");
+  r.result = Digitise(r.c, DigitiseOptions{});
+  return r;
+}
+
+// Centre errors of seat targets measured on frames where the truth says
+// the target is in full view.
+std::vector<double> CentreErrors(const Rendered& r, std::vector<double>* frac_u = nullptr) {
+  std::vector<double> err;
+  for (const FrameResult& f : r.result.frames) {
+    if (!f.read || f.duplicate) continue;
+    for (size_t j = 0; j < r.c.targets.size(); ++j) {
+      const TargetDetection& d = f.targets[j];
+      if (!d.measured) continue;
+      const TruthTarget& t = r.truth.targets.at({f.frame, r.c.targets[j].name});
+      if (t.visible < 0.98) continue;
+      err.push_back(std::hypot(d.px.x() - t.u, d.px.y() - t.v));
+      if (frac_u) {
+        frac_u->push_back(d.px.x() - std::floor(d.px.x()));
+        frac_u->push_back(d.px.y() - std::floor(d.px.y()));
+      }
+    }
+  }
+  return err;
+}
+
+double Rms(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x * x;
+  return std::sqrt(s / std::max<size_t>(1, v.size()));
+}
+
+TEST(DigitiseClean, TargetCentresWithinATenthOfAPixel) {
+  RenderOptions opt = CleanRenderOptions();
+  opt.duration_s = 0.3;
+  const Rendered r = RenderAndDigitise("clean", opt);
+  const std::vector<double> err = CentreErrors(r);
+  ASSERT_GT(err.size(), 400u);
+  EXPECT_LE(Rms(err), 0.10);
+  EXPECT_LT(r.result.qa.calib_rms_px, 0.1);
+}
+
+class DigitiseRealistic : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { r_ = new Rendered(RenderAndDigitise("realistic", RenderOptions{})); }
+  static void TearDownTestSuite() { delete r_; }
+  static Rendered* r_;
+};
+Rendered* DigitiseRealistic::r_ = nullptr;
+
+TEST_F(DigitiseRealistic, TargetCentresWithinAQuarterPixel) {
+  const std::vector<double> err = CentreErrors(*r_);
+  ASSERT_GT(err.size(), 2000u);
+  EXPECT_LE(Rms(err), 0.25);
+}
+
+TEST_F(DigitiseRealistic, NoPixelLocking) {
+  std::vector<double> frac;
+  CentreErrors(*r_, &frac);
+  // Fractional parts in 10 bins: each within 30 % of an even share, and a
+  // chi-square far below what a pile-up near 0.5 or 0 gives.
+  std::vector<int> bins(10, 0);
+  for (double f : frac) bins[std::min(9, static_cast<int>(f * 10))]++;
+  const double expected = frac.size() / 10.0;
+  double chi2 = 0;
+  for (int b : bins) {
+    EXPECT_NEAR(b, expected, 0.3 * expected);
+    chi2 += (b - expected) * (b - expected) / expected;
+  }
+  EXPECT_LT(chi2, 30.0);  // 9 dof; 0.1 % point is 27.9, a pile-up gives hundreds
+}
+
+// Truth of the frame a sample came from.
+const TruthFrame& TruthOf(const Rendered& r, const digitised::Sample& s) {
+  return r.truth.frames.at(std::stoi(s.extra.at("frame")));
+}
+
+TEST_F(DigitiseRealistic, PositionAndPitchOfC) {
+  std::vector<double> ex, ez, eth;
+  for (const digitised::Sample& s : r_->result.record.samples) {
+    if (s.status != digitised::SampleStatus::kOk) continue;
+    const TruthFrame& t = TruthOf(*r_, s);
+    ex.push_back(s.x_m - t.x_m);
+    ez.push_back(s.z_m - t.z_m);
+    eth.push_back(s.theta_deg - t.theta_deg);
+  }
+  ASSERT_GT(ex.size(), 500u);
+  std::vector<double> pos;
+  for (size_t i = 0; i < ex.size(); ++i) pos.push_back(std::hypot(ex[i], ez[i]));
+  EXPECT_LE(Rms(pos), 0.01);
+  EXPECT_LE(Rms(eth), 0.3);
+}
+
+TEST_F(DigitiseRealistic, TimesMatchTheFramesShown) {
+  int checked = 0;
+  for (const digitised::Sample& s : r_->result.record.samples) {
+    EXPECT_NEAR(s.t_s, TruthOf(*r_, s).t_s, 0.6 / 500.0) << "frame " << s.extra.at("frame");
+    ++checked;
+  }
+  EXPECT_GT(checked, 500);
+}
+
+TEST_F(DigitiseRealistic, HonestSigmas) {
+  std::vector<double> nz;
+  int beyond4 = 0;
+  for (const digitised::Sample& s : r_->result.record.samples) {
+    const TruthFrame& t = TruthOf(*r_, s);
+    for (double e : {(s.x_m - t.x_m) / s.sigma_x_m, (s.z_m - t.z_m) / s.sigma_z_m,
+                     (s.theta_deg - t.theta_deg) / s.sigma_theta_deg}) {
+      nz.push_back(e);
+      beyond4 += std::abs(e) > 4;
+    }
+  }
+  double mean = 0, var = 0;
+  for (double e : nz) mean += e / nz.size();
+  for (double e : nz) var += (e - mean) * (e - mean) / (nz.size() - 1);
+  EXPECT_NEAR(std::sqrt(var), 1.0, 0.3);
+  EXPECT_LT(beyond4, 0.01 * nz.size());
+}
+
+TEST_F(DigitiseRealistic, HeavySmokeLeftOutOrSuspect) {
+  std::map<int, const digitised::Sample*> by_frame;
+  for (const auto& s : r_->result.record.samples) by_frame[std::stoi(s.extra.at("frame"))] = &s;
+  int heavy = 0;
+  for (const auto& [frame, truth] : r_->truth.frames) {
+    bool smoky = false;
+    for (const SeatTarget& t : r_->c.targets) smoky = smoky || r_->truth.targets.at({frame, t.name}).visible < 0.5;
+    if (!smoky) continue;
+    ++heavy;
+    auto it = by_frame.find(frame);
+    if (it != by_frame.end()) EXPECT_EQ(it->second->status, digitised::SampleStatus::kSuspect) << "frame " << frame;
+  }
+  EXPECT_GT(heavy, 5);  // the film does have smoke
+}
+
+TEST_F(DigitiseRealistic, DuplicateAndDroppedFramesDetected) {
+  std::vector<int> dup_truth = r_->truth.film["duplicated_frames"].get<std::vector<int>>();
+  EXPECT_EQ(r_->result.qa.duplicate_frames, dup_truth);
+  std::vector<int> drop_truth;
+  for (const auto& d : r_->truth.film["dropped_exposures"]) drop_truth.push_back(d["after_frame"].get<int>());
+  EXPECT_EQ(r_->result.qa.dropped_after_frames, drop_truth);
+  EXPECT_FALSE(dup_truth.empty() && drop_truth.empty());
+}
+
+TEST(DigitiseIgnition, FoundFromTheFlash) {
+  RenderOptions opt;
+  opt.duration_s = 0.05;
+  opt.write_ignition_frame = false;
+  const Rendered r = RenderAndDigitise("flash", opt);
+  EXPECT_TRUE(r.result.qa.ignition_from_flash);
+  EXPECT_NEAR(r.result.qa.ignition_frame, r.truth.film["ignition_frame"].get<double>(), 1.0);
+}
+
+TEST(DigitiseBadInput, MissingFilmIsAnInputError) {
+  FlightCondition flight;
+  Case c = DefaultCase(flight, RenderOptions{});
+  c.dir = std::filesystem::temp_directory_path() / "ejectid_no_such_case";
+  EXPECT_THROW(Digitise(c, DigitiseOptions{}), InputError);
+}
+
+class DigitiseDamaged : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    root_ = std::filesystem::temp_directory_path() / "ejectid_digitise_damaged";
+    std::filesystem::remove_all(root_);
+    RenderOptions opt = CleanRenderOptions();
+    opt.width_px = 1024;
+    opt.duration_s = 0.06;
+    FlightCondition flight;
+    flight.altitude_m = 2.6;
+    RenderFilm(DefaultCase(flight, opt), AnalyticZeroZeroPose, DefaultEvents(), opt, root_ / "case", root_ / "truth");
+    c_ = ReadCase(root_ / "case");
+  }
+  std::filesystem::path root_;
+  Case c_;
+};
+
+TEST_F(DigitiseDamaged, UnreadableFilmIsAnInputError) {
+  std::ofstream(root_ / "case" / "film.mkv", std::ios::trunc) << "not a film at all";
+  EXPECT_THROW(Digitise(c_, DigitiseOptions{}), InputError);
+}
+
+TEST_F(DigitiseDamaged, TruncatedFilmGivesTheFramesRead) {
+  const auto film = root_ / "case" / "film.mkv";
+  const auto size = std::filesystem::file_size(film);
+  std::filesystem::resize_file(film, size / 2);
+  const DigitiseResult r = Digitise(c_, DigitiseOptions{});
+  EXPECT_GT(r.qa.frames_read, 5);
+  EXPECT_LT(r.qa.frames_read, 35);
+  EXPECT_FALSE(r.record.samples.empty());
+}
+
+TEST_F(DigitiseDamaged, TooFewSurveyTargets) {
+  c_.survey.resize(3);
+  EXPECT_THROW(Digitise(c_, DigitiseOptions{}), InputError);
+}
+
+TEST_F(DigitiseDamaged, DegenerateSurvey) {
+  for (size_t i = 0; i < c_.survey.size(); ++i) {
+    c_.survey[i].x_m = 1.0 * i;
+    c_.survey[i].z_m = 2.0 * i;
+  }
+  EXPECT_THROW(Digitise(c_, DigitiseOptions{}), InputError);
+}
+
+}  // namespace
+}  // namespace ejectid::footage
