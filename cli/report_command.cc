@@ -20,7 +20,7 @@ void RegisterReport(CLI::App& app) {
       ->required()
       ->check(CLI::ExistingDirectory);
   cmd->callback([dir] {
-    WriteCalibrationReport(*dir);
+    reports::WriteCalibrationReport(*dir);
     std::cout << (std::filesystem::path(*dir) / "report.html").string() << "\n";
   });
 }

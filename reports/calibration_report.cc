@@ -833,13 +833,9 @@ std::string RenderCalibrationReport(const RunFolder& run) {
   return h;
 }
 
-}  // namespace ejectid::reports
-
-namespace ejectid {
-
 void WriteCalibrationReport(const std::filesystem::path& run_dir) {
-  const reports::RunFolder run = reports::ReadRunFolder(run_dir);
-  WriteFileAtomically(run_dir / "report.html", reports::RenderCalibrationReport(run));
+  const RunFolder run = ReadRunFolder(run_dir);
+  WriteFileAtomically(run_dir / "report.html", RenderCalibrationReport(run));
 }
 
-}  // namespace ejectid
+}  // namespace ejectid::reports

@@ -21,13 +21,9 @@ namespace ejectid::reports {
 // visible note, so the rest of the report still stands.
 std::string RenderCalibrationReport(const RunFolder& run);
 
-}  // namespace ejectid::reports
-
-namespace ejectid {
-
 // Reads `run_dir` and writes `run_dir/report.html` atomically (temporary
 // name, then rename). Throws ejectid::InputError naming the file and field
 // when report.json or a required CSV is missing or malformed.
 void WriteCalibrationReport(const std::filesystem::path& run_dir);
 
-}  // namespace ejectid
+}  // namespace ejectid::reports

@@ -200,7 +200,7 @@ window.addEventListener('load', () => {
 // laid out at a readable size, decoded, and has visibly drawn.
 void ReportInChromiumTest::CheckEveryPlotDraws(const fs::path& run, int min_plots, size_t frames,
                                                const std::string& keep_as) {
-  WriteCalibrationReport(run);
+  reports::WriteCalibrationReport(run);
   const std::string html = Read(run / "report.html");
   std::ofstream(dir_ / "probe.html", std::ios::binary) << ProbeLayout(html);
 
