@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets in build-fuzz/ (clang++) and runs each for
-# SECONDS (default 25), one process on one core, starting from tests/fuzz/corpus/<target>/.
+# Builds the libFuzzer targets in build-fuzz/ (clang++), replays the seed
+# corpora, then runs each target for SECONDS (default 25), one process on
+# one core, starting from tests/fuzz/corpus/<target>/.
 # New inputs go to build-fuzz/corpus/<target>/ (the seed corpus is never
 # written to); a crash leaves build-fuzz/crash-* and makes this exit non-zero.
 set -euo pipefail
@@ -11,6 +12,9 @@ targets=(digitised case)
 cmake -S . -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DEJECTID_FUZZ=ON -DEJECTID_BENCHMARKS=OFF >/dev/null
 cmake --build build-fuzz -j"${EJECTID_JOBS:-2}" --target "${targets[@]/%/_fuzz}"
+
+# Replay the seed corpora first: every past finding kept there must pass.
+ctest --test-dir build-fuzz -R '_fuzz_corpus$' --output-on-failure
 
 status=0
 for t in "${targets[@]}"; do

@@ -5,7 +5,9 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "EJECTID_FUZZ needs clang++ (-DCMAKE_CXX_COMPILER=clang++)")
 endif()
 
-# ejectid_fuzzer(name src... LIBS lib...)
+# ejectid_fuzzer(name src... LIBS lib...): the target, and a ctest entry
+# replaying its seed corpus (corpus/<name without _fuzz>/) once, so that
+# every past finding kept there stays fixed.
 function(ejectid_fuzzer name)
   cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
@@ -13,6 +15,9 @@ function(ejectid_fuzzer name)
                          -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_libraries(${name} PRIVATE ${ARG_LIBS})
+  string(REGEX REPLACE "_fuzz$" "" corpus ${name})
+  add_test(NAME ${name}_corpus
+           COMMAND ${name} -runs=0 ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${corpus})
 endfunction()
 
 set(EJECTID_FUZZ_COMMON ${CMAKE_SOURCE_DIR}/common/atomic_write.cc)
