@@ -2,6 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <map>
+#include <string>
+#include <vector>
+
 #include "model/run.h"
 
 namespace ejectid::model {
@@ -40,6 +48,211 @@ TEST(Simulator, ReproducesThePapersZeroZeroCase) {
   EXPECT_LE(nx, 6.0 * 1.1);
   EXPECT_GE(apex, 50.0 * 0.9);
   EXPECT_LE(apex, 60.0 * 1.1);
+}
+
+// ---------------------------------------------------------------------------
+// Level flight from 0 m with a 3 m/s headwind, and banked flight at 100 m,
+// 200 m/s (paper, section 4.3): measured with RunDense to the ground.
+
+struct FlightFigures {
+  double apex_m = -1e9;         // highest point of C (pilot in phase IV)
+  double range_m = 0;           // x at landing
+  double min_pitch_deg = 1e9;   // most face-down theta, phases I-III
+  double max_pitch_deg = -1e9;
+  double fin_m = 1e9, fin_t_s = 0;  // nearest approach of G to a fin tip
+  double lateral_m = 0;         // largest |y|
+  bool landed = false;
+};
+
+FlightFigures Measure(const DenseRun& run) {
+  FlightFigures f;
+  for (const auto& s : run.sim.samples) {
+    f.apex_m = std::max(f.apex_m, s.p_WC(2));
+    f.lateral_m = std::max(f.lateral_m, std::abs(s.p_WC(1)));
+    f.range_m = s.p_WC(0);
+    if (s.phase == Phase::kDescent) continue;
+    f.min_pitch_deg = std::min(f.min_pitch_deg, s.theta_rad * 180 / M_PI);
+    f.max_pitch_deg = std::max(f.max_pitch_deg, s.theta_rad * 180 / M_PI);
+    if (s.fin_distance_m < f.fin_m) {
+      f.fin_m = s.fin_distance_m;
+      f.fin_t_s = s.t_s;
+    }
+  }
+  f.landed = EventTime(run.sim, kEventGround) > 0;
+  return f;
+}
+
+FlightFigures FlyLevel(double speed, double altitude, double bank, double wind) {
+  const SeatDefinition def = BuiltinSeatDefinition("k36dm");
+  const Flight flight = LevelFlight(def.aircraft, speed, altitude, bank);
+  // To the ground: 25 s from 0 m, 60 s from 100 m (the canopy sinks at ~6 m/s).
+  const DenseRun run =
+      RunDense(def, NominalParams(def, wind), flight, {}, altitude > 0 ? 60.0 : 25.0, 1e-3);
+  EXPECT_EQ(run.sim.status, SimStatus::kOk) << run.sim.message;
+  const FlightFigures f = Measure(run);
+  EXPECT_TRUE(f.landed) << "speed " << speed << " bank " << bank;
+  std::printf("[ paper    ] v %5.0f m/s  h %4.0f m  bank %3.0f deg  wind %.0f: apex %6.1f m  range %7.1f m"
+              "  pitch [%6.1f, %6.1f] deg  fin %5.2f m at %.3f s  lateral %6.1f m\n",
+              speed, altitude, bank, wind, f.apex_m, f.range_m, f.min_pitch_deg,
+              f.max_pitch_deg, f.fin_m, f.fin_t_s, f.lateral_m);
+  return f;
+}
+
+// Figures the model meets are asserted within 10 %; those it misses are
+// recorded (RecordProperty and the output) and explained in the README's
+// Model section, not asserted and not tuned for.
+TEST(Simulator, PapersLevelFlightCases) {
+  std::map<int, FlightFigures> f;
+  for (int v : {0, 50, 100, 200}) {
+    f[v] = FlyLevel(v, 0.0, 0.0, 3.0);
+    RecordProperty("apex_m_at_" + std::to_string(v), std::to_string(f[v].apex_m));
+    RecordProperty("min_pitch_deg_at_" + std::to_string(v), std::to_string(f[v].min_pitch_deg));
+    RecordProperty("range_m_at_" + std::to_string(v), std::to_string(f[v].range_m));
+  }
+  // Met: the apex at 0 m/s with the headwind. Missed (README, Model):
+  // the apex at speed (37-44 m, paper 50-60 m), the range at 200 m/s
+  // (273 m, paper > 350 m), the face-down pitch (-41 deg at 50 m/s, paper
+  // -72; never face-down at 200 m/s, paper -28).
+  EXPECT_GE(f[0].apex_m, 50.0 * 0.9);
+  EXPECT_LE(f[0].apex_m, 60.0 * 1.1);
+  // Every case climbs and lands, faster ones further away.
+  EXPECT_LT(f[0].range_m, f[50].range_m);
+  EXPECT_LT(f[50].range_m, f[100].range_m);
+  EXPECT_LT(f[100].range_m, f[200].range_m);
+}
+
+TEST(Simulator, PapersBankedFlightCases) {
+  const FlightFigures level = FlyLevel(200, 100, 0, 0.0);
+  const FlightFigures banked = FlyLevel(200, 100, 90, 0.0);
+  RecordProperty("fin_distance_m", std::to_string(level.fin_m));
+  RecordProperty("fin_time_s", std::to_string(level.fin_t_s));
+  RecordProperty("lateral_m_at_90_deg", std::to_string(banked.lateral_m));
+  // Geometry that holds whatever the aero tables: the seat clears the fin
+  // (it starts 12 m ahead of it), and a 90 deg bank throws it sideways
+  // while an unbanked one hardly does.
+  EXPECT_GT(level.fin_m, 2.0);
+  EXPECT_LT(level.lateral_m, 1.0);
+  EXPECT_GT(banked.lateral_m, 20.0);
+}
+
+// ---------------------------------------------------------------------------
+// Failure modes.
+
+TEST(Simulator, SeatThatNeverLeavesTheRailsIsReported) {
+  const SeatDefinition def = BuiltinSeatDefinition("k36dm");
+  ParamVector<double> p = NominalParams(def, 0.0);
+  p[kTI] = 1000;  // less than the seat's weight along the rails
+  SimOptions opt;
+  const SimResult<double> r = Simulate<double>(def, p, Flight{}, {}, {0.1, 0.5, 1.0}, opt);
+  EXPECT_EQ(r.status, SimStatus::kStuckOnRails);
+  EXPECT_NE(r.message.find("t = 0.15"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("phase 1"), std::string::npos) << r.message;
+  std::printf("[ failure  ] T_I = 1000 N: %s\n", r.message.c_str());
+}
+
+// A NaN in any parameter must end the run as kDiverged (never a crash, a
+// hang or a silent kOk with NaN samples), whatever phase reads it.
+TEST(Simulator, NanParameterDiverges) {
+  const SeatDefinition def = BuiltinSeatDefinition("k36dm");
+  SimOptions opt;
+  opt.t_end_s = 25;
+  std::vector<double> times;
+  for (int i = 0; i < 250; ++i) times.push_back(0.1 * i);
+  std::vector<std::string> not_diverged;
+  for (int i = 0; i < kNumParams; ++i) {
+    ParamVector<double> p = NominalParams(def, 3.0);
+    p[i] = std::numeric_limits<double>::quiet_NaN();
+    const SimResult<double> r =
+        Simulate<double>(def, p, LevelFlight(def.aircraft, 100, 0, 0), {}, times, opt);
+    if (r.status != SimStatus::kDiverged)
+      not_diverged.push_back(std::string(ParamInfos()[i].name) + " (status " +
+                             std::to_string(static_cast<int>(r.status)) + ", " +
+                             std::to_string(r.samples.size()) + " samples, " + r.message + ")");
+  }
+  std::string list;
+  for (const auto& n : not_diverged) list += "\n  " + n;
+  EXPECT_TRUE(not_diverged.empty()) << "NaN accepted without kDiverged: " << list;
+  // The one the issue names.
+  ParamVector<double> p = NominalParams(def, 0.0);
+  p[kCAScale] = std::numeric_limits<double>::quiet_NaN();
+  const SimResult<double> r = Simulate<double>(def, p, Flight{}, {}, {0.5, 1.0}, SimOptions{});
+  EXPECT_EQ(r.status, SimStatus::kDiverged) << r.message;
+}
+
+// ---------------------------------------------------------------------------
+// Integration accuracy: RK4 steps against a step-halved reference.
+
+struct Xzt {
+  double x, z, theta;
+};
+
+// `dense`: sampled by the RK4 continuous extension inside a step (at
+// 1.4 s + 0.13 ms, off every step grid); else the run ends at t_end and the
+// sample is the last step's end.
+Xzt EndState(const Flight& flight, double wind, double h, double t_end, bool dense) {
+  const SeatDefinition def = BuiltinSeatDefinition("k36dm");
+  SimOptions opt;
+  opt.step_s = h;
+  opt.t_end_s = dense ? t_end + 0.05 : t_end;
+  const double ts = dense ? t_end + 1.3e-4 : t_end;
+  const SimResult<double> r =
+      Simulate<double>(def, NominalParams(def, wind), flight, {}, {ts}, opt);
+  EXPECT_EQ(r.samples.size(), 1u);
+  const auto& s = r.samples.at(0);
+  return {s.p_WC(0), s.p_WC(2), s.theta_rad};
+}
+
+double ObservedOrder(const Flight& flight, double wind, bool dense, std::vector<double>* errors) {
+  const double t = 1.4;
+  const std::vector<double> steps = {2e-3, 1e-3, 5e-4, 2.5e-4};
+  const Xzt ref = EndState(flight, wind, steps.back() / 2, t, dense);
+  for (double h : steps) {
+    const Xzt y = EndState(flight, wind, h, t, dense);
+    errors->push_back(std::max({std::abs(y.x - ref.x), std::abs(y.z - ref.z),
+                                std::abs(y.theta - ref.theta)}));
+  }
+  // Against a reference at h/2 of the finest, e(h) = C h^p (1 - 2^-p ...):
+  // the order from the two coarsest-but-one pairs is least polluted.
+  double order = 1e9;
+  for (std::size_t i = 0; i + 2 < errors->size(); ++i)
+    order = std::min(order, std::log2((*errors)[i] / (*errors)[i + 1]));
+  return order;
+}
+
+TEST(Simulator, Rk4ConvergesAtThirdOrderOrBetter) {
+  for (bool dense : {false, true}) {
+    for (double speed : {0.0, 200.0}) {
+      std::vector<double> e;
+      const double order = ObservedOrder(
+          LevelFlight(BuiltinSeatDefinition("k36dm").aircraft, speed, 0, 0), 3.0 * (speed > 0), dense, &e);
+      std::printf("[ order    ] v %3.0f m/s, %s: errors at t = 1.4 s for h = 2, 1, 0.5, 0.25 ms:"
+                  " %.3g %.3g %.3g %.3g; observed order %.2f\n",
+                  speed, dense ? "dense output" : "step end  ", e[0], e[1], e[2], e[3], order);
+      EXPECT_GE(order, 2.8) << (dense ? "dense" : "step end") << " at " << speed << " m/s";
+    }
+  }
+}
+
+double MaxPositionError(const Flight& flight, double wind, double t_end) {
+  const SeatDefinition def = BuiltinSeatDefinition("k36dm");
+  const DenseRun a = RunDense(def, NominalParams(def, wind), flight, {}, t_end, 1e-2, 5e-4);
+  const DenseRun b = RunDense(def, NominalParams(def, wind), flight, {}, t_end, 1e-2, 6.25e-5);
+  double worst = 0;
+  const std::size_t n = std::min(a.sim.samples.size(), b.sim.samples.size());
+  EXPECT_GT(n, 10u);
+  for (std::size_t i = 0; i < n; ++i)
+    worst = std::max(worst, (a.sim.samples[i].p_WC - b.sim.samples[i].p_WC).norm());
+  return worst;
+}
+
+TEST(Simulator, DefaultStepKeepsPositionErrorUnderOneMillimetre) {
+  const SeatDefinition def = BuiltinSeatDefinition("k36dm");
+  const double e00 = MaxPositionError(Flight{}, 0.0, 1.5);
+  const double e200 = MaxPositionError(LevelFlight(def.aircraft, 200, 0, 0), 3.0, 25.0);
+  std::printf("[ accuracy ] h = 0.5 ms: max |p_C error| %.3g m over 0-0 to 1.5 s, %.3g m over the "
+              "200 m/s level flight to the ground\n", e00, e200);
+  EXPECT_LT(e00, 1e-3);
+  EXPECT_LT(e200, 1e-3);
 }
 
 }  // namespace

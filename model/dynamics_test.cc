@@ -1,0 +1,212 @@
+// Physics checks of the equations of motion (double): phase II with the
+// pivot locked is phase I; energy (and angular momentum) are conserved
+// without thrust and air; the level-flight trim; the DRI's static gain.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "model/loads.h"
+#include "model/simulator_impl.h"  // internal::MakeFrame
+
+namespace ejectid::model {
+namespace {
+
+const SeatDefinition& Def() {
+  static const SeatDefinition def = BuiltinSeatDefinition("k36dm");
+  return def;
+}
+
+// (a) Phase II with I_y = 1e9 cannot rotate: its s'' is phase I's and
+// eps'' vanishes. At speed, with the catapult burning, off the stops.
+TEST(Dynamics, LockedRotationIsPhaseOne) {
+  ParamVector<double> p = NominalParams(Def(), 3.0);
+  p[kIy] = 1e9;
+  for (double speed : {0.0, 150.0}) {
+    const Flight flight = LevelFlight(Def().aircraft, speed, 0, 0);
+    const RunFrame<double> frame = internal::MakeFrame(p, flight);
+    State<double> x = State<double>::Zero();
+    x(0) = 0.8;
+    x(1) = 10.0;
+    for (bool stage1 : {true, false}) {
+      Mode rails;
+      rails.stage1 = stage1;
+      rails.stage2 = !stage1;
+      Mode rot = rails;
+      rot.phase = Phase::kRotation;
+      const double t = stage1 ? 0.08 : 0.2;
+      const State<double> d1 = SeatDerivative<double>(Def(), p, frame, flight, {}, rails, t, x);
+      const State<double> d2 = SeatDerivative<double>(Def(), p, frame, flight, {}, rot, t, x);
+      std::printf("[ locked   ] v %3.0f stage %d: s'' %.9g (rails) %.9g (rotation), eps'' %.3g\n",
+                  speed, stage1 ? 1 : 2, d1(1), d2(1), d2(3));
+      EXPECT_NEAR(d2(1), d1(1), 1e-6 * std::abs(d1(1)));
+      EXPECT_NEAR(d2(0), d1(0), 1e-12);
+      EXPECT_NEAR(d2(3), 0.0, 1e-5);
+    }
+  }
+}
+
+// RK4 with a small fixed step on a derivative function, no events.
+template <typename F>
+State<double> Rk4(const F& f, State<double> x, double t0, double t1, int n) {
+  const double h = (t1 - t0) / n;
+  for (int i = 0; i < n; ++i) {
+    const double t = t0 + i * h;
+    const State<double> k1 = f(t, x), k2 = f(t + h / 2, State<double>(x + h / 2 * k1));
+    const State<double> k3 = f(t + h / 2, State<double>(x + h / 2 * k2));
+    const State<double> k4 = f(t + h, State<double>(x + h * k3));
+    x += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+  }
+  return x;
+}
+
+// No thrust, (almost) no air: Flight with p = 1e-9 Pa, no parachutes.
+Flight Vacuum() {
+  Flight f;
+  f.pressure_Pa = 1e-9;
+  return f;
+}
+Mode Coasting(Phase phase) {
+  Mode m;
+  m.phase = phase;
+  m.stage1 = false;
+  m.stage2 = false;
+  return m;
+}
+
+struct EnergyMomentum {
+  double energy, kinetic;
+  Vec3<double> h_W;  // angular momentum about G, world axes
+};
+
+EnergyMomentum Invariants(const ParamVector<double>& p, const RunFrame<double>& frame,
+                          const Mode& mode, const State<double>& x) {
+  DerivativeOutputs<double> out;
+  SeatDerivative<double>(Def(), p, frame, Vacuum(), {}, mode, 0.5, x, &out);
+  Vec3<double> w_S;
+  if (mode.phase == Phase::kFree) w_S = x.segment<3>(10);
+  else w_S = Vec3<double>(0, x(3), 0);
+  const Vec3<double> v_G = out.v_WC + (out.R_WS * w_S).cross(out.R_WS * out.mass.c_S);
+  EnergyMomentum e;
+  e.kinetic = 0.5 * out.mass.mass * v_G.squaredNorm() + 0.5 * w_S.dot(out.mass.J_S * w_S);
+  e.energy = e.kinetic + out.mass.mass * kG0 * out.p_WG(2);
+  e.h_W = out.R_WS * (out.mass.J_S * w_S);
+  return e;
+}
+
+// (b) Phase II: s' = 3 m/s, eps' = 1 rad/s; the rails are frictionless and
+// the aircraft still, so E = 1/2 m |v_G|^2 + 1/2 I_y eps'^2 + m g z_G holds.
+TEST(Dynamics, PhaseTwoConservesEnergy) {
+  const ParamVector<double> p = NominalParams(Def(), 0.0);
+  const RunFrame<double> frame = internal::MakeFrame(p, Vacuum());
+  const Mode mode = Coasting(Phase::kRotation);
+  auto f = [&](double t, const State<double>& x) {
+    return SeatDerivative<double>(Def(), p, frame, Vacuum(), {}, mode, t, x);
+  };
+  State<double> x = State<double>::Zero();
+  x(0) = 0.7;
+  x(1) = 3.0;
+  x(3) = 1.0;
+  const double e0 = Invariants(p, frame, mode, x).energy;
+  const double kinetic0 = Invariants(p, frame, mode, x).kinetic;
+  double drift = 0;
+  for (int k = 0; k < 10; ++k) {
+    x = Rk4(f, x, 0.05 * k, 0.05 * (k + 1), 500);  // h = 0.1 ms
+    drift = std::max(drift, std::abs(Invariants(p, frame, mode, x).energy - e0));
+  }
+  std::printf("[ energy   ] phase II over 0.5 s (eps reaches %.3f rad, s %.3f m): initial kinetic "
+              "energy %.3f J, max |E - E0| %.3g J (%.2g of it)\n",
+              x(2), x(0), kinetic0, drift, drift / kinetic0);
+  EXPECT_GT(std::abs(x(2)), 0.1);  // it really rotated
+  EXPECT_LT(drift, 1e-7 * std::abs(kinetic0));
+}
+
+// Free flight, tumbling about all three axes (the inertia couples x and z
+// through I_xz): energy and angular momentum about G are conserved.
+TEST(Dynamics, FreeFlightConservesEnergyAndAngularMomentum) {
+  const ParamVector<double> p = NominalParams(Def(), 0.0);
+  const RunFrame<double> frame = internal::MakeFrame(p, Vacuum());
+  const Mode mode = Coasting(Phase::kFree);
+  auto f = [&](double t, const State<double>& x) {
+    return SeatDerivative<double>(Def(), p, frame, Vacuum(), {}, mode, t, x);
+  };
+  State<double> x = State<double>::Zero();
+  x.segment<3>(0) << 1, 0, 2;
+  x.segment<3>(3) << 5, -2, 20;
+  Eigen::Vector4d q(0.9, 0.1, -0.3, 0.2);
+  x.segment<4>(6) = q.normalized();
+  x.segment<3>(10) << 2.0, -3.0, 4.0;
+  const EnergyMomentum i0 = Invariants(p, frame, mode, x);
+  const double scale = 0.5 * Vec3<double>(x.segment<3>(10)).dot(
+                                 MassAt<double>(p, mode, 0.5).J_S * Vec3<double>(x.segment<3>(10)));
+  double de = 0, dh = 0;
+  for (int k = 0; k < 20; ++k) {
+    x = Rk4(f, x, 0.1 * k, 0.1 * (k + 1), 1000);  // h = 0.1 ms, 2 s
+    const EnergyMomentum i = Invariants(p, frame, mode, x);
+    de = std::max(de, std::abs(i.energy - i0.energy));
+    dh = std::max(dh, (i.h_W - i0.h_W).norm());
+  }
+  std::printf("[ energy   ] free flight over 2 s: rotational energy %.3f J, max |E - E0| %.3g J, "
+              "|H0| %.3f N m s, max |H - H0| %.3g N m s\n",
+              scale, de, i0.h_W.norm(), dh);
+  EXPECT_LT(de, 1e-8 * scale);
+  EXPECT_LT(dh, 1e-8 * i0.h_W.norm());
+}
+
+// (c) Level flight: lift = weight gives alpha falling with speed, held at
+// alpha_max below the speed where that is not enough.
+TEST(Dynamics, LevelFlightTrim) {
+  const AircraftModel& a = Def().aircraft;
+  double previous = 1e9;
+  double stall_speed = 0;
+  for (double v = 40; v <= 320; v += 10) {
+    const Flight f = LevelFlight(a, v, 0, 0);
+    EXPECT_LE(f.alpha_deg, a.alpha_max_deg);
+    EXPECT_DOUBLE_EQ(f.pitch_deg, f.alpha_deg);
+    if (LevelFlightIsStalled(a, v, 0)) {
+      EXPECT_DOUBLE_EQ(f.alpha_deg, a.alpha_max_deg);
+      stall_speed = v;
+    } else {
+      EXPECT_LT(f.alpha_deg, previous) << v;
+      const double lift = 0.5 * AirDensity(Flight{}, 0.0) * v * v * a.wing_area_m2 *
+                          a.cl_alpha_per_rad * (f.alpha_deg - a.alpha_zero_lift_deg) * kDegToRad;
+      EXPECT_NEAR(lift, a.mass_kg * kG0, 1e-6 * a.mass_kg * kG0) << v;
+    }
+    previous = f.alpha_deg;
+  }
+  const double v_min = std::sqrt(2 * a.mass_kg * kG0 /
+                                 (AirDensity(Flight{}, 0.0) * a.wing_area_m2 * a.cl_alpha_per_rad *
+                                  (a.alpha_max_deg - a.alpha_zero_lift_deg) * kDegToRad));
+  std::printf("[ trim     ] alpha %.2f deg at 100 m/s, %.2f at 200 m/s; held at %.0f deg below %.1f m/s\n",
+              LevelFlight(a, 100, 0, 0).alpha_deg, LevelFlight(a, 200, 0, 0).alpha_deg,
+              a.alpha_max_deg, v_min);
+  EXPECT_GT(v_min, stall_speed);
+  EXPECT_LT(v_min, stall_speed + 10);
+  EXPECT_NEAR(v_min, 75, 5);  // the README's figure
+  EXPECT_DOUBLE_EQ(LevelFlight(a, 0, 0, 0).alpha_deg, 0.0);
+}
+
+// (d) DRI: a 10 g step settles at 10 (static gain 1); 1 g held for 1 s gives 1.
+TEST(Dynamics, DriStaticGain) {
+  std::vector<double> t, step, one;
+  for (int i = 0; i <= 2000; ++i) {
+    t.push_back(i * 1e-3);
+    step.push_back(10.0);
+    one.push_back(i <= 1000 ? 1.0 : 0.0);
+  }
+  const std::vector<double> d10 = DynamicResponseIndex(t, step);
+  const std::vector<double> d1 = DynamicResponseIndex(t, one);
+  double peak = 0;
+  for (double d : d10) peak = std::max(peak, d);
+  std::printf("[ dri      ] 10 g step: DRI %.4f at 2 s (peak %.2f, overshoot of zeta 0.224); 1 g for 1 s: %.4f\n",
+              d10.back(), peak, d1[1000]);
+  EXPECT_NEAR(d10.back(), 10.0, 1e-3);
+  EXPECT_NEAR(d1[1000], 1.0, 1e-3);
+  // Underdamped: the step overshoots by exp(-pi zeta / sqrt(1 - zeta^2)) = 48 %.
+  EXPECT_NEAR(peak, 10.0 * (1 + std::exp(-M_PI * 0.224 / std::sqrt(1 - 0.224 * 0.224))), 0.1);
+}
+
+}  // namespace
+}  // namespace ejectid::model
