@@ -1,11 +1,282 @@
-// Placeholder until the stage lands: its owner overwrites this file with the
-// real command (see cli/commands.h).
+// ejectid render: a synthetic test-range film of a simulated run, with
+// concealed effects (cli/truth_effects.h) switched on in the true run.
+//
+//   DIR/case/   what the range would have: case.yaml (declared flight, wind
+//               and time base), film.mkv, timestamps.csv if asked
+//   DIR/truth/  what only the test knows: trajectory.csv, targets.csv,
+//               film.json (the renderer's), params.json, events.csv
+
+#include <fmt/format.h>
+#include <glog/logging.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
 #include "cli/commands.h"
+#include "cli/truth_effects.h"
+#include "common/atomic_write.h"
+#include "common/input_error.h"
+#include "footage/case_file.h"
+#include "footage/render.h"
+#include "model/run.h"
+#include "model/simulator.h"
 
 namespace ejectid::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct RenderArgs {
+  std::string out, seat_file;
+  std::vector<std::string> effects;
+  double speed = 0, altitude = 2.6, bank = 0, wind = 0, duration = 1.5, fps = 500;
+  unsigned seed = 1;
+  bool clean = false, no_ignition_frame = false, timestamps = false, force = false;
+};
+
+constexpr double kDt = 2.5e-4;  // pose samples and integration step
+
+std::string Num(double v) { return fmt::format("{:.6g}", v); }
+
+// Uniformly sampled true poses; linear in position, slerp in attitude.
+class PoseTrack {
+ public:
+  PoseTrack(double t0, std::vector<model::Sample<double>> samples)
+      : t0_(t0), samples_(std::move(samples)) {
+    for (const auto& s : samples_) q_.emplace_back(Eigen::Quaterniond(s.R_WS).normalized());
+  }
+  footage::SeatPose operator()(double t) const {
+    const double u = (t - t0_) / kDt;
+    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(samples_.size());
+    std::ptrdiff_t i = static_cast<std::ptrdiff_t>(std::floor(u));
+    i = std::clamp<std::ptrdiff_t>(i, 0, n - 2);
+    const double w = std::clamp(u - static_cast<double>(i), 0.0, 1.0);
+    footage::SeatPose p;
+    p.t_s = t;
+    p.p_WC = (1 - w) * samples_[i].p_WC + w * samples_[i + 1].p_WC;
+    p.R_WS = q_[i].slerp(w, q_[i + 1]).toRotationMatrix();
+    return p;
+  }
+
+ private:
+  double t0_;
+  std::vector<model::Sample<double>> samples_;
+  std::vector<Eigen::Quaterniond> q_;
+};
+
+json Vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+json TruthJson(const Truth& truth, const RenderArgs& a, const footage::RenderOptions& opt,
+               const model::SimResult<double>& sim) {
+  json j;
+  j["format"] = "ejectid-truth/1";
+  j["seat"] = truth.seat->name;
+  j["seed"] = a.seed;
+  json params = json::object(), units = json::object();
+  for (int i = 0; i < model::kNumParams; ++i) {
+    const auto& info = model::ParamInfos()[i];
+    params[std::string(info.name)] = truth.p[i];
+    units[std::string(info.name)] = std::string(info.unit);
+  }
+  j["parameters"] = params;
+  j["parameter_units"] = units;
+  const model::Flight& f = truth.flight;
+  j["flight"] = {{"speed_mps", f.speed_mps}, {"alpha_deg", f.alpha_deg}, {"pitch_deg", f.pitch_deg},
+                 {"bank_deg", f.bank_deg},   {"altitude_m", f.altitude_m},
+                 {"temperature_K", f.temperature_K}, {"pressure_Pa", f.pressure_Pa}};
+  j["wind"] = {{"true_headwind_mps", truth.p[model::kWind]},
+               {"declared_headwind_mps", truth.declared_wind_mps},
+               {"true_vertical_wind_mps", truth.p[model::kEffVerticalWind]}};
+  const double true_ignition = opt.pre_roll_s * opt.fps;
+  j["time_base"] = {{"true_fps", truth.true_fps},
+                    {"declared_fps", truth.declared_fps},
+                    {"true_ignition_frame", true_ignition},
+                    {"declared_ignition_frame",
+                     a.no_ignition_frame ? json(nullptr) : json(true_ignition + truth.ignition_offset_frames)},
+                    {"ignition_offset_frames", truth.ignition_offset_frames}};
+  json effects = json::array();
+  for (const Truth::Applied& e : truth.applied)
+    effects.push_back({{"id", e.id},
+                       {"value", e.value},
+                       {"unit", e.unit},
+                       {"description", e.description},
+                       {"expected_library_id", e.expected_library_id},
+                       {"details", e.details}});
+  j["effects"] = effects;
+  json loads = json::array();
+  for (const auto& e : truth.extra)
+    loads.push_back({{"point_C_m", Vec(e.point_C)},
+                     {e.impulse ? "force_Ns" : "force_N", Vec(e.force)},
+                     {e.impulse ? "moment_Nms" : "moment_Nm", Vec(e.moment)},
+                     {"t_start_s", e.t_start_s},
+                     {"duration_s", e.duration_s},
+                     {"shape", e.impulse ? "raised cosine, unit area" : "constant"}});
+  j["extra_loads"] = loads;
+  json events = json::object();
+  for (const auto& e : sim.events) events[e.name] = e.t_s;
+  j["events"] = events;
+  j["film"] = {{"duration_s", a.duration},
+               {"clean", a.clean},
+               {"timestamps", a.timestamps},
+               {"ignition_frame_written", !a.no_ignition_frame}};
+  return j;
+}
+
+// case.yaml (and timestamps.csv) as the range would have them under the
+// truth's time base: declared fps, declared ignition frame, time codes.
+void DeclareTimeBase(const Truth& truth, const fs::path& case_dir) {
+  if (truth.declared_fps == truth.true_fps && truth.ignition_offset_frames == 0) return;
+  footage::Case c = footage::ReadCase(case_dir);
+  c.fps = truth.declared_fps;
+  if (c.ignition_frame) *c.ignition_frame += truth.ignition_offset_frames;
+  footage::WriteCase(c, case_dir);
+  const fs::path stamps = case_dir / "timestamps.csv";
+  if (fs::exists(stamps)) {
+    std::ostringstream out;
+    out << "frame,t_s\n";
+    for (const footage::FrameTimestamp& s : footage::ReadTimestamps(stamps))
+      out << fmt::format("{},{:.7f}\n", s.frame, DeclaredTime(truth, s.t_s));
+    WriteFileAtomically(stamps, out.str());
+  }
+}
+
+void RunRender(const RenderArgs& a, const CLI::App& sub) {
+  const auto t_start = std::chrono::steady_clock::now();
+  if (!(a.speed >= 0 && a.speed <= 400)) throw InputError("--speed", "must be in [0, 400] m/s");
+  if (!(a.altitude >= 0 && a.altitude <= 15000))
+    throw InputError("--altitude", "must be in [0, 15000] m");
+  if (!(a.bank >= -180 && a.bank <= 180)) throw InputError("--bank", "must be in [-180, 180] deg");
+  if (!(a.wind >= -40 && a.wind <= 40)) throw InputError("--wind", "must be in [-40, 40] m/s");
+  if (!(a.fps >= 50 && a.fps <= 20000)) throw InputError("--fps", "must be in [50, 20000]");
+  const model::SeatDefinition seat = a.seat_file.empty() ? model::BuiltinSeatDefinition("k36dm")
+                                                         : model::ReadSeatDefinition(a.seat_file);
+  const model::Flight flight = model::LevelFlight(seat.aircraft, a.speed, a.altitude, a.bank);
+  if (model::LevelFlightIsStalled(seat.aircraft, a.speed, a.altitude))
+    std::cerr << fmt::format(
+        "ejectid: note: {} m/s is below level-flight speed; alpha held at {} deg\n", a.speed,
+        seat.aircraft.alpha_max_deg);
+  const double declared_wind = sub.count("--wind") > 0 ? a.wind : 0.0;
+
+  Truth truth = NominalTruth(seat, flight, declared_wind, a.fps);
+  for (const std::string& spec : a.effects) ApplyTruthEffectSpec(spec, &truth);
+  if (truth.ignition_offset_frames != 0 && a.no_ignition_frame)
+    throw InputError("--effect", "ignition_offset needs an ignition frame in case.yaml; drop --no-ignition-frame");
+  const double t_sep = truth.p[model::kSeparationTime];
+  if (!(a.duration > 0 && a.duration < t_sep - 0.02))
+    throw InputError("--duration", fmt::format("must be in (0, {}) s: the seat's attitude is not "
+                                               "modelled after seat-man separation at {} s",
+                                               Num(t_sep - 0.02), Num(t_sep)));
+
+  footage::RenderOptions opt = a.clean ? footage::CleanRenderOptions() : footage::RenderOptions();
+  opt.seed = a.seed;
+  opt.fps = truth.true_fps;
+  opt.duration_s = a.duration;
+  opt.write_timestamps = a.timestamps;
+  opt.write_ignition_frame = !a.no_ignition_frame;
+
+  const fs::path out(a.out), case_dir = out / "case", truth_dir = out / "truth";
+  PrepareOutputDir(out, a.force);
+  fs::remove_all(case_dir);
+  fs::remove_all(truth_dir);
+
+  // The true run: at rest in the aircraft before ignition, then the model.
+  const double t_end = a.duration + 0.01;
+  const int n_pre = static_cast<int>(std::ceil((opt.pre_roll_s + 0.01) / kDt));
+  std::vector<double> pre_times;
+  for (int i = n_pre; i >= 1; --i) pre_times.push_back(-i * kDt);
+  model::SimOptions pre_opt;
+  pre_opt.step_s = kDt;
+  pre_opt.t_end_s = kDt;
+  const model::SimResult<double> pre =
+      model::Simulate<double>(seat, truth.p, truth.flight, truth.extra, pre_times, pre_opt);
+  const model::DenseRun run = RunTruth(truth, t_end, kDt, kDt);
+  if (run.sim.status != model::SimStatus::kOk)
+    throw CommandFailed("simulation failed: " + run.sim.message);
+  if (pre.samples.size() != pre_times.size() ||
+      run.sim.samples.size() < static_cast<std::size_t>(std::floor(t_end / kDt)))
+    throw CommandFailed("the true run ended before the film did");
+  std::vector<model::Sample<double>> samples = pre.samples;
+  samples.insert(samples.end(), run.sim.samples.begin(), run.sim.samples.end());
+  const PoseTrack track(-n_pre * kDt, std::move(samples));
+
+  // Film events at the true times.
+  auto event_time = [&](const char* name, double fallback) {
+    for (const auto& e : run.sim.events)
+      if (e.name == name) return e.t_s;
+    return fallback;
+  };
+  std::vector<footage::FilmEvent> events = footage::DefaultEvents();
+  for (footage::FilmEvent& e : events) {
+    if (e.name == "catapult") e.t_s = 0;
+    if (e.name == "rocket") e.t_s = event_time(model::kEventStage1Out, truth.p[model::kTIDuration]);
+    if (e.name == "headrest")
+      e.t_s = event_time(model::kEventHeadrest, truth.p[model::kHeadrestTime]);
+  }
+
+  footage::FlightCondition declared;
+  declared.speed_mps = flight.speed_mps;
+  declared.alpha_deg = flight.alpha_deg;
+  declared.pitch_deg = flight.pitch_deg;
+  declared.bank_deg = flight.bank_deg;
+  declared.altitude_m = flight.altitude_m;
+  declared.wind_mps = declared_wind;
+  footage::Case c = footage::DefaultCase(declared, opt);
+  if (!a.seat_file.empty()) {
+    fs::create_directories(case_dir);
+    fs::copy_file(a.seat_file, case_dir / "seat.yaml", fs::copy_options::overwrite_existing);
+    c.seat = "seat.yaml";
+  }
+  const auto t_sim = std::chrono::steady_clock::now();
+  footage::RenderFilm(c, [&track](double t) { return track(t); }, events, opt, case_dir, truth_dir);
+  DeclareTimeBase(truth, case_dir);
+
+  WriteFileAtomically(truth_dir / "params.json", TruthJson(truth, a, opt, run.sim).dump(2) + "\n");
+  model::WriteEventsCsv(run.sim, truth_dir / "events.csv");
+  const auto t_done = std::chrono::steady_clock::now();
+  std::string applied;
+  for (const auto& e : truth.applied) applied += fmt::format(" {}={}{}", e.id, Num(e.value), e.unit == "-" ? "" : " " + e.unit);
+  std::cout << fmt::format("wrote {} and {} ({:.2f} s of film at {} fps); concealed:{} ({:.1f} s, "
+                           "of which simulation {:.2f} s)\n",
+                           case_dir.string(), truth_dir.string(), a.duration, Num(truth.true_fps),
+                           applied.empty() ? " nothing" : applied,
+                           std::chrono::duration<double>(t_done - t_start).count(),
+                           std::chrono::duration<double>(t_sim - t_start).count());
+}
+
+}  // namespace
 
 void RegisterRender(CLI::App& app) {
-  RegisterPlaceholder(app, "render", "Render synthetic film of a simulated run into a case folder");
+  auto args = std::make_shared<RenderArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "render", "Render synthetic film of a simulated run into a case folder, optionally with a "
+                "concealed effect in the true run (DIR/case for the pipeline, DIR/truth for tests)");
+  sub->add_option("--out", args->out, "output folder (gets case/ and truth/)")->required();
+  sub->add_option("--speed", args->speed, "aircraft speed, m/s (level flight trim)")->capture_default_str();
+  sub->add_option("--altitude", args->altitude, "height of C0 above ground, m (2.6: on the runway)")
+      ->capture_default_str();
+  sub->add_option("--bank", args->bank, "bank angle, deg (right wing down +)")->capture_default_str();
+  sub->add_option("--wind", args->wind, "headwind, m/s: true and declared in case.yaml (0 if not given)");
+  sub->add_option("--seat", args->seat_file, "seat definition YAML (default: built-in k36dm); copied into the case");
+  std::string effect_help = "concealed effect ID=VALUE (or ID for its default), repeatable; known: ";
+  for (const TruthEffect& e : TruthEffects())
+    effect_help += fmt::format("\n  {} ({} {}; library: {})", e.id, e.default_value, e.unit,
+                               e.expected_library_id);
+  sub->add_option("--effect", args->effects, effect_help);
+  sub->add_option("--seed", args->seed, "random seed of the film's noise and faults")->capture_default_str();
+  sub->add_option("--duration", args->duration, "film after ignition, s")->capture_default_str();
+  sub->add_option("--fps", args->fps, "nominal frame rate, declared in case.yaml")->capture_default_str();
+  sub->add_flag("--clean", args->clean, "no blur, noise, compression, shake or frame faults");
+  sub->add_flag("--no-ignition-frame", args->no_ignition_frame,
+                "leave the ignition frame out of case.yaml (the digitiser finds the flash)");
+  sub->add_flag("--timestamps", args->timestamps, "write the camera's time codes (timestamps.csv)");
+  sub->add_flag("--force", args->force, "overwrite a previous render in --out");
+  sub->callback([args, sub] { RunRender(*args, *sub); });
 }
 
 }  // namespace ejectid::cli
