@@ -1,6 +1,7 @@
 # reports: the human-readable calibration report (HTML, gnuplot plots).
 add_library(ejectid_reports
   calibration_report.cc
+  envelope_report.cc
   gnuplot.cc
   html.cc
   run_folder.cc)
@@ -10,9 +11,10 @@ set(EJECTID_STAGE_LIBS ${EJECTID_STAGE_LIBS} ejectid_reports PARENT_SCOPE)
 
 # A synthetic run folder, as identify would write it, for the tests.
 add_library(ejectid_reports_testing testing/synthetic_run.cc)
-target_link_libraries(ejectid_reports_testing PUBLIC ejectid_common
-  nlohmann_json::nlohmann_json fmt::fmt)
+target_link_libraries(ejectid_reports_testing PUBLIC ejectid_reports)
 
 ejectid_test(calibration_report_test calibration_report_test.cc
+  LIBS ejectid_reports ejectid_reports_testing)
+ejectid_test(envelope_report_test envelope_report_test.cc
   LIBS ejectid_reports ejectid_reports_testing)
 ejectid_test(html_test html_test.cc LIBS ejectid_reports)

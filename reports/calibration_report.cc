@@ -10,7 +10,6 @@
 #include <sstream>
 
 #include <fmt/format.h>
-#include <glog/logging.h>
 
 #include "common/atomic_write.h"
 #include "common/input_error.h"
@@ -140,27 +139,6 @@ std::string MismatchShading(const std::vector<MismatchWindow>& windows,
   return gp;
 }
 
-// One plot as an <img> holding its SVG as a data: URI (isolated from the
-// page's ids and styles, and drawn without any network), or a visible note
-// when gnuplot could not draw it.
-std::string Figure(const std::string& id, const std::string& caption, const std::string& script,
-                   const std::vector<PlotData>& data, PlotSize size) {
-  try {
-    const std::string svg = RenderSvg(script, data, size);
-    return fmt::format(
-        "<figure class=\"plot\" id=\"fig-{0}\">\n<img data-plot=\"{0}\" width=\"{1}\" "
-        "height=\"{2}\" alt=\"{3}\" src=\"data:image/svg+xml;base64,{4}\">\n"
-        "<figcaption>{3}</figcaption>\n</figure>\n",
-        id, size.width_px, size.height_px, HtmlEscape(caption), Base64Encode(svg));
-  } catch (const PlotError& e) {
-    LOG(WARNING) << "plot " << id << " not drawn: " << e.what();
-    return fmt::format(
-        "<figure class=\"plot failed\" id=\"fig-{}\"><p class=\"na\">Plot not drawn "
-        "({}): {}</p></figure>\n",
-        id, HtmlEscape(caption), HtmlEscape(e.what()));
-  }
-}
-
 std::string FitLabel(const std::string& fit) {
   if (fit == "nominal") return "nominal model, fitted (before any effect was added)";
   if (fit == "final") return "final model (all effects kept)";
@@ -285,7 +263,7 @@ std::string FilmPlot(const RunFolder& run, const std::string& channel, TimeRange
   gp += EventMarkers(run.events, range, true);
   gp += fmt::format("plot {}\n", fmt::join(plots, ", \\\n  "));
   const std::string name = channel == "x_m" ? "x" : channel == "z_m" ? "z" : "pitch";
-  return Figure("film_" + name,
+  return PlotFigure("film_" + name,
                 fmt::format("{}(t) of point C: digitised film (error bars ±1σ) over the fitted "
                             "nominal model and the final model; shaded: mismatch windows of "
                             "the nominal fit; dotted lines: events.",
@@ -400,7 +378,7 @@ std::string TrajectoryPlot(const RunFolder& run) {
   if (!outlines) {
     gp += fmt::format("set offsets graph 0.05, graph 0.05, graph 0.05, graph 0.02\nplot {}\n",
                       fmt::join(plots, ", \\\n  "));
-    return Figure("trajectory_zx", caption, gp, data, {1100, 760});
+    return PlotFigure("trajectory_zx", caption, gp, data, {1100, 760});
   }
   gp += fmt::format(
       "set multiplot layout 1,2\nset title 'whole film'\n"
@@ -409,7 +387,7 @@ std::string TrajectoryPlot(const RunFolder& run) {
       fmt::join(plots, ", \\\n  "),
       GnuplotQuote(fmt::format("first {:.1f} s, enlarged", kZoom_s)), zoom.Ranges(0.5),
       fmt::join(zoom_plots, ", \\\n  "));
-  return Figure("trajectory_zx", caption, gp, data, {1100, 820});
+  return PlotFigure("trajectory_zx", caption, gp, data, {1100, 820});
 }
 
 std::string Frames(const RunFolder& run) {
@@ -476,7 +454,7 @@ std::string ResidualPlot(const RunFolder& run, const std::string& fit, TimeRange
   }
   gp += "unset multiplot\n";
   const std::string id = "residuals_" + fit;
-  return Figure(id,
+  return PlotFigure(id,
                 fmt::format("Standardised residuals per channel, {}; dashed: ±2σ; shaded: "
                             "mismatch windows of the nominal fit; dotted lines: events.",
                             FitLabel(fit)),
@@ -571,7 +549,7 @@ std::string CorrelationPlot(const Correlation& corr) {
       "with labels font ',{2}'\n",
       n, tics, cell_font);
   const int side = static_cast<int>(std::clamp<size_t>(300 + 45 * n, 520, 900));
-  return Figure("correlation",
+  return PlotFigure("correlation",
                 "Correlation matrix of the fitted parameters (red: positive, blue: negative); "
                 "|r| near 1 means the film cannot tell those parameters apart.",
                 gp, {{"corr.dat", matrix}}, {side + 160, side});
@@ -708,7 +686,7 @@ std::string LoadPlot(const std::vector<TrajectoryRow>& traj, const std::vector<E
   if (dri) {
     gp += "set ylabel 'DRI'\nplot 'loads.dat' using 1:2 with lines lw 2 lc rgb '#6a3d9a' "
           "title 'Dynamic Response Index'\n";
-    return Figure("loads_dri",
+    return PlotFigure("loads_dri",
                   "Dynamic Response Index against time (final model); shaded: the 15–20 g "
                   "short-duration limit band.",
                   gp, {{"loads.dat", curve}}, {1100, 440});
@@ -716,7 +694,7 @@ std::string LoadPlot(const std::vector<TrajectoryRow>& traj, const std::vector<E
   gp += "set ylabel 'load factor (g)'\nplot 'loads.dat' using 1:2 with lines lw 2 lc rgb "
         "'#e08214' title 'n_x (along the seat base)', 'loads.dat' using 1:3 with lines lw 2 "
         "lc rgb '#2166ac' title 'n_z (along the spine)'\n";
-  return Figure("loads_n",
+  return PlotFigure("loads_n",
                 "Load factors n_x and n_z against time (final model); shaded: the 15–20 g "
                 "short-duration limit band.",
                 gp, {{"loads.dat", curve}}, {1100, 440});
@@ -743,7 +721,7 @@ std::string FinPlot(const std::vector<TrajectoryRow>& traj, const std::vector<Ev
       "plot 'fin.dat' using 1:2 with lines lw 2 lc rgb '#01665e' title 'seat to fin', "
       "'min.dat' using 1:2 with points pt 7 ps 1.6 lc rgb '#b2182b' title {}\n",
       GnuplotQuote(fmt::format("nearest approach {:.2f} m at {:.3f} s", d_min, t_min)));
-  return Figure("fin_distance",
+  return PlotFigure("fin_distance",
                 "Distance from the seat to the aircraft's fin against time (final model), "
                 "with the nearest approach marked.",
                 gp, {{"fin.dat", curve}, {"min.dat", fmt::format("{:.9g} {:.9g}\n", t_min, d_min)}},

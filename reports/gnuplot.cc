@@ -10,6 +10,9 @@
 #include <sstream>
 
 #include <fmt/format.h>
+#include <glog/logging.h>
+
+#include "reports/html.h"
 
 namespace ejectid::reports {
 namespace fs = std::filesystem;
@@ -93,7 +96,7 @@ std::string RenderSvg(const std::string& script, const std::vector<PlotData>& da
   {
     std::ofstream f(dir.path() / "script.gp", std::ios::binary);
     f << fmt::format(
-        "set terminal svg size {},{} fixed noenhanced font 'sans,13' linewidth 1.3 "
+        "set terminal svg size {},{} fixed noenhanced font 'sans,14' linewidth 1.3 "
         "background rgb 'white'\n"
         "set encoding utf8\n"
         "set output 'plot.svg'\n",
@@ -108,6 +111,27 @@ std::string RenderSvg(const std::string& script, const std::vector<PlotData>& da
   if (svg.find("<svg") == std::string::npos)
     throw PlotError(fmt::format("gnuplot wrote no SVG: {}", log));
   return svg;
+}
+
+// One plot as an <img> holding its SVG as a data: URI (isolated from the
+// page's ids and styles, and drawn without any network), or a visible note
+// when gnuplot could not draw it.
+std::string PlotFigure(const std::string& id, const std::string& caption, const std::string& script,
+                   const std::vector<PlotData>& data, PlotSize size) {
+  try {
+    const std::string svg = RenderSvg(script, data, size);
+    return fmt::format(
+        "<figure class=\"plot\" id=\"fig-{0}\">\n<img data-plot=\"{0}\" width=\"{1}\" "
+        "height=\"{2}\" alt=\"{3}\" src=\"data:image/svg+xml;base64,{4}\">\n"
+        "<figcaption>{3}</figcaption>\n</figure>\n",
+        id, size.width_px, size.height_px, HtmlEscape(caption), Base64Encode(svg));
+  } catch (const PlotError& e) {
+    LOG(WARNING) << "plot " << id << " not drawn: " << e.what();
+    return fmt::format(
+        "<figure class=\"plot failed\" id=\"fig-{}\"><p class=\"na\">Plot not drawn "
+        "({}): {}</p></figure>\n",
+        id, HtmlEscape(caption), HtmlEscape(e.what()));
+  }
 }
 
 }  // namespace ejectid::reports

@@ -341,7 +341,9 @@ std::vector<ResidualRow> ReadResiduals(const fs::path& file) {
   return rows;
 }
 
-std::vector<TrajectoryRow> ReadTrajectory(const fs::path& file) {
+}  // namespace
+
+std::vector<TrajectoryRow> ReadTrajectoryCsv(const fs::path& file) {
   CsvTable t(file, {"t_s", "phase", "x_m", "y_m", "z_m", "theta_deg", "phi_deg", "psi_deg",
                     "vx_mps", "vz_mps", "nx_g", "nz_g", "fin_distance_m", "dri"});
   std::vector<TrajectoryRow> rows;
@@ -366,6 +368,20 @@ std::vector<TrajectoryRow> ReadTrajectory(const fs::path& file) {
   }
   return rows;
 }
+
+std::vector<BandRow> ReadBandsCsv(const fs::path& file) {
+  CsvTable t(file, {"t_s", "quantity", "p05", "p50", "p95"});
+  std::vector<BandRow> rows;
+  for (size_t i = 0; i < t.size(); ++i) {
+    BandRow r{t.Number(i, "t_s"), t.Text(i, "quantity"), t.Number(i, "p05"), t.Number(i, "p50"),
+              t.Number(i, "p95")};
+    if (!(r.p05 <= r.p50 && r.p50 <= r.p95)) t.Fail(i, "percentiles not ordered p05 <= p50 <= p95");
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+
+namespace {
 
 // The spec's digitised CSV through its own reader, which owns validation.
 std::vector<DigitisedRow> ReadDigitisedRows(const fs::path& file) {
@@ -439,9 +455,9 @@ RunFolder ReadRunFolder(const fs::path& dir) {
   run.residuals = ReadResiduals(dir / "residuals.csv");
   run.digitised = ReadDigitisedRows(dir / "digitised.csv");
   if (fs::exists(dir / "trajectory_nominal.csv"))
-    run.trajectory_nominal = ReadTrajectory(dir / "trajectory_nominal.csv");
+    run.trajectory_nominal = ReadTrajectoryCsv(dir / "trajectory_nominal.csv");
   if (fs::exists(dir / "trajectory_final.csv"))
-    run.trajectory_final = ReadTrajectory(dir / "trajectory_final.csv");
+    run.trajectory_final = ReadTrajectoryCsv(dir / "trajectory_final.csv");
   run.events = fs::exists(dir / "events.csv") ? ReadEvents(dir / "events.csv") : run.report.events;
   std::sort(run.events.begin(), run.events.end(),
             [](const Event& a, const Event& b) { return a.t_s < b.t_s; });

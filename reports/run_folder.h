@@ -141,6 +141,14 @@ struct RunFolder {
   std::vector<std::filesystem::path> frames;  // frames/*.png, sorted
 };
 
+// One row of bands.csv: percentiles over a Monte Carlo sweep of one
+// quantity (x_m, z_m, theta_deg, nz_g, fin_distance_m, ...) at one time.
+struct BandRow {
+  double t_s = 0;
+  std::string quantity;
+  double p05 = 0, p50 = 0, p95 = 0;
+};
+
 // report.json from text; `name` is used in error messages.
 RunReport ParseRunReport(const std::string& text, const std::string& name);
 
@@ -148,5 +156,11 @@ RunReport ParseRunReport(const std::string& text, const std::string& name);
 // trajectory_nominal.csv, trajectory_final.csv, events.csv, frames/.
 // An optional file that is present but malformed still throws.
 RunFolder ReadRunFolder(const std::filesystem::path& dir);
+
+// A trajectory CSV (the columns of TrajectoryRow, times increasing), and
+// bands.csv (`t_s,quantity,p05,p50,p95`, p05 <= p50 <= p95). Both throw
+// InputError naming file:line and column.
+std::vector<TrajectoryRow> ReadTrajectoryCsv(const std::filesystem::path& file);
+std::vector<BandRow> ReadBandsCsv(const std::filesystem::path& file);
 
 }  // namespace ejectid::reports

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <random>
 #include <stdexcept>
 
@@ -373,6 +374,61 @@ void WriteSyntheticRun(const fs::path& dir, const SyntheticRunOptions& options) 
     const Point& p = truth[static_cast<size_t>(std::lround(t / kDt_s))];
     WriteText(dir / "frames" / fmt::format("frame_{:04d}.png", std::lround(t * 200)), Frame(p));
   }
+}
+
+std::vector<EnvelopeCondition> WriteSyntheticEnvelope(const fs::path& dir) {
+  fs::create_directories(dir);
+  std::vector<EnvelopeCondition> conditions;
+  std::map<int, std::vector<std::array<double, 3>>> bands;  // step -> (x, z, theta) per run
+  for (double speed : {0.0, 100.0, 200.0})
+    for (double bank : {0.0, 90.0, 180.0}) {
+      // The seat leaves along its spine, which the bank turns in the y-z
+      // plane; air drag slows it relative to the still air.
+      const double b = bank * kPi / 180.0;
+      double x = 0, y = 0, z = 0, vx = speed, vy = 18.0 * std::sin(b), vz = 18.0 * std::cos(b);
+      double theta = 16.0;
+      std::string csv =
+          "t_s,phase,x_m,y_m,z_m,theta_deg,phi_deg,psi_deg,vx_mps,vz_mps,nx_g,nz_g,"
+          "fin_distance_m,dri\n";
+      for (int i = 0; i <= 2000; ++i) {
+        const double t = i * kDt_s;
+        const double v = std::sqrt(vx * vx + vy * vy + vz * vz);
+        const double k = 0.004;
+        const double ax = -k * v * vx, ay = -k * v * vy, az = -k * v * vz - kG;
+        const double nz = std::sqrt(ax * ax + ay * ay + (az + kG) * (az + kG)) / kG;
+        // The fin sits 7.5 m aft and 1.8 m up in the aircraft, which flies on at `speed`.
+        const double fin = std::hypot(x - speed * t + 7.5, y, z - 1.8);
+        csv += fmt::format("{:.3f},{},{:.4f},{:.4f},{:.4f},{:.3f},{:.1f},0,{:.3f},{:.3f},0,{:.3f},"
+                           "{:.3f},{:.3f}\n",
+                           t, t < 0.2 ? "rocket" : "ballistic", x, y, z, theta, bank, vx, vz, nz,
+                           fin, nz * 0.9);
+        if (i % 20 == 0) bands[i].push_back({x - speed * t, z, theta});
+        theta -= (20.0 + 0.1 * speed) * kDt_s;
+        vx += ax * kDt_s, vy += ay * kDt_s, vz += az * kDt_s;
+        x += vx * kDt_s, y += vy * kDt_s, z += vz * kDt_s;
+      }
+      EnvelopeCondition c;
+      c.label = fmt::format("{:.0f} m/s, bank {:.0f}°", speed, bank);
+      c.speed_mps = speed;
+      c.bank_deg = bank;
+      c.altitude_m = 30.0;
+      c.trajectory_csv = dir / fmt::format("trajectory_v{:.0f}_b{:.0f}.csv", speed, bank);
+      WriteText(c.trajectory_csv, csv);
+      conditions.push_back(c);
+    }
+  std::string csv = "t_s,quantity,p05,p50,p95\n";
+  const char* const names[] = {"x_rel_aircraft_m", "z_m", "theta_deg"};
+  for (int q = 0; q < 3; ++q)
+    for (auto& [step, values] : bands) {
+      std::vector<double> v;
+      for (const auto& s : values) v.push_back(s[q]);
+      std::sort(v.begin(), v.end());
+      auto pct = [&](double p) { return v[static_cast<size_t>(std::lround(p * (v.size() - 1)))]; };
+      csv += fmt::format("{:.3f},{},{:.4f},{:.4f},{:.4f}\n", step * kDt_s, names[q], pct(0.05),
+                         pct(0.5), pct(0.95));
+    }
+  WriteText(dir / "bands.csv", csv);
+  return conditions;
 }
 
 }  // namespace ejectid::reports::testing

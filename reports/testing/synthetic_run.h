@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "reports/envelope_report.h"
+
 namespace ejectid::reports::testing {
 
 struct SyntheticRunOptions {
@@ -22,6 +24,12 @@ struct SyntheticRunOptions {
 
 // Creates `dir` if needed and writes the run folder into it.
 void WriteSyntheticRun(const std::filesystem::path& dir, const SyntheticRunOptions& options = {});
+
+// Forward simulations over speeds {0, 100, 200} m/s and banks {0, 90, 180}
+// degrees at 30 m altitude, one trajectory CSV each in `dir`, plus
+// `dir/bands.csv` for x_m, z_m and theta_deg. An inverted (bank 180) seat
+// goes down: its minimum safe height is positive.
+std::vector<EnvelopeCondition> WriteSyntheticEnvelope(const std::filesystem::path& dir);
 
 // A minimal PNG (RGB, 8 bit, uncompressed deflate) for test frames.
 std::string EncodePng(int width, int height, const std::vector<std::uint8_t>& rgb);

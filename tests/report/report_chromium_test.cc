@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "reports/calibration_report.h"
+#include "reports/envelope_report.h"
 #include "reports/testing/synthetic_run.h"
 
 namespace ejectid {
@@ -165,7 +166,7 @@ class ReportInChromiumTest : public ::testing::Test {
     return out;
   }
 
-  void CheckEveryPlotDraws(const fs::path& run, int min_plots, size_t frames,
+  void CheckEveryPlotDraws(const fs::path& page, int min_plots, size_t frames,
                            const std::string& keep_as);
 
   std::string chromium_;
@@ -196,12 +197,11 @@ window.addEventListener('load', () => {
   return probe;
 }
 
-// Renders run/report.html and checks that each of its plots and frames is
+// Renders `page` and checks that each of its plots and frames is
 // laid out at a readable size, decoded, and has visibly drawn.
-void ReportInChromiumTest::CheckEveryPlotDraws(const fs::path& run, int min_plots, size_t frames,
-                                               const std::string& keep_as) {
-  reports::WriteCalibrationReport(run);
-  const std::string html = Read(run / "report.html");
+void ReportInChromiumTest::CheckEveryPlotDraws(const fs::path& page, int min_plots,
+                                               size_t frames, const std::string& keep_as) {
+  const std::string html = Read(page);
   std::ofstream(dir_ / "probe.html", std::ios::binary) << ProbeLayout(html);
 
   const std::string dom = RunChromium(dir_ / "probe.html", "--dump-dom", 2000);
@@ -223,14 +223,14 @@ void ReportInChromiumTest::CheckEveryPlotDraws(const fs::path& run, int min_plot
       << "every plot and frame is laid out";
 
   const fs::path shot = dir_ / (keep_as + ".png");
-  RunChromium(run / "report.html", fmt::format("--screenshot='{}'", shot.string()), height);
+  RunChromium(page, fmt::format("--screenshot='{}'", shot.string()), height);
   const Image img = DecodePng(Read(shot));
   ASSERT_EQ(img.width, kWindowWidth);
   ASSERT_GE(img.height, height);
   if (const char* keep = std::getenv("EJECTID_KEEP_SCREENSHOTS"); keep && *keep) {
     fs::create_directories(keep);
     fs::copy_file(shot, fs::path(keep) / (keep_as + ".png"), fs::copy_options::overwrite_existing);
-    fs::copy_file(run / "report.html", fs::path(keep) / (keep_as + ".html"),
+    fs::copy_file(page, fs::path(keep) / (keep_as + ".html"),
                   fs::copy_options::overwrite_existing);
   }
 
@@ -270,7 +270,8 @@ void ReportInChromiumTest::CheckEveryPlotDraws(const fs::path& run, int min_plot
 TEST_F(ReportInChromiumTest, EveryPlotDraws) {
   const fs::path run = dir_ / "run";
   reports::testing::WriteSyntheticRun(run);
-  CheckEveryPlotDraws(run, 11, 3, "report");
+  reports::WriteCalibrationReport(run);
+  CheckEveryPlotDraws(run / "report.html", 11, 3, "report");
 }
 
 // A run folder with only the required parts still yields drawn plots (film,
@@ -280,7 +281,14 @@ TEST_F(ReportInChromiumTest, PlotsDrawWithOptionalPartsMissing) {
   reports::testing::SyntheticRunOptions options;
   options.with_optional_parts = false;
   reports::testing::WriteSyntheticRun(run, options);
-  CheckEveryPlotDraws(run, 6, 0, "report_minimal");
+  reports::WriteCalibrationReport(run);
+  CheckEveryPlotDraws(run / "report.html", 6, 0, "report_minimal");
+}
+
+TEST_F(ReportInChromiumTest, EnvelopePlotsDraw) {
+  const fs::path sweep = dir_ / "envelope";
+  reports::WriteEnvelopeReport(sweep, reports::testing::WriteSyntheticEnvelope(sweep));
+  CheckEveryPlotDraws(sweep / "envelope.html", 9, 0, "envelope");
 }
 
 }  // namespace
