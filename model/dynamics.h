@@ -319,7 +319,7 @@ Loads<T> SeatLoads(const SeatDefinition& def, const ParamVector<T>& p, const Run
     const T shape = PulseShape((t - frame.roll_pulse_start) / kEffectPulse_s) / kEffectPulse_s;
     AddMoment<T>(Vec3<T>(p[kEffRollImpulse] * shape, T(0), T(0)), R_WS, &loads);
   }
-  if (mode.phase == Phase::kFree && ValuePart(p[kEffPitchMoment]) != 0.0)
+  if (mode.phase == Phase::kFree)  // also at 0: its derivative there ranks the effect
     AddMoment<T>(Vec3<T>(T(0), -p[kEffPitchMoment], T(0)), R_WS, &loads);
   for (std::size_t i = 0; i < extra.size(); ++i) {
     if (!mode.extra[i]) continue;
