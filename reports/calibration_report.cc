@@ -49,6 +49,7 @@ std::string Na(const std::string& what) {
 }
 
 std::string Num(double v, int significant = 4) {
+  if (!std::isfinite(v)) return "–";
   if (v == 0) return "0";
   return fmt::format("{:.{}g}", v, significant);
 }
@@ -73,6 +74,10 @@ std::vector<std::pair<double, double>> ModelCurve(
     for (size_t i = 0; i < trajectory->size(); i += step)
       curve.emplace_back((*trajectory)[i].t_s, ChannelValue((*trajectory)[i], channel));
     curve.emplace_back(trajectory->back().t_s, ChannelValue(trajectory->back(), channel));
+    // Blank attitude (NaN) is not plotted.
+    curve.erase(std::remove_if(curve.begin(), curve.end(),
+                               [](const auto& p) { return !std::isfinite(p.second); }),
+                curve.end());
     return curve;
   }
   for (const auto& r : run.residuals)
@@ -310,6 +315,8 @@ std::string TrajectoryPlot(const RunFolder& run) {
       const TrajectoryRow& r = (*traj)[i];
       const bool last = i + 1 == traj->size();
       if (r.t_s + 1e-9 < next_t && !last) continue;
+      next_t += kOutlineInterval_s;
+      if (!std::isfinite(r.theta_deg)) continue;  // attitude not tracked here
       const double th = r.theta_deg * kPi / 180.0;
       const double back_x = r.x_m - kSeatBackLength_m * std::sin(th);
       const double back_z = r.z_m + kSeatBackLength_m * std::cos(th);
@@ -326,7 +333,6 @@ std::string TrajectoryPlot(const RunFolder& run) {
         zoom.Add(r.x_m, r.z_m);
       }
       ++count;
-      next_t += kOutlineInterval_s;
     }
     const size_t step = std::max<size_t>(1, traj->size() / kMaxCurvePoints);
     for (size_t i = 0; i < traj->size(); i += step)
@@ -425,7 +431,7 @@ std::string ResidualPlot(const RunFolder& run, const std::string& fit, TimeRange
       "set multiplot layout 3,1 title {} font ',14'\nset xrange [{:.9g}:{:.9g}]\n"
       "set grid lc rgb '#e0e0e0'\nset xzeroaxis lt 1 lc rgb '#909090'\n"
       "set lmargin 12\nset rmargin 3\n",
-      GnuplotQuote("Standardised residuals (film − model)/σ: " + FitLabel(fit)), range.t0,
+      GnuplotQuote("Standardised residuals (residual/σ): " + FitLabel(fit)), range.t0,
       range.t1);
   for (size_t c = 0; c < 3; ++c) {
     const std::string channel = kChannels[c];
@@ -507,7 +513,7 @@ std::string MismatchTable(const RunFolder& run) {
 
 std::string ParameterRow(const ParameterEstimate& p) {
   std::string change = "–";
-  if (p.nominal) {
+  if (p.nominal && std::isfinite(p.value)) {
     const double d = p.value - *p.nominal;
     change = fmt::format("{:+.3g}", d);
     if (*p.nominal != 0) change += fmt::format(" ({:+.1f} %)", 100.0 * d / std::abs(*p.nominal));
@@ -535,7 +541,10 @@ std::string CorrelationPlot(const Correlation& corr) {
   const size_t n = corr.names.size();
   std::string matrix, tics;
   for (size_t i = 0; i < n; ++i) {
-    for (size_t k = 0; k < n; ++k) matrix += fmt::format("{}{:.4f}", k ? " " : "", corr.matrix[i][k]);
+    for (size_t k = 0; k < n; ++k)
+      matrix += std::isfinite(corr.matrix[i][k])
+                    ? fmt::format("{}{:.4f}", k ? " " : "", corr.matrix[i][k])
+                    : std::string(k ? " NaN" : "NaN");
     matrix += "\n";
     tics += fmt::format("{}{} {}", i ? ", " : "", GnuplotQuote(corr.names[i]), i);
   }

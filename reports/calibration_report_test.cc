@@ -219,5 +219,39 @@ TEST_F(CalibrationReportTest, CorrelationOfWrongShapeIsNamed) {
   EXPECT_NE(WhereItFails().find("fit.correlation.matrix"), std::string::npos);
 }
 
+// What identify writes when parts of a fit fail: NaN as JSON null, and the
+// attitude left blank under the parachute. The report shows gaps, not errors.
+TEST_F(CalibrationReportTest, NullsAndBlankAttitudeAreShownAsGaps) {
+  testing::WriteSyntheticRun(dir_);
+  std::string json = Read(dir_ / "report.json");
+  for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
+           {"\"value\": 19850.0", "\"value\": null"}, {"0.97", "null"}}) {
+    ASSERT_NE(json.find(from), std::string::npos) << from;
+    json.replace(json.find(from), from.size(), to);
+  }
+  Write(dir_ / "report.json", json);
+  std::istringstream in(Read(dir_ / "trajectory_final.csv"));
+  std::string line, csv;
+  std::getline(in, line);
+  csv = line + "\n";
+  while (std::getline(in, line)) {
+    if (std::stod(line) > 1.5) {  // t_s,phase,x,y,z,<theta,phi,psi blank>,...
+      std::vector<std::string> f;
+      std::stringstream fields(line);
+      for (std::string field; std::getline(fields, field, ',');) f.push_back(field);
+      f[5] = f[6] = f[7] = "";
+      line.clear();
+      for (size_t i = 0; i < f.size(); ++i) line += (i ? "," : "") + f[i];
+    }
+    csv += line + "\n";
+  }
+  Write(dir_ / "trajectory_final.csv", csv);
+  WriteCalibrationReport(dir_);
+  const std::string html = Read(dir_ / "report.html");
+  EXPECT_NE(html.find("<td>T_II_N</td><td class=\"num\">–</td>"), std::string::npos);
+  EXPECT_EQ(html.find("Plot not drawn"), std::string::npos);
+  EXPECT_EQ(html.find(">nan<"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace ejectid::reports

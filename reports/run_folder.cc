@@ -113,7 +113,9 @@ class JsonReader {
 ParameterEstimate ReadParameter(const JsonReader& r, const json& p, const std::string& path) {
   ParameterEstimate e;
   e.name = r.String(p, "name", path);
-  e.value = r.Number(p, "value", path);
+  // null is how nlohmann-json writes NaN: a fit that failed still gets a report.
+  const json& value = r.Required(p, "value", path);
+  e.value = value.is_null() ? std::nan("") : r.Number(value, JsonReader::Join(path, "value"));
   e.sigma = r.OptNumber(p, "sigma", path);
   e.sigma_raw = r.OptNumber(p, "sigma_raw", path);
   e.unit = r.OptString(p, "unit", path);
@@ -121,8 +123,10 @@ ParameterEstimate ReadParameter(const JsonReader& r, const json& p, const std::s
   if (const json* ci = r.Optional(p, "ci95")) {
     const std::string ci_path = JsonReader::Join(path, "ci95");
     if (!ci->is_array() || ci->size() != 2) r.Fail(ci_path, "expected [lo, hi]");
-    e.ci95_lo = r.Number((*ci)[0], JsonReader::Index(ci_path, 0));
-    e.ci95_hi = r.Number((*ci)[1], JsonReader::Index(ci_path, 1));
+    if (!(*ci)[0].is_null() && !(*ci)[1].is_null()) {
+      e.ci95_lo = r.Number((*ci)[0], JsonReader::Index(ci_path, 0));
+      e.ci95_hi = r.Number((*ci)[1], JsonReader::Index(ci_path, 1));
+    }
   }
   e.determined = r.OptBool(p, "determined", path).value_or(true);
   return e;
@@ -163,7 +167,10 @@ void ReadFit(const JsonReader& r, const json& fit, RunReport& out) {
         r.Fail(row_path, fmt::format("expected {} values", corr.names.size()));
       std::vector<double> row;
       for (size_t k = 0; k < matrix[i].size(); ++k) {
-        const double v = r.Number(matrix[i][k], JsonReader::Index(row_path, k));
+        // null (NaN): a correlation the fit could not compute.
+        const double v = matrix[i][k].is_null()
+                             ? std::nan("")
+                             : r.Number(matrix[i][k], JsonReader::Index(row_path, k));
         if (std::abs(v) > 1.0 + 1e-9) r.Fail(JsonReader::Index(row_path, k), "not in [-1, 1]");
         row.push_back(v);
       }
@@ -299,6 +306,11 @@ class CsvTable {
                        fmt::format("column '{}': '{}' is not a finite number", col, s));
     return v;
   }
+  // An empty field is NaN: the model leaves attitude blank under the
+  // parachute, where it does not track it.
+  double OptNumber(size_t row, const std::string& col) const {
+    return Text(row, col).empty() ? std::nan("") : Number(row, col);
+  }
   [[noreturn]] void Fail(size_t row, const std::string& what) const {
     throw InputError(fmt::format("{}:{}", name_, line_numbers_[row]), what);
   }
@@ -355,9 +367,9 @@ std::vector<TrajectoryRow> ReadTrajectoryCsv(const fs::path& file) {
     r.x_m = t.Number(i, "x_m");
     r.y_m = t.Number(i, "y_m");
     r.z_m = t.Number(i, "z_m");
-    r.theta_deg = t.Number(i, "theta_deg");
-    r.phi_deg = t.Number(i, "phi_deg");
-    r.psi_deg = t.Number(i, "psi_deg");
+    r.theta_deg = t.OptNumber(i, "theta_deg");
+    r.phi_deg = t.OptNumber(i, "phi_deg");
+    r.psi_deg = t.OptNumber(i, "psi_deg");
     r.vx_mps = t.Number(i, "vx_mps");
     r.vz_mps = t.Number(i, "vz_mps");
     r.nx_g = t.Number(i, "nx_g");

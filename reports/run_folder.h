@@ -113,7 +113,8 @@ struct ResidualRow {
   std::string phase;
 };
 
-// One row of trajectory_<fit>.csv: point C in world W, z up.
+// One row of trajectory_<fit>.csv: point C in world W, z up. The angles
+// are NaN where the file leaves them blank (under the parachute).
 struct TrajectoryRow {
   double t_s = 0;
   std::string phase;
