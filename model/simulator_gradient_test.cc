@@ -123,6 +123,23 @@ struct Case {
   double roll_impulse = 0;  // eff_roll_impulse_Nms of the case
 };
 
+// Known model defects the checks below show (README, Model): printed with
+// the failure so that a red test says what is wrong.
+std::string KnownIssue(int i) {
+  switch (i) {
+    case kChuteDelay:
+    case kEffChuteDelay:
+      return " (known: with a total delay <= 0 the inflation starts at release and the "
+             "delay's derivative is dropped, simulator_impl.h 'if (ValuePart(start) <= "
+             "ValuePart(t)) mode.chutes = true'; fix: start the air path at (t - start) |v_G|)";
+    case kTIIDuration:
+      return " (known: the T_II knots are not time events; at the nominal values they fall "
+             "exactly on step boundaries, where the discrete map has an O(h) kink in t_II)";
+    default:
+      return "";
+  }
+}
+
 // Checks d(outputs)/d(p_i) for every i in `params`; returns the worst error.
 double CheckSimulatorGradient(const Case& c, const std::vector<int>& params, bool expect) {
   ParamVector<double> p0 = NominalParams(Def(), c.wind);
@@ -171,7 +188,7 @@ double CheckSimulatorGradient(const Case& c, const std::vector<int>& params, boo
       std::printf("[ gradient ] %-8s %-26s step %-9.3g max|d| %-10.3g worst rel. error %.2e%s\n",
                   c.name.c_str(), col.name.c_str(), h, size, err,
                   size == 0 ? "  (no effect in this window: checked as 0 = 0)" : "");
-      if (expect) EXPECT_LE(err, kRelTol) << c.name << ": d/d " << col.name;
+      if (expect) EXPECT_LE(err, kRelTol) << c.name << ": d/d " << col.name << KnownIssue(i);
     }
   }
   return worst_all;
