@@ -219,6 +219,26 @@ void RunRender(const RenderArgs& a, const CLI::App& sub) {
       e.t_s = event_time(model::kEventHeadrest, truth.p[model::kHeadrestTime]);
   }
 
+  // Keep the whole run in view: aim the camera at the middle of what it must
+  // see (the true path of the seat, the ground and the survey poles) and
+  // widen the lens when the default one would lose the seat at the top.
+  {
+    double x0 = -9.5, x1 = 10.0, z0 = -flight.altitude_m, z1 = 29.0;
+    for (double t = 0; t <= a.duration + 1e-9; t += 0.005) {
+      const Eigen::Vector3d p = track(t).p_WC;
+      x0 = std::min(x0, p.x() - 1.3);
+      x1 = std::max(x1, p.x() + 1.3);
+      z0 = std::min(z0, p.z() - 1.3);
+      z1 = std::max(z1, p.z() + 1.3);
+    }
+    footage::CameraPlacement& cam = opt.camera;
+    const double dist = std::abs(cam.p_WK.y());
+    const double fit = std::min(opt.height_px * dist / (1.15 * (z1 - z0)),
+                                opt.width_px * dist / (1.15 * (x1 - x0)));
+    cam.focal_px = std::max(200.0, std::min(cam.focal_px, fit));
+    cam.p_W_look = Eigen::Vector3d(0.5 * (x0 + x1), 0, 0.5 * (z0 + z1));
+  }
+
   footage::FlightCondition declared;
   declared.speed_mps = flight.speed_mps;
   declared.alpha_deg = flight.alpha_deg;
