@@ -255,5 +255,28 @@ TEST(Simulator, DefaultStepKeepsPositionErrorUnderOneMillimetre) {
   EXPECT_LT(e200, 1e-3);
 }
 
+// l_p == l is allowed by the seat definition ("must not exceed"): the
+// parachutes are then released at rail exit and must inflate as they do
+// when released a micrometre earlier. (They did not: the rail-exit branch
+// of simulator_impl.h schedules the inflation at t + delay = t, a time
+// event the loop skips as already past.)
+TEST(Simulator, ParachutesReleasedAtRailExitStillInflate) {
+  const SeatDefinition def = BuiltinSeatDefinition("k36dm");
+  const Flight flight = LevelFlight(def.aircraft, 200, 0, 0);
+  SimOptions opt;
+  opt.t_end_s = 1.5;
+  Vec3<double> at[2];
+  for (int k = 0; k < 2; ++k) {
+    ParamVector<double> p = NominalParams(def, 3.0);
+    p[kLp] = p[kRailLength] - (k == 0 ? 1e-6 : 0.0);
+    const SimResult<double> r = Simulate<double>(def, p, flight, {}, {1.4}, opt);
+    ASSERT_EQ(r.samples.size(), 1u);
+    at[k] = r.samples[0].p_WC;
+  }
+  std::printf("[ l_p = l  ] C at 1.4 s: (%.3f, %.3f) m with l_p = l - 1 um, (%.3f, %.3f) m with l_p = l\n",
+              at[0](0), at[0](2), at[1](0), at[1](2));
+  EXPECT_LT((at[0] - at[1]).norm(), 0.01);
+}
+
 }  // namespace
 }  // namespace ejectid::model
