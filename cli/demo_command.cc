@@ -1,11 +1,62 @@
-// Placeholder until the stage lands: its owner overwrites this file with the
-// real command (see cli/commands.h).
+// ejectid demo: the paper's own case end to end. Renders the 0-0 film with
+// the headrest charge's impulse concealed (the case says nothing of it),
+// digitises it, identifies, diagnoses and writes the report.
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+
 #include "cli/commands.h"
+#include "cli/identify_run.h"
+#include "common/atomic_write.h"
 
 namespace ejectid::cli {
+namespace {
+
+std::string SelfExe() {
+  std::error_code ec;
+  const auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string("ejectid") : p.string();
+}
+
+}  // namespace
 
 void RegisterDemo(CLI::App& app) {
-  RegisterPlaceholder(app, "demo", "Run the whole pipeline on a synthetic case");
+  auto out = std::make_shared<std::string>("out/demo");
+  auto force = std::make_shared<bool>(false);
+  auto seed = std::make_shared<int>(1);
+  CLI::App* sub = app.add_subcommand(
+      "demo", "Render the paper's 0-0 case with the headrest impulse concealed, then digitise, "
+              "identify, diagnose and report");
+  sub->add_option("--out", *out, "output folder")->capture_default_str();
+  sub->add_option("--seed", *seed, "film seed")->capture_default_str();
+  sub->add_flag("--force", *force, "overwrite a previous demo");
+  sub->callback([out, force, seed] {
+    const auto t0 = std::chrono::steady_clock::now();
+    PrepareOutputDir(*out, *force);
+    const std::filesystem::path dir(*out);
+    const std::string cmd = fmt::format(
+        "'{}' render --out '{}' --effect headrest_charge --seed {} --force",
+        SelfExe(), (dir / "film").string(), *seed);
+    std::cerr << "demo: rendering the 0-0 film (headrest charge concealed)\n";
+    if (std::system(cmd.c_str()) != 0) throw CommandFailed("demo: rendering failed: " + cmd);
+    IdentifyArgs args;
+    args.case_dir = (dir / "film" / "case").string();
+    args.out = (dir / "run").string();
+    args.force = true;
+    const std::string verdict = RunIdentifyCommand(args);
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::cout << fmt::format("demo finished in {:.0f} s\nthe report: {}\nthe truth (hidden from "
+                             "the fit): {}\n",
+                             secs, (dir / "run" / "report.html").string(),
+                             (dir / "film" / "truth").string());
+    (void)verdict;
+  });
 }
 
 }  // namespace ejectid::cli

@@ -1,11 +1,35 @@
-// Placeholder until the stage lands: its owner overwrites this file with the
-// real command (see cli/commands.h).
+// ejectid effects: the library of candidate effects the diagnosis tests.
+
+#include <fmt/format.h>
+
+#include <iostream>
+
 #include "cli/commands.h"
+#include "identify/effects.h"
+#include "identify/fit.h"
 
 namespace ejectid::cli {
 
 void RegisterEffects(CLI::App& app) {
-  RegisterPlaceholder(app, "effects", "List the library of effects the diagnosis can add");
+  CLI::App* sub = app.add_subcommand(
+      "effects", "List the candidate effects (id, physics, parameters) and the fit's parameters");
+  sub->callback([] {
+    std::cout << "Candidate effects (each is zero, or the declared value, in the nominal model):\n";
+    for (const auto& e : identify::EffectLibrary()) {
+      std::cout << fmt::format("\n{}\n  {}\n  parameters:", e.id, e.physics);
+      for (const auto& p : e.params) {
+        const int g = identify::GlobalFromName(p, 0);
+        std::cout << fmt::format(" {} [{}]", p, identify::InfoOf(g, 0).unit);
+      }
+      std::cout << "\n";
+    }
+    std::cout << "\nParameters (for --free / --fix):\n";
+    for (int g = 0; g < identify::NumGlobal(0); ++g) {
+      const auto info = identify::InfoOf(g, 0);
+      std::cout << fmt::format("  {:<28} {:<7} [{}, {}]\n", info.name, info.unit, info.lower,
+                               info.upper);
+    }
+  });
 }
 
 }  // namespace ejectid::cli

@@ -1,0 +1,19 @@
+#pragma once
+// The identify command's work, shared with `ejectid demo`.
+
+#include <string>
+#include <vector>
+
+namespace ejectid::cli {
+
+struct IdentifyArgs {
+  std::string case_dir, digitised, free, fix, out;
+  std::vector<std::string> also;
+  int multistart = 0;
+  bool force = false, diagnose = true;
+};
+
+// Returns the verdict; throws InputError / CommandFailed.
+std::string RunIdentifyCommand(const IdentifyArgs& args);
+
+}  // namespace ejectid::cli

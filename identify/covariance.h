@@ -1,0 +1,43 @@
+#pragma once
+// Uncertainty of a fit: covariance from the whitened Jacobian by a dense
+// SVD (rank-deficient directions truncated, not inverted), corrected for
+// coloured residuals by a sandwich with the residuals' autocorrelation per
+// channel (SIDPAC's `colores` idea, Newey-West weights), the correlation
+// matrix, and the parameters the film cannot determine, named with the
+// near-null direction in words.
+
+#include <string>
+#include <vector>
+
+#include "Eigen/Core"
+#include "identify/fit.h"
+
+namespace ejectid::identify {
+
+struct Uncertainty {
+  Eigen::MatrixXd cov_raw;        // Cramer-Rao, white-noise assumption
+  Eigen::MatrixXd cov;            // corrected for autocorrelated residuals
+  Eigen::MatrixXd correlation;
+  std::vector<char> determined;   // per free parameter
+  struct Direction {
+    std::vector<std::string> names;
+    std::string words;
+  };
+  std::vector<Direction> undetermined;
+  double condition = 0;           // sigma_max / sigma_min of the scaled Jacobian
+};
+
+// `J` and `r` whitened (rows: 3 per sample, x z theta interleaved) and
+// already weighted; `names` of the free columns; `scales` their typical sizes.
+Uncertainty ComputeUncertainty(const Eigen::MatrixXd& J, const Eigen::VectorXd& r,
+                               const std::vector<std::string>& names,
+                               const std::vector<double>& scales);
+
+// Residual autocorrelation per channel, lags 0..max_lag (normalised r(0)=1).
+std::vector<double> Autocorrelation(const Eigen::VectorXd& r, int channel, int max_lag);
+
+// Long-run variance factor of sum_i a_i r_i relative to white noise, for
+// residuals r with the autocorrelation found per channel (>= 1 typically).
+double ColouredVarianceFactor(const Eigen::VectorXd& a, const Eigen::VectorXd& r);
+
+}  // namespace ejectid::identify

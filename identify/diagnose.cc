@@ -1,0 +1,397 @@
+#include "identify/diagnose.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "Eigen/QR"
+#include "fmt/format.h"
+#include "glog/logging.h"
+#include "identify/effects.h"
+#include "model/params.h"
+
+namespace ejectid::identify {
+namespace {
+
+const char* kChannels[3] = {"x_m", "z_m", "theta_deg"};
+const char* kChannelWords[3] = {"horizontal position", "height", "pitch"};
+const char* kChannelUnits[3] = {"m", "m", "deg"};
+
+constexpr int kWindow = 25;          // samples per mismatch window
+constexpr double kMaxP = 1e-3;       // significance of a candidate's score
+constexpr int kMaxEffects = 3;
+
+double ChiSquareSf(double x, int dof) {
+  // Survival function of chi-square with 1 or 2 dof (all the library needs).
+  if (x <= 0) return 1.0;
+  if (dof == 1) return std::erfc(std::sqrt(x / 2.0));
+  if (dof == 2) return std::exp(-x / 2.0);
+  // Wilson-Hilferty for more.
+  const double k = dof;
+  const double z = (std::cbrt(x / k) - (1 - 2 / (9 * k))) / std::sqrt(2 / (9 * k));
+  return 0.5 * std::erfc(z / std::sqrt(2.0));
+}
+double ChiSquareCritical(int dof) { return dof == 1 ? 10.83 : dof == 2 ? 13.82 : 16.27; }
+
+Eigen::VectorXd Weighted(const FitResult& f) { return f.eval.r.cwiseProduct(f.weights); }
+
+double WeightedCost(const Evaluation& e, const Eigen::VectorXd& w, const Film& film, bool holdout_only) {
+  double c = 0;
+  for (int i = 0; i < e.r.size(); ++i) {
+    const bool held = !film.holdout.empty() && film.holdout[i / 3];
+    if (holdout_only != held) continue;
+    c += 0.5 * std::pow(e.r(i) * w(i), 2);
+  }
+  return c;
+}
+
+std::vector<int> Union(std::vector<int> a, const std::vector<int>& b) {
+  for (int g : b)
+    if (std::find(a.begin(), a.end(), g) == a.end()) a.push_back(g);
+  return a;
+}
+
+int PhaseAt(double t, const std::vector<std::pair<std::string, double>>& events) {
+  auto at = [&](const char* name) {
+    for (const auto& [n, te] : events)
+      if (n == name) return te;
+    return 1e9;
+  };
+  if (t < at("upper_rollers_leave")) return 1;
+  if (t < at("rail_exit")) return 2;
+  if (t < at("seat_man_separation")) return 3;
+  return 4;
+}
+
+std::string NearestEvent(double t, const std::vector<std::pair<std::string, double>>& events) {
+  std::string best;
+  double d = 0.08;
+  for (const auto& [n, te] : events)
+    if (std::abs(te - t) < d) {
+      d = std::abs(te - t);
+      best = n;
+    }
+  return best;
+}
+
+}  // namespace
+
+std::array<double, 3> PhysicalRms(const Film& film, const Evaluation& e) {
+  std::array<double, 3> rms{0, 0, 0};
+  std::array<int, 3> n{0, 0, 0};
+  for (std::size_t k = 0; k < film.used.size(); ++k) {
+    const auto& m = film.record.samples[film.used[k]];
+    const double meas[3] = {m.x_m, m.z_m, m.theta_deg};
+    for (int c = 0; c < 3; ++c) {
+      const double s = e.simulated[3 * k + c];
+      if (!std::isfinite(s)) continue;
+      rms[c] += std::pow(s - meas[c], 2);
+      ++n[c];
+    }
+  }
+  for (int c = 0; c < 3; ++c) rms[c] = n[c] ? std::sqrt(rms[c] / n[c]) : NAN;
+  return rms;
+}
+
+std::vector<MismatchWindow> LocateMismatch(const Film& film, const FitResult& fit,
+                                           const std::vector<std::pair<std::string, double>>& events) {
+  std::vector<MismatchWindow> out;
+  const Eigen::VectorXd e = Weighted(fit);
+  const int n = static_cast<int>(film.used.size());
+  for (int c = 0; c < 3; ++c) {
+    std::vector<char> flagged(n, 0);
+    for (int start = 0; start + kWindow <= n; start += kWindow / 5) {
+      double sum = 0, sum2 = 0;
+      for (int k = start; k < start + kWindow; ++k) {
+        sum += e(3 * k + c);
+        sum2 += e(3 * k + c) * e(3 * k + c);
+      }
+      const double mean = sum / kWindow, ms = sum2 / kWindow;
+      // White unit noise: mean ~ N(0, 1/W), mean square ~ 1 +- sqrt(2/W).
+      if (std::abs(mean) > 5.0 / std::sqrt(kWindow) || ms > 1.0 + 6.0 * std::sqrt(2.0 / kWindow))
+        for (int k = start; k < start + kWindow; ++k) flagged[k] = 1;
+    }
+    for (int k = 0; k < n;) {
+      if (!flagged[k]) {
+        ++k;
+        continue;
+      }
+      int j = k;
+      double s2 = 0;
+      while (j < n && flagged[j]) {
+        s2 += e(3 * j + c) * e(3 * j + c);
+        ++j;
+      }
+      MismatchWindow w;
+      w.channel = kChannels[c];
+      w.t_start_s = film.record.samples[film.used[k]].t_s;
+      w.t_end_s = film.record.samples[film.used[j - 1]].t_s;
+      w.phase = PhaseAt(w.t_start_s, events);
+      w.rms_std = std::sqrt(s2 / (j - k));
+      out.push_back(w);
+      k = j;
+    }
+  }
+  return out;
+}
+
+Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& options,
+                   const std::vector<std::pair<std::string, double>>& events) {
+  Diagnosis d;
+  d.mismatch = LocateMismatch(film, nominal, events);
+  const int n_loads = static_cast<int>(film.loads.size());
+  const int n_used = static_cast<int>(film.used.size());
+  // Held-out blocks: every fifth block of 20 samples.
+  film.holdout.assign(n_used, 0);
+  for (int k = 0; k < n_used; ++k) film.holdout[k] = (k / 20) % 5 == 2;
+
+  FitResult current = nominal;
+  FitOptions refit_opt = options;
+  refit_opt.reestimate_noise = false;  // keep the noise the nominal fit found
+  refit_opt.multistart = 0;
+  std::vector<std::string> tried;
+  const std::array<double, 3> rms0 = PhysicalRms(film, nominal.eval);
+
+  for (int round = 0; round < kMaxEffects; ++round) {
+    const Eigen::VectorXd w = current.weights;
+    const Eigen::VectorXd r = Weighted(current);
+    Eigen::MatrixXd J = current.eval.J;
+    for (int i = 0; i < J.rows(); ++i) J.row(i) *= w(i);
+    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(J);
+    std::vector<CandidateScore> scores;
+    for (const EffectSpec& spec : EffectLibrary()) {
+      CandidateScore cs;
+      cs.id = spec.id;
+      cs.physics = spec.physics;
+      std::vector<int> dirs;
+      for (const auto& name : spec.params) dirs.push_back(GlobalFromName(name, n_loads));
+      bool already = std::find(tried.begin(), tried.end(), spec.id) != tried.end();
+      for (int g : dirs)
+        if (std::find(current.free.begin(), current.free.end(), g) != current.free.end())
+          already = true;
+      if (already) {
+        cs.decision = "not tried";
+        cs.reason = "its parameters are already free in this fit";
+        scores.push_back(cs);
+        continue;
+      }
+      const Evaluation es = Evaluate(film, current.values, dirs);
+      Eigen::MatrixXd S = es.J;
+      for (int i = 0; i < S.rows(); ++i) S.row(i) *= w(i);
+      const Eigen::MatrixXd St = S - J * qr.solve(S);
+      cs.distinguishable_ratio = S.norm() > 0 ? St.norm() / S.norm() : 0;
+      cs.distinguishable = cs.distinguishable_ratio > 0.1;
+      // Score statistic r' St (St'St)^-1 St' r, its variance inflated by the
+      // residuals' autocorrelation along the score direction.
+      const Eigen::VectorXd g = St.transpose() * r;
+      const Eigen::MatrixXd F = St.transpose() * St;
+      const Eigen::VectorXd a = F.ldlt().solve(g);
+      double inflate = ColouredVarianceFactor(St * a, r);
+      cs.score = F.norm() > 0 ? g.dot(a) / inflate : 0;
+      cs.p_value = ChiSquareSf(cs.score, static_cast<int>(dirs.size()));
+      if (!cs.distinguishable) {
+        cs.decision = "indistinguishable";
+        cs.reason = fmt::format(
+            "on this film it looks like the parameters already free (only {:.0f} % of its "
+            "signature is its own)",
+            100 * cs.distinguishable_ratio);
+      } else if (cs.p_value > kMaxP) {
+        cs.decision = "not significant";
+        cs.reason = fmt::format("score {:.1f}, p = {:.2g}: the residuals do not ask for it",
+                                cs.score, cs.p_value);
+      } else {
+        cs.decision = "candidate";
+      }
+      scores.push_back(cs);
+    }
+    std::sort(scores.begin(), scores.end(), [](const auto& a, const auto& b) {
+      const bool ca = a.decision == "candidate", cb = b.decision == "candidate";
+      if (ca != cb) return ca;
+      return a.score > b.score;
+    });
+    // Try candidates in score order until one is kept.
+    bool kept = false;
+    for (CandidateScore& cs : scores) {
+      if (cs.decision != "candidate") continue;
+      const EffectSpec* spec = FindEffect(cs.id);
+      std::vector<int> dirs;
+      for (const auto& name : spec->params) dirs.push_back(GlobalFromName(name, n_loads));
+      const std::vector<int> free = Union(current.free, dirs);
+      tried.push_back(cs.id);
+      FitResult with = Fit(film, current.values, free, refit_opt);
+      const double cost0 = WeightedCost(current.eval, w, film, false);
+      const double cost1 = WeightedCost(with.eval, w, film, false);
+      Eigen::MatrixXd Jw = with.eval.J;
+      for (int i = 0; i < Jw.rows(); ++i) Jw.row(i) *= w(i);
+      std::vector<std::string> names;
+      std::vector<double> scales;
+      for (int g : free) {
+        names.push_back(InfoOf(g, n_loads).name);
+        scales.push_back(InfoOf(g, n_loads).scale);
+      }
+      const Uncertainty unc = ComputeUncertainty(Jw, Weighted(with), names, scales);
+      const double inflate = ColouredVarianceFactor(
+          Weighted(current) - Weighted(with), Weighted(current));
+      const double lr = 2.0 * (cost0 - cost1) / std::max(inflate, 1.0);
+      const double n_eff = 3.0 * n_used / std::max(inflate, 1.0);
+      const double dbic = -lr + dirs.size() * std::log(std::max(n_eff, 2.0));
+      double min_z = 1e9;
+      std::vector<double> vals, sigs;
+      for (int g : dirs) {
+        const int k = static_cast<int>(std::find(free.begin(), free.end(), g) - free.begin());
+        const double v = with.values[g] - nominal.values[g];
+        const double s = std::sqrt(std::max(unc.cov(k, k), 0.0));
+        vals.push_back(with.values[g]);
+        sigs.push_back(s);
+        min_z = std::min(min_z, s > 0 ? std::abs(v) / s : 0.0);
+      }
+      // Held-out check: both models fitted without the held-out blocks.
+      FitOptions ho = refit_opt;
+      ho.use_holdout = true;
+      const FitResult base_ho = Fit(film, current.values, current.free, ho);
+      const FitResult with_ho = Fit(film, with.values, free, ho);
+      const double held0 = WeightedCost(base_ho.eval, w, film, true);
+      const double held1 = WeightedCost(with_ho.eval, w, film, true);
+      std::string why;
+      if (!with.converged && with.iterations >= refit_opt.max_iterations) why = "the refit did not converge";
+      else if (lr < ChiSquareCritical(static_cast<int>(dirs.size())))
+        why = fmt::format("likelihood ratio {:.1f} below {:.1f}", lr, ChiSquareCritical(dirs.size()));
+      else if (dbic >= 0) why = fmt::format("BIC does not improve ({:+.1f})", dbic);
+      else if (min_z < 2) why = fmt::format("its parameter is only {:.1f} sigma from zero", min_z);
+      else if (held1 >= held0) why = "it does not predict the held-out spans better";
+      if (!why.empty()) {
+        cs.decision = "rejected";
+        cs.reason = why;
+        continue;
+      }
+      cs.decision = "added";
+      AddedEffect ae;
+      ae.id = cs.id;
+      ae.params = dirs;
+      ae.values = vals;
+      ae.sigmas = sigs;
+      ae.rms_after = PhysicalRms(film, with.eval);
+      ae.delta_bic = dbic;
+      ae.lr = lr;
+      int worst = 0;
+      const std::array<double, 3> before = PhysicalRms(film, current.eval);
+      for (int c = 1; c < 3; ++c)
+        if (before[c] / std::max(ae.rms_after[c], 1e-9) > before[worst] / std::max(ae.rms_after[worst], 1e-9))
+          worst = c;
+      std::string params_words;
+      for (std::size_t k = 0; k < dirs.size(); ++k)
+        params_words += fmt::format("{}{} = {:.4g} +- {:.2g} {}", k ? ", " : "",
+                                    InfoOf(dirs[k], n_loads).name, vals[k], sigs[k],
+                                    InfoOf(dirs[k], n_loads).unit);
+      ae.explanation = fmt::format(
+          "{}: {}; with it the {} residual falls from {:.3g} to {:.3g} {} RMS (likelihood ratio "
+          "{:.0f}, BIC {:+.0f}).",
+          spec->physics, params_words, kChannelWords[worst], before[worst], ae.rms_after[worst],
+          kChannelUnits[worst], lr, dbic);
+      ae.fit = with;
+      d.added.push_back(ae);
+      current = with;
+      kept = true;
+      break;
+    }
+    if (round == 0) d.candidates = scores;
+    else
+      for (const auto& s : scores)
+        for (auto& c : d.candidates)
+          if (c.id == s.id && (s.decision == "added" || s.decision == "rejected")) c = s;
+    if (!kept) break;
+    if (LocateMismatch(film, current, events).empty()) break;
+  }
+
+  // Fallback: a regularised localised load over the mismatch that remains.
+  const std::vector<MismatchWindow> left = LocateMismatch(film, current, events);
+  if (!left.empty() && d.added.empty()) {
+    double t0 = 1e9, t1 = -1e9;
+    for (const auto& m : left) {
+      t0 = std::min(t0, m.t_start_s);
+      t1 = std::max(t1, m.t_end_s);
+    }
+    t0 = std::max(t0 - 0.05, 0.0);
+    Film ff = film;
+    ff.holdout.clear();
+    const double span = std::max(t1 - t0, 0.06);
+    const int n_pulses = std::min(10, std::max(2, static_cast<int>(span / 0.04)));
+    const double step = span / n_pulses;
+    for (int i = 0; i < n_pulses; ++i) ff.loads.push_back({t0 + i * step, 2 * step});
+    Values v = current.values;
+    v.loads.assign(3 * n_pulses, 0.0);
+    std::vector<int> free = current.free;
+    FitOptions fo = refit_opt;
+    const int nl = n_pulses;
+    for (int i = 0; i < 3 * nl; ++i) {
+      const int g = model::kNumParams + kNumFilmParams + i;
+      free.push_back(g);
+      fo.priors.push_back({g, {0.0, i % 3 == 2 ? 30.0 : 60.0}});
+    }
+    FitResult fb = Fit(ff, v, free, fo);
+    double fx = 0, fz = 0, my = 0, wsum = 0, tc = 0;
+    for (int i = 0; i < nl; ++i) {
+      fx += fb.values.loads[3 * i];
+      fz += fb.values.loads[3 * i + 1];
+      my += fb.values.loads[3 * i + 2];
+      const double mag = std::abs(fb.values.loads[3 * i]) / 60 + std::abs(fb.values.loads[3 * i + 1]) / 60 +
+                         std::abs(fb.values.loads[3 * i + 2]) / 30;
+      wsum += mag;
+      tc += mag * (ff.loads[i].t_start_s + ff.loads[i].duration_s / 2);
+    }
+    tc = wsum > 0 ? tc / wsum : 0.5 * (t0 + t1);
+    Fallback& f = d.fallback;
+    f.used = true;
+    f.t_start_s = t0;
+    f.t_end_s = t1;
+    f.rms_after = PhysicalRms(ff, fb.eval);
+    const double rel_m = std::abs(my) / 30, rel_x = std::abs(fx) / 60, rel_z = std::abs(fz) / 60;
+    if (rel_m >= rel_x && rel_m >= rel_z) {
+      f.axis = "pitch moment about y_es";
+      f.size = my;
+      f.unit = "N m s";
+      f.description = fmt::format(
+          "an unmodelled {} pitching moment, angular impulse {:.3g} N m s, centred at {:.2f} s "
+          "(between {:.2f} and {:.2f} s{}); no library effect explains it",
+          my > 0 ? "nose-up" : "nose-down", std::abs(my), tc, t0, t1,
+          NearestEvent(tc, events).empty() ? "" : ", near " + NearestEvent(tc, events));
+    } else {
+      const bool along_x = rel_x >= rel_z;
+      f.axis = along_x ? "force along x_es" : "force along z_es";
+      f.size = along_x ? fx : fz;
+      f.unit = "N s";
+      f.description = fmt::format(
+          "an unmodelled force {} the seat, impulse {:.3g} N s, centred at {:.2f} s (between "
+          "{:.2f} and {:.2f} s{}); no library effect explains it",
+          along_x ? (fx > 0 ? "pushing forward (along +x_es) on" : "pushing aft (along -x_es) on")
+                  : (fz > 0 ? "pushing up the back (along +z_es) of" : "pushing down (along -z_es) on"),
+          std::abs(f.size), tc, t0, t1,
+          NearestEvent(tc, events).empty() ? "" : ", near " + NearestEvent(tc, events));
+    }
+  }
+  d.final_fit = current;
+  film.holdout.clear();
+
+  // The verdict.
+  const std::array<double, 3> rms1 = PhysicalRms(film, current.eval);
+  if (d.added.empty() && !d.fallback.used && d.mismatch.empty()) {
+    d.verdict = fmt::format(
+        "The model is adequate: the nominal fit leaves residuals the film's noise explains "
+        "(x {:.1f} cm, z {:.1f} cm, pitch {:.2f} deg RMS).",
+        100 * rms0[0], 100 * rms0[1], rms0[2]);
+  } else if (d.added.empty() && !d.fallback.used) {
+    d.verdict = "The model is adequate within the noise after all: the windows flagged are short "
+                "and no candidate effect or localised load explains them.";
+  } else if (!d.added.empty()) {
+    std::string ids;
+    for (std::size_t i = 0; i < d.added.size(); ++i) ids += (i ? " and " : "") + d.added[i].id;
+    d.verdict = fmt::format(
+        "The film shows physics the nominal model left out: {}; with it the residuals fall to x "
+        "{:.1f} cm, z {:.1f} cm, pitch {:.2f} deg RMS (from {:.1f} cm, {:.1f} cm, {:.2f} deg).",
+        ids, 100 * rms1[0], 100 * rms1[1], rms1[2], 100 * rms0[0], 100 * rms0[1], rms0[2]);
+  } else {
+    d.verdict = "The film shows " + d.fallback.description + ".";
+  }
+  return d;
+}
+
+}  // namespace ejectid::identify

@@ -1,0 +1,71 @@
+#pragma once
+// Where the fitted nominal model and the film disagree, which left-out
+// physics explains it, and the refit with it: locate (windowed chi-square
+// of standardised residuals against the noise, with the residuals'
+// autocorrelation), rank the library's effects by a score (Lagrange
+// multiplier) test on the autodiff sensitivities after projecting out what
+// the free parameters explain, refit the best, keep it only when it passes a
+// likelihood-ratio test corrected for coloured residuals, improves BIC, is
+// > 2 sigma from zero and predicts held-out data better; repeat; fall back
+// to a regularised localised force/moment when no candidate explains it.
+
+#include <string>
+#include <vector>
+
+#include "identify/covariance.h"
+#include "identify/fit.h"
+
+namespace ejectid::identify {
+
+struct MismatchWindow {
+  std::string channel;  // x_m, z_m, theta_deg
+  double t_start_s, t_end_s;
+  int phase;
+  double rms_std;  // RMS of the standardised residual in the window
+};
+
+struct CandidateScore {
+  std::string id, physics;
+  double score = 0, p_value = 1;
+  double distinguishable_ratio = 0;  // |S~| / |S|
+  bool distinguishable = false;
+  std::string decision;  // added, rejected, not significant, indistinguishable
+  std::string reason;
+};
+
+struct AddedEffect {
+  std::string id, explanation;
+  std::vector<int> params;  // global indices
+  std::vector<double> values, sigmas;
+  std::array<double, 3> rms_after{};  // x m, z m, theta deg
+  double delta_bic = 0, lr = 0;
+  FitResult fit;  // the refit with it
+};
+
+struct Fallback {
+  bool used = false;
+  std::string description, axis, unit;
+  double t_start_s = 0, t_end_s = 0, size = 0;
+  std::array<double, 3> rms_after{};
+};
+
+struct Diagnosis {
+  std::vector<MismatchWindow> mismatch;
+  std::vector<CandidateScore> candidates;  // from the first round
+  std::vector<AddedEffect> added;
+  Fallback fallback;
+  FitResult final_fit;
+  std::string verdict;
+};
+
+// Physical RMS of the residuals (x m, z m, theta deg) of a fit.
+std::array<double, 3> PhysicalRms(const Film& film, const Evaluation& e);
+
+// Windows of the residuals that the noise does not explain.
+std::vector<MismatchWindow> LocateMismatch(const Film& film, const FitResult& fit,
+                                           const std::vector<std::pair<std::string, double>>& events);
+
+Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& options,
+                   const std::vector<std::pair<std::string, double>>& events);
+
+}  // namespace ejectid::identify

@@ -1,0 +1,408 @@
+#include "identify/fit.h"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <random>
+
+#include "ceres/ceres.h"
+#include "glog/logging.h"
+#include "identify/jet.h"
+#include "model/simulator.h"
+
+namespace ejectid::identify {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+constexpr double kFailedResidual = 100.0;  // per channel, when the run fails
+
+const char* kFilmNames[kNumFilmParams] = {"film_time_offset_s", "film_time_scale",
+                                          "film_x_offset_m", "film_z_offset_m",
+                                          "film_theta_bias_deg"};
+const char* kFilmUnits[kNumFilmParams] = {"s", "-", "m", "m", "deg"};
+
+template <typename T>
+struct TypedValues {
+  model::ParamVector<T> model;
+  std::array<T, kNumFilmParams> film;
+  std::vector<T> loads;
+};
+
+template <typename T>
+TypedValues<T> Seed(const Values& v, const std::vector<int>& dirs) {
+  TypedValues<T> out;
+  for (int i = 0; i < model::kNumParams; ++i) out.model[i] = T(v.model[i]);
+  for (int i = 0; i < kNumFilmParams; ++i) out.film[i] = T(v.film[i]);
+  for (double a : v.loads) out.loads.push_back(T(a));
+  if constexpr (!std::is_same_v<T, double>) {
+    for (std::size_t k = 0; k < dirs.size(); ++k) {
+      const int g = dirs[k];
+      T* slot = g < model::kNumParams ? &out.model[g]
+                : g < model::kNumParams + kNumFilmParams
+                    ? &out.film[g - model::kNumParams]
+                    : &out.loads[g - model::kNumParams - kNumFilmParams];
+      slot->v[k] = 1.0;
+    }
+  }
+  return out;
+}
+
+// Simulates the film's samples in T; fills whitened residuals.
+template <typename T>
+bool ResidualsT(const Film& film, const TypedValues<T>& v, std::vector<T>* r,
+                std::vector<double>* simulated, std::string* message) {
+  const auto& samples = film.record.samples;
+  std::vector<T> times;
+  times.reserve(film.used.size());
+  for (int idx : film.used)
+    times.push_back(v.film[kFilmTimeScale] * samples[idx].t_s + v.film[kFilmTimeOffset]);
+  std::vector<model::ExtraLoad<T>> extra;
+  for (std::size_t i = 0; i < film.loads.size(); ++i) {
+    model::ExtraLoad<T> e;
+    e.point_C = model::Vec3<T>(v.model[model::kCmX], T(0), v.model[model::kCmZ]);
+    e.force = model::Vec3<T>(v.loads[3 * i], T(0), v.loads[3 * i + 1]);
+    e.moment = model::Vec3<T>(T(0), -v.loads[3 * i + 2], T(0));  // nose up +
+    e.t_start_s = T(film.loads[i].t_start_s);
+    e.duration_s = T(film.loads[i].duration_s);
+    e.impulse = true;
+    extra.push_back(e);
+  }
+  model::SimOptions opt;
+  opt.t_end_s = 0.01;
+  for (const T& t : times) opt.t_end_s = std::max(opt.t_end_s, model::ValuePart(t) + 0.005);
+  const model::SimResult<T> sim = model::Simulate<T>(*film.seat, v.model, film.flight, extra, times, opt);
+  r->assign(3 * film.used.size(), T(kFailedResidual));
+  if (simulated) simulated->assign(3 * film.used.size(), std::nan(""));
+  const bool ok = sim.status == model::SimStatus::kOk && sim.samples.size() == times.size();
+  if (!ok && message) *message = sim.message.empty() ? "the run ended before the film" : sim.message;
+  for (std::size_t k = 0; k < sim.samples.size() && k < film.used.size(); ++k) {
+    const digitised::Sample& m = samples[film.used[k]];
+    const double inflate = m.status == digitised::SampleStatus::kSuspect ? 3.0 : 1.0;
+    const auto& s = sim.samples[k];
+    const T x = s.p_WC(0) + v.film[kFilmXOffset];
+    const T z = s.p_WC(2) + v.film[kFilmZOffset];
+    const T th = s.theta_rad / kDeg + v.film[kFilmThetaBias];
+    (*r)[3 * k] = (x - m.x_m) / (m.sigma_x_m * inflate * film.noise_scale[0]);
+    (*r)[3 * k + 1] = (z - m.z_m) / (m.sigma_z_m * inflate * film.noise_scale[1]);
+    (*r)[3 * k + 2] = (th - m.theta_deg) / (m.sigma_theta_deg * inflate * film.noise_scale[2]);
+    if (simulated) {
+      (*simulated)[3 * k] = model::ValuePart(x);
+      (*simulated)[3 * k + 1] = model::ValuePart(z);
+      (*simulated)[3 * k + 2] = model::ValuePart(th);
+    }
+  }
+  return ok;
+}
+
+// Shares one simulation between all per-sample residual blocks.
+class SharedSimulation : public ceres::EvaluationCallback {
+ public:
+  SharedSimulation(const Film& film, const Values& base, const std::vector<int>& free,
+                   const double* u)
+      : film_(film), base_(base), free_(free), u_(u) {}
+
+  void PrepareForEvaluation(bool evaluate_jacobians, bool /*new_point*/) override {
+    eval_ = Evaluate(film_, ValuesAt(u_), evaluate_jacobians ? free_ : std::vector<int>{});
+    if (evaluate_jacobians)
+      for (int k = 0; k < static_cast<int>(free_.size()); ++k)
+        eval_.J.col(k) *= InfoOf(free_[k], static_cast<int>(film_.loads.size())).scale;
+  }
+
+  Values ValuesAt(const double* u) const {
+    Values v = base_;
+    for (std::size_t k = 0; k < free_.size(); ++k)
+      v[free_[k]] = base_[free_[k]] + u[k] * InfoOf(free_[k], static_cast<int>(film_.loads.size())).scale;
+    return v;
+  }
+  const Evaluation& eval() const { return eval_; }
+
+ private:
+  const Film& film_;
+  Values base_;
+  std::vector<int> free_;
+  const double* u_;
+  Evaluation eval_;
+};
+
+class SampleCost : public ceres::CostFunction {
+ public:
+  SampleCost(const SharedSimulation& shared, int row, int n_free) : shared_(shared), row_(row) {
+    set_num_residuals(3);
+    mutable_parameter_block_sizes()->push_back(n_free);
+  }
+  bool Evaluate(double const* const* /*params*/, double* residuals,
+                double** jacobians) const override {
+    const Evaluation& e = shared_.eval();
+    for (int c = 0; c < 3; ++c) residuals[c] = e.r(3 * row_ + c);
+    if (jacobians && jacobians[0]) {
+      const int n = parameter_block_sizes()[0];
+      for (int c = 0; c < 3; ++c)
+        for (int k = 0; k < n; ++k) jacobians[0][c * n + k] = e.J(3 * row_ + c, k);
+    }
+    return true;
+  }
+
+ private:
+  const SharedSimulation& shared_;
+  int row_;
+};
+
+// A Gaussian prior on one coordinate of the block: a residual, reported as such.
+class PriorCost : public ceres::CostFunction {
+ public:
+  PriorCost(int k, int n, double base, double scale, double mean, double sd)
+      : k_(k), base_(base), scale_(scale), mean_(mean), sd_(sd) {
+    set_num_residuals(1);
+    mutable_parameter_block_sizes()->push_back(n);
+  }
+  bool Evaluate(double const* const* u, double* r, double** jacobians) const override {
+    r[0] = (base_ + u[0][k_] * scale_ - mean_) / sd_;
+    if (jacobians && jacobians[0]) {
+      const int n = parameter_block_sizes()[0];
+      for (int i = 0; i < n; ++i) jacobians[0][i] = i == k_ ? scale_ / sd_ : 0.0;
+    }
+    return true;
+  }
+
+ private:
+  int k_;
+  double base_, scale_, mean_, sd_;
+};
+
+double RobustScale(const std::vector<double>& v) {
+  if (v.size() < 8) return 1.0;
+  std::vector<double> d;
+  for (std::size_t i = 1; i < v.size(); ++i) d.push_back(std::abs(v[i] - v[i - 1]));
+  std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+  return 1.4826 * d[d.size() / 2] / std::sqrt(2.0);
+}
+
+struct SolveOutcome {
+  std::vector<double> u;
+  double cost;
+  bool converged;
+  int iterations;
+  std::string message;
+};
+
+SolveOutcome SolveOnce(const Film& film, const Values& base, const std::vector<int>& free,
+                       const FitOptions& options, std::vector<double> u0) {
+  const int n = static_cast<int>(free.size());
+  const int n_loads = static_cast<int>(film.loads.size());
+  std::vector<double> u = std::move(u0);
+  SharedSimulation shared(film, base, free, u.data());
+  ceres::Problem::Options popt;
+  popt.evaluation_callback = &shared;
+  popt.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  popt.loss_function_ownership = ceres::TAKE_OWNERSHIP;
+  ceres::Problem problem(popt);
+  for (int row = 0; row < static_cast<int>(film.used.size()); ++row) {
+    if (options.use_holdout && !film.holdout.empty() && film.holdout[row]) continue;
+    problem.AddResidualBlock(new SampleCost(shared, row, n), new ceres::HuberLoss(options.huber),
+                             u.data());
+  }
+  for (const auto& [g, prior] : options.priors) {
+    const auto it = std::find(free.begin(), free.end(), g);
+    if (it == free.end()) continue;
+    const int k = static_cast<int>(it - free.begin());
+    auto* cost = new PriorCost(k, n, base[g], InfoOf(g, n_loads).scale, prior.first, prior.second);
+    problem.AddResidualBlock(cost, nullptr, u.data());
+  }
+  for (int k = 0; k < n; ++k) {
+    const GlobalInfo info = InfoOf(free[k], n_loads);
+    problem.SetParameterLowerBound(u.data(), k, (info.lower - base[free[k]]) / info.scale);
+    problem.SetParameterUpperBound(u.data(), k, (info.upper - base[free[k]]) / info.scale);
+  }
+  ceres::Solver::Options sopt;
+  sopt.linear_solver_type = ceres::DENSE_QR;
+  sopt.max_num_iterations = options.max_iterations;
+  sopt.function_tolerance = 1e-9;
+  sopt.parameter_tolerance = 1e-9;
+  sopt.num_threads = 1;
+  sopt.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(sopt, &problem, &summary);
+  SolveOutcome out;
+  out.u = u;
+  out.cost = summary.final_cost;
+  out.converged = summary.termination_type == ceres::CONVERGENCE;
+  out.iterations = static_cast<int>(summary.iterations.size());
+  out.message = summary.message;
+  return out;
+}
+
+}  // namespace
+
+int FilmIndex(FilmParam p) { return model::kNumParams + p; }
+int NumGlobal(int n_loads) { return model::kNumParams + kNumFilmParams + 3 * n_loads; }
+
+GlobalInfo InfoOf(int g, int n_loads) {
+  GlobalInfo info;
+  if (g < model::kNumParams) {
+    const model::ParamInfo& p = model::ParamInfos()[g];
+    info.name = std::string(p.name);
+    info.unit = std::string(p.unit);
+    info.lower = p.lower;
+    info.upper = p.upper;
+    const double span = p.upper - p.lower;
+    info.scale = std::max(span * 0.01, 1e-6);
+    return info;
+  }
+  g -= model::kNumParams;
+  if (g < kNumFilmParams) {
+    static const double lo[] = {-0.05, 0.9, -1, -1, -5}, hi[] = {0.05, 1.1, 1, 1, 5};
+    static const double sc[] = {1e-3, 1e-3, 0.01, 0.01, 0.1};
+    info.name = kFilmNames[g];
+    info.unit = kFilmUnits[g];
+    info.lower = lo[g];
+    info.upper = hi[g];
+    info.scale = sc[g];
+    return info;
+  }
+  g -= kNumFilmParams;
+  CHECK_LT(g, 3 * n_loads);
+  static const char* axes[] = {"force_x", "force_z", "moment_y"};
+  static const char* units[] = {"N s", "N s", "N m s"};
+  info.name = "load" + std::to_string(g / 3) + "_" + axes[g % 3];
+  info.unit = units[g % 3];
+  info.lower = -2000;
+  info.upper = 2000;
+  info.scale = 1.0;
+  return info;
+}
+
+int GlobalFromName(const std::string& name, int n_loads) {
+  for (int g = 0; g < NumGlobal(n_loads); ++g)
+    if (InfoOf(g, n_loads).name == name) return g;
+  return -1;
+}
+
+double& Values::operator[](int g) {
+  if (g < model::kNumParams) return model[g];
+  g -= model::kNumParams;
+  if (g < kNumFilmParams) return film[g];
+  return loads[g - kNumFilmParams];
+}
+double Values::operator[](int g) const { return const_cast<Values&>(*this)[g]; }
+
+void SelectSamples(Film* film, const Values& nominal) {
+  film->used.clear();
+  const double t_stop = nominal.model[model::kSeparationTime] - 0.01;
+  for (int i = 0; i < static_cast<int>(film->record.samples.size()); ++i) {
+    const double t = nominal.film[kFilmTimeScale] * film->record.samples[i].t_s +
+                     nominal.film[kFilmTimeOffset];
+    if (t < t_stop) film->used.push_back(i);
+  }
+}
+
+Evaluation Evaluate(const Film& film, const Values& values, const std::vector<int>& dirs) {
+  Evaluation e;
+  const int m = 3 * static_cast<int>(film.used.size());
+  e.r.resize(m);
+  std::vector<double> r;
+  e.sim_ok = ResidualsT<double>(film, Seed<double>(values, {}), &r, &e.simulated, &e.sim_message);
+  for (int i = 0; i < m; ++i) e.r(i) = r[i];
+  e.J = Eigen::MatrixXd::Zero(m, dirs.size());
+  if (dirs.empty() || !e.sim_ok) return e;
+  for (std::size_t start = 0; start < dirs.size(); start += kJetWidth) {
+    const std::vector<int> chunk(dirs.begin() + start,
+                                 dirs.begin() + std::min(dirs.size(), start + kJetWidth));
+    std::vector<FitJet> rj;
+    ResidualsT<FitJet>(film, Seed<FitJet>(values, chunk), &rj, nullptr, nullptr);
+    for (int i = 0; i < m; ++i)
+      for (std::size_t k = 0; k < chunk.size(); ++k) e.J(i, start + k) = rj[i].v[k];
+  }
+  return e;
+}
+
+FitResult Fit(Film& film, const Values& start, const std::vector<int>& free,
+              const FitOptions& options) {
+  FitResult result;
+  result.free = free;
+  const int n = static_cast<int>(free.size());
+  const int n_loads = static_cast<int>(film.loads.size());
+  std::vector<double> best_u(n, 0.0);
+  SolveOutcome best = SolveOnce(film, start, free, options, best_u);
+  result.starts = 1;
+  result.starts_agreed = 1;
+  // Multistart: Latin hypercube over a band of the bounds around the start.
+  if (options.multistart > 0) {
+    std::mt19937 rng(12345);
+    const int k_starts = options.multistart;
+    std::vector<std::vector<double>> lhs(n, std::vector<double>(k_starts));
+    for (int d = 0; d < n; ++d) {
+      std::vector<int> perm(k_starts);
+      for (int i = 0; i < k_starts; ++i) perm[i] = i;
+      std::shuffle(perm.begin(), perm.end(), rng);
+      std::uniform_real_distribution<double> uni(0, 1);
+      const GlobalInfo info = InfoOf(free[d], n_loads);
+      const double lo = std::max(info.lower, start[free[d]] - 30 * info.scale);
+      const double hi = std::min(info.upper, start[free[d]] + 30 * info.scale);
+      for (int i = 0; i < k_starts; ++i)
+        lhs[d][i] = (lo + (hi - lo) * (perm[i] + uni(rng)) / k_starts - start[free[d]]) / info.scale;
+    }
+    std::vector<double> costs{best.cost};
+    for (int i = 0; i < k_starts; ++i) {
+      std::vector<double> u0(n);
+      for (int d = 0; d < n; ++d) u0[d] = lhs[d][i];
+      SolveOutcome o = SolveOnce(film, start, free, options, u0);
+      costs.push_back(o.cost);
+      if (o.cost < best.cost) best = o;
+      ++result.starts;
+    }
+    result.starts_agreed = 0;
+    for (double c : costs)
+      if (c <= best.cost * 1.001 + 1e-6) ++result.starts_agreed;
+  }
+  auto values_at = [&](const std::vector<double>& u) {
+    Values v = start;
+    for (int k = 0; k < n; ++k) v[free[k]] = start[free[k]] + u[k] * InfoOf(free[k], n_loads).scale;
+    return v;
+  };
+  Values v = values_at(best.u);
+  if (options.reestimate_noise) {
+    // Re-estimate each channel's noise scale from the robust spread of its
+    // whitened residuals, then refit from the solution.
+    const Evaluation e = Evaluate(film, v, {});
+    bool changed = false;
+    for (int c = 0; c < 3; ++c) {
+      std::vector<double> rc;
+      for (int i = c; i < e.r.size(); i += 3)
+        if (!(options.use_holdout && !film.holdout.empty() && film.holdout[i / 3])) rc.push_back(e.r(i));
+      const double s = RobustScale(rc);
+      if (s > 0 && std::isfinite(s) && std::abs(s - 1.0) > 0.05) {
+        film.noise_scale[c] *= s;
+        changed = true;
+      }
+    }
+    if (changed) {
+      SolveOutcome again = SolveOnce(film, v, free, options, std::vector<double>(n, 0.0));
+      Values v2 = v;
+      for (int k = 0; k < n; ++k) v2[free[k]] = v[free[k]] + again.u[k] * InfoOf(free[k], n_loads).scale;
+      v = v2;
+      best.converged = again.converged;
+      best.iterations += again.iterations;
+      best.message = again.message;
+    }
+  }
+  result.values = v;
+  result.converged = best.converged;
+  result.iterations = best.iterations;
+  result.message = best.message;
+  result.noise_scale = film.noise_scale;
+  result.eval = Evaluate(film, v, free);
+  result.cost = 0.5 * result.eval.r.squaredNorm();
+  result.weights = Eigen::VectorXd::Ones(result.eval.r.size());
+  for (int i = 0; i + 2 < result.eval.r.size(); i += 3) {
+    const double norm = result.eval.r.segment<3>(i).norm();
+    const double w = norm > options.huber ? std::sqrt(options.huber / norm) : 1.0;
+    result.weights.segment<3>(i).setConstant(w);
+  }
+  if (!result.eval.sim_ok) {
+    result.converged = false;
+    result.message = "the simulation failed at the solution: " + result.eval.sim_message;
+  }
+  return result;
+}
+
+}  // namespace ejectid::identify
