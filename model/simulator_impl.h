@@ -14,7 +14,8 @@ namespace internal {
 
 enum class TimeEventKind {
   kStage1Out, kStage2Out, kHeadrest, kHeadrestPulseEnd, kSeparation,
-  kChuteInflation, kRollPulseEnd, kExtraOn, kExtraOff
+  kChuteInflation, kRollPulseEnd, kExtraOn, kExtraOff,
+  kKnot  // a kink of the T_II profile: steps end there, nothing switches
 };
 
 template <typename T>
@@ -105,7 +106,18 @@ SimResult<T> Simulate(const SeatDefinition& def, const ParamVector<T>& p, const 
     time_events.push_back(
         {extra[i].t_start_s + extra[i].duration_s, TimeEventKind::kExtraOff, static_cast<int>(i)});
   }
+  for (std::size_t k = 1; k + 1 < kThrust2Knots.size(); ++k)
+    time_events.push_back({p[kTIDuration] + kThrust2Knots[k] * p[kTIIDuration], TimeEventKind::kKnot});
+  for (std::size_t i = 0; i < extra.size(); ++i)
+    if (ValuePart(extra[i].t_start_s) <= 0 && ValuePart(extra[i].t_start_s + extra[i].duration_s) > 0)
+      mode.extra[i] = 1;
   bool chutes_released = false;
+  for (int i = 0; i < kNumParams; ++i)
+    if (!std::isfinite(ValuePart(p[i]))) {
+      result.status = SimStatus::kDiverged;
+      result.message = "parameter " + std::string(ParamInfos()[i].name) + " is not finite";
+      return result;
+    }
 
   auto deriv = [&](const T& t, const State<T>& x) -> State<T> {
     if (mode.phase == Phase::kDescent) return DescentDerivative(p, frame, flight, x);
@@ -207,6 +219,8 @@ SimResult<T> Simulate(const SeatDefinition& def, const ParamVector<T>& p, const 
       case TimeEventKind::kExtraOff:
         mode.extra[e.index] = 0;
         break;
+      case TimeEventKind::kKnot:
+        break;
       case TimeEventKind::kSeparation: {
         if (mode.phase != Phase::kFree) break;  // still on the rails: ignored
         DerivativeOutputs<T> out;
@@ -265,7 +279,9 @@ SimResult<T> Simulate(const SeatDefinition& def, const ParamVector<T>& p, const 
         const double g1 = ValuePart(step.x1(0) - witness_length(ev));
         if (g0 < 0 && g1 >= 0) {
           const double frac = g0 / (g0 - g1);
-          if (frac < hit_fraction) {
+          // Coinciding crossings: rail exit handles the others with it.
+          if (frac < hit_fraction - 1e-9 ||
+              (std::abs(frac - hit_fraction) <= 1e-9 && ev == StateEvent::kRailExit)) {
             hit_fraction = frac;
             hit = ev;
           }
@@ -311,8 +327,14 @@ SimResult<T> Simulate(const SeatDefinition& def, const ParamVector<T>& p, const 
       chutes_released = true;
       record(kEventChutes, t);
       const T start = t + p[kChuteDelay] + p[kEffChuteDelay];
-      if (ValuePart(start) <= ValuePart(t)) mode.chutes = true;
-      else time_events.push_back({start, TimeEventKind::kChuteInflation});
+      if (ValuePart(start) <= ValuePart(t)) {
+        // Inflation began (t - start) ago: its air path so far keeps the
+        // derivative with respect to the delay.
+        mode.chutes = true;
+        x(13) = (t - start) * SeatDerivative(def, p, frame, flight, extra, mode, t, x)(13);
+      } else {
+        time_events.push_back({start, TimeEventKind::kChuteInflation});
+      }
     } else if (hit == StateEvent::kRailExit) {
       if (mode.phase == Phase::kRails) {
         mode.phase = Phase::kRotation;  // l1 == l: both leave at once
@@ -332,7 +354,13 @@ SimResult<T> Simulate(const SeatDefinition& def, const ParamVector<T>& p, const 
       if (!chutes_released) {  // l_p == l
         chutes_released = true;
         record(kEventChutes, t);
-        time_events.push_back({t + p[kChuteDelay] + p[kEffChuteDelay], TimeEventKind::kChuteInflation});
+        const T start = t + p[kChuteDelay] + p[kEffChuteDelay];
+        if (ValuePart(start) <= ValuePart(t)) {
+          mode.chutes = true;
+          x(13) = (t - start) * SeatDerivative(def, p, frame, flight, extra, mode, t, x)(13);
+        } else {
+          time_events.push_back({start, TimeEventKind::kChuteInflation});
+        }
       }
       mode.roll_pulse = true;
       frame.roll_pulse_start = t;
