@@ -96,15 +96,18 @@ struct TimeRange {
   double t0 = 0, t1 = 1;
 };
 
-TimeRange RunTimeRange(const RunFolder& run) {
-  double t0 = run.digitised.front().t_s, t1 = run.digitised.back().t_s;
-  for (const auto* traj : {&run.trajectory_final, &run.trajectory_nominal})
-    if (*traj && !(*traj)->empty()) {
-      t0 = std::min(t0, (*traj)->front().t_s);
-      t1 = std::max(t1, (*traj)->back().t_s);
-    }
-  if (t1 <= t0) t1 = t0 + 1e-3;
-  return {t0, t1};
+// The film's span, a little padded: film and residual plots show what was
+// measured, not the model running on past the last frame.
+TimeRange FilmTimeRange(const RunFolder& run) {
+  const double t0 = run.digitised.front().t_s, t1 = run.digitised.back().t_s;
+  const double pad = std::max(0.02 * (t1 - t0), 1e-3);
+  return {t0 - pad, t1 + pad};
+}
+
+// The model's span, for loads, which matter beyond the film too.
+TimeRange ModelTimeRange(const std::vector<TrajectoryRow>& traj) {
+  const double t0 = traj.front().t_s, t1 = traj.back().t_s;
+  return {t0, t1 > t0 ? t1 : t0 + 1e-3};
 }
 
 // Vertical lines at the events, labelled with their names; labels of events
@@ -195,12 +198,14 @@ std::string Header(const RunFolder& run) {
   for (const auto& p : r.parameters) free_names.push_back(HtmlEscape(p.name));
   h += fmt::format("<tr><th>Free (fitted)</th><td>{}</td></tr>\n",
                    free_names.empty() ? "none" : fmt::format("{}", fmt::join(free_names, ", ")));
+  // Names only here; the values are in the parameters section.
   std::vector<std::string> fixed;
-  for (const auto& p : r.fixed)
-    fixed.push_back(fmt::format("{} = {} {}", HtmlEscape(p.name), Num(p.value, 6),
-                                HtmlEscape(p.unit)));
+  for (const auto& p : r.fixed) fixed.push_back(HtmlEscape(p.name));
   h += fmt::format("<tr><th>Fixed</th><td>{}</td></tr>\n",
-                   fixed.empty() ? "not available" : fmt::format("{}", fmt::join(fixed, "; ")));
+                   fixed.empty() ? "not available"
+                                 : fmt::format("{} parameters (values in <a href=\"#parameters\">"
+                                               "section 4</a>): {}",
+                                               fixed.size(), fmt::join(fixed, ", ")));
   std::string fit_status = r.converged ? (*r.converged ? "converged" : "<b>did not converge</b>")
                                        : "convergence not recorded";
   if (r.n_obs) fit_status += fmt::format(", {} observations", *r.n_obs);
@@ -356,9 +361,9 @@ std::string TrajectoryPlot(const RunFolder& run) {
                   "'#1b7837' notitle"};
     caption += fmt::format(
         ", with the seat's outline (back {:.1f} m along z_es, base {:.1f} m along x_es, from "
-        "C) every {:.1f} s from the {}, in green; dashed: the path of C; left: the whole film, "
-        "right: its first {:.1f} s; dots: digitised film; brown: the ground, where in view.",
-        kSeatBackLength_m, kSeatBaseLength_m, kOutlineInterval_s, which, kZoom_s);
+        "C) every {:.1f} s from the {}, in green; dashed: the path of C; dots: digitised film; "
+        "brown: the ground, where in view.",
+        kSeatBackLength_m, kSeatBaseLength_m, kOutlineInterval_s, which);
   } else {
     caption += " from the film only (dots; no model trajectory in the run folder); brown: the "
                "ground, where in view.";
@@ -381,11 +386,14 @@ std::string TrajectoryPlot(const RunFolder& run) {
       "set size ratio -1\nset clip two\nset xlabel 'x (m), world, + forward'\n"
       "set ylabel 'z (m), up'\n"
       "set grid lc rgb '#e0e0e0'\nunset key\n";
-  if (!outlines) {
+  const bool zoom_helps =
+      outlines && traj->back().t_s - traj->front().t_s > 2 * kZoom_s;
+  if (!zoom_helps) {
     gp += fmt::format("set offsets graph 0.05, graph 0.05, graph 0.05, graph 0.02\nplot {}\n",
                       fmt::join(plots, ", \\\n  "));
     return PlotFigure("trajectory_zx", caption, gp, data, {1100, 760});
   }
+  caption += fmt::format(" Left: the whole flight; right: its first {:.1f} s, enlarged.", kZoom_s);
   gp += fmt::format(
       "set multiplot layout 1,2\nset title 'whole film'\n"
       "set offsets graph 0.05, graph 0.05, graph 0.05, graph 0.02\nplot {}\n"
@@ -737,7 +745,7 @@ std::string FinPlot(const std::vector<TrajectoryRow>& traj, const std::vector<Ev
                 {1100, 440});
 }
 
-std::string LoadsSection(const RunFolder& run, TimeRange range) {
+std::string LoadsSection(const RunFolder& run) {
   std::string h = "<section id=\"loads\">\n<h2>6. Loads on the occupant</h2>\n";
   const auto& l = run.report.loads;
   if (l) {
@@ -753,6 +761,7 @@ std::string LoadsSection(const RunFolder& run, TimeRange range) {
   const auto& traj = run.trajectory_final;
   if (!traj || traj->empty()) return h + Na("Load and fin-distance plots (trajectory_final.csv)") +
                                      "</section>\n";
+  const TimeRange range = ModelTimeRange(*traj);
   h += LoadPlot(*traj, run.events, range, false);
   h += LoadPlot(*traj, run.events, range, true);
   h += FinPlot(*traj, run.events, range, l);
@@ -771,7 +780,7 @@ std::string GeneratedAt() {
 }  // namespace
 
 std::string RenderCalibrationReport(const RunFolder& run) {
-  const TimeRange range = RunTimeRange(run);
+  const TimeRange range = FilmTimeRange(run);
   const std::vector<std::string> fits = FitsInOrder(run);
   std::string h;
   h += fmt::format(
@@ -806,7 +815,7 @@ std::string RenderCalibrationReport(const RunFolder& run) {
 
   h += ParametersSection(run);
   h += EffectsSection(run);
-  h += LoadsSection(run, range);
+  h += LoadsSection(run);
 
   h += fmt::format(
       "<footer>\n<div class=\"signoff\"><div>Test engineer: <span "
