@@ -114,7 +114,7 @@ TimeRange ModelTimeRange(const std::vector<TrajectoryRow>& traj) {
 // closer together than a label's width step sideways so they stay legible.
 std::string EventMarkers(const std::vector<Event>& events, TimeRange range, bool labels) {
   std::string gp;
-  const double min_gap = 0.012 * (range.t1 - range.t0);
+  const double min_gap = 0.025 * (range.t1 - range.t0);
   double last_t = -1e300;
   double offset = 0;
   for (const auto& e : events) {
