@@ -34,7 +34,7 @@ struct QuadrantLook {
 
 // A synthetic template of the target as the camera should see it: follows
 // the seat's rotation and scale, never the image, so it cannot drift.
-cv::Mat1f MakeTemplate(const QuadrantLook& look, int half) {
+cv::Mat1f MakeTemplate(const QuadrantLook& look, int half, const Eigen::Vector2d& offset = Eigen::Vector2d::Zero()) {
   const int n = 2 * half + 1;
   cv::Mat1f t(n, n);
   const Eigen::Matrix2d A_inv = look.A.inverse();
@@ -44,7 +44,8 @@ cv::Mat1f MakeTemplate(const QuadrantLook& look, int half) {
       double sum = 0;
       for (int i = 0; i < kSub; ++i)
         for (int j = 0; j < kSub; ++j) {
-          const Eigen::Vector2d d(u - half + (i + 0.5) / kSub - 0.5, v - half + (j + 0.5) / kSub - 0.5);
+          const Eigen::Vector2d d(u - half - offset.x() + (i + 0.5) / kSub - 0.5,
+                                  v - half - offset.y() + (j + 0.5) / kSub - 0.5);
           const Eigen::Vector2d ab = A_inv * d;
           sum += ab.squaredNorm() < 1 ? (ab.x() * ab.y() > 0 ? 236.0 : 22.0) : look.background;
         }
@@ -76,11 +77,77 @@ struct Located {
 
 // Template match in a window around `guess`, then the saddle point to
 // sub-pixel with cornerSubPix.
-Located LocateQuadrant(const cv::Mat& gray, const Eigen::Vector2d& guess, double search_px,
-                       const QuadrantLook& look, double radius_px, double min_score, double max_ambiguity) {
-  Located out;
+cv::Mat1f DiscMask(const QuadrantLook& look, int half, double radius_px) {
+  cv::Mat1f mask = cv::Mat1f::zeros(2 * half + 1, 2 * half + 1);
+  cv::circle(mask, cv::Point(half, half), static_cast<int>(std::lround(1.1 * radius_px + look.motion_px.norm() / 2)),
+             1.0, -1);
+  return mask;
+}
+
+// Sub-pixel centre by fitting the target's model (gain, offset and
+// position of the blurred template) to the image on the disc: Gauss-Newton
+// from the saddle point. Uses every pixel of the disc, so it neither
+// pixel-locks nor follows noise the way a 3-point peak fit does.
+bool RefineOnModel(const cv::Mat& gray, const QuadrantLook& look, int half, double radius_px, Eigen::Vector2d* px,
+                   double* gain) {
+  const cv::Mat1f mask = DiscMask(look, half, radius_px);
+  Eigen::Vector2d c = *px;
+  for (int it = 0; it < 6; ++it) {
+    const cv::Point c0(static_cast<int>(std::lround(c.x())), static_cast<int>(std::lround(c.y())));
+    const cv::Rect r(c0.x - half, c0.y - half, 2 * half + 1, 2 * half + 1);
+    if ((r & cv::Rect(0, 0, gray.cols, gray.rows)) != r) return false;
+    cv::Mat1f patch;
+    gray(r).convertTo(patch, CV_32F);
+    const Eigen::Vector2d offset = c - Eigen::Vector2d(c0.x, c0.y);
+    constexpr double kH = 0.05;
+    const cv::Mat1f t0 = MakeTemplate(look, half, offset);
+    const cv::Mat1f tu = MakeTemplate(look, half, offset + Eigen::Vector2d(kH, 0));
+    const cv::Mat1f tv = MakeTemplate(look, half, offset + Eigen::Vector2d(0, kH));
+    // Linearised model: patch = a * (t0 + du * dT/du + dv * dT/dv) + b.
+    Eigen::Matrix4d JtJ = Eigen::Matrix4d::Zero();
+    Eigen::Vector4d Jtr = Eigen::Vector4d::Zero();
+    double sw = 0, st = 0, sp = 0, stt = 0, stp = 0;
+    for (int v = 0; v < t0.rows; ++v)
+      for (int u = 0; u < t0.cols; ++u) {
+        if (mask(v, u) == 0) continue;
+        sw += 1;
+        st += t0(v, u);
+        sp += patch(v, u);
+        stt += t0(v, u) * t0(v, u);
+        stp += t0(v, u) * patch(v, u);
+      }
+    const double a = (sw * stp - st * sp) / std::max(1e-9, sw * stt - st * st);
+    const double b = (sp - a * st) / sw;
+    if (!(a > 0.1)) return false;
+    *gain = a;
+    for (int v = 0; v < t0.rows; ++v)
+      for (int u = 0; u < t0.cols; ++u) {
+        if (mask(v, u) == 0) continue;
+        const Eigen::Vector4d J(t0(v, u), 1.0, a * (tu(v, u) - t0(v, u)) / kH, a * (tv(v, u) - t0(v, u)) / kH);
+        const double res = patch(v, u) - (a * t0(v, u) + b);
+        JtJ += J * J.transpose();
+        Jtr += J * res;
+      }
+    const Eigen::Vector4d step = JtJ.ldlt().solve(Jtr);
+    if (!step.allFinite()) return false;
+    c += step.tail<2>().cwiseMax(-1.0).cwiseMin(1.0);
+    if (step.tail<2>().norm() < 1e-3) break;
+  }
+  if ((c - *px).norm() > 0.6 * radius_px + 0.5) return false;
+  *px = c;
+  return true;
+}
+
+int TemplateHalf(const QuadrantLook& look, double radius_px) {
   // Mostly the disc: what surrounds a target is not known.
-  const int half = static_cast<int>(std::ceil(1.15 * radius_px + look.motion_px.norm() / 2)) + 1;
+  return static_cast<int>(std::ceil(1.15 * radius_px + look.motion_px.norm() / 2)) + 1;
+}
+
+Located LocateQuadrant(const cv::Mat& gray, const Eigen::Vector2d& guess, double search_px,
+                       const QuadrantLook& look, double radius_px, double min_score, double max_ambiguity,
+                       const cv::Mat1f* cached_template = nullptr, bool model_refine = false) {
+  Located out;
+  const int half = TemplateHalf(look, radius_px);
   const int R = static_cast<int>(std::ceil(search_px));
   const cv::Rect window(static_cast<int>(std::lround(guess.x())) - R - half,
                         static_cast<int>(std::lround(guess.y())) - R - half, 2 * (R + half) + 1,
@@ -89,20 +156,24 @@ Located LocateQuadrant(const cv::Mat& gray, const Eigen::Vector2d& guess, double
     out.reason = "out of frame";
     return out;
   }
-  const cv::Mat1f templ = MakeTemplate(look, half);
+  const cv::Mat1f templ = cached_template ? *cached_template : MakeTemplate(look, half);
   cv::Mat patch;
   gray(window).convertTo(patch, CV_32F);
+  // Scored on the disc only: the plate's rim and what lies beyond it change
+  // as the seat turns.
+  const cv::Mat1f mask = DiscMask(look, half, radius_px);
   cv::Mat1f score;
-  cv::matchTemplate(patch, templ, score, cv::TM_CCOEFF_NORMED);
+  cv::matchTemplate(patch, templ, score, cv::TM_CCOEFF_NORMED, mask);
+  cv::patchNaNs(score, -1);
   double best = 0;
   cv::Point at;
   cv::minMaxLoc(score, nullptr, &best, nullptr, &at);
   out.score = best;
   // Second peak away from the first: another target, or a look-alike.
-  cv::Mat1b mask(score.size(), 255);
-  cv::circle(mask, at, static_cast<int>(std::ceil(1.2 * radius_px)) + 1, 0, -1);
+  cv::Mat1b away(score.size(), 255);
+  cv::circle(away, at, static_cast<int>(std::ceil(1.2 * radius_px)) + 1, 0, -1);
   double second = 0;
-  cv::minMaxLoc(score, nullptr, &second, nullptr, nullptr, mask);
+  cv::minMaxLoc(score, nullptr, &second, nullptr, nullptr, away);
   out.second = second;
   if (!(best >= min_score)) {
     out.reason = fmt::format("low match score {:.2f} (smoke, flame or blur)", best);
@@ -133,6 +204,10 @@ Located LocateQuadrant(const cv::Mat& gray, const Eigen::Vector2d& guess, double
     out.reason = "saddle point not found near the match";
     return out;
   }
+  if (model_refine && !RefineOnModel(gray, look, half, radius_px, &out.px, &out.amplitude)) {
+    out.reason = "target model does not fit";
+    return out;
+  }
   out.ok = true;
   return out;
 }
@@ -152,6 +227,7 @@ struct Calibration {
   std::vector<bool> survey_found;
   std::vector<double> survey_radius_px;
   std::vector<QuadrantLook> survey_look;
+  std::vector<cv::Mat1f> survey_template;
 };
 
 std::vector<cv::Point2f> Undistort(const Calibration& cal, const std::vector<cv::Point2f>& px) {
@@ -226,6 +302,7 @@ Calibration Calibrate(const Case& c, const cv::Mat& gray, DigitiseQa* qa) {
     cal.survey_px.push_back(loc.ok ? loc.px : g);
     cal.survey_radius_px.push_back(radius_px);
     cal.survey_look.push_back(look);
+    cal.survey_template.push_back(MakeTemplate(look, TemplateHalf(look, radius_px)));
     if (loc.ok) {
       world.emplace_back(static_cast<float>(s.x_m), static_cast<float>(s.z_m));
       px.emplace_back(static_cast<float>(loc.px.x()), static_cast<float>(loc.px.y()));
@@ -388,6 +465,7 @@ struct FitStats {
   double rss = 0;
   int dof = 0;
   Eigen::Matrix3d cov_unit = Eigen::Matrix3d::Zero();
+  double m_per_px = 0;  // image scale at C
 };
 
 void DrawOverlay(cv::Mat& canvas, const FrameResult& fr, const Calibration& cal, const Case& c) {
@@ -545,7 +623,13 @@ void Finish(const Case& c, const DigitiseOptions& opt, const std::vector<FrameTi
       f.suspect = true;
       f.reason = "flash";
     }
-    const Eigen::Vector3d sd = stats[i].cov_unit.diagonal().cwiseSqrt() * sigma_px;
+    Eigen::Vector3d sd = stats[i].cov_unit.diagonal().cwiseSqrt() * sigma_px;
+    // Errors common to all seat targets, which the rigid fit's residuals
+    // cannot show: the survey's reference positions and each frame's shake
+    // estimate (a median of the survey targets), both about calib_rms_px.
+    const double common_px = 1.25 * qa.calib_rms_px * std::sqrt(2.0 / std::max(1, qa.survey_found));
+    const double common_m = common_px * stats[i].m_per_px;
+    sd.head<2>() = (sd.head<2>().array().square() + common_m * common_m).sqrt();
     f.sigma = sd;
     if (!(f.t_s > last_t)) continue;
     last_t = f.t_s;
@@ -694,7 +778,7 @@ DigitiseResult Digitise(const Case& c, const DigitiseOptions& opt, const Progres
       for (size_t k = 0; k < c.survey.size(); ++k) {
         if (!cal.survey_found[k]) continue;
         const Located l = LocateQuadrant(gray, cal.survey_px[k], 3, cal.survey_look[k], cal.survey_radius_px[k],
-                                         opt.min_score, opt.max_ambiguity);
+                                         opt.min_score, opt.max_ambiguity, &cal.survey_template[k]);
         if (!l.ok) continue;
         du.push_back(l.px.x() - cal.survey_px[k].x());
         dv.push_back(l.px.y() - cal.survey_px[k].y());
@@ -738,7 +822,8 @@ DigitiseResult Digitise(const Case& c, const DigitiseOptions& opt, const Progres
       const double radius_px = std::sqrt(std::abs(look.A.determinant()));
       d.predicted_px = SeatTargetPx(cal, c.targets[j], predicted) + fr.shake_px;
       d.search_px = search;
-      const Located l = LocateQuadrant(gray, d.predicted_px, search, look, radius_px, opt.min_score, opt.max_ambiguity);
+      const Located l =
+          LocateQuadrant(gray, d.predicted_px, search, look, radius_px, opt.min_score, opt.max_ambiguity, nullptr, true);
       d.score = l.score;
       if (!l.ok) {
         d.reason = l.reason;
@@ -803,6 +888,7 @@ DigitiseResult Digitise(const Case& c, const DigitiseOptions& opt, const Progres
       st.rss = fit.rss;
       st.dof = fit.dof;
       st.cov_unit = fit.cov_unit;
+      st.m_per_px = cal.cam.ToCamera(Eigen::Vector3d(fit.state.x(), 0, fit.state.y())).z() / cal.cam.fx;
       for (int j = 0; j < n_targets; ++j)
         if (amplitude_ref[j] == 0 && amplitude_rest[j].size() >= 5) amplitude_ref[j] = Median(amplitude_rest[j]);
     }

@@ -636,6 +636,7 @@ void RenderFilm(const Case& c_in, const std::function<SeatPose(double t_s)>& pos
                               Eigen::Vector2d(gauss(rng), gauss(rng));
     // Frame faults only once the run is under way, never two in a row.
     const double fault_draw = unif(rng);
+    bool duplicated_now = false;
     if (t_mid > 0.02 && !last_fault && frame > 0) {
       if (fault_draw < opt.drop_rate) {
         dropped.push_back({{"exposure", e}, {"t_s", t_mid}, {"after_frame", frame - 1}});
@@ -643,16 +644,17 @@ void RenderFilm(const Case& c_in, const std::function<SeatPose(double t_s)>& pos
         continue;
       }
       if (fault_draw < opt.drop_rate + opt.duplicate_rate) {
+        // The recorder writes the last frame once more; this exposure
+        // follows as the next frame.
         writer.write(last_frame);
         duplicated.push_back(frame);
         traj << frame << last_traj_row;
         for (const std::string& row : last_target_rows) targets_csv << frame << row;
         ++frame;
-        last_fault = true;
-        continue;
+        duplicated_now = true;
       }
     }
-    last_fault = false;
+    last_fault = duplicated_now;
     const double half = opt.motion_blur ? 0.5 * opt.shutter * dt : 0.0;
     // Sub-exposure samples: enough that blur steps stay below ~0.3 px.
     int n_t = 1;

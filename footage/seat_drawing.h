@@ -13,10 +13,11 @@ namespace ejectid::footage {
 inline constexpr double kSideY = 0.30;      // m, the side plate's y_es
 inline constexpr double kSeatShade = 50.0;  // DN, the side plate
 
-// Seat base and seat back of the side plate.
+// Seat base and seat back of the side plate, with a margin of plate
+// around every target so that what lies behind the seat never touches one.
 inline bool InSeatSide(double a, double b) {
-  const bool base = a > -0.15 && a < 0.52 && b > -0.06 && b < 0.20;
-  const bool back = a > -0.15 && a < 0.10 && b > -0.06 && b < 1.28;
+  const bool base = a > -0.19 && a < 0.55 && b > -0.08 && b < 0.22;
+  const bool back = a > -0.19 && a < 0.12 && b > -0.08 && b < 1.31;
   return base || back;
 }
 
@@ -36,7 +37,7 @@ inline std::vector<SeatTarget> SeatTargetsK36(double radius_m = 0.10) {
   return {{"base_front", 0.40, kSideY, 0.07, radius_m},
           {"base_rear", -0.04, kSideY, 0.07, radius_m},
           {"back", -0.03, kSideY, 0.62, radius_m},
-          {"head", -0.03, kSideY, 1.17, radius_m}};
+          {"head", -0.03, kSideY, 1.15, radius_m}};
 }
 
 }  // namespace ejectid::footage
