@@ -276,6 +276,29 @@ TEST_F(ReportInChromiumTest, EveryPlotDraws) {
 
 // A run folder with only the required parts still yields drawn plots (film,
 // trajectory, residuals), not empty frames.
+// Reviewers sign a printout: the print stylesheet must give A4 pages, and
+// several of them (figures kept whole, not one clipped page).
+TEST_F(ReportInChromiumTest, PrintsOnA4) {
+  const fs::path run = dir_ / "run";
+  reports::testing::WriteSyntheticRun(run);
+  reports::WriteCalibrationReport(run);
+  const fs::path pdf = dir_ / "report.pdf";
+  RunChromium(run / "report.html",
+              fmt::format("--no-pdf-header-footer --print-to-pdf='{}'", pdf.string()), 1000);
+  const std::string bytes = Read(pdf);
+  ASSERT_EQ(bytes.compare(0, 5, "%PDF-"), 0) << "no PDF written";
+  int pages = 0, a4_pages = 0;
+  for (size_t at = bytes.find("/Type /Page"); at != std::string::npos;
+       at = bytes.find("/Type /Page", at + 1))
+    pages += bytes.compare(at, 12, "/Type /Pages") != 0;
+  for (size_t at = bytes.find("/MediaBox [0 0 59"); at != std::string::npos;
+       at = bytes.find("/MediaBox [0 0 59", at + 1))
+    a4_pages += bytes.compare(at, 20, "/MediaBox [0 0 594.9") == 0 ||
+                bytes.compare(at, 20, "/MediaBox [0 0 595 8") == 0;
+  EXPECT_GE(pages, 5);
+  EXPECT_EQ(a4_pages, pages) << "pages not A4 (210 x 297 mm = 595 x 842 pt)";
+}
+
 TEST_F(ReportInChromiumTest, PlotsDrawWithOptionalPartsMissing) {
   const fs::path run = dir_ / "minimal";
   reports::testing::SyntheticRunOptions options;
