@@ -17,4 +17,5 @@ ejectid_test(calibration_report_test calibration_report_test.cc
   LIBS ejectid_reports ejectid_reports_testing)
 ejectid_test(envelope_report_test envelope_report_test.cc
   LIBS ejectid_reports ejectid_reports_testing)
+ejectid_test(gnuplot_test gnuplot_test.cc LIBS ejectid_reports)
 ejectid_test(html_test html_test.cc LIBS ejectid_reports)
