@@ -5,6 +5,8 @@
 #include <map>
 #include <sstream>
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -62,7 +64,8 @@ struct Rendered {
 };
 
 Rendered RenderAndDigitise(const std::string& name, RenderOptions opt) {
-  const auto root = std::filesystem::temp_directory_path() / ("ejectid_digitise_test_" + name);
+  const auto root = std::filesystem::temp_directory_path() /
+                    ("ejectid_digitise_test_" + name + "_" + std::to_string(getpid()));
   std::filesystem::remove_all(root);
   FlightCondition flight;
   flight.altitude_m = 2.6;
@@ -71,6 +74,7 @@ Rendered RenderAndDigitise(const std::string& name, RenderOptions opt) {
   r.c = ReadCase(root / "case");
   r.truth = ReadTruth(root / "truth");
   r.result = Digitise(r.c, DigitiseOptions{});
+  std::filesystem::remove_all(root);
   return r;
 }
 
@@ -103,7 +107,7 @@ double Rms(const std::vector<double>& v) {
 
 TEST(DigitiseClean, TargetCentresWithinATenthOfAPixel) {
   RenderOptions opt = CleanRenderOptions();
-  opt.duration_s = 0.3;
+  opt.duration_s = 0.5;
   const Rendered r = RenderAndDigitise("clean", opt);
   const std::vector<double> err = CentreErrors(r);
   ASSERT_GT(err.size(), 400u);
@@ -111,21 +115,17 @@ TEST(DigitiseClean, TargetCentresWithinATenthOfAPixel) {
   EXPECT_LT(r.result.qa.calib_rms_px, 0.1);
 }
 
-class DigitiseRealistic : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() { r_ = new Rendered(RenderAndDigitise("realistic", RenderOptions{})); }
-  static void TearDownTestSuite() { delete r_; }
-  static Rendered* r_;
-};
-Rendered* DigitiseRealistic::r_ = nullptr;
+// The full 1.5 s film with everything real film has, rendered once: the
+// checks of docs/accuracy/digitise.md share it (one process under ctest).
+const Rendered* r_ = nullptr;
 
-TEST_F(DigitiseRealistic, TargetCentresWithinAQuarterPixel) {
+void CheckTargetCentresWithinAQuarterPixel() {
   const std::vector<double> err = CentreErrors(*r_);
   ASSERT_GT(err.size(), 2000u);
   EXPECT_LE(Rms(err), 0.25);
 }
 
-TEST_F(DigitiseRealistic, NoPixelLocking) {
+void CheckNoPixelLocking() {
   std::vector<double> frac;
   CentreErrors(*r_, &frac);
   // Fractional parts in 10 bins: each within 30 % of an even share, and a
@@ -146,7 +146,7 @@ const TruthFrame& TruthOf(const Rendered& r, const digitised::Sample& s) {
   return r.truth.frames.at(std::stoi(s.extra.at("frame")));
 }
 
-TEST_F(DigitiseRealistic, PositionAndPitchOfC) {
+void CheckPositionAndPitchOfC() {
   std::vector<double> ex, ez, eth;
   for (const digitised::Sample& s : r_->result.record.samples) {
     if (s.status != digitised::SampleStatus::kOk) continue;
@@ -162,7 +162,7 @@ TEST_F(DigitiseRealistic, PositionAndPitchOfC) {
   EXPECT_LE(Rms(eth), 0.3);
 }
 
-TEST_F(DigitiseRealistic, TimesMatchTheFramesShown) {
+void CheckTimesMatchTheFramesShown() {
   int checked = 0;
   for (const digitised::Sample& s : r_->result.record.samples) {
     EXPECT_NEAR(s.t_s, TruthOf(*r_, s).t_s, 0.6 / 500.0) << "frame " << s.extra.at("frame");
@@ -171,7 +171,7 @@ TEST_F(DigitiseRealistic, TimesMatchTheFramesShown) {
   EXPECT_GT(checked, 500);
 }
 
-TEST_F(DigitiseRealistic, HonestSigmas) {
+void CheckHonestSigmas() {
   std::vector<double> nz;
   int beyond4 = 0;
   for (const digitised::Sample& s : r_->result.record.samples) {
@@ -189,7 +189,7 @@ TEST_F(DigitiseRealistic, HonestSigmas) {
   EXPECT_LT(beyond4, 0.01 * nz.size());
 }
 
-TEST_F(DigitiseRealistic, HeavySmokeLeftOutOrSuspect) {
+void CheckHeavySmokeLeftOutOrSuspect() {
   std::map<int, const digitised::Sample*> by_frame;
   for (const auto& s : r_->result.record.samples) by_frame[std::stoi(s.extra.at("frame"))] = &s;
   int heavy = 0;
@@ -204,13 +204,47 @@ TEST_F(DigitiseRealistic, HeavySmokeLeftOutOrSuspect) {
   EXPECT_GT(heavy, 5);  // the film does have smoke
 }
 
-TEST_F(DigitiseRealistic, DuplicateAndDroppedFramesDetected) {
+void CheckDuplicateAndDroppedFramesDetected() {
   std::vector<int> dup_truth = r_->truth.film["duplicated_frames"].get<std::vector<int>>();
   EXPECT_EQ(r_->result.qa.duplicate_frames, dup_truth);
   std::vector<int> drop_truth;
   for (const auto& d : r_->truth.film["dropped_exposures"]) drop_truth.push_back(d["after_frame"].get<int>());
   EXPECT_EQ(r_->result.qa.dropped_after_frames, drop_truth);
   EXPECT_FALSE(dup_truth.empty() && drop_truth.empty());
+}
+
+TEST(DigitiseRealistic, MeetsTheAccuracyReport) {
+  const Rendered r = RenderAndDigitise("realistic", RenderOptions{});
+  r_ = &r;
+  {
+    SCOPED_TRACE("TargetCentresWithinAQuarterPixel");
+    CheckTargetCentresWithinAQuarterPixel();
+  }
+  {
+    SCOPED_TRACE("NoPixelLocking");
+    CheckNoPixelLocking();
+  }
+  {
+    SCOPED_TRACE("PositionAndPitchOfC");
+    CheckPositionAndPitchOfC();
+  }
+  {
+    SCOPED_TRACE("TimesMatchTheFramesShown");
+    CheckTimesMatchTheFramesShown();
+  }
+  {
+    SCOPED_TRACE("HonestSigmas");
+    CheckHonestSigmas();
+  }
+  {
+    SCOPED_TRACE("HeavySmokeLeftOutOrSuspect");
+    CheckHeavySmokeLeftOutOrSuspect();
+  }
+  {
+    SCOPED_TRACE("DuplicateAndDroppedFramesDetected");
+    CheckDuplicateAndDroppedFramesDetected();
+  }
+  r_ = nullptr;
 }
 
 TEST(DigitiseIgnition, FoundFromTheFlash) {
@@ -232,7 +266,7 @@ TEST(DigitiseBadInput, MissingFilmIsAnInputError) {
 class DigitiseDamaged : public ::testing::Test {
  protected:
   void SetUp() override {
-    root_ = std::filesystem::temp_directory_path() / "ejectid_digitise_damaged";
+    root_ = std::filesystem::temp_directory_path() / ("ejectid_digitise_damaged_" + std::to_string(getpid()));
     std::filesystem::remove_all(root_);
     RenderOptions opt = CleanRenderOptions();
     opt.width_px = 1024;
@@ -242,6 +276,7 @@ class DigitiseDamaged : public ::testing::Test {
     RenderFilm(DefaultCase(flight, opt), AnalyticZeroZeroPose, DefaultEvents(), opt, root_ / "case", root_ / "truth");
     c_ = ReadCase(root_ / "case");
   }
+  void TearDown() override { std::filesystem::remove_all(root_); }
   std::filesystem::path root_;
   Case c_;
 };

@@ -1,5 +1,7 @@
 #include "footage/render.h"
 
+#include <unistd.h>
+
 #include <fstream>
 #include <sstream>
 
@@ -21,7 +23,8 @@ std::string Slurp(const std::filesystem::path& p) {
 }
 
 std::filesystem::path Render(const std::string& name, const RenderOptions& opt) {
-  const auto root = std::filesystem::temp_directory_path() / ("ejectid_render_test_" + name);
+  const auto root =
+      std::filesystem::temp_directory_path() / ("ejectid_render_test_" + name + "_" + std::to_string(getpid()));
   std::filesystem::remove_all(root);
   FlightCondition flight;
   flight.altitude_m = 2.6;
