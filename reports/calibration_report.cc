@@ -562,14 +562,14 @@ std::string CorrelationPlot(const Correlation& corr) {
       "set cblabel 'correlation'\nset xrange [-0.5:{0}-0.5]\nset yrange [{0}-0.5:-0.5]\n"
       "set size ratio -1\nset xtics ({1}) rotate by 45 right\nset ytics ({1})\n"
       "set tics scale 0\nunset key\nset title 'Correlation of the fitted parameters'\n"
-      "plot 'corr.dat' matrix with image, 'corr.dat' matrix using 1:2:(sprintf('%.2f', $3)) "
+      "plot 'corr.dat' matrix with image pixels, 'corr.dat' matrix using 1:2:(sprintf('%.2f', $3)) "
       "with labels font ',{2}'\n",
       n, tics, cell_font);
   const int side = static_cast<int>(std::clamp<size_t>(300 + 45 * n, 520, 900));
   return PlotFigure("correlation",
                 "Correlation matrix of the fitted parameters (red: positive, blue: negative); "
                 "|r| near 1 means the film cannot tell those parameters apart.",
-                gp, {{"corr.dat", matrix}}, {side + 160, side});
+                gp, {{"corr.dat", matrix}}, {side + 300, side});
 }
 
 std::string ParametersSection(const RunFolder& run) {
