@@ -904,7 +904,7 @@ DigitiseResult Digitise(const Case& c, const DigitiseOptions& opt, const Progres
         }
         overlay.write(canvas);
       }
-      if (!opt.frames_dir.empty() && fr.frame % snapshot_every == snapshot_every / 2 && fr.measured)
+      if (!opt.frames_dir.empty() && fr.frame % snapshot_every == snapshot_every / 2)
         cv::imwrite((opt.frames_dir / fmt::format("frame_{:04d}.png", fr.frame)).string(), canvas);
     }
     result.frames.push_back(fr);

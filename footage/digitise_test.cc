@@ -309,5 +309,71 @@ TEST_F(DigitiseDamaged, DegenerateSurvey) {
   EXPECT_THROW(Digitise(c_, DigitiseOptions{}), InputError);
 }
 
+TEST_F(DigitiseDamaged, CorruptFramesInTheMiddleAreReportedNotFatal) {
+  const auto film = root_ / "case" / "film.mkv";
+  const auto size = std::filesystem::file_size(film);
+  {
+    std::fstream f(film, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(static_cast<std::streamoff>(size / 2));
+    const std::string garbage(30000, '\x5a');
+    f.write(garbage.data(), static_cast<std::streamsize>(garbage.size()));
+  }
+  DigitiseResult r;
+  try {
+    r = Digitise(c_, DigitiseOptions{});
+  } catch (const InputError&) {
+    return;  // acceptable: a clear error
+  }
+  EXPECT_GT(r.qa.frames_read, 5);
+  EXPECT_FALSE(r.record.samples.empty());
+}
+
+TEST_F(DigitiseDamaged, CaseWithAMissingFieldIsAnInputError) {
+  const auto yaml = root_ / "case" / "case.yaml";
+  std::ifstream in(yaml);
+  std::ostringstream kept;
+  std::string line;
+  while (std::getline(in, line))
+    if (line.find("fps:") == std::string::npos) kept << line << "\n";
+  in.close();
+  std::ofstream(yaml, std::ios::trunc) << kept.str();
+  EXPECT_THROW(ReadCase(root_ / "case"), InputError);
+}
+
+TEST_F(DigitiseDamaged, OverlayAndFramesAreWritten) {
+  DigitiseOptions opt;
+  opt.overlay_file = root_ / "out" / "overlay.avi";
+  opt.frames_dir = root_ / "out" / "frames";
+  std::filesystem::create_directories(root_ / "out");
+  int calls = 0;
+  const DigitiseResult r = Digitise(c_, opt, [&calls](int, int) { ++calls; });
+  EXPECT_GT(std::filesystem::file_size(opt.overlay_file), 1000u);
+  int pngs = 0;
+  for (const auto& e : std::filesystem::directory_iterator(opt.frames_dir)) pngs += e.path().extension() == ".png";
+  EXPECT_GE(pngs, 3);
+  EXPECT_EQ(calls, r.qa.frames_read);
+}
+
+TEST(DigitiseTimestamps, TimesComeFromTheTimeCodes) {
+  RenderOptions opt;
+  opt.duration_s = 0.1;
+  opt.write_timestamps = true;
+  opt.duplicate_rate = 0.05;
+  opt.drop_rate = 0.05;
+  const Rendered r = RenderAndDigitise("stamps", opt);
+  ASSERT_GT(r.result.record.samples.size(), 40u);
+  for (const digitised::Sample& s : r.result.record.samples)
+    EXPECT_NEAR(s.t_s, TruthOf(r, s).t_s, 1e-6) << "frame " << s.extra.at("frame");
+}
+
+TEST(DigitiseNoIntrinsics, FocalLengthFromTheSurvey) {
+  RenderOptions opt;
+  opt.duration_s = 0.1;
+  opt.write_intrinsics = false;
+  const Rendered r = RenderAndDigitise("nointrinsics", opt);
+  EXPECT_TRUE(r.result.qa.focal_estimated);
+  EXPECT_NEAR(r.result.qa.focal_px, opt.camera.focal_px, 0.05 * opt.camera.focal_px);
+}
+
 }  // namespace
 }  // namespace ejectid::footage
