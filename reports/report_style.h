@@ -21,7 +21,7 @@ table { border-collapse: collapse; margin: 6px 0 10px; font-size: 14px; }
 th, td { border: 1px solid #cfcfcf; padding: 3px 8px; text-align: left; vertical-align: top; }
 th { background: #f2f2f2; }
 table.facts th { width: 170px; }
-td.num, table.num td { text-align: right; font-variant-numeric: tabular-nums; }
+td.num, table.num td { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
 table.num td.text { text-align: left; }
 tr.undetermined td { background: #fff4e0; }
 .na { color: #8a5a00; font-style: italic; }
@@ -46,6 +46,10 @@ figure.frame img { width: 100%; height: auto; border: 1px solid #ccc; }
   nav { display: none; }
   h2 { break-after: avoid; }
   figure, tr, .effect, .verdict { break-inside: avoid; }
+  /* A4 is narrower than the screen layout: let wide tables wrap. */
+  table { font-size: 8pt; }
+  td.num, table.num td { white-space: normal; }
+  th, td { padding: 2px 4px; }
   figure.plot img { border: none; }
   a { color: inherit; text-decoration: none; }
 }
