@@ -514,7 +514,7 @@ std::string ReasonKind(const std::string& reason) {
 
 // After the pass: ignition, dropped frames, times, pooled noise, status,
 // and the digitised record.
-void Finish(const Case& c, const DigitiseOptions& opt, const std::vector<FrameTimestamp>& stamps,
+void Finish(const Case& c, const std::vector<FrameTimestamp>& stamps,
             const std::vector<FitStats>& stats, DigitiseResult* result) {
   DigitiseQa& qa = result->qa;
   std::vector<FrameResult>& frames = result->frames;
@@ -650,7 +650,6 @@ void Finish(const Case& c, const DigitiseOptions& opt, const std::vector<FrameTi
     ++qa.measured;
     qa.suspect += f.suspect;
   }
-  (void)opt;
 }
 
 }  // namespace
@@ -721,6 +720,8 @@ DigitiseResult Digitise(const Case& c, const DigitiseOptions& opt, const Progres
   }
 
   cv::VideoWriter overlay;
+  std::filesystem::path overlay_tmp = opt.overlay_file;
+  overlay_tmp.replace_filename("tmp-" + opt.overlay_file.filename().string());
   const int snapshot_every = qa.frames_expected > 0 ? std::max(1, qa.frames_expected / opt.n_snapshots) : 100;
   if (!opt.frames_dir.empty()) std::filesystem::create_directories(opt.frames_dir);
 
@@ -898,7 +899,7 @@ DigitiseResult Digitise(const Case& c, const DigitiseOptions& opt, const Progres
       DrawOverlay(canvas, fr, cal, c);
       if (!opt.overlay_file.empty()) {
         if (!overlay.isOpened()) {
-          overlay.open(opt.overlay_file.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
+          overlay.open(overlay_tmp.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
                        std::min(c.fps, 60.0), canvas.size(), true);
           if (!overlay.isOpened()) throw std::runtime_error("cannot write " + opt.overlay_file.string());
         }
@@ -913,8 +914,10 @@ DigitiseResult Digitise(const Case& c, const DigitiseOptions& opt, const Progres
     if (progress) progress(index, qa.frames_expected);
   }
   overlay.release();
+  if (!opt.overlay_file.empty() && std::filesystem::exists(overlay_tmp))
+    std::filesystem::rename(overlay_tmp, opt.overlay_file);  // whole, or not there
   stats.resize(result.frames.size());
-  Finish(c, opt, stamps, stats, &result);
+  Finish(c, stamps, stats, &result);
   return result;
 }
 
