@@ -157,6 +157,16 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
     Eigen::MatrixXd J = current.eval.J;
     for (int i = 0; i < J.rows(); ++i) J.row(i) *= w(i);
     Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(J);
+    // All candidates' sensitivities in one autodiff evaluation.
+    std::vector<int> all_dirs;
+    for (const EffectSpec& spec : EffectLibrary())
+      for (const auto& name : spec.params) {
+        const int g = GlobalFromName(name, n_loads);
+        if (std::find(all_dirs.begin(), all_dirs.end(), g) == all_dirs.end() &&
+            std::find(current.free.begin(), current.free.end(), g) == current.free.end())
+          all_dirs.push_back(g);
+      }
+    const Evaluation sens = Evaluate(film, current.values, all_dirs);
     std::vector<CandidateScore> scores;
     for (const EffectSpec& spec : EffectLibrary()) {
       CandidateScore cs;
@@ -174,8 +184,9 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
         scores.push_back(cs);
         continue;
       }
-      const Evaluation es = Evaluate(film, current.values, dirs);
-      Eigen::MatrixXd S = es.J;
+      Eigen::MatrixXd S(sens.J.rows(), dirs.size());
+      for (std::size_t k = 0; k < dirs.size(); ++k)
+        S.col(k) = sens.J.col(std::find(all_dirs.begin(), all_dirs.end(), dirs[k]) - all_dirs.begin());
       for (int i = 0; i < S.rows(); ++i) S.row(i) *= w(i);
       const Eigen::MatrixXd St = S - J * qr.solve(S);
       cs.distinguishable_ratio = S.norm() > 0 ? St.norm() / S.norm() : 0;
