@@ -148,6 +148,7 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
   FitOptions refit_opt = options;
   refit_opt.reestimate_noise = false;  // keep the noise the nominal fit found
   refit_opt.multistart = 0;
+  refit_opt.max_iterations = 80;  // from a nominal fit distorted by the missing physics
   std::vector<std::string> tried;
   const std::array<double, 3> rms0 = PhysicalRms(film, nominal.eval);
 
@@ -219,10 +220,21 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       if (ca != cb) return ca;
       return a.score > b.score;
     });
-    // Try candidates in score order until one is kept.
+    // Refit the best-scoring candidates (the score is a linearisation at a
+    // fit distorted by what is missing, so the top few are refitted) and
+    // keep the one with the largest likelihood ratio that passes every test.
     bool kept = false;
+    int refitted = 0;
+    AddedEffect best_added;
+    double best_lr = -1;
+    CandidateScore* best_cs = nullptr;
     for (CandidateScore& cs : scores) {
       if (cs.decision != "candidate") continue;
+      if (refitted++ >= 3) {
+        cs.decision = "not significant";
+        cs.reason = "ranked below the three candidates refitted";
+        continue;
+      }
       const EffectSpec* spec = FindEffect(cs.id);
       std::vector<int> dirs;
       for (const auto& name : spec->params) dirs.push_back(GlobalFromName(name, n_loads));
@@ -255,26 +267,37 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
         sigs.push_back(s);
         min_z = std::min(min_z, s > 0 ? std::abs(v) / s : 0.0);
       }
-      // Held-out check: both models fitted without the held-out blocks.
-      FitOptions ho = refit_opt;
-      ho.use_holdout = true;
-      const FitResult base_ho = Fit(film, current.values, current.free, ho);
-      const FitResult with_ho = Fit(film, with.values, free, ho);
-      const double held0 = WeightedCost(base_ho.eval, w, film, true);
-      const double held1 = WeightedCost(with_ho.eval, w, film, true);
       std::string why;
-      if (!with.converged && with.iterations >= refit_opt.max_iterations) why = "the refit did not converge";
+      if (!with.eval.sim_ok) why = "the refit's simulation failed";
       else if (lr < ChiSquareCritical(static_cast<int>(dirs.size())))
         why = fmt::format("likelihood ratio {:.1f} below {:.1f}", lr, ChiSquareCritical(dirs.size()));
       else if (dbic >= 0) why = fmt::format("BIC does not improve ({:+.1f})", dbic);
       else if (min_z < 2) why = fmt::format("its parameter is only {:.1f} sigma from zero", min_z);
-      else if (held1 >= held0) why = "it does not predict the held-out spans better";
+      if (why.empty() && lr > best_lr) {
+        // Held-out check: both models fitted without the held-out blocks.
+        FitOptions ho = refit_opt;
+        ho.use_holdout = true;
+        const FitResult base_ho = Fit(film, current.values, current.free, ho);
+        const FitResult with_ho = Fit(film, with.values, free, ho);
+        if (WeightedCost(with_ho.eval, w, film, true) >= WeightedCost(base_ho.eval, w, film, true))
+          why = "it does not predict the held-out spans better";
+      } else if (why.empty()) {
+        why = fmt::format("another candidate explains more (likelihood ratio {:.0f} vs {:.0f})", lr,
+                          best_lr);
+      }
       if (!why.empty()) {
         cs.decision = "rejected";
         cs.reason = why;
         continue;
       }
+      if (best_cs) {
+        best_cs->decision = "rejected";
+        best_cs->reason = fmt::format("{} explains more (likelihood ratio {:.0f} vs {:.0f})",
+                                      cs.id, lr, best_lr);
+      }
       cs.decision = "added";
+      best_cs = &cs;
+      best_lr = lr;
       AddedEffect ae;
       ae.id = cs.id;
       ae.params = dirs;
@@ -299,10 +322,12 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
           spec->physics, params_words, kChannelWords[worst], before[worst], ae.rms_after[worst],
           kChannelUnits[worst], lr, dbic);
       ae.fit = with;
-      d.added.push_back(ae);
-      current = with;
+      best_added = ae;
       kept = true;
-      break;
+    }
+    if (kept) {
+      d.added.push_back(best_added);
+      current = best_added.fit;
     }
     if (round == 0) d.candidates = scores;
     else

@@ -5,9 +5,9 @@ namespace ejectid::identify {
 const std::vector<EffectSpec>& EffectLibrary() {
   static const std::vector<EffectSpec> kLibrary = {
       {"headrest_impulse",
-       "the headrest charge's reaction: an angular impulse about the seat's lateral axis when the "
-       "headrest is jettisoned (the paper's own finding: the real seat stopped rotating then)",
-       {"eff_hr_pitch_impulse_Nms"}},
+       "the headrest charge's reaction: an angular impulse about the seat's lateral axis and a "
+       "linear impulse along its back when the headrest is jettisoned (the paper's own finding: the real seat stopped rotating then)",
+       {"eff_hr_pitch_impulse_Nms", "eff_hr_force_impulse_Ns"}},
       {"roll_impulse",
        "rotation about the seat's longitudinal axis started at rail exit, taking the seat out of "
        "the plane (seen in the paper's 0-0 film)",

@@ -109,8 +109,11 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
   FitOptions opt;
   opt.multistart = req.multistart;
   out.nominal = Fit(film, start, free, opt);
-  if (!out.nominal.converged && req.multistart == 0) {
-    opt.multistart = 6;  // the first fit ended badly: try a Latin hypercube
+  // The first fit ended badly (not merely out of iterations on a model that
+  // misses physics, which the diagnosis is for): try a Latin hypercube.
+  if (!out.nominal.converged && req.multistart == 0 &&
+      (!out.nominal.eval.sim_ok || out.nominal.iterations < opt.max_iterations)) {
+    opt.multistart = 6;
     FitResult again = Fit(film, start, free, opt);
     if (again.cost < out.nominal.cost) out.nominal = again;
   }

@@ -314,6 +314,8 @@ Loads<T> SeatLoads(const SeatDefinition& def, const ParamVector<T>& p, const Run
   if (mode.hr_pulse) {
     const T shape = PulseShape((t - frame.hr_pulse_start) / kEffectPulse_s) / kEffectPulse_s;
     AddMoment<T>(Vec3<T>(T(0), -p[kEffHeadrestImpulse] * shape, T(0)), R_WS, &loads);
+    AddForceAt<T>(R_WS * Vec3<T>(T(0), T(0), p[kEffHeadrestForce] * shape), zero, r_CG_W, R_WS,
+                  &loads);
   }
   if (mode.roll_pulse) {
     const T shape = PulseShape((t - frame.roll_pulse_start) / kEffectPulse_s) / kEffectPulse_s;

@@ -68,6 +68,7 @@ namespace ejectid::model {
   X(kCmOffset, "Cm_offset", "-", -0.5, 0.5, "offset added to C_m")                                 \
   X(kWind, "wind_mps", "m/s", -40, 40, "steady headwind (air moving towards -x)")                   \
   X(kEffHeadrestImpulse, "eff_hr_pitch_impulse_Nms", "N m s", -500, 500, "angular impulse about y_es (nose up +) when the headrest leaves") \
+  X(kEffHeadrestForce, "eff_hr_force_impulse_Ns", "N s", -3000, 3000, "linear impulse along z_es (up +) on the seat when the headrest leaves") \
   X(kEffRollImpulse, "eff_roll_impulse_Nms", "N m s", -500, 500, "angular impulse about x_es (right wing down +) at rail exit") \
   X(kEffThrust2Offset, "eff_T2_offset_m", "m", -0.3, 0.3, "T_II line of action forward of the centre of mass, along x_es") \
   X(kEffRailFriction, "eff_rail_friction", "-", -0.5, 0.9, "fraction of the catapult force lost to roller friction on the rails") \

@@ -7,3 +7,6 @@ endif()
 
 # The calibration report rendered in headless Chromium.
 add_subdirectory(report)
+
+# The concealed-effect proof of the diagnosis.
+add_subdirectory(diagnosis)

@@ -1,0 +1,78 @@
+#include "tests/diagnosis/concealed.h"
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <cmath>
+#include <random>
+
+#include "model/simulator.h"
+
+namespace ejectid::testing {
+
+digitised::Record SyntheticRecord(const cli::Truth& truth, unsigned seed, const Noise& noise,
+                                  double duration_s) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  std::vector<double> t_true;
+  const int pre = 10;
+  for (int i = -pre; i / truth.true_fps <= duration_s; ++i) t_true.push_back(i / truth.true_fps);
+  model::SimOptions opt;
+  opt.t_end_s = t_true.back() + 1e-3;
+  const model::SimResult<double> sim =
+      model::Simulate<double>(*truth.seat, truth.p, truth.flight, truth.extra, t_true, opt);
+  digitised::Record rec;
+  rec.case_id = "concealed";
+  double prev = -1e9;
+  for (std::size_t k = 0; k < sim.samples.size(); ++k) {
+    const auto& s = sim.samples[k];
+    if (s.phase == model::Phase::kDescent) break;
+    digitised::Sample d;
+    d.t_s = cli::DeclaredTime(truth, t_true[k]);
+    if (d.t_s <= prev) continue;
+    prev = d.t_s;
+    d.x_m = s.p_WC(0) + noise.x_m * n01(rng);
+    d.z_m = s.p_WC(2) + noise.z_m * n01(rng);
+    d.theta_deg = s.theta_rad * 180.0 / M_PI + noise.theta_deg * n01(rng);
+    d.sigma_x_m = noise.x_m;
+    d.sigma_z_m = noise.z_m;
+    d.sigma_theta_deg = noise.theta_deg;
+    rec.samples.push_back(d);
+  }
+  return rec;
+}
+
+ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigned seed,
+                              const Noise& noise) {
+  const auto t0 = std::chrono::steady_clock::now();
+  static const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
+  model::Flight flight;
+  flight.altitude_m = 2.6;
+  cli::Truth truth = cli::NominalTruth(seat, flight, 0.0, 500.0);
+  const cli::TruthEffect* effect = cli::FindTruthEffect(truth_id);
+  ConcealedOutcome out;
+  out.truth_id = truth_id;
+  out.expected = effect ? effect->expected_library_id : "?";
+  if (effect && truth_id != "none") cli::ApplyTruthEffect(*effect, value, &truth);
+  identify::IdentifyRequest req;
+  req.case_id = "concealed-" + truth_id;
+  req.seat = seat;
+  req.flight = flight;
+  req.declared_wind_mps = truth.declared_wind_mps;
+  req.record = SyntheticRecord(truth, seed, noise);
+  const identify::IdentifyOutcome o = identify::Identify(req);
+  if (const char* dir = std::getenv("EJECTID_CONCEALED_OUT")) {  // for a look at one case
+    std::filesystem::create_directories(dir);
+    identify::WriteRunFolder(req, o, dir);
+  }
+  out.verdict = o.diagnosis.verdict;
+  out.named = !o.diagnosis.added.empty() ? o.diagnosis.added.front().id
+              : o.diagnosis.fallback.used ? "fallback"
+                                          : "none";
+  out.rms_nominal = identify::PhysicalRms(o.film, o.nominal.eval);
+  out.rms_final = identify::PhysicalRms(o.film, o.diagnosis.final_fit.eval);
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace ejectid::testing

@@ -1,0 +1,35 @@
+#pragma once
+// The concealed-effect proof at the digitised level: the true run (with an
+// effect in its own physics, cli/truth_effects.h) sampled at the film's
+// frame times with Gaussian digitiser noise, handed to identify with the
+// case's declared knowledge only, and what the diagnosis named.
+
+#include <string>
+
+#include "cli/truth_effects.h"
+#include "digitised/digitised_csv.h"
+#include "identify/identify.h"
+
+namespace ejectid::testing {
+
+struct Noise {
+  double x_m = 0.005, z_m = 0.005, theta_deg = 0.3;
+};
+
+// Frames at the true frame rate over [-pre_roll, duration], stamped with the
+// declared times, with independent Gaussian errors of `noise` (and those
+// sigmas in the record).
+digitised::Record SyntheticRecord(const cli::Truth& truth, unsigned seed, const Noise& noise,
+                                  double duration_s = 1.5);
+
+struct ConcealedOutcome {
+  std::string truth_id, expected, named;  // named: effect id, "fallback" or "none"
+  std::string verdict;
+  double seconds = 0;
+  std::array<double, 3> rms_nominal{}, rms_final{};  // x m, z m, theta deg
+};
+
+ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigned seed,
+                              const Noise& noise = {});
+
+}  // namespace ejectid::testing

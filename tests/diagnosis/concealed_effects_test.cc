@@ -1,0 +1,28 @@
+// A few concealed-effect cases in the test suite (the full matrix over seeds
+// is `concealed_suite`, docs/accuracy/diagnosis.md).
+
+#include <gtest/gtest.h>
+
+#include "tests/diagnosis/concealed.h"
+
+namespace ejectid::testing {
+namespace {
+
+TEST(ConcealedEffects, NullCaseEndsModelAdequate) {
+  const ConcealedOutcome o = RunConcealed("none", 0.0, 7);
+  EXPECT_EQ(o.named, "none") << o.verdict;
+  EXPECT_NE(o.verdict.find("adequate"), std::string::npos) << o.verdict;
+}
+
+TEST(ConcealedEffects, HeadrestChargeIsNamedAndTheFitImproves) {
+  const cli::TruthEffect* e = cli::FindTruthEffect("headrest_charge");
+  ASSERT_NE(e, nullptr);
+  const ConcealedOutcome o = RunConcealed("headrest_charge", e->default_value, 7);
+  EXPECT_EQ(o.named, "headrest_impulse") << o.verdict;
+  // The pitch residual comes down to within 1.5x of the 0.3 deg noise.
+  EXPECT_LT(o.rms_final[2], 1.5 * 0.3) << o.verdict;
+  EXPECT_GT(o.rms_nominal[2], 3 * 0.3) << o.verdict;
+}
+
+}  // namespace
+}  // namespace ejectid::testing
