@@ -43,14 +43,15 @@ enable_testing()
 include(GoogleTest)
 
 # ejectid_test(name src... LIBS lib...): one GoogleTest binary registered with ctest.
+# LABELS slow keeps a long test out of the sanitizer run (.ci/run).
 function(ejectid_test name)
-  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     EJECTID_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES ENVIRONMENT "EJECTID_BIN=${CMAKE_BINARY_DIR}/ejectid")
+    PROPERTIES ENVIRONMENT "EJECTID_BIN=${CMAKE_BINARY_DIR}/ejectid" LABELS "${ARG_LABELS}")
 endfunction()
 
 add_subdirectory(common)

@@ -11,9 +11,10 @@ target_link_libraries(ejectid_footage PUBLIC ejectid_case ejectid_digitised
   ${OpenCV_LIBS} Eigen3::Eigen glog::glog fmt::fmt nlohmann_json::nlohmann_json)
 target_include_directories(ejectid_footage PUBLIC ${OpenCV_INCLUDE_DIRS})
 set(EJECTID_STAGE_LIBS ${EJECTID_STAGE_LIBS} ejectid_footage PARENT_SCOPE)
-ejectid_test(digitise_test digitise_test.cc LIBS ejectid_footage)
+# Full films: too slow under ASan (LABELS slow); they run in the Release suite.
+ejectid_test(digitise_test digitise_test.cc LIBS ejectid_footage LABELS slow)
 if(EJECTID_BENCHMARKS)
   add_executable(digitise_benchmark digitise_benchmark.cc)
   target_link_libraries(digitise_benchmark PRIVATE ejectid_footage benchmark::benchmark)
 endif()
-ejectid_test(render_test render_test.cc LIBS ejectid_footage)
+ejectid_test(render_test render_test.cc LIBS ejectid_footage LABELS slow)
