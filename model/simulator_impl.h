@@ -248,6 +248,21 @@ SimResult<T> Simulate(const SeatDefinition& def, const ParamVector<T>& p, const 
     }
   };
 
+  // The rods release the parachutes now; inflation starts after the delay.
+  auto release_chutes = [&]() {
+    chutes_released = true;
+    record(kEventChutes, t);
+    const T start = t + p[kChuteDelay] + p[kEffChuteDelay];
+    if (ValuePart(start) <= ValuePart(t)) {
+      // Inflation began (t - start) ago: its air path so far keeps the
+      // derivative with respect to the delay.
+      mode.chutes = true;
+      x(13) = (t - start) * SeatDerivative(def, p, frame, flight, extra, mode, t, x)(13);
+    } else {
+      time_events.push_back({start, TimeEventKind::kChuteInflation});
+    }
+  };
+
   const double h_nominal = options.step_s;
   int steps = 0;
   while (ValuePart(t) < options.t_end_s) {
@@ -324,17 +339,7 @@ SimResult<T> Simulate(const SeatDefinition& def, const ParamVector<T>& p, const 
       mode.phase = Phase::kRotation;  // eps = 0, d eps/dt = 0 already
       record(kEventUpperRollers, t);
     } else if (hit == StateEvent::kChutes) {
-      chutes_released = true;
-      record(kEventChutes, t);
-      const T start = t + p[kChuteDelay] + p[kEffChuteDelay];
-      if (ValuePart(start) <= ValuePart(t)) {
-        // Inflation began (t - start) ago: its air path so far keeps the
-        // derivative with respect to the delay.
-        mode.chutes = true;
-        x(13) = (t - start) * SeatDerivative(def, p, frame, flight, extra, mode, t, x)(13);
-      } else {
-        time_events.push_back({start, TimeEventKind::kChuteInflation});
-      }
+      release_chutes();
     } else if (hit == StateEvent::kRailExit) {
       if (mode.phase == Phase::kRails) {
         mode.phase = Phase::kRotation;  // l1 == l: both leave at once
@@ -351,17 +356,7 @@ SimResult<T> Simulate(const SeatDefinition& def, const ParamVector<T>& p, const 
       x = y;
       mode.phase = Phase::kFree;
       record(kEventRailExit, t);
-      if (!chutes_released) {  // l_p == l
-        chutes_released = true;
-        record(kEventChutes, t);
-        const T start = t + p[kChuteDelay] + p[kEffChuteDelay];
-        if (ValuePart(start) <= ValuePart(t)) {
-          mode.chutes = true;
-          x(13) = (t - start) * SeatDerivative(def, p, frame, flight, extra, mode, t, x)(13);
-        } else {
-          time_events.push_back({start, TimeEventKind::kChuteInflation});
-        }
-      }
+      if (!chutes_released) release_chutes();  // l_p == l
       mode.roll_pulse = true;
       frame.roll_pulse_start = t;
       time_events.push_back({t + kEffectPulse_s, TimeEventKind::kRollPulseEnd});

@@ -20,7 +20,8 @@ function(ejectid_fuzzer name)
            COMMAND ${name} -runs=0 ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${corpus})
 endfunction()
 
-set(EJECTID_FUZZ_COMMON ${CMAKE_SOURCE_DIR}/common/atomic_write.cc)
+set(EJECTID_FUZZ_COMMON ${CMAKE_SOURCE_DIR}/common/atomic_write.cc
+                        ${CMAKE_SOURCE_DIR}/common/text.cc)
 ejectid_fuzzer(digitised_fuzz digitised_fuzz.cc
   ${CMAKE_SOURCE_DIR}/digitised/digitised_csv.cc ${EJECTID_FUZZ_COMMON})
 ejectid_fuzzer(case_fuzz case_fuzz.cc
