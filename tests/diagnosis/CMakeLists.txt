@@ -9,3 +9,4 @@ ejectid_test(concealed_effects_test concealed_effects_test.cc LIBS ejectid_conce
 #   one_case EFFECT [VALUE] [SEED]
 add_executable(one_case one_case.cc)
 target_link_libraries(one_case PRIVATE ejectid_concealed)
+ejectid_test(identify_recovery_test identify_recovery_test.cc LIBS ejectid_concealed LABELS slow)
