@@ -1,11 +1,127 @@
-// Placeholder until the stage lands: its owner overwrites this file with the
-// real command (see cli/commands.h).
+// ejectid envelope: forward simulations over a grid of flight conditions
+// with the identified (or nominal) parameters; the paper's Figs. 20-25 as
+// an HTML page plus CSV.
+
+#include <fmt/format.h>
+
+#include <atomic>
+#include <iostream>
+#include <sstream>
+#include <thread>
+
 #include "cli/commands.h"
+#include "common/atomic_write.h"
+#include "common/input_error.h"
+#include "model/fitted_params.h"
+#include "model/run.h"
+#include "reports/envelope_report.h"
 
 namespace ejectid::cli {
+namespace {
+
+std::vector<double> ParseList(const std::string& text, const std::string& option) {
+  std::vector<double> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    try {
+      std::size_t used = 0;
+      const double v = std::stod(item, &used);
+      if (used != item.size() || !std::isfinite(v)) throw std::invalid_argument(item);
+      out.push_back(v);
+    } catch (const std::exception&) {
+      throw InputError(option, "expected comma-separated numbers, got '" + item + "'");
+    }
+  }
+  if (out.empty()) throw InputError(option, "no values");
+  if (out.size() > 64) throw InputError(option, "at most 64 values");
+  return out;
+}
+
+struct EnvelopeArgs {
+  std::string params, seat, speeds = "0,50,100,200", banks = "0,30,60,90", out;
+  double altitude = 100, wind = 0, t_end = 20;
+  bool force = false;
+};
+
+void RunEnvelope(const EnvelopeArgs& a) {
+  const std::vector<double> speeds = ParseList(a.speeds, "--speeds");
+  const std::vector<double> banks = ParseList(a.banks, "--banks");
+  for (double v : speeds)
+    if (v < 0 || v > 400) throw InputError("--speeds", fmt::format("{} m/s is outside [0, 400]", v));
+  for (double b : banks)
+    if (b < -180 || b > 180) throw InputError("--banks", fmt::format("{} deg is outside [-180, 180]", b));
+  if (a.t_end <= 0 || a.t_end > 120) throw InputError("--t-end", "must be in (0, 120] s");
+  model::SeatDefinition seat = a.seat.empty() ? model::BuiltinSeatDefinition("k36dm")
+                                              : model::ReadSeatDefinition(a.seat);
+  model::ParamVector<double> p = model::NominalParams(seat, a.wind);
+  if (!a.params.empty()) {
+    p = model::ReadFittedParams(a.params).values;
+    p[model::kWind] = a.wind;
+  }
+  PrepareOutputDir(a.out, a.force);
+  const std::filesystem::path dir(a.out);
+  std::vector<reports::EnvelopeCondition> conditions;
+  for (double b : banks)
+    for (double v : speeds) {
+      reports::EnvelopeCondition c;
+      c.label = fmt::format("{:g} m/s, bank {:g} deg", v, b);
+      c.speed_mps = v;
+      c.bank_deg = b;
+      c.altitude_m = a.altitude;
+      c.trajectory_csv = dir / fmt::format("trajectory_v{:g}_bank{:g}.csv", v, b);
+      conditions.push_back(c);
+    }
+  // Both cores: conditions are independent runs.
+  std::atomic<std::size_t> next{0};
+  std::vector<std::string> failures(conditions.size());
+  auto worker = [&] {
+    for (std::size_t i; (i = next++) < conditions.size();) {
+      const auto& c = conditions[i];
+      const model::Flight f = model::LevelFlight(seat.aircraft, c.speed_mps, c.altitude_m, c.bank_deg);
+      const model::DenseRun run = model::RunDense(seat, p, f, {}, a.t_end, 0.01);
+      if (run.sim.status != model::SimStatus::kOk) failures[i] = c.label + ": " + run.sim.message;
+      model::WriteTrajectoryCsv(run, c.trajectory_csv);
+    }
+  };
+  std::thread t1(worker), t2(worker);
+  t1.join();
+  t2.join();
+  for (const auto& f : failures)
+    if (!f.empty()) throw CommandFailed("simulation failed: " + f);
+  WriteFileAtomically(dir / "envelope.csv", [&](std::ostream& os) {
+    os << "speed_mps,bank_deg,altitude_m,apex_z_m,apex_t_s,min_safe_height_m,fin_min_distance_m,"
+          "fin_min_t_s,max_abs_y_m,peak_nz_g,peak_dri,trajectory\n";
+    for (const auto& c : conditions) {
+      const reports::EnvelopeSummary s = reports::SummariseTrajectory(c.trajectory_csv);
+      os << fmt::format("{:g},{:g},{:g},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{}\n",
+                        c.speed_mps, c.bank_deg, c.altitude_m, s.apex_z_m, s.apex_t_s,
+                        s.min_safe_height_m, s.fin_min_distance_m, s.fin_min_t_s, s.max_abs_y_m,
+                        s.peak_nz_g, s.peak_dri, c.trajectory_csv.filename().string());
+    }
+  });
+  reports::WriteEnvelopeReport(dir, conditions);
+  std::cout << fmt::format("wrote {} conditions: {}/envelope.csv and {}/envelope.html\n",
+                           conditions.size(), a.out, a.out);
+}
+
+}  // namespace
 
 void RegisterEnvelope(CLI::App& app) {
-  RegisterPlaceholder(app, "envelope", "Simulate over a grid of flight conditions");
+  auto a = std::make_shared<EnvelopeArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "envelope", "Sweep flight conditions with identified parameters (trajectory, pitch, fin "
+                  "distance, lateral deviation, apex, minimum safe height)");
+  sub->add_option("--params", a->params, "fitted.json (default: the seat's nominal values)");
+  sub->add_option("--seat", a->seat, "seat definition YAML (default: built-in k36dm)");
+  sub->add_option("--speeds", a->speeds, "aircraft speeds, m/s, comma-separated")->capture_default_str();
+  sub->add_option("--banks", a->banks, "bank angles, deg, comma-separated")->capture_default_str();
+  sub->add_option("--altitude", a->altitude, "height of C0 above ground, m")->capture_default_str();
+  sub->add_option("--wind", a->wind, "headwind, m/s")->capture_default_str();
+  sub->add_option("--t-end", a->t_end, "longest run, s (runs stop at the ground)")->capture_default_str();
+  sub->add_option("--out", a->out, "output folder")->required();
+  sub->add_flag("--force", a->force, "overwrite a previous run's outputs");
+  sub->callback([a] { RunEnvelope(*a); });
 }
 
 }  // namespace ejectid::cli

@@ -2,7 +2,11 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <iostream>
+#include <random>
+
+#include <Eigen/Eigenvalues>
 
 #include "cli/case_setup.h"
 #include "cli/commands.h"
@@ -17,8 +21,76 @@ namespace {
 struct SimulateArgs {
   std::string case_file, seat_file, params_file, out;
   double speed = 0, altitude = 0, bank = 0, wind = 0, t_end = 3.0, dt = 1e-3, step = 5e-4;
+  int samples = 0;
+  unsigned seed = 1;
   bool force = false;
 };
+
+// Percentile bands (5/50/95 %) of trajectory, pitch, loads and fin distance
+// over `n` parameter sets drawn from the fitted covariance.
+void WriteBands(const model::SeatDefinition& seat, const model::FittedParams& fitted,
+                const model::ParamVector<double>& mean, const model::Flight& flight,
+                const SimulateArgs& a, const std::filesystem::path& file) {
+  const int k = static_cast<int>(fitted.cov_names.size());
+  if (k == 0) throw InputError(a.params_file, "covariance: empty; --samples needs one");
+  Eigen::MatrixXd cov(k, k);
+  for (int i = 0; i < k; ++i)
+    for (int j = 0; j < k; ++j) cov(i, j) = fitted.covariance[i][j];
+  // Symmetric square root with negative eigenvalues (round-off) clamped.
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(cov);
+  const Eigen::MatrixXd L =
+      eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal();
+  std::vector<int> index;
+  for (const auto& n : fitted.cov_names) index.push_back(model::ParamFromName(n));
+  std::mt19937 rng(a.seed);
+  std::normal_distribution<double> n01;
+  const char* names[] = {"x_m", "z_m", "theta_deg", "nx_g", "nz_g", "fin_distance_m"};
+  std::vector<std::vector<std::vector<double>>> values(6);  // quantity, time, draw
+  std::vector<double> times;
+  int failed = 0;
+  for (int d = 0; d < a.samples; ++d) {
+    Eigen::VectorXd z(k);
+    for (int i = 0; i < k; ++i) z(i) = n01(rng);
+    const Eigen::VectorXd delta = L * z;
+    model::ParamVector<double> p = mean;
+    for (int i = 0; i < k; ++i) {
+      const auto& info = model::ParamInfos()[index[i]];
+      p[index[i]] = std::clamp(mean[index[i]] + delta(i), info.lower, info.upper);
+    }
+    const model::DenseRun run = model::RunDense(seat, p, flight, {}, a.t_end, a.dt, a.step);
+    if (run.sim.status != model::SimStatus::kOk) {
+      ++failed;
+      continue;
+    }
+    if (times.empty())
+      for (const auto& s : run.sim.samples) times.push_back(s.t_s);
+    for (std::size_t t = 0; t < times.size(); ++t) {
+      for (auto& q : values) q.resize(times.size());
+      if (t >= run.sim.samples.size()) continue;  // this draw landed earlier
+      const auto& s = run.sim.samples[t];
+      if (s.phase == model::Phase::kDescent) continue;  // the seat's quantities only
+      const double v[6] = {s.p_WC(0), s.p_WC(2), s.theta_rad * 180.0 / M_PI, s.nx_g, s.nz_g,
+                           s.fin_distance_m};
+      for (int q = 0; q < 6; ++q) values[q][t].push_back(v[q]);
+    }
+  }
+  if (failed == a.samples) throw CommandFailed("every drawn parameter set failed to simulate");
+  WriteFileAtomically(file, [&](std::ostream& os) {
+    os << "t_s,quantity,p05,p50,p95\n";
+    for (int q = 0; q < 6; ++q)
+      for (std::size_t t = 0; t < times.size(); ++t) {
+        std::vector<double> v = values[q][t];
+        if (v.size() < 3) continue;
+        std::sort(v.begin(), v.end());
+        auto at = [&](double f) { return v[std::min(v.size() - 1, static_cast<std::size_t>(f * (v.size() - 1) + 0.5))]; };
+        os << fmt::format("{:.4f},{},{:.6g},{:.6g},{:.6g}\n", times[t], names[q], at(0.05), at(0.5),
+                          at(0.95));
+      }
+  });
+  if (failed > 0)
+    std::cerr << fmt::format("ejectid: note: {} of {} drawn parameter sets did not simulate\n",
+                             failed, a.samples);
+}
 
 void RunSimulate(const SimulateArgs& a, const CLI::App& sub) {
   model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
@@ -39,8 +111,12 @@ void RunSimulate(const SimulateArgs& a, const CLI::App& sub) {
           seat.aircraft.alpha_max_deg);
   }
   model::ParamVector<double> p = model::NominalParams(seat, wind);
+  model::FittedParams fitted;
+  if (a.samples < 0 || a.samples > 10000) throw InputError("--samples", "must be in [0, 10000]");
+  if (a.samples > 0 && a.params_file.empty())
+    throw InputError("--samples", "needs --params fitted.json (its covariance)");
   if (!a.params_file.empty()) {
-    const model::FittedParams fitted = model::ReadFittedParams(a.params_file);
+    fitted = model::ReadFittedParams(a.params_file);
     p = fitted.values;
     if (sub.count("--wind") > 0) p[model::kWind] = wind;
   }
@@ -53,6 +129,7 @@ void RunSimulate(const SimulateArgs& a, const CLI::App& sub) {
     throw CommandFailed("simulation failed: " + run.sim.message);
   model::WriteTrajectoryCsv(run, std::filesystem::path(a.out) / "trajectory.csv");
   model::WriteEventsCsv(run.sim, std::filesystem::path(a.out) / "events.csv");
+  if (a.samples > 0) WriteBands(seat, fitted, p, flight, a, std::filesystem::path(a.out) / "bands.csv");
   std::cout << fmt::format("wrote {}/trajectory.csv ({} samples) and {}/events.csv\n", a.out,
                            run.sim.samples.size(), a.out);
 }
@@ -74,6 +151,9 @@ void RegisterSimulate(CLI::App& app) {
   sub->add_option("--t-end", args->t_end, "end of the run, s")->capture_default_str();
   sub->add_option("--dt", args->dt, "output interval, s")->capture_default_str();
   sub->add_option("--step", args->step, "integration step, s")->capture_default_str();
+  sub->add_option("--samples", args->samples,
+                  "draw N parameter sets from fitted.json's covariance: bands.csv (5/50/95 %)");
+  sub->add_option("--seed", args->seed, "seed of the draws")->capture_default_str();
   sub->add_option("--out", args->out, "output folder")->required();
   sub->add_flag("--force", args->force, "overwrite a previous run's outputs");
   case_opt->excludes("--speed")->excludes("--altitude")->excludes("--bank");

@@ -109,6 +109,8 @@ Uncertainty ComputeUncertainty(const Eigen::MatrixXd& J, const Eigen::VectorXd& 
       u.cov.row(k) *= f;
       u.cov.col(k) *= f;
     }
+  u.cov = 0.5 * (u.cov + u.cov.transpose()).eval();  // exact symmetry, not round-off
+  u.cov_raw = 0.5 * (u.cov_raw + u.cov_raw.transpose()).eval();
   u.correlation = Eigen::MatrixXd::Identity(p, p);
   for (int i = 0; i < p; ++i)
     for (int j = 0; j < p; ++j)

@@ -76,7 +76,7 @@ FittedParams ParseFittedParams(const std::string& text, const std::string& name)
     for (std::size_t r = 0; r < f.covariance.size(); ++r)
       for (std::size_t k = 0; k < r; ++k)
         if (std::abs(f.covariance[r][k] - f.covariance[k][r]) >
-            1e-9 * (1 + std::abs(f.covariance[r][k])))
+            1e-9 * std::sqrt(std::abs(f.covariance[r][r] * f.covariance[k][k])) + 1e-300)
           throw InputError(name + ": covariance.matrix", "not symmetric");
     for (const auto& n : f.cov_names)
       if (ParamFromName(n) == kNumParams)
