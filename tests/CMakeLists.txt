@@ -10,3 +10,6 @@ add_subdirectory(report)
 
 # The concealed-effect proof of the diagnosis.
 add_subdirectory(diagnosis)
+
+# Forward-simulation commands end to end.
+add_subdirectory(cli)
