@@ -14,6 +14,7 @@ set(EJECTID_STAGE_LIBS ${EJECTID_STAGE_LIBS} ejectid_model PARENT_SCOPE)
 
 # Tests that need Jets include ceres/jet.h (header only) and the simulator template.
 ejectid_test(seat_definition_test seat_definition_test.cc LIBS ejectid_model)
+ejectid_test(fitted_params_test fitted_params_test.cc LIBS ejectid_model)
 ejectid_test(simulator_test simulator_test.cc LIBS ejectid_model Ceres::ceres)
 ejectid_test(simulator_gradient_test simulator_gradient_test.cc LIBS ejectid_model Ceres::ceres)
 ejectid_test(dynamics_test dynamics_test.cc LIBS ejectid_model)

@@ -1,0 +1,78 @@
+#include "model/fitted_params.h"
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+
+#include "common/input_error.h"
+#include "model/seat_definition.h"
+
+namespace ejectid::model {
+namespace {
+
+nlohmann::json Valid() {
+  FittedParams f;
+  f.seat = "k36dm";
+  f.values = BuiltinSeatDefinition("k36dm").values;
+  f.free = {"T_I_N", "C_D"};
+  f.cov_names = {"T_I_N", "C_D"};
+  f.covariance = {{100.0, 0.5}, {0.5, 0.01}};
+  const std::string path = testing::TempDir() + "/fitted.json";
+  WriteFittedParams(f, path);
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
+void ExpectRejected(const nlohmann::json& j, const std::string& key) {
+  try {
+    ParseFittedParams(j.dump(), "fitted.json");
+    FAIL() << "accepted; should name " << key;
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("fitted.json"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+  }
+}
+
+TEST(FittedParams, RoundTrips) {
+  const nlohmann::json j = Valid();
+  const FittedParams f = ParseFittedParams(j.dump(), "fitted.json");
+  EXPECT_DOUBLE_EQ(f.values[kTI], 27000.0);
+  ASSERT_EQ(f.cov_names.size(), 2u);
+  EXPECT_DOUBLE_EQ(f.covariance[0][1], 0.5);
+}
+
+TEST(FittedParams, BadInputNamesTheKey) {
+  nlohmann::json j = Valid();
+  j["parameters"]["warp_factor"] = 9;
+  ExpectRejected(j, "parameters.warp_factor");
+  j = Valid();
+  j["parameters"].erase("T_I_N");
+  ExpectRejected(j, "parameters.T_I_N");
+  j = Valid();
+  j["parameters"]["C_D"] = "two";
+  ExpectRejected(j, "parameters.C_D");
+  j = Valid();
+  j["parameters"]["C_D"] = 1e300;
+  ExpectRejected(j, "parameters.C_D");
+  j = Valid();
+  j["covariance"]["matrix"][0][1] = 7.0;
+  ExpectRejected(j, "covariance.matrix");
+  j = Valid();
+  j["covariance"]["matrix"].erase(1);
+  ExpectRejected(j, "covariance.matrix");
+  j = Valid();
+  j["format"] = "ejectid-fitted/9";
+  ExpectRejected(j, "format");
+}
+
+TEST(FittedParams, NotJsonOrMissingFileIsAnInputError) {
+  EXPECT_THROW(ParseFittedParams("{\"format\": NaN}", "fitted.json"), InputError);
+  EXPECT_THROW(ParseFittedParams("", "fitted.json"), InputError);
+  EXPECT_THROW(ParseFittedParams("[1, 2]", "fitted.json"), InputError);
+  EXPECT_THROW(ReadFittedParams("/nonexistent/fitted.json"), InputError);
+}
+
+}  // namespace
+}  // namespace ejectid::model
