@@ -37,7 +37,7 @@ FittedParams ParseFittedParams(const std::string& text, const std::string& name)
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse errors and number overflow alike
     throw InputError(name, std::string("not valid JSON: ") + e.what());
   }
   if (!j.is_object()) throw InputError(name, "expected a JSON object");

@@ -1,0 +1,3 @@
+format: ejectid-seat/1
+name: x
+parameters: {}
