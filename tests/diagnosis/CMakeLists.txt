@@ -10,3 +10,6 @@ ejectid_test(concealed_effects_test concealed_effects_test.cc LIBS ejectid_conce
 add_executable(one_case one_case.cc)
 target_link_libraries(one_case PRIVATE ejectid_concealed)
 ejectid_test(identify_recovery_test identify_recovery_test.cc LIBS ejectid_concealed LABELS slow)
+# Coverage of the stated 95 % intervals over seeds (docs/accuracy/identify.md).
+add_executable(coverage_study coverage_study.cc)
+target_link_libraries(coverage_study PRIVATE ejectid_concealed)

@@ -1,0 +1,56 @@
+// Coverage of the stated 95 % intervals on digitised data with known
+// Gaussian noise: over SEEDS records of one off-nominal 0-0 truth, how often
+// each determined free model parameter's interval contains the truth.
+//   build/tests/diagnosis/coverage_study [SEEDS]
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+
+#include "identify/fit.h"
+#include "tests/diagnosis/concealed.h"
+
+int main(int argc, char** argv) {
+  using namespace ejectid;
+  const int seeds = argc > 1 ? std::atoi(argv[1]) : 30;
+  const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
+  model::Flight flight;
+  flight.altitude_m = 2.6;
+  cli::Truth truth = cli::NominalTruth(seat, flight, 0.0, 500.0);
+  truth.p[model::kTI] *= 0.96;
+  for (int k = model::kTII0; k <= model::kTII5; ++k) truth.p[k] *= 1.05;
+  std::map<std::string, std::pair<int, int>> hits;  // name -> (covered, counted)
+  std::map<std::string, double> sum_z2;
+  int total = 0, covered = 0;
+  for (int s = 1; s <= seeds; ++s) {
+    identify::IdentifyRequest req;
+    req.case_id = "coverage";
+    req.seat = seat;
+    req.flight = flight;
+    req.declared_wind_mps = 0.0;
+    req.record = testing::SyntheticRecord(truth, 1000 + s, testing::Noise{});
+    req.diagnose = false;
+    const identify::IdentifyOutcome o = identify::Identify(req);
+    for (std::size_t k = 0; k < o.nominal.free.size(); ++k) {
+      const int g = o.nominal.free[k];
+      if (g >= model::kNumParams || !o.uncertainty.determined[k]) continue;
+      const std::string name = identify::InfoOf(g, 0).name;
+      const double sd = std::sqrt(o.uncertainty.cov(k, k));
+      const double z = (o.nominal.values[g] - truth.p[g]) / sd;
+      const bool in = std::abs(z) <= 1.96;
+      hits[name].first += in;
+      hits[name].second += 1;
+      sum_z2[name] += z * z;
+      covered += in;
+      ++total;
+    }
+  }
+  std::printf("| parameter | covered | of | rms z |\n|---|---|---|---|\n");
+  for (const auto& [name, h] : hits)
+    std::printf("| %s | %d | %d | %.2f |\n", name.c_str(), h.first, h.second,
+                std::sqrt(sum_z2[name] / h.second));
+  std::printf("\nall determined model parameters: %d of %d intervals cover the truth (%.1f %%)\n",
+              covered, total, 100.0 * covered / std::max(total, 1));
+  return 0;
+}
