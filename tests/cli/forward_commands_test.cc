@@ -72,3 +72,61 @@ TEST(Envelope, BadListsExitTwo) {
 }
 
 }  // namespace
+
+namespace {
+
+// A minimal case folder (no film needed with --digitised) and a CSV.
+fs::path MinimalCase(const std::string& name) {
+  const fs::path d = TempDir(name);
+  fs::create_directories(d);
+  std::ofstream(d / "case.yaml") << R"(format: ejectid-case/1
+id: cli-test
+seat: k36dm
+film: {file: film.mkv, fps: 500.0, ignition_frame: 10.0}
+survey:
+  - {name: P1, x_m: -6.0, z_m: 0.0, radius_m: 0.35}
+  - {name: P2, x_m: 14.0, z_m: 0.0, radius_m: 0.35}
+  - {name: P3, x_m: -6.0, z_m: 30.0, radius_m: 0.35}
+  - {name: P4, x_m: 14.0, z_m: 30.0, radius_m: 0.35}
+targets:
+  - {name: head, x_es_m: 0.10, y_es_m: 0.30, z_es_m: 0.95, radius_m: 0.06}
+flight: {speed_mps: 0.0, alpha_deg: 0.0, pitch_deg: 0.0, bank_deg: 0.0, altitude_m: 2.6, wind_mps: 0.0}
+)";
+  return d;
+}
+
+void WriteCsv(const fs::path& f, const std::string& rows) {
+  std::ofstream(f) << "# ejectid-digitised/1\nt_s,x_m,z_m,theta_deg,sigma_x_m,sigma_z_m,"
+                      "sigma_theta_deg,status\n"
+                   << rows;
+}
+
+TEST(Identify, BadDigitisedInputExitsTwo) {
+  const fs::path c = MinimalCase("idbad");
+  const fs::path out = c / "out";
+  WriteCsv(c / "text.csv", "0.000,0.0,0.0,sixteen,0.01,0.01,0.3,ok\n");
+  EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "text.csv").string() +
+                       " --force --out " + out.string()), 2);
+  WriteCsv(c / "order.csv", "0.002,0,0,16,0.01,0.01,0.3,ok\n0.001,0,0,16,0.01,0.01,0.3,ok\n");
+  EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "order.csv").string() +
+                       " --force --out " + out.string()), 2);
+  WriteCsv(c / "empty.csv", "");
+  EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "empty.csv").string() +
+                       " --force --out " + out.string()), 2);
+  EXPECT_FALSE(fs::exists(out / "report.json"));
+  fs::remove_all(c);
+}
+
+TEST(Identify, UnknownFreeParameterExitsTwo) {
+  const fs::path c = MinimalCase("idfree");
+  std::string rows;
+  for (int i = 0; i < 40; ++i) rows += std::to_string(0.002 * i) + ",0,0,16,0.01,0.01,0.3,ok\n";
+  WriteCsv(c / "ok.csv", rows);
+  EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "ok.csv").string() +
+                       " --free T_I_N,warp_factor --force --out " + (c / "out").string()), 2);
+  EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "ok.csv").string() +
+                       " --fix T_I_N=-5 --force --out " + (c / "out").string()), 2);
+  fs::remove_all(c);
+}
+
+}  // namespace
