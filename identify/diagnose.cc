@@ -272,6 +272,11 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       else if (lr < ChiSquareCritical(static_cast<int>(dirs.size())))
         why = fmt::format("likelihood ratio {:.1f} below {:.1f}", lr, ChiSquareCritical(dirs.size()));
       else if (dbic >= 0) why = fmt::format("BIC does not improve ({:+.1f})", dbic);
+      else if ((cost0 - cost1) < 0.25 * (cost0 - 0.5 * 3.0 * n_used))
+        // Against a badly wrong model any term is "significant": an effect
+        // must also explain a real share of the misfit beyond the noise.
+        why = fmt::format("it explains only {:.0f} % of the misfit beyond the noise",
+                          100.0 * (cost0 - cost1) / std::max(cost0 - 1.5 * n_used, 1e-9));
       else if (min_z < 2) why = fmt::format("its parameter is only {:.1f} sigma from zero", min_z);
       if (why.empty() && lr > best_lr) {
         // Held-out check: both models fitted without the held-out blocks.
@@ -364,6 +369,16 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       fo.priors.push_back({g, {0.0, i % 3 == 2 ? 30.0 : 60.0}});
     }
     FitResult fb = Fit(ff, v, free, fo);
+    // Keep the localised load only if it explains enough to pay for its
+    // 3 parameters per pulse (BIC with coloured residuals), as an effect must.
+    const double cost0 = WeightedCost(current.eval, current.weights, film, false);
+    const double cost1 = WeightedCost(fb.eval, current.weights, film, false);
+    const double inflate_fb =
+        std::max(1.0, ColouredVarianceFactor(Weighted(current) - Weighted(fb), Weighted(current)));
+    const double lr_fb = 2.0 * (cost0 - cost1) / inflate_fb;
+    const double dbic_fb =
+        -lr_fb + 3.0 * nl * std::log(std::max(3.0 * n_used / inflate_fb, 2.0));
+    if (dbic_fb < 0) {
     double fx = 0, fz = 0, my = 0, wsum = 0, tc = 0;
     for (int i = 0; i < nl; ++i) {
       fx += fb.values.loads[3 * i];
@@ -402,6 +417,8 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
                   : (fz > 0 ? "pushing up the back (along +z_es) of" : "pushing down (along -z_es) on"),
           std::abs(f.size), tc, t0, t1,
           NearestEvent(tc, events).empty() ? "" : ", near " + NearestEvent(tc, events));
+    }
+    f.description += fmt::format(" (likelihood ratio {:.0f}, BIC {:+.0f})", lr_fb, dbic_fb);
     }
   }
   d.final_fit = current;
