@@ -33,7 +33,17 @@ std::vector<std::string> Names(const nlohmann::json& j, const std::string& name,
 
 }  // namespace
 
+FittedParams ParseFittedParamsUnchecked(const std::string& text, const std::string& name);
+
 FittedParams ParseFittedParams(const std::string& text, const std::string& name) {
+  try {
+    return ParseFittedParamsUnchecked(text, name);
+  } catch (const nlohmann::json::exception& e) {  // a value of the wrong JSON type
+    throw InputError(name, std::string("malformed: ") + e.what());
+  }
+}
+
+FittedParams ParseFittedParamsUnchecked(const std::string& text, const std::string& name) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
@@ -41,10 +51,14 @@ FittedParams ParseFittedParams(const std::string& text, const std::string& name)
     throw InputError(name, std::string("not valid JSON: ") + e.what());
   }
   if (!j.is_object()) throw InputError(name, "expected a JSON object");
-  if (j.value("format", "") != "ejectid-fitted/1")
+  if (!j.contains("format") || !j["format"].is_string() ||
+      j["format"].get<std::string>() != "ejectid-fitted/1")
     throw InputError(name + ": format", "expected 'ejectid-fitted/1'");
   FittedParams f;
-  f.seat = j.value("seat", "");
+  if (j.contains("seat")) {
+    if (!j["seat"].is_string()) throw InputError(name + ": seat", "expected text");
+    f.seat = j["seat"].get<std::string>();
+  }
   if (!j.contains("parameters") || !j["parameters"].is_object())
     throw InputError(name + ": parameters", "missing or not an object");
   const auto& params = j["parameters"];

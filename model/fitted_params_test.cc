@@ -65,6 +65,12 @@ TEST(FittedParams, BadInputNamesTheKey) {
   j = Valid();
   j["format"] = "ejectid-fitted/9";
   ExpectRejected(j, "format");
+  j = Valid();
+  j["format"] = 5;
+  ExpectRejected(j, "format");
+  j = Valid();
+  j["seat"] = 5;
+  ExpectRejected(j, "seat");
 }
 
 TEST(FittedParams, NotJsonOrMissingFileIsAnInputError) {

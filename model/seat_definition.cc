@@ -79,7 +79,19 @@ Eigen::Vector3d ReadVector3(const Reader& r, const YAML::Node& node, const std::
 
 }  // namespace
 
+SeatDefinition ParseSeatDefinitionUnchecked(const std::string& yaml_text, const std::string& name);
+
 SeatDefinition ParseSeatDefinition(const std::string& yaml_text, const std::string& name) {
+  // yaml-cpp throws for shapes the reader does not expect (a mapping used as
+  // a key, found by fuzzing): every one is the file's fault.
+  try {
+    return ParseSeatDefinitionUnchecked(yaml_text, name);
+  } catch (const YAML::Exception& e) {
+    throw InputError(name + ":" + std::to_string(e.mark.line + 1), "malformed YAML: " + e.msg);
+  }
+}
+
+SeatDefinition ParseSeatDefinitionUnchecked(const std::string& yaml_text, const std::string& name) {
   const Reader r(name);
   YAML::Node root;
   try {
@@ -97,6 +109,7 @@ SeatDefinition ParseSeatDefinition(const std::string& yaml_text, const std::stri
   if (!params.IsMap()) r.Fail("parameters", "expected a mapping");
   const auto& infos = ParamInfos();
   for (auto it = params.begin(); it != params.end(); ++it) {
+    if (!it->first.IsScalar()) r.Fail("parameters", "a parameter name must be plain text");
     const std::string key = it->first.as<std::string>();
     if (ParamFromName(key) == kNumParams) r.Fail("parameters." + key, "unknown parameter");
   }

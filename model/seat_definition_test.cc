@@ -81,6 +81,13 @@ TEST(SeatDefinition, UnknownParameterIsNamed) {
   ExpectRejected(yaml, "parameters.warp_factor");
 }
 
+TEST(SeatDefinition, MappingAsAKeyIsAnInputError) {
+  // Found by fuzzing: yaml-cpp threw from as<std::string>() on a complex key.
+  const std::string yaml = std::regex_replace(
+      Builtin(), std::regex("parameters:\n"), "parameters:\n  ? {a: 1}: {value: 1, source: x}\n");
+  EXPECT_THROW(ParseSeatDefinition(yaml, "seat.yaml"), InputError);
+}
+
 TEST(SeatDefinition, MalformedYamlNamesTheLine) {
   try {
     ParseSeatDefinition("format: ejectid-seat/1\nname: [unclosed\n", "seat.yaml");

@@ -17,12 +17,14 @@ cmake --build build-fuzz -j"${EJECTID_JOBS:-2}" --target "${targets[@]/%/_fuzz}"
 ctest --test-dir build-fuzz -R '_fuzz_corpus$' --output-on-failure
 
 status=0
+# Under CI the mutation sequence starts from a fixed seed, so a run that
+# passed here replays the same first inputs there; locally it is random.
 for t in "${targets[@]}"; do
   work="build-fuzz/corpus/$t"
   mkdir -p "$work"
   echo "fuzz: $t for ${seconds}s"
   if ! build-fuzz/tests/fuzz/${t}_fuzz "$work" "tests/fuzz/corpus/$t" \
-      -dict="tests/fuzz/$t.dict" -max_total_time="$seconds" \
+      -dict="tests/fuzz/$t.dict" -max_total_time="$seconds" ${CI:+-seed=1} \
       -max_len=4096 -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
       -artifact_prefix="build-fuzz/" 2>"build-fuzz/$t.log"; then
     echo "fuzz: $t FAILED; see build-fuzz/$t.log and build-fuzz/crash-*" >&2
