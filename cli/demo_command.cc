@@ -48,14 +48,13 @@ void RegisterDemo(CLI::App& app) {
     args.case_dir = (dir / "film" / "case").string();
     args.out = (dir / "run").string();
     args.force = true;
-    const std::string verdict = RunIdentifyCommand(args);
+    RunIdentifyCommand(args);  // prints the report's path and the verdict
     const double secs =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::cout << fmt::format("demo finished in {:.0f} s\nthe report: {}\nthe truth (hidden from "
                              "the fit): {}\n",
                              secs, (dir / "run" / "report.html").string(),
                              (dir / "film" / "truth").string());
-    (void)verdict;
   });
 }
 

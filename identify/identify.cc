@@ -1,7 +1,6 @@
 #include "identify/identify.h"
 
 #include <cmath>
-#include <sstream>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
