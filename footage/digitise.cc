@@ -145,7 +145,8 @@ int TemplateHalf(const QuadrantLook& look, double radius_px) {
 
 Located LocateQuadrant(const cv::Mat& gray, const Eigen::Vector2d& guess, double search_px,
                        const QuadrantLook& look, double radius_px, double min_score, double max_ambiguity,
-                       const cv::Mat1f* cached_template = nullptr, bool model_refine = false) {
+                       const cv::Mat1f* cached_template = nullptr, bool model_refine = false,
+                       const std::vector<Eigen::Vector2d>& others = {}) {
   Located out;
   const int half = TemplateHalf(look, radius_px);
   const int R = static_cast<int>(std::ceil(search_px));
@@ -165,6 +166,17 @@ Located LocateQuadrant(const cv::Mat& gray, const Eigen::Vector2d& guess, double
   cv::Mat1f score;
   cv::matchTemplate(patch, templ, score, cv::TM_CCOEFF_NORMED, mask);
   cv::patchNaNs(score, -1);
+  // The seat's other targets look the same: each is searched for only in
+  // its own cell (the points nearer its prediction than any other's), so a
+  // neighbour a few px away is neither taken nor counted as ambiguity.
+  for (const Eigen::Vector2d& o : others) {
+    const Eigen::Vector2d mid = 0.5 * (o + guess), dir = (o - guess).normalized();
+    for (int v = 0; v < score.rows; ++v)
+      for (int u = 0; u < score.cols; ++u) {
+        const Eigen::Vector2d q(window.x + u + half, window.y + v + half);
+        if ((q - mid).dot(dir) > 0) score(v, u) = -1;
+      }
+  }
   double best = 0;
   cv::Point at;
   cv::minMaxLoc(score, nullptr, &best, nullptr, &at);
@@ -192,20 +204,32 @@ Located LocateQuadrant(const cv::Mat& gray, const Eigen::Vector2d& guess, double
   const double pm = cv::mean(p)[0], tm = cv::mean(templ)[0];
   const cv::Mat1f pc = p - pm, tc = templ - tm;
   out.amplitude = pc.dot(tc) / std::max(1e-9, tc.dot(tc));
-  std::vector<cv::Point2f> corner{cv::Point2f(static_cast<float>(window.x + at.x + half),
-                                              static_cast<float>(window.y + at.y + half))};
+  const Eigen::Vector2d peak(window.x + at.x + half, window.y + at.y + half);
+  if (model_refine) {
+    // Small targets (a few px across): cornerSubPix's window is then mostly
+    // rim and often settles half a quadrant off, so the model fit starts
+    // from the match peak, refined by a parabola through its neighbours.
+    auto vertex = [](double m, double c0, double p) {
+      const double d = m - 2 * c0 + p;
+      return d < 0 ? std::clamp(0.5 * (m - p) / d, -0.5, 0.5) : 0.0;
+    };
+    out.px = peak + Eigen::Vector2d(vertex(score(at.y, at.x - 1), best, score(at.y, at.x + 1)),
+                                    vertex(score(at.y - 1, at.x), best, score(at.y + 1, at.x)));
+    if (!RefineOnModel(gray, look, half, radius_px, &out.px, &out.amplitude)) {
+      out.reason = "target model does not fit";
+      return out;
+    }
+    out.ok = true;
+    return out;
+  }
+  std::vector<cv::Point2f> corner{cv::Point2f(static_cast<float>(peak.x()), static_cast<float>(peak.y()))};
   // Window inside the disc: the disc's rim pulls a larger window off the saddle.
   const int win = std::max(2, static_cast<int>(0.6 * radius_px));
   cv::cornerSubPix(gray, corner, cv::Size(win, win), cv::Size(-1, -1),
                    cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-4));
   out.px = {corner[0].x, corner[0].y};
-  const Eigen::Vector2d peak(window.x + at.x + half, window.y + at.y + half);
   if ((out.px - peak).norm() > 0.8 * radius_px + 1) {
     out.reason = "saddle point not found near the match";
-    return out;
-  }
-  if (model_refine && !RefineOnModel(gray, look, half, radius_px, &out.px, &out.amplitude)) {
-    out.reason = "target model does not fit";
     return out;
   }
   out.ok = true;
@@ -817,14 +841,18 @@ DigitiseResult Digitise(const Case& c, const DigitiseOptions& opt, const Progres
     std::vector<bool> low_contrast(n_targets, false);
     const double speed_px = (SeatTargetPx(cal, c.targets[0], predicted + velocity) - SeatTargetPx(cal, c.targets[0], predicted)).norm();
     const double search = std::clamp(opt.min_search_px + 3 * pred_err_px + speed_px, opt.min_search_px, opt.max_search_px);
+    for (int j = 0; j < n_targets; ++j) fr.targets[j].predicted_px = SeatTargetPx(cal, c.targets[j], predicted) + fr.shake_px;
     for (int j = 0; j < n_targets; ++j) {
       TargetDetection& d = fr.targets[j];
       const QuadrantLook look = SeatTargetLook(cal, c.targets[j], predicted, velocity, opt.shutter);
       const double radius_px = std::sqrt(std::abs(look.A.determinant()));
-      d.predicted_px = SeatTargetPx(cal, c.targets[j], predicted) + fr.shake_px;
       d.search_px = search;
-      const Located l =
-          LocateQuadrant(gray, d.predicted_px, search, look, radius_px, opt.min_score, opt.max_ambiguity, nullptr, true);
+      std::vector<Eigen::Vector2d> others;
+      for (int k = 0; k < n_targets; ++k)
+        if (k != j && (fr.targets[k].predicted_px - d.predicted_px).norm() < 2 * (search + radius_px) + 2)
+          others.push_back(fr.targets[k].predicted_px);
+      const Located l = LocateQuadrant(gray, d.predicted_px, search, look, radius_px, opt.min_score,
+                                       opt.max_ambiguity, nullptr, true, others);
       d.score = l.score;
       if (!l.ok) {
         d.reason = l.reason;
