@@ -4,3 +4,10 @@ add_library(ejectid_identify fit.cc covariance.cc effects.cc diagnose.cc identif
 target_link_libraries(ejectid_identify PUBLIC ejectid_model ejectid_digitised Ceres::ceres
                       glog::glog fmt::fmt nlohmann_json::nlohmann_json)
 set(EJECTID_STAGE_LIBS ${EJECTID_STAGE_LIBS} ejectid_identify PARENT_SCOPE)
+# The joint fit's layout, evaluation, Jacobian and covariance records.
+ejectid_test(fit_test fit_test.cc LIBS ejectid_identify)
+if(EJECTID_BENCHMARKS)
+  # Time of a 12-parameter fit, autodiff Jacobian against central differences.
+  add_executable(fit_benchmark fit_benchmark.cc)
+  target_link_libraries(fit_benchmark PRIVATE ejectid_identify benchmark::benchmark)
+endif()

@@ -65,7 +65,8 @@ double ColouredVarianceFactor(const Eigen::VectorXd& a, const Eigen::VectorXd& r
 
 Uncertainty ComputeUncertainty(const Eigen::MatrixXd& J, const Eigen::VectorXd& r,
                                const std::vector<std::string>& names,
-                               const std::vector<double>& scales) {
+                               const std::vector<double>& scales,
+                               const std::vector<int>& segments) {
   const int p = static_cast<int>(J.cols());
   Uncertainty u;
   Eigen::MatrixXd Js = J;
@@ -80,21 +81,26 @@ Uncertainty ComputeUncertainty(const Eigen::MatrixXd& J, const Eigen::VectorXd& 
     if (s(k) > kRankTol * smax) inv2(k) = 1.0 / (s(k) * s(k));
   const Eigen::MatrixXd& V = svd.matrixV();
   Eigen::MatrixXd cov_s = V * inv2.asDiagonal() * V.transpose();
-  // Sandwich: (J'J)^+ (sum over lags of J' R J) (J'J)^+, per channel.
+  // Sandwich: (J'J)^+ (sum over lags of J' R J) (J'J)^+, per record and channel.
+  std::vector<int> seg = segments;
+  if (seg.size() < 2) seg = {0, static_cast<int>(Js.rows())};
   Eigen::MatrixXd meat = Eigen::MatrixXd::Zero(p, p);
-  for (int c = 0; c < 3; ++c) {
-    const std::vector<double> w = LagWeights(Autocorrelation(r, c, kMaxLag));
-    const std::vector<double> acf = Autocorrelation(r, c, static_cast<int>(w.size()) - 1);
-    std::vector<int> rows;
-    for (int i = c; i < Js.rows(); i += 3) rows.push_back(i);
-    const int n = static_cast<int>(rows.size());
-    Eigen::MatrixXd Jc(n, p);
-    for (int i = 0; i < n; ++i) Jc.row(i) = Js.row(rows[i]);
-    meat += Jc.transpose() * Jc;
-    for (std::size_t k = 1; k < w.size(); ++k) {
-      const Eigen::MatrixXd cross =
-          Jc.topRows(n - k).transpose() * Jc.bottomRows(n - k);
-      meat += w[k] * acf[k] * (cross + cross.transpose());
+  for (std::size_t part = 0; part + 1 < seg.size(); ++part) {
+    const int a = seg[part], rows_in = seg[part + 1] - seg[part];
+    const Eigen::VectorXd r_part = r.segment(a, rows_in);
+    for (int c = 0; c < 3; ++c) {
+      const std::vector<double> w = LagWeights(Autocorrelation(r_part, c, kMaxLag));
+      const std::vector<double> acf = Autocorrelation(r_part, c, static_cast<int>(w.size()) - 1);
+      std::vector<int> rows;
+      for (int i = a + c; i < a + rows_in; i += 3) rows.push_back(i);
+      const int n = static_cast<int>(rows.size());
+      Eigen::MatrixXd Jc(n, p);
+      for (int i = 0; i < n; ++i) Jc.row(i) = Js.row(rows[i]);
+      meat += Jc.transpose() * Jc;
+      for (std::size_t k = 1; k < w.size() && static_cast<int>(k) < n; ++k) {
+        const Eigen::MatrixXd cross = Jc.topRows(n - k).transpose() * Jc.bottomRows(n - k);
+        meat += w[k] * acf[k] * (cross + cross.transpose());
+      }
     }
   }
   Eigen::MatrixXd cov_c = cov_s * meat * cov_s;

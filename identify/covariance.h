@@ -29,9 +29,13 @@ struct Uncertainty {
 
 // `J` and `r` whitened (rows: 3 per sample, x z theta interleaved) and
 // already weighted; `names` of the free columns; `scales` their typical sizes.
+// `segments`: row offsets of independent records (a joint fit's films,
+// Evaluation::film_rows), each with its own residual autocorrelation and no
+// correlation between them; empty: one record.
 Uncertainty ComputeUncertainty(const Eigen::MatrixXd& J, const Eigen::VectorXd& r,
                                const std::vector<std::string>& names,
-                               const std::vector<double>& scales);
+                               const std::vector<double>& scales,
+                               const std::vector<int>& segments = {});
 
 // Residual autocorrelation per channel, lags 0..max_lag (normalised r(0)=1).
 std::vector<double> Autocorrelation(const Eigen::VectorXd& r, int channel, int max_lag);

@@ -24,7 +24,7 @@ const char* kFilmUnits[kNumFilmParams] = {"s", "-", "m", "m", "deg"};
 template <typename T>
 struct TypedValues {
   model::ParamVector<T> model;
-  std::array<T, kNumFilmParams> film;
+  std::vector<std::array<T, kNumFilmParams>> films;
   std::vector<T> loads;
 };
 
@@ -32,15 +32,19 @@ template <typename T>
 TypedValues<T> Seed(const Values& v, const std::vector<int>& dirs) {
   TypedValues<T> out;
   for (int i = 0; i < model::kNumParams; ++i) out.model[i] = T(v.model[i]);
-  for (int i = 0; i < kNumFilmParams; ++i) out.film[i] = T(v.film[i]);
+  const int n_films = v.n_films();
+  out.films.resize(n_films);
+  for (int f = 0; f < n_films; ++f)
+    for (int i = 0; i < kNumFilmParams; ++i) out.films[f][i] = T(v.film_at(f)[i]);
   for (double a : v.loads) out.loads.push_back(T(a));
   if constexpr (!std::is_same_v<T, double>) {
     for (std::size_t k = 0; k < dirs.size(); ++k) {
       const int g = dirs[k];
+      const int gf = g - model::kNumParams;
       T* slot = g < model::kNumParams ? &out.model[g]
-                : g < model::kNumParams + kNumFilmParams
-                    ? &out.film[g - model::kNumParams]
-                    : &out.loads[g - model::kNumParams - kNumFilmParams];
+                : gf < n_films * kNumFilmParams
+                    ? &out.films[gf / kNumFilmParams][gf % kNumFilmParams]
+                    : &out.loads[gf - n_films * kNumFilmParams];
       slot->v[k] = 1.0;
     }
   }
@@ -52,10 +56,11 @@ template <typename T>
 bool ResidualsT(const Film& film, const TypedValues<T>& v, std::vector<T>* r,
                 std::vector<double>* simulated, std::string* message) {
   const auto& samples = film.record.samples;
+  const std::array<T, kNumFilmParams>& nuis = v.films[film.index];
   std::vector<T> times;
   times.reserve(film.used.size());
   for (int idx : film.used)
-    times.push_back(v.film[kFilmTimeScale] * samples[idx].t_s + v.film[kFilmTimeOffset]);
+    times.push_back(nuis[kFilmTimeScale] * samples[idx].t_s + nuis[kFilmTimeOffset]);
   std::vector<model::ExtraLoad<T>> extra;
   for (std::size_t i = 0; i < film.loads.size(); ++i) {
     model::ExtraLoad<T> e;
@@ -73,7 +78,9 @@ bool ResidualsT(const Film& film, const TypedValues<T>& v, std::vector<T>* r,
   opt.step_s = 2e-3;
   opt.t_end_s = 0.01;
   for (const T& t : times) opt.t_end_s = std::max(opt.t_end_s, model::ValuePart(t) + 0.005);
-  const model::SimResult<T> sim = model::Simulate<T>(*film.seat, v.model, film.flight, extra, times, opt);
+  model::ParamVector<T> params = v.model;
+  if (film.wind_mps) params[model::kWind] = T(*film.wind_mps);  // this film's own headwind
+  const model::SimResult<T> sim = model::Simulate<T>(*film.seat, params, film.flight, extra, times, opt);
   r->assign(3 * film.used.size(), T(kFailedResidual));
   if (simulated) simulated->assign(3 * film.used.size(), std::nan(""));
   const bool ok = sim.status == model::SimStatus::kOk && sim.samples.size() == times.size();
@@ -82,9 +89,9 @@ bool ResidualsT(const Film& film, const TypedValues<T>& v, std::vector<T>* r,
     const digitised::Sample& m = samples[film.used[k]];
     const double inflate = m.status == digitised::SampleStatus::kSuspect ? 3.0 : 1.0;
     const auto& s = sim.samples[k];
-    const T x = s.p_WC(0) + v.film[kFilmXOffset];
-    const T z = s.p_WC(2) + v.film[kFilmZOffset];
-    const T th = s.theta_rad / kDeg + v.film[kFilmThetaBias];
+    const T x = s.p_WC(0) + nuis[kFilmXOffset];
+    const T z = s.p_WC(2) + nuis[kFilmZOffset];
+    const T th = s.theta_rad / kDeg + nuis[kFilmThetaBias];
     (*r)[3 * k] = (x - m.x_m) / (m.sigma_x_m * inflate * film.noise_scale[0]);
     (*r)[3 * k + 1] = (z - m.z_m) / (m.sigma_z_m * inflate * film.noise_scale[1]);
     (*r)[3 * k + 2] = (th - m.theta_deg) / (m.sigma_theta_deg * inflate * film.noise_scale[2]);
@@ -97,30 +104,46 @@ bool ResidualsT(const Film& film, const TypedValues<T>& v, std::vector<T>* r,
   return ok;
 }
 
-// Shares one simulation between all per-sample residual blocks.
+// The films of a fit, in index order; the layout they define.
+using Films = std::vector<Film*>;
+
+int NumLoads(const Films& films) {
+  int n = 0;
+  for (const Film* f : films) n += static_cast<int>(f->loads.size());
+  return n;
+}
+int NumFilms(const Films& films) { return static_cast<int>(films.size()); }
+
+Evaluation EvaluateOne(const Film& film, const Values& values, const std::vector<int>& dirs);
+template <typename FilmPtr>
+Evaluation EvaluateFilms(const std::vector<FilmPtr>& films, const Values& values,
+                         const std::vector<int>& dirs);
+
+// Shares one simulation (per film) between all per-sample residual blocks.
 class SharedSimulation : public ceres::EvaluationCallback {
  public:
-  SharedSimulation(const Film& film, const Values& base, const std::vector<int>& free,
+  SharedSimulation(const Films& films, const Values& base, const std::vector<int>& free,
                    const double* u)
-      : film_(film), base_(base), free_(free), u_(u) {}
+      : films_(films), base_(base), free_(free), u_(u) {}
 
   void PrepareForEvaluation(bool evaluate_jacobians, bool /*new_point*/) override {
-    eval_ = Evaluate(film_, ValuesAt(u_), evaluate_jacobians ? free_ : std::vector<int>{});
+    eval_ = EvaluateFilms(films_, ValuesAt(u_), evaluate_jacobians ? free_ : std::vector<int>{});
     if (evaluate_jacobians)
       for (int k = 0; k < static_cast<int>(free_.size()); ++k)
-        eval_.J.col(k) *= InfoOf(free_[k], static_cast<int>(film_.loads.size())).scale;
+        eval_.J.col(k) *= Info(free_[k]).scale;
   }
 
   Values ValuesAt(const double* u) const {
     Values v = base_;
     for (std::size_t k = 0; k < free_.size(); ++k)
-      v[free_[k]] = base_[free_[k]] + u[k] * InfoOf(free_[k], static_cast<int>(film_.loads.size())).scale;
+      v[free_[k]] = base_[free_[k]] + u[k] * Info(free_[k]).scale;
     return v;
   }
   const Evaluation& eval() const { return eval_; }
 
  private:
-  const Film& film_;
+  GlobalInfo Info(int g) const { return InfoOf(g, NumLoads(films_), NumFilms(films_)); }
+  const Films& films_;
   Values base_;
   std::vector<int> free_;
   const double* u_;
@@ -172,14 +195,6 @@ class PriorCost : public ceres::CostFunction {
   double base_, scale_, mean_, sd_;
 };
 
-double RobustScale(const std::vector<double>& v) {
-  if (v.size() < 8) return 1.0;
-  std::vector<double> d;
-  for (std::size_t i = 1; i < v.size(); ++i) d.push_back(std::abs(v[i] - v[i - 1]));
-  std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
-  return 1.4826 * d[d.size() / 2] / std::sqrt(2.0);
-}
-
 struct SolveOutcome {
   std::vector<double> u;
   double cost;
@@ -188,31 +203,40 @@ struct SolveOutcome {
   std::string message;
 };
 
-SolveOutcome SolveOnce(const Film& film, const Values& base, const std::vector<int>& free,
+bool HeldOut(const Film& film, const FitOptions& options, int row) {
+  return options.use_holdout && !film.holdout.empty() && film.holdout[row];
+}
+
+SolveOutcome SolveOnce(const Films& films, const Values& base, const std::vector<int>& free,
                        const FitOptions& options, std::vector<double> u0) {
   const int n = static_cast<int>(free.size());
-  const int n_loads = static_cast<int>(film.loads.size());
+  const int n_loads = NumLoads(films), n_films = NumFilms(films);
   std::vector<double> u = std::move(u0);
-  SharedSimulation shared(film, base, free, u.data());
+  SharedSimulation shared(films, base, free, u.data());
   ceres::Problem::Options popt;
   popt.evaluation_callback = &shared;
   popt.cost_function_ownership = ceres::TAKE_OWNERSHIP;
   popt.loss_function_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem problem(popt);
-  for (int row = 0; row < static_cast<int>(film.used.size()); ++row) {
-    if (options.use_holdout && !film.holdout.empty() && film.holdout[row]) continue;
-    problem.AddResidualBlock(new SampleCost(shared, row, n), new ceres::HuberLoss(options.huber),
-                             u.data());
+  int offset = 0;  // samples of the films before this one
+  for (const Film* film : films) {
+    for (int row = 0; row < static_cast<int>(film->used.size()); ++row) {
+      if (HeldOut(*film, options, row)) continue;
+      problem.AddResidualBlock(new SampleCost(shared, offset + row, n),
+                               new ceres::HuberLoss(options.huber), u.data());
+    }
+    offset += static_cast<int>(film->used.size());
   }
   for (const auto& [g, prior] : options.priors) {
     const auto it = std::find(free.begin(), free.end(), g);
     if (it == free.end()) continue;
     const int k = static_cast<int>(it - free.begin());
-    auto* cost = new PriorCost(k, n, base[g], InfoOf(g, n_loads).scale, prior.first, prior.second);
+    auto* cost = new PriorCost(k, n, base[g], InfoOf(g, n_loads, n_films).scale, prior.first,
+                               prior.second);
     problem.AddResidualBlock(cost, nullptr, u.data());
   }
   for (int k = 0; k < n; ++k) {
-    const GlobalInfo info = InfoOf(free[k], n_loads);
+    const GlobalInfo info = InfoOf(free[k], n_loads, n_films);
     problem.SetParameterLowerBound(u.data(), k, (info.lower - base[free[k]]) / info.scale);
     problem.SetParameterUpperBound(u.data(), k, (info.upper - base[free[k]]) / info.scale);
   }
@@ -234,98 +258,90 @@ SolveOutcome SolveOnce(const Film& film, const Values& base, const std::vector<i
   return out;
 }
 
-}  // namespace
-
-int FilmIndex(FilmParam p) { return model::kNumParams + p; }
-int NumGlobal(int n_loads) { return model::kNumParams + kNumFilmParams + 3 * n_loads; }
-
-GlobalInfo InfoOf(int g, int n_loads) {
-  GlobalInfo info;
-  if (g < model::kNumParams) {
-    const model::ParamInfo& p = model::ParamInfos()[g];
-    info.name = std::string(p.name);
-    info.unit = std::string(p.unit);
-    info.lower = p.lower;
-    info.upper = p.upper;
-    const double span = p.upper - p.lower;
-    info.scale = std::max(span * 0.01, 1e-6);
-    return info;
-  }
-  g -= model::kNumParams;
-  if (g < kNumFilmParams) {
-    static const double lo[] = {-0.05, 0.9, -1, -1, -5}, hi[] = {0.05, 1.1, 1, 1, 5};
-    static const double sc[] = {1e-3, 1e-3, 0.01, 0.01, 0.1};
-    info.name = kFilmNames[g];
-    info.unit = kFilmUnits[g];
-    info.lower = lo[g];
-    info.upper = hi[g];
-    info.scale = sc[g];
-    return info;
-  }
-  g -= kNumFilmParams;
-  CHECK_LT(g, 3 * n_loads);
-  static const char* axes[] = {"force_x", "force_z", "moment_y"};
-  static const char* units[] = {"N s", "N s", "N m s"};
-  info.name = "load" + std::to_string(g / 3) + "_" + axes[g % 3];
-  info.unit = units[g % 3];
-  info.lower = -2000;
-  info.upper = 2000;
-  info.scale = 1.0;
-  return info;
-}
-
-int GlobalFromName(const std::string& name, int n_loads) {
-  for (int g = 0; g < NumGlobal(n_loads); ++g)
-    if (InfoOf(g, n_loads).name == name) return g;
-  return -1;
-}
-
-double& Values::operator[](int g) {
-  if (g < model::kNumParams) return model[g];
-  g -= model::kNumParams;
-  if (g < kNumFilmParams) return film[g];
-  return loads[g - kNumFilmParams];
-}
-double Values::operator[](int g) const { return const_cast<Values&>(*this)[g]; }
-
-void SelectSamples(Film* film, const Values& nominal) {
-  film->used.clear();
-  const double t_stop = nominal.model[model::kSeparationTime] - 0.01;
-  for (int i = 0; i < static_cast<int>(film->record.samples.size()); ++i) {
-    const double t = nominal.film[kFilmTimeScale] * film->record.samples[i].t_s +
-                     nominal.film[kFilmTimeOffset];
-    if (t < t_stop) film->used.push_back(i);
-  }
-}
-
-Evaluation Evaluate(const Film& film, const Values& values, const std::vector<int>& dirs) {
+// One film's residuals and, for the directions that move it (the model
+// parameters, its own nuisances, the loads it carries), their Jacobian;
+// columns of other films' nuisances stay zero.
+Evaluation EvaluateOne(const Film& film, const Values& values, const std::vector<int>& dirs) {
   Evaluation e;
   const int m = 3 * static_cast<int>(film.used.size());
   e.r.resize(m);
+  e.film_rows = {0, m};
   std::vector<double> r;
   e.sim_ok = ResidualsT<double>(film, Seed<double>(values, {}), &r, &e.simulated, &e.sim_message);
   for (int i = 0; i < m; ++i) e.r(i) = r[i];
   e.J = Eigen::MatrixXd::Zero(m, dirs.size());
   if (dirs.empty() || !e.sim_ok) return e;
-  for (std::size_t start = 0; start < dirs.size(); start += kJetWidth) {
-    const std::vector<int> chunk(dirs.begin() + start,
-                                 dirs.begin() + std::min(dirs.size(), start + kJetWidth));
+  const int n_films = values.n_films();
+  std::vector<int> cols;  // of `dirs` that move this film
+  for (std::size_t k = 0; k < dirs.size(); ++k) {
+    const int owner = FilmOf(dirs[k], n_films);
+    const bool is_load = dirs[k] >= model::kNumParams + n_films * kNumFilmParams;
+    if (owner == film.index || (owner < 0 && (!is_load || !film.loads.empty())))
+      cols.push_back(static_cast<int>(k));
+  }
+  for (std::size_t start = 0; start < cols.size(); start += kJetWidth) {
+    std::vector<int> chunk;
+    for (std::size_t k = start; k < std::min(cols.size(), start + kJetWidth); ++k)
+      chunk.push_back(dirs[cols[k]]);
     std::vector<FitJet> rj;
     ResidualsT<FitJet>(film, Seed<FitJet>(values, chunk), &rj, nullptr, nullptr);
     for (int i = 0; i < m; ++i)
-      for (std::size_t k = 0; k < chunk.size(); ++k) e.J(i, start + k) = rj[i].v[k];
+      for (std::size_t k = 0; k < chunk.size(); ++k) e.J(i, cols[start + k]) = rj[i].v[k];
   }
   return e;
 }
 
-FitResult Fit(Film& film, const Values& start, const std::vector<int>& free,
-              const FitOptions& options) {
+template <typename FilmPtr>
+Evaluation EvaluateFilms(const std::vector<FilmPtr>& films, const Values& values,
+                         const std::vector<int>& dirs) {
+  if (films.size() == 1) return EvaluateOne(*films[0], values, dirs);
+  std::vector<Evaluation> parts;
+  Evaluation e;
+  e.film_rows = {0};
+  for (const auto& film : films) {
+    parts.push_back(EvaluateOne(*film, values, dirs));
+    e.film_rows.push_back(e.film_rows.back() + static_cast<int>(parts.back().r.size()));
+    if (!parts.back().sim_ok && e.sim_ok) {
+      e.sim_ok = false;
+      e.sim_message = "film " + std::to_string(film->index) + " (" + film->case_id +
+                      "): " + parts.back().sim_message;
+    }
+  }
+  const int m = e.film_rows.back();
+  e.r.resize(m);
+  e.J.resize(m, dirs.size());
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    const int a = e.film_rows[k], rows = e.film_rows[k + 1] - a;
+    e.r.segment(a, rows) = parts[k].r;
+    e.J.middleRows(a, rows) = parts[k].J;
+    e.simulated.insert(e.simulated.end(), parts[k].simulated.begin(), parts[k].simulated.end());
+  }
+  return e;
+}
+
+double RobustScale(const std::vector<double>& v) {
+  if (v.size() < 8) return 1.0;
+  std::vector<double> d;
+  for (std::size_t i = 1; i < v.size(); ++i) d.push_back(std::abs(v[i] - v[i - 1]));
+  std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+  return 1.4826 * d[d.size() / 2] / std::sqrt(2.0);
+}
+
+FitResult FitFilms(const Films& films, const Values& start, const std::vector<int>& free,
+                   const FitOptions& options) {
+  CHECK(!films.empty());
+  CHECK_EQ(start.n_films(), NumFilms(films));
+  for (int k = 0; k < NumFilms(films); ++k) {
+    CHECK_EQ(films[k]->index, k);
+    if (films.size() > 1) CHECK(films[k]->loads.empty()) << "localised loads need a single film";
+  }
   FitResult result;
   result.free = free;
   const int n = static_cast<int>(free.size());
-  const int n_loads = static_cast<int>(film.loads.size());
+  const int n_loads = NumLoads(films), n_films = NumFilms(films);
+  auto scale_of = [&](int g) { return InfoOf(g, n_loads, n_films).scale; };
   std::vector<double> best_u(n, 0.0);
-  SolveOutcome best = SolveOnce(film, start, free, options, best_u);
+  SolveOutcome best = SolveOnce(films, start, free, options, best_u);
   result.starts = 1;
   result.starts_agreed = 1;
   // Multistart: Latin hypercube over a band of the bounds around the start.
@@ -338,7 +354,7 @@ FitResult Fit(Film& film, const Values& start, const std::vector<int>& free,
       for (int i = 0; i < k_starts; ++i) perm[i] = i;
       std::shuffle(perm.begin(), perm.end(), rng);
       std::uniform_real_distribution<double> uni(0, 1);
-      const GlobalInfo info = InfoOf(free[d], n_loads);
+      const GlobalInfo info = InfoOf(free[d], n_loads, n_films);
       const double lo = std::max(info.lower, start[free[d]] - 30 * info.scale);
       const double hi = std::min(info.upper, start[free[d]] + 30 * info.scale);
       for (int i = 0; i < k_starts; ++i)
@@ -348,7 +364,7 @@ FitResult Fit(Film& film, const Values& start, const std::vector<int>& free,
     for (int i = 0; i < k_starts; ++i) {
       std::vector<double> u0(n);
       for (int d = 0; d < n; ++d) u0[d] = lhs[d][i];
-      SolveOutcome o = SolveOnce(film, start, free, options, u0);
+      SolveOutcome o = SolveOnce(films, start, free, options, u0);
       costs.push_back(o.cost);
       if (o.cost < best.cost) best = o;
       ++result.starts;
@@ -357,31 +373,31 @@ FitResult Fit(Film& film, const Values& start, const std::vector<int>& free,
     for (double c : costs)
       if (c <= best.cost * 1.001 + 1e-6) ++result.starts_agreed;
   }
-  auto values_at = [&](const std::vector<double>& u) {
-    Values v = start;
-    for (int k = 0; k < n; ++k) v[free[k]] = start[free[k]] + u[k] * InfoOf(free[k], n_loads).scale;
-    return v;
-  };
-  Values v = values_at(best.u);
+  Values v = start;
+  for (int k = 0; k < n; ++k) v[free[k]] = start[free[k]] + best.u[k] * scale_of(free[k]);
   if (options.reestimate_noise) {
-    // Re-estimate each channel's noise scale from the robust spread of its
-    // whitened residuals, then refit from the solution.
-    const Evaluation e = Evaluate(film, v, {});
+    // Re-estimate each film's and channel's noise scale from the robust
+    // spread of its whitened residuals, then refit from the solution.
+    const Evaluation e = EvaluateFilms(films, v, {});
     bool changed = false;
-    for (int c = 0; c < 3; ++c) {
-      std::vector<double> rc;
-      for (int i = c; i < e.r.size(); i += 3)
-        if (!(options.use_holdout && !film.holdout.empty() && film.holdout[i / 3])) rc.push_back(e.r(i));
-      const double s = RobustScale(rc);
-      if (s > 0 && std::isfinite(s) && std::abs(s - 1.0) > 0.05) {
-        film.noise_scale[c] *= s;
-        changed = true;
+    for (int f = 0; f < n_films; ++f) {
+      Film& film = *films[f];
+      const int a = e.film_rows[f], b = e.film_rows[f + 1];
+      for (int c = 0; c < 3; ++c) {
+        std::vector<double> rc;
+        for (int i = a + c; i < b; i += 3)
+          if (!HeldOut(film, options, (i - a) / 3)) rc.push_back(e.r(i));
+        const double s = RobustScale(rc);
+        if (s > 0 && std::isfinite(s) && std::abs(s - 1.0) > 0.05) {
+          film.noise_scale[c] *= s;
+          changed = true;
+        }
       }
     }
     if (changed) {
-      SolveOutcome again = SolveOnce(film, v, free, options, std::vector<double>(n, 0.0));
+      SolveOutcome again = SolveOnce(films, v, free, options, std::vector<double>(n, 0.0));
       Values v2 = v;
-      for (int k = 0; k < n; ++k) v2[free[k]] = v[free[k]] + again.u[k] * InfoOf(free[k], n_loads).scale;
+      for (int k = 0; k < n; ++k) v2[free[k]] = v[free[k]] + again.u[k] * scale_of(free[k]);
       v = v2;
       best.converged = again.converged;
       best.iterations += again.iterations;
@@ -392,8 +408,9 @@ FitResult Fit(Film& film, const Values& start, const std::vector<int>& free,
   result.converged = best.converged;
   result.iterations = best.iterations;
   result.message = best.message;
-  result.noise_scale = film.noise_scale;
-  result.eval = Evaluate(film, v, free);
+  result.noise_scale = films[0]->noise_scale;
+  for (const Film* film : films) result.noise_scales.push_back(film->noise_scale);
+  result.eval = EvaluateFilms(films, v, free);
   result.cost = 0.5 * result.eval.r.squaredNorm();
   result.weights = Eigen::VectorXd::Ones(result.eval.r.size());
   for (int i = 0; i + 2 < result.eval.r.size(); i += 3) {
@@ -406,6 +423,121 @@ FitResult Fit(Film& film, const Values& start, const std::vector<int>& free,
     result.message = "the simulation failed at the solution: " + result.eval.sim_message;
   }
   return result;
+}
+
+}  // namespace
+
+int FilmIndex(FilmParam p, int film) { return model::kNumParams + film * kNumFilmParams + p; }
+int NumGlobal(int n_loads, int n_films) {
+  return model::kNumParams + n_films * kNumFilmParams + 3 * n_loads;
+}
+int FilmOf(int g, int n_films) {
+  const int gf = g - model::kNumParams;
+  return gf >= 0 && gf < n_films * kNumFilmParams ? gf / kNumFilmParams : -1;
+}
+
+GlobalInfo InfoOf(int g, int n_loads, int n_films) {
+  GlobalInfo info;
+  if (g < model::kNumParams) {
+    const model::ParamInfo& p = model::ParamInfos()[g];
+    info.name = std::string(p.name);
+    info.unit = std::string(p.unit);
+    info.lower = p.lower;
+    info.upper = p.upper;
+    const double span = p.upper - p.lower;
+    info.scale = std::max(span * 0.01, 1e-6);
+    return info;
+  }
+  g -= model::kNumParams;
+  if (g < n_films * kNumFilmParams) {
+    const int f = g / kNumFilmParams;
+    g %= kNumFilmParams;
+    static const double lo[] = {-0.05, 0.9, -1, -1, -5}, hi[] = {0.05, 1.1, 1, 1, 5};
+    static const double sc[] = {1e-3, 1e-3, 0.01, 0.01, 0.1};
+    info.name = kFilmNames[g];
+    if (n_films > 1) info.name += "[" + std::to_string(f) + "]";
+    info.unit = kFilmUnits[g];
+    info.lower = lo[g];
+    info.upper = hi[g];
+    info.scale = sc[g];
+    return info;
+  }
+  g -= n_films * kNumFilmParams;
+  CHECK_LT(g, 3 * n_loads);
+  static const char* axes[] = {"force_x", "force_z", "moment_y"};
+  static const char* units[] = {"N s", "N s", "N m s"};
+  info.name = "load" + std::to_string(g / 3) + "_" + axes[g % 3];
+  info.unit = units[g % 3];
+  info.lower = -2000;
+  info.upper = 2000;
+  info.scale = 1.0;
+  return info;
+}
+
+int GlobalFromName(const std::string& name, int n_loads, int n_films) {
+  for (int g = 0; g < NumGlobal(n_loads, n_films); ++g)
+    if (InfoOf(g, n_loads, n_films).name == name) return g;
+  return -1;
+}
+
+double& Values::operator[](int g) {
+  if (g < model::kNumParams) return model[g];
+  g -= model::kNumParams;
+  if (g < n_films() * kNumFilmParams) return film_at(g / kNumFilmParams)[g % kNumFilmParams];
+  return loads[g - n_films() * kNumFilmParams];
+}
+double Values::operator[](int g) const { return const_cast<Values&>(*this)[g]; }
+
+model::ParamVector<double> ModelParamsFor(const Film& film, const Values& values) {
+  model::ParamVector<double> p = values.model;
+  if (film.wind_mps) p[model::kWind] = *film.wind_mps;
+  return p;
+}
+
+void SelectSamples(Film* film, const Values& nominal) {
+  film->used.clear();
+  const double t_stop = nominal.model[model::kSeparationTime] - 0.01;
+  const FilmNuisances& nuis = nominal.film_at(film->index);
+  for (int i = 0; i < static_cast<int>(film->record.samples.size()); ++i) {
+    const double t = nuis[kFilmTimeScale] * film->record.samples[i].t_s + nuis[kFilmTimeOffset];
+    if (t < t_stop) film->used.push_back(i);
+  }
+}
+
+Evaluation Evaluate(const Film& film, const Values& values, const std::vector<int>& dirs) {
+  return EvaluateOne(film, values, dirs);
+}
+
+Evaluation Evaluate(const std::vector<Film>& films, const Values& values,
+                    const std::vector<int>& dirs) {
+  std::vector<const Film*> ptrs;
+  for (const Film& f : films) ptrs.push_back(&f);
+  return EvaluateFilms(ptrs, values, dirs);
+}
+
+FitResult Fit(Film& film, const Values& start, const std::vector<int>& free,
+              const FitOptions& options) {
+  return FitFilms({&film}, start, free, options);
+}
+
+FitResult Fit(std::vector<Film>& films, const Values& start, const std::vector<int>& free,
+              const FitOptions& options) {
+  Films ptrs;
+  for (Film& f : films) ptrs.push_back(&f);
+  return FitFilms(ptrs, start, free, options);
+}
+
+FitResult FilmSlice(const FitResult& joint, int k) {
+  FitResult s = joint;
+  const int a = joint.eval.film_rows[k], rows = joint.eval.film_rows[k + 1] - a;
+  s.eval.r = joint.eval.r.segment(a, rows);
+  s.eval.J = joint.eval.J.middleRows(a, rows);
+  s.eval.simulated.assign(joint.eval.simulated.begin() + a, joint.eval.simulated.begin() + a + rows);
+  s.eval.film_rows = {0, rows};
+  s.weights = joint.weights.segment(a, rows);
+  if (k < static_cast<int>(joint.noise_scales.size())) s.noise_scale = joint.noise_scales[k];
+  s.cost = 0.5 * s.eval.r.squaredNorm();
+  return s;
 }
 
 }  // namespace ejectid::identify

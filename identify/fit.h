@@ -1,12 +1,13 @@
 #pragma once
 // Output-error maximum likelihood: the simulated x, z and pitch of point C
-// against a digitised film, whitened by each sample's sigma (times a
-// per-channel noise scale re-estimated from the residuals), with a Huber
-// loss per sample against wild samples. Jacobians by autodiff through the
+// against a digitised film (or several fitted together), whitened by each
+// sample's sigma (times a per-channel noise scale re-estimated from the
+// residuals), with a Huber loss per sample against wild samples. Jacobians by autodiff through the
 // templated simulator (one Jet pass per 16 free directions), shared by all
 // residual blocks through a ceres::EvaluationCallback.
 
 #include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,9 +18,8 @@
 
 namespace ejectid::identify {
 
-// The film's own nuisances, after the model's parameters in the global
-// index space: t_model = time_scale * t_film + time_offset; measured x, z =
-// simulated + offsets; measured pitch = simulated + bias.
+// A film's own nuisances: t_model = time_scale * t_film + time_offset;
+// measured x, z = simulated + offsets; measured pitch = simulated + bias.
 enum FilmParam : int {
   kFilmTimeOffset,
   kFilmTimeScale,
@@ -29,30 +29,43 @@ enum FilmParam : int {
   kNumFilmParams
 };
 
-// Global parameter index: [0, kNumParams) model parameters, then the film's
-// nuisances, then 3 amplitudes (force x_es, force z_es, moment y_es) per
-// localised load of the fallback.
-int FilmIndex(FilmParam p);
-int NumGlobal(int n_loads);
+// Global parameter index: [0, kNumParams) model parameters (shared by every
+// film), then one block of kNumFilmParams nuisances per film (film 0 first),
+// then 3 amplitudes (force x_es, force z_es, moment y_es) per localised load
+// of the fallback. With one film this is the single-film layout, and film
+// 0's block sits at the same indices whatever the number of films.
+// Nuisance names: "film_time_offset_s" with one film, "film_time_offset_s[k]"
+// (k = the film's index) with several.
+int FilmIndex(FilmParam p, int film = 0);
+int NumGlobal(int n_loads, int n_films = 1);
+// The film whose nuisance `global` is; -1 for a model parameter or a load.
+int FilmOf(int global, int n_films);
 
 struct GlobalInfo {
   std::string name, unit;
   double lower, upper;
   double scale;  // typical size: the optimiser works in (p - p0) / scale
 };
-GlobalInfo InfoOf(int global, int n_loads);
+GlobalInfo InfoOf(int global, int n_loads, int n_films = 1);
 // -1 when unknown.
-int GlobalFromName(const std::string& name, int n_loads);
+int GlobalFromName(const std::string& name, int n_loads, int n_films = 1);
 
 // A localised load of the fallback (a raised-cosine pulse, amplitudes free).
 struct LocalLoad {
   double t_start_s, duration_s;
 };
 
+using FilmNuisances = std::array<double, kNumFilmParams>;
+inline constexpr FilmNuisances kNominalFilm{0.0, 1.0, 0.0, 0.0, 0.0};
+
 struct Values {
   model::ParamVector<double> model{};
-  std::array<double, kNumFilmParams> film{0.0, 1.0, 0.0, 0.0, 0.0};
+  FilmNuisances film = kNominalFilm;       // film 0
+  std::vector<FilmNuisances> other_films;  // films 1, 2, ... of a joint fit
   std::vector<double> loads;  // 3 per LocalLoad
+  int n_films() const { return 1 + static_cast<int>(other_films.size()); }
+  const FilmNuisances& film_at(int k) const { return k == 0 ? film : other_films[k - 1]; }
+  FilmNuisances& film_at(int k) { return k == 0 ? film : other_films[k - 1]; }
   double& operator[](int global);
   double operator[](int global) const;
 };
@@ -60,14 +73,21 @@ struct Values {
 // One film and what the model needs to simulate it.
 struct Film {
   std::string case_id;
+  int index = 0;  // its block of nuisances in the global index (0: the first film)
   const model::SeatDefinition* seat = nullptr;
   model::Flight flight;
+  // The film's own declared headwind, used in place of the model's wind_mps
+  // (which is the first film's); nullopt: the model's wind_mps.
+  std::optional<double> wind_mps;
   digitised::Record record;
   std::vector<int> used;  // indices of record.samples entering the fit
   std::array<double, 3> noise_scale{1.0, 1.0, 1.0};  // x, z, theta
-  std::vector<LocalLoad> loads;
+  std::vector<LocalLoad> loads;  // only in a single-film fit
   std::vector<char> holdout;  // per used sample: 1 = left out of the fit
 };
+
+// The model parameters the film is simulated with (its own wind, if any).
+model::ParamVector<double> ModelParamsFor(const Film& film, const Values& values);
 
 // Chooses the samples a fit uses: those before seat-man separation (the
 // model's phase IV has no seat), suspect ones included with 3x sigma.
@@ -76,15 +96,22 @@ void SelectSamples(Film* film, const Values& nominal);
 // Whitened residuals (3 per used sample: x, z, theta) and, when `dirs` is
 // not empty, their Jacobian with respect to those global parameters (in
 // physical units, one column per direction). A simulation that fails gives
-// large residuals and a zero Jacobian, so the optimiser backs off.
+// large residuals and a zero Jacobian, so the optimiser backs off. Several
+// films: their rows one film after another (film_rows[k] is where film k's
+// begin, film_rows.back() the total), each film simulated at its own flight
+// condition; a film's rows depend on the model parameters and its own
+// nuisances only (Jet passes are spent on those alone).
 struct Evaluation {
   Eigen::VectorXd r;
   Eigen::MatrixXd J;
   std::vector<double> simulated;  // 3 per used sample, physical units
+  std::vector<int> film_rows;     // n_films + 1 row offsets
   bool sim_ok = true;
   std::string sim_message;
 };
 Evaluation Evaluate(const Film& film, const Values& values, const std::vector<int>& dirs);
+Evaluation Evaluate(const std::vector<Film>& films, const Values& values,
+                    const std::vector<int>& dirs);
 
 struct FitOptions {
   int max_iterations = 40;
@@ -106,10 +133,21 @@ struct FitResult {
   int starts = 1, starts_agreed = 1;
   Evaluation eval;       // at the solution, with J over `free`
   Eigen::VectorXd weights;  // per residual: sqrt of the Huber weight
-  std::array<double, 3> noise_scale{1, 1, 1};
+  std::array<double, 3> noise_scale{1, 1, 1};  // film 0's
+  std::vector<std::array<double, 3>> noise_scales;  // per film
 };
 
+// One film; updates film.noise_scale when the options re-estimate it.
 FitResult Fit(Film& film, const Values& start, const std::vector<int>& free,
               const FitOptions& options);
+// Several films together (films[k].index == k, start.n_films() == films.size()):
+// the model parameters shared, each film's nuisances its own, the noise
+// re-estimated per film and channel. With one film, the same as above.
+FitResult Fit(std::vector<Film>& films, const Values& start, const std::vector<int>& free,
+              const FitOptions& options);
+
+// Film k's share of a joint fit (its residuals, weights and Jacobian rows,
+// every column kept), as a FitResult over that film alone.
+FitResult FilmSlice(const FitResult& joint, int k);
 
 }  // namespace ejectid::identify

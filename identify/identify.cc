@@ -20,9 +20,9 @@ const char* kPhaseNames[4] = {"I (rails)", "II (rotation on the lower rollers)",
                               "IV (descent)"};
 
 std::vector<std::pair<std::string, double>> EventsOf(const model::SeatDefinition& seat,
-                                                     const Values& v, const model::Flight& flight,
-                                                     double t_end) {
-  const model::DenseRun run = model::RunDense(seat, v.model, flight, {}, t_end, 0.01);
+                                                     const model::ParamVector<double>& p,
+                                                     const model::Flight& flight, double t_end) {
+  const model::DenseRun run = model::RunDense(seat, p, flight, {}, t_end, 0.01);
   std::vector<std::pair<std::string, double>> out;
   for (const auto& e : run.sim.events) out.push_back({e.name, e.t_s});
   return out;
@@ -39,6 +39,22 @@ json ParamJson(const std::string& name, const std::string& unit, double value, d
 
 json RmsJson(const std::array<double, 3>& rms) {
   return json{{"x_m", rms[0]}, {"z_m", rms[1]}, {"theta_deg", rms[2]}};
+}
+
+// RMS over every film's samples of a joint fit.
+std::array<double, 3> JointRms(const std::vector<Film>& films, const FitResult& fit) {
+  std::array<double, 3> sum{0, 0, 0};
+  std::array<double, 3> n{0, 0, 0};
+  for (int k = 0; k < static_cast<int>(films.size()); ++k) {
+    const std::array<double, 3> rms = PhysicalRms(films[k], FilmSlice(fit, k).eval);
+    for (int c = 0; c < 3; ++c)
+      if (std::isfinite(rms[c])) {
+        sum[c] += rms[c] * rms[c] * films[k].used.size();
+        n[c] += films[k].used.size();
+      }
+  }
+  for (int c = 0; c < 3; ++c) sum[c] = n[c] > 0 ? std::sqrt(sum[c] / n[c]) : NAN;
+  return sum;
 }
 
 void AppendResiduals(std::ostream& out, const std::string& label, const Film& film,
@@ -74,81 +90,171 @@ std::vector<std::string> DefaultFree(bool wind_unknown) {
   return free;
 }
 
+namespace {
+
+// Global indices a --free/--fix name stands for: a model parameter, one
+// film's nuisance ("film_x_offset_m[1]" with several films) or, for a plain
+// nuisance name with several films, every film's. Empty when unknown.
+std::vector<int> Resolve(const std::string& name, int n_films) {
+  const int g = GlobalFromName(name, 0, n_films);
+  if (g >= 0) return {g};
+  std::vector<int> out;
+  const int g1 = GlobalFromName(name, 0, 1);
+  if (n_films > 1 && FilmOf(g1, 1) == 0)
+    for (int k = 0; k < n_films; ++k)
+      out.push_back(FilmIndex(static_cast<FilmParam>(g1 - FilmIndex(kFilmTimeOffset)), k));
+  return out;
+}
+
+Uncertainty UncertaintyOf(const FitResult& fit, int n_films) {
+  std::vector<std::string> names;
+  std::vector<double> scales;
+  for (int g : fit.free) {
+    names.push_back(InfoOf(g, 0, n_films).name);
+    scales.push_back(InfoOf(g, 0, n_films).scale);
+  }
+  Eigen::MatrixXd Jw = fit.eval.J;
+  for (int i = 0; i < Jw.rows(); ++i) Jw.row(i) *= fit.weights(i);
+  return ComputeUncertainty(Jw, fit.eval.r.cwiseProduct(fit.weights), names, scales,
+                            fit.eval.film_rows);
+}
+
+}  // namespace
+
 IdentifyOutcome Identify(const IdentifyRequest& req) {
   IdentifyOutcome out;
-  Film& film = out.film;
-  film.case_id = req.case_id;
-  film.seat = &req.seat;
-  film.flight = req.flight;
-  film.record = req.record;
+  const int n_films = 1 + static_cast<int>(req.also.size());
+  std::vector<Film>& films = out.films;
+  films.resize(n_films);
+  for (int k = 0; k < n_films; ++k) {
+    Film& film = films[k];
+    film.index = k;
+    film.seat = &req.seat;
+    if (k == 0) {
+      film.case_id = req.case_id;
+      film.flight = req.flight;
+      film.record = req.record;
+      continue;  // the model's wind_mps: declared, or freed when unknown
+    }
+    const AlsoFilm& also = req.also[k - 1];
+    if (!also.declared_wind_mps)
+      throw InputError(also.case_dir.empty() ? also.case_id : also.case_dir,
+                       "flight.wind_mps: null (unknown) is allowed only for the first case of a "
+                       "joint fit; an --also case must declare its headwind");
+    film.case_id = also.case_id;
+    film.flight = also.flight;
+    film.wind_mps = also.declared_wind_mps;
+    film.record = also.record;
+  }
   Values start;
   start.model = model::NominalParams(req.seat, req.declared_wind_mps.value_or(0.0));
+  start.other_films.assign(n_films - 1, kNominalFilm);
   std::vector<std::string> names = req.free.empty() ? DefaultFree(!req.declared_wind_mps) : req.free;
+  std::vector<int> fixed;
   for (const auto& [name, value] : req.fix) {
-    const int g = GlobalFromName(name, 0);
-    if (g < 0) throw InputError("--fix", "unknown parameter '" + name + "' (see `ejectid effects`)");
-    const GlobalInfo info = InfoOf(g, 0);
-    if (!(value >= info.lower && value <= info.upper))
-      throw InputError("--fix", fmt::format("{} = {} is outside [{}, {}] {}", name, value,
-                                            info.lower, info.upper, info.unit));
-    start[g] = value;
-    names.erase(std::remove(names.begin(), names.end(), name), names.end());
+    const std::vector<int> gs = Resolve(name, n_films);
+    if (gs.empty()) throw InputError("--fix", "unknown parameter '" + name + "' (see `ejectid effects`)");
+    for (int g : gs) {
+      const GlobalInfo info = InfoOf(g, 0, n_films);
+      if (!(value >= info.lower && value <= info.upper))
+        throw InputError("--fix", fmt::format("{} = {} is outside [{}, {}] {}", name, value,
+                                              info.lower, info.upper, info.unit));
+      start[g] = value;
+      fixed.push_back(g);
+    }
   }
   std::vector<int> free;
   for (const auto& name : names) {
-    const int g = GlobalFromName(name, 0);
-    if (g < 0) throw InputError("--free", "unknown parameter '" + name + "' (see `ejectid effects`)");
-    if (std::find(free.begin(), free.end(), g) == free.end()) free.push_back(g);
+    const std::vector<int> gs = Resolve(name, n_films);
+    if (gs.empty()) throw InputError("--free", "unknown parameter '" + name + "' (see `ejectid effects`)");
+    for (int g : gs)
+      if (std::find(free.begin(), free.end(), g) == free.end() &&
+          std::find(fixed.begin(), fixed.end(), g) == fixed.end())
+        free.push_back(g);
   }
-  SelectSamples(&film, start);
-  if (film.used.size() < 10)
-    throw InputError("digitised", fmt::format("only {} samples fall in the modelled span "
-                                              "(before seat-man separation); need at least 10",
-                                              film.used.size()));
+  for (int k = 0; k < n_films; ++k) {
+    SelectSamples(&films[k], start);
+    if (films[k].used.size() < 10) {
+      const std::string where =
+          k == 0 ? "digitised"
+                 : (req.also[k - 1].source.empty() ? req.also[k - 1].case_id : req.also[k - 1].source);
+      throw InputError(where, fmt::format("only {} samples fall in the modelled span "
+                                          "(before seat-man separation); need at least 10",
+                                          films[k].used.size()));
+    }
+  }
   FitOptions opt;
   opt.multistart = req.multistart;
-  out.nominal = Fit(film, start, free, opt);
+  out.nominal = Fit(films, start, free, opt);
   // The first fit ended badly (not merely out of iterations on a model that
   // misses physics, which the diagnosis is for): try a Latin hypercube.
   if (!out.nominal.converged && req.multistart == 0 &&
       (!out.nominal.eval.sim_ok || out.nominal.iterations < opt.max_iterations)) {
     opt.multistart = 6;
-    FitResult again = Fit(film, start, free, opt);
+    FitResult again = Fit(films, start, free, opt);
     if (again.cost < out.nominal.cost) out.nominal = again;
   }
-  std::vector<std::string> fnames;
-  std::vector<double> scales;
-  for (int g : free) {
-    fnames.push_back(InfoOf(g, 0).name);
-    scales.push_back(InfoOf(g, 0).scale);
+  out.uncertainty = UncertaintyOf(out.nominal, n_films);
+  auto events_of = [&](int k, const Values& v) {
+    const double t_end = films[k].record.samples.back().t_s + 0.1;
+    return EventsOf(req.seat, ModelParamsFor(films[k], v), films[k].flight, std::max(t_end, 0.2));
+  };
+  for (int k = 0; k < n_films; ++k) out.film_events.push_back(events_of(k, out.nominal.values));
+  out.events = out.film_events[0];
+  for (int k = 0; k < n_films; ++k)
+    out.film_mismatch.push_back(LocateMismatch(films[k], FilmSlice(out.nominal, k), out.film_events[k]));
+
+  // The diagnosis works on one film. Several: the first alone, fitted from
+  // the joint solution with its own nuisances and the shared parameters free.
+  out.film = films[0];
+  FitResult diag_start = out.nominal;
+  if (n_films > 1) {
+    Values v0 = out.nominal.values;
+    v0.other_films.clear();
+    std::vector<int> free0;
+    for (int g : free)
+      if (FilmOf(g, n_films) <= 0) free0.push_back(g);  // model parameters and film 0's
+    FitOptions o0 = opt;
+    o0.multistart = 0;
+    out.first_alone = Fit(out.film, v0, free0, o0);
+    diag_start = out.first_alone;
   }
-  Eigen::MatrixXd Jw = out.nominal.eval.J;
-  for (int i = 0; i < Jw.rows(); ++i) Jw.row(i) *= out.nominal.weights(i);
-  out.uncertainty = ComputeUncertainty(Jw, out.nominal.eval.r.cwiseProduct(out.nominal.weights),
-                                       fnames, scales);
-  const double t_end = film.record.samples.back().t_s + 0.1;
-  out.events = EventsOf(req.seat, out.nominal.values, req.flight, std::max(t_end, 0.2));
-  if (req.diagnose && out.nominal.eval.sim_ok) {
-    out.diagnosis = Diagnose(film, out.nominal, opt, out.events);
+  if (req.diagnose && diag_start.eval.sim_ok) {
+    out.diagnosis = Diagnose(out.film, diag_start, opt, out.events);
     out.diagnosed = true;
   } else {
-    out.diagnosis.final_fit = out.nominal;
-    out.diagnosis.mismatch = LocateMismatch(film, out.nominal, out.events);
-    out.diagnosis.verdict = out.nominal.eval.sim_ok ? "Diagnosis not run (--no-diagnose)."
-                                                   : "The fit failed: " + out.nominal.message;
+    out.diagnosis.final_fit = diag_start;
+    out.diagnosis.mismatch = LocateMismatch(out.film, diag_start, out.events);
+    out.diagnosis.verdict = diag_start.eval.sim_ok ? "Diagnosis not run (--no-diagnose)."
+                                                   : "The fit failed: " + diag_start.message;
+  }
+  if (n_films > 1) {
+    // The final fit is joint: the nominal one, or refitted with the effects
+    // the diagnosis kept (their parameters are model parameters or film 0's
+    // nuisances, whose indices are the same in both layouts).
+    FitResult final_fit = out.nominal;
+    if (!out.diagnosis.added.empty()) {
+      Values v = out.nominal.values;
+      std::vector<int> free_j = free;
+      for (const AddedEffect& a : out.diagnosis.added)
+        for (std::size_t k = 0; k < a.params.size(); ++k) {
+          v[a.params[k]] = a.values[k];
+          if (std::find(free_j.begin(), free_j.end(), a.params[k]) == free_j.end())
+            free_j.push_back(a.params[k]);
+        }
+      FitOptions oj = opt;
+      oj.multistart = 0;
+      oj.reestimate_noise = false;  // keep the noise the nominal fit found
+      oj.max_iterations = 80;
+      final_fit = Fit(films, v, free_j, oj);
+    }
+    out.diagnosis.final_fit = final_fit;
   }
   const FitResult& fin = out.diagnosis.final_fit;
-  std::vector<std::string> fin_names;
-  std::vector<double> fin_scales;
-  for (int g : fin.free) {
-    fin_names.push_back(InfoOf(g, 0).name);
-    fin_scales.push_back(InfoOf(g, 0).scale);
-  }
-  Eigen::MatrixXd Jf = fin.eval.J;
-  for (int i = 0; i < Jf.rows(); ++i) Jf.row(i) *= fin.weights(i);
-  out.final_uncertainty =
-      ComputeUncertainty(Jf, fin.eval.r.cwiseProduct(fin.weights), fin_names, fin_scales);
-  out.events = EventsOf(req.seat, fin.values, req.flight, std::max(t_end, 0.2));
+  out.final_uncertainty = UncertaintyOf(fin, n_films);
+  out.film_events.clear();
+  for (int k = 0; k < n_films; ++k) out.film_events.push_back(events_of(k, fin.values));
+  out.events = out.film_events[0];
   return out;
 }
 
@@ -158,50 +264,73 @@ void WriteRunFolder(const IdentifyRequest& req, const IdentifyOutcome& out,
   const Film& film = out.film;
   const FitResult& nom = out.nominal;
   const FitResult& fin = out.diagnosis.final_fit;
+  const int n_films = std::max<int>(1, static_cast<int>(out.films.size()));
   const Values nominal_values = [&] {
     Values v;
     v.model = model::NominalParams(req.seat, req.declared_wind_mps.value_or(0.0));
+    v.other_films.assign(n_films - 1, kNominalFilm);
     return v;
   }();
+  auto info_of = [&](int g) { return InfoOf(g, 0, n_films); };
+  auto flight_json = [](const model::Flight& f, const std::optional<double>& wind) {
+    return json{{"speed_mps", f.speed_mps}, {"alpha_deg", f.alpha_deg},
+                {"pitch_deg", f.pitch_deg}, {"bank_deg", f.bank_deg},
+                {"altitude_m", f.altitude_m}, {"wind_mps", wind ? json(*wind) : json()}};
+  };
+  auto mismatch_json = [](const std::vector<MismatchWindow>& windows) {
+    json mism = json::array();
+    for (const auto& m : windows)
+      mism.push_back({{"channel", m.channel}, {"t_start_s", m.t_start_s}, {"t_end_s", m.t_end_s},
+                      {"phase", std::string(kPhaseNames[std::clamp(m.phase, 1, 4) - 1])},
+                      {"reason", fmt::format("standardised residual {:.1f} RMS where the noise "
+                                             "explains 1",
+                                             m.rms_std)}});
+    return mism;
+  };
+  // The case a film nuisance belongs to, for report.json.
+  auto case_of = [&](int k) { return k == 0 ? req.case_id : req.also[k - 1].case_id; };
 
   json report;
   report["format"] = "ejectid-report/1";
   report["case"] = req.case_id;
   report["seat"] = req.seat.name;
-  report["flight"] = {{"speed_mps", req.flight.speed_mps},
-                      {"alpha_deg", req.flight.alpha_deg},
-                      {"pitch_deg", req.flight.pitch_deg},
-                      {"bank_deg", req.flight.bank_deg},
-                      {"altitude_m", req.flight.altitude_m},
-                      {"wind_mps", req.declared_wind_mps ? json(*req.declared_wind_mps) : json()}};
+  report["flight"] = flight_json(req.flight, req.declared_wind_mps);
   json fit;
   fit["converged"] = nom.converged;
   fit["message"] = nom.message;
-  fit["n_obs"] = 3 * film.used.size();
-  fit["rms"] = RmsJson(PhysicalRms(film, nom.eval));
-  fit["noise_scale"] = RmsJson(nom.noise_scale);
+  std::size_t n_used = 0;
+  for (const Film& f : out.films) n_used += f.used.size();
+  if (out.films.empty()) n_used = film.used.size();
+  fit["n_obs"] = 3 * n_used;  // every film's
+  fit["rms"] = RmsJson(out.films.size() > 1 ? JointRms(out.films, nom) : PhysicalRms(film, nom.eval));
+  fit["noise_scale"] = RmsJson(nom.noise_scale);  // the first film's; per film in "films"
   fit["iterations"] = nom.iterations;
   fit["multistart"] = {{"starts", nom.starts}, {"agreed", nom.starts_agreed}};
   json params = json::array();
   for (std::size_t k = 0; k < nom.free.size(); ++k) {
-    const GlobalInfo info = InfoOf(nom.free[k], 0);
+    const GlobalInfo info = info_of(nom.free[k]);
     params.push_back(ParamJson(info.name, info.unit, nom.values[nom.free[k]],
                                std::sqrt(std::max(out.uncertainty.cov(k, k), 0.0)),
                                std::sqrt(std::max(out.uncertainty.cov_raw(k, k), 0.0)),
                                nominal_values[nom.free[k]], out.uncertainty.determined[k] != 0));
+    const int owner = FilmOf(nom.free[k], n_films);
+    if (n_films > 1 && owner >= 0) {  // which film's nuisance
+      params.back()["film"] = owner;
+      params.back()["film_case"] = case_of(owner);
+    }
   }
   fit["parameters"] = params;
   json fixed = json::array();
   for (int g = 0; g < model::kNumParams; ++g) {
     if (std::find(nom.free.begin(), nom.free.end(), g) != nom.free.end()) continue;
-    const GlobalInfo info = InfoOf(g, 0);
+    const GlobalInfo info = info_of(g);
     if (info.name.rfind("eff_", 0) == 0) continue;  // effects: the diagnosis' business
     fixed.push_back({{"name", info.name}, {"value", nom.values[g]}, {"unit", info.unit},
                      {"source", req.seat.sources[g]}});
   }
   fit["fixed"] = fixed;
   std::vector<std::string> names;
-  for (int g : nom.free) names.push_back(InfoOf(g, 0).name);
+  for (int g : nom.free) names.push_back(info_of(g).name);
   std::vector<std::vector<double>> corr(names.size(), std::vector<double>(names.size()));
   for (std::size_t i = 0; i < names.size(); ++i)
     for (std::size_t j = 0; j < names.size(); ++j) corr[i][j] = out.uncertainty.correlation(i, j);
@@ -214,19 +343,19 @@ void WriteRunFolder(const IdentifyRequest& req, const IdentifyOutcome& out,
 
   const Diagnosis& dg = out.diagnosis;
   json diag;
-  json mism = json::array();
-  for (const auto& m : dg.mismatch)
-    mism.push_back({{"channel", m.channel}, {"t_start_s", m.t_start_s}, {"t_end_s", m.t_end_s},
-                    {"phase", std::string(kPhaseNames[std::clamp(m.phase, 1, 4) - 1])},
-                    {"reason", fmt::format("standardised residual {:.1f} RMS where the noise "
-                                           "explains 1",
-                                           m.rms_std)}});
-  diag["mismatch"] = mism;
+  diag["mismatch"] = mismatch_json(dg.mismatch);
+  if (n_films > 1)
+    diag["scope"] = fmt::format(
+        "the first film ({}) of the {} fitted together: its mismatch, candidates and refits are "
+        "those of the first film fitted alone from the joint solution; an effect kept there is "
+        "refitted on every film together (the final fit). Each film's mismatch under the joint "
+        "nominal fit is in films[].mismatch.",
+        req.case_id, n_films);
   json added = json::array();
   for (const auto& a : dg.added) {
     json ps = json::array();
     for (std::size_t k = 0; k < a.params.size(); ++k) {
-      const GlobalInfo info = InfoOf(a.params[k], 0);
+      const GlobalInfo info = info_of(a.params[k]);
       ps.push_back({{"name", info.name}, {"value", a.values[k]}, {"sigma", a.sigmas[k]},
                     {"unit", info.unit}});
     }
@@ -284,14 +413,58 @@ void WriteRunFolder(const IdentifyRequest& req, const IdentifyOutcome& out,
   });
   digitised::WriteDigitised(film.record, dir / "digitised.csv");
 
+  // Every film of the fit (one entry for a single film); further films'
+  // files in films/<k>/.
+  json films_json = json::array();
+  for (int k = 0; k < static_cast<int>(out.films.size()); ++k) {
+    const Film& f = out.films[k];
+    const FitResult nom_k = FilmSlice(nom, k), fin_k = FilmSlice(fin, k);
+    json nuis = json::array();
+    for (int g : nom.free)
+      if (FilmOf(g, n_films) == k) nuis.push_back(info_of(g).name);
+    json e = {{"index", k},
+              {"case", f.case_id},
+              {"flight", flight_json(f.flight, k == 0 ? req.declared_wind_mps : f.wind_mps)},
+              {"n_obs", 3 * f.used.size()},
+              {"rms", RmsJson(PhysicalRms(f, nom_k.eval))},
+              {"rms_final", RmsJson(PhysicalRms(f, fin_k.eval))},
+              {"noise_scale", RmsJson(k < static_cast<int>(nom.noise_scales.size())
+                                          ? nom.noise_scales[k] : nom.noise_scale)},
+              {"nuisances", nuis}};
+    const std::string case_dir = k == 0 ? req.case_dir : req.also[k - 1].case_dir;
+    const std::string source = k == 0 ? req.source : req.also[k - 1].source;
+    if (!case_dir.empty()) e["case_dir"] = case_dir;
+    if (!source.empty()) e["digitised"] = source;
+    if (k < static_cast<int>(out.film_mismatch.size())) e["mismatch"] = mismatch_json(out.film_mismatch[k]);
+    if (k > 0) {
+      const fs::path fdir = dir / "films" / std::to_string(k);
+      fs::create_directories(fdir);
+      const auto& events_k = out.film_events[k];
+      WriteFileAtomically(fdir / "residuals.csv", [&](std::ostream& os) {
+        os << "fit,t_s,channel,measured,simulated,residual,standardised,phase\n";
+        AppendResiduals(os, "nominal", f, nom_k, events_k);
+        AppendResiduals(os, "final", f, fin_k, events_k);
+      });
+      digitised::WriteDigitised(f.record, fdir / "digitised.csv");
+      const double t_end_k = std::max(f.record.samples.back().t_s + 0.05, 0.5);
+      const model::DenseRun run_k =
+          model::RunDense(req.seat, ModelParamsFor(f, fin.values), f.flight, {}, t_end_k);
+      model::WriteTrajectoryCsv(run_k, fdir / "trajectory_final.csv");
+      model::WriteEventsCsv(run_k.sim, fdir / "events.csv");
+      e["files"] = (fs::path("films") / std::to_string(k)).string();
+    }
+    films_json.push_back(e);
+  }
+  report["films"] = films_json;
+
   model::FittedParams fitted;
   fitted.seat = req.seat.name;
   fitted.values = fin.values.model;
-  for (int g : fin.free) fitted.free.push_back(InfoOf(g, 0).name);
+  for (int g : fin.free) fitted.free.push_back(info_of(g).name);
   for (const auto& a : dg.added) fitted.effects.push_back(a.id);
   for (std::size_t i = 0; i < fin.free.size(); ++i) {
     if (fin.free[i] >= model::kNumParams) continue;  // film nuisances stay with the film
-    fitted.cov_names.push_back(InfoOf(fin.free[i], 0).name);
+    fitted.cov_names.push_back(info_of(fin.free[i]).name);
   }
   for (std::size_t i = 0; i < fin.free.size(); ++i) {
     if (fin.free[i] >= model::kNumParams) continue;

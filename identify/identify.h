@@ -5,6 +5,7 @@
 // trajectory_nominal.csv, trajectory_final.csv, events.csv, digitised.csv).
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,8 +16,20 @@
 
 namespace ejectid::identify {
 
+// A further film fitted together with the first (`--also`): the same seat,
+// its own flight condition, declared headwind and nuisances.
+struct AlsoFilm {
+  std::string case_id;
+  std::string case_dir;  // for messages and report.json
+  std::string source;    // where its record came from (a CSV, or "digitised from <film>")
+  model::Flight flight;
+  std::optional<double> declared_wind_mps;  // must be declared (an InputError otherwise)
+  digitised::Record record;
+};
+
 struct IdentifyRequest {
   std::string case_id;
+  std::string case_dir, source;  // optional, for report.json
   model::SeatDefinition seat;
   model::Flight flight;
   std::optional<double> declared_wind_mps;  // nullopt: unknown, freed
@@ -25,26 +38,44 @@ struct IdentifyRequest {
   std::vector<std::pair<std::string, double>> fix;  // NAME=VALUE, also removes from free
   bool diagnose = true;
   int multistart = 0;
+  // More films fitted together with this one: the model parameters shared,
+  // each film's nuisances its own (named "film_time_offset_s[k]", k = 1, 2, ... in
+  // this order; the first film is k = 0). A plain film nuisance name in
+  // `free`/`fix` stands for every film's.
+  std::vector<AlsoFilm> also;
 };
 
 // The default free set of a nominal fit (~12 parameters).
 std::vector<std::string> DefaultFree(bool wind_unknown);
 
 struct IdentifyOutcome {
-  Film film;
-  FitResult nominal;
+  Film film;                // the first film (what the diagnosis works on)
+  std::vector<Film> films;  // every film of the fit, the first included
+  FitResult nominal;        // joint over `films`: rows film after film
+  // Several films: the diagnosis' start, a fit of the first film alone from
+  // the joint solution (empty free set with one film).
+  FitResult first_alone;
+  std::vector<std::vector<MismatchWindow>> film_mismatch;  // per film, of the joint nominal fit
   Uncertainty uncertainty;  // of the nominal fit
   Uncertainty final_uncertainty;
-  Diagnosis diagnosis;
+  Diagnosis diagnosis;  // final_fit: joint over `films`
   bool diagnosed = false;
-  std::vector<std::pair<std::string, double>> events;  // of the final fit
+  std::vector<std::pair<std::string, double>> events;  // of the final fit, first film
+  std::vector<std::vector<std::pair<std::string, double>>> film_events;  // per film
 };
 
 // Throws InputError naming the option for an unknown --free/--fix name, or
 // the digitised file when no sample falls in the modelled span.
+//
+// Several films: one joint nominal fit; the diagnosis then runs on the first
+// film alone (its fit from the joint solution, candidates, refits), and the
+// effects it keeps are refitted on every film together, which is the final
+// fit. The other films' mismatch under the joint fits is reported per film.
 IdentifyOutcome Identify(const IdentifyRequest& request);
 
-// Writes the run folder (atomically, file by file).
+// Writes the run folder (atomically, file by file). The first film's files
+// at the top; each further film k's residuals.csv, digitised.csv,
+// events.csv and trajectory_final.csv in films/<k>/.
 void WriteRunFolder(const IdentifyRequest& request, const IdentifyOutcome& outcome,
                     const std::filesystem::path& dir);
 

@@ -11,10 +11,10 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
-#include <map>
 #include <string>
 #include <vector>
 
+#include "common/benchmark_times.h"
 #include "ceres/jet.h"
 #include "model/simulator_impl.h"
 
@@ -106,33 +106,19 @@ void BM_JacobianCentral(benchmark::State& state) {
 }
 BENCHMARK(BM_JacobianCentral)->Unit(benchmark::kMillisecond);
 
-// Console output as usual, plus the per-iteration CPU times kept for the
-// ratio (CPU, not wall: the machine is shared, the wall clock waits).
-class RatioReporter : public benchmark::ConsoleReporter {
- public:
-  void ReportRuns(const std::vector<Run>& runs) override {
-    for (const Run& r : runs)
-      if (r.iterations > 0 && r.run_type == Run::RT_Iteration)
-        seconds_[r.run_name.function_name] = r.cpu_accumulated_time / double(r.iterations);
-    ConsoleReporter::ReportRuns(runs);
-  }
-  std::map<std::string, double> seconds_;
-};
-
 }  // namespace
 }  // namespace ejectid::model
 
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  ejectid::model::RatioReporter reporter;
-  benchmark::RunSpecifiedBenchmarks(&reporter);
-  const auto& s = reporter.seconds_;
-  if (s.count("BM_Simulate00"))
+  ejectid::TimesReporter t;
+  benchmark::RunSpecifiedBenchmarks(&t);
+  if (t.Has("BM_Simulate00"))
     std::printf("0-0 simulations to 1.5 s (double, h = 0.5 ms): %.0f per CPU second\n",
-                1.0 / s.at("BM_Simulate00"));
-  if (s.count("BM_JacobianAutodiff") && s.count("BM_JacobianCentral")) {
-    const double ad = s.at("BM_JacobianAutodiff"), cd = s.at("BM_JacobianCentral");
+                1.0 / t.Cpu("BM_Simulate00"));
+  if (t.Has("BM_JacobianAutodiff") && t.Has("BM_JacobianCentral")) {
+    const double ad = t.Cpu("BM_JacobianAutodiff"), cd = t.Cpu("BM_JacobianCentral");
     std::printf("Jacobian 750 x 3 outputs by 12 parameters (CPU): autodiff %.1f ms, central "
                 "differences %.1f ms; central / autodiff = %.2f\n",
                 ad * 1e3, cd * 1e3, cd / ad);

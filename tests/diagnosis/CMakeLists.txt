@@ -13,3 +13,5 @@ ejectid_test(identify_recovery_test identify_recovery_test.cc LIBS ejectid_conce
 # Coverage of the stated 95 % intervals over seeds (docs/accuracy/identify.md).
 add_executable(coverage_study coverage_study.cc)
 target_link_libraries(coverage_study PRIVATE ejectid_concealed)
+# Several films in one fit (identify --also): shared seat, each film's own nuisances.
+ejectid_test(identify_joint_test identify_joint_test.cc LIBS ejectid_concealed LABELS slow)

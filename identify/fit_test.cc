@@ -1,0 +1,237 @@
+// The joint (several-film) fit's machinery: the global index with a block of
+// nuisances per film, a joint evaluation that is the films' own stacked,
+// each film at its own flight condition and headwind, its autodiff Jacobian
+// against central differences, and the covariance's independent records.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "identify/covariance.h"
+#include "identify/fit.h"
+#include "model/simulator.h"
+
+namespace ejectid::identify {
+namespace {
+
+const model::SeatDefinition& Seat() {
+  static const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
+  return seat;
+}
+
+// A digitised record of the nominal run at `flight` with headwind `wind`:
+// 500 fps from -0.02 s to `duration`, film times = model times - `offset`
+// (so film_time_offset_s = offset recovers the model's), Gaussian noise.
+digitised::Record RecordOf(const model::Flight& flight, double wind, double offset,
+                           double duration, unsigned seed) {
+  std::vector<double> t;
+  for (int i = -10; i / 500.0 <= duration; ++i) t.push_back(i / 500.0);
+  model::SimOptions opt;
+  opt.t_end_s = t.back() + 1e-3;
+  const auto sim = model::Simulate<double>(Seat(), model::NominalParams(Seat(), wind), flight, {}, t, opt);
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n01;
+  digitised::Record rec;
+  for (std::size_t k = 0; k < sim.samples.size(); ++k) {
+    digitised::Sample s;
+    s.t_s = t[k] - offset;
+    s.x_m = sim.samples[k].p_WC(0) + 0.005 * n01(rng);
+    s.z_m = sim.samples[k].p_WC(2) + 0.005 * n01(rng);
+    s.theta_deg = sim.samples[k].theta_rad * 180 / M_PI + 0.3 * n01(rng);
+    s.sigma_x_m = s.sigma_z_m = 0.005;
+    s.sigma_theta_deg = 0.3;
+    rec.samples.push_back(s);
+  }
+  return rec;
+}
+
+model::Flight ZeroZero() {
+  model::Flight f;
+  f.altitude_m = 2.6;
+  return f;
+}
+model::Flight Fast() { return model::LevelFlight(Seat().aircraft, 100.0, 200.0, 0.0); }
+
+// Two films: 0-0 in still air, and 100 m/s with a declared 6 m/s headwind.
+std::vector<Film> TwoFilms(double duration) {
+  std::vector<Film> films(2);
+  films[0].case_id = "slow";
+  films[0].flight = ZeroZero();
+  films[0].record = RecordOf(ZeroZero(), 0.0, 0.004, duration, 1);
+  films[1].case_id = "fast";
+  films[1].index = 1;
+  films[1].flight = Fast();
+  films[1].wind_mps = 6.0;
+  films[1].record = RecordOf(Fast(), 6.0, -0.006, duration, 2);
+  Values v;
+  v.model = model::NominalParams(Seat(), 0.0);
+  v.other_films.assign(1, kNominalFilm);
+  for (Film& f : films) {
+    f.seat = &Seat();
+    SelectSamples(&f, v);
+  }
+  return films;
+}
+
+Values TwoFilmValues() {
+  Values v;
+  v.model = model::NominalParams(Seat(), 0.0);
+  v.other_films.assign(1, kNominalFilm);
+  v.film[kFilmTimeOffset] = 0.003;
+  v.other_films[0][kFilmTimeOffset] = -0.005;
+  v.other_films[0][kFilmXOffset] = 0.02;
+  return v;
+}
+
+TEST(FitLayout, OneBlockOfNuisancesPerFilm) {
+  // One film: today's names and indices.
+  EXPECT_EQ(InfoOf(FilmIndex(kFilmTimeOffset), 0).name, "film_time_offset_s");
+  EXPECT_EQ(GlobalFromName("film_theta_bias_deg", 0), model::kNumParams + kFilmThetaBias);
+  EXPECT_EQ(NumGlobal(2), model::kNumParams + kNumFilmParams + 6);
+  EXPECT_EQ(GlobalFromName("film_time_offset_s[0]", 0), -1);
+  // Three films: film 0's block where it was, then films 1 and 2, then loads.
+  EXPECT_EQ(FilmIndex(kFilmTimeOffset, 0), FilmIndex(kFilmTimeOffset));
+  EXPECT_EQ(InfoOf(FilmIndex(kFilmXOffset, 2), 0, 3).name, "film_x_offset_m[2]");
+  EXPECT_EQ(GlobalFromName("film_z_offset_m[1]", 0, 3), FilmIndex(kFilmZOffset, 1));
+  EXPECT_EQ(GlobalFromName("film_z_offset_m", 0, 3), -1);
+  EXPECT_EQ(FilmOf(FilmIndex(kFilmThetaBias, 2), 3), 2);
+  EXPECT_EQ(FilmOf(model::kTI, 3), -1);
+  EXPECT_EQ(FilmOf(NumGlobal(0, 3), 3), -1);  // the first load
+  EXPECT_EQ(InfoOf(NumGlobal(0, 3), 1, 3).name, "load0_force_x");
+  Values v;
+  v.other_films.assign(2, kNominalFilm);
+  v.loads = {7, 8, 9};
+  v[FilmIndex(kFilmXOffset, 2)] = 0.5;
+  EXPECT_EQ(v.other_films[1][kFilmXOffset], 0.5);
+  EXPECT_EQ(v[NumGlobal(0, 3) + 2], 9);
+  EXPECT_EQ(v[FilmIndex(kFilmTimeScale, 0)], 1.0);
+}
+
+TEST(JointEvaluation, IsEachFilmsOwnStacked) {
+  const std::vector<Film> films = TwoFilms(0.4);
+  const Values v = TwoFilmValues();
+  const std::vector<int> dirs = {model::kTI, FilmIndex(kFilmTimeOffset, 0),
+                                 FilmIndex(kFilmXOffset, 1), FilmIndex(kFilmTimeOffset, 1)};
+  const Evaluation joint = Evaluate(films, v, dirs);
+  ASSERT_TRUE(joint.sim_ok) << joint.sim_message;
+  const Evaluation e0 = Evaluate(films[0], v, dirs), e1 = Evaluate(films[1], v, dirs);
+  const int m0 = static_cast<int>(e0.r.size()), m1 = static_cast<int>(e1.r.size());
+  ASSERT_EQ(joint.film_rows, (std::vector<int>{0, m0, m0 + m1}));
+  EXPECT_EQ(joint.r.head(m0), e0.r);
+  EXPECT_EQ(joint.r.tail(m1), e1.r);
+  EXPECT_EQ(joint.J.topRows(m0), e0.J);
+  EXPECT_EQ(joint.J.bottomRows(m1), e1.J);
+  // A film's rows do not move with another film's nuisances, and do with its own.
+  EXPECT_EQ(e0.J.col(2).norm(), 0.0);
+  EXPECT_EQ(e0.J.col(3).norm(), 0.0);
+  EXPECT_GT(e0.J.col(1).norm(), 0.0);
+  EXPECT_EQ(e1.J.col(1).norm(), 0.0);
+  EXPECT_GT(e1.J.col(2).norm(), 0.0);
+  EXPECT_GT(e1.J.col(3).norm(), 0.0);
+  // The shared catapult moves both.
+  EXPECT_GT(e0.J.col(0).norm(), 0.0);
+  EXPECT_GT(e1.J.col(0).norm(), 0.0);
+  // The fast film's residuals are small at the truth (its own offset and
+  // headwind): the flight condition and the wind are the film's own.
+  Values truth = v;
+  truth.film[kFilmTimeOffset] = 0.004;
+  truth.other_films[0] = kNominalFilm;
+  truth.other_films[0][kFilmTimeOffset] = -0.006;
+  const Evaluation at_truth = Evaluate(films, truth, {});
+  const double rms1 = std::sqrt(at_truth.r.tail(m1).squaredNorm() / m1);
+  EXPECT_LT(rms1, 1.2);  // whitened: 1 is the noise
+  Film still_air = films[1];
+  still_air.wind_mps = 0.0;
+  const Evaluation wrong_wind = Evaluate(still_air, truth, {});
+  EXPECT_GT(std::sqrt(wrong_wind.r.squaredNorm() / m1), 2 * rms1);
+}
+
+TEST(JointEvaluation, JacobianMatchesCentralDifferences) {
+  const std::vector<Film> films = TwoFilms(0.5);
+  const Values v = TwoFilmValues();
+  const std::vector<int> dirs = {model::kTI,        model::kTIDuration,
+                                 model::kCAScale,   FilmIndex(kFilmTimeOffset, 0),
+                                 FilmIndex(kFilmThetaBias, 0), FilmIndex(kFilmTimeOffset, 1),
+                                 FilmIndex(kFilmTimeScale, 1), FilmIndex(kFilmZOffset, 1)};
+  const Evaluation e = Evaluate(films, v, dirs);
+  ASSERT_TRUE(e.sim_ok);
+  for (std::size_t k = 0; k < dirs.size(); ++k) {
+    const double h = 1e-3 * InfoOf(dirs[k], 0, 2).scale;
+    Values vp = v, vm = v;
+    vp[dirs[k]] += h;
+    vm[dirs[k]] -= h;
+    const Eigen::VectorXd fd = (Evaluate(films, vp, {}).r - Evaluate(films, vm, {}).r) / (2 * h);
+    const double scale = e.J.col(k).cwiseAbs().maxCoeff();
+    ASSERT_GT(scale, 0) << InfoOf(dirs[k], 0, 2).name;
+    const double err = (e.J.col(k) - fd).cwiseAbs().maxCoeff() / scale;
+    EXPECT_LT(err, 1e-6) << InfoOf(dirs[k], 0, 2).name;  // measured: below 1e-8
+    std::printf("[ jacobian ] %-24s max |autodiff - central| / max |d| = %.2e\n",
+                InfoOf(dirs[k], 0, 2).name.c_str(), err);
+  }
+}
+
+TEST(JointFit, RecoversEachFilmsTimeOffsetOnShortRecords) {
+  std::vector<Film> films = TwoFilms(0.4);
+  Values start;
+  start.model = model::NominalParams(Seat(), 0.0);
+  start.other_films.assign(1, kNominalFilm);
+  const std::vector<int> free = {model::kTI, FilmIndex(kFilmTimeOffset, 0),
+                                 FilmIndex(kFilmTimeOffset, 1)};
+  FitOptions opt;
+  const FitResult fit = Fit(films, start, free, opt);
+  ASSERT_TRUE(fit.eval.sim_ok);
+  EXPECT_EQ(fit.noise_scales.size(), 2u);
+  EXPECT_EQ(fit.eval.film_rows.back(), static_cast<int>(fit.eval.r.size()));
+  // The truth: 4 ms and -6 ms, the nominal T_I; within 3 sigma.
+  std::vector<std::string> names;
+  std::vector<double> scales;
+  for (int g : free) {
+    names.push_back(InfoOf(g, 0, 2).name);
+    scales.push_back(InfoOf(g, 0, 2).scale);
+  }
+  const Uncertainty u = ComputeUncertainty(fit.eval.J, fit.eval.r, names, scales, fit.eval.film_rows);
+  const double truth[] = {start.model[model::kTI], 0.004, -0.006};
+  for (int k = 0; k < 3; ++k) {
+    const double sigma = std::sqrt(u.cov(k, k));
+    std::printf("[ joint ] %-22s %.6g +- %.2g (truth %.6g)\n", names[k].c_str(),
+                fit.values[free[k]], sigma, truth[k]);
+    EXPECT_LE(std::abs(fit.values[free[k]] - truth[k]), 3 * sigma) << names[k];
+    EXPECT_LT(sigma, k == 0 ? 0.005 * truth[0] : 2e-4) << names[k];  // a fraction of a frame
+  }
+  // A film's share of the fit is its rows.
+  const FitResult s1 = FilmSlice(fit, 1);
+  EXPECT_EQ(s1.eval.r, fit.eval.r.tail(s1.eval.r.size()));
+  EXPECT_EQ(s1.noise_scale, fit.noise_scales[1]);
+}
+
+TEST(Covariance, IndependentRecordsEachKeepTheirOwnAutocorrelation) {
+  // Coloured residuals (AR(1), 0.8) on a random Jacobian.
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n01;
+  const int m = 3 * 300, p = 3;
+  Eigen::MatrixXd J(m, p);
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < p; ++j) J(i, j) = n01(rng) + (j == 0 ? std::sin(i * 0.01) : 0.0);
+  Eigen::VectorXd r(m);
+  double ar[3] = {0, 0, 0};
+  for (int i = 0; i < m; ++i) r(i) = ar[i % 3] = 0.8 * ar[i % 3] + 0.6 * n01(rng);
+  const std::vector<std::string> names = {"a", "b", "c"};
+  const std::vector<double> scales = {1, 1, 1};
+  const Uncertainty one = ComputeUncertainty(J, r, names, scales);
+  const Uncertainty seg = ComputeUncertainty(J, r, names, scales, {0, m});
+  EXPECT_EQ(one.cov, seg.cov);
+  // The same record twice, as two independent records: half the variance,
+  // exactly, for the white and the coloured covariance alike.
+  Eigen::MatrixXd J2(2 * m, p);
+  J2 << J, J;
+  Eigen::VectorXd r2(2 * m);
+  r2 << r, r;
+  const Uncertainty two = ComputeUncertainty(J2, r2, names, scales, {0, m, 2 * m});
+  EXPECT_NEAR((two.cov_raw - 0.5 * one.cov_raw).norm() / one.cov_raw.norm(), 0, 1e-10);
+  EXPECT_NEAR((two.cov - 0.5 * one.cov).norm() / one.cov.norm(), 0, 1e-10);
+  EXPECT_GT(one.cov(0, 0), 1.5 * one.cov_raw(0, 0));  // the colour counts
+}
+
+}  // namespace
+}  // namespace ejectid::identify
