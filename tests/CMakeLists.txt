@@ -11,5 +11,8 @@ add_subdirectory(report)
 # The concealed-effect proof of the diagnosis.
 add_subdirectory(diagnosis)
 
+# The digitiser on the demo's kind of film, end to end.
+add_subdirectory(film)
+
 # Forward-simulation commands end to end.
 add_subdirectory(cli)

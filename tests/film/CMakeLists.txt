@@ -1,0 +1,3 @@
+# The digitiser on the demo's kind of film, rendered and digitised through
+# build/ejectid (slow: a 1.5 s film is rendered).
+ejectid_test(demo_film_test demo_film_test.cc LIBS ejectid_digitised LABELS slow)
