@@ -2,9 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
+#include <deque>
 #include <fstream>
+#include <mutex>
 #include <random>
 #include <sstream>
+#include <thread>
 
 #include <fmt/format.h>
 #include <glog/logging.h>
@@ -556,6 +560,59 @@ SeatPose AnalyticZeroZeroPose(double t_s) {
   return p;
 }
 
+namespace {
+
+// Encodes frames on a thread of its own while the next ones are drawn
+// (FFV1 of noisy frames is about 40 % of a render). Frames are written in
+// the order given; at most `capacity` wait.
+class FrameWriterThread {
+ public:
+  FrameWriterThread(cv::VideoWriter* writer, std::size_t capacity)
+      : writer_(writer), capacity_(capacity), thread_([this] { Loop(); }) {}
+  ~FrameWriterThread() { Finish(); }
+  void Write(const cv::Mat& frame) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    room_.wait(lock, [this] { return queue_.size() < capacity_; });
+    queue_.push_back(frame.clone());
+    ready_.notify_one();
+  }
+  // Waits until every frame is written.
+  void Finish() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (done_) return;
+      done_ = true;
+    }
+    ready_.notify_one();
+    thread_.join();
+  }
+
+ private:
+  void Loop() {
+    while (true) {
+      cv::Mat frame;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        ready_.wait(lock, [this] { return done_ || !queue_.empty(); });
+        if (queue_.empty()) return;
+        frame = std::move(queue_.front());
+        queue_.pop_front();
+      }
+      room_.notify_one();
+      writer_->write(frame);
+    }
+  }
+  cv::VideoWriter* writer_;
+  std::size_t capacity_;
+  std::mutex mutex_;
+  std::condition_variable ready_, room_;
+  std::deque<cv::Mat> queue_;
+  bool done_ = false;
+  std::thread thread_;
+};
+
+}  // namespace
+
 void RenderFilm(const Case& c_in, const std::function<SeatPose(double t_s)>& pose_at,
                 const std::vector<FilmEvent>& events, const RenderOptions& opt,
                 const std::filesystem::path& case_dir, const std::filesystem::path& truth_dir) {
@@ -611,6 +668,7 @@ void RenderFilm(const Case& c_in, const std::function<SeatPose(double t_s)>& pos
   cv::VideoWriter writer(film_tmp.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('F', 'F', 'V', '1'),
                          opt.fps, cv::Size(opt.width_px, opt.height_px), false);
   if (!writer.isOpened()) throw std::runtime_error("cannot write film " + film_tmp.string());
+  FrameWriterThread encoder(&writer, 8);
 
   const int n_exposures = static_cast<int>(std::ceil((opt.pre_roll_s + opt.duration_s) * opt.fps));
   const double dt = 1.0 / opt.fps;
@@ -646,7 +704,7 @@ void RenderFilm(const Case& c_in, const std::function<SeatPose(double t_s)>& pos
       if (fault_draw < opt.drop_rate + opt.duplicate_rate) {
         // The recorder writes the last frame once more; this exposure
         // follows as the next frame.
-        writer.write(last_frame);
+        encoder.Write(last_frame);
         duplicated.push_back(frame);
         traj << frame << last_traj_row;
         for (const std::string& row : last_target_rows) targets_csv << frame << row;
@@ -708,7 +766,7 @@ void RenderFilm(const Case& c_in, const std::function<SeatPose(double t_s)>& pos
       cv::imencode(".jpg", out, buf, {cv::IMWRITE_JPEG_QUALITY, opt.jpeg_quality});
       out = cv::imdecode(buf, cv::IMREAD_GRAYSCALE);
     }
-    writer.write(out);
+    encoder.Write(out);
     last_frame = out.clone();
 
     // Truth at mid-exposure.
@@ -743,6 +801,7 @@ void RenderFilm(const Case& c_in, const std::function<SeatPose(double t_s)>& pos
     stamps << fmt::format("{},{:.7f}\n", frame, t_mid);
     ++frame;
   }
+  encoder.Finish();
   writer.release();
   std::filesystem::rename(film_tmp, film_path);
   if (opt.write_timestamps) WriteFileAtomically(case_dir / "timestamps.csv", stamps.str());
