@@ -15,3 +15,8 @@ add_executable(coverage_study coverage_study.cc)
 target_link_libraries(coverage_study PRIVATE ejectid_concealed)
 # Several films in one fit (identify --also): shared seat, each film's own nuisances.
 ejectid_test(identify_joint_test identify_joint_test.cc LIBS ejectid_concealed LABELS slow)
+# The same proof at the film level: render, digitise, identify, diagnose
+# through build/ejectid (docs/accuracy/diagnosis.md):
+#   EJECTID_BIN=build/ejectid film_suite OUT_DIR [SEEDS] [NULL_SEEDS] [FIRST_SEED] [EFFECT,...]
+add_executable(film_suite film_suite.cc)
+target_link_libraries(film_suite PRIVATE ejectid_truth nlohmann_json::nlohmann_json)
