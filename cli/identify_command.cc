@@ -3,6 +3,7 @@
 
 #include <fmt/format.h>
 
+#include <filesystem>
 #include <iostream>
 #include <sstream>
 
@@ -13,6 +14,7 @@
 #include "common/input_error.h"
 #include "footage/digitise.h"
 #include "identify/identify.h"
+#include "model/simulator.h"
 #include "reports/calibration_report.h"
 
 namespace ejectid::cli {
@@ -25,6 +27,47 @@ std::vector<std::string> SplitList(const std::string& s) {
   while (std::getline(ss, item, ','))
     if (!item.empty()) out.push_back(item);
   return out;
+}
+
+// A further case of a joint fit, checked before anything is written: a
+// case folder whose seat is the first case's and whose headwind is declared.
+footage::Case ReadAlsoCase(const std::string& dir, const model::SeatDefinition& seat) {
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec))
+    throw InputError("--also", dir + ": not a case folder (no such directory)");
+  if (!std::filesystem::exists(std::filesystem::path(dir) / "case.yaml", ec))
+    throw InputError("--also", dir + ": not a case folder (no case.yaml)");
+  const footage::Case c = footage::ReadCase(dir);
+  const std::string file = (c.dir / "case.yaml").string();
+  const model::SeatDefinition other = SeatFromCase(c);
+  if (other.name != seat.name ||
+      model::NominalParams(other, 0.0) != model::NominalParams(seat, 0.0))
+    throw InputError(file + ": seat", fmt::format("'{}' is not the first case's seat '{}': the "
+                                                  "films of a joint fit share one seat",
+                                                  other.name, seat.name));
+  if (!c.flight.wind_mps)
+    throw InputError(file + ": flight.wind_mps",
+                     "null (unknown) is allowed only for the first case of a joint fit; an "
+                     "--also case must declare its headwind");
+  return c;
+}
+
+// The case's digitised record: read from `csv`, or ("-") its film digitised
+// with the frames and the QA summary written into `dir`. *source says which.
+digitised::Record RecordOf(const footage::Case& c, const std::string& csv,
+                           const std::filesystem::path& dir, std::string* source) {
+  if (csv != "-") {
+    *source = csv;
+    return digitised::ReadDigitised(csv);
+  }
+  footage::DigitiseOptions dopt;
+  dopt.frames_dir = dir / "frames";
+  std::filesystem::create_directories(dopt.frames_dir);
+  std::cerr << "digitising " << c.dir.string() << " ...\n";
+  footage::DigitiseResult dr = footage::Digitise(c, dopt);
+  WriteFileAtomically(dir / "digitise_qa.txt", dr.qa.Summary());
+  *source = "digitised from " + (c.dir / c.film_file).string();
+  return dr.record;
 }
 
 }  // namespace
@@ -48,22 +91,31 @@ std::string RunIdentifyCommand(const IdentifyArgs& a) {
       throw InputError("--fix", "expected a number in '" + kv + "'");
     }
   }
-  if (!a.also.empty())
-    throw CommandFailed("--also (several films in one fit) is not built yet");
+  // Every --also case is checked before the output folder is touched.
+  if (!a.also_digitised.empty() && a.also_digitised.size() != a.also.size())
+    throw InputError("--also-digitised",
+                     fmt::format("{} file(s) for {} --also case(s): give one per --also, in the "
+                                 "same order ('-' digitises that case's film)",
+                                 a.also_digitised.size(), a.also.size()));
+  std::vector<footage::Case> also_cases;
+  for (const auto& dir : a.also) also_cases.push_back(ReadAlsoCase(dir, req.seat));
+  req.case_dir = c.dir.string();
   PrepareOutputDir(a.out, a.force);
   const std::filesystem::path out(a.out);
-  if (a.digitised.empty()) {
-    footage::DigitiseOptions dopt;
-    dopt.frames_dir = out / "frames";
-    std::filesystem::create_directories(dopt.frames_dir);
-    std::cerr << "digitising " << c.dir.string() << " ...\n";
-    footage::DigitiseResult dr = footage::Digitise(c, dopt);
-    req.record = dr.record;
-    WriteFileAtomically(out / "digitise_qa.txt", dr.qa.Summary());
-  } else {
-    req.record = digitised::ReadDigitised(a.digitised);
-  }
+  req.record = RecordOf(c, a.digitised.empty() ? "-" : a.digitised, out, &req.source);
   if (req.record.samples.empty()) throw InputError("digitised", "no samples");
+  for (std::size_t i = 0; i < also_cases.size(); ++i) {
+    const footage::Case& ac = also_cases[i];
+    identify::AlsoFilm f;
+    f.case_id = ac.id;
+    f.case_dir = ac.dir.string();
+    f.flight = FlightFromCase(ac);
+    f.declared_wind_mps = ac.flight.wind_mps;
+    f.record = RecordOf(ac, a.also_digitised.empty() ? "-" : a.also_digitised[i],
+                        out / "films" / std::to_string(i + 1), &f.source);
+    if (f.record.samples.empty()) throw InputError(f.source, "no samples");
+    req.also.push_back(std::move(f));
+  }
   const identify::IdentifyOutcome outcome = identify::Identify(req);
   identify::WriteRunFolder(req, outcome, out);
   reports::WriteCalibrationReport(out);
@@ -81,9 +133,24 @@ void RegisterIdentify(CLI::App& app) {
                   "physics the model left out");
   sub->add_option("case_dir", a->case_dir, "case folder (case.yaml)")->required();
   sub->add_option("--digitised", a->digitised, "digitised CSV (default: digitise the film)");
-  sub->add_option("--free", a->free, "comma-separated parameters to fit (default set otherwise)");
-  sub->add_option("--fix", a->fix, "comma-separated NAME=VALUE held fixed");
-  sub->add_option("--also", a->also, "more case folders fitted together");
+  sub->add_option("--free", a->free,
+                  "comma-separated parameters to fit (default set otherwise); with --also a "
+                  "film_* name frees every film's, film_*[k] film k's only");
+  sub->add_option("--fix", a->fix,
+                  "comma-separated NAME=VALUE held fixed (film_* names as for --free)");
+  sub->add_option("--also", a->also,
+                  "a further case folder fitted together with CASE_DIR (repeat for more): the "
+                  "seat's parameters shared, each film's nuisances (film_*[k], k = 1, 2, ... in "
+                  "this order; CASE_DIR is k = 0) and flight condition its own; its case.yaml "
+                  "must name the same seat and declare its wind. Its film is digitised unless "
+                  "--also-digitised gives its CSV")
+      ->expected(1)
+      ->take_all();
+  sub->add_option("--also-digitised", a->also_digitised,
+                  "digitised CSV of the --also case in the same position (repeat once per "
+                  "--also; '-' digitises that case's film)")
+      ->expected(1)
+      ->take_all();
   sub->add_option("--multistart", a->multistart, "extra starts (Latin hypercube)");
   sub->add_option("--out", a->out, "output folder")->required();
   sub->add_flag("--force", a->force, "overwrite a previous run's outputs");

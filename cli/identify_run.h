@@ -8,7 +8,8 @@ namespace ejectid::cli {
 
 struct IdentifyArgs {
   std::string case_dir, digitised, free, fix, out;
-  std::vector<std::string> also;
+  std::vector<std::string> also;            // more case folders fitted together
+  std::vector<std::string> also_digitised;  // empty, or one CSV per --also ("-": digitise it)
   int multistart = 0;
   bool force = false, diagnose = true;
 };

@@ -136,6 +136,8 @@ std::vector<MismatchWindow> LocateMismatch(const Film& film, const FitResult& fi
 
 Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& options,
                    const std::vector<std::pair<std::string, double>>& events) {
+  // One film (a joint fit diagnoses its first film alone: identify.cc).
+  CHECK_EQ(nominal.values.n_films(), 1) << "the diagnosis works on a single-film fit";
   Diagnosis d;
   d.mismatch = LocateMismatch(film, nominal, events);
   const int n_loads = static_cast<int>(film.loads.size());
@@ -200,10 +202,14 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       double inflate = ColouredVarianceFactor(St * a, r);
       cs.score = F.norm() > 0 ? g.dot(a) / inflate : 0;
       cs.p_value = ChiSquareSf(cs.score, static_cast<int>(dirs.size()));
-      if (!cs.distinguishable) {
+      // A candidate mostly confounded with the free parameters still competes
+      // on what is its own (the score is on the projected signature): a late
+      // parachute looks much like a time shift, yet the part that is not is
+      // what the film shows. Only a signature with nothing of its own is out.
+      if (cs.distinguishable_ratio < 1e-3) {
         cs.decision = "indistinguishable";
         cs.reason = fmt::format(
-            "on this film it looks like the parameters already free (only {:.0f} % of its "
+            "on this film it looks like the parameters already free (only {:.1f} % of its "
             "signature is its own)",
             100 * cs.distinguishable_ratio);
       } else if (cs.p_value > kMaxP) {
@@ -326,6 +332,11 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
           "{:.0f}, BIC {:+.0f}).",
           spec->physics, params_words, kChannelWords[worst], before[worst], ae.rms_after[worst],
           kChannelUnits[worst], lr, dbic);
+      if (!cs.distinguishable)
+        ae.explanation += fmt::format(
+            " Only {:.0f} % of its signature is its own on this film (the rest looks like the free "
+            "parameters), so a second film at another condition (--also) should confirm it.",
+            100 * cs.distinguishable_ratio);
       ae.fit = with;
       best_added = ae;
       kept = true;

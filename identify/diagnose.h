@@ -65,6 +65,7 @@ std::array<double, 3> PhysicalRms(const Film& film, const Evaluation& e);
 std::vector<MismatchWindow> LocateMismatch(const Film& film, const FitResult& fit,
                                            const std::vector<std::pair<std::string, double>>& events);
 
+// `nominal`: a fit of `film` alone (one block of film nuisances).
 Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& options,
                    const std::vector<std::pair<std::string, double>>& events);
 

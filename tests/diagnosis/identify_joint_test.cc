@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -179,6 +180,36 @@ TEST_F(JointFit, RunFolderNamesEachFilmsNuisances) {
   EXPECT_TRUE(fs::exists(dir / "films" / "1" / "residuals.csv"));
   EXPECT_TRUE(fs::exists(dir / "films" / "1" / "digitised.csv"));
   fs::remove_all(dir);
+}
+
+// The diagnosis with several films: it works on the first film, and the
+// effect it keeps is refitted on both, which then fits the second film too.
+TEST(JointDiagnosis, EffectNamedOnTheFirstFilmIsRefittedOnBoth) {
+  const cli::TruthEffect* headrest = cli::FindTruthEffect("headrest_charge");
+  ASSERT_NE(headrest, nullptr);
+  Film films[2] = {{"zero-zero", ZeroZero(), 0.0, 0.0, {}}, {"fast", Fast(), 4.0, 0.0, {}}};
+  for (int k = 0; k < 2; ++k) {
+    cli::Truth truth = TruthAt(films[k].flight, films[k].wind_mps, 0.0);
+    cli::ApplyTruthEffect(*headrest, headrest->default_value, &truth);
+    films[k].record = SyntheticRecord(truth, 31 + k, Noise{});
+  }
+  identify::IdentifyRequest req = RequestFor(films[0], {&films[1]});
+  req.free = {};  // the default set, every film's offsets
+  req.diagnose = true;
+  const identify::IdentifyOutcome o = identify::Identify(req);
+  ASSERT_FALSE(o.diagnosis.added.empty()) << o.diagnosis.verdict;
+  EXPECT_EQ(o.diagnosis.added.front().id, "headrest_impulse") << o.diagnosis.verdict;
+  const identify::FitResult& fin = o.diagnosis.final_fit;
+  ASSERT_EQ(fin.eval.film_rows.size(), 3u) << "the final fit is joint";
+  const int g = identify::GlobalFromName("eff_hr_pitch_impulse_Nms", 0, 2);
+  EXPECT_NE(std::find(fin.free.begin(), fin.free.end(), g), fin.free.end());
+  // The second film, never diagnosed, is fitted better with the effect.
+  const auto before = identify::PhysicalRms(o.films[1], identify::FilmSlice(o.nominal, 1).eval);
+  const auto after = identify::PhysicalRms(o.films[1], identify::FilmSlice(fin, 1).eval);
+  std::printf("[ joint ] second film's pitch RMS: nominal %.3f deg, with the effect %.3f deg\n",
+              before[2], after[2]);
+  EXPECT_LT(after[2], 0.8 * before[2]);
+  EXPECT_LT(after[2], 1.5 * 0.3);
 }
 
 TEST(JointFitInput, AnAlsoFilmMustDeclareItsWind) {
