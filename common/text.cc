@@ -1,7 +1,12 @@
 #include "common/text.h"
 
+#include <charconv>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
+
+#include "common/input_error.h"
 
 namespace ejectid {
 
@@ -42,6 +47,43 @@ std::optional<std::pair<int, int>> FindBadByte(const std::string& text) {
     i += len;
   }
   return std::nullopt;
+}
+
+std::string CheckedText(const std::string& input, const std::string& name) {
+  std::string text = input.rfind("\xEF\xBB\xBF", 0) == 0 ? input.substr(3) : input;
+  if (const auto bad = FindBadByte(text))
+    throw InputError(name + ":" + std::to_string(bad->first),
+                     "column " + std::to_string(bad->second) + ": not UTF-8 text (invalid byte)");
+  return text;
+}
+
+void RejectControlBytes(const std::string& line, const std::string& where) {
+  for (size_t i = 0; i < line.size(); ++i) {
+    const auto c = static_cast<unsigned char>(line[i]);
+    if ((c < 0x20 && c != '\t') || c == 0x7F) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "0x%02X", c);
+      throw InputError(where, "column " + std::to_string(i + 1) + ": control character " + hex);
+    }
+  }
+}
+
+double ParseFiniteNumber(const std::string& field, const std::string& column,
+                         const std::string& where) {
+  if (field.empty()) throw InputError(where, column + ": empty, expected a number");
+  const char* begin = field.data();
+  const char* end = field.data() + field.size();
+  if (*begin == '+') ++begin;  // from_chars refuses a leading '+'; spreadsheets write one
+  double value = 0;
+  const auto [ptr, ec] = std::from_chars(begin, end, value);
+  if (ec == std::errc::result_out_of_range && ptr == end)
+    throw InputError(where, column + ": '" + field + "' is out of range");
+  if (ec != std::errc() || ptr != end)
+    throw InputError(where, column + ": expected a number, got '" + field + "'");
+  if (!std::isfinite(value)) throw InputError(where, column + ": '" + field + "' is not a finite number");
+  if (std::abs(value) > kMaxInputMagnitude)
+    throw InputError(where, column + ": " + field + " is implausibly large (|value| > 1e9)");
+  return value;
 }
 
 }  // namespace ejectid

@@ -1,8 +1,6 @@
 #include "digitised/digitised_csv.h"
 
 #include <charconv>
-#include <cmath>
-#include <cstdio>
 #include <fstream>
 #include <iterator>
 #include <optional>
@@ -20,10 +18,6 @@ namespace {
 constexpr char kFormatTag[] = "ejectid-digitised/";
 constexpr char kFormatVersion[] = "1";
 constexpr char kCasePrefix[] = "case:";
-// No position, angle or time on a range film comes near this; beyond it a
-// value is a unit mix-up or garbage, not a measurement.
-constexpr double kMaxMagnitude = 1e9;
-
 // The spec's columns, in the order the writer puts them.
 enum Column { kT, kX, kZ, kTheta, kSigmaX, kSigmaZ, kSigmaTheta, kStatus, kNumColumns };
 constexpr const char* kColumnNames[kNumColumns] = {
@@ -79,24 +73,6 @@ std::vector<std::string> SplitFields(const std::string& line, const std::string&
   return fields;
 }
 
-double ParseNumber(const std::string& field, const char* column, const std::string& where) {
-  if (field.empty()) throw InputError(where, std::string(column) + ": empty, expected a number");
-  const char* begin = field.data();
-  const char* end = field.data() + field.size();
-  if (*begin == '+') ++begin;  // from_chars refuses a leading '+'; spreadsheets write one
-  double value = 0;
-  const auto [ptr, ec] = std::from_chars(begin, end, value);
-  if (ec == std::errc::result_out_of_range)
-    throw InputError(where, std::string(column) + ": '" + field + "' is out of range");
-  if (ec != std::errc() || ptr != end)
-    throw InputError(where, std::string(column) + ": expected a number, got '" + field + "'");
-  if (!std::isfinite(value))
-    throw InputError(where, std::string(column) + ": '" + field + "' is not a finite number");
-  if (std::abs(value) > kMaxMagnitude)
-    throw InputError(where, std::string(column) + ": " + field + " is implausibly large (|value| > 1e9)");
-  return value;
-}
-
 // Shortest text that reads back as the same double.
 std::string Shortest(double v) {
   char buf[64];
@@ -123,13 +99,7 @@ std::string QuoteIfNeeded(const std::string& s) {
 }  // namespace
 
 Record ParseDigitised(const std::string& input, const std::string& name) {
-  // Tolerate a UTF-8 byte-order mark, which spreadsheet exports add.
-  const std::string text =
-      input.rfind("\xEF\xBB\xBF", 0) == 0 ? input.substr(3) : input;
-  if (const auto bad = FindBadByte(text))
-    throw InputError(Where(name, bad->first),
-                     "column " + std::to_string(bad->second) +
-                         ": not UTF-8 text (invalid byte)");
+  const std::string text = CheckedText(input, name);
   if (Trim(text).find_first_not_of("\r\n") == std::string::npos)
     throw InputError(name, "empty file");
 
@@ -146,14 +116,7 @@ Record ParseDigitised(const std::string& input, const std::string& name) {
     const std::string where = Where(name, line_no);
     // A lone CR or other control byte cannot be written back faithfully
     // and is never part of a measurement: reject rather than guess.
-    for (size_t i = 0; i < line.size(); ++i) {
-      const auto c = static_cast<unsigned char>(line[i]);
-      if ((c < 0x20 && c != '\t') || c == 0x7F) {
-        char hex[8];
-        std::snprintf(hex, sizeof hex, "0x%02X", c);
-        throw InputError(where, "column " + std::to_string(i + 1) + ": control character " + hex);
-      }
-    }
+    RejectControlBytes(line, where);
     const std::string trimmed = Trim(line);
     if (trimmed.empty()) continue;
     if (trimmed[0] == '#') {
@@ -200,7 +163,7 @@ Record ParseDigitised(const std::string& input, const std::string& name) {
                                       &s.theta_deg, &s.sigma_x_m, &s.sigma_z_m,
                                       &s.sigma_theta_deg};
     for (int c = 0; c < kStatus; ++c)
-      *numbers[c] = ParseNumber(fields[index[c]], kColumnNames[c], where);
+      *numbers[c] = ParseFiniteNumber(fields[index[c]], kColumnNames[c], where);
     for (int c = kSigmaX; c <= kSigmaTheta; ++c)
       if (*numbers[c] <= 0)
         throw InputError(where, std::string(kColumnNames[c]) + ": " + fields[index[c]] +

@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <charconv>
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <iterator>
@@ -20,9 +21,6 @@ namespace {
 
 constexpr char kCaseFormat[] = "ejectid-case/1";
 constexpr char kCaseFileName[] = "case.yaml";
-// Nothing on a range (metres, degrees, pixels, frames) comes near this; a
-// larger value is a unit mix-up or garbage.
-constexpr double kMaxMagnitude = 1e9;
 // Survey points closer than this to the line through the two farthest
 // apart (relative to their distance) cannot fix a plane's homography.
 constexpr double kCollinearTolerance = 1e-6;
@@ -115,7 +113,7 @@ class Reader {
     if (ec != std::errc() || ptr != end || begin == end)
       Fail(path, node, "expected a number, got '" + text + "'");
     if (!std::isfinite(value)) Fail(path, node, "'" + text + "' is not a finite number");
-    if (std::abs(value) > kMaxMagnitude)
+    if (std::abs(value) > kMaxInputMagnitude)
       Fail(path, node, text + " is implausibly large (|value| > 1e9)");
     return value;
   }
@@ -299,10 +297,7 @@ std::string OptNum(const std::optional<double>& v) { return v ? Num(*v) : "null"
 }  // namespace
 
 Case ParseCase(const std::string& input, const std::string& name) {
-  const std::string text = input.rfind("\xEF\xBB\xBF", 0) == 0 ? input.substr(3) : input;
-  if (const auto bad = FindBadByte(text))
-    throw InputError(name + ":" + std::to_string(bad->first),
-                     "column " + std::to_string(bad->second) + ": not UTF-8 text (invalid byte)");
+  const std::string text = CheckedText(input, name);
   YAML::Node root;
   try {
     root = YAML::Load(text);
@@ -380,12 +375,9 @@ void WriteCase(const Case& c, const fs::path& dir) {
   WriteFileAtomically(dir / kCaseFileName, FormatCase(c));
 }
 
-std::vector<FrameTimestamp> ReadTimestamps(const fs::path& file) {
-  const std::string name = file.string();
-  const std::string text = ReadWholeFile(file);
-  if (const auto bad = FindBadByte(text))
-    throw InputError(name + ":" + std::to_string(bad->first),
-                     "column " + std::to_string(bad->second) + ": not UTF-8 text (invalid byte)");
+std::vector<FrameTimestamp> ParseTimestamps(const std::string& input, const std::string& name) {
+  const std::string text = CheckedText(input, name);
+  if (text.find_first_not_of(" \t\r\n") == std::string::npos) throw InputError(name, "empty file");
   std::vector<FrameTimestamp> out;
   std::istringstream in(text);
   std::string line;
@@ -394,43 +386,39 @@ std::vector<FrameTimestamp> ReadTimestamps(const fs::path& file) {
   while (std::getline(in, line)) {
     ++line_no;
     if (!line.empty() && line.back() == '\r') line.pop_back();
+    const std::string where = name + ":" + std::to_string(line_no);
+    RejectControlBytes(line, where);
     const size_t first = line.find_first_not_of(" \t");
     if (first == std::string::npos || line[first] == '#') continue;
-    const std::string where = name + ":" + std::to_string(line_no);
     std::vector<std::string> fields;
     std::stringstream ss(line);
     for (std::string f; std::getline(ss, f, ',');) {
       const size_t b = f.find_first_not_of(" \t"), e = f.find_last_not_of(" \t");
       fields.push_back(b == std::string::npos ? "" : f.substr(b, e - b + 1));
     }
-    if (!line.empty() && line.back() == ',') fields.push_back("");
-    if (!header_seen && fields.size() == 2 && fields[0] == "frame" && fields[1] == "t_s") {
+    if (line.back() == ',') fields.push_back("");
+    if (!header_seen) {
       header_seen = true;
-      continue;
+      if (fields.size() == 2 && fields[0] == "frame" && fields[1] == "t_s") continue;
+      // The header may be left out, but a first row that starts with a word
+      // is a header with the wrong names, not a bad frame number.
+      if (std::isalpha(static_cast<unsigned char>(line[first])))
+        throw InputError(where, "header: expected 'frame,t_s', got '" + line.substr(first) + "'");
     }
-    header_seen = true;
     if (fields.size() != 2)
       throw InputError(where, "expected 2 fields (frame,t_s), got " + std::to_string(fields.size()));
     FrameTimestamp ts{};
-    {
-      const auto [ptr, ec] = std::from_chars(fields[0].data(), fields[0].data() + fields[0].size(), ts.frame);
-      if (ec != std::errc() || ptr != fields[0].data() + fields[0].size() || fields[0].empty())
-        throw InputError(where, "frame: expected a whole number, got '" + fields[0] + "'");
-      if (ts.frame < 0) throw InputError(where, "frame: must be >= 0, got " + fields[0]);
-    }
-    {
-      const char* b = fields[1].data();
-      const char* e = b + fields[1].size();
-      if (b != e && *b == '+') ++b;
-      const auto [ptr, ec] = std::from_chars(b, e, ts.t_s);
-      if (ec != std::errc() || ptr != e || b == e)
-        throw InputError(where, "t_s: expected a number, got '" + fields[1] + "'");
-      if (!std::isfinite(ts.t_s)) throw InputError(where, "t_s: '" + fields[1] + "' is not a finite number");
-      if (std::abs(ts.t_s) > kMaxMagnitude)
-        throw InputError(where, "t_s: " + fields[1] + " is implausibly large (|value| > 1e9)");
-    }
+    const std::string& frame = fields[0];
+    const auto [ptr, ec] = std::from_chars(frame.data(), frame.data() + frame.size(), ts.frame);
+    const bool whole = ptr == frame.data() + frame.size() && !frame.empty();
+    if (ec == std::errc::result_out_of_range && whole)
+      throw InputError(where, "frame: " + frame + " is too large for a frame number");
+    if (ec != std::errc() || !whole)
+      throw InputError(where, "frame: expected a whole number, got '" + frame + "'");
+    if (ts.frame < 0) throw InputError(where, "frame: must be >= 0, got " + frame);
+    ts.t_s = ParseFiniteNumber(fields[1], "t_s", where);
     if (!out.empty() && ts.frame <= out.back().frame)
-      throw InputError(where, "frame: " + fields[0] + " does not follow frame " +
+      throw InputError(where, "frame: " + frame + " does not follow frame " +
                                   std::to_string(out.back().frame) + "; frames must increase");
     if (!out.empty() && !(ts.t_s > out.back().t_s))
       throw InputError(where, "t_s: " + fields[1] + " is not after the previous frame's; times must increase");
@@ -438,6 +426,10 @@ std::vector<FrameTimestamp> ReadTimestamps(const fs::path& file) {
   }
   if (out.empty()) throw InputError(name, "no timestamps");
   return out;
+}
+
+std::vector<FrameTimestamp> ReadTimestamps(const fs::path& file) {
+  return ParseTimestamps(ReadWholeFile(file), file.string());
 }
 
 }  // namespace ejectid::footage

@@ -75,13 +75,18 @@ void WriteCase(const Case& c, const std::filesystem::path& dir);
 // every string double-quoted, so ParseCase(FormatCase(c)) gives back c.
 std::string FormatCase(const Case& c);
 
-// timestamps.csv (`frame,t_s`): frame index -> time from the camera's time
-// code. Throws InputError naming file:line on bad rows, frames not
-// increasing, times not increasing.
+// timestamps.csv (`frame,t_s`, the header optional, `#` comments and blank
+// lines skipped): frame index -> time from the camera's time code. Throws
+// InputError naming file:line on bad rows (text or NaN/inf in a number,
+// |t_s| > 1e9, a wrong field count, control or non-UTF-8 bytes, a header
+// with other names), frames not increasing, times not increasing, and on an
+// empty file or one without rows.
 struct FrameTimestamp {
   int frame;
   double t_s;
 };
+// `name` is the file name used in errors.
+std::vector<FrameTimestamp> ParseTimestamps(const std::string& text, const std::string& name);
 std::vector<FrameTimestamp> ReadTimestamps(const std::filesystem::path& file);
 
 }  // namespace ejectid::footage

@@ -60,14 +60,21 @@ std::string Edited(const std::string& from, const std::string& to) {
   return s;
 }
 
-std::string ErrorOf(const std::string& text) {
+// The message of the InputError that read() throws; a test failure if it
+// throws none.
+template <typename Read>
+std::string InputErrorOf(const Read& read, const std::string& input) {
   try {
-    ParseCase(text, "case.yaml");
+    read();
   } catch (const InputError& e) {
     return e.what();
   }
-  ADD_FAILURE() << "no InputError for:\n" << text;
+  ADD_FAILURE() << "no InputError for:\n" << input;
   return "";
+}
+
+std::string ErrorOf(const std::string& text) {
+  return InputErrorOf([&] { ParseCase(text, "case.yaml"); }, text);
 }
 
 // The message names the file, the field, and says what is wrong.
@@ -293,26 +300,76 @@ TEST(CaseFileTest, ReadsTimestamps) {
   fs::remove_all(dir);
 }
 
-TEST(CaseFileTest, RejectsBadTimestamps) {
-  const fs::path dir = TempDir("bad_timestamps");
-  const fs::path file = dir / "timestamps.csv";
-  const auto error_of = [&](const std::string& text) -> std::string {
-    std::ofstream(file) << text;
-    try {
-      ReadTimestamps(file);
-    } catch (const InputError& e) {
-      return e.what();
-    }
-    return "";
+// Every kind of bad timestamps.csv is an InputError naming the file and the
+// line (and the field, where there is one).
+TEST(CaseFileTest, TimestampsBadInputNamesFileAndLine) {
+  const std::string f = "case/timestamps.csv";
+  const auto error_of = [&](const std::string& text) {
+    return InputErrorOf([&] { ParseTimestamps(text, f); }, text);
   };
-  const std::string f = file.string();
+  // Empty, or nothing but a header and comments.
+  EXPECT_EQ(error_of(""), f + ": empty file");
+  EXPECT_EQ(error_of(" \r\n\n"), f + ": empty file");
+  EXPECT_EQ(error_of("frame,t_s\n# no rows\n"), f + ": no timestamps");
+  // The header may be left out; one with other names is refused.
+  EXPECT_EQ(error_of("frame,time\n0,0.1\n"), f + ":1: header: expected 'frame,t_s', got 'frame,time'");
+  EXPECT_EQ(error_of("t_s,frame\n0.1,0\n"), f + ":1: header: expected 'frame,t_s', got 't_s,frame'");
+  EXPECT_EQ(error_of("frame,t_s\nframe,t_s\n"), f + ":2: frame: expected a whole number, got 'frame'");
+  // Text, NaN and infinities in a number.
+  EXPECT_EQ(error_of("frame,t_s\n0,0.1\n1,0.2s\n"), f + ":3: t_s: expected a number, got '0.2s'");
+  EXPECT_EQ(error_of("frame,t_s\none,0.1\n"), f + ":2: frame: expected a whole number, got 'one'");
+  EXPECT_EQ(error_of("0,nan\n"), f + ":1: t_s: 'nan' is not a finite number");
+  EXPECT_EQ(error_of("0,0.1\n1,-inf\n"), f + ":2: t_s: '-inf' is not a finite number");
+  EXPECT_EQ(error_of("0,-1\n1,INFINITY\n"), f + ":2: t_s: 'INFINITY' is not a finite number");
+  // Huge values.
+  EXPECT_EQ(error_of("0,2e9\n"), f + ":1: t_s: 2e9 is implausibly large (|value| > 1e9)");
+  EXPECT_EQ(error_of("0,1e400\n"), f + ":1: t_s: '1e400' is out of range");
+  EXPECT_EQ(error_of("99999999999,0.1\n"), f + ":1: frame: 99999999999 is too large for a frame number");
+  EXPECT_EQ(error_of("-3,0.1\n"), f + ":1: frame: must be >= 0, got -3");
+  // Wrong field counts, fractional frames.
+  EXPECT_EQ(error_of("0,0.1,7\n"), f + ":1: expected 2 fields (frame,t_s), got 3");
+  EXPECT_EQ(error_of("0.5,0.1\n"), f + ":1: frame: expected a whole number, got '0.5'");
+  // Times or frames that do not increase.
   EXPECT_EQ(error_of("frame,t_s\n0,0.1\n1,0.1\n"),
             f + ":3: t_s: 0.1 is not after the previous frame's; times must increase");
   EXPECT_EQ(error_of("0,0.1\n0,0.2\n"), f + ":2: frame: 0 does not follow frame 0; frames must increase");
-  EXPECT_EQ(error_of("0,0.1,7\n"), f + ":1: expected 2 fields (frame,t_s), got 3");
-  EXPECT_EQ(error_of("0.5,0.1\n"), f + ":1: frame: expected a whole number, got '0.5'");
-  EXPECT_EQ(error_of("0,inf\n"), f + ":1: t_s: 'inf' is not a finite number");
-  EXPECT_EQ(error_of("frame,t_s\n"), f + ": no timestamps");
+  EXPECT_EQ(error_of("0,0.2\n1,0.1\n"),
+            f + ":2: t_s: 0.1 is not after the previous frame's; times must increase");
+  EXPECT_EQ(error_of("0,0.1\n# gap\n\n2,0.3\n1,0.4\n"),
+            f + ":5: frame: 1 does not follow frame 2; frames must increase");
+  // A truncated last line (no newline, a field or the time cut off).
+  EXPECT_EQ(error_of("frame,t_s\n0,0.1\n1,"), f + ":3: t_s: empty, expected a number");
+  EXPECT_EQ(error_of("frame,t_s\n0,0.1\n1"), f + ":3: expected 2 fields (frame,t_s), got 1");
+  EXPECT_EQ(error_of("0,0.1\n1,0.2\n2,0.1"), f + ":3: t_s: 0.1 is not after the previous frame's; times must increase");
+  // Bytes that are not UTF-8 text, NUL and other control bytes.
+  EXPECT_EQ(error_of("frame,t_s\n0,0.1\xE9\n"), f + ":2: column 6: not UTF-8 text (invalid byte)");
+  EXPECT_EQ(error_of("0,0.1\n1,0.2\xC0\xAF\n"), f + ":2: column 6: not UTF-8 text (invalid byte)");
+  EXPECT_EQ(error_of(std::string("0,0.1\n1,0\0.2\n", 13)), f + ":2: column 4: not UTF-8 text (invalid byte)");
+  EXPECT_EQ(error_of("0,0.1\n1,0.2\r5\n"), f + ":2: column 6: control character 0x0D");
+  EXPECT_EQ(error_of("0,0.1\x1B[2J\n"), f + ":1: column 6: control character 0x1B");
+}
+
+TEST(CaseFileTest, TimestampsToleratesWhatSpreadsheetsWrite) {
+  // A byte-order mark, a '+' sign, spaces around fields, CRLF, no header.
+  const std::vector<FrameTimestamp> ts = ParseTimestamps("\xEF\xBB\xBF" "0, -0.002\r\n 1 ,+0.0\r\n", "t.csv");
+  ASSERT_EQ(ts.size(), 2u);
+  EXPECT_EQ(ts[1].frame, 1);
+  EXPECT_EQ(ts[0].t_s, -0.002);
+  EXPECT_EQ(ts[1].t_s, 0.0);
+}
+
+// ReadTimestamps names the file by its path: missing, a folder, bad rows.
+TEST(CaseFileTest, ReadTimestampsNamesThePath) {
+  const fs::path dir = TempDir("bad_timestamps");
+  const fs::path file = dir / "timestamps.csv";
+  const std::string f = file.string();
+  const auto error_of = [&] { return InputErrorOf([&] { ReadTimestamps(file); }, f); };
+  EXPECT_EQ(error_of(), f + ": no such file");
+  fs::create_directories(file);
+  EXPECT_EQ(error_of(), f + ": is a folder, expected a file");
+  fs::remove(file);
+  std::ofstream(file) << "frame,t_s\n0,0.1\n1,inf\n";
+  EXPECT_EQ(error_of(), f + ":3: t_s: 'inf' is not a finite number");
   fs::remove_all(dir);
 }
 

@@ -7,7 +7,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds="${1:-25}"
-targets=(digitised case fitted seat)
+targets=(digitised case timestamps fitted seat)
 
 cmake -S . -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DEJECTID_FUZZ=ON -DEJECTID_BENCHMARKS=OFF >/dev/null

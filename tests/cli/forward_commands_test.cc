@@ -9,16 +9,27 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 namespace {
 
 namespace fs = std::filesystem;
 
-int RunEjectid(const std::string& args) {
+// Runs build/ejectid with `args`; its exit code, and its stderr in *err if
+// given.
+int RunEjectid(const std::string& args, std::string* err = nullptr) {
   const char* bin = std::getenv("EJECTID_BIN");
-  const std::string cmd = std::string(bin ? bin : "ejectid") + " " + args + " >/dev/null 2>&1";
+  const fs::path err_file =
+      fs::temp_directory_path() / ("ejectid_cli_stderr_" + std::to_string(getpid()));
+  const std::string cmd = std::string(bin ? bin : "ejectid") + " " + args + " >/dev/null 2>" +
+                          (err ? err_file.string() : "&1");
   const int status = std::system(cmd.c_str());
+  if (err) {
+    std::ifstream in(err_file);
+    err->assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    fs::remove(err_file);
+  }
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
@@ -114,6 +125,43 @@ TEST(Identify, BadDigitisedInputExitsTwo) {
   EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "empty.csv").string() +
                        " --force --out " + out.string()), 2);
   EXPECT_FALSE(fs::exists(out / "report.json"));
+  fs::remove_all(c);
+}
+
+// `ejectid digitise` reads timestamps.csv before any frame, so a folder of
+// frames that are never decoded is film enough to reach it.
+TEST(Digitise, BadTimestampsExitTwoNamingFileAndLine) {
+  const fs::path c = MinimalCase("digbadstamps");
+  {
+    std::string yaml;
+    std::ifstream in(c / "case.yaml");
+    yaml.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    const std::string film = "file: film.mkv";
+    ASSERT_NE(yaml.find(film), std::string::npos);
+    yaml.replace(yaml.find(film), film.size(), "file: frames");
+    std::ofstream(c / "case.yaml") << yaml;
+  }
+  fs::create_directories(c / "frames");
+  std::ofstream(c / "frames" / "000000.png") << "not decoded";
+  const std::string stamps = (c / "timestamps.csv").string();
+  const std::string cmd = "digitise " + c.string() + " --no-overlay --force --out " + (c / "out").string();
+  const struct {
+    std::string text, message;
+  } cases[] = {
+      {"frame,t_s\n0,0.000\n1,0.002\n2,0.002\n",
+       stamps + ":4: t_s: 0.002 is not after the previous frame's; times must increase"},
+      {"frame,t_s\n0,0.000\n1,two\n", stamps + ":3: t_s: expected a number, got 'two'"},
+      {"frame,t_s\n0,nan\n", stamps + ":2: t_s: 'nan' is not a finite number"},
+      {"frame,t_s\n0,0.0\xFF\n", stamps + ":2: column 6: not UTF-8 text (invalid byte)"},
+      {"", stamps + ": empty file"},
+  };
+  for (const auto& bad : cases) {
+    std::ofstream(c / "timestamps.csv", std::ios::binary | std::ios::trunc) << bad.text;
+    std::string err;
+    EXPECT_EQ(RunEjectid(cmd, &err), 2) << bad.text;
+    EXPECT_EQ(err, "ejectid: error: " + bad.message + "\n") << bad.text;
+  }
+  EXPECT_FALSE(fs::exists(c / "out" / "digitised.csv"));
   fs::remove_all(c);
 }
 

@@ -10,19 +10,10 @@
 
 #include "common/input_error.h"
 #include "digitised/digitised_csv.h"
-
-namespace {
-
-void Check(bool ok, const char* what) {
-  if (!ok) {
-    std::fprintf(stderr, "invariant violated: %s\n", what);
-    std::abort();
-  }
-}
-
-}  // namespace
+#include "tests/fuzz/fuzz_check.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  using ejectid::fuzz::Check;
   using namespace ejectid::digitised;
   const std::string text(reinterpret_cast<const char*>(data), size);
   Record r;
