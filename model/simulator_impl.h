@@ -23,6 +23,7 @@ struct TimeEvent {
   T t;
   TimeEventKind kind;
   int index = -1;
+  bool done = false;  // applied (or at or before t = 0, where the initial mode holds)
 };
 
 template <typename T>
@@ -111,6 +112,7 @@ SimResult<T> Simulate(const SeatDefinition& def, const ParamVector<T>& p, const 
   for (std::size_t i = 0; i < extra.size(); ++i)
     if (ValuePart(extra[i].t_start_s) <= 0 && ValuePart(extra[i].t_start_s + extra[i].duration_s) > 0)
       mode.extra[i] = 1;
+  for (TimeEvent<T>& e : time_events) e.done = ValuePart(e.t) <= 1e-12;
   bool chutes_released = false;
   for (int i = 0; i < kNumParams; ++i)
     if (!std::isfinite(ValuePart(p[i]))) {
@@ -269,15 +271,13 @@ SimResult<T> Simulate(const SeatDefinition& def, const ParamVector<T>& p, const 
     // Next time event.
     int next_te = -1;
     for (std::size_t i = 0; i < time_events.size(); ++i) {
-      if (ValuePart(time_events[i].t) <= ValuePart(t) + 1e-12) continue;
+      if (time_events[i].done) continue;
       if (next_te < 0 || ValuePart(time_events[i].t) < ValuePart(time_events[next_te].t))
         next_te = static_cast<int>(i);
     }
     T h = T(std::min(h_nominal, options.t_end_s - ValuePart(t)));
-    bool ends_on_event = false;
     if (next_te >= 0 && ValuePart(time_events[next_te].t) <= ValuePart(t) + ValuePart(h) + 1e-12) {
       h = time_events[next_te].t - t;
-      ends_on_event = true;
     }
     internal::Rk4Step<T> step = internal::StepRk4(deriv, t, x, h);
 
@@ -314,7 +314,6 @@ SimResult<T> Simulate(const SeatDefinition& def, const ParamVector<T>& p, const 
       }
       step = internal::StepRk4(deriv, t, x, h_star);
       h = h_star;
-      ends_on_event = false;
     }
 
     // Samples inside [t, t + h).
@@ -361,9 +360,19 @@ SimResult<T> Simulate(const SeatDefinition& def, const ParamVector<T>& p, const 
       frame.roll_pulse_start = t;
       time_events.push_back({t + kEffectPulse_s, TimeEventKind::kRollPulseEnd});
     }
-    if (ends_on_event || hit == StateEvent::kNone) {
-      for (const TimeEvent<T>& e : time_events)
-        if (std::abs(ValuePart(e.t) - ValuePart(t)) <= 1e-12) apply_time_event(e);
+    // Every time event now due, in time order: also one that a step ending
+    // on a state event passed by a hair (a load switched at the rail exit,
+    // found there by Newton), which would otherwise never be applied.
+    while (true) {
+      int due = -1;
+      for (std::size_t i = 0; i < time_events.size(); ++i)
+        if (!time_events[i].done && ValuePart(time_events[i].t) <= ValuePart(t) + 1e-12 &&
+            (due < 0 || ValuePart(time_events[i].t) < ValuePart(time_events[due].t)))
+          due = static_cast<int>(i);
+      if (due < 0) break;
+      time_events[due].done = true;
+      const TimeEvent<T> e = time_events[due];
+      apply_time_event(e);
     }
     if ((mode.phase == Phase::kRails || mode.phase == Phase::kRotation) && !mode.stage1 &&
         ValuePart(x(1)) <= 0) {

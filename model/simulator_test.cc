@@ -278,5 +278,56 @@ TEST(Simulator, ParachutesReleasedAtRailExitStillInflate) {
   EXPECT_LT((at[0] - at[1]).norm(), 0.01);
 }
 
+
+// Loads switched exactly at the rail exit (a friction that ends there, a
+// blow that starts there): the step that ends on the rail exit, found by
+// Newton, may pass the switching time by a hair; the switch must still
+// happen, whatever the step. (At a 0.25 ms step it once did not: the blow
+// was lost and the friction stayed on for the whole flight.)
+TEST(Simulator, LoadsSwitchedAtTheRailExitAreAppliedAtEveryStep) {
+  const SeatDefinition def = BuiltinSeatDefinition("k36dm");
+  const ParamVector<double> p = NominalParams(def, 0.0);
+  const Flight flight{};
+  auto rail_exit = [&](const std::vector<ExtraLoad<double>>& loads, double step) {
+    SimOptions o;
+    o.t_end_s = 0.3;
+    o.step_s = step;
+    return EventTime(Simulate<double>(def, p, flight, loads, {}, o), kEventRailExit);
+  };
+  for (const double step : {2e-3, 1e-3, 5e-4, 2.5e-4, 1.25e-4}) {
+    // Friction on the rails until the exit it delays (fixed point), and a
+    // pitching blow from the exit on.
+    ExtraLoad<double> friction;
+    friction.impulse = false;
+    friction.force = Vec3<double>(0, 0, -1200);
+    friction.t_start_s = 1e-5;
+    friction.duration_s = rail_exit({}, step);
+    for (int it = 0; it < 8; ++it) friction.duration_s = rail_exit({friction}, step) - friction.t_start_s;
+    ExtraLoad<double> blow;
+    blow.moment = Vec3<double>(0, -60, 0);  // N m s, nose down
+    blow.t_start_s = rail_exit({friction}, step);
+    SimOptions o;
+    o.t_end_s = 1.3;
+    o.step_s = step;
+    std::vector<double> times;  // enough samples to unwrap the pitch
+    for (int k = 1; k <= 24; ++k) times.push_back(0.05 * k);
+    const SimResult<double> with = Simulate<double>(def, p, flight, {friction, blow}, times, o);
+    const SimResult<double> off = Simulate<double>(def, p, flight, {friction}, times, o);
+    ASSERT_EQ(with.samples.size(), times.size());
+    ASSERT_EQ(off.samples.size(), times.size());
+    // The friction is off after the exit: the run without the blow matches
+    // one whose friction ends a millisecond earlier (no friction in flight).
+    ExtraLoad<double> shorter = friction;
+    shorter.duration_s -= 1e-3;
+    const SimResult<double> ref = Simulate<double>(def, p, flight, {shorter}, times, o);
+    const double deg = 180.0 / M_PI;
+    std::printf("[ step %.3g ms ] pitch at 1.2 s: %.2f deg with the blow, %.2f without, %.2f with the friction 1 ms shorter\n",
+                1e3 * step, with.samples.back().theta_rad * deg, off.samples.back().theta_rad * deg,
+                ref.samples.back().theta_rad * deg);
+    EXPECT_GT(std::abs(with.samples.back().theta_rad - off.samples.back().theta_rad) * deg, 5.0) << "step " << step;
+    EXPECT_LT(std::abs(off.samples.back().theta_rad - ref.samples.back().theta_rad) * deg, 2.0) << "step " << step;
+  }
+}
+
 }  // namespace
 }  // namespace ejectid::model
