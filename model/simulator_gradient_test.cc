@@ -121,6 +121,7 @@ struct Case {
   double t0, t1;
   double t_end;
   double roll_impulse = 0;  // eff_roll_impulse_Nms of the case
+  std::vector<std::pair<int, double>> set = {};  // other parameters away from nominal
 };
 
 // Known model defects the checks below show (README, Model): printed with
@@ -144,6 +145,7 @@ std::string KnownIssue(int i) {
 double CheckSimulatorGradient(const Case& c, const std::vector<int>& params, bool expect) {
   ParamVector<double> p0 = NominalParams(Def(), c.wind);
   p0[kEffRollImpulse] = c.roll_impulse;
+  for (const auto& [i, v] : c.set) p0[i] = v;
   SimOptions opt;
   opt.t_end_s = c.t_end;
   const SimResult<double> nominal = Simulate<double>(Def(), p0, c.flight, {}, {}, opt);
@@ -219,6 +221,18 @@ TEST(SimulatorGradient, EveryParameterThreeD) {
   const Flight f = LevelFlight(Def().aircraft, 100, 0, 30);
   const double worst = CheckSimulatorGradient({"3-D", f, 3.0, 0.02, 1.48, 1.5, 30.0}, AllParams(), true);
   std::printf("[ gradient ] 3-D: worst relative error over all parameters %.2e\n", worst);
+}
+
+// Away from today's model: the effect parameters the diagnosis refits, at
+// sizes it finds (a later parachute inflation is then a time event of its
+// own, a T_II line of action off the centre of mass, a heavier pilot...).
+TEST(SimulatorGradient, EveryParameterWithEffectsSwitchedOn) {
+  const double worst = CheckSimulatorGradient(
+      {"effects", Flight{}, 3.0, 0.02, 1.48, 1.5, 10.0,
+       {{kEffChuteDelay, 0.05}, {kEffChuteDrag, -0.3}, {kEffThrust2Offset, 0.02}, {kEffMass, 15.0},
+        {kEffCmX, 0.02}, {kEffHeadrestImpulse, 60.0}, {kEffRailFriction, 0.1}}},
+      AllParams(), true);
+  std::printf("[ gradient ] effects on: worst relative error over all parameters %.2e\n", worst);
 }
 
 // The phase IV parameters and t_sep do nothing before 1.5 s (separation at
