@@ -202,14 +202,14 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       double inflate = ColouredVarianceFactor(St * a, r);
       cs.score = F.norm() > 0 ? g.dot(a) / inflate : 0;
       cs.p_value = ChiSquareSf(cs.score, static_cast<int>(dirs.size()));
-      // A candidate mostly confounded with the free parameters still competes
-      // on what is its own (the score is on the projected signature): a late
-      // parachute looks much like a time shift, yet the part that is not is
-      // what the film shows. Only a signature with nothing of its own is out.
-      if (cs.distinguishable_ratio < 1e-3) {
+      // Measured (docs/accuracy/diagnosis.md): letting such a candidate compete
+      // named the T_II offset right, but also named mass or the CM offset for a
+      // time-base error the free parameters had absorbed, and chute_delay for
+      // the canopy strike; one film cannot tell them apart, so it says so.
+      if (!cs.distinguishable) {
         cs.decision = "indistinguishable";
         cs.reason = fmt::format(
-            "on this film it looks like the parameters already free (only {:.1f} % of its "
+            "on this film it looks like the parameters already free (only {:.0f} % of its "
             "signature is its own)",
             100 * cs.distinguishable_ratio);
       } else if (cs.p_value > kMaxP) {
@@ -332,11 +332,6 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
           "{:.0f}, BIC {:+.0f}).",
           spec->physics, params_words, kChannelWords[worst], before[worst], ae.rms_after[worst],
           kChannelUnits[worst], lr, dbic);
-      if (!cs.distinguishable)
-        ae.explanation += fmt::format(
-            " Only {:.0f} % of its signature is its own on this film (the rest looks like the free "
-            "parameters), so a second film at another condition (--also) should confirm it.",
-            100 * cs.distinguishable_ratio);
       ae.fit = with;
       best_added = ae;
       kept = true;
