@@ -2,16 +2,13 @@
 
 #include <fmt/format.h>
 
-#include <algorithm>
 #include <iostream>
-#include <random>
-
-#include <Eigen/Eigenvalues>
 
 #include "cli/case_setup.h"
 #include "cli/commands.h"
 #include "common/atomic_write.h"
 #include "common/input_error.h"
+#include "model/bands.h"
 #include "model/fitted_params.h"
 #include "model/run.h"
 
@@ -27,69 +24,26 @@ struct SimulateArgs {
 };
 
 // Percentile bands (5/50/95 %) of trajectory, pitch, loads and fin distance
-// over `n` parameter sets drawn from the fitted covariance.
+// over `n` parameter sets drawn from the fitted covariance: parameter
+// uncertainty only (model/bands.h).
 void WriteBands(const model::SeatDefinition& seat, const model::FittedParams& fitted,
                 const model::ParamVector<double>& mean, const model::Flight& flight,
                 const SimulateArgs& a, const std::filesystem::path& file) {
-  const int k = static_cast<int>(fitted.cov_names.size());
-  if (k == 0) throw InputError(a.params_file, "covariance: empty; --samples needs one");
-  Eigen::MatrixXd cov(k, k);
-  for (int i = 0; i < k; ++i)
-    for (int j = 0; j < k; ++j) cov(i, j) = fitted.covariance[i][j];
-  // Symmetric square root with negative eigenvalues (round-off) clamped.
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(cov);
-  const Eigen::MatrixXd L =
-      eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal();
-  std::vector<int> index;
-  for (const auto& n : fitted.cov_names) index.push_back(model::ParamFromName(n));
-  std::mt19937 rng(a.seed);
-  std::normal_distribution<double> n01;
-  const char* names[] = {"x_m", "z_m", "theta_deg", "nx_g", "nz_g", "fin_distance_m"};
-  std::vector<std::vector<std::vector<double>>> values(6);  // quantity, time, draw
-  std::vector<double> times;
-  int failed = 0;
-  for (int d = 0; d < a.samples; ++d) {
-    Eigen::VectorXd z(k);
-    for (int i = 0; i < k; ++i) z(i) = n01(rng);
-    const Eigen::VectorXd delta = L * z;
-    model::ParamVector<double> p = mean;
-    for (int i = 0; i < k; ++i) {
-      const auto& info = model::ParamInfos()[index[i]];
-      p[index[i]] = std::clamp(mean[index[i]] + delta(i), info.lower, info.upper);
-    }
-    const model::DenseRun run = model::RunDense(seat, p, flight, {}, a.t_end, a.dt, a.step);
-    if (run.sim.status != model::SimStatus::kOk) {
-      ++failed;
-      continue;
-    }
-    if (times.empty())
-      for (const auto& s : run.sim.samples) times.push_back(s.t_s);
-    for (std::size_t t = 0; t < times.size(); ++t) {
-      for (auto& q : values) q.resize(times.size());
-      if (t >= run.sim.samples.size()) continue;  // this draw landed earlier
-      const auto& s = run.sim.samples[t];
-      if (s.phase == model::Phase::kDescent) continue;  // the seat's quantities only
-      const double v[6] = {s.p_WC(0), s.p_WC(2), s.theta_rad * 180.0 / M_PI, s.nx_g, s.nz_g,
-                           s.fin_distance_m};
-      for (int q = 0; q < 6; ++q) values[q][t].push_back(v[q]);
-    }
-  }
-  if (failed == a.samples) throw CommandFailed("every drawn parameter set failed to simulate");
-  WriteFileAtomically(file, [&](std::ostream& os) {
-    os << "t_s,quantity,p05,p50,p95\n";
-    for (int q = 0; q < 6; ++q)
-      for (std::size_t t = 0; t < times.size(); ++t) {
-        std::vector<double> v = values[q][t];
-        if (v.size() < 3) continue;
-        std::sort(v.begin(), v.end());
-        auto at = [&](double f) { return v[std::min(v.size() - 1, static_cast<std::size_t>(f * (v.size() - 1) + 0.5))]; };
-        os << fmt::format("{:.4f},{},{:.6g},{:.6g},{:.6g}\n", times[t], names[q], at(0.05), at(0.5),
-                          at(0.95));
-      }
-  });
-  if (failed > 0)
+  if (fitted.cov_names.empty())
+    throw InputError(a.params_file, "covariance: empty; --samples needs one");
+  model::BandOptions opt;
+  opt.samples = a.samples;
+  opt.seed = a.seed;
+  opt.t_end_s = a.t_end;
+  opt.dt_s = a.dt;
+  opt.step_s = a.step;
+  const model::Bands bands = model::DrawBands(seat, fitted, mean, flight, opt);
+  if (bands.failed == bands.drawn)
+    throw CommandFailed("every drawn parameter set failed to simulate");
+  model::WriteBandsCsv(bands, file);
+  if (bands.failed > 0)
     std::cerr << fmt::format("ejectid: note: {} of {} drawn parameter sets did not simulate\n",
-                             failed, a.samples);
+                             bands.failed, bands.drawn);
 }
 
 void RunSimulate(const SimulateArgs& a, const CLI::App& sub) {
@@ -152,7 +106,9 @@ void RegisterSimulate(CLI::App& app) {
   sub->add_option("--dt", args->dt, "output interval, s")->capture_default_str();
   sub->add_option("--step", args->step, "integration step, s")->capture_default_str();
   sub->add_option("--samples", args->samples,
-                  "draw N parameter sets from fitted.json's covariance: bands.csv (5/50/95 %)");
+                  "draw N parameter sets from fitted.json's covariance: bands.csv (5/50/95 %). "
+                  "Parameter uncertainty only: a band should hold the seat's true motion at an "
+                  "instant 90 % of the time, not 90 % of a film's noisy samples");
   sub->add_option("--seed", args->seed, "seed of the draws")->capture_default_str();
   sub->add_option("--out", args->out, "output folder")->required();
   sub->add_flag("--force", args->force, "overwrite a previous run's outputs");

@@ -5,7 +5,7 @@ configure_file(seats/k36dm_yaml.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/model
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS seats/k36dm.yaml)
 
 add_library(ejectid_model params.cc seat_definition.cc flight.cc simulator.cc loads.cc run.cc
-            fitted_params.cc)
+            fitted_params.cc bands.cc)
 target_include_directories(ejectid_model PUBLIC ${CMAKE_SOURCE_DIR}
                            ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(ejectid_model PUBLIC ejectid_common Eigen3::Eigen yaml-cpp fmt::fmt
@@ -15,6 +15,7 @@ set(EJECTID_STAGE_LIBS ${EJECTID_STAGE_LIBS} ejectid_model PARENT_SCOPE)
 # Tests that need Jets include ceres/jet.h (header only) and the simulator template.
 ejectid_test(seat_definition_test seat_definition_test.cc LIBS ejectid_model)
 ejectid_test(fitted_params_test fitted_params_test.cc LIBS ejectid_model)
+ejectid_test(bands_test bands_test.cc LIBS ejectid_model)
 ejectid_test(simulator_test simulator_test.cc LIBS ejectid_model Ceres::ceres)
 ejectid_test(simulator_gradient_test simulator_gradient_test.cc LIBS ejectid_model Ceres::ceres)
 ejectid_test(dynamics_test dynamics_test.cc LIBS ejectid_model)

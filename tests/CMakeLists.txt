@@ -11,6 +11,9 @@ add_subdirectory(report)
 # The concealed-effect proof of the diagnosis.
 add_subdirectory(diagnosis)
 
+# Coverage of the forward simulation's percentile bands.
+add_subdirectory(bands)
+
 # The digitiser on the demo's kind of film, end to end.
 add_subdirectory(film)
 
