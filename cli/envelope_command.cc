@@ -4,16 +4,15 @@
 
 #include <fmt/format.h>
 
-#include <atomic>
 #include <iostream>
 #include <sstream>
-#include <thread>
 
 #include "cli/commands.h"
 #include "common/atomic_write.h"
 #include "common/input_error.h"
 #include "model/fitted_params.h"
 #include "model/run.h"
+#include "model/sweep.h"
 #include "reports/envelope_report.h"
 
 namespace ejectid::cli {
@@ -73,22 +72,17 @@ void RunEnvelope(const EnvelopeArgs& a) {
       conditions.push_back(c);
     }
   // Both cores: conditions are independent runs.
-  std::atomic<std::size_t> next{0};
-  std::vector<std::string> failures(conditions.size());
-  auto worker = [&] {
-    for (std::size_t i; (i = next++) < conditions.size();) {
-      const auto& c = conditions[i];
-      const model::Flight f = model::LevelFlight(seat.aircraft, c.speed_mps, c.altitude_m, c.bank_deg);
-      const model::DenseRun run = model::RunDense(seat, p, f, {}, a.t_end, 0.01);
-      if (run.sim.status != model::SimStatus::kOk) failures[i] = c.label + ": " + run.sim.message;
-      model::WriteTrajectoryCsv(run, c.trajectory_csv);
-    }
+  std::vector<model::Flight> flights;
+  for (const auto& c : conditions)
+    flights.push_back(model::LevelFlight(seat.aircraft, c.speed_mps, c.altitude_m, c.bank_deg));
+  auto write = [&](std::size_t i, const model::DenseRun& run) {
+    model::WriteTrajectoryCsv(run, conditions[i].trajectory_csv);
   };
-  std::thread t1(worker), t2(worker);
-  t1.join();
-  t2.join();
-  for (const auto& f : failures)
-    if (!f.empty()) throw CommandFailed("simulation failed: " + f);
+  const std::vector<model::DenseRun> runs =
+      model::SweepFlights(seat, p, flights, a.t_end, 0.01, 2, write);
+  for (std::size_t i = 0; i < runs.size(); ++i)
+    if (runs[i].sim.status != model::SimStatus::kOk)
+      throw CommandFailed("simulation failed: " + conditions[i].label + ": " + runs[i].sim.message);
   WriteFileAtomically(dir / "envelope.csv", [&](std::ostream& os) {
     os << "speed_mps,bank_deg,altitude_m,apex_z_m,apex_t_s,min_safe_height_m,fin_min_distance_m,"
           "fin_min_t_s,max_abs_y_m,peak_nz_g,peak_dri,trajectory\n";

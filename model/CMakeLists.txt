@@ -5,11 +5,12 @@ configure_file(seats/k36dm_yaml.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/model
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS seats/k36dm.yaml)
 
 add_library(ejectid_model params.cc seat_definition.cc flight.cc simulator.cc loads.cc run.cc
-            fitted_params.cc bands.cc)
+            fitted_params.cc bands.cc sweep.cc)
+find_package(Threads REQUIRED)
 target_include_directories(ejectid_model PUBLIC ${CMAKE_SOURCE_DIR}
                            ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(ejectid_model PUBLIC ejectid_common Eigen3::Eigen yaml-cpp fmt::fmt
-                      nlohmann_json::nlohmann_json)
+                      nlohmann_json::nlohmann_json Threads::Threads)
 set(EJECTID_STAGE_LIBS ${EJECTID_STAGE_LIBS} ejectid_model PARENT_SCOPE)
 
 # Tests that need Jets include ceres/jet.h (header only) and the simulator template.
@@ -22,4 +23,7 @@ ejectid_test(dynamics_test dynamics_test.cc LIBS ejectid_model)
 if(EJECTID_BENCHMARKS)
   add_executable(simulator_benchmark simulator_benchmark.cc)
   target_link_libraries(simulator_benchmark PRIVATE ejectid_model Ceres::ceres benchmark::benchmark)
+  # The 16-condition envelope on one thread and on two.
+  add_executable(envelope_benchmark envelope_benchmark.cc)
+  target_link_libraries(envelope_benchmark PRIVATE ejectid_model benchmark::benchmark)
 endif()
