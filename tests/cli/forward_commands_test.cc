@@ -2,36 +2,21 @@
 // executable (EJECTID_BIN): outputs written, bad input refused with exit 2.
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <unistd.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <string>
 
+#include "tests/cli/cli_test_util.h"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-// Runs build/ejectid with `args`; its exit code, and its stderr in *err if
-// given.
-int RunEjectid(const std::string& args, std::string* err = nullptr) {
-  const char* bin = std::getenv("EJECTID_BIN");
-  const fs::path err_file =
-      fs::temp_directory_path() / ("ejectid_cli_stderr_" + std::to_string(getpid()));
-  const std::string cmd = std::string(bin ? bin : "ejectid") + " " + args + " >/dev/null 2>" +
-                          (err ? err_file.string() : "&1");
-  const int status = std::system(cmd.c_str());
-  if (err) {
-    std::ifstream in(err_file);
-    err->assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-    fs::remove(err_file);
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+using ejectid::testing::RunEjectid;
 
 fs::path TempDir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("ejectid_cli_" + name + "_" + std::to_string(getpid()));
@@ -86,24 +71,9 @@ TEST(Envelope, BadListsExitTwo) {
 
 namespace {
 
-// A minimal case folder (no film needed with --digitised) and a CSV.
+// A minimal case folder (no film needed with --digitised).
 fs::path MinimalCase(const std::string& name) {
-  const fs::path d = TempDir(name);
-  fs::create_directories(d);
-  std::ofstream(d / "case.yaml") << R"(format: ejectid-case/1
-id: cli-test
-seat: k36dm
-film: {file: film.mkv, fps: 500.0, ignition_frame: 10.0}
-survey:
-  - {name: P1, x_m: -6.0, z_m: 0.0, radius_m: 0.35}
-  - {name: P2, x_m: 14.0, z_m: 0.0, radius_m: 0.35}
-  - {name: P3, x_m: -6.0, z_m: 30.0, radius_m: 0.35}
-  - {name: P4, x_m: 14.0, z_m: 30.0, radius_m: 0.35}
-targets:
-  - {name: head, x_es_m: 0.10, y_es_m: 0.30, z_es_m: 0.95, radius_m: 0.06}
-flight: {speed_mps: 0.0, alpha_deg: 0.0, pitch_deg: 0.0, bank_deg: 0.0, altitude_m: 2.6, wind_mps: 0.0}
-)";
-  return d;
+  return ejectid::testing::CaseFolder(name, ejectid::testing::ZeroZeroFlight());
 }
 
 void WriteCsv(const fs::path& f, const std::string& rows) {

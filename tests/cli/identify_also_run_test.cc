@@ -17,7 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "tests/cli/identify_also_util.h"
+#include "tests/cli/cli_test_util.h"
 
 namespace ejectid::testing {
 namespace {

@@ -7,7 +7,7 @@
 #include <filesystem>
 #include <string>
 
-#include "tests/cli/identify_also_util.h"
+#include "tests/cli/cli_test_util.h"
 
 namespace ejectid::testing {
 namespace {

@@ -6,10 +6,8 @@
 // one the tracker was looked at on.
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -17,17 +15,13 @@
 #include <string>
 
 #include "digitised/digitised_csv.h"
+#include "tests/cli/cli_test_util.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-int RunEjectid(const std::string& args) {
-  const char* bin = std::getenv("EJECTID_BIN");
-  const std::string cmd = std::string(bin ? bin : "ejectid") + " " + args + " >/dev/null 2>&1";
-  const int status = std::system(cmd.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+using ejectid::testing::RunEjectid;
 
 struct TruePose {
   double x, z, theta;

@@ -1,5 +1,5 @@
 #pragma once
-// Helpers of the `identify --also` end-to-end tests: running the built
+// Helpers of the command-line end-to-end tests: running the built
 // executable (EJECTID_BIN) with its stderr kept, and case folders without
 // a film (the digitised CSVs are given).
 
@@ -19,7 +19,7 @@ inline int RunEjectid(const std::string& args, std::string* err = nullptr) {
   namespace fs = std::filesystem;
   const char* bin = std::getenv("EJECTID_BIN");
   const fs::path err_file =
-      fs::temp_directory_path() / ("ejectid_also_stderr_" + std::to_string(getpid()));
+      fs::temp_directory_path() / ("ejectid_cli_stderr_" + std::to_string(getpid()));
   const std::string cmd = std::string(bin ? bin : "ejectid") + " " + args + " >/dev/null 2>" +
                           err_file.string();
   const int status = std::system(cmd.c_str());
