@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <optional>
 #include <sstream>
 
 #include <Eigen/Dense>
@@ -30,6 +31,11 @@ struct QuadrantLook {
   Eigen::Matrix2d A = Eigen::Matrix2d::Identity();
   double background = kSeatShade;
   Eigen::Vector2d motion_px = Eigen::Vector2d::Zero();  // blur streak over the exposure
+  // When set, the exact map (perspective) from image offset to (a, b) /
+  // radius, homogeneous; A is then its affine part at the centre. Matters
+  // for the large survey targets: the far side of a 0.35 m disc is ~0.2 %
+  // smaller, which moves the rim's centre 0.02-0.05 px off the cross's.
+  std::optional<Eigen::Matrix3d> image_to_plane;
 };
 
 // A synthetic template of the target as the camera should see it: follows
@@ -39,6 +45,16 @@ cv::Mat1f MakeTemplate(const QuadrantLook& look, int half, const Eigen::Vector2d
   cv::Mat1f t(n, n);
   const Eigen::Matrix2d A_inv = look.A.inverse();
   constexpr int kSub = 4;
+  // Each sub-sample is a box of side 1/kSub px, shaded by how much of it
+  // lies on each side of the cross and of the rim (distances in px from the
+  // plane's gradients). Point samples would quantise every edge to 1/kSub
+  // px, so the template would move in steps as its offset changes and the
+  // model fit would stop anywhere within a step (up to +-0.1 px on the
+  // survey's nearly axis-aligned crosses).
+  const double grad_a = A_inv.row(0).norm(), grad_b = A_inv.row(1).norm();
+  const double grad_r = 0.5 * (grad_a + grad_b);
+  constexpr double kW = 1.0 / kSub;
+  auto cover = [](double dist_px) { return std::clamp(0.5 + dist_px / kW, 0.0, 1.0); };
   for (int v = 0; v < n; ++v)
     for (int u = 0; u < n; ++u) {
       double sum = 0;
@@ -46,8 +62,17 @@ cv::Mat1f MakeTemplate(const QuadrantLook& look, int half, const Eigen::Vector2d
         for (int j = 0; j < kSub; ++j) {
           const Eigen::Vector2d d(u - half - offset.x() + (i + 0.5) / kSub - 0.5,
                                   v - half - offset.y() + (j + 0.5) / kSub - 0.5);
-          const Eigen::Vector2d ab = A_inv * d;
-          sum += ab.squaredNorm() < 1 ? (ab.x() * ab.y() > 0 ? 236.0 : 22.0) : look.background;
+          Eigen::Vector2d ab;
+          if (look.image_to_plane) {
+            const Eigen::Vector3d h = *look.image_to_plane * Eigen::Vector3d(d.x(), d.y(), 1.0);
+            ab = h.head<2>() / h.z();
+          } else {
+            ab = A_inv * d;
+          }
+          const double ca = cover(ab.x() / grad_a), cb = cover(ab.y() / grad_b);
+          const double inside = cover((1 - ab.norm()) / grad_r);
+          const double bright = ca * cb + (1 - ca) * (1 - cb);
+          sum += inside * (22.0 + (236.0 - 22.0) * bright) + (1 - inside) * look.background;
         }
       t(v, u) = static_cast<float>(sum / (kSub * kSub));
     }
@@ -77,10 +102,20 @@ struct Located {
 
 // Template match in a window around `guess`, then the saddle point to
 // sub-pixel with cornerSubPix.
-cv::Mat1f DiscMask(const QuadrantLook& look, int half, double radius_px) {
+cv::Mat1f DiscMask(const QuadrantLook& look, int half, double radius_px,
+                   const Eigen::Vector2d& offset = Eigen::Vector2d::Zero()) {
   cv::Mat1f mask = cv::Mat1f::zeros(2 * half + 1, 2 * half + 1);
-  cv::circle(mask, cv::Point(half, half), static_cast<int>(std::lround(1.1 * radius_px + look.motion_px.norm() / 2)),
-             1.0, -1);
+  const double reach = 1.1 * radius_px + look.motion_px.norm() / 2;
+  if (offset.isZero()) {
+    cv::circle(mask, cv::Point(half, half), static_cast<int>(std::lround(reach)), 1.0, -1);
+    return mask;
+  }
+  // Centred on the model's sub-pixel centre: a disc centred on the pixel
+  // grid instead takes in more of the rim on one side than the other, and
+  // any mismatch of the rim then pulls the centre with the sub-pixel phase.
+  for (int v = 0; v < mask.rows; ++v)
+    for (int u = 0; u < mask.cols; ++u)
+      if (Eigen::Vector2d(u - half - offset.x(), v - half - offset.y()).norm() <= reach) mask(v, u) = 1;
   return mask;
 }
 
@@ -90,7 +125,6 @@ cv::Mat1f DiscMask(const QuadrantLook& look, int half, double radius_px) {
 // pixel-locks nor follows noise the way a 3-point peak fit does.
 bool RefineOnModel(const cv::Mat& gray, const QuadrantLook& look, int half, double radius_px, Eigen::Vector2d* px,
                    double* gain) {
-  const cv::Mat1f mask = DiscMask(look, half, radius_px);
   Eigen::Vector2d c = *px;
   for (int it = 0; it < 6; ++it) {
     const cv::Point c0(static_cast<int>(std::lround(c.x())), static_cast<int>(std::lround(c.y())));
@@ -99,6 +133,7 @@ bool RefineOnModel(const cv::Mat& gray, const QuadrantLook& look, int half, doub
     cv::Mat1f patch;
     gray(r).convertTo(patch, CV_32F);
     const Eigen::Vector2d offset = c - Eigen::Vector2d(c0.x, c0.y);
+    const cv::Mat1f mask = DiscMask(look, half, radius_px, offset + Eigen::Vector2d(1e-9, 0));
     constexpr double kH = 0.05;
     const cv::Mat1f t0 = MakeTemplate(look, half, offset);
     const cv::Mat1f tu = MakeTemplate(look, half, offset + Eigen::Vector2d(kH, 0));
@@ -312,6 +347,7 @@ Calibration Calibrate(const Case& c, const cv::Mat& gray, DigitiseQa* qa) {
   };
   Calibration cal;
   std::vector<cv::Point2f> world, px;
+  std::vector<int> found_index;  // survey index of each point in world/px
   for (const SurveyTarget& s : c.survey) {
     const Eigen::Vector2d g = s.u_px && s.v_px ? Eigen::Vector2d(*s.u_px, *s.v_px) : apply(H_guess, s.x_m, s.z_m);
     const Eigen::Vector2d gx = apply(H_guess, s.x_m + s.radius_m, s.z_m) - apply(H_guess, s.x_m, s.z_m);
@@ -321,13 +357,19 @@ Calibration Calibrate(const Case& c, const cv::Mat& gray, DigitiseQa* qa) {
     look.A.col(1) = gz;
     look.background = 128;
     const double radius_px = std::sqrt(std::abs(look.A.determinant()));
-    const Located loc = LocateQuadrant(gray, g, std::max(6.0, 1.5 * radius_px), look, radius_px, 0.5, 0.97);
+    // Centre by the model fit, as the seat's targets: cornerSubPix's saddle
+    // on a static target keeps a bias of up to 0.1 px that depends on its
+    // sub-pixel phase, and the homography inherits it as a smooth error of
+    // the seat's position of 1-2 mm over the whole film.
+    const Located loc = LocateQuadrant(gray, g, std::max(6.0, 1.5 * radius_px), look, radius_px, 0.5, 0.97,
+                                       nullptr, true);
     cal.survey_found.push_back(loc.ok);
     cal.survey_px.push_back(loc.ok ? loc.px : g);
     cal.survey_radius_px.push_back(radius_px);
     cal.survey_look.push_back(look);
     cal.survey_template.push_back(MakeTemplate(look, TemplateHalf(look, radius_px)));
     if (loc.ok) {
+      found_index.push_back(static_cast<int>(cal.survey_px.size()) - 1);
       world.emplace_back(static_cast<float>(s.x_m), static_cast<float>(s.z_m));
       px.emplace_back(static_cast<float>(loc.px.x()), static_cast<float>(loc.px.y()));
     } else {
@@ -344,7 +386,7 @@ Calibration Calibrate(const Case& c, const cv::Mat& gray, DigitiseQa* qa) {
     cal.dist = c.camera->dist;
   }
   std::vector<cv::Point2f> und = c.camera ? Undistort(cal, px) : px;
-  const cv::Mat H = cv::findHomography(world, und, 0);
+  cv::Mat H = cv::findHomography(world, und, 0);
   if (H.empty()) throw InputError(where + ": survey", "degenerate survey: no homography");
   if (!c.camera) {
     double f = 0;
@@ -390,6 +432,61 @@ Calibration Calibrate(const Case& c, const cv::Mat& gray, DigitiseQa* qa) {
   cal.cam.cx = cal.K(0, 2);
   cal.cam.cy = cal.K(1, 2);
   cal.cam.dist = cal.dist;
+
+  // Second pass: each survey target's look (scale, shear, rotation) from the
+  // calibrated camera rather than from the typed-in guesses, which are a few
+  // px off; a template of the wrong shape leaves a bias of up to 0.09 px in
+  // the centre, and the homography would carry it into the seat's position.
+  {
+    bool moved = false;
+    for (size_t i = 0; i < found_index.size(); ++i) {
+      const int k = found_index[i];
+      const SurveyTarget& s = c.survey[k];
+      const Eigen::Vector2d p0 = cal.cam.Project({s.x_m, 0, s.z_m});
+      QuadrantLook look;
+      look.A.col(0) = cal.cam.Project({s.x_m + s.radius_m, 0, s.z_m}) - p0;
+      look.A.col(1) = cal.cam.Project({s.x_m, 0, s.z_m + s.radius_m}) - p0;
+      look.background = 128;
+      {
+        std::vector<cv::Point2f> img_pts, plane_pts;
+        for (int q = 0; q < 8; ++q) {
+          const double a = std::cos(q * kPi / 4), b = std::sin(q * kPi / 4);
+          const Eigen::Vector2d o = cal.cam.Project({s.x_m + a * s.radius_m, 0, s.z_m + b * s.radius_m}) - p0;
+          img_pts.emplace_back(static_cast<float>(o.x()), static_cast<float>(o.y()));
+          plane_pts.emplace_back(static_cast<float>(a), static_cast<float>(b));
+        }
+        img_pts.emplace_back(0.f, 0.f);
+        plane_pts.emplace_back(0.f, 0.f);
+        const cv::Mat G = cv::findHomography(img_pts, plane_pts, 0);
+        if (!G.empty()) {
+          Eigen::Matrix3d g;
+          for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j) g(i, j) = G.at<double>(i, j);
+          look.image_to_plane = g;
+        }
+      }
+      const double radius_px = std::sqrt(std::abs(look.A.determinant()));
+      const Located loc = LocateQuadrant(gray, cal.survey_px[k], 2, look, radius_px, 0.5, 0.97, nullptr, true);
+      if (!loc.ok || !(radius_px > 1)) continue;
+      cal.survey_px[k] = loc.px;
+      cal.survey_radius_px[k] = radius_px;
+      cal.survey_look[k] = look;
+      cal.survey_template[k] = MakeTemplate(look, TemplateHalf(look, radius_px));
+      px[i] = cv::Point2f(static_cast<float>(loc.px.x()), static_cast<float>(loc.px.y()));
+      moved = true;
+    }
+    if (moved) {
+      und = c.camera ? Undistort(cal, px) : px;
+      const cv::Mat H2 = cv::findHomography(world, und, 0);
+      if (!H2.empty()) H = H2;
+      cv::solvePnP(obj, px, cal.K, cal.dist, rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
+      cv::Rodrigues(rvec, R);
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) cal.cam.R_KW(i, j) = R.at<double>(i, j);
+      const Eigen::Vector3d t2(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
+      cal.cam.p_WK = -cal.cam.R_KW.transpose() * t2;
+    }
+  }
 
   // Residuals: image (px) of the pose, and in the plane (mm) through H.
   const cv::Mat H_inv = H.inv();
@@ -803,7 +900,7 @@ DigitiseResult Digitise(const Case& c, const DigitiseOptions& opt, const Progres
       for (size_t k = 0; k < c.survey.size(); ++k) {
         if (!cal.survey_found[k]) continue;
         const Located l = LocateQuadrant(gray, cal.survey_px[k], 3, cal.survey_look[k], cal.survey_radius_px[k],
-                                         opt.min_score, opt.max_ambiguity, &cal.survey_template[k]);
+                                         opt.min_score, opt.max_ambiguity, &cal.survey_template[k], true);
         if (!l.ok) continue;
         du.push_back(l.px.x() - cal.survey_px[k].x());
         dv.push_back(l.px.y() - cal.survey_px[k].y());

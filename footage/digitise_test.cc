@@ -1,6 +1,8 @@
 #include "footage/digitise.h"
 
+#include <array>
 #include <cmath>
+#include <iostream>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -111,6 +113,8 @@ TEST(DigitiseClean, TargetCentresWithinATenthOfAPixel) {
   const Rendered r = RenderAndDigitise("clean", opt);
   const std::vector<double> err = CentreErrors(r);
   ASSERT_GT(err.size(), 400u);
+  std::cout << "clean film: centre error " << Rms(err) << " px RMS (" << err.size() << " centres), calibration "
+            << r.result.qa.calib_rms_px << " px RMS\n";
   EXPECT_LE(Rms(err), 0.10);
   EXPECT_LT(r.result.qa.calib_rms_px, 0.1);
 }
@@ -122,6 +126,7 @@ const Rendered* r_ = nullptr;
 void CheckTargetCentresWithinAQuarterPixel() {
   const std::vector<double> err = CentreErrors(*r_);
   ASSERT_GT(err.size(), 2000u);
+  std::cout << "realistic film: centre error " << Rms(err) << " px RMS (" << err.size() << " centres)\n";
   EXPECT_LE(Rms(err), 0.25);
 }
 
@@ -158,8 +163,42 @@ void CheckPositionAndPitchOfC() {
   ASSERT_GT(ex.size(), 500u);
   std::vector<double> pos;
   for (size_t i = 0; i < ex.size(); ++i) pos.push_back(std::hypot(ex[i], ez[i]));
+  std::cout << "C: " << 1e3 * Rms(pos) << " mm RMS (x " << 1e3 * Rms(ex) << ", z " << 1e3 * Rms(ez) << "), pitch "
+            << Rms(eth) << " deg RMS over " << ex.size() << " ok samples\n";
   EXPECT_LE(Rms(pos), 0.01);
   EXPECT_LE(Rms(eth), 0.3);
+}
+
+// The error of C that the fit cannot average away: its mean over 0.1 s
+// windows (50 frames). Per-frame noise averages out there; what is left is
+// what moves slowly (survey calibration, template or shake biases) and
+// would look like motion to the fit. Before the survey targets were centred
+// by the anti-aliased model fit it was 1.7 mm (x) and 1.1 mm (z) RMS on
+// the demo's film (docs/accuracy/digitise.md).
+void CheckNoSlowlyVaryingBiasOfC() {
+  std::map<int, std::array<double, 3>> bins;  // window -> n, sum ex, sum ez
+  for (const digitised::Sample& s : r_->result.record.samples) {
+    if (s.status != digitised::SampleStatus::kOk) continue;
+    const TruthFrame& t = TruthOf(*r_, s);
+    auto& b = bins[static_cast<int>(std::floor(t.t_s / 0.1))];
+    b[0] += 1;
+    b[1] += s.x_m - t.x_m;
+    b[2] += s.z_m - t.z_m;
+  }
+  double n = 0, sx = 0, sz = 0;
+  for (const auto& [w, b] : bins) {
+    if (b[0] < 10) continue;
+    n += b[0];
+    sx += b[0] * std::pow(b[1] / b[0], 2);
+    sz += b[0] * std::pow(b[2] / b[0], 2);
+  }
+  ASSERT_GT(n, 500);
+  const double rms_x = std::sqrt(sx / n), rms_z = std::sqrt(sz / n);
+  std::cout << "0.1 s window means of the error of C, RMS: x " << 1e3 * rms_x << " mm, z " << 1e3 * rms_z
+            << " mm; survey calibration " << r_->result.qa.calib_rms_px << " px RMS\n";
+  EXPECT_LE(rms_x, 0.001);
+  EXPECT_LE(rms_z, 0.001);
+  EXPECT_LE(r_->result.qa.calib_rms_px, 0.04);
 }
 
 void CheckTimesMatchTheFramesShown() {
@@ -185,6 +224,8 @@ void CheckHonestSigmas() {
   double mean = 0, var = 0;
   for (double e : nz) mean += e / nz.size();
   for (double e : nz) var += (e - mean) * (e - mean) / (nz.size() - 1);
+  std::cout << "normalised errors: sd " << std::sqrt(var) << ", " << beyond4 << " of " << nz.size()
+            << " beyond 4 sigma\n";
   EXPECT_NEAR(std::sqrt(var), 1.0, 0.3);
   EXPECT_LT(beyond4, 0.01 * nz.size());
 }
@@ -227,6 +268,10 @@ TEST(DigitiseRealistic, MeetsTheAccuracyReport) {
   {
     SCOPED_TRACE("PositionAndPitchOfC");
     CheckPositionAndPitchOfC();
+  }
+  {
+    SCOPED_TRACE("NoSlowlyVaryingBiasOfC");
+    CheckNoSlowlyVaryingBiasOfC();
   }
   {
     SCOPED_TRACE("TimesMatchTheFramesShown");

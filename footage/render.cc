@@ -28,6 +28,32 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
+// Taps (for cv::sepFilter2D) that move an image by `shift` px along one
+// axis: Lanczos-4 interpolation, exact for content the lens has blurred.
+// Camera shake moves the optical image before the sensor samples it; a
+// bilinear warp of the sampled frame instead blurs it by an amount that
+// depends on the sub-pixel phase and biases small targets by up to 0.05 px
+// in the direction of the shake (OpenCV's warps also round the shift to
+// 1/32 px).
+cv::Mat1f ShiftKernel(double shift) {
+  const int reach = 4 + static_cast<int>(std::ceil(std::abs(shift)));
+  cv::Mat1f k(2 * reach + 1, 1);
+  double sum = 0;
+  for (int i = 0; i < k.rows; ++i) {
+    const double x = reach - i - shift;  // content moves by +shift
+    double w = 1;
+    if (std::abs(x) >= 4) {
+      w = 0;
+    } else if (std::abs(x) > 1e-12) {
+      const double px = kPi * x;
+      w = 4 * std::sin(px) * std::sin(px / 4) / (px * px);
+    }
+    k(i) = static_cast<float>(w);
+    sum += w;
+  }
+  return k / sum;
+}
+
 // Smooth value noise in [-1, 1] from a periodic random lattice.
 class ValueNoise {
  public:
@@ -752,8 +778,8 @@ void RenderFilm(const Case& c_in, const std::function<SeatPose(double t_s)>& pos
     if (flash > 1e-4) img = img * (1 + 0.6 * flash) + 255.0 * flash;
     const bool shaken = opt.shake_px > 0;
     if (shaken) {
-      const cv::Matx23d A(1, 0, shake.x(), 0, 1, shake.y());
-      cv::warpAffine(img, shaken_img, A, img.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+      cv::sepFilter2D(img, shaken_img, CV_32F, ShiftKernel(shake.x()), ShiftKernel(shake.y()), cv::Point(-1, -1), 0,
+                      cv::BORDER_REPLICATE);
       std::swap(img, shaken_img);
     }
     if (opt.read_noise_dn > 0 || opt.shot_noise_gain > 0) {
