@@ -4,6 +4,7 @@
 
 #include "Eigen/SVD"
 #include "fmt/format.h"
+#include "glog/logging.h"
 
 namespace ejectid::identify {
 namespace {
@@ -66,12 +67,19 @@ double ColouredVarianceFactor(const Eigen::VectorXd& a, const Eigen::VectorXd& r
 Uncertainty ComputeUncertainty(const Eigen::MatrixXd& J, const Eigen::VectorXd& r,
                                const std::vector<std::string>& names,
                                const std::vector<double>& scales,
-                               const std::vector<int>& segments) {
+                               const std::vector<int>& segments, const Eigen::MatrixXd& prior_rows) {
   const int p = static_cast<int>(J.cols());
   Uncertainty u;
   Eigen::MatrixXd Js = J;
   for (int k = 0; k < p; ++k) Js.col(k) *= scales[k];
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(Js, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  Eigen::MatrixXd Ps = prior_rows.rows() > 0 ? prior_rows : Eigen::MatrixXd::Zero(0, p);
+  CHECK_EQ(Ps.cols(), p);
+  for (int k = 0; k < p; ++k) Ps.col(k) *= scales[k];
+  // Data rows and prior rows together: a prior determines a direction the
+  // film alone may not.
+  Eigen::MatrixXd Ja(Js.rows() + Ps.rows(), p);
+  Ja << Js, Ps;
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(Ja, Eigen::ComputeThinU | Eigen::ComputeThinV);
   const Eigen::VectorXd& s = svd.singularValues();
   const double smax = s.size() ? s(0) : 0;
   u.condition = s.size() && s(s.size() - 1) > 0 ? smax / s(s.size() - 1) : INFINITY;
@@ -84,7 +92,7 @@ Uncertainty ComputeUncertainty(const Eigen::MatrixXd& J, const Eigen::VectorXd& 
   // Sandwich: (J'J)^+ (sum over lags of J' R J) (J'J)^+, per record and channel.
   std::vector<int> seg = segments;
   if (seg.size() < 2) seg = {0, static_cast<int>(Js.rows())};
-  Eigen::MatrixXd meat = Eigen::MatrixXd::Zero(p, p);
+  Eigen::MatrixXd meat = Ps.transpose() * Ps;
   for (std::size_t part = 0; part + 1 < seg.size(); ++part) {
     const int a = seg[part], rows_in = seg[part + 1] - seg[part];
     const Eigen::VectorXd r_part = r.segment(a, rows_in);

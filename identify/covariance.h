@@ -31,11 +31,14 @@ struct Uncertainty {
 // already weighted; `names` of the free columns; `scales` their typical sizes.
 // `segments`: row offsets of independent records (a joint fit's films,
 // Evaluation::film_rows), each with its own residual autocorrelation and no
-// correlation between them; empty: one record.
+// correlation between them; empty: one record. `prior_rows`: Gaussian
+// priors as whitened rows over the same columns (FitResult's PriorRows),
+// information added to the data's in both the bread and the meat.
 Uncertainty ComputeUncertainty(const Eigen::MatrixXd& J, const Eigen::VectorXd& r,
                                const std::vector<std::string>& names,
                                const std::vector<double>& scales,
-                               const std::vector<int>& segments = {});
+                               const std::vector<int>& segments = {},
+                               const Eigen::MatrixXd& prior_rows = {});
 
 // Residual autocorrelation per channel, lags 0..max_lag (normalised r(0)=1).
 std::vector<double> Autocorrelation(const Eigen::VectorXd& r, int channel, int max_lag);

@@ -257,7 +257,7 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
         names.push_back(InfoOf(g, n_loads).name);
         scales.push_back(InfoOf(g, n_loads).scale);
       }
-      const Uncertainty unc = ComputeUncertainty(Jw, Weighted(with), names, scales);
+      const Uncertainty unc = ComputeUncertainty(Jw, Weighted(with), names, scales, {}, PriorRows(with));
       const double inflate = ColouredVarianceFactor(
           Weighted(current) - Weighted(with), Weighted(current));
       const double lr = 2.0 * (cost0 - cost1) / std::max(inflate, 1.0);

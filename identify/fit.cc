@@ -17,9 +17,10 @@ constexpr double kDeg = M_PI / 180.0;
 constexpr double kFailedResidual = 100.0;  // per channel, when the run fails
 
 const char* kFilmNames[kNumFilmParams] = {"film_time_offset_s", "film_time_scale",
-                                          "film_x_offset_m", "film_z_offset_m",
-                                          "film_theta_bias_deg"};
-const char* kFilmUnits[kNumFilmParams] = {"s", "-", "m", "m", "deg"};
+                                          "film_x_offset_m",    "film_z_offset_m",
+                                          "film_theta_bias_deg", "film_frame_tilt_rad",
+                                          "film_z_scale"};
+const char* kFilmUnits[kNumFilmParams] = {"s", "-", "m", "m", "deg", "rad", "-"};
 
 template <typename T>
 struct TypedValues {
@@ -89,8 +90,8 @@ bool ResidualsT(const Film& film, const TypedValues<T>& v, std::vector<T>* r,
     const digitised::Sample& m = samples[film.used[k]];
     const double inflate = m.status == digitised::SampleStatus::kSuspect ? 3.0 : 1.0;
     const auto& s = sim.samples[k];
-    const T x = s.p_WC(0) + nuis[kFilmXOffset];
-    const T z = s.p_WC(2) + nuis[kFilmZOffset];
+    const T x = s.p_WC(0) + nuis[kFilmXOffset] + nuis[kFilmFrameTilt] * s.p_WC(2);
+    const T z = s.p_WC(2) * (1.0 + nuis[kFilmZScale]) + nuis[kFilmZOffset];
     const T th = s.theta_rad / kDeg + nuis[kFilmThetaBias];
     (*r)[3 * k] = (x - m.x_m) / (m.sigma_x_m * inflate * film.noise_scale[0]);
     (*r)[3 * k + 1] = (z - m.z_m) / (m.sigma_z_m * inflate * film.noise_scale[1]);
@@ -328,7 +329,7 @@ double RobustScale(const std::vector<double>& v) {
 }
 
 FitResult FitFilms(const Films& films, const Values& start, const std::vector<int>& free,
-                   const FitOptions& options) {
+                   const FitOptions& options_in) {
   CHECK(!films.empty());
   CHECK_EQ(start.n_films(), NumFilms(films));
   for (int k = 0; k < NumFilms(films); ++k) {
@@ -339,6 +340,16 @@ FitResult FitFilms(const Films& films, const Values& start, const std::vector<in
   result.free = free;
   const int n = static_cast<int>(free.size());
   const int n_loads = NumLoads(films), n_films = NumFilms(films);
+  // The frame's tilt and z scale always carry their priors when free.
+  FitOptions options = options_in;
+  for (int f = 0; f < n_films; ++f)
+    for (const auto& [p, sd] : {std::pair{kFilmFrameTilt, kFrameTiltPriorSd}, std::pair{kFilmZScale, kZScalePriorSd}}) {
+      const int g = FilmIndex(p, f);
+      const bool has = std::any_of(options.priors.begin(), options.priors.end(),
+                                   [g](const auto& pr) { return pr.first == g; });
+      if (!has && std::find(free.begin(), free.end(), g) != free.end()) options.priors.push_back({g, {0.0, sd}});
+    }
+  result.priors = options.priors;
   auto scale_of = [&](int g) { return InfoOf(g, n_loads, n_films).scale; };
   std::vector<double> best_u(n, 0.0);
   SolveOutcome best = SolveOnce(films, start, free, options, best_u);
@@ -452,8 +463,8 @@ GlobalInfo InfoOf(int g, int n_loads, int n_films) {
   if (g < n_films * kNumFilmParams) {
     const int f = g / kNumFilmParams;
     g %= kNumFilmParams;
-    static const double lo[] = {-0.05, 0.9, -1, -1, -5}, hi[] = {0.05, 1.1, 1, 1, 5};
-    static const double sc[] = {1e-3, 1e-3, 0.01, 0.01, 0.1};
+    static const double lo[] = {-0.05, 0.9, -1, -1, -5, -0.01, -0.01}, hi[] = {0.05, 1.1, 1, 1, 5, 0.01, 0.01};
+    static const double sc[] = {1e-3, 1e-3, 0.01, 0.01, 0.1, 1e-5, 1e-5};
     info.name = kFilmNames[g];
     if (n_films > 1) info.name += "[" + std::to_string(f) + "]";
     info.unit = kFilmUnits[g];
@@ -513,6 +524,17 @@ Evaluation Evaluate(const std::vector<Film>& films, const Values& values,
   std::vector<const Film*> ptrs;
   for (const Film& f : films) ptrs.push_back(&f);
   return EvaluateFilms(ptrs, values, dirs);
+}
+
+Eigen::MatrixXd PriorRows(const FitResult& fit) {
+  std::vector<std::pair<int, double>> rows;
+  for (const auto& [g, prior] : fit.priors) {
+    const auto it = std::find(fit.free.begin(), fit.free.end(), g);
+    if (it != fit.free.end()) rows.push_back({static_cast<int>(it - fit.free.begin()), prior.second});
+  }
+  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(static_cast<int>(rows.size()), static_cast<int>(fit.free.size()));
+  for (std::size_t i = 0; i < rows.size(); ++i) P(static_cast<int>(i), rows[i].first) = 1.0 / rows[i].second;
+  return P;
 }
 
 FitResult Fit(Film& film, const Values& start, const std::vector<int>& free,

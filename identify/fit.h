@@ -19,15 +19,32 @@
 namespace ejectid::identify {
 
 // A film's own nuisances: t_model = time_scale * t_film + time_offset;
-// measured x, z = simulated + offsets; measured pitch = simulated + bias.
+// measured x = simulated x + x offset + frame tilt * simulated z; measured
+// z = simulated z * (1 + z scale) + z offset; measured pitch = simulated +
+// bias. Tilt and z scale are the survey's calibration errors (the film's
+// vertical not quite the true one, its metres not quite metres): over a
+// 30 m climb they leave errors of C that grow with height and that the
+// thrust would otherwise follow. Not in the default free set (on rendered
+// films freeing them did not make the sigmas honest: docs/accuracy/bands.md);
+// when freed they carry the Gaussian priors below, which every fit applies.
 enum FilmParam : int {
   kFilmTimeOffset,
   kFilmTimeScale,
   kFilmXOffset,
   kFilmZOffset,
   kFilmThetaBias,
+  kFilmFrameTilt,
+  kFilmZScale,
   kNumFilmParams
 };
+
+// Prior sd of the frame's tilt (rad) and of its z scale: 1e-4 is 3 mm over a
+// 30 m climb, a survey to a few mm. The digitiser's own calibration is
+// better on the renderer's range (tilt-like errors of ~2e-5 on
+// `ejectid render --seed 1`); the prior stands for a range survey the tool
+// has not seen.
+inline constexpr double kFrameTiltPriorSd = 1e-4;
+inline constexpr double kZScalePriorSd = 1e-4;
 
 // Global parameter index: [0, kNumParams) model parameters (shared by every
 // film), then one block of kNumFilmParams nuisances per film (film 0 first),
@@ -56,7 +73,7 @@ struct LocalLoad {
 };
 
 using FilmNuisances = std::array<double, kNumFilmParams>;
-inline constexpr FilmNuisances kNominalFilm{0.0, 1.0, 0.0, 0.0, 0.0};
+inline constexpr FilmNuisances kNominalFilm{0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0};
 
 struct Values {
   model::ParamVector<double> model{};
@@ -135,7 +152,14 @@ struct FitResult {
   Eigen::VectorXd weights;  // per residual: sqrt of the Huber weight
   std::array<double, 3> noise_scale{1, 1, 1};  // film 0's
   std::vector<std::array<double, 3>> noise_scales;  // per film
+  // The Gaussian priors the fit applied (the options' and the frame's own):
+  // global -> (mean, sd).
+  std::vector<std::pair<int, std::pair<double, double>>> priors;
 };
+
+// The priors on free parameters as whitened rows over `free` (one row each:
+// 1 / sd in the parameter's column, natural units), for the covariance.
+Eigen::MatrixXd PriorRows(const FitResult& fit);
 
 // One film; updates film.noise_scale when the options re-estimate it.
 FitResult Fit(Film& film, const Values& start, const std::vector<int>& free,

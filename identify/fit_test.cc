@@ -153,7 +153,8 @@ TEST(JointEvaluation, JacobianMatchesCentralDifferences) {
   const std::vector<int> dirs = {model::kTI,        model::kTIDuration,
                                  model::kCAScale,   FilmIndex(kFilmTimeOffset, 0),
                                  FilmIndex(kFilmThetaBias, 0), FilmIndex(kFilmTimeOffset, 1),
-                                 FilmIndex(kFilmTimeScale, 1), FilmIndex(kFilmZOffset, 1)};
+                                 FilmIndex(kFilmTimeScale, 1), FilmIndex(kFilmZOffset, 1),
+                                 FilmIndex(kFilmFrameTilt, 0), FilmIndex(kFilmZScale, 1)};
   const Evaluation e = Evaluate(films, v, dirs);
   ASSERT_TRUE(e.sim_ok);
   for (std::size_t k = 0; k < dirs.size(); ++k) {
@@ -231,6 +232,33 @@ TEST(Covariance, IndependentRecordsEachKeepTheirOwnAutocorrelation) {
   EXPECT_NEAR((two.cov_raw - 0.5 * one.cov_raw).norm() / one.cov_raw.norm(), 0, 1e-10);
   EXPECT_NEAR((two.cov - 0.5 * one.cov).norm() / one.cov.norm(), 0, 1e-10);
   EXPECT_GT(one.cov(0, 0), 1.5 * one.cov_raw(0, 0));  // the colour counts
+}
+
+TEST(Covariance, APriorDeterminesWhatTheFilmCannot) {
+  // Column c has no effect on the data: alone it is undetermined; with a
+  // prior of sd 2e-4 it is determined, its sigma the prior's, and the others
+  // keep theirs.
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n01;
+  const int m = 3 * 200, p = 3;
+  Eigen::MatrixXd J(m, p);
+  for (int i = 0; i < m; ++i) {
+    J(i, 0) = n01(rng);
+    J(i, 1) = n01(rng);
+    J(i, 2) = 0;
+  }
+  Eigen::VectorXd r(m);
+  for (int i = 0; i < m; ++i) r(i) = n01(rng);
+  const std::vector<std::string> names = {"a", "b", "c"};
+  const std::vector<double> scales = {1, 1, 1e-5};
+  const Uncertainty none = ComputeUncertainty(J, r, names, scales);
+  EXPECT_EQ(none.determined[2], 0);
+  Eigen::MatrixXd prior = Eigen::MatrixXd::Zero(1, p);
+  prior(0, 2) = 1 / 2e-4;
+  const Uncertainty with = ComputeUncertainty(J, r, names, scales, {}, prior);
+  EXPECT_EQ(with.determined[2], 1);
+  EXPECT_NEAR(std::sqrt(with.cov(2, 2)), 2e-4, 1e-9);
+  EXPECT_NEAR(with.cov(0, 0), none.cov(0, 0), 1e-12);
 }
 
 }  // namespace

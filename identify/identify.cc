@@ -116,7 +116,7 @@ Uncertainty UncertaintyOf(const FitResult& fit, int n_films) {
   Eigen::MatrixXd Jw = fit.eval.J;
   for (int i = 0; i < Jw.rows(); ++i) Jw.row(i) *= fit.weights(i);
   return ComputeUncertainty(Jw, fit.eval.r.cwiseProduct(fit.weights), names, scales,
-                            fit.eval.film_rows);
+                            fit.eval.film_rows, PriorRows(fit));
 }
 
 }  // namespace

@@ -103,6 +103,9 @@ int main(int argc, char** argv) {
     for (const auto& p : fit.at("parameters")) value[p.at("name")] = p.at("value").get<double>();
     const double offset[3] = {value["film_x_offset_m"], value["film_z_offset_m"],
                               value["film_theta_bias_deg"]};
+    // The frame nuisances (0 when not fitted): measured x = x + offset +
+    // tilt z, measured z = z (1 + z scale) + offset.
+    const double tilt = value["film_frame_tilt_rad"], z_scale = value["film_z_scale"];
     double t_sep = 1e9;
     for (const auto& e : report.at("events"))
       if (e.at("event") == "seat_man_separation") t_sep = e.at("t_s").get<double>();
@@ -113,7 +116,9 @@ int main(int argc, char** argv) {
       if (m.t_s < 0 || m.t_s >= t_sep - 0.01) continue;
       const double inflate = m.status == digitised::SampleStatus::kSuspect ? 3.0 : 1.0;
       film.t.push_back(m.t_s);
-      const double meas[3] = {m.x_m, m.z_m, m.theta_deg};
+      // Into the model's frame: what the fitted nuisances say the seat did.
+      const double z_model = (m.z_m - offset[1]) / (1 + z_scale);
+      const double meas[3] = {m.x_m - offset[0] - tilt * z_model, z_model, m.theta_deg - offset[2]};
       const double sig[3] = {m.sigma_x_m, m.sigma_z_m, m.sigma_theta_deg};
       for (int c = 0; c < 3; ++c) {
         film.v[c].push_back(meas[c]);
@@ -132,8 +137,9 @@ int main(int argc, char** argv) {
     const char* name[3] = {"x", "z", "pitch"};
     std::printf(
         "digitised samples used: %zu (0 to %.3f s); noise scale x %.3f z %.3f pitch %.3f; "
-        "film offsets x %.4f m z %.4f m pitch %.4f deg\n\n",
-        film.t.size(), t_film_end, scale[0], scale[1], scale[2], offset[0], offset[1], offset[2]);
+        "film offsets x %.4f m z %.4f m pitch %.4f deg, frame tilt %.2e rad, z scale %.2e\n\n",
+        film.t.size(), t_film_end, scale[0], scale[1], scale[2], offset[0], offset[1], offset[2], tilt,
+        z_scale);
     std::printf(
         "| channel | truth in band, film span | truth in band, after the film | median "
         "\\|standardised truth error\\| (0.67 if honest) | samples in parameter band | samples in "
@@ -148,11 +154,9 @@ int main(int argc, char** argv) {
       for (double x : u) au.push_back(std::abs(x));
       std::sort(au.begin(), au.end());
       const double median_u = au.empty() ? NAN : au[au.size() / 2];
-      std::vector<double> shifted = film.v[c];
-      for (double& x : shifted) x -= offset[c];
-      const testing::Count p = testing::CountInside(bands, quantity[c], film.t, shifted);
+      const testing::Count p = testing::CountInside(bands, quantity[c], film.t, film.v[c]);
       const testing::Count q = testing::CountInsidePredictive(bands, quantity[c], film.t, film.v[c],
-                                                              sigma[c], offset[c]);
+                                                              sigma[c], 0.0);
       std::printf(
           "| %s | %d/%d (%.1f %%) | %d/%d (%.1f %%) | %.2f | %d/%d (%.1f %%) | %d/%d (%.1f %%) |\n",
           name[c], a.inside, a.total, 100 * a.Fraction(), b.inside, b.total, 100 * b.Fraction(),

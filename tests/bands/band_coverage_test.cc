@@ -145,16 +145,18 @@ SeedOutcome RunSeed(unsigned seed) {
   for (const auto& m : req.record.samples) {
     if (m.t_s < 0) continue;
     ts.push_back(m.t_s);
-    const double meas[3] = {m.x_m, m.z_m, m.theta_deg};
+    // Into the model's frame with the fitted film nuisances (offsets,
+    // frame tilt and z scale: measured x = x + dx + tilt z, z = z (1 + s) + dz).
+    const identify::FilmNuisances& f = o.nominal.values.film;
+    const double z_model = (m.z_m - f[identify::kFilmZOffset]) / (1 + f[identify::kFilmZScale]);
+    const double meas[3] = {m.x_m - f[identify::kFilmXOffset] - f[identify::kFilmFrameTilt] * z_model, z_model,
+                            m.theta_deg - f[identify::kFilmThetaBias]};
     const double sig[3] = {m.sigma_x_m, m.sigma_z_m, m.sigma_theta_deg};
     for (int c = 0; c < 3; ++c) {
       ms[c].push_back(meas[c]);
       ss[c].push_back(sig[c] * o.nominal.noise_scale[c]);
     }
   }
-  const double offset[3] = {o.nominal.values.film[identify::kFilmXOffset],
-                            o.nominal.values.film[identify::kFilmZOffset],
-                            o.nominal.values.film[identify::kFilmThetaBias]};
   SeedOutcome out;
   for (int c = 0; c < 3; ++c) {
     std::vector<double> tc, vc;
@@ -164,10 +166,8 @@ SeedOutcome RunSeed(unsigned seed) {
     }
     out.truth_at_checks[c] = CountInside(bands, kQuantity[c], tc, vc);
     out.truth_all[c] = CountInside(bands, kQuantity[c], tv, vv[c]);
-    std::vector<double> shifted = ms[c];
-    for (double& v : shifted) v -= offset[c];
-    out.samples_param[c] = CountInside(bands, kQuantity[c], ts, shifted);
-    out.samples_pred[c] = CountInsidePredictive(bands, kQuantity[c], ts, ms[c], ss[c], offset[c]);
+    out.samples_param[c] = CountInside(bands, kQuantity[c], ts, ms[c]);
+    out.samples_pred[c] = CountInsidePredictive(bands, kQuantity[c], ts, ms[c], ss[c], 0.0);
   }
   return out;
 }
