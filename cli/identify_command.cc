@@ -81,6 +81,15 @@ std::string RunIdentifyCommand(const IdentifyArgs& a) {
   req.declared_wind_mps = c.flight.wind_mps;
   req.diagnose = a.diagnose;
   req.multistart = a.multistart;
+  if (!a.systematic.empty()) {
+    const auto& v = a.systematic;
+    if (v.size() != 4 || !(v[0] >= 0 && v[1] >= 0 && v[2] >= 0 && v[3] > 0) ||
+        !(v[0] < 1 && v[1] < 1 && v[2] < 10 && v[3] < 100))
+      throw InputError("--systematic", "expected X_M,Z_M,THETA_DEG,TAU_S: three sds >= 0 (under 1 m, 1 m, "
+                                       "10 deg) and a correlation time > 0 s (under 100 s)");
+    req.systematic_sd = std::array<double, 3>{v[0], v[1], v[2]};
+    req.systematic_tau_s = v[3];
+  }
   for (const auto& name : SplitList(a.free)) req.free.push_back(name);
   for (const auto& kv : SplitList(a.fix)) {
     const auto eq = kv.find('=');
@@ -152,6 +161,12 @@ void RegisterIdentify(CLI::App& app) {
       ->expected(1)
       ->take_all();
   sub->add_option("--multistart", a->multistart, "extra starts (Latin hypercube)");
+  sub->add_option("--systematic", a->systematic,
+                  "the records' slowly varying error, counted in the sigmas: X_M,Z_M,THETA_DEG,TAU_S "
+                  "(default: 0.0005,0.0005,0.02,0.1 for a record ejectid digitised, none otherwise; "
+                  "0,0,0,1: none)")
+      ->delimiter(',')
+      ->expected(4);
   sub->add_option("--out", a->out, "output folder")->required();
   sub->add_flag("--force", a->force, "overwrite a previous run's outputs");
   sub->add_flag("!--no-diagnose", a->diagnose, "fit only; skip the diagnosis");

@@ -12,6 +12,7 @@ struct IdentifyArgs {
   std::vector<std::string> also_digitised;  // empty, or one CSV per --also ("-": digitise it)
   int multistart = 0;
   bool force = false, diagnose = true;
+  std::vector<double> systematic;  // empty, or x_m, z_m, theta_deg, tau_s
 };
 
 // Returns the verdict; throws InputError / CommandFailed.

@@ -67,7 +67,8 @@ double ColouredVarianceFactor(const Eigen::VectorXd& a, const Eigen::VectorXd& r
 Uncertainty ComputeUncertainty(const Eigen::MatrixXd& J, const Eigen::VectorXd& r,
                                const std::vector<std::string>& names,
                                const std::vector<double>& scales,
-                               const std::vector<int>& segments, const Eigen::MatrixXd& prior_rows) {
+                               const std::vector<int>& segments, const Eigen::MatrixXd& prior_rows,
+                               const CorrelatedError* systematic) {
   const int p = static_cast<int>(J.cols());
   Uncertainty u;
   Eigen::MatrixXd Js = J;
@@ -105,6 +106,18 @@ Uncertainty ComputeUncertainty(const Eigen::MatrixXd& J, const Eigen::VectorXd& 
       Eigen::MatrixXd Jc(n, p);
       for (int i = 0; i < n; ++i) Jc.row(i) = Js.row(rows[i]);
       meat += Jc.transpose() * Jc;
+      if (systematic && systematic->sd.size() == Js.rows()) {
+        Eigen::MatrixXd Jb(n, p);
+        for (int i = 0; i < n; ++i) Jb.row(i) = systematic->sd(rows[i]) * Jc.row(i);
+        Eigen::MatrixXd KJb = Eigen::MatrixXd::Zero(n, p);
+        for (int i = 0; i < n; ++i)
+          for (int j = 0; j < n; ++j) {
+            const double k = std::exp(-std::abs(systematic->t_s[rows[i]] - systematic->t_s[rows[j]]) /
+                                      systematic->tau_s);
+            if (k > 1e-6) KJb.row(i) += k * Jb.row(j);
+          }
+        meat += Jb.transpose() * KJb;
+      }
       for (std::size_t k = 1; k < w.size() && static_cast<int>(k) < n; ++k) {
         const Eigen::MatrixXd cross = Jc.topRows(n - k).transpose() * Jc.bottomRows(n - k);
         meat += w[k] * acf[k] * (cross + cross.transpose());

@@ -27,6 +27,16 @@ struct Uncertainty {
   double condition = 0;           // sigma_max / sigma_min of the scaled Jacobian
 };
 
+// A slowly varying error of the record that the residuals cannot show (the
+// model follows it): per row its sd, whitened and weighted as the rows of J,
+// and the row's time; rows of one channel of one record correlate as
+// exp(-|t_i - t_j| / tau_s).
+struct CorrelatedError {
+  Eigen::VectorXd sd;
+  std::vector<double> t_s;
+  double tau_s = 0.1;
+};
+
 // `J` and `r` whitened (rows: 3 per sample, x z theta interleaved) and
 // already weighted; `names` of the free columns; `scales` their typical sizes.
 // `segments`: row offsets of independent records (a joint fit's films,
@@ -34,11 +44,14 @@ struct Uncertainty {
 // correlation between them; empty: one record. `prior_rows`: Gaussian
 // priors as whitened rows over the same columns (FitResult's PriorRows),
 // information added to the data's in both the bread and the meat.
+// `systematic`: its covariance is added to the meat (a consider term: the
+// estimates do not change, their spread does).
 Uncertainty ComputeUncertainty(const Eigen::MatrixXd& J, const Eigen::VectorXd& r,
                                const std::vector<std::string>& names,
                                const std::vector<double>& scales,
                                const std::vector<int>& segments = {},
-                               const Eigen::MatrixXd& prior_rows = {});
+                               const Eigen::MatrixXd& prior_rows = {},
+                               const CorrelatedError* systematic = nullptr);
 
 // Residual autocorrelation per channel, lags 0..max_lag (normalised r(0)=1).
 std::vector<double> Autocorrelation(const Eigen::VectorXd& r, int channel, int max_lag);

@@ -526,6 +526,12 @@ Evaluation Evaluate(const std::vector<Film>& films, const Values& values,
   return EvaluateFilms(ptrs, values, dirs);
 }
 
+bool DigitisedByEjectid(const digitised::Record& record) {
+  for (const std::string& c : record.comments)
+    if (c.rfind("digitised by ejectid", 0) == 0) return true;
+  return false;
+}
+
 Eigen::MatrixXd PriorRows(const FitResult& fit) {
   std::vector<std::pair<int, double>> rows;
   for (const auto& [g, prior] : fit.priors) {

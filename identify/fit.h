@@ -101,7 +101,22 @@ struct Film {
   std::array<double, 3> noise_scale{1.0, 1.0, 1.0};  // x, z, theta
   std::vector<LocalLoad> loads;  // only in a single-film fit
   std::vector<char> holdout;  // per used sample: 1 = left out of the fit
+  // A slowly varying error of the record (x m, z m, theta deg; exponential
+  // correlation over systematic_tau_s) that the fit's residuals cannot show,
+  // because the model follows it: counted in the covariance only
+  // (ComputeUncertainty's CorrelatedError). Zero: none stated.
+  std::array<double, 3> systematic_sd{0.0, 0.0, 0.0};
+  double systematic_tau_s = 0.1;
 };
+
+// What `ejectid digitise` leaves of a slowly varying error of C on rendered
+// film (its 0.1 s window means: 0.36-0.43 mm in x, 0.26-0.29 mm in z, and
+// ~0.02 deg of pitch; docs/accuracy/digitise.md), rounded up: the default
+// for a record it wrote.
+inline constexpr std::array<double, 3> kEjectidDigitiserSystematicSd{5e-4, 5e-4, 0.02};
+inline constexpr double kEjectidDigitiserSystematicTauS = 0.1;
+// True when the record's comments say ejectid digitised it.
+bool DigitisedByEjectid(const digitised::Record& record);
 
 // The model parameters the film is simulated with (its own wind, if any).
 model::ParamVector<double> ModelParamsFor(const Film& film, const Values& values);

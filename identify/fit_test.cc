@@ -261,5 +261,36 @@ TEST(Covariance, APriorDeterminesWhatTheFilmCannot) {
   EXPECT_NEAR(with.cov(0, 0), none.cov(0, 0), 1e-12);
 }
 
+TEST(Covariance, ASlowlyVaryingErrorWidensWhatTheModelWouldFollow) {
+  // Three offsets (one per channel) on white noise of unit sd. A stated
+  // error of sd 0.5 common to a whole channel (correlation time far longer
+  // than the record) adds its variance, 0.25, to that channel's offset; the
+  // same sd with no correlation adds only 0.25 / n, as more white noise.
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n01;
+  const int n = 400, m = 3 * n, p = 3;
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(m, p);
+  Eigen::VectorXd r(m);
+  for (int i = 0; i < m; ++i) {
+    J(i, i % 3) = 1;
+    r(i) = n01(rng);
+  }
+  const std::vector<std::string> names = {"dx", "dz", "dth"};
+  const std::vector<double> scales = {1, 1, 1};
+  const Uncertainty none = ComputeUncertainty(J, r, names, scales);
+  CorrelatedError sys;
+  sys.sd = Eigen::VectorXd::Constant(m, 0.5);
+  for (int i = 0; i < m; ++i) sys.t_s.push_back(0.002 * (i / 3));
+  sys.tau_s = 1e6;
+  const Uncertainty common = ComputeUncertainty(J, r, names, scales, {}, {}, &sys);
+  sys.tau_s = 1e-9;
+  const Uncertainty white = ComputeUncertainty(J, r, names, scales, {}, {}, &sys);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(common.cov(k, k) - none.cov(k, k), 0.25, 1e-3);
+    EXPECT_NEAR(white.cov(k, k) - none.cov(k, k), 0.25 / n, 1e-6);
+    EXPECT_EQ(common.cov_raw(k, k), none.cov_raw(k, k));  // the white-noise covariance is untouched
+  }
+}
+
 }  // namespace
 }  // namespace ejectid::identify

@@ -106,7 +106,37 @@ std::vector<int> Resolve(const std::string& name, int n_films) {
   return out;
 }
 
-Uncertainty UncertaintyOf(const FitResult& fit, int n_films) {
+// The films' stated slowly varying errors, per row of the fit (whitened as
+// the rows are); nullopt when no film states one.
+std::optional<CorrelatedError> SystematicOf(const std::vector<Film>& films, const FitResult& fit) {
+  CorrelatedError e;
+  const int rows = static_cast<int>(fit.eval.r.size());
+  e.sd = Eigen::VectorXd::Zero(rows);
+  e.t_s.assign(rows, 0.0);
+  bool any = false;
+  for (std::size_t k = 0; k < films.size() && k + 1 < fit.eval.film_rows.size(); ++k) {
+    const Film& f = films[k];
+    const int a = fit.eval.film_rows[k];
+    const std::array<double, 3>& ns = k < fit.noise_scales.size() ? fit.noise_scales[k] : f.noise_scale;
+    for (std::size_t i = 0; i < f.used.size() && a + 3 * static_cast<int>(i) + 2 < rows; ++i) {
+      const digitised::Sample& m = f.record.samples[f.used[i]];
+      const double inflate = m.status == digitised::SampleStatus::kSuspect ? 3.0 : 1.0;
+      const double sig[3] = {m.sigma_x_m, m.sigma_z_m, m.sigma_theta_deg};
+      for (int c = 0; c < 3; ++c) {
+        const int row = a + 3 * static_cast<int>(i) + c;
+        e.sd(row) = f.systematic_sd[c] / (sig[c] * inflate * ns[c]);
+        e.t_s[row] = m.t_s;
+        any = any || f.systematic_sd[c] > 0;
+      }
+    }
+    e.tau_s = f.systematic_tau_s;
+  }
+  if (!any) return std::nullopt;
+  return e;
+}
+
+Uncertainty UncertaintyOf(const FitResult& fit, const std::vector<Film>& films) {
+  const int n_films = static_cast<int>(films.size());
   std::vector<std::string> names;
   std::vector<double> scales;
   for (int g : fit.free) {
@@ -115,8 +145,9 @@ Uncertainty UncertaintyOf(const FitResult& fit, int n_films) {
   }
   Eigen::MatrixXd Jw = fit.eval.J;
   for (int i = 0; i < Jw.rows(); ++i) Jw.row(i) *= fit.weights(i);
+  const std::optional<CorrelatedError> sys = SystematicOf(films, fit);
   return ComputeUncertainty(Jw, fit.eval.r.cwiseProduct(fit.weights), names, scales,
-                            fit.eval.film_rows, PriorRows(fit));
+                            fit.eval.film_rows, PriorRows(fit), sys ? &*sys : nullptr);
 }
 
 }  // namespace
@@ -145,6 +176,14 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
     film.flight = also.flight;
     film.wind_mps = also.declared_wind_mps;
     film.record = also.record;
+  }
+  // Each film's slowly varying digitiser error: as the request states it, or
+  // ejectid's own digitiser's for a record it wrote, or none.
+  for (Film& film : films) {
+    film.systematic_sd = req.systematic_sd ? *req.systematic_sd
+                         : DigitisedByEjectid(film.record) ? kEjectidDigitiserSystematicSd
+                                                           : std::array<double, 3>{0.0, 0.0, 0.0};
+    film.systematic_tau_s = req.systematic_tau_s;
   }
   Values start;
   start.model = model::NominalParams(req.seat, req.declared_wind_mps.value_or(0.0));
@@ -194,7 +233,7 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
     FitResult again = Fit(films, start, free, opt);
     if (again.cost < out.nominal.cost) out.nominal = again;
   }
-  out.uncertainty = UncertaintyOf(out.nominal, n_films);
+  out.uncertainty = UncertaintyOf(out.nominal, films);
   auto events_of = [&](int k, const Values& v) {
     const double t_end = films[k].record.samples.back().t_s + 0.1;
     return EventsOf(req.seat, ModelParamsFor(films[k], v), films[k].flight, std::max(t_end, 0.2));
@@ -251,7 +290,7 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
     out.diagnosis.final_fit = final_fit;
   }
   const FitResult& fin = out.diagnosis.final_fit;
-  out.final_uncertainty = UncertaintyOf(fin, n_films);
+  out.final_uncertainty = UncertaintyOf(fin, films);
   out.film_events.clear();
   for (int k = 0; k < n_films; ++k) out.film_events.push_back(events_of(k, fin.values));
   out.events = out.film_events[0];
@@ -304,6 +343,11 @@ void WriteRunFolder(const IdentifyRequest& req, const IdentifyOutcome& out,
   fit["n_obs"] = 3 * n_used;  // every film's
   fit["rms"] = RmsJson(out.films.size() > 1 ? JointRms(out.films, nom) : PhysicalRms(film, nom.eval));
   fit["noise_scale"] = RmsJson(nom.noise_scale);  // the first film's; per film in "films"
+  // The first film's stated slowly varying error, in the sigmas (0: none).
+  fit["systematic_error"] = {{"x_m", film.systematic_sd[0]},
+                             {"z_m", film.systematic_sd[1]},
+                             {"theta_deg", film.systematic_sd[2]},
+                             {"tau_s", film.systematic_tau_s}};
   fit["iterations"] = nom.iterations;
   fit["multistart"] = {{"starts", nom.starts}, {"agreed", nom.starts_agreed}};
   json params = json::array();

@@ -43,6 +43,12 @@ struct IdentifyRequest {
   // this order; the first film is k = 0). A plain film nuisance name in
   // `free`/`fix` stands for every film's.
   std::vector<AlsoFilm> also;
+  // The records' slowly varying error (x m, z m, theta deg), counted in the
+  // covariance with an exponential correlation over systematic_tau_s;
+  // nullopt: ejectid's digitiser's (kEjectidDigitiserSystematicSd) for a
+  // record it wrote, none for any other.
+  std::optional<std::array<double, 3>> systematic_sd;
+  double systematic_tau_s = kEjectidDigitiserSystematicTauS;
 };
 
 // The default free set of a nominal fit (~12 parameters).

@@ -147,4 +147,23 @@ TEST(Identify, UnknownFreeParameterExitsTwo) {
   fs::remove_all(c);
 }
 
+TEST(Identify, BadSystematicErrorExitsTwoNamingTheOption) {
+  const fs::path c = MinimalCase("idsys");
+  std::string rows;
+  for (int i = 0; i < 40; ++i) rows += std::to_string(0.002 * i) + ",0,0,16,0.01,0.01,0.3,ok\n";
+  WriteCsv(c / "ok.csv", rows);
+  for (const char* bad : {"0.001,0.001,0.02", "-0.001,0.001,0.02,0.1", "0.001,0.001,0.02,0", "0.001,x,0.02,0.1",
+                          "nan,0.001,0.02,0.1", "5,0.001,0.02,0.1"}) {
+    std::string err;
+    EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "ok.csv").string() +
+                             " --systematic " + bad + " --force --out " + (c / "out").string(),
+                         &err),
+              2)
+        << bad;
+    EXPECT_NE(err.find("--systematic"), std::string::npos) << bad << ": " << err;
+  }
+  EXPECT_FALSE(fs::exists(c / "out" / "report.json"));
+  fs::remove_all(c);
+}
+
 }  // namespace

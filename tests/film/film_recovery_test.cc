@@ -1,0 +1,107 @@
+// Recovery on a rendered film (issue "Identify"): a seat whose catapult is
+// 4 % weaker, whose rocket is 5 % stronger over its whole profile and whose
+// pitch damping C_D is 10 % higher than the seat definition says is filmed
+// (`ejectid render --seat`), the case then declares the nominal seat
+// (k36dm), and `ejectid identify` digitises the film and fits it from the
+// nominal values. Asserts the issue's limits: T_I within 2 %, the T_II
+// impulse within 3 %, C_D within 15 %, every free parameter within 2.5
+// sigma of the truth.
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <regex>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "tests/cli/cli_test_util.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+using ejectid::testing::RunEjectid;
+
+// The off-nominal seat the film is rendered with.
+const std::map<std::string, double> kTruth = {
+    {"T_I_N", 25920},     {"T_II_0_N", 31500}, {"T_II_1_N", 34650}, {"T_II_2_N", 25200},
+    {"T_II_3_N", 6300},   {"T_II_4_N", 2100},  {"C_D", 2.2},        {"t_I_s", 0.15},
+    {"CA_scale", 1.0},    {"film_x_offset_m", 0.0}, {"film_z_offset_m", 0.0},
+    {"film_theta_bias_deg", 0.0}};
+
+std::string Read(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// T_II impulse of the profile (trapezoid over the knots; T_II_5 = 0 and the
+// burn time as declared), N s.
+double Thrust2Impulse(const std::map<std::string, double>& v, double burn_s) {
+  const std::array<double, 6> knots = {0.0, 0.05, 0.15, 0.35, 0.65, 1.0};
+  std::array<double, 6> f{};
+  for (int k = 0; k < 5; ++k) f[k] = v.at("T_II_" + std::to_string(k) + "_N");
+  double j = 0;
+  for (int k = 0; k + 1 < 6; ++k) j += 0.5 * (f[k] + f[k + 1]) * (knots[k + 1] - knots[k]) * burn_s;
+  return j;
+}
+
+TEST(FilmRecovery, OffNominalSeatRecoveredFromItsRenderedFilm) {
+  const fs::path dir = fs::temp_directory_path() / ("ejectid_film_recovery_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  // The seat definition with the true values put in.
+  std::string seat = Read(fs::path(EJECTID_SOURCE_DIR) / "model" / "seats" / "k36dm.yaml");
+  for (const auto& [name, value] : kTruth) {
+    if (name.rfind("film_", 0) == 0 || name == "t_I_s" || name == "CA_scale") continue;
+    const std::regex re("(\\n  " + name + ": \\{value:) [-0-9.e+]+");
+    ASSERT_TRUE(std::regex_search(seat, re)) << name;
+    seat = std::regex_replace(seat, re, "$1 " + std::to_string(value));
+  }
+  std::ofstream(dir / "true_seat.yaml") << seat;
+  ASSERT_EQ(RunEjectid("render --seed 7 --seat " + (dir / "true_seat.yaml").string() + " --out " +
+                       (dir / "film").string()),
+            0);
+  // The case declares the nominal seat: the fit must find the difference.
+  const fs::path case_yaml = dir / "film" / "case" / "case.yaml";
+  std::string c = Read(case_yaml);
+  c = std::regex_replace(c, std::regex("\\nseat: \"seat.yaml\""), "\nseat: \"k36dm\"");
+  ASSERT_NE(c.find("seat: \"k36dm\""), std::string::npos);
+  std::ofstream(case_yaml) << c;
+  fs::remove(dir / "film" / "case" / "seat.yaml");
+  ASSERT_EQ(RunEjectid("identify " + (dir / "film" / "case").string() + " --no-diagnose --out " +
+                       (dir / "run").string()),
+            0);
+
+  const nlohmann::json report = nlohmann::json::parse(Read(dir / "run" / "report.json"));
+  std::map<std::string, double> value, sigma;
+  for (const auto& p : report.at("fit").at("parameters")) {
+    value[p.at("name")] = p.at("value").get<double>();
+    sigma[p.at("name")] = p.at("sigma").get<double>();
+  }
+  ASSERT_EQ(value.size(), kTruth.size());
+  const double burn = 0.4;  // t_II_s of k36dm.yaml, not free (the ratio does not depend on it)
+  const double j_true = Thrust2Impulse(kTruth, burn), j_fit = Thrust2Impulse(value, burn);
+  std::cout << "T_I " << value["T_I_N"] << " +- " << sigma["T_I_N"] << " N (truth 25920); T_II impulse " << j_fit
+            << " N s (truth " << j_true << "); C_D " << value["C_D"] << " +- " << sigma["C_D"] << " (truth 2.2)\n";
+  EXPECT_NEAR(value["T_I_N"], 25920, 0.02 * 25920);
+  EXPECT_NEAR(j_fit, j_true, 0.03 * j_true);
+  EXPECT_NEAR(value["C_D"], 2.2, 0.15 * 2.2);
+  for (const auto& [name, truth] : kTruth) {
+    const double z = (value[name] - truth) / sigma[name];
+    std::cout << "  " << name << " " << value[name] << " +- " << sigma[name] << " (truth " << truth << ", z "
+              << z << ")\n";
+    EXPECT_LE(std::abs(z), 2.5) << name;
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace
