@@ -39,10 +39,18 @@ struct QuadrantLook {
 };
 
 // A synthetic template of the target as the camera should see it: follows
-// the seat's rotation and scale, never the image, so it cannot drift.
-cv::Mat1f MakeTemplate(const QuadrantLook& look, int half, const Eigen::Vector2d& offset = Eigen::Vector2d::Zero()) {
+// the seat's rotation and scale, never the image, so it cannot drift. With
+// d_du / d_dv, also its exact derivatives with respect to `offset` (the
+// model fit's Jacobian, in the same pass).
+cv::Mat1f MakeTemplate(const QuadrantLook& look, int half, const Eigen::Vector2d& offset = Eigen::Vector2d::Zero(),
+                       cv::Mat1f* d_du = nullptr, cv::Mat1f* d_dv = nullptr) {
   const int n = 2 * half + 1;
   cv::Mat1f t(n, n);
+  const bool derivs = d_du && d_dv;
+  if (derivs) {
+    d_du->create(n, n);
+    d_dv->create(n, n);
+  }
   const Eigen::Matrix2d A_inv = look.A.inverse();
   constexpr int kSub = 4;
   // Each sub-sample is a box of side 1/kSub px, shaded by how much of it
@@ -54,32 +62,67 @@ cv::Mat1f MakeTemplate(const QuadrantLook& look, int half, const Eigen::Vector2d
   const double grad_a = A_inv.row(0).norm(), grad_b = A_inv.row(1).norm();
   const double grad_r = 0.5 * (grad_a + grad_b);
   constexpr double kW = 1.0 / kSub;
-  auto cover = [](double dist_px) { return std::clamp(0.5 + dist_px / kW, 0.0, 1.0); };
+  constexpr double kDark = 22.0, kSpan = 236.0 - 22.0;
+  // Coverage of a ramp 1/kSub px wide, and its slope (per px of distance).
+  auto cover = [](double dist_px, double* slope) {
+    const double c = 0.5 + dist_px / kW;
+    if (c <= 0 || c >= 1) {
+      *slope = 0;
+      return std::clamp(c, 0.0, 1.0);
+    }
+    *slope = 1 / kW;
+    return c;
+  };
   for (int v = 0; v < n; ++v)
     for (int u = 0; u < n; ++u) {
       double sum = 0;
+      Eigen::Vector2d dsum = Eigen::Vector2d::Zero();  // d value / d ab, summed
       for (int i = 0; i < kSub; ++i)
         for (int j = 0; j < kSub; ++j) {
           const Eigen::Vector2d d(u - half - offset.x() + (i + 0.5) / kSub - 0.5,
                                   v - half - offset.y() + (j + 0.5) / kSub - 0.5);
           Eigen::Vector2d ab;
+          Eigen::Matrix2d dab_dd = A_inv;
           if (look.image_to_plane) {
-            const Eigen::Vector3d h = *look.image_to_plane * Eigen::Vector3d(d.x(), d.y(), 1.0);
+            const Eigen::Matrix3d& H = *look.image_to_plane;
+            const Eigen::Vector3d h = H * Eigen::Vector3d(d.x(), d.y(), 1.0);
             ab = h.head<2>() / h.z();
+            dab_dd = (H.topLeftCorner<2, 2>() - ab * H.block<1, 2>(2, 0)) / h.z();
           } else {
             ab = A_inv * d;
           }
-          const double ca = cover(ab.x() / grad_a), cb = cover(ab.y() / grad_b);
-          const double inside = cover((1 - ab.norm()) / grad_r);
+          double sa = 0, sb = 0, sr = 0;
+          const double ca = cover(ab.x() / grad_a, &sa), cb = cover(ab.y() / grad_b, &sb);
+          const double rho = ab.norm();
+          const double inside = cover((1 - rho) / grad_r, &sr);
           const double bright = ca * cb + (1 - ca) * (1 - cb);
-          sum += inside * (22.0 + (236.0 - 22.0) * bright) + (1 - inside) * look.background;
+          const double shade = kDark + kSpan * bright;
+          sum += inside * shade + (1 - inside) * look.background;
+          if (!derivs || (sa == 0 && sb == 0 && sr == 0)) continue;
+          // d value / d ab, then / d offset = -(d ab / d d)^T d value / d ab.
+          Eigen::Vector2d g = Eigen::Vector2d::Zero();
+          if (sr != 0 && rho > 1e-12) g += (shade - look.background) * (-sr / grad_r) * ab / rho;
+          g.x() += inside * kSpan * (2 * cb - 1) * sa / grad_a;
+          g.y() += inside * kSpan * (2 * ca - 1) * sb / grad_b;
+          dsum -= dab_dd.transpose() * g;
         }
       t(v, u) = static_cast<float>(sum / (kSub * kSub));
+      if (derivs) {
+        (*d_du)(v, u) = static_cast<float>(dsum.x() / (kSub * kSub));
+        (*d_dv)(v, u) = static_cast<float>(dsum.y() / (kSub * kSub));
+      }
     }
+  // Blur: linear, so the derivatives take the same filters.
+  std::vector<cv::Mat1f*> images{&t};
+  if (derivs) {
+    images.push_back(d_du);
+    images.push_back(d_dv);
+  }
   const double len = look.motion_px.norm();
+  cv::Mat1f kernel;
   if (len > 0.5) {
     const int k = 2 * static_cast<int>(std::ceil(len / 2)) + 1;
-    cv::Mat1f kernel = cv::Mat1f::zeros(k, k);
+    kernel = cv::Mat1f::zeros(k, k);
     const int steps = 4 * k;
     for (int s = 0; s < steps; ++s) {
       const double f = (s + 0.5) / steps - 0.5;
@@ -87,9 +130,11 @@ cv::Mat1f MakeTemplate(const QuadrantLook& look, int half, const Eigen::Vector2d
       const int y = static_cast<int>(std::lround(k / 2 + f * look.motion_px.y()));
       kernel(std::clamp(y, 0, k - 1), std::clamp(x, 0, k - 1)) += 1.0f / steps;
     }
-    cv::filter2D(t, t, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
   }
-  cv::GaussianBlur(t, t, cv::Size(0, 0), 0.7);
+  for (cv::Mat1f* im : images) {
+    if (!kernel.empty()) cv::filter2D(*im, *im, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
+    cv::GaussianBlur(*im, *im, cv::Size(0, 0), 0.7);
+  }
   return t;
 }
 
@@ -134,10 +179,8 @@ bool RefineOnModel(const cv::Mat& gray, const QuadrantLook& look, int half, doub
     gray(r).convertTo(patch, CV_32F);
     const Eigen::Vector2d offset = c - Eigen::Vector2d(c0.x, c0.y);
     const cv::Mat1f mask = DiscMask(look, half, radius_px, offset + Eigen::Vector2d(1e-9, 0));
-    constexpr double kH = 0.05;
-    const cv::Mat1f t0 = MakeTemplate(look, half, offset);
-    const cv::Mat1f tu = MakeTemplate(look, half, offset + Eigen::Vector2d(kH, 0));
-    const cv::Mat1f tv = MakeTemplate(look, half, offset + Eigen::Vector2d(0, kH));
+    cv::Mat1f tu, tv;  // d template / d offset
+    const cv::Mat1f t0 = MakeTemplate(look, half, offset, &tu, &tv);
     // Linearised model: patch = a * (t0 + du * dT/du + dv * dT/dv) + b.
     Eigen::Matrix4d JtJ = Eigen::Matrix4d::Zero();
     Eigen::Vector4d Jtr = Eigen::Vector4d::Zero();
@@ -158,7 +201,7 @@ bool RefineOnModel(const cv::Mat& gray, const QuadrantLook& look, int half, doub
     for (int v = 0; v < t0.rows; ++v)
       for (int u = 0; u < t0.cols; ++u) {
         if (mask(v, u) == 0) continue;
-        const Eigen::Vector4d J(t0(v, u), 1.0, a * (tu(v, u) - t0(v, u)) / kH, a * (tv(v, u) - t0(v, u)) / kH);
+        const Eigen::Vector4d J(t0(v, u), 1.0, a * tu(v, u), a * tv(v, u));
         const double res = patch(v, u) - (a * t0(v, u) + b);
         JtJ += J * J.transpose();
         Jtr += J * res;
