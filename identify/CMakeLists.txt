@@ -11,3 +11,5 @@ if(EJECTID_BENCHMARKS)
   add_executable(fit_benchmark fit_benchmark.cc)
   target_link_libraries(fit_benchmark PRIVATE ejectid_identify benchmark::benchmark)
 endif()
+# The diagnosis' refit starts for a candidate effect.
+ejectid_test(diagnose_test diagnose_test.cc LIBS ejectid_identify)

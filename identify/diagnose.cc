@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "Eigen/QR"
 #include "fmt/format.h"
@@ -19,6 +20,17 @@ const char* kChannelUnits[3] = {"m", "m", "deg"};
 constexpr int kWindow = 25;          // samples per mismatch window
 constexpr double kMaxP = 1e-3;       // significance of a candidate's score
 constexpr int kMaxEffects = 3;
+// Own signature (|S~|/|S|) above which a candidate competes on the usual
+// tests; between kMinOwn and it, it is mostly what the free parameters can
+// imitate and is kept only when it leaves residuals the noise explains.
+constexpr double kOwnSignature = 0.1;
+constexpr double kMinOwn = 1e-3;  // below: numerically nothing of its own
+// Refit starts along each effect parameter: the current value and +-this
+// many parameter scales (1 % of the physical range each: the nominal fit's
+// own multistart band), each fitted fully, the best kept. (Fitted briefly,
+// 20 iterations, a start far from the current value had not yet overtaken
+// the one stuck at it: late parachutes, seed 101.)
+constexpr double kStartBand = 30;
 
 double ChiSquareSf(double x, int dof) {
   // Survival function of chi-square with 1 or 2 dof (all the library needs).
@@ -74,6 +86,47 @@ std::string NearestEvent(double t, const std::vector<std::pair<std::string, doub
 }
 
 }  // namespace
+
+std::vector<std::vector<double>> EffectStarts(const Values& at, const std::vector<int>& dirs,
+                                              int n_loads) {
+  std::vector<std::vector<double>> starts;
+  std::vector<double> here;
+  for (int g : dirs) here.push_back(at[g]);
+  starts.push_back(here);
+  for (std::size_t k = 0; k < dirs.size(); ++k) {
+    const GlobalInfo info = InfoOf(dirs[k], n_loads);
+    for (double steps : {-kStartBand, kStartBand}) {
+      std::vector<double> s = here;
+      s[k] = std::clamp(here[k] + steps * info.scale, info.lower, info.upper);
+      if (std::abs(s[k] - here[k]) < 1e-12) continue;
+      bool dup = false;
+      for (const auto& o : starts) dup = dup || o == s;
+      if (!dup) starts.push_back(s);
+    }
+  }
+  return starts;
+}
+
+FitResult RefitWithEffect(Film& film, const Values& at, const std::vector<int>& free,
+                          const std::vector<int>& dirs, const FitOptions& options,
+                          const Eigen::VectorXd& weights) {
+  const int n_loads = static_cast<int>(film.loads.size());
+  FitResult best;
+  double best_cost = std::numeric_limits<double>::infinity();
+  for (const std::vector<double>& s : EffectStarts(at, dirs, n_loads)) {
+    Values v = at;
+    for (std::size_t k = 0; k < dirs.size(); ++k) v[dirs[k]] = s[k];
+    FitResult f = Fit(film, v, free, options);
+    if (!f.eval.sim_ok) continue;
+    const double c = WeightedCost(f.eval, weights, film, false);
+    if (c < best_cost) {
+      best_cost = c;
+      best = f;
+    }
+  }
+  if (!std::isfinite(best_cost)) return Fit(film, at, free, options);
+  return best;
+}
 
 std::array<double, 3> PhysicalRms(const Film& film, const Evaluation& e) {
   std::array<double, 3> rms{0, 0, 0};
@@ -193,7 +246,7 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       for (int i = 0; i < S.rows(); ++i) S.row(i) *= w(i);
       const Eigen::MatrixXd St = S - J * qr.solve(S);
       cs.distinguishable_ratio = S.norm() > 0 ? St.norm() / S.norm() : 0;
-      cs.distinguishable = cs.distinguishable_ratio > 0.1;
+      cs.distinguishable = cs.distinguishable_ratio > kOwnSignature;
       // Score statistic r' St (St'St)^-1 St' r, its variance inflated by the
       // residuals' autocorrelation along the score direction.
       const Eigen::VectorXd g = St.transpose() * r;
@@ -206,10 +259,12 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       // named the T_II offset right, but also named mass or the CM offset for a
       // time-base error the free parameters had absorbed, and chute_delay for
       // the canopy strike; one film cannot tell them apart, so it says so.
-      if (!cs.distinguishable) {
+      // Since then (same file): a candidate with 0.1-10 % of its own may
+      // compete, but is kept only when its refit leaves no mismatch at all.
+      if (cs.distinguishable_ratio <= kMinOwn) {
         cs.decision = "indistinguishable";
         cs.reason = fmt::format(
-            "on this film it looks like the parameters already free (only {:.0f} % of its "
+            "on this film it looks like the parameters already free (only {:.1f} % of its "
             "signature is its own)",
             100 * cs.distinguishable_ratio);
       } else if (cs.p_value > kMaxP) {
@@ -226,6 +281,7 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       if (ca != cb) return ca;
       return a.score > b.score;
     });
+    const bool mismatch_now = !LocateMismatch(film, current, events).empty();
     // Refit the best-scoring candidates (the score is a linearisation at a
     // fit distorted by what is missing, so the top few are refitted) and
     // keep the one with the largest likelihood ratio that passes every test.
@@ -246,7 +302,7 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       for (const auto& name : spec->params) dirs.push_back(GlobalFromName(name, n_loads));
       const std::vector<int> free = Union(current.free, dirs);
       tried.push_back(cs.id);
-      FitResult with = Fit(film, current.values, free, refit_opt);
+      FitResult with = RefitWithEffect(film, current.values, free, dirs, refit_opt, w);
       const double cost0 = WeightedCost(current.eval, w, film, false);
       const double cost1 = WeightedCost(with.eval, w, film, false);
       Eigen::MatrixXd Jw = with.eval.J;
@@ -284,6 +340,18 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
         why = fmt::format("it explains only {:.0f} % of the misfit beyond the noise",
                           100.0 * (cost0 - cost1) / std::max(cost0 - 1.5 * n_used, 1e-9));
       else if (min_z < 2) why = fmt::format("its parameter is only {:.1f} sigma from zero", min_z);
+      else if (!cs.distinguishable && !mismatch_now)
+        why = fmt::format(
+            "only {:.0f} % of its signature is its own on this film and the fit without it "
+            "leaves no mismatch for it to explain",
+            100 * cs.distinguishable_ratio);
+      else if (!cs.distinguishable && !LocateMismatch(film, with, events).empty())
+        // Mostly confounded with the free parameters: a partial improvement
+        // could be any such term soaking up structure left by another cause.
+        why = fmt::format(
+            "only {:.0f} % of its signature is its own on this film and with it a mismatch "
+            "remains (likelihood ratio {:.0f})",
+            100 * cs.distinguishable_ratio, lr);
       if (why.empty() && lr > best_lr) {
         // Held-out check: both models fitted without the held-out blocks.
         FitOptions ho = refit_opt;
@@ -332,6 +400,11 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
           "{:.0f}, BIC {:+.0f}).",
           spec->physics, params_words, kChannelWords[worst], before[worst], ae.rms_after[worst],
           kChannelUnits[worst], lr, dbic);
+      if (!cs.distinguishable)
+        ae.explanation += fmt::format(
+            " Only {:.0f} % of its signature is its own on this film (the rest the free "
+            "parameters could imitate); it is named because with it no mismatch remains.",
+            100 * cs.distinguishable_ratio);
       ae.fit = with;
       best_added = ae;
       kept = true;

@@ -65,6 +65,20 @@ std::array<double, 3> PhysicalRms(const Film& film, const Evaluation& e);
 std::vector<MismatchWindow> LocateMismatch(const Film& film, const FitResult& fit,
                                            const std::vector<std::pair<std::string, double>>& events);
 
+// Refit starts for an effect's parameters `dirs` (global indices) from the
+// values `at`: `at` itself, then each parameter alone moved by +-30 of its
+// scales (InfoOf), clipped to its bounds, duplicates dropped. The
+// effects' nominal value can sit where the cost has a kink or a shallow local
+// minimum (a parachute delay of exactly 0: docs/accuracy/diagnosis.md), from
+// which a refit started there does not move.
+std::vector<std::vector<double>> EffectStarts(const Values& at, const std::vector<int>& dirs,
+                                              int n_loads);
+// The refit with `free` (which includes `dirs`) from every EffectStarts
+// start with `options`; the best by the weighted cost (`weights`).
+FitResult RefitWithEffect(Film& film, const Values& at, const std::vector<int>& free,
+                          const std::vector<int>& dirs, const FitOptions& options,
+                          const Eigen::VectorXd& weights);
+
 // `nominal`: a fit of `film` alone (one block of film nuisances).
 Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& options,
                    const std::vector<std::pair<std::string, double>>& events);

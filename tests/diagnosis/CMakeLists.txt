@@ -20,3 +20,9 @@ ejectid_test(identify_joint_test identify_joint_test.cc LIBS ejectid_concealed L
 #   EJECTID_BIN=build/ejectid film_suite OUT_DIR [SEEDS] [NULL_SEEDS] [FIRST_SEED] [EFFECT,...]
 add_executable(film_suite film_suite.cc)
 target_link_libraries(film_suite PRIVATE ejectid_truth nlohmann_json::nlohmann_json)
+# Development probe: the cost profile along one effect parameter on a concealed case.
+#   probe EFFECT SEED PARAM VALUE...
+add_executable(probe probe.cc)
+target_link_libraries(probe PRIVATE ejectid_concealed)
+# The diagnosis' refit from several starts along the effect (late parachutes).
+ejectid_test(refit_starts_test refit_starts_test.cc LIBS ejectid_concealed LABELS slow)

@@ -1,0 +1,61 @@
+// The diagnosis' refit starts for an effect (EffectStarts): the current value
+// first, then each effect parameter alone moved by +-30 of its scales,
+// clipped to its bounds, duplicates dropped. (That a refit from them escapes
+// a start where the effect is stuck is tests/diagnosis/refit_starts_test.cc.)
+
+#include <gtest/gtest.h>
+
+#include "identify/diagnose.h"
+#include "model/params.h"
+#include "model/seat_definition.h"
+#include "model/simulator.h"
+
+namespace ejectid::identify {
+namespace {
+
+Values NominalValues() {
+  static const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
+  Values v;
+  v.model = model::NominalParams(seat, 0.0);
+  return v;
+}
+
+TEST(EffectStarts, CurrentValueFirstThenPlusMinusThirtyScalesClippedToTheBounds) {
+  const Values v = NominalValues();
+  const int g = GlobalFromName("eff_chute_delay_s", 0);
+  ASSERT_GE(g, 0);
+  const GlobalInfo info = InfoOf(g, 0);
+  const auto starts = EffectStarts(v, {g}, 0);
+  ASSERT_EQ(starts.size(), 3u);
+  EXPECT_DOUBLE_EQ(starts[0][0], v[g]);
+  // -30 scales is below the lower bound (-0.3 s): clipped to it.
+  EXPECT_LT(v[g] - 30 * info.scale, info.lower);
+  EXPECT_DOUBLE_EQ(starts[1][0], info.lower);
+  EXPECT_NEAR(starts[2][0], v[g] + 30 * info.scale, 1e-12);
+}
+
+TEST(EffectStarts, EachParameterOfATwoParameterEffectMovesAlone) {
+  const Values v = NominalValues();
+  const int a = GlobalFromName("eff_hr_pitch_impulse_Nms", 0);
+  const int b = GlobalFromName("eff_hr_force_impulse_Ns", 0);
+  const auto starts = EffectStarts(v, {a, b}, 0);
+  ASSERT_EQ(starts.size(), 5u);
+  for (std::size_t i = 1; i < starts.size(); ++i) {
+    const int moved = (starts[i][0] != v[a]) + (starts[i][1] != v[b]);
+    EXPECT_EQ(moved, 1) << "start " << i;
+  }
+}
+
+TEST(EffectStarts, AStartOnABoundIsNotRepeated) {
+  Values v = NominalValues();
+  const int g = GlobalFromName("eff_chute_delay_s", 0);
+  const GlobalInfo info = InfoOf(g, 0);
+  v[g] = info.upper;  // +30 scales clips back onto the current value
+  const auto starts = EffectStarts(v, {g}, 0);
+  ASSERT_EQ(starts.size(), 2u);
+  EXPECT_DOUBLE_EQ(starts[0][0], info.upper);
+  EXPECT_NEAR(starts[1][0], info.upper - 30 * info.scale, 1e-12);
+}
+
+}  // namespace
+}  // namespace ejectid::identify
