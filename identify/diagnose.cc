@@ -31,6 +31,10 @@ constexpr double kMinOwn = 1e-3;  // below: numerically nothing of its own
 // 20 iterations, a start far from the current value had not yet overtaken
 // the one stuck at it: late parachutes, seed 101.)
 constexpr double kStartBand = 30;
+// The further starts are tried only when the refit from the current value
+// gained less than this share of the likelihood ratio its score predicted
+// (stuck: 0.1 for a score of 102 on the late parachutes).
+constexpr double kEnoughOfExpected = 0.25;
 
 double ChiSquareSf(double x, int dof) {
   // Survival function of chi-square with 1 or 2 dof (all the library needs).
@@ -109,11 +113,19 @@ std::vector<std::vector<double>> EffectStarts(const Values& at, const std::vecto
 
 FitResult RefitWithEffect(Film& film, const Values& at, const std::vector<int>& free,
                           const std::vector<int>& dirs, const FitOptions& options,
-                          const Eigen::VectorXd& weights) {
+                          const Eigen::VectorXd& weights, double expected_lr, double cost_at) {
   const int n_loads = static_cast<int>(film.loads.size());
   FitResult best;
   double best_cost = std::numeric_limits<double>::infinity();
+  bool first = true;
   for (const std::vector<double>& s : EffectStarts(at, dirs, n_loads)) {
+    // The refit from `at` delivered a good part of what the score test
+    // expected: not stuck, so the further starts (each a full fit) are not
+    // needed.
+    if (!first && expected_lr > 0 && std::isfinite(best_cost) &&
+        2 * (cost_at - best_cost) >= kEnoughOfExpected * expected_lr)
+      break;
+    first = false;
     Values v = at;
     for (std::size_t k = 0; k < dirs.size(); ++k) v[dirs[k]] = s[k];
     FitResult f = Fit(film, v, free, options);
@@ -287,11 +299,29 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
     // keep the one with the largest likelihood ratio that passes every test.
     bool kept = false;
     int refitted = 0;
+    double best_gain = -1;  // largest cost decrease of this round's refits
     AddedEffect best_added;
     double best_lr = -1;
     CandidateScore* best_cs = nullptr;
     for (CandidateScore& cs : scores) {
       if (cs.decision != "candidate") continue;
+      // A mostly confounded candidate is kept only if the fit without it
+      // shows a mismatch (below): without one, it is not worth a refit.
+      // Nor once an effect has been added: then what is left is small and
+      // mostly-confounded terms soak it up as easily as any (and each refit
+      // costs a full fit: the demo's second round).
+      if (!cs.distinguishable && (!mismatch_now || round > 0)) {
+        cs.decision = "not significant";
+        cs.reason = round > 0 ? fmt::format(
+            "only {:.0f} % of its signature is its own on this film, and mostly confounded "
+            "candidates are tried only before any effect is added",
+            100 * cs.distinguishable_ratio)
+                              : fmt::format(
+            "only {:.0f} % of its signature is its own on this film and the fit without it "
+            "leaves no mismatch for it to explain",
+            100 * cs.distinguishable_ratio);
+        continue;
+      }
       if (refitted++ >= 3) {
         cs.decision = "not significant";
         cs.reason = "ranked below the three candidates refitted";
@@ -302,9 +332,17 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       for (const auto& name : spec->params) dirs.push_back(GlobalFromName(name, n_loads));
       const std::vector<int> free = Union(current.free, dirs);
       tried.push_back(cs.id);
-      FitResult with = RefitWithEffect(film, current.values, free, dirs, refit_opt, w);
       const double cost0 = WeightedCost(current.eval, w, film, false);
+      // Once a candidate of this round has taken the misfit to the noise,
+      // the others get one start only: none can do much better, and each
+      // further start is a full fit (the demo's film: ~2x its CPU time).
+      // And only the round's first (best-scoring) candidate gets them at all:
+      // on the demo's film, starts for every refit cost 1.5x its CPU time.
+      const bool explained = best_gain >= 0.9 * std::max(cost0 - 1.5 * n_used, 0.0);
+      FitResult with = RefitWithEffect(film, current.values, free, dirs, refit_opt, w,
+                                       explained || refitted > 1 ? 1e-300 : cs.score, cost0);
       const double cost1 = WeightedCost(with.eval, w, film, false);
+      best_gain = std::max(best_gain, cost0 - cost1);
       Eigen::MatrixXd Jw = with.eval.J;
       for (int i = 0; i < Jw.rows(); ++i) Jw.row(i) *= w(i);
       std::vector<std::string> names;

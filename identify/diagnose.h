@@ -73,11 +73,14 @@ std::vector<MismatchWindow> LocateMismatch(const Film& film, const FitResult& fi
 // which a refit started there does not move.
 std::vector<std::vector<double>> EffectStarts(const Values& at, const std::vector<int>& dirs,
                                               int n_loads);
-// The refit with `free` (which includes `dirs`) from every EffectStarts
-// start with `options`; the best by the weighted cost (`weights`).
+// The refit with `free` (which includes `dirs`) from the EffectStarts
+// starts with `options`; the best by the weighted cost (`weights`). With
+// expected_lr > 0 (the candidate's score) the further starts are tried only
+// when the refit from `at` gained less than a quarter of it over `cost_at`
+// (the weighted cost at `at`); expected_lr <= 0: every start.
 FitResult RefitWithEffect(Film& film, const Values& at, const std::vector<int>& free,
                           const std::vector<int>& dirs, const FitOptions& options,
-                          const Eigen::VectorXd& weights);
+                          const Eigen::VectorXd& weights, double expected_lr = 0, double cost_at = 0);
 
 // `nominal`: a fit of `film` alone (one block of film nuisances).
 Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& options,
