@@ -147,20 +147,10 @@ struct Located {
 
 // Template match in a window around `guess`, then the saddle point to
 // sub-pixel with cornerSubPix.
-cv::Mat1f DiscMask(const QuadrantLook& look, int half, double radius_px,
-                   const Eigen::Vector2d& offset = Eigen::Vector2d::Zero()) {
+cv::Mat1f DiscMask(const QuadrantLook& look, int half, double radius_px) {
   cv::Mat1f mask = cv::Mat1f::zeros(2 * half + 1, 2 * half + 1);
-  const double reach = 1.1 * radius_px + look.motion_px.norm() / 2;
-  if (offset.isZero()) {
-    cv::circle(mask, cv::Point(half, half), static_cast<int>(std::lround(reach)), 1.0, -1);
-    return mask;
-  }
-  // Centred on the model's sub-pixel centre: a disc centred on the pixel
-  // grid instead takes in more of the rim on one side than the other, and
-  // any mismatch of the rim then pulls the centre with the sub-pixel phase.
-  for (int v = 0; v < mask.rows; ++v)
-    for (int u = 0; u < mask.cols; ++u)
-      if (Eigen::Vector2d(u - half - offset.x(), v - half - offset.y()).norm() <= reach) mask(v, u) = 1;
+  cv::circle(mask, cv::Point(half, half), static_cast<int>(std::lround(1.1 * radius_px + look.motion_px.norm() / 2)),
+             1.0, -1);
   return mask;
 }
 
@@ -170,6 +160,7 @@ cv::Mat1f DiscMask(const QuadrantLook& look, int half, double radius_px,
 // pixel-locks nor follows noise the way a 3-point peak fit does.
 bool RefineOnModel(const cv::Mat& gray, const QuadrantLook& look, int half, double radius_px, Eigen::Vector2d* px,
                    double* gain) {
+  const cv::Mat1f mask = DiscMask(look, half, radius_px);
   Eigen::Vector2d c = *px;
   for (int it = 0; it < 6; ++it) {
     const cv::Point c0(static_cast<int>(std::lround(c.x())), static_cast<int>(std::lround(c.y())));
@@ -178,7 +169,6 @@ bool RefineOnModel(const cv::Mat& gray, const QuadrantLook& look, int half, doub
     cv::Mat1f patch;
     gray(r).convertTo(patch, CV_32F);
     const Eigen::Vector2d offset = c - Eigen::Vector2d(c0.x, c0.y);
-    const cv::Mat1f mask = DiscMask(look, half, radius_px, offset + Eigen::Vector2d(1e-9, 0));
     cv::Mat1f tu, tv;  // d template / d offset
     const cv::Mat1f t0 = MakeTemplate(look, half, offset, &tu, &tv);
     // Linearised model: patch = a * (t0 + du * dT/du + dv * dT/dv) + b.
@@ -462,14 +452,17 @@ Calibration Calibrate(const Case& c, const cv::Mat& gray, DigitiseQa* qa) {
     cv::Rodrigues(R, rvec);
     tvec = t * lambda;
   }
-  cv::solvePnP(obj, px, cal.K, cal.dist, rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
-  cv::Mat R;
-  cv::Rodrigues(rvec, R);
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) cal.cam.R_KW(i, j) = R.at<double>(i, j);
-  }
-  const Eigen::Vector3d t_K(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
-  cal.cam.p_WK = -cal.cam.R_KW.transpose() * t_K;
+  // The pose refined by solvePnP from the current rvec/tvec, into cal.cam.
+  auto solve_pose = [&]() {
+    cv::solvePnP(obj, px, cal.K, cal.dist, rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
+    cv::Mat R;
+    cv::Rodrigues(rvec, R);
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) cal.cam.R_KW(i, j) = R.at<double>(i, j);
+    const Eigen::Vector3d t_K(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
+    cal.cam.p_WK = -cal.cam.R_KW.transpose() * t_K;
+  };
+  solve_pose();
   cal.cam.fx = cal.K(0, 0);
   cal.cam.fy = cal.K(1, 1);
   cal.cam.cx = cal.K(0, 2);
@@ -522,12 +515,7 @@ Calibration Calibrate(const Case& c, const cv::Mat& gray, DigitiseQa* qa) {
       und = c.camera ? Undistort(cal, px) : px;
       const cv::Mat H2 = cv::findHomography(world, und, 0);
       if (!H2.empty()) H = H2;
-      cv::solvePnP(obj, px, cal.K, cal.dist, rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
-      cv::Rodrigues(rvec, R);
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) cal.cam.R_KW(i, j) = R.at<double>(i, j);
-      const Eigen::Vector3d t2(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
-      cal.cam.p_WK = -cal.cam.R_KW.transpose() * t2;
+      solve_pose();
     }
   }
 
