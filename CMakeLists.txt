@@ -40,6 +40,13 @@ endif()
 
 include_directories(${CMAKE_CURRENT_SOURCE_DIR})
 enable_testing()
+
+# For the translation units that instantiate the simulator (model/simulator.cc
+# for double, identify/simulator_jet.cc for the fit's Jet): GCC leaves Eigen's
+# small fixed-size loops out of line in functions that large, a call for
+# every Jet add. Forced inline, a Jacobian pass costs 2.6x less
+# (docs/accuracy/identify.md, "Speed").
+set(EJECTID_HOT_EIGEN "EIGEN_STRONG_INLINE=inline __attribute__((always_inline))")
 include(GoogleTest)
 
 # ejectid_test(name src... LIBS lib...): one GoogleTest binary registered with ctest.

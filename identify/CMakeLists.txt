@@ -4,6 +4,8 @@ add_library(ejectid_identify fit.cc covariance.cc effects.cc diagnose.cc identif
 target_link_libraries(ejectid_identify PUBLIC ejectid_model ejectid_digitised Ceres::ceres
                       glog::glog fmt::fmt nlohmann_json::nlohmann_json)
 set(EJECTID_STAGE_LIBS ${EJECTID_STAGE_LIBS} ejectid_identify PARENT_SCOPE)
+# The Jet simulator is where a fit spends its time (see EJECTID_HOT_EIGEN).
+set_source_files_properties(simulator_jet.cc PROPERTIES COMPILE_DEFINITIONS "${EJECTID_HOT_EIGEN}")
 # The joint fit's layout, evaluation, Jacobian and covariance records.
 ejectid_test(fit_test fit_test.cc LIBS ejectid_identify)
 if(EJECTID_BENCHMARKS)

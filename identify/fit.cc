@@ -2,8 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <memory>
 #include <random>
+#include <thread>
+
+#include <sched.h>
 
 #include "ceres/ceres.h"
 #include "glog/logging.h"
@@ -259,6 +263,27 @@ SolveOutcome SolveOnce(const Films& films, const Values& base, const std::vector
   return out;
 }
 
+}  // namespace
+
+int JacobianThreads() {
+  static const int n = [] {
+    if (const char* env = std::getenv("EJECTID_THREADS")) {
+      char* end = nullptr;
+      const long v = std::strtol(env, &end, 10);
+      if (end != env && *end == '\0' && v >= 1 && v <= 64) return static_cast<int>(v);
+      LOG(WARNING) << "EJECTID_THREADS='" << env << "' is not a number 1-64: ignored";
+    }
+    cpu_set_t set;  // the cores this process may run on (a container's, not the host's)
+    const int cores = sched_getaffinity(0, sizeof(set), &set) == 0
+                          ? CPU_COUNT(&set)
+                          : static_cast<int>(std::thread::hardware_concurrency());
+    return std::clamp(cores, 1, 4);
+  }();
+  return n;
+}
+
+namespace {
+
 // One film's residuals and, for the directions that move it (the model
 // parameters, its own nuisances, the loads it carries), their Jacobian;
 // columns of other films' nuisances stay zero.
@@ -280,7 +305,11 @@ Evaluation EvaluateOne(const Film& film, const Values& values, const std::vector
     if (owner == film.index || (owner < 0 && (!is_load || !film.loads.empty())))
       cols.push_back(static_cast<int>(k));
   }
-  for (std::size_t start = 0; start < cols.size(); start += kJetWidth) {
+  // One Jet pass per kJetWidth columns; the passes are independent (each
+  // writes its own columns of J), so they run on up to JacobianThreads().
+  const int n_chunks = static_cast<int>((cols.size() + kJetWidth - 1) / kJetWidth);
+  auto pass = [&](int c) {
+    const std::size_t start = static_cast<std::size_t>(c) * kJetWidth;
     std::vector<int> chunk;
     for (std::size_t k = start; k < std::min(cols.size(), start + kJetWidth); ++k)
       chunk.push_back(dirs[cols[k]]);
@@ -288,7 +317,15 @@ Evaluation EvaluateOne(const Film& film, const Values& values, const std::vector
     ResidualsT<FitJet>(film, Seed<FitJet>(values, chunk), &rj, nullptr, nullptr);
     for (int i = 0; i < m; ++i)
       for (std::size_t k = 0; k < chunk.size(); ++k) e.J(i, cols[start + k]) = rj[i].v[k];
-  }
+  };
+  const int n_threads = std::min(JacobianThreads(), n_chunks);
+  std::vector<std::thread> helpers;
+  for (int t = 1; t < n_threads; ++t)
+    helpers.emplace_back([&, t] {
+      for (int c = t; c < n_chunks; c += n_threads) pass(c);
+    });
+  for (int c = 0; c < n_chunks; c += n_threads) pass(c);  // this thread takes its share
+  for (std::thread& h : helpers) h.join();
   return e;
 }
 

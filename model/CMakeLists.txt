@@ -6,6 +6,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS seats/k36dm.yaml)
 
 add_library(ejectid_model params.cc seat_definition.cc flight.cc simulator.cc loads.cc run.cc
             fitted_params.cc bands.cc sweep.cc)
+set_source_files_properties(simulator.cc PROPERTIES COMPILE_DEFINITIONS "${EJECTID_HOT_EIGEN}")
 find_package(Threads REQUIRED)
 target_include_directories(ejectid_model PUBLIC ${CMAKE_SOURCE_DIR}
                            ${CMAKE_CURRENT_BINARY_DIR}/generated)
