@@ -1,6 +1,7 @@
 #include "identify/fit.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <memory>
@@ -265,22 +266,36 @@ SolveOutcome SolveOnce(const Films& films, const Values& base, const std::vector
 
 }  // namespace
 
+namespace {
+
+int DefaultJacobianThreads() {
+  if (const char* env = std::getenv("EJECTID_THREADS")) {
+    char* end = nullptr;
+    const long v = std::strtol(env, &end, 10);
+    if (end != env && *end == '\0' && v >= 1 && v <= 64) return static_cast<int>(v);
+    LOG(WARNING) << "EJECTID_THREADS='" << env << "' is not a number 1-64: ignored";
+  }
+  cpu_set_t set;  // the cores this process may run on (a container's, not the host's)
+  const int cores = sched_getaffinity(0, sizeof(set), &set) == 0
+                        ? CPU_COUNT(&set)
+                        : static_cast<int>(std::thread::hardware_concurrency());
+  return std::clamp(cores, 1, 4);
+}
+
+std::atomic<int> jacobian_threads{0};  // 0: not chosen yet
+
+}  // namespace
+
 int JacobianThreads() {
-  static const int n = [] {
-    if (const char* env = std::getenv("EJECTID_THREADS")) {
-      char* end = nullptr;
-      const long v = std::strtol(env, &end, 10);
-      if (end != env && *end == '\0' && v >= 1 && v <= 64) return static_cast<int>(v);
-      LOG(WARNING) << "EJECTID_THREADS='" << env << "' is not a number 1-64: ignored";
-    }
-    cpu_set_t set;  // the cores this process may run on (a container's, not the host's)
-    const int cores = sched_getaffinity(0, sizeof(set), &set) == 0
-                          ? CPU_COUNT(&set)
-                          : static_cast<int>(std::thread::hardware_concurrency());
-    return std::clamp(cores, 1, 4);
-  }();
+  int n = jacobian_threads.load();
+  if (n == 0) {
+    n = DefaultJacobianThreads();
+    jacobian_threads.store(n);
+  }
   return n;
 }
+
+void SetJacobianThreads(int n) { jacobian_threads.store(n > 0 ? std::min(n, 64) : DefaultJacobianThreads()); }
 
 namespace {
 

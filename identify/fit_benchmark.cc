@@ -1,9 +1,12 @@
 // The fit's cost: a 12-parameter fit (the default free set) of one 1.5 s
 // film at 500 fps, a synthetic digitised record of an off-nominal 0-0 run
 // with Gaussian noise, and the cost of the residuals with their Jacobian
-// by autodiff (one double run plus one Jet<double, 16> pass, what the fit
-// uses) against central differences (one double run plus 24), measured in
-// the same run; the ratios are printed at the end. Also a joint fit of two
+// by autodiff (one double run plus two Jet<double, 8> passes, what the fit
+// uses, side by side on two cores and one after the other on one) against
+// central differences (one double run plus 24), measured in the same run;
+// the ratios are printed at the end. Times are wall clock: Google
+// Benchmark's CPU time counts the main thread only, so it would hide the
+// second core's share. Also a joint fit of two
 // such films (0-0 and 150 m/s, `identify --also`).
 //
 //   cmake -S . -B build -DEJECTID_BENCHMARKS=ON -DCMAKE_BUILD_TYPE=Release
@@ -20,6 +23,7 @@
 
 #include "common/benchmark_times.h"
 #include "identify/fit.h"
+#include "identify/jet.h"
 #include "model/simulator.h"
 
 namespace ejectid::identify {
@@ -122,7 +126,15 @@ void BM_Fit12(benchmark::State& state) {
   state.counters["converged"] = converged;
   state.counters["T_I_error_pct"] = 100 * ti_error;
 }
-BENCHMARK(BM_Fit12)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_Fit12)->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime();
+
+void BM_Fit12OneCore(benchmark::State& state) {
+  const int threads = JacobianThreads();
+  SetJacobianThreads(1);
+  BM_Fit12(state);
+  SetJacobianThreads(threads);
+}
+BENCHMARK(BM_Fit12OneCore)->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime();
 
 // The residuals alone (one double simulation at the fit's 2 ms step).
 void BM_Residuals(benchmark::State& state) {
@@ -143,7 +155,16 @@ void BM_JacobianAutodiff(benchmark::State& state) {
     benchmark::DoNotOptimize(e.J.data());
   }
 }
-BENCHMARK(BM_JacobianAutodiff)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_JacobianAutodiff)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The same on one core: the Jet passes one after another.
+void BM_JacobianAutodiffOneCore(benchmark::State& state) {
+  const int threads = JacobianThreads();
+  SetJacobianThreads(1);
+  BM_JacobianAutodiff(state);
+  SetJacobianThreads(threads);
+}
+BENCHMARK(BM_JacobianAutodiffOneCore)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The same by central differences: the residuals plus 2 runs per parameter.
 Eigen::MatrixXd CentralJacobian(const Values& v, const std::vector<int>& free, Eigen::VectorXd* r) {
@@ -195,7 +216,7 @@ void BM_FitTwoFilms(benchmark::State& state) {
   state.counters["free"] = static_cast<double>(free.size());
   state.counters["lm_iterations"] = iterations / static_cast<double>(state.iterations());
 }
-BENCHMARK(BM_FitTwoFilms)->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_FitTwoFilms)->Unit(benchmark::kMillisecond)->Iterations(2)->UseRealTime();
 
 }  // namespace
 }  // namespace ejectid::identify
@@ -205,21 +226,23 @@ int main(int argc, char** argv) {
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   ejectid::TimesReporter t;
   benchmark::RunSpecifiedBenchmarks(&t);
-  if (t.Has("BM_Fit12"))
-    std::printf("fit of 12 parameters to one 1.5 s film at 500 fps: %.2f s CPU (%.2f s wall)\n",
-                t.Cpu("BM_Fit12"), t.Wall("BM_Fit12"));
+  if (t.Has("BM_Fit12") && t.Has("BM_Fit12OneCore"))
+    std::printf("fit of 12 parameters to one 1.5 s film at 500 fps: %.2f s wall on %d cores, "
+                "%.2f s on one (%.2fx)\n",
+                t.Wall("BM_Fit12"), ejectid::identify::JacobianThreads(), t.Wall("BM_Fit12OneCore"),
+                t.Wall("BM_Fit12OneCore") / t.Wall("BM_Fit12"));
   if (t.Has("BM_FitTwoFilms"))
-    std::printf("joint fit of two such films (15 parameters): %.2f s CPU (%.2f s wall)\n",
-                t.Cpu("BM_FitTwoFilms"), t.Wall("BM_FitTwoFilms"));
-  if (t.Has("BM_Residuals") && t.Has("BM_JacobianAutodiff") && t.Has("BM_JacobianCentral")) {
-    const double r = t.Cpu("BM_Residuals"), ad = t.Cpu("BM_JacobianAutodiff"),
-                 cd = t.Cpu("BM_JacobianCentral");
-    std::printf("residuals (CPU): %.1f ms; with the Jacobian in 12 parameters: autodiff %.1f ms "
-                "(%.1f residual runs), central differences %.1f ms (%.1f); central / autodiff = "
-                "%.2f\n",
-                r * 1e3, ad * 1e3, ad / r, cd * 1e3, cd / r, cd / ad);
+    std::printf("joint fit of two such films (15 parameters): %.2f s wall\n", t.Wall("BM_FitTwoFilms"));
+  if (t.Has("BM_Residuals") && t.Has("BM_JacobianAutodiff") && t.Has("BM_JacobianCentral") &&
+      t.Has("BM_JacobianAutodiffOneCore")) {
+    const double r = t.Wall("BM_Residuals"), ad = t.Wall("BM_JacobianAutodiff"),
+                 ad1 = t.Wall("BM_JacobianAutodiffOneCore"), cd = t.Wall("BM_JacobianCentral");
+    std::printf("residuals: %.2f ms; with the Jacobian in 12 parameters: autodiff %.1f ms "
+                "(%.1f residual runs; one core %.1f ms, %.1f runs), central differences %.1f ms "
+                "(%.1f); central / autodiff = %.2f (one core %.2f)\n",
+                r * 1e3, ad * 1e3, ad / r, ad1 * 1e3, ad1 / r, cd * 1e3, cd / r, cd / ad, cd / ad1);
     if (t.Has("BM_Fit12"))
-      std::printf("one fit costs %.0f autodiff Jacobians\n", t.Cpu("BM_Fit12") / ad);
+      std::printf("one fit costs %.0f autodiff Jacobians\n", t.Wall("BM_Fit12") / ad);
   }
   benchmark::Shutdown();
   return 0;

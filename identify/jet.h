@@ -15,4 +15,7 @@ using FitJet = ceres::Jet<double, kJetWidth>;
 // How many Jet passes run at once: the cores this process may use, at most
 // 4; EJECTID_THREADS (1-64) overrides it (1: one pass after another).
 int JacobianThreads();
+// Sets it for the rest of the process (benchmarks compare 1 and 2); 0: back
+// to the default above.
+void SetJacobianThreads(int n);
 }  // namespace ejectid::identify
