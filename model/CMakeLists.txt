@@ -23,6 +23,8 @@ ejectid_test(simulator_gradient_test simulator_gradient_test.cc LIBS ejectid_mod
 ejectid_test(dynamics_test dynamics_test.cc LIBS ejectid_model)
 if(EJECTID_BENCHMARKS)
   add_executable(simulator_benchmark simulator_benchmark.cc)
+  # Its Jet instantiation is timed as the fit's is built (EJECTID_HOT_EIGEN).
+  set_source_files_properties(simulator_benchmark.cc PROPERTIES COMPILE_DEFINITIONS "${EJECTID_HOT_EIGEN}")
   target_link_libraries(simulator_benchmark PRIVATE ejectid_model Ceres::ceres benchmark::benchmark)
   # The 16-condition envelope on one thread and on two.
   add_executable(envelope_benchmark envelope_benchmark.cc)
