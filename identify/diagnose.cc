@@ -35,6 +35,9 @@ constexpr double kStartBand = 30;
 // gained less than this share of the likelihood ratio its score predicted
 // (stuck: 0.1 for a score of 102 on the late parachutes).
 constexpr double kEnoughOfExpected = 0.25;
+// A rejected candidate whose refit reached this share of the kept effect's
+// likelihood ratio is named beside it in the verdict as a near tie.
+constexpr double kNearTie = 0.8;
 
 double ChiSquareSf(double x, int dof) {
   // Survival function of chi-square with 1 or 2 dof (all the library needs).
@@ -90,6 +93,37 @@ std::string NearestEvent(double t, const std::vector<std::pair<std::string, doub
 }
 
 }  // namespace
+
+// For the verdict of a film where an effect was kept: the refitted
+// candidates that came within kNearTie of its likelihood ratio, which the
+// film barely tells from it.
+std::string VerdictNearTies(const Diagnosis& d) {
+  std::string out;
+  for (const AddedEffect& a : d.added) {
+    std::vector<std::string> close;
+    for (const CandidateScore& c : d.candidates)
+      if (c.id != a.id && c.refit_round == a.round && c.lr >= kNearTie * a.lr &&
+          c.decision == "rejected")
+        close.push_back(fmt::format("{} (likelihood ratio {:.0f} against {:.0f})", c.id, c.lr, a.lr));
+    if (close.empty()) continue;
+    std::string list;
+    for (std::size_t k = 0; k < close.size(); ++k) list += (k ? ", " : "") + close[k];
+    out += fmt::format(" The film barely tells {} from {}.", a.id, list);
+  }
+  return out;
+}
+
+// For an "adequate" verdict: the candidates the film could not test at all,
+// whose signature the free parameters already have (an effect of that kind
+// would have been absorbed by them, not left in the residuals).
+std::string VerdictNotTestable(const Diagnosis& d) {
+  std::string list;
+  for (const CandidateScore& c : d.candidates)
+    if (c.decision == "indistinguishable") list += (list.empty() ? "" : ", ") + c.id;
+  if (list.empty()) return "";
+  return fmt::format(" Not testable on this film, their signature being the free parameters' "
+                     "(had one acted, the fitted values would have taken it): {}.", list);
+}
 
 std::vector<std::vector<double>> EffectStarts(const Values& at, const std::vector<int>& dirs,
                                               int n_loads) {
@@ -367,6 +401,10 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
         sigs.push_back(s);
         min_z = std::min(min_z, s > 0 ? std::abs(v) / s : 0.0);
       }
+      if (with.eval.sim_ok) {
+        cs.lr = lr;
+        cs.refit_round = round;
+      }
       std::string why;
       if (!with.eval.sim_ok) why = "the refit's simulation failed";
       else if (lr < ChiSquareCritical(static_cast<int>(dirs.size())))
@@ -418,6 +456,7 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       AddedEffect ae;
       ae.id = cs.id;
       ae.params = dirs;
+      ae.round = round;
       ae.values = vals;
       ae.sigmas = sigs;
       ae.rms_after = PhysicalRms(film, with.eval);
@@ -543,23 +582,26 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
 
   // The verdict.
   const std::array<double, 3> rms1 = PhysicalRms(film, current.eval);
-  if (d.added.empty() && !d.fallback.used && d.mismatch.empty()) {
-    d.verdict = fmt::format(
-        "The model is adequate: the nominal fit leaves residuals the film's noise explains "
-        "(x {:.1f} cm, z {:.1f} cm, pitch {:.2f} deg RMS).",
-        100 * rms0[0], 100 * rms0[1], rms0[2]);
-  } else if (d.added.empty() && !d.fallback.used) {
-    d.verdict = "The model is adequate within the noise after all: the windows flagged are short "
-                "and no candidate effect or localised load explains them.";
-  } else if (!d.added.empty()) {
+  if (!d.added.empty()) {
     std::string ids;
     for (std::size_t i = 0; i < d.added.size(); ++i) ids += (i ? " and " : "") + d.added[i].id;
     d.verdict = fmt::format(
         "The film shows physics the nominal model left out: {}; with it the residuals fall to x "
         "{:.1f} cm, z {:.1f} cm, pitch {:.2f} deg RMS (from {:.1f} cm, {:.1f} cm, {:.2f} deg).",
         ids, 100 * rms1[0], 100 * rms1[1], rms1[2], 100 * rms0[0], 100 * rms0[1], rms0[2]);
-  } else {
+    d.verdict += VerdictNearTies(d);
+  } else if (d.fallback.used) {
     d.verdict = "The film shows " + d.fallback.description + ".";
+  } else {
+    d.verdict = d.mismatch.empty()
+                    ? fmt::format("The model is adequate: the nominal fit leaves residuals the "
+                                  "film's noise explains (x {:.1f} cm, z {:.1f} cm, pitch {:.2f} "
+                                  "deg RMS).",
+                                  100 * rms0[0], 100 * rms0[1], rms0[2])
+                    : std::string("The model is adequate within the noise after all: the windows "
+                                  "flagged are short and no candidate effect or localised load "
+                                  "explains them.");
+    d.verdict += VerdictNotTestable(d);
   }
   return d;
 }

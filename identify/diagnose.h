@@ -31,6 +31,8 @@ struct CandidateScore {
   bool distinguishable = false;
   std::string decision;  // added, rejected, not significant, indistinguishable
   std::string reason;
+  double lr = -1;  // the refit's likelihood ratio (coloured-residual corrected); -1: not refitted
+  int refit_round = -1;  // the round of that refit
 };
 
 struct AddedEffect {
@@ -39,6 +41,7 @@ struct AddedEffect {
   std::vector<double> values, sigmas;
   std::array<double, 3> rms_after{};  // x m, z m, theta deg
   double delta_bic = 0, lr = 0;
+  int round = 0;  // the diagnosis round that added it
   FitResult fit;  // the refit with it
 };
 
@@ -64,6 +67,15 @@ std::array<double, 3> PhysicalRms(const Film& film, const Evaluation& e);
 // Windows of the residuals that the noise does not explain.
 std::vector<MismatchWindow> LocateMismatch(const Film& film, const FitResult& fit,
                                            const std::vector<std::pair<std::string, double>>& events);
+
+// Sentences the verdict appends. VerdictNearTies: for each kept effect, the
+// candidates refitted in its round, rejected, whose likelihood ratio came
+// within 80 % of its own ("The film barely tells A from B (...)").
+// VerdictNotTestable: for an "adequate" verdict, the candidates whose
+// signature is the free parameters' (had one acted, the fit took it).
+// Empty when there is nothing to say.
+std::string VerdictNearTies(const Diagnosis& d);
+std::string VerdictNotTestable(const Diagnosis& d);
 
 // Refit starts for an effect's parameters `dirs` (global indices) from the
 // values `at`: `at` itself, then each parameter alone moved by +-30 of its

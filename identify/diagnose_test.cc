@@ -59,3 +59,62 @@ TEST(EffectStarts, AStartOnABoundIsNotRepeated) {
 
 }  // namespace
 }  // namespace ejectid::identify
+
+namespace ejectid::identify {
+namespace {
+
+CandidateScore Refitted(const std::string& id, const std::string& decision, double lr, int round) {
+  CandidateScore c;
+  c.id = id;
+  c.decision = decision;
+  c.lr = lr;
+  c.refit_round = round;
+  return c;
+}
+
+// The verdict names a rejected candidate whose refit came within 80 % of the
+// kept effect's likelihood ratio in the same round, and only such a one.
+TEST(Verdict, NamesANearTieOfTheKeptEffectsRound) {
+  Diagnosis d;
+  AddedEffect a;
+  a.id = "chute_drag";
+  a.lr = 100;
+  a.round = 0;
+  d.added.push_back(a);
+  d.candidates = {Refitted("chute_drag", "added", 100, 0),
+                  Refitted("chute_delay", "rejected", 108, 0),  // more, rejected on another test
+                  Refitted("mass", "rejected", 79, 0),          // below 80 %
+                  Refitted("time_base", "rejected", 95, 1),     // another round
+                  Refitted("cm_offset", "not significant", 99, 0)};
+  const std::string s = VerdictNearTies(d);
+  EXPECT_NE(s.find("barely tells chute_drag from chute_delay (likelihood ratio 108 against 100)"),
+            std::string::npos)
+      << s;
+  EXPECT_EQ(s.find("mass"), std::string::npos) << s;
+  EXPECT_EQ(s.find("time_base"), std::string::npos) << s;
+  EXPECT_EQ(s.find("cm_offset"), std::string::npos) << s;
+  d.candidates[1].lr = 70;
+  EXPECT_EQ(VerdictNearTies(d), "");
+}
+
+TEST(Verdict, AnAdequateVerdictNamesWhatTheFilmCouldNotTest) {
+  Diagnosis d;
+  EXPECT_EQ(VerdictNotTestable(d), "");
+  CandidateScore c;
+  c.id = "rail_friction";
+  c.decision = "indistinguishable";
+  d.candidates.push_back(c);
+  c.id = "undeclared_wind";
+  c.decision = "not significant";
+  d.candidates.push_back(c);
+  c.id = "thrust2_scale";
+  c.decision = "indistinguishable";
+  d.candidates.push_back(c);
+  const std::string s = VerdictNotTestable(d);
+  EXPECT_NE(s.find("Not testable on this film"), std::string::npos) << s;
+  EXPECT_NE(s.find("rail_friction, thrust2_scale."), std::string::npos) << s;
+  EXPECT_EQ(s.find("undeclared_wind"), std::string::npos) << s;
+}
+
+}  // namespace
+}  // namespace ejectid::identify

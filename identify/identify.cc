@@ -409,11 +409,13 @@ void WriteRunFolder(const IdentifyRequest& req, const IdentifyOutcome& out,
   }
   diag["effects_added"] = added;
   json cands = json::array();
-  for (const auto& c : dg.candidates)
+  for (const auto& c : dg.candidates) {
     cands.push_back({{"id", c.id}, {"physics", c.physics}, {"score", c.score},
                      {"p_value", c.p_value}, {"distinguishable", c.distinguishable},
                      {"own_signature", c.distinguishable_ratio}, {"decision", c.decision},
                      {"reason", c.reason}});
+    if (c.lr >= 0) cands.back()["likelihood_ratio"] = c.lr;  // refitted candidates only
+  }
   diag["candidates"] = cands;
   if (dg.fallback.used)
     diag["fallback"] = {{"description", dg.fallback.description}, {"axis", dg.fallback.axis},
