@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -63,6 +64,10 @@ struct DigitiseQa {
   double focal_px = 0;
   double ignition_frame = 0;
   bool ignition_from_flash = false;
+  // The charge's flash, when found: ignition lies in the frame interval
+  // before its first lit frame, so at flash_ignition_frame +- 0.5. A declared
+  // ignition frame more than a frame from it is noted (the time base).
+  std::optional<double> flash_ignition_frame;
   int frames_read = 0, frames_expected = 0, frames_unreadable = 0;
   int measured = 0, suspect = 0;
   std::vector<int> duplicate_frames;

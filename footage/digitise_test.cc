@@ -65,7 +65,8 @@ struct Rendered {
   DigitiseResult result;
 };
 
-Rendered RenderAndDigitise(const std::string& name, RenderOptions opt) {
+// `declared_shift`: frames added to case.yaml's ignition frame before digitising.
+Rendered RenderAndDigitise(const std::string& name, RenderOptions opt, double declared_shift = 0) {
   const auto root = std::filesystem::temp_directory_path() /
                     ("ejectid_digitise_test_" + name + "_" + std::to_string(getpid()));
   std::filesystem::remove_all(root);
@@ -74,6 +75,7 @@ Rendered RenderAndDigitise(const std::string& name, RenderOptions opt) {
   RenderFilm(DefaultCase(flight, opt), AnalyticZeroZeroPose, DefaultEvents(), opt, root / "case", root / "truth");
   Rendered r;
   r.c = ReadCase(root / "case");
+  if (r.c.ignition_frame) *r.c.ignition_frame += declared_shift;
   r.truth = ReadTruth(root / "truth");
   r.result = Digitise(r.c, DigitiseOptions{});
   std::filesystem::remove_all(root);
@@ -290,6 +292,28 @@ TEST(DigitiseRealistic, MeetsTheAccuracyReport) {
     CheckDuplicateAndDroppedFramesDetected();
   }
   r_ = nullptr;
+}
+
+// A declared ignition 1.5 frames after the flash is noted, in the QA and in
+// the record's comments (which identify's verdict repeats); the true one is not.
+TEST(DigitiseIgnition, ADeclaredIgnitionTheFlashContradictsIsNoted) {
+  RenderOptions opt;
+  opt.duration_s = 0.05;
+  auto noted = [](const Rendered& r) {
+    int n = 0;
+    for (const std::string& c : r.result.record.comments) n += c.find("declared time base is suspect") != std::string::npos;
+    return n;
+  };
+  const Rendered right = RenderAndDigitise("flash_right", opt);
+  ASSERT_TRUE(right.result.qa.flash_ignition_frame.has_value());
+  EXPECT_NEAR(*right.result.qa.flash_ignition_frame, right.truth.film["ignition_frame"].get<double>(), 0.5);
+  EXPECT_EQ(noted(right), 0);
+  const Rendered late = RenderAndDigitise("flash_late", opt, 1.5);
+  EXPECT_EQ(noted(late), 1);
+  bool in_qa = false;
+  for (const std::string& n : late.result.qa.notes)
+    in_qa = in_qa || n.find("declared time base is suspect") != std::string::npos;
+  EXPECT_TRUE(in_qa);
 }
 
 TEST(DigitiseIgnition, FoundFromTheFlash) {

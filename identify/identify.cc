@@ -267,6 +267,13 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
     out.diagnosis.verdict = diag_start.eval.sim_ok ? "Diagnosis not run (--no-diagnose)."
                                                    : "The fit failed: " + diag_start.message;
   }
+  // What the digitiser saw of the time base (its flash against the declared
+  // ignition) is evidence the residuals cannot give: the free catapult
+  // parameters absorb a shifted time base on a single film.
+  for (const std::string& c : out.film.record.comments)
+    if (c.rfind("note: case.yaml puts ignition", 0) == 0)
+      out.diagnosis.verdict += " The film's own flash disagrees with the declared ignition (" +
+                               c.substr(6) + "); the fitted t_I_s and T_I take up such an offset.";
   if (n_films > 1) {
     // The final fit is joint: the nominal one, or refitted with the effects
     // the diagnosis kept (their parameters are model parameters or film 0's
