@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
+#include <exception>
 #include <memory>
 #include <random>
 #include <thread>
@@ -264,10 +265,6 @@ SolveOutcome SolveOnce(const Films& films, const Values& base, const std::vector
   return out;
 }
 
-}  // namespace
-
-namespace {
-
 int DefaultJacobianThreads() {
   if (const char* env = std::getenv("EJECTID_THREADS")) {
     char* end = nullptr;
@@ -334,13 +331,20 @@ Evaluation EvaluateOne(const Film& film, const Values& values, const std::vector
       for (std::size_t k = 0; k < chunk.size(); ++k) e.J(i, cols[start + k]) = rj[i].v[k];
   };
   const int n_threads = std::min(JacobianThreads(), n_chunks);
-  std::vector<std::thread> helpers;
-  for (int t = 1; t < n_threads; ++t)
-    helpers.emplace_back([&, t] {
+  std::vector<std::exception_ptr> failed(n_threads);
+  auto share = [&](int t) {  // passes t, t + n_threads, ...; an exception waits for the join
+    try {
       for (int c = t; c < n_chunks; c += n_threads) pass(c);
-    });
-  for (int c = 0; c < n_chunks; c += n_threads) pass(c);  // this thread takes its share
+    } catch (...) {
+      failed[t] = std::current_exception();
+    }
+  };
+  std::vector<std::thread> helpers;
+  for (int t = 1; t < n_threads; ++t) helpers.emplace_back(share, t);
+  share(0);  // this thread takes its share
   for (std::thread& h : helpers) h.join();
+  for (const std::exception_ptr& f : failed)
+    if (f) std::rethrow_exception(f);
   return e;
 }
 

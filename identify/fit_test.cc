@@ -10,6 +10,7 @@
 
 #include "identify/covariance.h"
 #include "identify/fit.h"
+#include "identify/jet.h"
 #include "model/simulator.h"
 
 namespace ejectid::identify {
@@ -170,6 +171,30 @@ TEST(JointEvaluation, JacobianMatchesCentralDifferences) {
     std::printf("[ jacobian ] %-24s max |autodiff - central| / max |d| = %.2e\n",
                 InfoOf(dirs[k], 0, 2).name.c_str(), err);
   }
+}
+
+// The Jet passes (8 directions each) give the same Jacobian, to the bit,
+// whether they run one after another or side by side; 10 directions per
+// film here, so two passes for each.
+TEST(JointEvaluation, JacobianIsTheSameOnOneCoreAndOnSeveral) {
+  const std::vector<Film> films = TwoFilms(0.5);
+  const Values v = TwoFilmValues();
+  const std::vector<int> dirs = {model::kTI,        model::kTIDuration,
+                                 model::kCAScale,   model::kDampCD,
+                                 FilmIndex(kFilmTimeOffset, 0), FilmIndex(kFilmThetaBias, 0),
+                                 FilmIndex(kFilmXOffset, 0), FilmIndex(kFilmZOffset, 0),
+                                 FilmIndex(kFilmFrameTilt, 0), FilmIndex(kFilmZScale, 0),
+                                 FilmIndex(kFilmTimeOffset, 1), FilmIndex(kFilmZOffset, 1)};
+  const int threads = JacobianThreads();
+  SetJacobianThreads(1);
+  const Evaluation one = Evaluate(films, v, dirs);
+  SetJacobianThreads(3);
+  const Evaluation three = Evaluate(films, v, dirs);
+  SetJacobianThreads(threads);
+  ASSERT_TRUE(one.sim_ok && three.sim_ok);
+  ASSERT_EQ(one.J.rows(), three.J.rows());
+  EXPECT_EQ((one.J - three.J).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_GT(one.J.col(9).cwiseAbs().maxCoeff(), 0.0);  // a column of the second pass is filled
 }
 
 TEST(JointFit, RecoversEachFilmsTimeOffsetOnShortRecords) {
