@@ -94,21 +94,26 @@ std::string NearestEvent(double t, const std::vector<std::pair<std::string, doub
 
 }  // namespace
 
-// For the verdict of a film where an effect was kept: the refitted
-// candidates that came within kNearTie of its likelihood ratio, which the
-// film barely tells from it.
+// For the verdict of a film where an effect was kept: the candidates
+// refitted in its round and rejected whose likelihood ratio came within
+// kNearTie of its own (the film barely tells them apart), or beyond it (they
+// fit better but failed another test, which the reader should see).
 std::string VerdictNearTies(const Diagnosis& d) {
   std::string out;
   for (const AddedEffect& a : d.added) {
     std::vector<std::string> close;
-    for (const CandidateScore& c : d.candidates)
-      if (c.id != a.id && c.refit_round == a.round && c.lr >= kNearTie * a.lr &&
-          c.decision == "rejected")
+    for (const CandidateScore& c : d.candidates) {
+      if (c.id == a.id || c.refit_round != a.round || c.decision != "rejected") continue;
+      if (c.lr > a.lr)
+        out += fmt::format(" {} fits the film better than {} (likelihood ratio {:.0f} against "
+                           "{:.0f}) but is not kept: {}.",
+                           c.id, a.id, c.lr, a.lr, c.reason);
+      else if (c.lr >= kNearTie * a.lr)
         close.push_back(fmt::format("{} (likelihood ratio {:.0f} against {:.0f})", c.id, c.lr, a.lr));
-    if (close.empty()) continue;
+    }
     std::string list;
     for (std::size_t k = 0; k < close.size(); ++k) list += (k ? ", " : "") + close[k];
-    out += fmt::format(" The film barely tells {} from {}.", a.id, list);
+    if (!close.empty()) out += fmt::format(" The film barely tells {} from {}.", a.id, list);
   }
   return out;
 }

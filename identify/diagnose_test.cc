@@ -73,7 +73,8 @@ CandidateScore Refitted(const std::string& id, const std::string& decision, doub
 }
 
 // The verdict names a rejected candidate whose refit came within 80 % of the
-// kept effect's likelihood ratio in the same round, and only such a one.
+// kept effect's likelihood ratio in the same round (a near tie) or beyond it
+// (with why it was not kept), and only such a one.
 TEST(Verdict, NamesANearTieOfTheKeptEffectsRound) {
   Diagnosis d;
   AddedEffect a;
@@ -86,8 +87,16 @@ TEST(Verdict, NamesANearTieOfTheKeptEffectsRound) {
                   Refitted("mass", "rejected", 79, 0),          // below 80 %
                   Refitted("time_base", "rejected", 95, 1),     // another round
                   Refitted("cm_offset", "not significant", 99, 0)};
-  const std::string s = VerdictNearTies(d);
-  EXPECT_NE(s.find("barely tells chute_drag from chute_delay (likelihood ratio 108 against 100)"),
+  d.candidates[1].reason = "with it a mismatch remains";
+  std::string s = VerdictNearTies(d);
+  EXPECT_NE(s.find("chute_delay fits the film better than chute_drag (likelihood ratio 108 against "
+                   "100) but is not kept: with it a mismatch remains."),
+            std::string::npos)
+      << s;
+  EXPECT_EQ(s.find("barely"), std::string::npos) << s;
+  d.candidates[1].lr = 85;
+  s = VerdictNearTies(d);
+  EXPECT_NE(s.find("The film barely tells chute_drag from chute_delay (likelihood ratio 85 against 100)."),
             std::string::npos)
       << s;
   EXPECT_EQ(s.find("mass"), std::string::npos) << s;
