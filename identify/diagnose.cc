@@ -35,6 +35,12 @@ constexpr double kStartBand = 30;
 // gained less than this share of the likelihood ratio its score predicted
 // (stuck: 0.1 for a score of 102 on the late parachutes).
 constexpr double kEnoughOfExpected = 0.25;
+// A mostly confounded candidate is kept only if the mismatch it leaves is at
+// most this share of the mismatch before it (MismatchSeverity). At the film
+// level a null film leaves a few short windows near 1.5 standardised RMS, so
+// "none left" is a test such a candidate could not pass there: the nozzle
+// offset's refit (6.0 +- 0.1 mm of a true 6 mm) left 3 % (film suite, seed 201).
+constexpr double kConfoundedLeftShare = 0.1;
 // A rejected candidate whose refit reached this share of the kept effect's
 // likelihood ratio is named beside it in the verdict as a near tie.
 constexpr double kNearTie = 0.8;
@@ -93,6 +99,13 @@ std::string NearestEvent(double t, const std::vector<std::pair<std::string, doub
 }
 
 }  // namespace
+
+double MismatchSeverity(const std::vector<MismatchWindow>& windows) {
+  double s = 0;
+  for (const MismatchWindow& w : windows)
+    s += (w.t_end_s - w.t_start_s) * std::max(w.rms_std * w.rms_std - 1.0, 0.0);
+  return s;
+}
 
 // For the verdict of a film where an effect was kept: the candidates
 // refitted in its round and rejected whose likelihood ratio came within
@@ -332,7 +345,8 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       if (ca != cb) return ca;
       return a.score > b.score;
     });
-    const bool mismatch_now = !LocateMismatch(film, current, events).empty();
+    const std::vector<MismatchWindow> mismatch_before = LocateMismatch(film, current, events);
+    const bool mismatch_now = !mismatch_before.empty();
     // Refit the best-scoring candidates (the score is a linearisation at a
     // fit distorted by what is missing, so the top few are refitted) and
     // keep the one with the largest likelihood ratio that passes every test.
@@ -426,13 +440,19 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
             "only {:.0f} % of its signature is its own on this film and the fit without it "
             "leaves no mismatch for it to explain",
             100 * cs.distinguishable_ratio);
-      else if (!cs.distinguishable && !LocateMismatch(film, with, events).empty())
+      else if (!cs.distinguishable) {
         // Mostly confounded with the free parameters: a partial improvement
-        // could be any such term soaking up structure left by another cause.
-        why = fmt::format(
-            "only {:.0f} % of its signature is its own on this film and with it a mismatch "
-            "remains (likelihood ratio {:.0f})",
-            100 * cs.distinguishable_ratio, lr);
+        // could be any such term soaking up structure left by another cause,
+        // so it must take away nearly all the mismatch (what is left no more
+        // than kConfoundedLeftShare of it, as a null film's short windows).
+        const double left = MismatchSeverity(LocateMismatch(film, with, events));
+        const double before = MismatchSeverity(mismatch_before);
+        if (left > kConfoundedLeftShare * before)
+          why = fmt::format(
+              "only {:.0f} % of its signature is its own on this film and with it {:.0f} % of "
+              "the mismatch remains (likelihood ratio {:.0f})",
+              100 * cs.distinguishable_ratio, 100 * left / std::max(before, 1e-12), lr);
+      }
       if (why.empty() && lr > best_lr) {
         // Held-out check: both models fitted without the held-out blocks.
         FitOptions ho = refit_opt;
@@ -485,7 +505,7 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       if (!cs.distinguishable)
         ae.explanation += fmt::format(
             " Only {:.0f} % of its signature is its own on this film (the rest the free "
-            "parameters could imitate); it is named because with it no mismatch remains.",
+            "parameters could imitate); it is named because with it almost no mismatch remains.",
             100 * cs.distinguishable_ratio);
       ae.fit = with;
       best_added = ae;

@@ -24,6 +24,10 @@ struct MismatchWindow {
   double rms_std;  // RMS of the standardised residual in the window
 };
 
+// How much a set of mismatch windows says beyond the noise: each window's
+// length (s) times its standardised mean square in excess of 1, summed.
+double MismatchSeverity(const std::vector<MismatchWindow>& windows);
+
 struct CandidateScore {
   std::string id, physics;
   double score = 0, p_value = 1;

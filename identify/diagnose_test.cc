@@ -125,5 +125,15 @@ TEST(Verdict, AnAdequateVerdictNamesWhatTheFilmCouldNotTest) {
   EXPECT_EQ(s.find("undeclared_wind"), std::string::npos) << s;
 }
 
+// The measure the confounded-candidate rule compares: length times the
+// standardised mean square beyond 1; windows at the noise count nothing.
+TEST(MismatchSeverity, LengthTimesTheExcessMeanSquare) {
+  EXPECT_EQ(MismatchSeverity({}), 0.0);
+  std::vector<MismatchWindow> w(2);
+  w[0] = {"x_m", 0.0, 0.5, 1, 3.0};    // 0.5 s x (9 - 1)
+  w[1] = {"z_m", 1.0, 1.1, 3, 0.9};    // below the noise: nothing
+  EXPECT_NEAR(MismatchSeverity(w), 4.0, 1e-12);
+}
+
 }  // namespace
 }  // namespace ejectid::identify
