@@ -3,6 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+#include <utility>
+#include <vector>
+
 #include "tests/diagnosis/concealed.h"
 
 namespace ejectid::testing {
@@ -22,6 +26,21 @@ TEST(ConcealedEffects, HeadrestChargeIsNamedAndTheFitImproves) {
   // The pitch residual comes down to within 1.5x of the 0.3 deg noise.
   EXPECT_LT(o.rms_final[2], 1.5 * 0.3) << o.verdict;
   EXPECT_GT(o.rms_nominal[2], 3 * 0.3) << o.verdict;
+}
+
+// Effects whose signature the free parameters mostly share (1-5 % their
+// own): named when the refit with them takes away nearly all the mismatch
+// (at most 10 % of it left). Seed 501 of the suite, where the rule before
+// ("no mismatch window left at all") named chute_drag and "adequate".
+TEST(ConcealedEffects, MostlyConfoundedEffectsAreNamedWhenTheyTakeTheMismatch) {
+  for (const auto& [truth, expected] :
+       std::vector<std::pair<std::string, std::string>>{{"late_chutes", "chute_delay"},
+                                                        {"heavy_pilot", "mass"}}) {
+    const cli::TruthEffect* e = cli::FindTruthEffect(truth);
+    ASSERT_NE(e, nullptr) << truth;
+    const ConcealedOutcome o = RunConcealed(truth, e->default_value, 501);
+    EXPECT_EQ(o.named, expected) << truth << ": " << o.verdict;
+  }
 }
 
 }  // namespace
