@@ -711,6 +711,24 @@ void Finish(const Case& c, const std::vector<FrameTimestamp>& stamps,
   for (int i = 0; i < n; ++i)
     if (frames[i].measured) idx.push_back(i);
   std::vector<int> extra(n, 0);
+  // The noise of one step of C, from the film's second differences (robust:
+  // a second difference carries sqrt(3) step noises; the seat's own
+  // acceleration adds ~0.5 mm a frame squared on the rails). Below the
+  // 8 mm steps where the ratio test alone is safe, a step must also stand
+  // 5 of these above its neighbours' (a drop early on the rails, where the
+  // seat moves 4-8 mm a frame, shifts every later time by a frame).
+  double step_noise = 0;
+  {
+    std::vector<double> dd;
+    for (size_t k = 0; k + 2 < idx.size(); ++k) {
+      const FrameResult& a = frames[idx[k]];
+      const FrameResult& b = frames[idx[k + 1]];
+      const FrameResult& c2 = frames[idx[k + 2]];
+      if (b.exposure - a.exposure != 1 || c2.exposure - b.exposure != 1) continue;
+      dd.push_back((c2.x_z_theta.head<2>() - 2 * b.x_z_theta.head<2>() + a.x_z_theta.head<2>()).norm());
+    }
+    if (dd.size() >= 20) step_noise = Median(dd) / std::sqrt(3.0);
+  }
   for (size_t k = 0; k + 1 < idx.size(); ++k) {
     const FrameResult& a = frames[idx[k]];
     const FrameResult& b = frames[idx[k + 1]];
@@ -725,7 +743,8 @@ void Finish(const Case& c, const std::vector<FrameTimestamp>& stamps,
     }
     if (around.size() < 4) continue;
     const double med = Median(around);
-    if (med > 0.008 && step > 1.55 * med && step < 2.6 * med) {
+    const bool clear = med > 0.008 || (step_noise > 0 && med > 0.002 && step - med > 5 * step_noise);
+    if (clear && step > 1.55 * med && step < 2.6 * med) {
       qa.dropped_after_frames.push_back(a.frame);
       for (int i = idx[k + 1]; i < n; ++i) extra[i] += 1;
     }

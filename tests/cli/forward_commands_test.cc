@@ -167,3 +167,27 @@ TEST(Identify, BadSystematicErrorExitsTwoNamingTheOption) {
 }
 
 }  // namespace
+
+namespace {
+
+// A frame dropped early on the rails (after frame 23 of `render --seed 211`,
+// 25 ms after ignition, where the seat moves ~6 mm a frame) is found: missed,
+// it put every later time a frame early, which the diagnosis then named
+// `time_base` on a null film (film suite, seed 211).
+TEST(Digitise, AFrameDroppedEarlyOnTheRailsIsFound) {
+  const fs::path d = TempDir("earlydrop");
+  ASSERT_EQ(RunEjectid("render --out " + d.string() + " --seed 211 --duration 0.2"), 0);
+  std::string truth;
+  {
+    std::ifstream in(d / "truth" / "film.json");
+    truth.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  ASSERT_NE(truth.find("\"after_frame\": 23,"), std::string::npos) << "the render's drops moved";
+  ASSERT_EQ(RunEjectid("digitise " + (d / "case").string() + " --no-overlay --out " + (d / "out").string()), 0);
+  std::ifstream in(d / "out" / "qa.txt");
+  std::string qa((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(qa.find("dropped frames after: 1 23\n"), std::string::npos) << qa;
+  fs::remove_all(d);
+}
+
+}  // namespace
