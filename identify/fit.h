@@ -3,7 +3,8 @@
 // against a digitised film (or several fitted together), whitened by each
 // sample's sigma (times a per-channel noise scale re-estimated from the
 // residuals), with a Huber loss per sample against wild samples. Jacobians by autodiff through the
-// templated simulator (one Jet pass per 16 free directions), shared by all
+// templated simulator (one Jet pass per 8 free directions, the passes side by
+// side on the cores; identify/jet.h), shared by all
 // residual blocks through a ceres::EvaluationCallback.
 
 #include <array>
