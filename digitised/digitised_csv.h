@@ -22,6 +22,11 @@ struct Sample {
   std::map<std::string, std::string> extra;
 };
 
+// The start of the comment ejectid's digitiser writes when the charge's
+// flash contradicts the declared ignition frame; identify's verdict repeats
+// what follows it.
+inline constexpr char kFlashDisagreesComment[] = "note: the flash disagrees: ";
+
 struct Record {
   std::string case_id;          // from a "# case: ..." comment, if any
   std::vector<std::string> comments;  // other comment lines, without "# "

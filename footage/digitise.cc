@@ -686,18 +686,21 @@ void Finish(const Case& c, const std::vector<FrameTimestamp>& stamps,
       break;
     }
   if (first_lit >= 0) qa.flash_ignition_frame = first_lit - 0.5;
+  std::string flash_note;  // for the QA and the record's comments
   if (c.ignition_frame) {
     qa.ignition_frame = *c.ignition_frame;
     // A range's declared ignition against the film's own flash: more than a
     // frame apart (the flash fixes it to +-0.5), the time base is suspect.
-    if (qa.flash_ignition_frame && std::abs(*c.ignition_frame - *qa.flash_ignition_frame) > 1.0)
-      qa.notes.push_back(fmt::format(
+    if (qa.flash_ignition_frame && std::abs(*c.ignition_frame - *qa.flash_ignition_frame) > 1.0) {
+      flash_note = fmt::format(
           "case.yaml puts ignition at frame {:.2f}, but the charge's flash is first seen in frame "
           "{} (ignition between frames {} and {}): {:.1f} frames ({:.1f} ms) apart, so the "
           "declared time base is suspect",
           *c.ignition_frame, first_lit, first_lit - 1, first_lit,
           *c.ignition_frame - *qa.flash_ignition_frame,
-          1e3 * (*c.ignition_frame - *qa.flash_ignition_frame) / c.fps));
+          1e3 * (*c.ignition_frame - *qa.flash_ignition_frame) / c.fps);
+      qa.notes.push_back(flash_note);
+    }
   } else {
     if (first_lit < 0)
       throw InputError((c.dir / "case.yaml").string() + ": film.ignition_frame",
@@ -763,8 +766,7 @@ void Finish(const Case& c, const std::vector<FrameTimestamp>& stamps,
   digitised::Record& rec = result->record;
   rec.case_id = c.id;
   rec.comments.push_back(fmt::format("digitised by ejectid from {}", c.film_file));
-  for (const std::string& note : qa.notes)
-    if (note.rfind("case.yaml puts ignition", 0) == 0) rec.comments.push_back("note: " + note);
+  if (!flash_note.empty()) rec.comments.push_back(digitised::kFlashDisagreesComment + flash_note);
   double last_t = -1e300;
   for (int i = 0; i < n; ++i) {
     FrameResult& f = frames[i];

@@ -301,7 +301,9 @@ TEST(DigitiseIgnition, ADeclaredIgnitionTheFlashContradictsIsNoted) {
   opt.duration_s = 0.05;
   auto noted = [](const Rendered& r) {
     int n = 0;
-    for (const std::string& c : r.result.record.comments) n += c.find("declared time base is suspect") != std::string::npos;
+    for (const std::string& c : r.result.record.comments)
+      n += c.rfind(digitised::kFlashDisagreesComment, 0) == 0 &&
+           c.find("declared time base is suspect") != std::string::npos;
     return n;
   };
   const Rendered right = RenderAndDigitise("flash_right", opt);

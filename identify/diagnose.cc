@@ -347,6 +347,7 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
     });
     const std::vector<MismatchWindow> mismatch_before = LocateMismatch(film, current, events);
     const bool mismatch_now = !mismatch_before.empty();
+    const double severity_before = MismatchSeverity(mismatch_before);
     // Refit the best-scoring candidates (the score is a linearisation at a
     // fit distorted by what is missing, so the top few are refitted) and
     // keep the one with the largest likelihood ratio that passes every test.
@@ -446,12 +447,11 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
         // so it must take away nearly all the mismatch (what is left no more
         // than kConfoundedLeftShare of it, as a null film's short windows).
         const double left = MismatchSeverity(LocateMismatch(film, with, events));
-        const double before = MismatchSeverity(mismatch_before);
-        if (left > kConfoundedLeftShare * before)
+        if (left > kConfoundedLeftShare * severity_before)
           why = fmt::format(
               "only {:.0f} % of its signature is its own on this film and with it {:.0f} % of "
               "the mismatch remains (likelihood ratio {:.0f})",
-              100 * cs.distinguishable_ratio, 100 * left / std::max(before, 1e-12), lr);
+              100 * cs.distinguishable_ratio, 100 * left / std::max(severity_before, 1e-12), lr);
       }
       if (why.empty() && lr > best_lr) {
         // Held-out check: both models fitted without the held-out blocks.

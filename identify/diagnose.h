@@ -73,8 +73,9 @@ std::vector<MismatchWindow> LocateMismatch(const Film& film, const FitResult& fi
                                            const std::vector<std::pair<std::string, double>>& events);
 
 // Sentences the verdict appends. VerdictNearTies: for each kept effect, the
-// candidates refitted in its round, rejected, whose likelihood ratio came
-// within 80 % of its own ("The film barely tells A from B (...)").
+// candidates refitted in its round and rejected whose likelihood ratio came
+// within 80 % of its own ("The film barely tells A from B (...)") or beyond
+// it ("B fits the film better than A (...) but is not kept: <why>").
 // VerdictNotTestable: for an "adequate" verdict, the candidates whose
 // signature is the free parameters' (had one acted, the fit took it).
 // Empty when there is nothing to say.

@@ -128,12 +128,15 @@ void BM_Fit12(benchmark::State& state) {
 }
 BENCHMARK(BM_Fit12)->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime();
 
-void BM_Fit12OneCore(benchmark::State& state) {
+// A benchmark run with the Jet passes one after another (one core).
+void OnOneCore(void (*bm)(benchmark::State&), benchmark::State& state) {
   const int threads = JacobianThreads();
   SetJacobianThreads(1);
-  BM_Fit12(state);
+  bm(state);
   SetJacobianThreads(threads);
 }
+
+void BM_Fit12OneCore(benchmark::State& state) { OnOneCore(BM_Fit12, state); }
 BENCHMARK(BM_Fit12OneCore)->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime();
 
 // The residuals alone (one double simulation at the fit's 2 ms step).
@@ -158,12 +161,7 @@ void BM_JacobianAutodiff(benchmark::State& state) {
 BENCHMARK(BM_JacobianAutodiff)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The same on one core: the Jet passes one after another.
-void BM_JacobianAutodiffOneCore(benchmark::State& state) {
-  const int threads = JacobianThreads();
-  SetJacobianThreads(1);
-  BM_JacobianAutodiff(state);
-  SetJacobianThreads(threads);
-}
+void BM_JacobianAutodiffOneCore(benchmark::State& state) { OnOneCore(BM_JacobianAutodiff, state); }
 BENCHMARK(BM_JacobianAutodiffOneCore)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The same by central differences: the residuals plus 2 runs per parameter.

@@ -7,6 +7,7 @@
 
 #include "common/atomic_write.h"
 #include "common/input_error.h"
+#include "digitised/digitised_csv.h"
 #include "identify/effects.h"
 #include "model/fitted_params.h"
 #include "model/run.h"
@@ -270,10 +271,12 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
   // What the digitiser saw of the time base (its flash against the declared
   // ignition) is evidence the residuals cannot give: the free catapult
   // parameters absorb a shifted time base on a single film.
+  const std::string flash = digitised::kFlashDisagreesComment;
   for (const std::string& c : out.film.record.comments)
-    if (c.rfind("note: case.yaml puts ignition", 0) == 0)
+    if (c.rfind(flash, 0) == 0)
       out.diagnosis.verdict += " The film's own flash disagrees with the declared ignition (" +
-                               c.substr(6) + "); the fitted t_I_s and T_I take up such an offset.";
+                               c.substr(flash.size()) +
+                               "); the fitted t_I_s and T_I take up such an offset.";
   if (n_films > 1) {
     // The final fit is joint: the nominal one, or refitted with the effects
     // the diagnosis kept (their parameters are model parameters or film 0's
