@@ -8,6 +8,7 @@
 
 #include "common/atomic_write.h"
 #include "common/input_error.h"
+#include "common/text.h"
 
 namespace ejectid::model {
 namespace {
@@ -46,7 +47,8 @@ FittedParams ParseFittedParams(const std::string& text, const std::string& name)
 FittedParams ParseFittedParamsUnchecked(const std::string& text, const std::string& name) {
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(text);
+    // Bytes first, so a bad byte is named by line and column.
+    j = nlohmann::json::parse(CheckedText(text, name));
   } catch (const nlohmann::json::exception& e) {  // parse errors and number overflow alike
     throw InputError(name, std::string("not valid JSON: ") + e.what());
   }

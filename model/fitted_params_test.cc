@@ -83,5 +83,23 @@ TEST(FittedParams, NotJsonOrMissingFileIsAnInputError) {
   EXPECT_THROW(ReadFittedParams("/nonexistent/fitted.json"), InputError);
 }
 
+TEST(FittedParams, TruncatedOrNonUtf8FileIsAnInputError) {
+  const std::string whole = Valid().dump(2);
+  EXPECT_THROW(ParseFittedParams(whole.substr(0, whole.size() / 2), "fitted.json"), InputError);
+  std::string bad = whole;
+  bad.insert(bad.find("k36dm"), "\xc3\x28");  // an invalid two-byte sequence
+  try {
+    ParseFittedParams(bad, "fitted.json");
+    FAIL() << "accepted invalid UTF-8";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("fitted.json:"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("column"), std::string::npos) << e.what();
+  }
+  // JSON has no infinities; a bare Infinity is not JSON.
+  EXPECT_THROW(ParseFittedParams("{\"format\": \"ejectid-fitted/1\", \"parameters\": {\"C_D\": Infinity}}",
+                                 "fitted.json"),
+               InputError);
+}
+
 }  // namespace
 }  // namespace ejectid::model

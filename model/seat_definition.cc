@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "common/input_error.h"
+#include "common/text.h"
 #include "model/k36dm_yaml.h"  // generated: kK36dmYaml
 #include "yaml-cpp/yaml.h"
 
@@ -94,8 +95,10 @@ SeatDefinition ParseSeatDefinition(const std::string& yaml_text, const std::stri
 SeatDefinition ParseSeatDefinitionUnchecked(const std::string& yaml_text, const std::string& name) {
   const Reader r(name);
   YAML::Node root;
+  // Bytes first: yaml-cpp would pass invalid UTF-8 through into names.
+  const std::string text = CheckedText(yaml_text, name);
   try {
-    root = YAML::Load(yaml_text);
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw InputError(name + ":" + std::to_string(e.mark.line + 1), "not valid YAML: " + e.msg);
   }

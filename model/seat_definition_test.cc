@@ -101,5 +101,32 @@ TEST(SeatDefinition, MissingFileIsNamed) {
   EXPECT_THROW(ReadSeatDefinition("/nonexistent/seat.yaml"), InputError);
 }
 
+TEST(SeatDefinition, EmptyOrTruncatedFileIsAnInputError) {
+  EXPECT_THROW(ParseSeatDefinition("", "seat.yaml"), InputError);
+  EXPECT_THROW(ParseSeatDefinition("   \n# only a comment\n", "seat.yaml"), InputError);
+  // Cut in the middle of the parameters: whatever is missing is named.
+  const std::string all = Builtin();
+  ExpectRejected(all.substr(0, all.find("I_y_kgm2")), "seat.yaml");
+}
+
+TEST(SeatDefinition, NonUtf8IsNamedByLineAndColumn) {
+  std::string yaml = Builtin();
+  const std::size_t at = yaml.find("name: ") + 6;
+  yaml.insert(at, "\xff\xfe");
+  ExpectRejected(yaml, "column");
+}
+
+TEST(SeatDefinition, InfiniteOrHugeValuesAreNamed) {
+  ExpectRejected(std::regex_replace(Builtin(), std::regex("T_I_N: \\{value: 27000"),
+                                    "T_I_N: {value: .inf"),
+                 "parameters.T_I_N.value");
+  ExpectRejected(std::regex_replace(Builtin(), std::regex("T_I_N: \\{value: 27000"),
+                                    "T_I_N: {value: 1e300"),
+                 "parameters.T_I_N.value");
+  ExpectRejected(std::regex_replace(Builtin(), std::regex("T_I_N: \\{value: 27000"),
+                                    "T_I_N: {value: [1, 2]"),
+                 "parameters.T_I_N.value");
+}
+
 }  // namespace
 }  // namespace ejectid::model
