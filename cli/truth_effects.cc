@@ -246,10 +246,10 @@ std::vector<TruthEffect> MakeTable() {
                "mass", ApplyHeavyPilot});
   v.push_back({"frame_rate", 497, 100, 5000, "fps",
                "the camera ran at this frame rate while case.yaml declares the nominal one",
-               "time_base", ApplyFrameRate});
+               "time_scale", ApplyFrameRate});
   v.push_back({"ignition_offset", 1.5, -20, 20, "frames",
                "case.yaml's ignition frame is this many frames after the true ignition",
-               "time_base", ApplyIgnitionOffset});
+               "time_offset", ApplyIgnitionOffset});
   v.push_back({"canopy_strike", 60, 0, 1000, "N s",
                "at 0.31 s the top of the headrest is struck (canopy debris): a 25 ms blow aft and "
                "down that slows the seat and pitches it nose up; no library effect has it",

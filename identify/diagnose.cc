@@ -41,6 +41,13 @@ constexpr double kEnoughOfExpected = 0.25;
 // "none left" is a test such a candidate could not pass there: the nozzle
 // offset's refit (6.0 +- 0.1 mm of a true 6 mm) left 3 % (film suite, seed 201).
 constexpr double kConfoundedLeftShare = 0.1;
+// A mostly confounded candidate is refitted even when the fit without it
+// shows no mismatch window if its score is beyond doubt (p below this, about
+// five sigma): the windows are an omnibus test, the score one aimed at the
+// candidate's own signature, and under the null it is chi-square (digitised
+// null cases: 0.1-5.5). A camera running at 497 fps for a declared 500
+// scores 102 with no window flagged, the free thrusts absorbing the rest.
+constexpr double kBeyondDoubtP = 1e-6;
 // A rejected candidate whose refit reached this share of the kept effect's
 // likelihood ratio is named beside it in the verdict as a near tie.
 constexpr double kNearTie = 0.8;
@@ -360,11 +367,12 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
     for (CandidateScore& cs : scores) {
       if (cs.decision != "candidate") continue;
       // A mostly confounded candidate is kept only if the fit without it
-      // shows a mismatch (below): without one, it is not worth a refit.
-      // Nor once an effect has been added: then what is left is small and
+      // shows a mismatch (below): without one, it is not worth a refit
+      // unless its score is beyond doubt (kBeyondDoubtP). Nor once an effect has been added: then what is left is small and
       // mostly-confounded terms soak it up as easily as any (and each refit
       // costs a full fit: the demo's second round).
-      if (!cs.distinguishable && (!mismatch_now || round > 0)) {
+      const bool beyond_doubt = cs.p_value < kBeyondDoubtP;
+      if (!cs.distinguishable && ((!mismatch_now && !beyond_doubt) || round > 0)) {
         cs.decision = "not significant";
         cs.reason = round > 0 ? fmt::format(
             "only {:.0f} % of its signature is its own on this film, and mostly confounded "
@@ -372,8 +380,8 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
             100 * cs.distinguishable_ratio)
                               : fmt::format(
             "only {:.0f} % of its signature is its own on this film and the fit without it "
-            "leaves no mismatch for it to explain",
-            100 * cs.distinguishable_ratio);
+            "leaves no mismatch for it to explain (score p = {:.2g})",
+            100 * cs.distinguishable_ratio, cs.p_value);
         continue;
       }
       if (refitted++ >= 3) {
@@ -436,7 +444,7 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
         why = fmt::format("it explains only {:.0f} % of the misfit beyond the noise",
                           100.0 * (cost0 - cost1) / std::max(cost0 - 1.5 * n_used, 1e-9));
       else if (min_z < 2) why = fmt::format("its parameter is only {:.1f} sigma from zero", min_z);
-      else if (!cs.distinguishable && !mismatch_now)
+      else if (!cs.distinguishable && !mismatch_now && !beyond_doubt)
         why = fmt::format(
             "only {:.0f} % of its signature is its own on this film and the fit without it "
             "leaves no mismatch for it to explain",

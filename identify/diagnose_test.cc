@@ -85,7 +85,7 @@ TEST(Verdict, NamesANearTieOfTheKeptEffectsRound) {
   d.candidates = {Refitted("chute_drag", "added", 100, 0),
                   Refitted("chute_delay", "rejected", 108, 0),  // more, rejected on another test
                   Refitted("mass", "rejected", 79, 0),          // below 80 %
-                  Refitted("time_base", "rejected", 95, 1),     // another round
+                  Refitted("time_offset", "rejected", 95, 1),   // another round
                   Refitted("cm_offset", "not significant", 99, 0)};
   d.candidates[1].reason = "with it a mismatch remains";
   std::string s = VerdictNearTies(d);
@@ -100,7 +100,7 @@ TEST(Verdict, NamesANearTieOfTheKeptEffectsRound) {
             std::string::npos)
       << s;
   EXPECT_EQ(s.find("mass"), std::string::npos) << s;
-  EXPECT_EQ(s.find("time_base"), std::string::npos) << s;
+  EXPECT_EQ(s.find("time_offset"), std::string::npos) << s;
   EXPECT_EQ(s.find("cm_offset"), std::string::npos) << s;
   d.candidates[1].lr = 70;
   EXPECT_EQ(VerdictNearTies(d), "");

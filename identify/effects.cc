@@ -30,10 +30,16 @@ const std::vector<EffectSpec>& EffectLibrary() {
       {"cm_offset", "the centre of mass forward or aft of the declared position", {"eff_cm_x_m"}},
       {"pitch_moment", "a steady pitching moment in free flight (aerodynamic C_m bias)",
        {"eff_pitch_moment_Nm"}},
-      {"time_base",
-       "the camera's time base: ignition at another frame than declared, or a true frame rate "
-       "other than the nominal",
-       {"film_time_offset_s", "film_time_scale"}},
+      // The camera's time base, as two effects: a clock that runs true but
+      // was started off (the declared ignition frame wrong) and one that
+      // runs at another rate are different faults, and either alone leaves
+      // the other's parameter at zero.
+      {"time_offset",
+       "the camera's time base: ignition at another time than the declared ignition frame says",
+       {"film_time_offset_s"}},
+      {"time_scale",
+       "the camera's time base: a true frame rate other than the declared one",
+       {"film_time_scale"}},
   };
   return kLibrary;
 }

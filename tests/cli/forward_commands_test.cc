@@ -173,7 +173,7 @@ namespace {
 // A frame dropped early on the rails (after frame 23 of `render --seed 211`,
 // 25 ms after ignition, where the seat moves ~6 mm a frame) is found: missed,
 // it put every later time a frame early, which the diagnosis then named
-// `time_base` on a null film (film suite, seed 211).
+// `time_base` (now `time_offset`) on a null film (film suite, seed 211).
 TEST(Digitise, AFrameDroppedEarlyOnTheRailsIsFound) {
   const fs::path d = TempDir("earlydrop");
   ASSERT_EQ(RunEjectid("render --out " + d.string() + " --seed 211 --duration 0.2"), 0);

@@ -26,3 +26,8 @@ add_executable(probe probe.cc)
 target_link_libraries(probe PRIVATE ejectid_concealed)
 # The diagnosis' refit from several starts along the effect (late parachutes).
 ejectid_test(refit_starts_test refit_starts_test.cc LIBS ejectid_concealed LABELS slow)
+
+# Development probe: every candidate's score, share and decision on one case.
+#   candidates_probe EFFECT SEED [VALUE]
+add_executable(candidates_probe candidates_probe.cc)
+target_link_libraries(candidates_probe PRIVATE ejectid_concealed)
