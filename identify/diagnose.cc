@@ -48,6 +48,9 @@ constexpr double kConfoundedLeftShare = 0.1;
 // null cases: 0.1-5.5). A camera running at 497 fps for a declared 500
 // scores 102 with no window flagged, the free thrusts absorbing the rest.
 constexpr double kBeyondDoubtP = 1e-6;
+// A candidate refitted after the round's first gets its further starts too
+// when its score is at least this share of the first's.
+constexpr double kRivalScore = 0.5;
 // A rejected candidate whose refit reached this share of the kept effect's
 // likelihood ratio is named beside it in the verdict as a near tie.
 constexpr double kNearTie = 0.8;
@@ -103,6 +106,19 @@ std::string NearestEvent(double t, const std::vector<std::pair<std::string, doub
       best = n;
     }
   return best;
+}
+
+// The frame rate the record's time stamps assume: 1 / the median step
+// between consecutive samples (a dropped frame is a double step); 0 with
+// fewer than two samples.
+double RecordFps(const Film& film) {
+  std::vector<double> dt;
+  const auto& s = film.record.samples;
+  for (std::size_t k = 1; k < s.size(); ++k) dt.push_back(s[k].t_s - s[k - 1].t_s);
+  if (dt.empty()) return 0;
+  std::nth_element(dt.begin(), dt.begin() + dt.size() / 2, dt.end());
+  const double step = dt[dt.size() / 2];
+  return step > 0 ? 1.0 / step : 0;
 }
 
 }  // namespace
@@ -360,6 +376,7 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
     // keep the one with the largest likelihood ratio that passes every test.
     bool kept = false;
     int refitted = 0;
+    double top_score = 0;  // the score of the round's first refit
     double best_gain = -1;  // largest cost decrease of this round's refits
     AddedEffect best_added;
     double best_lr = -1;
@@ -398,11 +415,20 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       // Once a candidate of this round has taken the misfit to the noise,
       // the others get one start only: none can do much better, and each
       // further start is a full fit (the demo's film: ~2x its CPU time).
-      // And only the round's first (best-scoring) candidate gets them at all:
-      // on the demo's film, starts for every refit cost 1.5x its CPU time.
+      // And only the round's first (best-scoring) candidate and those whose
+      // score rivals it (kRivalScore) get them at all: on the demo's film,
+      // starts for every refit cost 1.5x its CPU time. (Late parachutes on
+      // film, seed 201: chute_delay scored 845 against chute_drag's 865,
+      // and refitted from zero alone it stuck at a likelihood ratio of 11.)
       const bool explained = best_gain >= 0.9 * std::max(cost0 - 1.5 * n_used, 0.0);
+      if (refitted == 1) top_score = cs.score;
+      // A rival gets them even when an earlier refit seems to have taken the
+      // misfit to the noise: under the Huber loss that measure flatters (the
+      // parachutes' drag "explained" the late parachutes at pitch 0.30 deg
+      // RMS where a null film leaves 0.1).
+      const bool starts = refitted == 1 ? !explained : cs.score >= kRivalScore * top_score;
       FitResult with = RefitWithEffect(film, current.values, free, dirs, refit_opt, w,
-                                       explained || refitted > 1 ? 1e-300 : cs.score, cost0);
+                                       starts ? cs.score : 1e-300, cost0);
       const double cost1 = WeightedCost(with.eval, w, film, false);
       best_gain = std::max(best_gain, cost0 - cost1);
       Eigen::MatrixXd Jw = with.eval.J;
@@ -505,11 +531,12 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
         params_words += fmt::format("{}{} = {:.4g} +- {:.2g} {}", k ? ", " : "",
                                     InfoOf(dirs[k], n_loads).name, vals[k], sigs[k],
                                     InfoOf(dirs[k], n_loads).unit);
+      ae.meaning = EffectMeaning(cs.id, vals, sigs, RecordFps(film));
       ae.explanation = fmt::format(
-          "{}: {}; with it the {} residual falls from {:.3g} to {:.3g} {} RMS (likelihood ratio "
+          "{}: {}; {}with it the {} residual falls from {:.3g} to {:.3g} {} RMS (likelihood ratio "
           "{:.0f}, BIC {:+.0f}).",
-          spec->physics, params_words, kChannelWords[worst], before[worst], ae.rms_after[worst],
-          kChannelUnits[worst], lr, dbic);
+          spec->physics, params_words, ae.meaning.empty() ? "" : ae.meaning + "; ",
+          kChannelWords[worst], before[worst], ae.rms_after[worst], kChannelUnits[worst], lr, dbic);
       if (!cs.distinguishable)
         ae.explanation += fmt::format(
             " Only {:.0f} % of its signature is its own on this film (the rest the free "
@@ -617,7 +644,9 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
   const std::array<double, 3> rms1 = PhysicalRms(film, current.eval);
   if (!d.added.empty()) {
     std::string ids;
-    for (std::size_t i = 0; i < d.added.size(); ++i) ids += (i ? " and " : "") + d.added[i].id;
+    for (std::size_t i = 0; i < d.added.size(); ++i)
+      ids += (i ? " and " : "") + d.added[i].id +
+             (d.added[i].meaning.empty() ? "" : " (" + d.added[i].meaning + ")");
     d.verdict = fmt::format(
         "The film shows physics the nominal model left out: {}; with it the residuals fall to x "
         "{:.1f} cm, z {:.1f} cm, pitch {:.2f} deg RMS (from {:.1f} cm, {:.1f} cm, {:.2f} deg).",

@@ -41,6 +41,7 @@ struct CandidateScore {
 
 struct AddedEffect {
   std::string id, explanation;
+  std::string meaning;  // what it means for the seat (EffectMeaning)
   std::vector<int> params;  // global indices
   std::vector<double> values, sigmas;
   std::array<double, 3> rms_after{};  // x m, z m, theta deg

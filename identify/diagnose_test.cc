@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "identify/diagnose.h"
+#include "identify/effects.h"
 #include "model/params.h"
 #include "model/seat_definition.h"
 #include "model/simulator.h"
@@ -136,4 +137,28 @@ TEST(MismatchSeverity, LengthTimesTheExcessMeanSquare) {
 }
 
 }  // namespace
+
+TEST(EffectMeaning, SaysWhatTheFittedValuesMeanForTheSeat) {
+  // t_model = time_scale * t_film + time_offset: a positive offset is an
+  // ignition before the declared frame; a scale of 500/497 a camera at 497 fps.
+  std::string s = EffectMeaning("time_offset", {0.003}, {1e-4}, 500);
+  EXPECT_NE(s.find("3.00 +- 0.10 ms (1.50 frames at 500 fps) before"), std::string::npos) << s;
+  s = EffectMeaning("time_offset", {-0.002}, {1e-4}, 500);
+  EXPECT_NE(s.find("after"), std::string::npos) << s;
+  s = EffectMeaning("time_scale", {500.0 / 497.0}, {1e-4}, 500);
+  EXPECT_NE(s.find("497.00 +- 0.05 fps, not the 500 fps"), std::string::npos) << s;
+  s = EffectMeaning("headrest_impulse", {-678, 120}, {8, 20}, 500);
+  EXPECT_NE(s.find("nose-down angular impulse of 678 +- 8 N m s"), std::string::npos) << s;
+  EXPECT_NE(s.find("120 +- 20 N s up"), std::string::npos) << s;
+  s = EffectMeaning("undeclared_wind", {-4.2}, {0.3}, 500);
+  EXPECT_NE(s.find("tailwind of 4.2 +- 0.3 m/s"), std::string::npos) << s;
+  // Every library effect has words; an unknown id or mismatched sizes none.
+  for (const EffectSpec& e : EffectLibrary()) {
+    const std::vector<double> v(e.params.size(), 0.01), sd(e.params.size(), 0.001);
+    EXPECT_FALSE(EffectMeaning(e.id, v, sd, 500).empty()) << e.id;
+  }
+  EXPECT_EQ(EffectMeaning("warp_drive", {1}, {1}, 500), "");
+  EXPECT_EQ(EffectMeaning("mass", {1, 2}, {1}, 500), "");
+}
+
 }  // namespace ejectid::identify

@@ -1,5 +1,9 @@
 #include "identify/effects.h"
 
+#include <cmath>
+
+#include "fmt/format.h"
+
 namespace ejectid::identify {
 
 const std::vector<EffectSpec>& EffectLibrary() {
@@ -48,6 +52,80 @@ const EffectSpec* FindEffect(const std::string& id) {
   for (const auto& e : EffectLibrary())
     if (e.id == id) return &e;
   return nullptr;
+}
+
+namespace {
+
+// "+-" with the sigma at the value's precision.
+std::string PlusMinus(double v, double s, int decimals) {
+  return fmt::format("{:.{}f} +- {:.{}f}", v, decimals, s, decimals);
+}
+
+}  // namespace
+
+std::string EffectMeaning(const std::string& id, const std::vector<double>& v,
+                          const std::vector<double>& s, double record_fps) {
+  if (v.empty() || v.size() != s.size()) return "";
+  const double a = std::abs(v[0]);
+  if (id == "headrest_impulse" && v.size() == 2)
+    return fmt::format(
+        "when the headrest left, its charge gave the seat a {} angular impulse of {} N m s and "
+        "a push of {} N s {} its back",
+        v[0] >= 0 ? "nose-up" : "nose-down", PlusMinus(a, s[0], 0), PlusMinus(std::abs(v[1]), s[1], 0),
+        v[1] >= 0 ? "up" : "down");
+  if (id == "roll_impulse")
+    return fmt::format("at rail exit the seat was given {} N m s about its longitudinal axis ({}), "
+                       "so it rolled out of the film's plane",
+                       PlusMinus(a, s[0], 1), v[0] >= 0 ? "right side down" : "left side down");
+  if (id == "undeclared_wind")
+    return fmt::format("a steady {} of {} m/s acted, where the case declared none or another",
+                       v[0] >= 0 ? "headwind" : "tailwind", PlusMinus(a, s[0], 1));
+  if (id == "vertical_wind")
+    return fmt::format("a steady {} of {} m/s acted", v[0] >= 0 ? "updraft" : "downdraft",
+                       PlusMinus(a, s[0], 1));
+  if (id == "thrust2_offset")
+    return fmt::format("the rocket's line of thrust passes {} mm {} of the centre of mass, so it "
+                       "pitches the seat while it burns",
+                       PlusMinus(1e3 * a, 1e3 * s[0], 1), v[0] >= 0 ? "forward" : "aft");
+  if (id == "rail_friction")
+    return fmt::format("roller friction on the rails took {} % of the catapult force",
+                       PlusMinus(100 * v[0], 100 * s[0], 1));
+  if (id == "chute_delay")
+    return fmt::format("the stabilising parachutes took hold {} ms {} than the model assumes",
+                       PlusMinus(1e3 * a, 1e3 * s[0], 0), v[0] >= 0 ? "later" : "earlier");
+  if (id == "chute_drag")
+    return fmt::format("the stabilising parachutes dragged {} % {} than declared",
+                       PlusMinus(100 * a, 100 * s[0], 0), v[0] >= 0 ? "more" : "less");
+  if (id == "mass")
+    return fmt::format("the seat and pilot were {} kg {} than declared", PlusMinus(a, s[0], 1),
+                       v[0] >= 0 ? "heavier" : "lighter");
+  if (id == "cm_offset")
+    return fmt::format("the centre of mass lies {} mm {} of the declared position",
+                       PlusMinus(1e3 * a, 1e3 * s[0], 0), v[0] >= 0 ? "forward" : "aft");
+  if (id == "thrust2_scale")
+    return fmt::format("the second stage delivered {} % {} than its declared profile",
+                       PlusMinus(100 * a, 100 * s[0], 1), v[0] >= 0 ? "more" : "less");
+  if (id == "pitch_moment")
+    return fmt::format("a steady {} moment of {} N m acted in free flight",
+                       v[0] >= 0 ? "nose-up" : "nose-down", PlusMinus(a, s[0], 0));
+  // t_model = time_scale * t_film + time_offset (identify/fit.h).
+  if (id == "time_offset") {
+    std::string frames;
+    if (record_fps > 0)
+      frames = fmt::format(" ({:.2f} frames at {:.4g} fps)", a * record_fps, record_fps);
+    return fmt::format("the seat was fired {} ms{} {} the time the declared ignition frame gives: "
+                       "the film's time base is off by that much",
+                       PlusMinus(1e3 * a, 1e3 * s[0], 2), frames, v[0] >= 0 ? "before" : "after");
+  }
+  if (id == "time_scale" && v[0] > 0) {
+    if (record_fps <= 0)
+      return fmt::format("the camera's clock ran at {} times the rate its time stamps assume",
+                         PlusMinus(1 / v[0], s[0] / (v[0] * v[0]), 5));
+    return fmt::format("the camera ran at {} fps, not the {:.4g} fps its time stamps assume",
+                       PlusMinus(record_fps / v[0], record_fps * s[0] / (v[0] * v[0]), 2),
+                       record_fps);
+  }
+  return "";
 }
 
 }  // namespace ejectid::identify

@@ -17,4 +17,12 @@ struct EffectSpec {
 const std::vector<EffectSpec>& EffectLibrary();
 const EffectSpec* FindEffect(const std::string& id);
 
+// What a fitted effect means for the seat, in words a test engineer reads
+// ("ignition came 3.0 +- 0.1 ms (1.5 frames) before the declared ignition
+// frame"), from its parameters' fitted values and sigmas (in the order of
+// EffectSpec::params, physical units) and the record's frame rate (the
+// time stamps' own, for the time base). Empty for an unknown id.
+std::string EffectMeaning(const std::string& id, const std::vector<double>& values,
+                          const std::vector<double>& sigmas, double record_fps);
+
 }  // namespace ejectid::identify

@@ -413,7 +413,8 @@ void WriteRunFolder(const IdentifyRequest& req, const IdentifyOutcome& out,
       ps.push_back({{"name", info.name}, {"value", a.values[k]}, {"sigma", a.sigmas[k]},
                     {"unit", info.unit}});
     }
-    added.push_back({{"id", a.id}, {"explanation", a.explanation}, {"parameters", ps},
+    added.push_back({{"id", a.id}, {"explanation", a.explanation}, {"meaning", a.meaning},
+                     {"parameters", ps},
                      {"rms_after", RmsJson(a.rms_after)}, {"delta_bic", a.delta_bic},
                      {"likelihood_ratio", a.lr}});
   }
