@@ -157,6 +157,9 @@ TEST(EffectMeaning, SaysWhatTheFittedValuesMeanForTheSeat) {
     const std::vector<double> v(e.params.size(), 0.01), sd(e.params.size(), 0.001);
     EXPECT_FALSE(EffectMeaning(e.id, v, sd, 500).empty()) << e.id;
   }
+  // A sigma finer than the default precision still shows its first digit.
+  s = EffectMeaning("undeclared_wind", {3.0}, {0.03}, 500);
+  EXPECT_NE(s.find("headwind of 3.00 +- 0.03 m/s"), std::string::npos) << s;
   EXPECT_EQ(EffectMeaning("warp_drive", {1}, {1}, 500), "");
   EXPECT_EQ(EffectMeaning("mass", {1, 2}, {1}, 500), "");
 }

@@ -1,5 +1,6 @@
 #include "identify/effects.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "fmt/format.h"
@@ -56,8 +57,11 @@ const EffectSpec* FindEffect(const std::string& id) {
 
 namespace {
 
-// "+-" with the sigma at the value's precision.
+// "v +- s" with at least `decimals` decimals, more when the sigma needs them
+// to show its first digit ("3.00 +- 0.03 m/s", not "3.0 +- 0.0").
 std::string PlusMinus(double v, double s, int decimals) {
+  if (s > 0 && std::isfinite(s))
+    decimals = std::clamp(static_cast<int>(-std::floor(std::log10(s))), decimals, 6);
   return fmt::format("{:.{}f} +- {:.{}f}", v, decimals, s, decimals);
 }
 
