@@ -43,5 +43,22 @@ TEST(ConcealedEffects, MostlyConfoundedEffectsAreNamedWhenTheyTakeTheMismatch) {
   }
 }
 
+
+// The camera's time base, as two effects since one effect with both
+// parameters failed "> 2 sigma from zero" on whichever a single cause left
+// at zero. The frame rate leaves no mismatch window (the free thrusts absorb
+// most of it) and is refitted because its score is beyond doubt. Seed 501,
+// where both ended "adequate" before.
+TEST(ConcealedEffects, TimeBaseErrorsAreNamedWithWhatTheyMean) {
+  const ConcealedOutcome rate = RunConcealed("frame_rate", 497, 501);
+  EXPECT_EQ(rate.named, "time_scale") << rate.verdict;
+  EXPECT_NE(rate.verdict.find("the camera ran at 49"), std::string::npos) << rate.verdict;
+  const ConcealedOutcome offset = RunConcealed("ignition_offset", 1.5, 501);
+  EXPECT_EQ(offset.named, "time_offset") << offset.verdict;
+  EXPECT_NE(offset.verdict.find("before the time the declared ignition frame gives"),
+            std::string::npos)
+      << offset.verdict;
+}
+
 }  // namespace
 }  // namespace ejectid::testing
