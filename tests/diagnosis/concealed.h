@@ -23,7 +23,9 @@ digitised::Record SyntheticRecord(const cli::Truth& truth, unsigned seed, const 
                                   double duration_s = 1.5);
 
 struct ConcealedOutcome {
-  std::string truth_id, expected, named;  // named: effect id, "fallback" or "none"
+  // named: the effects kept (ids sorted, joined by "+"), "fallback" or "none";
+  // expected the same way from truth_id ("a+b" for two truths at once).
+  std::string truth_id, expected, named;
   std::string verdict;
   double seconds = 0;
   std::array<double, 3> rms_nominal{}, rms_final{};  // x m, z m, theta deg
