@@ -385,18 +385,16 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       if (cs.decision != "candidate") continue;
       // A mostly confounded candidate is kept only if the fit without it
       // shows a mismatch (below): without one, it is not worth a refit
-      // unless its score is beyond doubt (kBeyondDoubtP). Nor, unless its
-      // score is beyond doubt, once an effect has been added: then what is left is small and
+      // unless its score is beyond doubt (kBeyondDoubtP). Nor once an effect has been added: then what is left is small and
       // mostly-confounded terms soak it up as easily as any (and each refit
       // costs a full fit: the demo's second round).
       const bool beyond_doubt = cs.p_value < kBeyondDoubtP;
-      if (!cs.distinguishable && !beyond_doubt && (!mismatch_now || round > 0)) {
+      if (!cs.distinguishable && ((!mismatch_now && !beyond_doubt) || round > 0)) {
         cs.decision = "not significant";
         cs.reason = round > 0 ? fmt::format(
             "only {:.0f} % of its signature is its own on this film, and mostly confounded "
-            "candidates are tried after an effect is added only when their score is beyond "
-            "doubt (p = {:.2g})",
-            100 * cs.distinguishable_ratio, cs.p_value)
+            "candidates are tried only before any effect is added",
+            100 * cs.distinguishable_ratio)
                               : fmt::format(
             "only {:.0f} % of its signature is its own on this film and the fit without it "
             "leaves no mismatch for it to explain (score p = {:.2g})",
@@ -548,12 +546,6 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       best_added = ae;
       kept = true;
     }
-    // Every round's decisions (report.json keeps round 0's, updated by the
-    // later refits): GLOG_v=1 shows them all.
-    for (const CandidateScore& c : scores)
-      VLOG(1) << fmt::format("diagnosis round {}: {} score {:.1f} own {:.1f} % lr {:.1f}: {}{}{}",
-                             round, c.id, c.score, 100 * c.distinguishable_ratio, c.lr,
-                             c.decision, c.reason.empty() ? "" : ": ", c.reason);
     if (kept) {
       d.added.push_back(best_added);
       current = best_added.fit;

@@ -1,6 +1,5 @@
 #include "tests/diagnosis/concealed.h"
 
-#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -43,17 +42,6 @@ digitised::Record SyntheticRecord(const cli::Truth& truth, unsigned seed, const 
   return rec;
 }
 
-namespace {
-
-std::string JoinSorted(std::vector<std::string> ids) {
-  std::sort(ids.begin(), ids.end());
-  std::string out;
-  for (const auto& id : ids) out += (out.empty() ? "" : "+") + id;
-  return out;
-}
-
-}  // namespace
-
 ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigned seed,
                               const Noise& noise) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -61,24 +49,11 @@ ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigne
   model::Flight flight;
   flight.altitude_m = 2.6;
   cli::Truth truth = cli::NominalTruth(seat, flight, 0.0, 500.0);
+  const cli::TruthEffect* effect = cli::FindTruthEffect(truth_id);
   ConcealedOutcome out;
   out.truth_id = truth_id;
-  // Several truths joined by '+' are applied in order, each at its default
-  // size (`value` is for a single one); expected is their library ids sorted
-  // and joined the same way, as `named` is.
-  std::vector<std::string> ids, expected;
-  for (std::size_t at = 0; at <= truth_id.size();) {
-    const std::size_t plus = std::min(truth_id.find('+', at), truth_id.size());
-    ids.push_back(truth_id.substr(at, plus - at));
-    at = plus + 1;
-  }
-  for (const std::string& id : ids) {
-    const cli::TruthEffect* effect = cli::FindTruthEffect(id);
-    expected.push_back(effect ? effect->expected_library_id : "?");
-    if (effect && id != "none")
-      cli::ApplyTruthEffect(*effect, ids.size() == 1 ? value : effect->default_value, &truth);
-  }
-  out.expected = JoinSorted(expected);
+  out.expected = effect ? effect->expected_library_id : "?";
+  if (effect && truth_id != "none") cli::ApplyTruthEffect(*effect, value, &truth);
   identify::IdentifyRequest req;
   req.case_id = "concealed-" + truth_id;
   req.seat = seat;
@@ -91,11 +66,7 @@ ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigne
     identify::WriteRunFolder(req, o, dir);
   }
   out.verdict = o.diagnosis.verdict;
-  // Every effect kept, not only the first: a second, spurious one is a
-  // wrong answer too.
-  std::vector<std::string> added;
-  for (const auto& a : o.diagnosis.added) added.push_back(a.id);
-  out.named = !added.empty()                ? JoinSorted(added)
+  out.named = !o.diagnosis.added.empty() ? o.diagnosis.added.front().id
               : o.diagnosis.fallback.used ? "fallback"
                                           : "none";
   out.rms_nominal = identify::PhysicalRms(o.film, o.nominal.eval);

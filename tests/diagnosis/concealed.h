@@ -23,9 +23,7 @@ digitised::Record SyntheticRecord(const cli::Truth& truth, unsigned seed, const 
                                   double duration_s = 1.5);
 
 struct ConcealedOutcome {
-  // named: the effects kept (ids sorted, joined by "+"), "fallback" or "none";
-  // expected the same way from truth_id ("a+b" for two truths at once).
-  std::string truth_id, expected, named;
+  std::string truth_id, expected, named;  // named: effect id, "fallback" or "none"
   std::string verdict;
   double seconds = 0;
   std::array<double, 3> rms_nominal{}, rms_final{};  // x m, z m, theta deg

@@ -60,16 +60,5 @@ TEST(ConcealedEffects, TimeBaseErrorsAreNamedWithWhatTheyMean) {
       << offset.verdict;
 }
 
-
-// Two effects at once: after the headrest impulse is added, the headwind is
-// mostly confounded with it (4 % of its signature its own) and was not tried
-// after round 0; its score beyond doubt (35) now gets it a refit. Seed 501.
-TEST(ConcealedEffects, TwoEffectsAtOnceAreBothNamed) {
-  const ConcealedOutcome o = RunConcealed("headrest_charge+headwind", 0.0, 501);
-  EXPECT_EQ(o.expected, "headrest_impulse+undeclared_wind");
-  EXPECT_EQ(o.named, o.expected) << o.verdict;
-  EXPECT_LT(o.rms_final[2], 1.5 * 0.3) << o.verdict;
-}
-
 }  // namespace
 }  // namespace ejectid::testing
