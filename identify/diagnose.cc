@@ -383,9 +383,9 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
     CandidateScore* best_cs = nullptr;
     for (CandidateScore& cs : scores) {
       if (cs.decision != "candidate") continue;
-      // A mostly confounded candidate is kept only if the fit without it
-      // shows a mismatch (below): without one, it is not worth a refit
-      // unless its score is beyond doubt (kBeyondDoubtP). Nor once an effect has been added: then what is left is small and
+      // A mostly confounded candidate is refitted only if the fit without it
+      // shows a mismatch or its score is beyond doubt (kBeyondDoubtP); nor
+      // once an effect has been added: then what is left is small and
       // mostly-confounded terms soak it up as easily as any (and each refit
       // costs a full fit: the demo's second round).
       const bool beyond_doubt = cs.p_value < kBeyondDoubtP;
@@ -470,11 +470,6 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
         why = fmt::format("it explains only {:.0f} % of the misfit beyond the noise",
                           100.0 * (cost0 - cost1) / std::max(cost0 - 1.5 * n_used, 1e-9));
       else if (min_z < 2) why = fmt::format("its parameter is only {:.1f} sigma from zero", min_z);
-      else if (!cs.distinguishable && !mismatch_now && !beyond_doubt)
-        why = fmt::format(
-            "only {:.0f} % of its signature is its own on this film and the fit without it "
-            "leaves no mismatch for it to explain",
-            100 * cs.distinguishable_ratio);
       else if (!cs.distinguishable) {
         // Mostly confounded with the free parameters: a partial improvement
         // could be any such term soaking up structure left by another cause,
