@@ -31,7 +31,10 @@ const std::vector<EffectSpec>& EffectLibrary() {
        {"eff_chute_delay_s"}},
       {"chute_drag", "the stabilising parachutes dragging more or less than declared",
        {"eff_chute_drag"}},
-      {"mass", "a seat-pilot mass different from the declared one", {"eff_mass_kg"}},
+      {"mass",
+       "a pilot heavier or lighter than declared: the difference at the pilot's own centre of "
+       "mass, so the centre of mass and the inertia move with the mass",
+       {"eff_mass_kg"}},
       {"cm_offset", "the centre of mass forward or aft of the declared position", {"eff_cm_x_m"}},
       {"pitch_moment", "a steady pitching moment in free flight (aerodynamic C_m bias)",
        {"eff_pitch_moment_Nm"}},
@@ -101,7 +104,7 @@ std::string EffectMeaning(const std::string& id, const std::vector<double>& v,
     return fmt::format("the stabilising parachutes dragged {} % {} than declared",
                        PlusMinus(100 * a, 100 * s[0], 0), v[0] >= 0 ? "more" : "less");
   if (id == "mass")
-    return fmt::format("the seat and pilot were {} kg {} than declared", PlusMinus(a, s[0], 1),
+    return fmt::format("the pilot was {} kg {} than declared", PlusMinus(a, s[0], 1),
                        v[0] >= 0 ? "heavier" : "lighter");
   if (id == "cm_offset")
     return fmt::format("the centre of mass lies {} mm {} of the declared position",

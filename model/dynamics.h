@@ -171,7 +171,7 @@ struct MassProperties {
 
 template <typename T>
 MassProperties<T> MassAt(const ParamVector<T>& p, const Mode& mode, const T& t) {
-  const T m0 = p[kPilotMass] + p[kSeatMass] + p[kEffMass];
+  const T m0 = p[kPilotMass] + p[kSeatMass];
   const Vec3<T> c0(p[kCmX] + p[kEffCmX], T(0), p[kCmZ]);
   // Table 1's inertia is in the paper's axes (z down): I_xz changes sign in ours.
   Mat3<T> j0;
@@ -179,6 +179,14 @@ MassProperties<T> MassAt(const ParamVector<T>& p, const Mode& mode, const T& t) 
   Mat3<T> i_c = j0 + m0 * PointInertia(c0);
   T m = m0;
   Vec3<T> mc = m0 * c0;
+  // A pilot heavier (or lighter) than declared: the difference sits at the
+  // pilot's own centre of mass, with his radius of gyration, so it moves the
+  // centre of mass and grows the inertia as well as the mass.
+  const T dm = p[kEffMass];
+  const Vec3<T> r_pilot(p[kPilotX], T(0), p[kPilotZ]);
+  i_c += dm * (PointInertia(r_pilot) + p[kPilotGyration] * p[kPilotGyration] * Mat3<T>::Identity());
+  m += dm;
+  mc += dm * r_pilot;
   auto remove = [&](const T& mi, const Vec3<T>& ri) {
     i_c -= mi * PointInertia(ri);
     m -= mi;

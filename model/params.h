@@ -24,6 +24,9 @@ namespace ejectid::model {
   X(kIxz, "I_xz_kgm2", "kg m^2", -100, 100, "product of inertia, paper's sign (body z down)")       \
   X(kCmX, "x_mc_m", "m", -0.5, 1.0, "centre of mass at launch forward of C, along x_es")            \
   X(kCmZ, "z_mc_m", "m", -0.5, 1.5, "centre of mass at launch above C, along z_es")                 \
+  X(kPilotX, "x_pilot_m", "m", -0.5, 1.0, "pilot's own centre of mass forward of C, along x_es")     \
+  X(kPilotZ, "z_pilot_m", "m", -0.5, 1.5, "pilot's own centre of mass above C, along z_es")         \
+  X(kPilotGyration, "k_pilot_m", "m", 0, 1, "pilot's radius of gyration about his own centre of mass") \
   X(kStage1X, "x_stage1_m", "m", -1, 1, "first-stage charge position, x_es from C")                 \
   X(kStage1Z, "z_stage1_m", "m", -1, 2, "first-stage charge position, z_es from C")                 \
   X(kStage2X, "x_stage2_m", "m", -1, 1, "second-stage charge position, x_es from C")                \
@@ -74,7 +77,7 @@ namespace ejectid::model {
   X(kEffRailFriction, "eff_rail_friction", "-", -0.5, 0.9, "fraction of the catapult force lost to roller friction on the rails") \
   X(kEffChuteDelay, "eff_chute_delay_s", "s", -0.3, 2, "extra delay of the stabilising parachutes")  \
   X(kEffChuteDrag, "eff_chute_drag", "-", -0.95, 5, "relative change of the parachutes' drag (C_xp S_p)") \
-  X(kEffMass, "eff_mass_kg", "kg", -60, 100, "mass added to the pilot, at the centre of mass")     \
+  X(kEffMass, "eff_mass_kg", "kg", -60, 100, "mass added to the pilot, at his own centre of mass (x_pilot_m, z_pilot_m)")     \
   X(kEffCmX, "eff_cm_x_m", "m", -0.3, 0.3, "centre of mass shift forward along x_es")              \
   X(kEffThrust2Scale, "eff_T2_scale", "-", -0.9, 2, "relative change of the whole T_II profile")    \
   X(kEffPitchMoment, "eff_pitch_moment_Nm", "N m", -500, 500, "steady pitching moment (nose up +) in free flight") \

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <cmath>
 #include <random>
+#include <set>
 
 #include "model/simulator.h"
 
@@ -66,9 +67,13 @@ ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigne
     identify::WriteRunFolder(req, o, dir);
   }
   out.verdict = o.diagnosis.verdict;
-  out.named = !o.diagnosis.added.empty() ? o.diagnosis.added.front().id
-              : o.diagnosis.fallback.used ? "fallback"
-                                          : "none";
+  // Every effect kept (and the fallback), so that a spurious second effect
+  // beside the right one counts as wrong.
+  std::set<std::string> named;
+  for (const auto& a : o.diagnosis.added) named.insert(a.id);
+  if (o.diagnosis.fallback.used) named.insert("fallback");
+  for (const auto& id : named) out.named += (out.named.empty() ? "" : "+") + id;
+  if (out.named.empty()) out.named = "none";
   out.rms_nominal = identify::PhysicalRms(o.film, o.nominal.eval);
   out.rms_final = identify::PhysicalRms(o.film, o.diagnosis.final_fit.eval);
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -23,7 +23,8 @@ digitised::Record SyntheticRecord(const cli::Truth& truth, unsigned seed, const 
                                   double duration_s = 1.5);
 
 struct ConcealedOutcome {
-  std::string truth_id, expected, named;  // named: effect id, "fallback" or "none"
+  std::string truth_id, expected;
+  std::string named;  // every effect kept, sorted and joined by "+" (and "fallback"), or "none"
   std::string verdict;
   double seconds = 0;
   std::array<double, 3> rms_nominal{}, rms_final{};  // x m, z m, theta deg

@@ -16,6 +16,9 @@ parameters:
   I_xz_kgm2: {value: -8, source: "paper, Table 1 (its axes: z down)"}
   x_mc_m: {value: 0.15, source: "assumption: the pilot (78 kg, ~0.30 m forward of the rails) and the seat structure (125 kg, ~0.05 m) together; it sets the phase II rotation"}
   z_mc_m: {value: 0.4, source: "assumption: centre of mass ~0.4 m above the lower rollers, which sit at the seat pan"}
+  x_pilot_m: {value: 0.30, source: "assumption: the pilot's own centre of mass ~0.30 m forward of the rails, as x_mc_m's source takes it"}
+  z_pilot_m: {value: 0.55, source: "assumption: the seated pilot's centre of mass ~0.55 m above the lower rollers, between seat pan and shoulders"}
+  k_pilot_m: {value: 0.30, source: "assumption: a seated pilot's radius of gyration about his own centre of mass, ~0.3 m on every axis"}
   x_stage1_m: {value: -0.05, source: "assumption: catapult tube inside the seat back"}
   z_stage1_m: {value: 0.5, source: "assumption: catapult charge mid-height of the seat back"}
   x_stage2_m: {value: 0.1, source: "assumption: rocket charge under the seat pan"}
