@@ -157,6 +157,30 @@ TEST(Dynamics, FreeFlightConservesEnergyAndAngularMomentum) {
 
 // (c) Level flight: lift = weight gives alpha falling with speed, held at
 // alpha_max below the speed where that is not enough.
+// The mass effect: a heavier pilot puts the difference at his own centre of
+// mass, with his radius of gyration. At launch (catapult not yet burning:
+// nothing of the charges gone), 15 kg at (0.30, 0.55) moves the centre of
+// mass by 15/(m+15) of the way there and grows I_y by the parallel-axis terms
+// and 15 k^2; a lighter pilot does the opposite.
+TEST(Dynamics, HeavierPilotMovesTheCentreOfMassAndGrowsTheInertia) {
+  ParamVector<double> p = NominalParams(Def(), 0.0);
+  Mode mode;
+  const MassProperties<double> before = MassAt<double>(p, mode, 0.0);
+  for (double dm : {15.0, -10.0}) {
+    p[kEffMass] = dm;
+    const MassProperties<double> after = MassAt<double>(p, mode, 0.0);
+    const double m0 = before.mass;
+    const Vec3<double> r_pilot(p[kPilotX], 0, p[kPilotZ]);
+    EXPECT_NEAR(after.mass, m0 + dm, 1e-9);
+    const Vec3<double> c1 = (m0 * before.c_S + dm * r_pilot) / (m0 + dm);
+    EXPECT_NEAR((after.c_S - c1).norm(), 0.0, 1e-12) << dm;
+    EXPECT_GT(dm * (after.c_S.x() - before.c_S.x()), 0.0) << dm;  // towards the pilot when heavier
+    const double arm2 = std::pow(before.c_S.x() - r_pilot.x(), 2) + std::pow(before.c_S.z() - r_pilot.z(), 2);
+    const double d_iy = m0 * dm / (m0 + dm) * arm2 + dm * p[kPilotGyration] * p[kPilotGyration];
+    EXPECT_NEAR(after.J_S(1, 1) - before.J_S(1, 1), d_iy, 1e-9) << dm;
+  }
+}
+
 TEST(Dynamics, LevelFlightTrim) {
   const AircraftModel& a = Def().aircraft;
   double previous = 1e9;

@@ -75,7 +75,10 @@ ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigne
   for (const auto& id : named) out.named += (out.named.empty() ? "" : "+") + id;
   if (out.named.empty()) out.named = "none";
   out.rms_nominal = identify::PhysicalRms(o.film, o.nominal.eval);
-  out.rms_final = identify::PhysicalRms(o.film, o.diagnosis.final_fit.eval);
+  // The fallback's localised load is not part of the final model; its own
+  // fit says how much of the mismatch it takes.
+  out.rms_final = o.diagnosis.fallback.used ? o.diagnosis.fallback.rms_after
+                                            : identify::PhysicalRms(o.film, o.diagnosis.final_fit.eval);
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
