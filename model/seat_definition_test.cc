@@ -57,6 +57,16 @@ TEST(SeatDefinition, NegativeMassIsNamed) {
   ExpectRejected(yaml, "parameters.m_pilot_kg.value");
 }
 
+// Where the pilot sits is what the `mass` effect puts a difference in his
+// mass at: a seat definition must say it, within bounds.
+TEST(SeatDefinition, PilotPositionIsRequiredAndBounded) {
+  ExpectRejected(std::regex_replace(Builtin(), std::regex("  z_pilot_m: .*\n"), ""),
+                 "parameters.z_pilot_m");
+  ExpectRejected(std::regex_replace(Builtin(), std::regex("k_pilot_m: \\{value: 0.30"),
+                                    "k_pilot_m: {value: -0.3"),
+                 "parameters.k_pilot_m.value");
+}
+
 TEST(SeatDefinition, NanInATableIsNamed) {
   const std::string yaml =
       std::regex_replace(Builtin(), std::regex("C_A: \\[-0.8000"), "C_A: [.nan");
