@@ -157,7 +157,6 @@ void ApplyLateChutes(double fill_m, Truth* t, std::vector<std::string>* d) {
 // parallel-axis terms and the added body's own inertia. The parachute
 // attachments are fixed on the seat, so their offsets from the (moved)
 // launch centre of mass are corrected.
-constexpr double kPilotCmX = 0.30, kPilotCmZ = 0.55;  // from C, seat axes (assumption)
 // Own inertia of a seated 78 kg pilot about his centre of mass, seat axes
 // (assumption: Ix 7, Iy 8, Iz 3 kg m^2), scaled with the mass added.
 void ApplyHeavyPilot(double dm_kg, Truth* t, std::vector<std::string>* d) {
@@ -165,7 +164,8 @@ void ApplyHeavyPilot(double dm_kg, Truth* t, std::vector<std::string>* d) {
   auto& p = t->p;
   const double m0 = p[model::kPilotMass] + p[model::kSeatMass];
   const Vector3d c0(p[model::kCmX], 0, p[model::kCmZ]);
-  const Vector3d rp(kPilotCmX, 0, kPilotCmZ);
+  // Where the pilot sits: the seat definition's (x_pilot_m, z_pilot_m).
+  const Vector3d rp(p[model::kPilotX], 0, p[model::kPilotZ]);
   Eigen::Matrix3d j0;
   j0 << p[model::kIx], 0, p[model::kIxz], 0, p[model::kIy], 0, p[model::kIxz], 0, p[model::kIz];
   const double m1 = m0 + dm_kg;
@@ -241,8 +241,9 @@ std::vector<TruthEffect> MakeTable() {
                "nominal 20 m)",
                "chute_delay", ApplyLateChutes});
   v.push_back({"heavy_pilot", 15, -40, 60, "kg",
-               "a heavier pilot: mass added at the pilot's own centre of mass (x 0.30, z 0.55 m "
-               "from C), moving the centre of mass and growing the inertia",
+               "a heavier pilot: mass added at the pilot's own centre of mass (the seat "
+               "definition's x_pilot_m, z_pilot_m), moving the centre of mass and growing the "
+               "inertia by the pilot's own per-axis inertia",
                "mass", ApplyHeavyPilot});
   v.push_back({"frame_rate", 497, 100, 5000, "fps",
                "the camera ran at this frame rate while case.yaml declares the nominal one",
@@ -268,6 +269,12 @@ const TruthEffect* FindTruthEffect(const std::string& id) {
   for (const TruthEffect& e : TruthEffects())
     if (e.id == id) return &e;
   return nullptr;
+}
+
+std::string JoinEffectIds(const std::set<std::string>& ids) {
+  std::string out;
+  for (const auto& id : ids) out += (out.empty() ? "" : "+") + id;
+  return out.empty() ? "none" : out;
 }
 
 std::string KnownTruthEffectIds() {

@@ -9,6 +9,7 @@
 // table, the physics and the measured visibility.
 
 #include <functional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,9 @@ struct TruthEffect {
 const std::vector<TruthEffect>& TruthEffects();
 // nullptr when unknown.
 const TruthEffect* FindTruthEffect(const std::string& id);
+// How the concealed-effect suites name a set of library effects kept (ids
+// and "fallback"): sorted, joined by "+", or "none" when empty.
+std::string JoinEffectIds(const std::set<std::string>& ids);
 // "none, headrest_charge, ..." for error messages.
 std::string KnownTruthEffectIds();
 

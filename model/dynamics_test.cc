@@ -155,8 +155,6 @@ TEST(Dynamics, FreeFlightConservesEnergyAndAngularMomentum) {
   EXPECT_LT(dh, 1e-8 * i0.h_W.norm());
 }
 
-// (c) Level flight: lift = weight gives alpha falling with speed, held at
-// alpha_max below the speed where that is not enough.
 // The mass effect: a heavier pilot puts the difference at his own centre of
 // mass, with his radius of gyration. At launch (catapult not yet burning:
 // nothing of the charges gone), 15 kg at (0.30, 0.55) moves the centre of
@@ -181,6 +179,8 @@ TEST(Dynamics, HeavierPilotMovesTheCentreOfMassAndGrowsTheInertia) {
   }
 }
 
+// (c) Level flight: lift = weight gives alpha falling with speed, held at
+// alpha_max below the speed where that is not enough.
 TEST(Dynamics, LevelFlightTrim) {
   const AircraftModel& a = Def().aircraft;
   double previous = 1e9;

@@ -72,8 +72,7 @@ ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigne
   std::set<std::string> named;
   for (const auto& a : o.diagnosis.added) named.insert(a.id);
   if (o.diagnosis.fallback.used) named.insert("fallback");
-  for (const auto& id : named) out.named += (out.named.empty() ? "" : "+") + id;
-  if (out.named.empty()) out.named = "none";
+  out.named = cli::JoinEffectIds(named);
   out.rms_nominal = identify::PhysicalRms(o.film, o.nominal.eval);
   // The fallback's localised load is not part of the final model; its own
   // fit says how much of the mismatch it takes.

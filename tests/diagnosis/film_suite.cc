@@ -40,13 +40,6 @@ struct Case {
   std::set<std::string> expected;      // library ids, "fallback", or empty for "none"
 };
 
-std::string Join(const std::set<std::string>& s) {
-  if (s.empty()) return "none";
-  std::string out;
-  for (const auto& x : s) out += (out.empty() ? "" : "+") + x;
-  return out;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -116,11 +109,11 @@ int main(int argc, char** argv) {
         std::set<std::string> got;
         for (const auto& a : d.value("effects_added", nlohmann::json::array())) got.insert(a.at("id").get<std::string>());
         if (d.contains("fallback") && !d["fallback"].is_null()) got.insert("fallback");
-        named = Join(got);
+        named = ejectid::cli::JoinEffectIds(got);
         verdict = d.value("verdict", "");
       }
       const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      const std::string exp = Join(c.expected);
+      const std::string exp = ejectid::cli::JoinEffectIds(c.expected);
       confusion[exp][named]++;
       if (c.truth_ids.empty()) {
         ++nulls;
