@@ -1,6 +1,8 @@
 #include "digitised/digitised_csv.h"
 
+#include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <fstream>
 #include <iterator>
 #include <optional>
@@ -18,6 +20,7 @@ namespace {
 constexpr char kFormatTag[] = "ejectid-digitised/";
 constexpr char kFormatVersion[] = "1";
 constexpr char kCasePrefix[] = "case:";
+constexpr char kPosePrefix[] = "pose:";
 // The spec's columns, in the order the writer puts them.
 enum Column { kT, kX, kZ, kTheta, kSigmaX, kSigmaZ, kSigmaTheta, kStatus, kNumColumns };
 constexpr const char* kColumnNames[kNumColumns] = {
@@ -96,6 +99,103 @@ std::string QuoteIfNeeded(const std::string& s) {
   return out + "\"";
 }
 
+std::vector<std::string> Words(const std::string& s) {
+  std::vector<std::string> words;
+  std::istringstream in(s);
+  for (std::string w; in >> w;) words.push_back(w);
+  return words;
+}
+
+// "camera X Y Z; axes R00 .. R22; focal FX FY; target NAME X Y Z; ..."
+// (after "pose:").
+PoseSource ParsePose(const std::string& text, const std::string& where) {
+  PoseSource pose;
+  std::vector<std::string> parts;
+  std::string part;
+  std::istringstream in(text);
+  while (std::getline(in, part, ';')) parts.push_back(Trim(part));
+  auto numbers = [&](size_t i, const std::string& key, size_t count, const std::string& form) {
+    const std::vector<std::string> w = i < parts.size() ? Words(parts[i]) : std::vector<std::string>{};
+    if (w.size() != count + 1 || w[0] != key)
+      throw InputError(where, "pose: expected '" + form + "' as part " + std::to_string(i + 1) + ", got '" +
+                                  (i < parts.size() ? parts[i] : std::string()) + "'");
+    std::vector<double> v;
+    for (size_t k = 1; k <= count; ++k) v.push_back(ParseFiniteNumber(w[k], "pose: " + key, where));
+    return v;
+  };
+  const std::vector<double> c = numbers(0, "camera", 3, "camera X Y Z");
+  std::copy(c.begin(), c.end(), pose.camera_W.begin());
+  const std::vector<double> r = numbers(1, "axes", 9, "axes R00 R01 .. R22");
+  std::copy(r.begin(), r.end(), pose.R_KW.begin());
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      double dot = 0;
+      for (int k = 0; k < 3; ++k) dot += r[3 * i + k] * r[3 * j + k];
+      if (std::abs(dot - (i == j)) > 1e-6)
+        throw InputError(where, "pose: axes: the rows are not orthonormal (not a rotation)");
+    }
+  const double det = r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6]) +
+                     r[2] * (r[3] * r[7] - r[4] * r[6]);
+  if (det < 0) throw InputError(where, "pose: axes: a reflection, not a rotation");
+  const std::vector<double> f = numbers(2, "focal", 2, "focal FX FY");
+  if (!(f[0] > 0 && f[1] > 0)) throw InputError(where, "pose: focal: must be > 0 px");
+  pose.fx_px = f[0];
+  pose.fy_px = f[1];
+  for (size_t i = 3; i < parts.size(); ++i) {
+    const std::vector<std::string> w = Words(parts[i]);
+    if (w.size() != 5 || w[0] != "target")
+      throw InputError(where, "pose: expected 'target NAME X Y Z' (m, seat axes), got '" + parts[i] + "'");
+    if (w[1].find('+') != std::string::npos)
+      throw InputError(where, "pose: target name '" + w[1] + "' may not contain '+'");
+    for (const PoseTarget& t : pose.targets)
+      if (t.name == w[1]) throw InputError(where, "pose: target '" + w[1] + "' appears twice");
+    PoseTarget t{w[1], {}};
+    for (int k = 0; k < 3; ++k) t.p_S[k] = ParseFiniteNumber(w[2 + k], "pose: target " + w[1], where);
+    if (std::abs(t.p_S[1] - pose.camera_W[1]) < 0.1)
+      throw InputError(where, "pose: target '" + w[1] +
+                                  "' lies within 0.1 m of the camera's plane y (its ray cannot be followed)");
+    pose.targets.push_back(t);
+  }
+  if (pose.targets.size() < 2 || pose.targets.size() > 32)
+    throw InputError(where, "pose: " + std::to_string(pose.targets.size()) +
+                                " targets; a rigid fit in the plane needs 2 to 32");
+  return pose;
+}
+
+std::string FormatPose(const PoseSource& pose) {
+  std::string s = std::string(kPosePrefix) + " camera";
+  for (double v : pose.camera_W) s += " " + Shortest(v);
+  s += "; axes";
+  for (double v : pose.R_KW) s += " " + Shortest(v);
+  s += "; focal " + Shortest(pose.fx_px) + " " + Shortest(pose.fy_px);
+  for (const PoseTarget& t : pose.targets)
+    s += "; target " + t.name + " " + Shortest(t.p_S[0]) + " " + Shortest(t.p_S[1]) + " " + Shortest(t.p_S[2]);
+  return s;
+}
+
+// "head+base" -> bits of the pose's targets.
+std::uint32_t ParsePoseTargets(const std::string& field, const PoseSource& pose, const std::string& where) {
+  std::uint32_t mask = 0;
+  int n = 0;
+  std::string name;
+  std::istringstream in(field);
+  while (std::getline(in, name, '+')) {
+    size_t k = 0;
+    while (k < pose.targets.size() && pose.targets[k].name != name) ++k;
+    if (k == pose.targets.size())
+      throw InputError(where, std::string(kPoseTargetsColumn) + ": '" + name +
+                                  "' is not a target of the '# pose:' comment");
+    if (mask & (1u << k))
+      throw InputError(where, std::string(kPoseTargetsColumn) + ": '" + name + "' twice");
+    mask |= 1u << k;
+    ++n;
+  }
+  if (n < 2)
+    throw InputError(where, std::string(kPoseTargetsColumn) + ": '" + field +
+                                "' names fewer than 2 targets (a rigid fit needs 2)");
+  return mask;
+}
+
 }  // namespace
 
 Record ParseDigitised(const std::string& input, const std::string& name) {
@@ -130,6 +230,11 @@ Record ParseDigitised(const std::string& input, const std::string& name) {
                                       "' (this reader knows ejectid-digitised/1)");
       } else if (content.rfind(kCasePrefix, 0) == 0) {
         record.case_id = Trim(content.substr(sizeof(kCasePrefix) - 1));
+      } else if (content.rfind(kPosePrefix, 0) == 0) {
+        if (!header.empty())
+          throw InputError(where, "pose: the '# pose:' comment must come before the header row");
+        if (record.pose) throw InputError(where, "pose: a second '# pose:' comment");
+        record.pose = ParsePose(content.substr(sizeof(kPosePrefix) - 1), where);
       } else {
         record.comments.push_back(body);
       }
@@ -189,7 +294,11 @@ Record ParseDigitised(const std::string& input, const std::string& name) {
       bool known = false;
       for (int c = 0; c < kNumColumns; ++c) known = known || index[c] == static_cast<int>(i);
       // An empty extra field is the writer's "no value": keep it out.
-      if (!known && !fields[i].empty()) s.extra[header[i]] = fields[i];
+      if (known || fields[i].empty()) continue;
+      if (record.pose && header[i] == kPoseTargetsColumn)
+        s.pose_targets = ParsePoseTargets(fields[i], *record.pose, where);
+      else
+        s.extra[header[i]] = fields[i];
     }
     record.samples.push_back(std::move(s));
   }
@@ -215,6 +324,18 @@ std::string FormatDigitised(const Record& record) {
   std::set<std::string> extras;
   for (const Sample& s : record.samples)
     for (const auto& [key, value] : s.extra) extras.insert(key);
+  // A sample's pose targets as the column (the reader's pose_targets); an
+  // extra of that name would be read as such, so it gives way.
+  const bool pose_column = record.pose && std::any_of(record.samples.begin(), record.samples.end(),
+                                                      [](const Sample& s) { return s.pose_targets != 0; });
+  if (pose_column) extras.insert(kPoseTargetsColumn);
+  auto pose_targets_text = [&](const Sample& s) {
+    std::string text;
+    for (size_t k = 0; k < record.pose->targets.size(); ++k)
+      if (s.pose_targets == 0 || (s.pose_targets & (1u << k)))
+        text += (text.empty() ? "" : "+") + record.pose->targets[k].name;
+    return text;
+  };
   std::ostringstream out;
   out << "# " << kFormatTag << kFormatVersion << "\n";
   const auto one_line = [](std::string s) {
@@ -224,6 +345,7 @@ std::string FormatDigitised(const Record& record) {
   };
   if (!record.case_id.empty()) out << "# " << kCasePrefix << " " << one_line(record.case_id) << "\n";
   for (const std::string& comment : record.comments) out << "# " << one_line(comment) << "\n";
+  if (record.pose) out << "# " << FormatPose(*record.pose) << "\n";
   for (int c = 0; c < kNumColumns; ++c) out << (c ? "," : "") << kColumnNames[c];
   for (const std::string& key : extras) out << "," << QuoteIfNeeded(key);
   out << "\n";
@@ -247,6 +369,10 @@ std::string FormatDigitised(const Record& record) {
         << Shortest(s.sigma_z_m) << ',' << Shortest(s.sigma_theta_deg) << ','
         << (s.status == SampleStatus::kOk ? "ok" : "suspect");
     for (const std::string& key : extras) {
+      if (pose_column && key == kPoseTargetsColumn) {
+        out << ',' << pose_targets_text(s);
+        continue;
+      }
       const auto it = s.extra.find(key);
       out << ',' << (it == s.extra.end() ? "" : QuoteIfNeeded(it->second));
     }

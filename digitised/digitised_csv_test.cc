@@ -263,5 +263,96 @@ TEST(DigitisedCsvTest, RejectsUnknownFormatVersion) {
             std::string::npos);
 }
 
+// ejectid's digitiser says how it measured the pose: the camera's centre and
+// the seat targets (a "# pose:" comment) and, per sample, which targets the
+// rigid fit used (column pose_targets). Both read back as written.
+constexpr char kPoseComment[] =
+    "# pose: camera 1 30 8; axes -1 0 0 0 0 -1 0 -1 0; focal 1060 1062; "
+    "target head -0.03 0.3 1.15; target base 0.4 0.3 0.07; target back -0.03 0.3 0.62\n";
+
+TEST(DigitisedCsvTest, PoseSourceAndItsTargetsRoundTrip) {
+  const std::string text = std::string(kPoseComment) +
+                           "t_s,x_m,z_m,theta_deg,sigma_x_m,sigma_z_m,sigma_theta_deg,status,pose_targets\n"
+                           "0,0,0,16,0.01,0.01,0.3,ok,head+base+back\n"
+                           "0.002,0,0,16,0.01,0.01,0.3,suspect,back+head\n"
+                           "0.004,0,0,16,0.01,0.01,0.3,ok,\n";
+  const Record r = ParseDigitised(text, "pose.csv");
+  ASSERT_TRUE(r.pose);
+  EXPECT_TRUE(r.comments.empty());
+  EXPECT_EQ(r.pose->camera_W, (std::array<double, 3>{1, 30, 8}));
+  EXPECT_EQ(r.pose->R_KW, (std::array<double, 9>{-1, 0, 0, 0, 0, -1, 0, -1, 0}));
+  EXPECT_EQ(r.pose->fy_px, 1062);
+  ASSERT_EQ(r.pose->targets.size(), 3u);
+  EXPECT_EQ(r.pose->targets[1].name, "base");
+  EXPECT_EQ(r.pose->targets[1].p_S, (std::array<double, 3>{0.4, 0.3, 0.07}));
+  EXPECT_EQ(r.samples[0].pose_targets, 7u);
+  EXPECT_EQ(r.samples[1].pose_targets, 5u);  // head (bit 0) and back (bit 2)
+  EXPECT_EQ(r.samples[2].pose_targets, 0u);  // empty: all
+  EXPECT_TRUE(r.samples[0].extra.empty());
+  const Record back = ParseDigitised(FormatDigitised(r), "again.csv");
+  ASSERT_TRUE(back.pose);
+  EXPECT_EQ(back.pose->camera_W, r.pose->camera_W);
+  EXPECT_EQ(back.pose->R_KW, r.pose->R_KW);
+  EXPECT_EQ(back.pose->fx_px, r.pose->fx_px);
+  ASSERT_EQ(back.pose->targets.size(), 3u);
+  for (size_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(back.pose->targets[k].name, r.pose->targets[k].name);
+    EXPECT_EQ(back.pose->targets[k].p_S, r.pose->targets[k].p_S);
+  }
+  EXPECT_EQ(back.samples[0].pose_targets, 7u);
+  EXPECT_EQ(back.samples[1].pose_targets, 5u);
+  EXPECT_EQ(back.samples[2].pose_targets, 7u);  // written out: all three
+  // Without a pose comment, a pose_targets column is just another column.
+  const Record other = ParseDigitised("t_s,x_m,z_m,theta_deg,sigma_x_m,sigma_z_m,sigma_theta_deg,pose_targets\n"
+                                          "0,0,0,16,0.01,0.01,0.3,a+b\n",
+                                      "other.csv");
+  EXPECT_FALSE(other.pose);
+  EXPECT_EQ(other.samples[0].extra.at("pose_targets"), "a+b");
+}
+
+TEST(DigitisedCsvTest, RejectsAMalformedPoseNamingLineAndWhat) {
+  const std::string row = "0,0,0,16,0.01,0.01,0.3,ok\n";
+  const std::string cam = "camera 1 30 8; axes -1 0 0 0 0 -1 0 -1 0; focal 1060 1060; ";
+  const std::string two = "target head 0 0.3 1; target base 0 0.3 0";
+  auto with_pose = [&](const std::string& pose) { return "# pose: " + pose + "\n" + kHeader + row; };
+  EXPECT_EQ(ErrorOf(with_pose(two)),
+            "run.csv:1: pose: expected 'camera X Y Z' as part 1, got 'target head 0 0.3 1'");
+  EXPECT_EQ(ErrorOf(with_pose("camera 1 30 8; focal 1060 1060; " + two)),
+            "run.csv:1: pose: expected 'axes R00 R01 .. R22' as part 2, got 'focal 1060 1060'");
+  EXPECT_EQ(ErrorOf(with_pose("camera 1 30 8; axes 1 0 0 0 1 0 0 1 0; focal 1060 1060; " + two)),
+            "run.csv:1: pose: axes: the rows are not orthonormal (not a rotation)");
+  EXPECT_EQ(ErrorOf(with_pose("camera 1 30 8; axes 1 0 0 0 0 -1 0 -1 0; focal 1060 1060; " + two)),
+            "run.csv:1: pose: axes: a reflection, not a rotation");
+  EXPECT_EQ(ErrorOf(with_pose("camera 1 30 8; axes -1 0 0 0 0 -1 0 -1 0; focal 1060 0; " + two)),
+            "run.csv:1: pose: focal: must be > 0 px");
+  EXPECT_EQ(ErrorOf(with_pose(cam + "target head 0 0.3")),
+            "run.csv:1: pose: expected 'target NAME X Y Z' (m, seat axes), got 'target head 0 0.3'");
+  EXPECT_NE(ErrorOf(with_pose(cam + "target head 0 x 1; target base 0 0.3 0")).find("run.csv:1: pose: target head"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(with_pose("camera 1 nan 8; axes -1 0 0 0 0 -1 0 -1 0; focal 1 1; " + two))
+                .find("run.csv:1: pose: camera"),
+            std::string::npos);
+  EXPECT_EQ(ErrorOf(with_pose(cam + "target head 0 0.3 1")),
+            "run.csv:1: pose: 1 targets; a rigid fit in the plane needs 2 to 32");
+  EXPECT_EQ(ErrorOf(with_pose(cam + "target head 0 0.3 1; target head 0 0.3 0")),
+            "run.csv:1: pose: target 'head' appears twice");
+  EXPECT_EQ(ErrorOf(with_pose("camera 1 0.35 8; axes -1 0 0 0 0 -1 0 -1 0; focal 1 1; " + two)),
+            "run.csv:1: pose: target 'head' lies within 0.1 m of the camera's plane y (its ray cannot be followed)");
+  EXPECT_EQ(ErrorOf(std::string(kHeader) + "# pose: " + cam + two + "\n" + row),
+            "run.csv:2: pose: the '# pose:' comment must come before the header row");
+  EXPECT_EQ(ErrorOf(std::string(kPoseComment) + kPoseComment + kHeader + row),
+            "run.csv:2: pose: a second '# pose:' comment");
+}
+
+TEST(DigitisedCsvTest, RejectsPoseTargetsThePoseDoesNotDeclare) {
+  const std::string header = "t_s,x_m,z_m,theta_deg,sigma_x_m,sigma_z_m,sigma_theta_deg,pose_targets\n";
+  EXPECT_EQ(ErrorOf(std::string(kPoseComment) + header + "0,0,0,16,0.01,0.01,0.3,head+seat\n"),
+            "run.csv:3: pose_targets: 'seat' is not a target of the '# pose:' comment");
+  EXPECT_EQ(ErrorOf(std::string(kPoseComment) + header + "0,0,0,16,0.01,0.01,0.3,head\n"),
+            "run.csv:3: pose_targets: 'head' names fewer than 2 targets (a rigid fit needs 2)");
+  EXPECT_EQ(ErrorOf(std::string(kPoseComment) + header + "0,0,0,16,0.01,0.01,0.3,head+head\n"),
+            "run.csv:3: pose_targets: 'head' twice");
+}
+
 }  // namespace
 }  // namespace ejectid::digitised

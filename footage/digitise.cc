@@ -1,6 +1,7 @@
 #include "footage/digitise.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <numeric>
 #include <optional>
@@ -666,7 +667,32 @@ std::string ReasonKind(const std::string& reason) {
 
 // After the pass: ignition, dropped frames, times, pooled noise, status,
 // and the digitised record.
-void Finish(const Case& c, const std::vector<FrameTimestamp>& stamps,
+// What the record's pose is (digitised::PoseSource): FitSeat's rigid fit in
+// the plane to these targets' ideal pixels, through this camera. Names are labels
+// there: anything the comment cannot carry becomes '_'.
+std::optional<digitised::PoseSource> PoseSourceOf(const Case& c, const Calibration& cal) {
+  if (c.targets.size() < 2 || c.targets.size() > 32) return std::nullopt;
+  digitised::PoseSource pose;
+  pose.camera_W = {cal.cam.p_WK.x(), cal.cam.p_WK.y(), cal.cam.p_WK.z()};
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) pose.R_KW[3 * i + j] = cal.cam.R_KW(i, j);
+  pose.fx_px = cal.cam.fx;
+  pose.fy_px = cal.cam.fy;
+  for (const SeatTarget& t : c.targets) {
+    std::string name = t.name;
+    for (char& ch : name)
+      if (ch == '+' || ch == ';' || std::isspace(static_cast<unsigned char>(ch))) ch = '_';
+    for (const digitised::PoseTarget& other : pose.targets)
+      if (other.name == name) name += "_" + std::to_string(pose.targets.size());
+    if (name.empty()) name = "target_" + std::to_string(pose.targets.size());
+    pose.targets.push_back({name, {t.x_es_m, t.y_es_m, t.z_es_m}});
+  }
+  for (const digitised::PoseTarget& t : pose.targets)
+    if (std::abs(t.p_S[1] - pose.camera_W[1]) < 0.1) return std::nullopt;
+  return pose;
+}
+
+void Finish(const Case& c, const Calibration& cal, const std::vector<FrameTimestamp>& stamps,
             const std::vector<FitStats>& stats, DigitiseResult* result) {
   DigitiseQa& qa = result->qa;
   std::vector<FrameResult>& frames = result->frames;
@@ -732,17 +758,27 @@ void Finish(const Case& c, const std::vector<FrameTimestamp>& stamps,
     }
     if (dd.size() >= 20) step_noise = Median(dd) / std::sqrt(3.0);
   }
+  auto same_targets = [](const FrameResult& a, const FrameResult& b) {
+    for (size_t j = 0; j < a.targets.size() && j < b.targets.size(); ++j)
+      if (a.targets[j].measured != b.targets[j].measured) return false;
+    return true;
+  };
   for (size_t k = 0; k + 1 < idx.size(); ++k) {
     const FrameResult& a = frames[idx[k]];
     const FrameResult& b = frames[idx[k + 1]];
     if (b.exposure - a.exposure != 1) continue;
+    // Steps only between poses fitted to the same targets: on a seat rolled
+    // out of the plane, the rigid fits to changing subsets of its targets
+    // jump by centimetres, and read as drops they shift every later time.
+    if (!same_targets(a, b)) continue;
     const double step = (b.x_z_theta.head<2>() - a.x_z_theta.head<2>()).norm();
     std::vector<double> around;
     for (size_t m = (k >= 4 ? k - 4 : 0); m + 1 < idx.size() && m <= k + 4; ++m) {
       if (m == k) continue;
       const FrameResult& p = frames[idx[m]];
       const FrameResult& q = frames[idx[m + 1]];
-      if (q.exposure - p.exposure == 1) around.push_back((q.x_z_theta.head<2>() - p.x_z_theta.head<2>()).norm());
+      if (q.exposure - p.exposure == 1 && same_targets(p, q))
+        around.push_back((q.x_z_theta.head<2>() - p.x_z_theta.head<2>()).norm());
     }
     if (around.size() < 4) continue;
     const double med = Median(around);
@@ -767,6 +803,7 @@ void Finish(const Case& c, const std::vector<FrameTimestamp>& stamps,
   rec.case_id = c.id;
   rec.comments.push_back(fmt::format("digitised by ejectid from {}", c.film_file));
   if (!flash_note.empty()) rec.comments.push_back(digitised::kFlashDisagreesComment + flash_note);
+  rec.pose = PoseSourceOf(c, cal);
   double last_t = -1e300;
   for (int i = 0; i < n; ++i) {
     FrameResult& f = frames[i];
@@ -832,6 +869,9 @@ void Finish(const Case& c, const std::vector<FrameTimestamp>& stamps,
     for (const TargetDetection& d : f.targets) seen += d.measured;
     s.extra["frame"] = std::to_string(f.frame);
     s.extra["n_targets"] = std::to_string(seen);
+    if (rec.pose)
+      for (size_t j = 0; j < f.targets.size(); ++j)
+        if (f.targets[j].measured) s.pose_targets |= 1u << j;
     rec.samples.push_back(s);
     ++qa.measured;
     qa.suspect += f.suspect;
@@ -1107,7 +1147,7 @@ DigitiseResult Digitise(const Case& c, const DigitiseOptions& opt, const Progres
   if (!opt.overlay_file.empty() && std::filesystem::exists(overlay_tmp))
     std::filesystem::rename(overlay_tmp, opt.overlay_file);  // whole, or not there
   stats.resize(result.frames.size());
-  Finish(c, stamps, stats, &result);
+  Finish(c, cal, stamps, stats, &result);
   return result;
 }
 

@@ -13,6 +13,7 @@
 
 #include "ceres/ceres.h"
 #include "glog/logging.h"
+#include "identify/apparent_pose.h"
 #include "identify/jet.h"
 #include "model/simulator.h"
 
@@ -96,9 +97,13 @@ bool ResidualsT(const Film& film, const TypedValues<T>& v, std::vector<T>* r,
     const digitised::Sample& m = samples[film.used[k]];
     const double inflate = m.status == digitised::SampleStatus::kSuspect ? 3.0 : 1.0;
     const auto& s = sim.samples[k];
-    const T x = s.p_WC(0) + nuis[kFilmXOffset] + nuis[kFilmFrameTilt] * s.p_WC(2);
-    const T z = s.p_WC(2) * (1.0 + nuis[kFilmZScale]) + nuis[kFilmZOffset];
-    const T th = s.theta_rad / kDeg + nuis[kFilmThetaBias];
+    // What the record measured: C and the pitch, or, when its digitiser says
+    // so, what a rigid fit in the plane sees of the 3-D attitude.
+    PlanarPose<T> seen{s.p_WC(0), s.p_WC(2), s.theta_rad};
+    if (film.record.pose) seen = ApparentPose<T>(*film.record.pose, m.pose_targets, s.p_WC, s.R_WS, s.theta_rad);
+    const T x = seen.x_m + nuis[kFilmXOffset] + nuis[kFilmFrameTilt] * seen.z_m;
+    const T z = seen.z_m * (1.0 + nuis[kFilmZScale]) + nuis[kFilmZOffset];
+    const T th = seen.theta_rad / kDeg + nuis[kFilmThetaBias];
     (*r)[3 * k] = (x - m.x_m) / (m.sigma_x_m * inflate * film.noise_scale[0]);
     (*r)[3 * k + 1] = (z - m.z_m) / (m.sigma_z_m * inflate * film.noise_scale[1]);
     (*r)[3 * k + 2] = (th - m.theta_deg) / (m.sigma_theta_deg * inflate * film.noise_scale[2]);

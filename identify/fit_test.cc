@@ -8,6 +8,8 @@
 #include <cmath>
 #include <random>
 
+#include "footage/camera_model.h"
+#include "identify/apparent_pose.h"
 #include "identify/covariance.h"
 #include "identify/fit.h"
 #include "identify/jet.h"
@@ -85,6 +87,28 @@ Values TwoFilmValues() {
   return v;
 }
 
+// Every column of the autodiff Jacobian against central differences of the
+// residuals (steps 1e-3 of each parameter's scale).
+void ExpectJacobianMatchesCentralDifferences(const std::vector<Film>& films, const Values& v,
+                                             const std::vector<int>& dirs) {
+  const int n = static_cast<int>(films.size());
+  const Evaluation e = Evaluate(films, v, dirs);
+  ASSERT_TRUE(e.sim_ok) << e.sim_message;
+  for (std::size_t k = 0; k < dirs.size(); ++k) {
+    const std::string name = InfoOf(dirs[k], 0, n).name;
+    const double h = 1e-3 * InfoOf(dirs[k], 0, n).scale;
+    Values vp = v, vm = v;
+    vp[dirs[k]] += h;
+    vm[dirs[k]] -= h;
+    const Eigen::VectorXd fd = (Evaluate(films, vp, {}).r - Evaluate(films, vm, {}).r) / (2 * h);
+    const double scale = e.J.col(k).cwiseAbs().maxCoeff();
+    ASSERT_GT(scale, 0) << name;
+    const double err = (e.J.col(k) - fd).cwiseAbs().maxCoeff() / scale;
+    EXPECT_LT(err, 1e-6) << name;  // measured: below 1e-6 (time offset), 1e-8 for the rest
+    std::printf("[ jacobian ] %-24s max |autodiff - central| / max |d| = %.2e\n", name.c_str(), err);
+  }
+}
+
 TEST(FitLayout, OneBlockOfNuisancesPerFilm) {
   // One film: today's names and indices.
   EXPECT_EQ(InfoOf(FilmIndex(kFilmTimeOffset), 0).name, "film_time_offset_s");
@@ -156,21 +180,141 @@ TEST(JointEvaluation, JacobianMatchesCentralDifferences) {
                                  FilmIndex(kFilmThetaBias, 0), FilmIndex(kFilmTimeOffset, 1),
                                  FilmIndex(kFilmTimeScale, 1), FilmIndex(kFilmZOffset, 1),
                                  FilmIndex(kFilmFrameTilt, 0), FilmIndex(kFilmZScale, 1)};
-  const Evaluation e = Evaluate(films, v, dirs);
-  ASSERT_TRUE(e.sim_ok);
-  for (std::size_t k = 0; k < dirs.size(); ++k) {
-    const double h = 1e-3 * InfoOf(dirs[k], 0, 2).scale;
-    Values vp = v, vm = v;
-    vp[dirs[k]] += h;
-    vm[dirs[k]] -= h;
-    const Eigen::VectorXd fd = (Evaluate(films, vp, {}).r - Evaluate(films, vm, {}).r) / (2 * h);
-    const double scale = e.J.col(k).cwiseAbs().maxCoeff();
-    ASSERT_GT(scale, 0) << InfoOf(dirs[k], 0, 2).name;
-    const double err = (e.J.col(k) - fd).cwiseAbs().maxCoeff() / scale;
-    EXPECT_LT(err, 1e-6) << InfoOf(dirs[k], 0, 2).name;  // measured: below 1e-8
-    std::printf("[ jacobian ] %-24s max |autodiff - central| / max |d| = %.2e\n",
-                InfoOf(dirs[k], 0, 2).name.c_str(), err);
+  ExpectJacobianMatchesCentralDifferences(films, v, dirs);
+}
+
+// The K-36DM case's four seat targets, seen from the range's tower camera.
+digitised::PoseSource FourTargets() {
+  digitised::PoseSource pose;
+  pose.camera_W = {1.0, 30.0, 8.0};
+  const Eigen::Matrix3d R_KW = footage::LookAt(Eigen::Vector3d(1.0, 30.0, 8.0), Eigen::Vector3d(1.5, 0.0, 14.2));
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) pose.R_KW[3 * i + j] = R_KW(i, j);
+  pose.fx_px = pose.fy_px = 1060;
+  pose.targets = {{"base_front", {0.40, 0.30, 0.07}},
+                  {"base_rear", {-0.04, 0.30, 0.07}},
+                  {"back", {-0.03, 0.30, 0.62}},
+                  {"head", {-0.03, 0.30, 1.15}}};
+  return pose;
+}
+
+Eigen::Matrix3d Attitude(double pitch_deg, double roll_deg, double yaw_deg) {
+  // Pitch nose up + about -y (the seat's convention: x_es towards +z), then
+  // roll about x_es and yaw about z_es in seat axes.
+  const double d = M_PI / 180;
+  return (Eigen::AngleAxisd(-pitch_deg * d, Eigen::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(roll_deg * d, Eigen::Vector3d::UnitX()) *
+          Eigen::AngleAxisd(yaw_deg * d, Eigen::Vector3d::UnitZ()))
+      .toRotationMatrix();
+}
+
+// What the digitiser itself does, written out independently: the targets'
+// pixels through a pinhole at the tower, then the (x, z, theta) of C whose
+// in-plane seat (targets at y = y_es) projects closest to them, by
+// Gauss-Newton on the pixel residuals with numerical derivatives.
+Eigen::Vector3d DigitiserPose(const digitised::PoseSource& pose, std::uint32_t mask,
+                              const Eigen::Vector3d& p_WC, const Eigen::Matrix3d& R_WS) {
+  footage::PinholeCamera cam;
+  cam.fx = pose.fx_px;
+  cam.fy = pose.fy_px;
+  cam.p_WK = Eigen::Vector3d(pose.camera_W[0], pose.camera_W[1], pose.camera_W[2]);
+  cam.R_KW = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>(pose.R_KW.data());
+  std::vector<Eigen::Vector3d> p_S;
+  for (std::size_t k = 0; k < pose.targets.size(); ++k)
+    if (mask == 0 || (mask & (1u << k)))
+      p_S.emplace_back(pose.targets[k].p_S[0], pose.targets[k].p_S[1], pose.targets[k].p_S[2]);
+  std::vector<Eigen::Vector2d> seen;
+  for (const auto& p : p_S) seen.push_back(cam.ProjectIdeal(p_WC + R_WS * p));
+  auto residuals = [&](const Eigen::Vector3d& s) {
+    Eigen::VectorXd r(2 * p_S.size());
+    const Eigen::Matrix3d R = Attitude(s.z() * 180 / M_PI, 0, 0);
+    for (std::size_t k = 0; k < p_S.size(); ++k)
+      r.segment<2>(2 * k) = cam.ProjectIdeal(Eigen::Vector3d(s.x(), 0, s.y()) + R * p_S[k]) - seen[k];
+    return r;
+  };
+  Eigen::Vector3d s(p_WC.x(), p_WC.z(), std::atan2(R_WS(2, 0), R_WS(0, 0)));
+  for (int it = 0; it < 20; ++it) {
+    const Eigen::VectorXd r0 = residuals(s);
+    Eigen::MatrixXd J(r0.size(), 3);
+    for (int j = 0; j < 3; ++j) {
+      Eigen::Vector3d sp = s, sm = s;
+      sp(j) += 1e-7;
+      sm(j) -= 1e-7;
+      J.col(j) = (residuals(sp) - residuals(sm)) / 2e-7;
+    }
+    s += (J.transpose() * J).ldlt().solve(-J.transpose() * r0);
   }
+  return s;
+}
+
+TEST(ApparentPose, IsTheModelsOwnForASeatThatOnlyPitches) {
+  const digitised::PoseSource pose = FourTargets();
+  for (double pitch : {16.0, -40.0, 170.0, -250.0}) {
+    const Eigen::Vector3d p_WC(-1.2, 0.0, 17.5);
+    for (std::uint32_t mask : {0u, 0b1011u, 0b0110u}) {
+      const PlanarPose<double> seen =
+          ApparentPose<double>(pose, mask, p_WC, Attitude(pitch, 0, 0), pitch * M_PI / 180);
+      EXPECT_NEAR(seen.x_m, p_WC.x(), 1e-12);
+      EXPECT_NEAR(seen.z_m, p_WC.z(), 1e-12);
+      EXPECT_NEAR(seen.theta_rad, pitch * M_PI / 180, 1e-12) << pitch;  // unwrapped to the model's turn
+    }
+  }
+}
+
+// Rolled and yawed, the seat's C appears centimetres from where it is; the
+// observation model says where, as the digitiser's criterion (pixels,
+// solved here to convergence from C, with numerical derivatives) does, to
+// a small fraction of a film's noise (0.7 mm, 0.05 deg).
+TEST(ApparentPose, ARolledSeatIsSeenWhereTheDigitisersFitPutsIt) {
+  const digitised::PoseSource pose = FourTargets();
+  double worst_m = 0, worst_deg = 0, least_shift_m = 1e9;
+  for (const Eigen::Vector3d& p_WC : {Eigen::Vector3d(0.3, 0.0, 2.0), Eigen::Vector3d(-2.0, 0.4, 24.0),
+                                      Eigen::Vector3d(4.0, -0.3, 12.0)})
+    for (double roll : {-8.0, 6.0, 15.0})
+      for (std::uint32_t mask : {0u, 0b1101u}) {
+        const Eigen::Matrix3d R = Attitude(-30, roll, 0.3 * roll);
+        const PlanarPose<double> seen = ApparentPose<double>(pose, mask, p_WC, R, 0.0);
+        const Eigen::Vector3d fit = DigitiserPose(pose, mask, p_WC, R);
+        worst_m = std::max({worst_m, std::abs(seen.x_m - fit.x()), std::abs(seen.z_m - fit.y())});
+        worst_deg = std::max(worst_deg, std::abs(seen.theta_rad - fit.z()) * 180 / M_PI);
+        least_shift_m = std::min(least_shift_m, std::hypot(seen.x_m - p_WC.x(), seen.z_m - p_WC.z()));
+      }
+  std::printf("[ apparent ] against the pixel fit: %.2e m, %.2e deg; C's own shift >= %.3f m\n", worst_m,
+              worst_deg, least_shift_m);
+  EXPECT_GT(least_shift_m, 0.02);  // what the model without it would miss
+  EXPECT_LT(worst_m, 1e-5);
+  EXPECT_LT(worst_deg, 1e-3);
+}
+
+// The observation model's derivatives, through the simulator, across the
+// roll pulse and the other events: autodiff against central differences.
+TEST(ApparentPose, JacobianMatchesCentralDifferencesAcrossEvents) {
+  std::vector<Film> films(1);
+  Film& f = films[0];
+  f.case_id = "rolled";
+  f.flight = ZeroZero();
+  f.seat = &Seat();
+  f.record = RecordOf(ZeroZero(), 0.0, 0.0, 0.6, 3);
+  f.record.pose = FourTargets();
+  for (std::size_t k = 0; k < f.record.samples.size(); k += 3) f.record.samples[k].pose_targets = 0b0111;
+  Values v;
+  v.model = model::NominalParams(Seat(), 0.0);
+  v.model[model::kEffRollImpulse] = 25.0;
+  v.film[kFilmTimeOffset] = 0.002;
+  SelectSamples(&f, v);
+  const std::vector<int> dirs = {model::kEffRollImpulse, model::kTI, model::kCmX,
+                                 FilmIndex(kFilmTimeOffset, 0), FilmIndex(kFilmFrameTilt, 0)};
+  // Unrolled, the roll's first derivative moves what the film sees, not the
+  // model's C and pitch (those move at second order).
+  Values unrolled = v;
+  unrolled.model[model::kEffRollImpulse] = 0.0;
+  Film plain = f;
+  plain.record.pose.reset();
+  const double seen = Evaluate(f, unrolled, {model::kEffRollImpulse}).J.norm();
+  const double own = Evaluate(plain, unrolled, {model::kEffRollImpulse}).J.norm();
+  std::printf("[ apparent ] d residuals / d roll impulse at 0: %.3g seen, %.3g of C and pitch\n", seen, own);
+  EXPECT_GT(seen, 100 * own);
+  ExpectJacobianMatchesCentralDifferences(films, v, dirs);
 }
 
 // The Jet passes (8 directions each) give the same Jacobian, to the bit,

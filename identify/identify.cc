@@ -488,6 +488,16 @@ void WriteRunFolder(const IdentifyRequest& req, const IdentifyOutcome& out,
               {"noise_scale", RmsJson(k < static_cast<int>(nom.noise_scales.size())
                                           ? nom.noise_scales[k] : nom.noise_scale)},
               {"nuisances", nuis}};
+    // What the record's x, z, theta are, so what the model was compared with.
+    if (f.record.pose) {
+      json names = json::array();
+      for (const digitised::PoseTarget& t : f.record.pose->targets) names.push_back(t.name);
+      e["observation"] = {{"kind", "rigid fit in the plane to seat targets"},
+                          {"camera_m", f.record.pose->camera_W},
+                          {"targets", names}};
+    } else {
+      e["observation"] = {{"kind", "C and pitch"}};
+    }
     const std::string case_dir = k == 0 ? req.case_dir : req.also[k - 1].case_dir;
     const std::string source = k == 0 ? req.source : req.also[k - 1].source;
     if (!case_dir.empty()) e["case_dir"] = case_dir;

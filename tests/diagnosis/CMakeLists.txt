@@ -28,6 +28,10 @@ target_link_libraries(probe PRIVATE ejectid_concealed)
 ejectid_test(refit_starts_test refit_starts_test.cc LIBS ejectid_concealed LABELS slow)
 
 # Development probe: every candidate's score, share and decision on one case.
+#   apparent_check EFFECT VALUE DIGITISED.csv: the observation model
+#   (identify/apparent_pose.h) against a rendered film's digitised record.
+add_executable(apparent_check apparent_check.cc)
+target_link_libraries(apparent_check PRIVATE ejectid_concealed)
 #   candidates_probe EFFECT SEED [VALUE]
 add_executable(candidates_probe candidates_probe.cc)
 target_link_libraries(candidates_probe PRIVATE ejectid_concealed)

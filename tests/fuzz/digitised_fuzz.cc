@@ -31,6 +31,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     Check(s.sigma_x_m > 0 && s.sigma_z_m > 0 && s.sigma_theta_deg > 0, "sigmas are > 0");
     Check(i == 0 || s.t_s > r.samples[i - 1].t_s, "times strictly increase");
   }
+  if (r.pose) {
+    Check(r.pose->targets.size() >= 2 && r.pose->targets.size() <= 32, "a pose has 2 to 32 targets");
+    for (const Sample& s : r.samples) {
+      Check((static_cast<std::uint64_t>(s.pose_targets) >> r.pose->targets.size()) == 0, "pose targets are the pose's own");
+      Check(s.pose_targets == 0 || __builtin_popcount(s.pose_targets) >= 2, "a pose is fitted to 2 or more");
+    }
+  } else {
+    for (const Sample& s : r.samples) Check(s.pose_targets == 0, "no pose targets without a pose");
+  }
   const std::string written = FormatDigitised(r);
   Record back;
   try {

@@ -1,0 +1,125 @@
+#pragma once
+// The observation model of a record whose digitiser says how it measured
+// (digitised::PoseSource): what its rigid fit in the film's plane reports
+// of a seat whose attitude is 3-D.
+//
+// The digitiser takes every target to lie in its own plane y = y_es and
+// fits (x, z, theta) of C to the targets' ideal pixels, equal weights. A
+// target the roll or yaw has taken out of that plane is seen where the
+// camera's ray through it meets the plane, and the seat's outline in the
+// plane is no longer rigid; the fit reports the pose that best matches
+// those pixels. Here: a start from the points in the planes (Procrustes,
+// equal weights in metres), then Gauss-Newton on the same pixel residuals
+// the digitiser minimises (the image's foreshortening weighs x and z
+// differently, worth ~0.5 deg on a rolled seat high in the frame).
+// For a seat that only pitches this is the model's own C and pitch, to
+// rounding; rolled by phi, C appears shifted by ~y_es * phi (and more
+// through the rays far from the camera's axis): first order in the roll,
+// where the pitch alone shows it only at second order.
+//
+// Templated on the scalar, so the fit's autodiff passes through it (the
+// iterations are unrolled, so the derivatives converge with the values).
+
+#include <cmath>
+#include <cstdint>
+
+#include "digitised/digitised_csv.h"
+#include "model/dynamics.h"
+#include "model/simulator.h"
+
+namespace ejectid::identify {
+
+template <typename T>
+struct PlanarPose {
+  T x_m, z_m, theta_rad;
+};
+
+// `mask`: bit k for pose.targets[k] (digitised::Sample::pose_targets); 0:
+// all. `theta_near_rad`: the turn the answer is unwrapped to (the model's
+// own pitch: the fit may tumble past +-180 deg).
+// Gauss-Newton steps after the start: each takes ~7/8 of what is left (a
+// rolled seat's outline in the plane is not rigid, so the steps converge
+// linearly); six leave ~4e-6 deg and ~3e-8 m of the ~0.6 deg a 15 deg roll moves it.
+inline constexpr int kApparentPoseIterations = 6;
+
+template <typename T>
+PlanarPose<T> ApparentPose(const digitised::PoseSource& pose, std::uint32_t mask,
+                           const model::Vec3<T>& p_WC, const model::Mat3<T>& R_WS,
+                           const T& theta_near_rad) {
+  using std::atan2;
+  using std::cos;
+  using std::sin;
+  const Eigen::Vector3d O(pose.camera_W[0], pose.camera_W[1], pose.camera_W[2]);
+  const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R_KW(pose.R_KW.data());
+  // The targets used: seat axes (b), 3-D position (p), in their planes (q).
+  Eigen::Vector3d b[32];
+  model::Vec3<T> p[32];
+  T qx_mean(0), qz_mean(0), qx[32], qz[32];
+  double bx_mean = 0, bz_mean = 0;
+  int n = 0;
+  for (std::size_t k = 0; k < pose.targets.size() && k < 32; ++k) {
+    if (mask != 0 && !(mask & (1u << k))) continue;
+    b[n] = Eigen::Vector3d(pose.targets[k].p_S[0], pose.targets[k].p_S[1], pose.targets[k].p_S[2]);
+    p[n] = p_WC + R_WS * b[n].cast<T>();
+    const T lambda = (b[n].y() - O.y()) / (p[n](1) - O.y());
+    qx[n] = O.x() + (p[n](0) - O.x()) * lambda;
+    qz[n] = O.z() + (p[n](2) - O.z()) * lambda;
+    qx_mean += qx[n];
+    qz_mean += qz[n];
+    bx_mean += b[n].x();
+    bz_mean += b[n].z();
+    ++n;
+  }
+  qx_mean /= double(n);
+  qz_mean /= double(n);
+  bx_mean /= n;
+  bz_mean /= n;
+  // The start: rotation by theta in the plane, (bx, bz) -> (c bx - s bz,
+  // s bx + c bz) (the seat's pitch convention); theta = atan2(sum b x q, sum b . q).
+  T cross(0), dot(0);
+  for (int k = 0; k < n; ++k) {
+    const double ux = b[k].x() - bx_mean, uz = b[k].z() - bz_mean;
+    const T vx = qx[k] - qx_mean, vz = qz[k] - qz_mean;
+    cross += ux * vz - uz * vx;
+    dot += ux * vx + uz * vz;
+  }
+  T th = atan2(cross, dot);
+  th += 2 * M_PI * std::round((model::ValuePart(theta_near_rad) - model::ValuePart(th)) / (2 * M_PI));
+  T x = qx_mean - (cos(th) * bx_mean - sin(th) * bz_mean);
+  T z = qz_mean - (sin(th) * bx_mean + cos(th) * bz_mean);
+  // Ideal pixels of a world point, and their derivative along a world direction.
+  auto camera = [&](const model::Vec3<T>& w) -> model::Vec3<T> { return R_KW.cast<T>() * (w - O.cast<T>()); };
+  auto pixel = [&](const model::Vec3<T>& u) -> Eigen::Matrix<T, 2, 1> {
+    return Eigen::Matrix<T, 2, 1>(pose.fx_px * u(0) / u(2), pose.fy_px * u(1) / u(2));
+  };
+  Eigen::Matrix<T, 2, 1> seen[32];
+  for (int k = 0; k < n; ++k) seen[k] = pixel(camera(p[k]));
+  for (int it = 0; it < kApparentPoseIterations; ++it) {
+    const T c = cos(th), s = sin(th);
+    Eigen::Matrix<T, 3, 3> JtJ = Eigen::Matrix<T, 3, 3>::Zero();
+    Eigen::Matrix<T, 3, 1> Jtr = Eigen::Matrix<T, 3, 1>::Zero();
+    for (int k = 0; k < n; ++k) {
+      const model::Vec3<T> w(x + c * b[k].x() - s * b[k].z(), T(b[k].y()), z + s * b[k].x() + c * b[k].z());
+      const model::Vec3<T> u = camera(w);
+      const Eigen::Matrix<T, 2, 1> r = pixel(u) - seen[k];
+      // d pixel / d u, then d u / d (x, z, theta) = R_KW * d w.
+      Eigen::Matrix<T, 2, 3> D;
+      D << pose.fx_px / u(2), T(0), -pose.fx_px * u(0) / (u(2) * u(2)),  //
+          T(0), pose.fy_px / u(2), -pose.fy_px * u(1) / (u(2) * u(2));
+      Eigen::Matrix<T, 3, 3> dw;
+      dw << T(1), T(0), -s * b[k].x() - c * b[k].z(),  //
+          T(0), T(0), T(0),                             //
+          T(0), T(1), c * b[k].x() - s * b[k].z();
+      const Eigen::Matrix<T, 2, 3> J = D * (R_KW.cast<T>() * dw);
+      JtJ += J.transpose() * J;
+      Jtr += J.transpose() * r;
+    }
+    const Eigen::Matrix<T, 3, 1> step = -(JtJ.inverse() * Jtr);
+    x += step(0);
+    z += step(1);
+    th += step(2);
+  }
+  return {x, z, th};
+}
+
+}  // namespace ejectid::identify
