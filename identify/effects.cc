@@ -14,9 +14,10 @@ const std::vector<EffectSpec>& EffectLibrary() {
        "linear impulse along its back when the headrest is jettisoned (the paper's own finding: the real seat stopped rotating then)",
        {"eff_hr_pitch_impulse_Nms", "eff_hr_force_impulse_Ns"}},
       {"roll_impulse",
-       "rotation about the seat's longitudinal axis started at rail exit, taking the seat out of "
-       "the plane (seen in the paper's 0-0 film)",
-       {"eff_roll_impulse_Nms"}},
+       "rotation out of the plane started at rail exit (seen in the paper's 0-0 film): an angular "
+       "impulse about the seat's longitudinal axis (roll) and about its back (yaw), as a blow "
+       "off the plane of symmetry gives",
+       {"eff_roll_impulse_Nms", "eff_roll_yaw_Nms"}},
       {"undeclared_wind", "a steady headwind other than the one declared", {"wind_mps"}},
       {"vertical_wind", "a steady vertical wind (updraft or downdraft)", {"eff_vertical_wind_mps"}},
       {"thrust2_offset",
@@ -81,9 +82,11 @@ std::string EffectMeaning(const std::string& id, const std::vector<double>& v,
         v[0] >= 0 ? "nose-up" : "nose-down", PlusMinus(a, s[0], 0), PlusMinus(std::abs(v[1]), s[1], 0),
         v[1] >= 0 ? "up" : "down");
   if (id == "roll_impulse")
-    return fmt::format("at rail exit the seat was given {} N m s about its longitudinal axis ({}), "
-                       "so it rolled out of the film's plane",
-                       PlusMinus(a, s[0], 1), v[0] >= 0 ? "right side down" : "left side down");
+    return fmt::format("at rail exit the seat was given {} N m s about its longitudinal axis ({}) "
+                       "and {} N m s about its back (nose to the pilot's {}), so it turned out of "
+                       "the film's plane",
+                       PlusMinus(a, s[0], 1), v[0] >= 0 ? "right side down" : "left side down",
+                       PlusMinus(std::abs(v[1]), s[1], 1), v[1] >= 0 ? "left" : "right");
   if (id == "undeclared_wind")
     return fmt::format("a steady {} of {} m/s acted, where the case declared none or another",
                        v[0] >= 0 ? "headwind" : "tailwind", PlusMinus(a, s[0], 1));

@@ -327,7 +327,7 @@ Loads<T> SeatLoads(const SeatDefinition& def, const ParamVector<T>& p, const Run
   }
   if (mode.roll_pulse) {
     const T shape = PulseShape((t - frame.roll_pulse_start) / kEffectPulse_s) / kEffectPulse_s;
-    AddMoment<T>(Vec3<T>(p[kEffRollImpulse] * shape, T(0), T(0)), R_WS, &loads);
+    AddMoment<T>(Vec3<T>(p[kEffRollImpulse] * shape, T(0), p[kEffRollYaw] * shape), R_WS, &loads);
   }
   if (mode.phase == Phase::kFree)  // also at 0: its derivative there ranks the effect
     AddMoment<T>(Vec3<T>(T(0), -p[kEffPitchMoment], T(0)), R_WS, &loads);

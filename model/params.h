@@ -73,6 +73,7 @@ namespace ejectid::model {
   X(kEffHeadrestImpulse, "eff_hr_pitch_impulse_Nms", "N m s", -500, 500, "angular impulse about y_es (nose up +) when the headrest leaves") \
   X(kEffHeadrestForce, "eff_hr_force_impulse_Ns", "N s", -3000, 3000, "linear impulse along z_es (up +) on the seat when the headrest leaves") \
   X(kEffRollImpulse, "eff_roll_impulse_Nms", "N m s", -500, 500, "angular impulse about x_es (right wing down +) at rail exit") \
+  X(kEffRollYaw, "eff_roll_yaw_Nms", "N m s", -500, 500, "angular impulse about z_es (nose to the pilot's left +) at rail exit, with the roll") \
   X(kEffThrust2Offset, "eff_T2_offset_m", "m", -0.3, 0.3, "T_II line of action forward of the centre of mass, along x_es") \
   X(kEffRailFriction, "eff_rail_friction", "-", -0.5, 0.9, "fraction of the catapult force lost to roller friction on the rails") \
   X(kEffChuteDelay, "eff_chute_delay_s", "s", -0.3, 2, "extra delay of the stabilising parachutes")  \
