@@ -409,7 +409,7 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       const EffectSpec* spec = FindEffect(cs.id);
       std::vector<int> dirs;
       for (const auto& name : spec->params) dirs.push_back(GlobalFromName(name, n_loads));
-      const std::vector<int> free = Union(current.free, dirs);
+      std::vector<int> free = Union(current.free, dirs);
       tried.push_back(cs.id);
       const double cost0 = WeightedCost(current.eval, w, film, false);
       // Once a candidate of this round has taken the misfit to the noise,
@@ -427,34 +427,69 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       // parachutes' drag "explained" the late parachutes at pitch 0.30 deg
       // RMS where a null film leaves 0.1).
       const bool starts = refitted == 1 ? !explained : cs.score >= kRivalScore * top_score;
-      FitResult with = RefitWithEffect(film, current.values, free, dirs, refit_opt, w,
-                                       starts ? cs.score : 1e-300, cost0);
-      const double cost1 = WeightedCost(with.eval, w, film, false);
+      // The refit with `try_dirs` free, and what the tests below need of it.
+      struct Assessed {
+        FitResult with;
+        double cost1 = 0, lr = 0, dbic = 0, min_z = 1e9;
+        std::vector<double> vals, sigs, z;
+      };
+      auto assess = [&](const std::vector<int>& try_dirs) {
+        Assessed a;
+        const std::vector<int> try_free = Union(current.free, try_dirs);
+        a.with = RefitWithEffect(film, current.values, try_free, try_dirs, refit_opt, w,
+                                 starts ? cs.score : 1e-300, cost0);
+        a.cost1 = WeightedCost(a.with.eval, w, film, false);
+        Eigen::MatrixXd Jw = a.with.eval.J;
+        for (int i = 0; i < Jw.rows(); ++i) Jw.row(i) *= w(i);
+        std::vector<std::string> names;
+        std::vector<double> scales;
+        for (int g : try_free) {
+          names.push_back(InfoOf(g, n_loads).name);
+          scales.push_back(InfoOf(g, n_loads).scale);
+        }
+        const Uncertainty unc = ComputeUncertainty(Jw, Weighted(a.with), names, scales, {}, PriorRows(a.with));
+        const double inflate = ColouredVarianceFactor(Weighted(current) - Weighted(a.with), Weighted(current));
+        a.lr = 2.0 * (cost0 - a.cost1) / std::max(inflate, 1.0);
+        const double n_eff = 3.0 * n_used / std::max(inflate, 1.0);
+        a.dbic = -a.lr + try_dirs.size() * std::log(std::max(n_eff, 2.0));
+        for (int g : try_dirs) {
+          const int k = static_cast<int>(std::find(try_free.begin(), try_free.end(), g) - try_free.begin());
+          const double v = a.with.values[g] - nominal.values[g];
+          const double sd = std::sqrt(std::max(unc.cov(k, k), 0.0));
+          a.vals.push_back(a.with.values[g]);
+          a.sigs.push_back(sd);
+          a.z.push_back(sd > 0 ? std::abs(v) / sd : 0.0);
+          a.min_z = std::min(a.min_z, a.z.back());
+        }
+        return a;
+      };
+      Assessed a = assess(dirs);
+      // An effect's further parameters (after its first) that this film
+      // cannot tell from zero are held there and the effect refitted without
+      // them: a roll started at rail exit is an effect on the C and pitch of
+      // a digitised record, but its yaw part shows only on film.
+      std::vector<std::string> held;
+      if (a.with.eval.sim_ok && a.min_z < 2 && dirs.size() > 1) {
+        std::vector<int> fewer = {dirs[0]};
+        for (std::size_t k = 1; k < dirs.size(); ++k)
+          if (a.z[k] >= 2) fewer.push_back(dirs[k]);
+          else held.push_back(fmt::format("{} (only {:.1f} sigma from zero)", InfoOf(dirs[k], n_loads).name, a.z[k]));
+        if (fewer.size() < dirs.size()) {
+          Assessed b = assess(fewer);
+          if (b.with.eval.sim_ok) {
+            a = b;
+            dirs = fewer;
+            free = Union(current.free, dirs);
+          } else {
+            held.clear();
+          }
+        }
+      }
+      const FitResult& with = a.with;
+      const double cost1 = a.cost1, lr = a.lr, dbic = a.dbic, min_z = a.min_z;
+      const std::vector<double>& vals = a.vals;
+      const std::vector<double>& sigs = a.sigs;
       best_gain = std::max(best_gain, cost0 - cost1);
-      Eigen::MatrixXd Jw = with.eval.J;
-      for (int i = 0; i < Jw.rows(); ++i) Jw.row(i) *= w(i);
-      std::vector<std::string> names;
-      std::vector<double> scales;
-      for (int g : free) {
-        names.push_back(InfoOf(g, n_loads).name);
-        scales.push_back(InfoOf(g, n_loads).scale);
-      }
-      const Uncertainty unc = ComputeUncertainty(Jw, Weighted(with), names, scales, {}, PriorRows(with));
-      const double inflate = ColouredVarianceFactor(
-          Weighted(current) - Weighted(with), Weighted(current));
-      const double lr = 2.0 * (cost0 - cost1) / std::max(inflate, 1.0);
-      const double n_eff = 3.0 * n_used / std::max(inflate, 1.0);
-      const double dbic = -lr + dirs.size() * std::log(std::max(n_eff, 2.0));
-      double min_z = 1e9;
-      std::vector<double> vals, sigs;
-      for (int g : dirs) {
-        const int k = static_cast<int>(std::find(free.begin(), free.end(), g) - free.begin());
-        const double v = with.values[g] - nominal.values[g];
-        const double s = std::sqrt(std::max(unc.cov(k, k), 0.0));
-        vals.push_back(with.values[g]);
-        sigs.push_back(s);
-        min_z = std::min(min_z, s > 0 ? std::abs(v) / s : 0.0);
-      }
       if (with.eval.sim_ok) {
         cs.lr = lr;
         cs.refit_round = round;
@@ -526,7 +561,19 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
         params_words += fmt::format("{}{} = {:.4g} +- {:.2g} {}", k ? ", " : "",
                                     InfoOf(dirs[k], n_loads).name, vals[k], sigs[k],
                                     InfoOf(dirs[k], n_loads).unit);
-      ae.meaning = EffectMeaning(cs.id, vals, sigs, RecordFps(film));
+      // In the spec's order, a held parameter as 0 +- 0 (EffectMeaning leaves it out).
+      std::vector<double> spec_vals, spec_sigs;
+      for (const auto& name : spec->params) {
+        const auto it = std::find(dirs.begin(), dirs.end(), GlobalFromName(name, n_loads));
+        spec_vals.push_back(it == dirs.end() ? 0.0 : vals[it - dirs.begin()]);
+        spec_sigs.push_back(it == dirs.end() ? 0.0 : sigs[it - dirs.begin()]);
+      }
+      ae.meaning = EffectMeaning(cs.id, spec_vals, spec_sigs, RecordFps(film));
+      if (!held.empty()) {
+        std::string list;
+        for (std::size_t k = 0; k < held.size(); ++k) list += (k ? ", " : "") + held[k];
+        params_words += "; held at zero, which this film cannot tell it from: " + list;
+      }
       ae.explanation = fmt::format(
           "{}: {}; {}with it the {} residual falls from {:.3g} to {:.3g} {} RMS (likelihood ratio "
           "{:.0f}, BIC {:+.0f}).",

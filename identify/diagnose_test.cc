@@ -150,6 +150,17 @@ TEST(EffectMeaning, SaysWhatTheFittedValuesMeanForTheSeat) {
   s = EffectMeaning("headrest_impulse", {-678, 120}, {8, 20}, 500);
   EXPECT_NE(s.find("nose-down angular impulse of 678 +- 8 N m s"), std::string::npos) << s;
   EXPECT_NE(s.find("120 +- 20 N s up"), std::string::npos) << s;
+  // A roll with its yaw, and one whose yaw the film could not tell from zero (held: 0 +- 0).
+  s = EffectMeaning("roll_impulse", {-35, 11}, {2, 0.5}, 500);
+  EXPECT_NE(s.find("35.0 +- 2.0 N m s about its longitudinal axis (left side down) and 11.0 +- 0.5 N m s "
+                   "about its back (nose to the pilot's left)"),
+            std::string::npos)
+      << s;
+  s = EffectMeaning("roll_impulse", {-35, 0}, {2, 0}, 500);
+  EXPECT_NE(s.find("35.0 +- 2.0 N m s about its longitudinal axis (left side down), so it rolled"),
+            std::string::npos)
+      << s;
+  EXPECT_EQ(s.find("its back"), std::string::npos) << s;
   s = EffectMeaning("undeclared_wind", {-4.2}, {0.3}, 500);
   EXPECT_NE(s.find("tailwind of 4.2 +- 0.3 m/s"), std::string::npos) << s;
   // Every library effect has words; an unknown id or mismatched sizes none.

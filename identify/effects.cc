@@ -75,12 +75,21 @@ std::string EffectMeaning(const std::string& id, const std::vector<double>& v,
                           const std::vector<double>& s, double record_fps) {
   if (v.empty() || v.size() != s.size()) return "";
   const double a = std::abs(v[0]);
+  // A further parameter held at zero (0 +- 0: the film could not tell it from zero) is left out.
+  const bool held1 = v.size() < 2 || (v[1] == 0 && s[1] == 0);
+  if (id == "headrest_impulse" && held1)
+    return fmt::format("when the headrest left, its charge gave the seat a {} angular impulse of {} N m s",
+                       v[0] >= 0 ? "nose-up" : "nose-down", PlusMinus(a, s[0], 0));
   if (id == "headrest_impulse" && v.size() == 2)
     return fmt::format(
         "when the headrest left, its charge gave the seat a {} angular impulse of {} N m s and "
         "a push of {} N s {} its back",
         v[0] >= 0 ? "nose-up" : "nose-down", PlusMinus(a, s[0], 0), PlusMinus(std::abs(v[1]), s[1], 0),
         v[1] >= 0 ? "up" : "down");
+  if (id == "roll_impulse" && held1)
+    return fmt::format("at rail exit the seat was given {} N m s about its longitudinal axis ({}), "
+                       "so it rolled out of the film's plane",
+                       PlusMinus(a, s[0], 1), v[0] >= 0 ? "right side down" : "left side down");
   if (id == "roll_impulse")
     return fmt::format("at rail exit the seat was given {} N m s about its longitudinal axis ({}) "
                        "and {} N m s about its back (nose to the pilot's {}), so it turned out of "
