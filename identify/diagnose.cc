@@ -41,6 +41,13 @@ constexpr double kEnoughOfExpected = 0.25;
 // "none left" is a test such a candidate could not pass there: the nozzle
 // offset's refit (6.0 +- 0.1 mm of a true 6 mm) left 3 % (film suite, seed 201).
 constexpr double kConfoundedLeftShare = 0.1;
+// An effect is named for the structure the film shows: where the fit without
+// it shows a mismatch, it must take away at least half of it. On film,
+// where the noise is ~0.7 mm, a tiny term otherwise nibbles at what a
+// model-form error leaves: a 0.1 N m s roll beside a heavier pilot's mass
+// (97 % of the mismatch left), a 0.7 N m s roll for a camera at 497 fps
+// (seed 201).
+constexpr double kNamedLeftShare = 0.5;
 // A mostly confounded candidate is refitted even when the fit without it
 // shows no mismatch window if its score is beyond doubt (p below this, about
 // five sigma): the windows are an omnibus test, the score one aimed at the
@@ -494,6 +501,10 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
         cs.lr = lr;
         cs.refit_round = round;
       }
+      // The share of the mismatch before this refit that is left after it.
+      auto left_share = [&] {
+        return MismatchSeverity(LocateMismatch(film, with, events)) / std::max(severity_before, 1e-12);
+      };
       std::string why;
       if (!with.eval.sim_ok) why = "the refit's simulation failed";
       else if (lr < ChiSquareCritical(static_cast<int>(dirs.size())))
@@ -505,17 +516,20 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
         why = fmt::format("it explains only {:.0f} % of the misfit beyond the noise",
                           100.0 * (cost0 - cost1) / std::max(cost0 - 1.5 * n_used, 1e-9));
       else if (min_z < 2) why = fmt::format("its parameter is only {:.1f} sigma from zero", min_z);
+      else if (mismatch_now && left_share() > kNamedLeftShare)
+        why = fmt::format(
+            "it does not take away half of the mismatch: with it {:.0f} % remains (likelihood "
+            "ratio {:.0f})", 100 * left_share(), lr);
       else if (!cs.distinguishable) {
         // Mostly confounded with the free parameters: a partial improvement
         // could be any such term soaking up structure left by another cause,
         // so it must take away nearly all the mismatch (what is left no more
         // than kConfoundedLeftShare of it, as a null film's short windows).
-        const double left = MismatchSeverity(LocateMismatch(film, with, events));
-        if (left > kConfoundedLeftShare * severity_before)
+        if (left_share() > kConfoundedLeftShare)
           why = fmt::format(
               "only {:.0f} % of its signature is its own on this film and with it {:.0f} % of "
               "the mismatch remains (likelihood ratio {:.0f})",
-              100 * cs.distinguishable_ratio, 100 * left / std::max(severity_before, 1e-12), lr);
+              100 * cs.distinguishable_ratio, 100 * left_share(), lr);
       }
       if (why.empty() && lr > best_lr) {
         // Held-out check: both models fitted without the held-out blocks.
