@@ -35,12 +35,22 @@ struct PlanarPose {
 };
 
 // `mask`: bit k for pose.targets[k] (digitised::Sample::pose_targets); 0:
-// all. `theta_near_rad`: the turn the answer is unwrapped to (the model's
-// own pitch: the fit may tumble past +-180 deg).
+// all. `theta_near_rad`: the model's own pitch, unwrapped (the fit may
+// tumble past +-180 deg): the answer is put on its turn, and is it for a
+// seat in the plane.
 // Gauss-Newton steps after the start: each takes ~7/8 of what is left (a
 // rolled seat's outline in the plane is not rigid, so the steps converge
 // linearly); six leave ~4e-6 deg and ~3e-8 m of the ~0.6 deg a 15 deg roll moves it.
 inline constexpr int kApparentPoseIterations = 6;
+
+// True when x and every derivative of it are below 1e-12 (m, rad; per unit
+// of a parameter): the symmetric seat's lateral terms, which cancel to 0 in
+// value but leave ~1e-13 in derivatives (the parachute pair's moments).
+inline bool NearlyZero(double x) { return std::abs(x) <= 1e-12; }
+template <typename J>
+bool NearlyZero(const J& x) {
+  return std::abs(x.a) <= 1e-12 && x.v.template lpNorm<Eigen::Infinity>() <= 1e-12;
+}
 
 template <typename T>
 PlanarPose<T> ApparentPose(const digitised::PoseSource& pose, std::uint32_t mask,
@@ -49,6 +59,13 @@ PlanarPose<T> ApparentPose(const digitised::PoseSource& pose, std::uint32_t mask
   using std::atan2;
   using std::cos;
   using std::sin;
+  // A seat in the plane (no roll, yaw or sideways motion, in value and in
+  // every derivative: nothing lateral is free) is seen as it is; the fit's
+  // nominal model and most candidates skip the iterations (which double the
+  // cost of a Jacobian, fit_benchmark). What is skipped is ~1e-13 m.
+  if (NearlyZero(p_WC(1)) && NearlyZero(R_WS(0, 1)) && NearlyZero(R_WS(1, 0)) &&
+      NearlyZero(R_WS(1, 2)) && NearlyZero(R_WS(2, 1)))
+    return {p_WC(0), p_WC(2), theta_near_rad};
   const Eigen::Vector3d O(pose.camera_W[0], pose.camera_W[1], pose.camera_W[2]);
   const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R_KW(pose.R_KW.data());
   // The targets used: seat axes (b), 3-D position (p), in their planes (q).

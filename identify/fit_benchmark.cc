@@ -160,6 +160,49 @@ void BM_JacobianAutodiff(benchmark::State& state) {
 }
 BENCHMARK(BM_JacobianAutodiff)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The same record as ejectid's digitiser would declare it (`# pose:`: the
+// range camera and the case's four seat targets), so that the fit compares
+// it with what the digitiser's planar fit sees (identify/apparent_pose.h):
+// the cost of the observation model, against BM_JacobianAutodiff. The free
+// set has nothing lateral, so the seat stays in the plane and the model's
+// pose is taken as it is; see BM_JacobianAutodiffRolledSeenByTheDigitiser.
+const Film& OneFilmWithPose() {
+  static const Film film = [] {
+    Film f = OneFilm();
+    digitised::PoseSource pose;
+    pose.camera_W = {1.0, 30.0, 8.0};
+    pose.R_KW = {-0.9998611400396, -0.016664352333993337, 0.0, 0.003372244330285982, -0.20233465981715887,
+                 -0.9793106317225662, 0.01631957741145043, -0.9791746446870258, 0.2023627599019853};
+    pose.fx_px = pose.fy_px = 1060;
+    pose.targets = {{"base_front", {0.40, 0.30, 0.07}}, {"base_rear", {-0.04, 0.30, 0.07}},
+                    {"back", {-0.03, 0.30, 0.62}}, {"head", {-0.03, 0.30, 1.15}}};
+    f.record.pose = pose;
+    return f;
+  }();
+  return film;
+}
+void BM_JacobianAutodiffSeenByTheDigitiser(benchmark::State& state) {
+  const Values v = Start(1);
+  const std::vector<int> free = FreeSet(1);
+  for (auto _ : state) {
+    const Evaluation e = Evaluate(OneFilmWithPose(), v, free);
+    benchmark::DoNotOptimize(e.J.data());
+  }
+}
+BENCHMARK(BM_JacobianAutodiffSeenByTheDigitiser)->Unit(benchmark::kMillisecond)->UseRealTime();
+// With the roll impulse free as well (a seat-roll candidate's refit): the
+// rigid fit's iterations run for every sample after rail exit.
+void BM_JacobianAutodiffRolledSeenByTheDigitiser(benchmark::State& state) {
+  const Values v = Start(1);
+  std::vector<int> free = FreeSet(1);
+  free.push_back(model::kEffRollImpulse);
+  for (auto _ : state) {
+    const Evaluation e = Evaluate(OneFilmWithPose(), v, free);
+    benchmark::DoNotOptimize(e.J.data());
+  }
+}
+BENCHMARK(BM_JacobianAutodiffRolledSeenByTheDigitiser)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 // The same on one core: the Jet passes one after another.
 void BM_JacobianAutodiffOneCore(benchmark::State& state) { OnOneCore(BM_JacobianAutodiff, state); }
 BENCHMARK(BM_JacobianAutodiffOneCore)->Unit(benchmark::kMillisecond)->UseRealTime();
@@ -241,6 +284,15 @@ int main(int argc, char** argv) {
                 r * 1e3, ad * 1e3, ad / r, ad1 * 1e3, ad1 / r, cd * 1e3, cd / r, cd / ad, cd / ad1);
     if (t.Has("BM_Fit12"))
       std::printf("one fit costs %.0f autodiff Jacobians\n", t.Wall("BM_Fit12") / ad);
+    if (t.Has("BM_JacobianAutodiffSeenByTheDigitiser"))
+      std::printf("the same Jacobian through the observation model (the record's # pose:, four "
+                  "targets): %.1f ms, %.2fx\n",
+                  t.Wall("BM_JacobianAutodiffSeenByTheDigitiser") * 1e3,
+                  t.Wall("BM_JacobianAutodiffSeenByTheDigitiser") / ad);
+    if (t.Has("BM_JacobianAutodiffRolledSeenByTheDigitiser"))
+      std::printf("and with the roll impulse free too (13 parameters, the iterations run): %.1f ms, %.2fx\n",
+                  t.Wall("BM_JacobianAutodiffRolledSeenByTheDigitiser") * 1e3,
+                  t.Wall("BM_JacobianAutodiffRolledSeenByTheDigitiser") / ad);
   }
   benchmark::Shutdown();
   return 0;
