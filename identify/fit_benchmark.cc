@@ -149,15 +149,19 @@ void BM_Residuals(benchmark::State& state) {
 }
 BENCHMARK(BM_Residuals)->Unit(benchmark::kMillisecond);
 
-// Residuals and their Jacobian in the 12 free parameters by autodiff.
-void BM_JacobianAutodiff(benchmark::State& state) {
+// The residuals of `film` and their Jacobian in the default free set and `more`, by autodiff.
+void JacobianLoop(benchmark::State& state, const Film& film, const std::vector<int>& more) {
   const Values v = Start(1);
-  const std::vector<int> free = FreeSet(1);
+  std::vector<int> free = FreeSet(1);
+  free.insert(free.end(), more.begin(), more.end());
   for (auto _ : state) {
-    const Evaluation e = Evaluate(OneFilm(), v, free);
+    const Evaluation e = Evaluate(film, v, free);
     benchmark::DoNotOptimize(e.J.data());
   }
 }
+
+// Residuals and their Jacobian in the 12 free parameters by autodiff.
+void BM_JacobianAutodiff(benchmark::State& state) { JacobianLoop(state, OneFilm(), {}); }
 BENCHMARK(BM_JacobianAutodiff)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The same record as ejectid's digitiser would declare it (`# pose:`: the
@@ -182,24 +186,13 @@ const Film& OneFilmWithPose() {
   return film;
 }
 void BM_JacobianAutodiffSeenByTheDigitiser(benchmark::State& state) {
-  const Values v = Start(1);
-  const std::vector<int> free = FreeSet(1);
-  for (auto _ : state) {
-    const Evaluation e = Evaluate(OneFilmWithPose(), v, free);
-    benchmark::DoNotOptimize(e.J.data());
-  }
+  JacobianLoop(state, OneFilmWithPose(), {});
 }
 BENCHMARK(BM_JacobianAutodiffSeenByTheDigitiser)->Unit(benchmark::kMillisecond)->UseRealTime();
 // With the roll impulse free as well (a seat-roll candidate's refit): the
 // rigid fit's iterations run for every sample after rail exit.
 void BM_JacobianAutodiffRolledSeenByTheDigitiser(benchmark::State& state) {
-  const Values v = Start(1);
-  std::vector<int> free = FreeSet(1);
-  free.push_back(model::kEffRollImpulse);
-  for (auto _ : state) {
-    const Evaluation e = Evaluate(OneFilmWithPose(), v, free);
-    benchmark::DoNotOptimize(e.J.data());
-  }
+  JacobianLoop(state, OneFilmWithPose(), {model::kEffRollImpulse});
 }
 BENCHMARK(BM_JacobianAutodiffRolledSeenByTheDigitiser)->Unit(benchmark::kMillisecond)->UseRealTime();
 
