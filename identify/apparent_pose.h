@@ -8,10 +8,8 @@
 // target the roll or yaw has taken out of that plane is seen where the
 // camera's ray through it meets the plane, and the seat's outline in the
 // plane is no longer rigid; the fit reports the pose that best matches
-// those pixels. Here: a start from the points in the planes (Procrustes,
-// equal weights in metres), then Gauss-Newton on the same pixel residuals
-// the digitiser minimises (the image's foreshortening weighs x and z
-// differently, worth ~0.5 deg on a rolled seat high in the frame).
+// those pixels. Here: Gauss-Newton on the same pixel residuals the
+// digitiser minimises, from the model's own C and pitch.
 // For a seat that only pitches this is the model's own C and pitch, to
 // rounding; rolled by phi, C appears shifted by ~y_es * phi (and more
 // through the rays far from the camera's axis): first order in the roll,
@@ -34,14 +32,12 @@ struct PlanarPose {
   T x_m, z_m, theta_rad;
 };
 
-// `mask`: bit k for pose.targets[k] (digitised::Sample::pose_targets); 0:
-// all. `theta_near_rad`: the model's own pitch, unwrapped (the fit may
-// tumble past +-180 deg): the answer is put on its turn, and is it for a
-// seat in the plane.
-// Gauss-Newton steps after the start: each takes ~7/8 of what is left (a
-// rolled seat's outline in the plane is not rigid, so the steps converge
-// linearly); six leave ~4e-6 deg and ~3e-8 m of the ~0.6 deg a 15 deg roll moves it.
-inline constexpr int kApparentPoseIterations = 6;
+// Gauss-Newton steps: each takes ~7/8 of what is left (a rolled seat's
+// outline in the plane is not rigid, so they converge linearly); seven
+// leave ~4e-7 m and ~5e-5 deg of a 15 deg roll's centimetres and ~0.6 deg
+// (ApparentPose.ARolledSeatIsSeenWhereTheDigitisersFitPutsIt), a thousandth
+// of a film's noise.
+inline constexpr int kApparentPoseIterations = 7;
 
 // True when x and every derivative of it are below 1e-12 (m, rad; per unit
 // of a parameter): the symmetric seat's lateral terms, which cancel to 0 in
@@ -52,6 +48,10 @@ bool NearlyZero(const J& x) {
   return std::abs(x.a) <= 1e-12 && x.v.template lpNorm<Eigen::Infinity>() <= 1e-12;
 }
 
+// `mask`: bit k for pose.targets[k] (digitised::Sample::pose_targets); 0:
+// all. `theta_near_rad`: the model's own pitch, unwrapped (the fit may
+// tumble past +-180 deg): the start of the iterations, and the answer for a
+// seat in the plane.
 template <typename T>
 PlanarPose<T> ApparentPose(const digitised::PoseSource& pose, std::uint32_t mask,
                            const model::Vec3<T>& p_WC, const model::Mat3<T>& R_WS,
@@ -68,42 +68,18 @@ PlanarPose<T> ApparentPose(const digitised::PoseSource& pose, std::uint32_t mask
     return {p_WC(0), p_WC(2), theta_near_rad};
   const Eigen::Vector3d O(pose.camera_W[0], pose.camera_W[1], pose.camera_W[2]);
   const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R_KW(pose.R_KW.data());
-  // The targets used: seat axes (b), 3-D position (p), in their planes (q).
+  // The targets used: seat axes (b) and 3-D position (p).
   Eigen::Vector3d b[32];
   model::Vec3<T> p[32];
-  T qx_mean(0), qz_mean(0), qx[32], qz[32];
-  double bx_mean = 0, bz_mean = 0;
   int n = 0;
   for (std::size_t k = 0; k < pose.targets.size() && k < 32; ++k) {
     if (mask != 0 && !(mask & (1u << k))) continue;
     b[n] = Eigen::Vector3d(pose.targets[k].p_S[0], pose.targets[k].p_S[1], pose.targets[k].p_S[2]);
     p[n] = p_WC + R_WS * b[n].cast<T>();
-    const T lambda = (b[n].y() - O.y()) / (p[n](1) - O.y());
-    qx[n] = O.x() + (p[n](0) - O.x()) * lambda;
-    qz[n] = O.z() + (p[n](2) - O.z()) * lambda;
-    qx_mean += qx[n];
-    qz_mean += qz[n];
-    bx_mean += b[n].x();
-    bz_mean += b[n].z();
     ++n;
   }
-  qx_mean /= double(n);
-  qz_mean /= double(n);
-  bx_mean /= n;
-  bz_mean /= n;
-  // The start: rotation by theta in the plane, (bx, bz) -> (c bx - s bz,
-  // s bx + c bz) (the seat's pitch convention); theta = atan2(sum b x q, sum b . q).
-  T cross(0), dot(0);
-  for (int k = 0; k < n; ++k) {
-    const double ux = b[k].x() - bx_mean, uz = b[k].z() - bz_mean;
-    const T vx = qx[k] - qx_mean, vz = qz[k] - qz_mean;
-    cross += ux * vz - uz * vx;
-    dot += ux * vx + uz * vz;
-  }
-  T th = atan2(cross, dot);
-  th += 2 * M_PI * std::round((model::ValuePart(theta_near_rad) - model::ValuePart(th)) / (2 * M_PI));
-  T x = qx_mean - (cos(th) * bx_mean - sin(th) * bz_mean);
-  T z = qz_mean - (sin(th) * bx_mean + cos(th) * bz_mean);
+  // From the model's own pose (C and the pitch).
+  T x = p_WC(0), z = p_WC(2), th = theta_near_rad;
   // Ideal pixels of a world point, and their derivative along a world direction.
   auto camera = [&](const model::Vec3<T>& w) -> model::Vec3<T> { return R_KW.cast<T>() * (w - O.cast<T>()); };
   auto pixel = [&](const model::Vec3<T>& u) -> Eigen::Matrix<T, 2, 1> {

@@ -1,6 +1,7 @@
 #include "identify/diagnose.h"
 
 #include <algorithm>
+#include <optional>
 #include <cmath>
 #include <limits>
 
@@ -501,9 +502,13 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
         cs.lr = lr;
         cs.refit_round = round;
       }
-      // The share of the mismatch before this refit that is left after it.
+      // The share of the mismatch before this refit that is left after it
+      // (located once, when a test asks).
+      std::optional<double> left_share_once;
       auto left_share = [&] {
-        return MismatchSeverity(LocateMismatch(film, with, events)) / std::max(severity_before, 1e-12);
+        if (!left_share_once)
+          left_share_once = MismatchSeverity(LocateMismatch(film, with, events)) / std::max(severity_before, 1e-12);
+        return *left_share_once;
       };
       std::string why;
       if (!with.eval.sim_ok) why = "the refit's simulation failed";

@@ -250,15 +250,15 @@ Eigen::Vector3d DigitiserPose(const digitised::PoseSource& pose, std::uint32_t m
 TEST(ApparentPose, IsTheModelsOwnForASeatThatOnlyPitches) {
   const digitised::PoseSource pose = FourTargets();
   for (double pitch : {16.0, -40.0, 170.0, -250.0}) {
-    // Off the plane by 1e-12 m, so that the iterations run (in the plane
-    // exactly, the model's own pose is returned without them).
-    const Eigen::Vector3d p_WC(-1.2, 1e-12, 17.5);
+    // Off the plane by 1e-9 m, above the 1e-12 below which the model's own
+    // pose is returned without iterating, so that the iterations run.
+    const Eigen::Vector3d p_WC(-1.2, 1e-9, 17.5);
     for (std::uint32_t mask : {0u, 0b1011u, 0b0110u}) {
       const PlanarPose<double> seen =
           ApparentPose<double>(pose, mask, p_WC, Attitude(pitch, 0, 0), pitch * M_PI / 180);
-      EXPECT_NEAR(seen.x_m, p_WC.x(), 1e-11);
-      EXPECT_NEAR(seen.z_m, p_WC.z(), 1e-11);
-      EXPECT_NEAR(seen.theta_rad, pitch * M_PI / 180, 1e-11) << pitch;  // unwrapped to the model's turn
+      EXPECT_NEAR(seen.x_m, p_WC.x(), 1e-9);
+      EXPECT_NEAR(seen.z_m, p_WC.z(), 1e-9);
+      EXPECT_NEAR(seen.theta_rad, pitch * M_PI / 180, 1e-9) << pitch;  // unwrapped to the model's turn
     }
   }
 }
