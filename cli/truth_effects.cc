@@ -254,7 +254,7 @@ std::vector<TruthEffect> MakeTable() {
   v.push_back({"canopy_strike", 60, 0, 1000, "N s",
                "at 0.31 s the top of the headrest is struck (canopy debris): a 25 ms blow aft and "
                "down that slows the seat and pitches it nose up; no library effect has it",
-               "fallback", ApplyCanopyStrike});
+               "fallback", ApplyCanopyStrike, kStrikeTime_s + kStrikeDuration_s / 2});
   return v;
 }
 
@@ -275,6 +275,14 @@ std::string JoinEffectIds(const std::set<std::string>& ids) {
   std::string out;
   for (const auto& id : ids) out += (out.empty() ? "" : "+") + id;
   return out.empty() ? "none" : out;
+}
+
+std::string FallbackLabel(const std::vector<std::string>& truth_ids, double t_centre_s) {
+  for (const auto& id : truth_ids)
+    if (const TruthEffect* e = FindTruthEffect(id);
+        e && std::isfinite(e->when_s) && std::abs(t_centre_s - e->when_s) > kFallbackTimeTolerance_s)
+      return fmt::format("fallback at {:.2f} s", t_centre_s);
+  return "fallback";
 }
 
 std::string KnownTruthEffectIds() {

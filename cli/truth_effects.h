@@ -9,6 +9,7 @@
 // table, the physics and the measured visibility.
 
 #include <functional>
+#include <limits>
 #include <set>
 #include <string>
 #include <vector>
@@ -47,7 +48,12 @@ struct TruthEffect {
   std::string expected_library_id;  // what the diagnosis should name; "fallback": none in the library
   // Changes the truth through the effect's own physics; appends to details.
   std::function<void(double value, Truth* truth, std::vector<std::string>* details)> apply;
+  // For an effect the fallback must describe: when its load acts (s from
+  // ignition, the middle of the blow); NaN otherwise. A fallback centred
+  // more than kFallbackTimeTolerance_s away describes something else.
+  double when_s = std::numeric_limits<double>::quiet_NaN();
 };
+inline constexpr double kFallbackTimeTolerance_s = 0.1;
 
 // The table, in a fixed order; `none` first.
 const std::vector<TruthEffect>& TruthEffects();
@@ -56,6 +62,11 @@ const TruthEffect* FindTruthEffect(const std::string& id);
 // How the concealed-effect suites name a set of library effects kept (ids
 // and "fallback"): sorted, joined by "+", or "none" when empty.
 std::string JoinEffectIds(const std::set<std::string>& ids);
+// How the suites name a fallback found for the concealed `truth_ids`:
+// "fallback", or "fallback at T s" when one of them says when its load acts
+// (when_s) and the fallback is centred more than kFallbackTimeTolerance_s
+// from it, so that a fallback describing something else is not counted right.
+std::string FallbackLabel(const std::vector<std::string>& truth_ids, double t_centre_s);
 // "none, headrest_charge, ..." for error messages.
 std::string KnownTruthEffectIds();
 

@@ -201,6 +201,18 @@ TEST_F(TruthEffectsTest, NoEffectUsesTheLibrarysOwnTerm) {
   }
 }
 
+// The suites count a fallback right for the canopy strike only where it
+// puts the load: within 0.1 s of the blow's middle (0.3225 s).
+TEST_F(TruthEffectsTest, AFallbackIsLabelledByWhereItPutsTheLoad) {
+  EXPECT_EQ(FallbackLabel({"canopy_strike"}, 0.32), "fallback");
+  EXPECT_EQ(FallbackLabel({"canopy_strike"}, 0.41), "fallback");
+  EXPECT_EQ(FallbackLabel({"canopy_strike"}, 0.96), "fallback at 0.96 s");
+  EXPECT_EQ(FallbackLabel({"canopy_strike"}, 0.2), "fallback at 0.20 s");
+  // An effect with no time of its own: any fallback is just a fallback.
+  EXPECT_EQ(FallbackLabel({"late_chutes"}, 1.10), "fallback");
+  EXPECT_EQ(FallbackLabel({"headrest_charge", "canopy_strike"}, 0.96), "fallback at 0.96 s");
+}
+
 TEST_F(TruthEffectsTest, BadSpecsAreInputErrorsNamingTheOption) {
   Truth t = NominalTruth(seat_, flight_, 0.0, 500.0);
   try {

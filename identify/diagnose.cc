@@ -162,6 +162,20 @@ std::string VerdictNearTies(const Diagnosis& d) {
   return out;
 }
 
+// For an "adequate after all" verdict: the candidates refitted whose
+// likelihood ratio passed its test but that failed another, with why, so
+// that the reader sees what nearly explained the windows (a camera at 497
+// fps for a declared 500, seed 201 on film: time_scale, likelihood ratio 95,
+// rejected as mostly confounded with 11 % of the mismatch left).
+std::string VerdictRefittedNotKept(const Diagnosis& d) {
+  std::string list;
+  for (const CandidateScore& c : d.candidates)
+    if (c.decision == "rejected" && c.lr >= 0 && c.reason.rfind("likelihood ratio", 0) != 0 &&
+        c.reason.rfind("the refit's simulation", 0) != 0)
+      list += fmt::format("{}{} (likelihood ratio {:.0f}: {})", list.empty() ? "" : "; ", c.id, c.lr, c.reason);
+  return list.empty() ? "" : " Refitted and not kept: " + list + ".";
+}
+
 // For an "adequate" verdict: the candidates the film could not test at all,
 // whose signature the free parameters already have (an effect of that kind
 // would have been absorbed by them, not left in the residuals).
@@ -281,6 +295,194 @@ std::vector<MismatchWindow> LocateMismatch(const Film& film, const FitResult& fi
   }
   return out;
 }
+
+namespace {
+
+// The fallback's pulses: raised cosines two steps wide, one step apart (so
+// that neighbours sum to a flat load), over the record from ignition. A step
+// of 20 ms resolves a blow of 25 ms (the canopy strike) and keeps the scan's
+// sensitivities to one autodiff evaluation (~75 pulses on a 1.5 s film).
+constexpr double kPulseStep_s = 0.02;
+constexpr int kMaxPulses = 30;  // the longest load described: 0.6 s
+// Prior sd of each pulse's amplitudes (force x_es, force z_es: N s; moment
+// y_es: N m s): regularises a cluster of pulses, not one pulse's size.
+constexpr double kPulsePriorForce = 60, kPulsePriorMoment = 30;
+
+// Where one short load (force along x_es and z_es at the centre of mass,
+// moment about y_es) explains most of what the fit leaves: each pulse of a
+// grid scored as a candidate is (its sensitivities with what the free
+// parameters explain projected out, the variance inflated for coloured
+// residuals); the best grows into a neighbour while that adds a chi-square
+// (3 dof) of 16 (p 1e-3); the cluster's amplitudes are then fitted with the
+// free parameters, and kept when they pay for themselves in BIC. Until
+// session 8 the pulses covered every flagged window at once and their sum
+// was reported: on film (seed 201) the canopy strike, 60 N s aft and down at
+// 0.31 s, read as 296 N s up the back at 0.96 s.
+Fallback LocalisedLoad(const Film& film, const FitResult& current, const FitOptions& refit_opt,
+                       const std::vector<std::pair<std::string, double>>& events) {
+  Fallback f;
+  const int n_used = static_cast<int>(film.used.size());
+  const double t_last = film.record.samples[film.used.back()].t_s;
+  Film ff = film;
+  ff.holdout.clear();
+  std::vector<LocalLoad> grid;
+  for (double t = 0; t + kPulseStep_s < t_last; t += kPulseStep_s) grid.push_back({t, 2 * kPulseStep_s});
+  if (grid.empty()) return f;
+  const int n_grid = static_cast<int>(grid.size());
+  auto load_global = [](int i) { return model::kNumParams + kNumFilmParams + i; };
+
+  // The scan: every pulse's sensitivities in one evaluation.
+  ff.loads = grid;
+  Values v = current.values;
+  v.loads.assign(3 * n_grid, 0.0);
+  std::vector<int> dirs;
+  for (int i = 0; i < 3 * n_grid; ++i) dirs.push_back(load_global(i));
+  const Evaluation sens = Evaluate(ff, v, dirs);
+  if (!sens.sim_ok) return f;
+  const Eigen::VectorXd w = current.weights;
+  const Eigen::VectorXd r = Weighted(current);
+  Eigen::MatrixXd J = current.eval.J, S = sens.J;
+  for (int i = 0; i < J.rows(); ++i) {
+    J.row(i) *= w(i);
+    S.row(i) *= w(i);
+  }
+  const Eigen::MatrixXd St = S - J * Eigen::ColPivHouseholderQR<Eigen::MatrixXd>(J).solve(S);
+  auto score_of = [&](int a, int b) {  // pulses a..b together
+    const Eigen::MatrixXd B = St.middleCols(3 * a, 3 * (b - a + 1));
+    const Eigen::VectorXd g = B.transpose() * r;
+    const Eigen::MatrixXd F = B.transpose() * B;
+    if (F.norm() <= 0) return 0.0;
+    const Eigen::VectorXd sol = F.ldlt().solve(g);
+    return g.dot(sol) / ColouredVarianceFactor(B * sol, r);
+  };
+  int a = 0;
+  double s = -1;
+  for (int i = 0; i < n_grid; ++i)
+    if (const double si = score_of(i, i); si > s) s = si, a = i;
+  int b = a;
+  while (b - a + 1 < kMaxPulses) {
+    const double left = a > 0 ? score_of(a - 1, b) : -1, right = b + 1 < n_grid ? score_of(a, b + 1) : -1;
+    if (std::max(left, right) - s < ChiSquareCritical(3)) break;
+    if (left >= right) --a;
+    else ++b;
+    s = std::max(left, right);
+  }
+  const int nl = b - a + 1;
+  LOG(INFO) << "fallback: a load at " << grid[a].t_start_s << "-" << grid[b].t_start_s + grid[b].duration_s
+            << " s scores " << s << " (" << nl << " pulses)";
+
+  // The cluster's amplitudes fitted with the free parameters.
+  ff.loads.assign(grid.begin() + a, grid.begin() + b + 1);
+  v.loads.assign(3 * nl, 0.0);
+  std::vector<int> free = current.free;
+  FitOptions fo = refit_opt;
+  fo.max_iterations = 200;
+  for (int i = 0; i < 3 * nl; ++i) {
+    free.push_back(load_global(i));
+    fo.priors.push_back({load_global(i), {0.0, i % 3 == 2 ? kPulsePriorMoment : kPulsePriorForce}});
+  }
+  // Two starts: the amplitudes at zero, and the Gauss-Newton step from the
+  // current fit over its free parameters and the amplitudes together (from a
+  // nominal fit the missing load has distorted, the first alone crawled: on
+  // the canopy strike's digitised record, seed 561, 200 iterations left
+  // 0.81 deg of pitch).
+  Eigen::MatrixXd A(J.rows(), J.cols() + 3 * nl);
+  A << J, S.middleCols(3 * a, 3 * nl);
+  const Eigen::VectorXd step = -A.colPivHouseholderQr().solve(r);
+  Values v_gn = v;
+  for (std::size_t k = 0; k < current.free.size(); ++k) {
+    const GlobalInfo info = InfoOf(current.free[k], nl);
+    v_gn[current.free[k]] = std::clamp(v[current.free[k]] + step(static_cast<int>(k)), info.lower, info.upper);
+  }
+  for (int i = 0; i < 3 * nl; ++i) v_gn.loads[i] = step(static_cast<int>(current.free.size()) + i);
+  FitResult fb = Fit(ff, v, free, fo);
+  LOG(INFO) << "fallback fit from zero: " << fb.message << " (" << fb.iterations << " iterations), cost "
+            << WeightedCost(fb.eval, w, ff, false);
+  if (FitResult fb_gn = Fit(ff, v_gn, free, fo);
+      fb_gn.eval.sim_ok && (!fb.eval.sim_ok || WeightedCost(fb_gn.eval, w, ff, false) < WeightedCost(fb.eval, w, ff, false))) {
+    LOG(INFO) << "fallback fit from the Gauss-Newton step: " << fb_gn.message << " (" << fb_gn.iterations
+              << " iterations), cost " << WeightedCost(fb_gn.eval, w, ff, false);
+    fb = std::move(fb_gn);
+  }
+  if (!fb.eval.sim_ok) return f;
+  // Kept only if it explains enough to pay for its 3 parameters per pulse
+  // (BIC with coloured residuals), as an effect must.
+  const double cost0 = WeightedCost(current.eval, w, ff, false);
+  const double cost1 = WeightedCost(fb.eval, w, ff, false);
+  const double inflate = std::max(1.0, ColouredVarianceFactor(Weighted(current) - Weighted(fb), Weighted(current)));
+  const double lr = 2.0 * (cost0 - cost1) / inflate;
+  const double dbic = -lr + 3.0 * nl * std::log(std::max(3.0 * n_used / inflate, 2.0));
+  if (dbic >= 0) return f;
+
+  // Its components, summed over the pulses, with their sigmas.
+  Eigen::MatrixXd Jw = fb.eval.J;
+  for (int i = 0; i < Jw.rows(); ++i) Jw.row(i) *= fb.weights(i);
+  std::vector<std::string> names;
+  std::vector<double> scales;
+  for (int g : fb.free) {
+    names.push_back(InfoOf(g, nl).name);
+    scales.push_back(InfoOf(g, nl).scale);
+  }
+  const Uncertainty unc = ComputeUncertainty(Jw, Weighted(fb), names, scales, {}, PriorRows(fb));
+  static const char* kAxes[3] = {"force along x_es", "force along z_es", "pitch moment about y_es"};
+  std::vector<LoadComponent> comps;
+  std::vector<double> zs;
+  double wsum = 0, tc = 0;
+  for (int c = 0; c < 3; ++c) {
+    Eigen::VectorXd sum_of = Eigen::VectorXd::Zero(static_cast<int>(fb.free.size()));
+    for (int i = 0; i < nl; ++i)
+      sum_of(static_cast<int>(std::find(fb.free.begin(), fb.free.end(), load_global(3 * i + c)) - fb.free.begin())) = 1;
+    LoadComponent lc;
+    lc.axis = kAxes[c];
+    lc.unit = c == 2 ? "N m s" : "N s";
+    for (int i = 0; i < nl; ++i) lc.value += fb.values.loads[3 * i + c];
+    lc.sigma = std::sqrt(std::max(sum_of.dot(unc.cov * sum_of), 0.0));
+    comps.push_back(lc);
+    zs.push_back(lc.sigma > 0 ? std::abs(lc.value) / lc.sigma : 0);
+    LOG(INFO) << "fallback " << lc.axis << ": " << lc.value << " +- " << lc.sigma << " " << lc.unit;
+  }
+  for (int i = 0; i < nl; ++i) {
+    const double mag = std::abs(fb.values.loads[3 * i]) / kPulsePriorForce +
+                       std::abs(fb.values.loads[3 * i + 1]) / kPulsePriorForce +
+                       std::abs(fb.values.loads[3 * i + 2]) / kPulsePriorMoment;
+    wsum += mag;
+    tc += mag * (ff.loads[i].t_start_s + ff.loads[i].duration_s / 2);
+  }
+  std::vector<int> order = {0, 1, 2};
+  std::sort(order.begin(), order.end(), [&](int x, int y) { return zs[x] > zs[y]; });
+  for (int c : order)
+    if (c == order[0] || zs[c] >= 2) f.components.push_back(comps[c]);  // 2 sigma: as for an effect
+  f.used = true;
+  f.t_start_s = ff.loads.front().t_start_s;
+  f.t_end_s = ff.loads.back().t_start_s + ff.loads.back().duration_s;
+  f.t_centre_s = wsum > 0 ? tc / wsum : 0.5 * (f.t_start_s + f.t_end_s);
+  f.axis = f.components[0].axis;
+  f.size = f.components[0].value;
+  f.unit = f.components[0].unit;
+  f.rms_after = PhysicalRms(ff, fb.eval);
+  auto words = [](const LoadComponent& lc) {
+    const double v = std::abs(lc.value);
+    if (lc.unit == "N m s")
+      return fmt::format("a {} angular impulse of {:.3g} +- {:.2g} N m s", lc.value > 0 ? "nose-up" : "nose-down", v,
+                         lc.sigma);
+    if (lc.axis == "force along x_es")
+      return fmt::format("{:.3g} +- {:.2g} N s {}", v, lc.sigma,
+                         lc.value > 0 ? "forward (along +x_es)" : "aft (along -x_es)");
+    return fmt::format("{:.3g} +- {:.2g} N s {}", v, lc.sigma,
+                       lc.value > 0 ? "up the back (along +z_es)" : "down the back (along -z_es)");
+  };
+  std::string list;
+  for (std::size_t k = 0; k < f.components.size(); ++k)
+    list += (k == 0 ? "" : k + 1 == f.components.size() ? " and " : ", ") + words(f.components[k]);
+  const std::string near = NearestEvent(f.t_centre_s, events);
+  f.description = fmt::format(
+      "an unmodelled load on the seat centred at {:.2f} s (between {:.2f} and {:.2f} s{}): {}, at its "
+      "centre of mass; no library effect explains it (likelihood ratio {:.0f}, BIC {:+.0f})",
+      f.t_centre_s, f.t_start_s, f.t_end_s, near.empty() ? "" : ", near " + near, list, lr, dbic);
+  return f;
+}
+
+}  // namespace
 
 Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& options,
                    const std::vector<std::pair<std::string, double>>& events) {
@@ -620,84 +822,9 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
     if (LocateMismatch(film, current, events).empty()) break;
   }
 
-  // Fallback: a regularised localised load over the mismatch that remains.
-  const std::vector<MismatchWindow> left = LocateMismatch(film, current, events);
-  if (!left.empty() && d.added.empty()) {
-    double t0 = 1e9, t1 = -1e9;
-    for (const auto& m : left) {
-      t0 = std::min(t0, m.t_start_s);
-      t1 = std::max(t1, m.t_end_s);
-    }
-    t0 = std::max(t0 - 0.05, 0.0);
-    Film ff = film;
-    ff.holdout.clear();
-    const double span = std::max(t1 - t0, 0.06);
-    const int n_pulses = std::min(10, std::max(2, static_cast<int>(span / 0.04)));
-    const double step = span / n_pulses;
-    for (int i = 0; i < n_pulses; ++i) ff.loads.push_back({t0 + i * step, 2 * step});
-    Values v = current.values;
-    v.loads.assign(3 * n_pulses, 0.0);
-    std::vector<int> free = current.free;
-    FitOptions fo = refit_opt;
-    const int nl = n_pulses;
-    for (int i = 0; i < 3 * nl; ++i) {
-      const int g = model::kNumParams + kNumFilmParams + i;
-      free.push_back(g);
-      fo.priors.push_back({g, {0.0, i % 3 == 2 ? 30.0 : 60.0}});
-    }
-    FitResult fb = Fit(ff, v, free, fo);
-    // Keep the localised load only if it explains enough to pay for its
-    // 3 parameters per pulse (BIC with coloured residuals), as an effect must.
-    const double cost0 = WeightedCost(current.eval, current.weights, film, false);
-    const double cost1 = WeightedCost(fb.eval, current.weights, film, false);
-    const double inflate_fb =
-        std::max(1.0, ColouredVarianceFactor(Weighted(current) - Weighted(fb), Weighted(current)));
-    const double lr_fb = 2.0 * (cost0 - cost1) / inflate_fb;
-    const double dbic_fb =
-        -lr_fb + 3.0 * nl * std::log(std::max(3.0 * n_used / inflate_fb, 2.0));
-    if (dbic_fb < 0) {
-    double fx = 0, fz = 0, my = 0, wsum = 0, tc = 0;
-    for (int i = 0; i < nl; ++i) {
-      fx += fb.values.loads[3 * i];
-      fz += fb.values.loads[3 * i + 1];
-      my += fb.values.loads[3 * i + 2];
-      const double mag = std::abs(fb.values.loads[3 * i]) / 60 + std::abs(fb.values.loads[3 * i + 1]) / 60 +
-                         std::abs(fb.values.loads[3 * i + 2]) / 30;
-      wsum += mag;
-      tc += mag * (ff.loads[i].t_start_s + ff.loads[i].duration_s / 2);
-    }
-    tc = wsum > 0 ? tc / wsum : 0.5 * (t0 + t1);
-    Fallback& f = d.fallback;
-    f.used = true;
-    f.t_start_s = t0;
-    f.t_end_s = t1;
-    f.rms_after = PhysicalRms(ff, fb.eval);
-    const double rel_m = std::abs(my) / 30, rel_x = std::abs(fx) / 60, rel_z = std::abs(fz) / 60;
-    if (rel_m >= rel_x && rel_m >= rel_z) {
-      f.axis = "pitch moment about y_es";
-      f.size = my;
-      f.unit = "N m s";
-      f.description = fmt::format(
-          "an unmodelled {} pitching moment, angular impulse {:.3g} N m s, centred at {:.2f} s "
-          "(between {:.2f} and {:.2f} s{}); no library effect explains it",
-          my > 0 ? "nose-up" : "nose-down", std::abs(my), tc, t0, t1,
-          NearestEvent(tc, events).empty() ? "" : ", near " + NearestEvent(tc, events));
-    } else {
-      const bool along_x = rel_x >= rel_z;
-      f.axis = along_x ? "force along x_es" : "force along z_es";
-      f.size = along_x ? fx : fz;
-      f.unit = "N s";
-      f.description = fmt::format(
-          "an unmodelled force {} the seat, impulse {:.3g} N s, centred at {:.2f} s (between "
-          "{:.2f} and {:.2f} s{}); no library effect explains it",
-          along_x ? (fx > 0 ? "pushing forward (along +x_es) on" : "pushing aft (along -x_es) on")
-                  : (fz > 0 ? "pushing up the back (along +z_es) of" : "pushing down (along -z_es) on"),
-          std::abs(f.size), tc, t0, t1,
-          NearestEvent(tc, events).empty() ? "" : ", near " + NearestEvent(tc, events));
-    }
-    f.description += fmt::format(" (likelihood ratio {:.0f}, BIC {:+.0f})", lr_fb, dbic_fb);
-    }
-  }
+  // Fallback: a short load where it explains most of the mismatch left.
+  if (d.added.empty() && !LocateMismatch(film, current, events).empty())
+    d.fallback = LocalisedLoad(film, current, refit_opt, events);
   d.final_fit = current;
   film.holdout.clear();
 
@@ -723,7 +850,8 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
                                   100 * rms0[0], 100 * rms0[1], rms0[2])
                     : std::string("The model is adequate within the noise after all: the windows "
                                   "flagged are short and no candidate effect or localised load "
-                                  "explains them.");
+                                  "explains them.") +
+                          VerdictRefittedNotKept(d);
     d.verdict += VerdictNotTestable(d);
   }
   return d;

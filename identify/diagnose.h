@@ -7,7 +7,8 @@
 // the free parameters explain, refit the best, keep it only when it passes a
 // likelihood-ratio test corrected for coloured residuals, improves BIC, is
 // > 2 sigma from zero and predicts held-out data better; repeat; fall back
-// to a regularised localised force/moment when no candidate explains it.
+// to a short force and moment, placed where a scan of score tests over time
+// finds it explains most, when no candidate explains it.
 
 #include <string>
 #include <vector>
@@ -50,10 +51,21 @@ struct AddedEffect {
   FitResult fit;  // the refit with it
 };
 
+// One component of the fallback's load, summed over its pulses.
+struct LoadComponent {
+  std::string axis;  // "force along x_es", "force along z_es", "pitch moment about y_es"
+  double value = 0, sigma = 0;  // N s or N m s (nose up +)
+  std::string unit;
+};
+
 struct Fallback {
   bool used = false;
-  std::string description, axis, unit;
+  std::string description;
+  // The most significant component (axis, size, unit), as components[0].
+  std::string axis, unit;
   double t_start_s = 0, t_end_s = 0, size = 0;
+  double t_centre_s = 0;  // the load's centre, weighted by its size
+  std::vector<LoadComponent> components;  // those >= 2 sigma from zero, most significant first
   std::array<double, 3> rms_after{};
 };
 

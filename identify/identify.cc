@@ -428,11 +428,16 @@ void WriteRunFolder(const IdentifyRequest& req, const IdentifyOutcome& out,
     if (c.lr >= 0) cands.back()["likelihood_ratio"] = c.lr;  // refitted candidates only
   }
   diag["candidates"] = cands;
-  if (dg.fallback.used)
+  if (dg.fallback.used) {
+    json comps = json::array();
+    for (const auto& c : dg.fallback.components)
+      comps.push_back({{"axis", c.axis}, {"value", c.value}, {"sigma", c.sigma}, {"unit", c.unit}});
     diag["fallback"] = {{"description", dg.fallback.description}, {"axis", dg.fallback.axis},
                         {"t_start_s", dg.fallback.t_start_s}, {"t_end_s", dg.fallback.t_end_s},
-                        {"size", dg.fallback.size}, {"unit", dg.fallback.unit},
+                        {"t_centre_s", dg.fallback.t_centre_s}, {"size", dg.fallback.size},
+                        {"unit", dg.fallback.unit}, {"components", comps},
                         {"rms_after", RmsJson(dg.fallback.rms_after)}};
+  }
   diag["verdict"] = dg.verdict;
   diag["run"] = out.diagnosed;
   report["diagnosis"] = diag;

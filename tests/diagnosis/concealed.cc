@@ -71,7 +71,7 @@ ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigne
   // beside the right one counts as wrong.
   std::set<std::string> named;
   for (const auto& a : o.diagnosis.added) named.insert(a.id);
-  if (o.diagnosis.fallback.used) named.insert("fallback");
+  if (o.diagnosis.fallback.used) named.insert(cli::FallbackLabel({truth_id}, o.diagnosis.fallback.t_centre_s));
   out.named = cli::JoinEffectIds(named);
   out.rms_nominal = identify::PhysicalRms(o.film, o.nominal.eval);
   // The fallback's localised load is not part of the final model; its own

@@ -28,6 +28,22 @@ TEST(ConcealedEffects, HeadrestChargeIsNamedAndTheFitImproves) {
   EXPECT_GT(o.rms_nominal[2], 3 * 0.3) << o.verdict;
 }
 
+// A blow no library effect has (the canopy strike: 60 N s aft and down on
+// the top of the headrest at 0.31 s, i.e. 56 N s aft, 20 N s down and a
+// nose-up 45 N m s about the launch centre of mass): the fallback puts a
+// short load where it is (the label checks 0.1 s), says it pitches the seat
+// nose up and pushes it aft, and takes the residuals to the noise.
+TEST(ConcealedEffects, AnUnlistedBlowIsLocatedAndDescribedByTheFallback) {
+  const ConcealedOutcome o = RunConcealed("canopy_strike", 60, 7);
+  EXPECT_EQ(o.named, "fallback") << o.verdict;
+  EXPECT_NE(o.verdict.find("nose-up"), std::string::npos) << o.verdict;
+  EXPECT_NE(o.verdict.find("aft"), std::string::npos) << o.verdict;
+  EXPECT_GT(o.rms_nominal[2], 3 * 0.3) << o.verdict;
+  EXPECT_LT(o.rms_final[2], 1.5 * 0.3) << o.verdict;
+  EXPECT_LT(o.rms_final[0], 1.5 * 0.005) << o.verdict;
+  EXPECT_LT(o.rms_final[1], 1.5 * 0.005) << o.verdict;
+}
+
 // Effects whose signature the free parameters mostly share (1-5 % their
 // own): named when the refit with them takes away nearly all the mismatch
 // (at most 10 % of it left). Seed 501 of the suite, where the rule before

@@ -108,7 +108,8 @@ int main(int argc, char** argv) {
         const nlohmann::json& d = r.at("diagnosis");
         std::set<std::string> got;
         for (const auto& a : d.value("effects_added", nlohmann::json::array())) got.insert(a.at("id").get<std::string>());
-        if (d.contains("fallback") && !d["fallback"].is_null()) got.insert("fallback");
+        if (d.contains("fallback") && !d["fallback"].is_null())
+          got.insert(ejectid::cli::FallbackLabel(c.truth_ids, d["fallback"].value("t_centre_s", -1.0)));
         named = ejectid::cli::JoinEffectIds(got);
         verdict = d.value("verdict", "");
       }
