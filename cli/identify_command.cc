@@ -100,6 +100,23 @@ std::string RunIdentifyCommand(const IdentifyArgs& a) {
       throw InputError("--fix", "expected a number in '" + kv + "'");
     }
   }
+  for (const auto& kv : SplitList(a.prior)) {
+    const auto eq = kv.find('='), pm = kv.find("+-");
+    if (eq == std::string::npos || pm == std::string::npos || pm < eq)
+      throw InputError("--prior", "expected NAME=MEAN+-SD, got '" + kv + "'");
+    identify::PriorSpec p;
+    p.name = kv.substr(0, eq);
+    std::size_t used_mean = 0, used_sd = 0;
+    try {
+      const std::string mean = kv.substr(eq + 1, pm - eq - 1), sd = kv.substr(pm + 2);
+      p.mean = std::stod(mean, &used_mean);
+      p.sd = std::stod(sd, &used_sd);
+      if (used_mean != mean.size() || used_sd != sd.size()) throw std::invalid_argument("trailing text");
+    } catch (const std::exception&) {
+      throw InputError("--prior", "expected numbers in '" + kv + "' (NAME=MEAN+-SD)");
+    }
+    req.priors.push_back(p);
+  }
   // Every --also case is checked before the output folder is touched.
   if (!a.also_digitised.empty() && a.also_digitised.size() != a.also.size())
     throw InputError("--also-digitised",
@@ -147,6 +164,10 @@ void RegisterIdentify(CLI::App& app) {
                   "film_* name frees every film's, film_*[k] film k's only");
   sub->add_option("--fix", a->fix,
                   "comma-separated NAME=VALUE held fixed (film_* names as for --free)");
+  sub->add_option("--prior", a->prior,
+                  "comma-separated NAME=MEAN+-SD: what is known of a free parameter from "
+                  "elsewhere (a bench test of the catapult, say), a Gaussian prior the fit "
+                  "carries as a residual; listed in report.json's fit.priors");
   sub->add_option("--also", a->also,
                   "a further case folder fitted together with CASE_DIR (repeat for more): the "
                   "seat's parameters shared, each film's nuisances (film_*[k], k = 1, 2, ... in "

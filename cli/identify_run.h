@@ -7,7 +7,7 @@
 namespace ejectid::cli {
 
 struct IdentifyArgs {
-  std::string case_dir, digitised, free, fix, out;
+  std::string case_dir, digitised, free, fix, prior, out;
   std::vector<std::string> also;            // more case folders fitted together
   std::vector<std::string> also_digitised;  // empty, or one CSV per --also ("-": digitise it)
   int multistart = 0;

@@ -49,6 +49,9 @@ constexpr double kConfoundedLeftShare = 0.1;
 // (97 % of the mismatch left), a 0.7 N m s roll for a camera at 497 fps
 // (seed 201).
 constexpr double kNamedLeftShare = 0.5;
+// Against a badly wrong model any term is "significant": an effect (and the
+// fallback's load) must also take this share of the misfit beyond the noise.
+constexpr double kMinMisfitShare = 0.25;
 // A mostly confounded candidate is refitted even when the fit without it
 // shows no mismatch window if its score is beyond doubt (p below this, about
 // five sigma): the windows are an omnibus test, the score one aimed at the
@@ -172,7 +175,11 @@ std::string VerdictRefittedNotKept(const Diagnosis& d) {
   for (const CandidateScore& c : d.candidates)
     if (c.decision == "rejected" && c.lr >= 0 && c.reason.rfind("likelihood ratio", 0) != 0 &&
         c.reason.rfind("the refit's simulation", 0) != 0)
-      list += fmt::format("{}{} (likelihood ratio {:.0f}: {})", list.empty() ? "" : "; ", c.id, c.lr, c.reason);
+      list += fmt::format("{}{} ({}{})", list.empty() ? "" : "; ", c.id,
+                          c.reason.find("likelihood ratio") == std::string::npos
+                              ? fmt::format("likelihood ratio {:.0f}: ", c.lr)
+                              : "",
+                          c.reason);
   return list.empty() ? "" : " Refitted and not kept: " + list + ".";
 }
 
@@ -304,6 +311,13 @@ namespace {
 // sensitivities to one autodiff evaluation (~75 pulses on a 1.5 s film).
 constexpr double kPulseStep_s = 0.02;
 constexpr int kMaxPulses = 30;  // the longest load described: 0.6 s
+// A pulse must end this long before the record does: a blow is seen as the
+// change of velocity it leaves, and one in the record's last frames is a
+// free end for the digitiser's errors there (a null film, seed 203: "122 N s
+// forward at 1.42 s" of a record ending at 1.49 s, likelihood ratio 220).
+// Alone this moved that false alarm to 1.35 s (66 N s, 43 % of the mismatch
+// left); the share rule in LocalisedLoad is what stops it.
+constexpr double kSeenAfter_s = 0.1;
 // Prior sd of each pulse's amplitudes (force x_es, force z_es: N s; moment
 // y_es: N m s): regularises a cluster of pulses, not one pulse's size.
 constexpr double kPulsePriorForce = 60, kPulsePriorMoment = 30;
@@ -326,7 +340,8 @@ Fallback LocalisedLoad(const Film& film, const FitResult& current, const FitOpti
   Film ff = film;
   ff.holdout.clear();
   std::vector<LocalLoad> grid;
-  for (double t = 0; t + kPulseStep_s < t_last; t += kPulseStep_s) grid.push_back({t, 2 * kPulseStep_s});
+  for (double t = 0; t + 2 * kPulseStep_s + kSeenAfter_s <= t_last; t += kPulseStep_s)
+    grid.push_back({t, 2 * kPulseStep_s});
   if (grid.empty()) return f;
   const int n_grid = static_cast<int>(grid.size());
   auto load_global = [](int i) { return model::kNumParams + kNumFilmParams + i; };
@@ -405,14 +420,30 @@ Fallback LocalisedLoad(const Film& film, const FitResult& current, const FitOpti
     fb = std::move(fb_gn);
   }
   if (!fb.eval.sim_ok) return f;
-  // Kept only if it explains enough to pay for its 3 parameters per pulse
-  // (BIC with coloured residuals), as an effect must.
+  // Kept on the tests an effect must pass: it pays for its 3 parameters per
+  // pulse (BIC with coloured residuals) and explains a real share of the
+  // misfit beyond the noise; and, since a load free in every direction over
+  // its span can imitate any structure there, as a mostly confounded
+  // candidate is, it must leave at most kConfoundedLeftShare of the mismatch.
+  // With BIC alone one pulse is cheap and the scan takes the best of ~75: on
+  // film (seed 201) a camera at 497 fps for a declared 500 read as 5.6 N s up
+  // the back at 0.94 s (26 % of the mismatch left), and a null film (seed
+  // 203) as 66 N s forward at 1.35 s (43 % left); the canopy strike leaves
+  // 2.6 % on film and 1.7 % on its digitised records (seeds 7, 561). The
+  // share is the existing rule's; applying it here was decided after seeing
+  // those two films.
   const double cost0 = WeightedCost(current.eval, w, ff, false);
   const double cost1 = WeightedCost(fb.eval, w, ff, false);
   const double inflate = std::max(1.0, ColouredVarianceFactor(Weighted(current) - Weighted(fb), Weighted(current)));
   const double lr = 2.0 * (cost0 - cost1) / inflate;
   const double dbic = -lr + 3.0 * nl * std::log(std::max(3.0 * n_used / inflate, 2.0));
-  if (dbic >= 0) return f;
+  const double severity_before = MismatchSeverity(LocateMismatch(ff, current, events));
+  const double left = MismatchSeverity(LocateMismatch(ff, fb, events)) / std::max(severity_before, 1e-12);
+  const double share = (cost0 - cost1) / std::max(cost0 - 1.5 * n_used, 1e-9);
+  LOG(INFO) << "fallback: likelihood ratio " << lr << ", BIC " << dbic << ", " << 100 * share
+            << " % of the misfit beyond the noise, " << 100 * left << " % of the mismatch left";
+  if (dbic >= 0 || share < kMinMisfitShare || left > kConfoundedLeftShare) return f;
+  f.left_share = left;
 
   // Its components, summed over the pulses, with their sigmas.
   Eigen::MatrixXd Jw = fb.eval.J;
@@ -709,7 +740,8 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       std::optional<double> left_share_once;
       auto left_share = [&] {
         if (!left_share_once)
-          left_share_once = MismatchSeverity(LocateMismatch(film, with, events)) / std::max(severity_before, 1e-12);
+          cs.left_share = *(left_share_once = MismatchSeverity(LocateMismatch(film, with, events)) /
+                                              std::max(severity_before, 1e-12));
         return *left_share_once;
       };
       std::string why;
@@ -717,7 +749,7 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       else if (lr < ChiSquareCritical(static_cast<int>(dirs.size())))
         why = fmt::format("likelihood ratio {:.1f} below {:.1f}", lr, ChiSquareCritical(dirs.size()));
       else if (dbic >= 0) why = fmt::format("BIC does not improve ({:+.1f})", dbic);
-      else if ((cost0 - cost1) < 0.25 * (cost0 - 0.5 * 3.0 * n_used))
+      else if ((cost0 - cost1) < kMinMisfitShare * (cost0 - 0.5 * 3.0 * n_used))
         // Against a badly wrong model any term is "significant": an effect
         // must also explain a real share of the misfit beyond the noise.
         why = fmt::format("it explains only {:.0f} % of the misfit beyond the noise",
@@ -825,6 +857,17 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
   // Fallback: a short load where it explains most of the mismatch left.
   if (d.added.empty() && !LocateMismatch(film, current, events).empty())
     d.fallback = LocalisedLoad(film, current, refit_opt, events);
+  // A library effect that was refitted and left less of the mismatch than the
+  // fallback's load does explains it better, though it failed another test:
+  // the verdict says so instead of describing a generic load (a camera at
+  // 497 fps on film, seed 201: time_scale left 11 %, a push at 0.94 s 26 %).
+  if (d.fallback.used)
+    for (const CandidateScore& c : d.candidates)
+      if (c.left_share >= 0 && c.left_share < d.fallback.left_share) {
+        LOG(INFO) << "fallback dropped: " << c.id << " left " << 100 * c.left_share << " % of the mismatch";
+        d.fallback = Fallback();
+        break;
+      }
   d.final_fit = current;
   film.holdout.clear();
 

@@ -38,6 +38,9 @@ struct CandidateScore {
   std::string reason;
   double lr = -1;  // the refit's likelihood ratio (coloured-residual corrected); -1: not refitted
   int refit_round = -1;  // the round of that refit
+  // The share of the mismatch before the refit that it left (MismatchSeverity);
+  // -1: not measured.
+  double left_share = -1;
 };
 
 struct AddedEffect {
@@ -66,6 +69,7 @@ struct Fallback {
   double t_start_s = 0, t_end_s = 0, size = 0;
   double t_centre_s = 0;  // the load's centre, weighted by its size
   std::vector<LoadComponent> components;  // those >= 2 sigma from zero, most significant first
+  double left_share = 1;  // the share of the mismatch its fit leaves
   std::array<double, 3> rms_after{};
 };
 

@@ -90,13 +90,13 @@ Values TwoFilmValues() {
 // Every column of the autodiff Jacobian against central differences of the
 // residuals (steps 1e-3 of each parameter's scale).
 void ExpectJacobianMatchesCentralDifferences(const std::vector<Film>& films, const Values& v,
-                                             const std::vector<int>& dirs) {
+                                             const std::vector<int>& dirs, int n_loads = 0) {
   const int n = static_cast<int>(films.size());
   const Evaluation e = Evaluate(films, v, dirs);
   ASSERT_TRUE(e.sim_ok) << e.sim_message;
   for (std::size_t k = 0; k < dirs.size(); ++k) {
-    const std::string name = InfoOf(dirs[k], 0, n).name;
-    const double h = 1e-3 * InfoOf(dirs[k], 0, n).scale;
+    const std::string name = InfoOf(dirs[k], n_loads, n).name;
+    const double h = 1e-3 * InfoOf(dirs[k], n_loads, n).scale;
     Values vp = v, vm = v;
     vp[dirs[k]] += h;
     vm[dirs[k]] -= h;
@@ -181,6 +181,22 @@ TEST(JointEvaluation, JacobianMatchesCentralDifferences) {
                                  FilmIndex(kFilmTimeScale, 1), FilmIndex(kFilmZOffset, 1),
                                  FilmIndex(kFilmFrameTilt, 0), FilmIndex(kFilmZScale, 1)};
   ExpectJacobianMatchesCentralDifferences(films, v, dirs);
+}
+
+// The fallback's localised loads (diagnose.cc: raised cosines 40 ms wide,
+// 20 ms apart): their amplitudes' columns, for pulses that straddle the
+// upper rollers leaving and the rail exit (0.10-0.13 s) and one in flight,
+// with a model parameter and the time offset beside them.
+TEST(FallbackLoads, JacobianMatchesCentralDifferencesAcrossEvents) {
+  std::vector<Film> films = TwoFilms(0.5);
+  films.resize(1);
+  films[0].loads = {{0.08, 0.04}, {0.10, 0.04}, {0.12, 0.04}, {0.30, 0.04}};
+  Values v = TwoFilmValues();
+  v.other_films.clear();
+  v.loads = {40, -20, 15, -30, 10, 8, 25, 30, -12, 5, -5, 3};
+  std::vector<int> dirs = {model::kTI, FilmIndex(kFilmTimeOffset, 0)};
+  for (int i = 0; i < 12; ++i) dirs.push_back(model::kNumParams + kNumFilmParams + i);
+  ExpectJacobianMatchesCentralDifferences(films, v, dirs, 4);
 }
 
 // The K-36DM case's four seat targets, seen from the range's tower camera.

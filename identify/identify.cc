@@ -225,6 +225,22 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
   }
   FitOptions opt;
   opt.multistart = req.multistart;
+  for (const PriorSpec& p : req.priors) {
+    const std::vector<int> gs = Resolve(p.name, n_films);
+    if (gs.empty()) throw InputError("--prior", "unknown parameter '" + p.name + "' (see `ejectid effects`)");
+    for (int g : gs) {
+      const GlobalInfo info = InfoOf(g, 0, n_films);
+      if (std::find(free.begin(), free.end(), g) == free.end())
+        throw InputError("--prior", fmt::format("{} is not free in this fit (add it to --free, or "
+                                                "leave it out of --fix)", info.name));
+      if (!(p.mean >= info.lower && p.mean <= info.upper))
+        throw InputError("--prior", fmt::format("{}: mean {} is outside [{}, {}] {}", p.name, p.mean,
+                                                info.lower, info.upper, info.unit));
+      if (!(p.sd > 0) || !std::isfinite(p.sd))
+        throw InputError("--prior", fmt::format("{}: sd {} is not a positive number", p.name, p.sd));
+      opt.priors.push_back({g, {p.mean, p.sd}});
+    }
+  }
   out.nominal = Fit(films, start, free, opt);
   // The first fit ended badly (not merely out of iterations on a model that
   // misses physics, which the diagnosis is for): try a Latin hypercube.
@@ -383,6 +399,13 @@ void WriteRunFolder(const IdentifyRequest& req, const IdentifyOutcome& out,
                      {"source", req.seat.sources[g]}});
   }
   fit["fixed"] = fixed;
+  // The Gaussian priors the fit carried (the --prior ones and the frame's own).
+  json priors = json::array();
+  for (const auto& [g, prior] : nom.priors) {
+    const GlobalInfo info = info_of(g);
+    priors.push_back({{"name", info.name}, {"mean", prior.first}, {"sd", prior.second}, {"unit", info.unit}});
+  }
+  fit["priors"] = priors;
   std::vector<std::string> names;
   for (int g : nom.free) names.push_back(info_of(g).name);
   std::vector<std::vector<double>> corr(names.size(), std::vector<double>(names.size()));
@@ -426,6 +449,7 @@ void WriteRunFolder(const IdentifyRequest& req, const IdentifyOutcome& out,
                      {"own_signature", c.distinguishable_ratio}, {"decision", c.decision},
                      {"reason", c.reason}});
     if (c.lr >= 0) cands.back()["likelihood_ratio"] = c.lr;  // refitted candidates only
+    if (c.left_share >= 0) cands.back()["mismatch_left_share"] = c.left_share;
   }
   diag["candidates"] = cands;
   if (dg.fallback.used) {
@@ -436,6 +460,7 @@ void WriteRunFolder(const IdentifyRequest& req, const IdentifyOutcome& out,
                         {"t_start_s", dg.fallback.t_start_s}, {"t_end_s", dg.fallback.t_end_s},
                         {"t_centre_s", dg.fallback.t_centre_s}, {"size", dg.fallback.size},
                         {"unit", dg.fallback.unit}, {"components", comps},
+                        {"mismatch_left_share", dg.fallback.left_share},
                         {"rms_after", RmsJson(dg.fallback.rms_after)}};
   }
   diag["verdict"] = dg.verdict;

@@ -27,6 +27,12 @@ struct AlsoFilm {
   digitised::Record record;
 };
 
+// What is known of a free parameter from elsewhere: a Gaussian prior.
+struct PriorSpec {
+  std::string name;
+  double mean = 0, sd = 0;
+};
+
 struct IdentifyRequest {
   std::string case_id;
   std::string case_dir, source;  // optional, for report.json
@@ -36,6 +42,9 @@ struct IdentifyRequest {
   digitised::Record record;
   std::vector<std::string> free;            // empty: the default set
   std::vector<std::pair<std::string, double>> fix;  // NAME=VALUE, also removes from free
+  // Each on a free parameter (an InputError otherwise); every fit, the
+  // diagnosis' refits included, carries them.
+  std::vector<PriorSpec> priors;
   bool diagnose = true;
   int multistart = 0;
   // More films fitted together with this one: the model parameters shared,
@@ -70,7 +79,8 @@ struct IdentifyOutcome {
   std::vector<std::vector<std::pair<std::string, double>>> film_events;  // per film
 };
 
-// Throws InputError naming the option for an unknown --free/--fix name, or
+// Throws InputError naming the option for an unknown --free/--fix/--prior name (or a
+// prior on a parameter not free, its mean outside the bounds, its sd not > 0), or
 // the digitised file when no sample falls in the modelled span.
 //
 // Several films: one joint nominal fit; the diagnosis then runs on the first

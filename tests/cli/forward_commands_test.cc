@@ -166,6 +166,29 @@ TEST(Identify, BadSystematicErrorExitsTwoNamingTheOption) {
   fs::remove_all(c);
 }
 
+// --prior NAME=MEAN+-SD: a malformed one, an unknown name, a parameter not
+// free, a mean out of its bounds or an sd that is not positive all exit 2
+// naming the option, before report.json is written.
+TEST(Identify, BadPriorExitsTwoNamingTheOption) {
+  const fs::path c = MinimalCase("idprior");
+  std::string rows;
+  for (int i = 0; i < 40; ++i) rows += std::to_string(0.002 * i) + ",0,0,16,0.01,0.01,0.3,ok\n";
+  WriteCsv(c / "ok.csv", rows);
+  for (const char* bad : {"T_I_N", "T_I_N=27000", "T_I_N=abc+-5", "T_I_N=27000+-0", "T_I_N=27000+--5",
+                          "T_I_N=27000+-5x", "T_I_N=27000+-nan", "warp_factor=1+-1", "T_I_N=-5+-1",
+                          "eff_rail_friction=0+-0.1"}) {
+    std::string err;
+    EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "ok.csv").string() +
+                             " --no-diagnose --prior " + bad + " --force --out " + (c / "out").string(),
+                         &err),
+              2)
+        << bad;
+    EXPECT_NE(err.find("--prior"), std::string::npos) << bad << ": " << err;
+    EXPECT_FALSE(fs::exists(c / "out" / "report.json")) << bad;
+  }
+  fs::remove_all(c);
+}
+
 }  // namespace
 
 namespace {
