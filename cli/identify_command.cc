@@ -149,6 +149,12 @@ std::string RunIdentifyCommand(const IdentifyArgs& a) {
                            outcome.diagnosis.verdict);
   if (!outcome.nominal.converged)
     std::cout << "note: the nominal fit did not converge (" << outcome.nominal.message << ")\n";
+  for (const identify::PriorCheck& c : identify::CheckPriors(outcome))
+    if (c.conflict_sigma >= 3)
+      std::cout << fmt::format(
+          "note: the film puts {} {:.1f} sigma from its prior ({:.6g} +- {:.3g} {}; fitted with it "
+          "{:.6g} +- {:.3g}): something the film sees acts against what the prior says\n",
+          c.name, c.conflict_sigma, c.mean, c.sd, c.unit, c.value, c.sigma);
   return outcome.diagnosis.verdict;
 }
 

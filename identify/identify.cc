@@ -153,6 +153,34 @@ Uncertainty UncertaintyOf(const FitResult& fit, const std::vector<Film>& films) 
 
 }  // namespace
 
+std::vector<PriorCheck> CheckPriors(const IdentifyOutcome& out) {
+  std::vector<PriorCheck> checks;
+  const FitResult& nom = out.nominal;
+  const int n_films = std::max(nom.values.n_films(), 1);
+  for (const auto& [g, prior] : nom.priors) {
+    const auto it = std::find(nom.free.begin(), nom.free.end(), g);
+    if (it == nom.free.end()) continue;
+    const int k = static_cast<int>(it - nom.free.begin());
+    const GlobalInfo info = InfoOf(g, 0, n_films);
+    PriorCheck c;
+    c.name = info.name;
+    c.unit = info.unit;
+    c.mean = prior.first;
+    c.sd = prior.second;
+    c.value = nom.values[g];
+    c.sigma = k < out.uncertainty.cov.rows() ? std::sqrt(std::max(out.uncertainty.cov(k, k), 0.0)) : 0.0;
+    // Posterior precision = the film's + the prior's (one parameter, Gaussian).
+    const double film_precision = c.sigma > 0 ? 1 / (c.sigma * c.sigma) - 1 / (c.sd * c.sd) : 0;
+    if (film_precision > 0) {
+      const double film_var = 1 / film_precision;
+      const double film_value = (c.value / (c.sigma * c.sigma) - c.mean / (c.sd * c.sd)) * film_var;
+      c.conflict_sigma = std::abs(film_value - c.mean) / std::sqrt(film_var + c.sd * c.sd);
+    }
+    checks.push_back(c);
+  }
+  return checks;
+}
+
 IdentifyOutcome Identify(const IdentifyRequest& req) {
   IdentifyOutcome out;
   const int n_films = 1 + static_cast<int>(req.also.size());
@@ -401,10 +429,9 @@ void WriteRunFolder(const IdentifyRequest& req, const IdentifyOutcome& out,
   fit["fixed"] = fixed;
   // The Gaussian priors the fit carried (the --prior ones and the frame's own).
   json priors = json::array();
-  for (const auto& [g, prior] : nom.priors) {
-    const GlobalInfo info = info_of(g);
-    priors.push_back({{"name", info.name}, {"mean", prior.first}, {"sd", prior.second}, {"unit", info.unit}});
-  }
+  for (const PriorCheck& c : CheckPriors(out))
+    priors.push_back({{"name", c.name}, {"mean", c.mean}, {"sd", c.sd}, {"unit", c.unit},
+                      {"value", c.value}, {"sigma", c.sigma}, {"conflict_sigma", c.conflict_sigma}});
   fit["priors"] = priors;
   std::vector<std::string> names;
   for (int g : nom.free) names.push_back(info_of(g).name);

@@ -89,6 +89,19 @@ struct IdentifyOutcome {
 // fit. The other films' mismatch under the joint fits is reported per film.
 IdentifyOutcome Identify(const IdentifyRequest& request);
 
+// A prior set against what the film says of its parameter: the fitted value
+// and sigma (with the prior), and how far the film alone puts it from the
+// prior's mean in their combined sigma (the film's own value and sigma
+// recovered from the posterior's, a Gaussian approximation). A large
+// `conflict_sigma` says that something the film sees acts against the
+// prior: a catapult weaker on the film than on its bench test is a force on
+// the rails the model lacks (rail friction) as much as a weak catapult.
+struct PriorCheck {
+  std::string name, unit;
+  double mean = 0, sd = 0, value = 0, sigma = 0, conflict_sigma = 0;
+};
+std::vector<PriorCheck> CheckPriors(const IdentifyOutcome& outcome);
+
 // Writes the run folder (atomically, file by file). The first film's files
 // at the top; each further film k's residuals.csv, digitised.csv,
 // events.csv and trajectory_final.csv in films/<k>/.
