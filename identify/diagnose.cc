@@ -420,6 +420,19 @@ Fallback LocalisedLoad(const Film& film, const FitResult& current, const FitOpti
     fb = std::move(fb_gn);
   }
   if (!fb.eval.sim_ok) return f;
+  // The grid's 20 ms put a blow's time no closer than 10 ms: the cluster
+  // shifted half a step either way, from the fit's values, the best kept.
+  for (const double shift : {-kPulseStep_s / 2, kPulseStep_s / 2}) {
+    Film shifted = ff;
+    for (LocalLoad& l : shifted.loads) l.t_start_s += shift;
+    if (shifted.loads.front().t_start_s < 0) continue;
+    FitResult fs = Fit(shifted, fb.values, free, fo);
+    if (fs.eval.sim_ok && WeightedCost(fs.eval, w, shifted, false) < WeightedCost(fb.eval, w, ff, false)) {
+      LOG(INFO) << "fallback shifted by " << shift << " s: cost " << WeightedCost(fs.eval, w, shifted, false);
+      ff = std::move(shifted);
+      fb = std::move(fs);
+    }
+  }
   // Kept on the tests an effect must pass: it pays for its 3 parameters per
   // pulse (BIC with coloured residuals) and explains a real share of the
   // misfit beyond the noise; and, since a load free in every direction over
