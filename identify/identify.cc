@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include <fmt/format.h>
+#include <glog/logging.h>
 #include <nlohmann/json.hpp>
 
 #include "common/atomic_write.h"
@@ -181,6 +182,10 @@ std::vector<PriorCheck> CheckPriors(const IdentifyOutcome& out) {
   return checks;
 }
 
+namespace {
+constexpr int kNominalContinueIterations = 160;
+}  // namespace
+
 IdentifyOutcome Identify(const IdentifyRequest& req) {
   IdentifyOutcome out;
   const int n_films = 1 + static_cast<int>(req.also.size());
@@ -277,6 +282,25 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
     opt.multistart = 6;
     FitResult again = Fit(films, start, free, opt);
     if (again.cost < out.nominal.cost) out.nominal = again;
+  }
+  // Out of iterations (a model that misses physics is a slow valley): carry
+  // on from where it stopped, the noise it found kept. The diagnosis measures
+  // every likelihood ratio from this fit, and a refit that merely finished
+  // converging would otherwise count as evidence for the effect it freed.
+  if (!out.nominal.converged && out.nominal.eval.sim_ok && out.nominal.iterations >= opt.max_iterations) {
+    FitOptions more = opt;
+    more.multistart = 0;
+    more.reestimate_noise = false;
+    more.max_iterations = kNominalContinueIterations;
+    FitResult cont = Fit(films, out.nominal.values, free, more);
+    LOG(INFO) << "nominal fit continued: " << cont.message << " (" << cont.iterations << " more iterations), cost "
+              << out.nominal.cost << " -> " << cont.cost;
+    if (cont.eval.sim_ok && cont.cost <= out.nominal.cost) {
+      cont.iterations += out.nominal.iterations;
+      cont.starts = out.nominal.starts;
+      cont.starts_agreed = out.nominal.starts_agreed;
+      out.nominal = cont;
+    }
   }
   out.uncertainty = UncertaintyOf(out.nominal, films);
   auto events_of = [&](int k, const Values& v) {
