@@ -328,7 +328,7 @@ constexpr double kPulsePriorForce = 60, kPulsePriorMoment = 30;
 // parameters explain projected out, the variance inflated for coloured
 // residuals); the best grows into a neighbour while that adds a chi-square
 // (3 dof) of 16 (p 1e-3); the cluster's amplitudes are then fitted with the
-// free parameters, and kept when they pay for themselves in BIC. Until
+// free parameters, and kept on the tests below. Until
 // session 8 the pulses covered every flagged window at once and their sum
 // was reported: on film (seed 201) the canopy strike, 60 N s aft and down at
 // 0.31 s, read as 296 N s up the back at 0.96 s.
