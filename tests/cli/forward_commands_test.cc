@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <iterator>
 #include <string>
 
@@ -135,58 +136,47 @@ TEST(Digitise, BadTimestampsExitTwoNamingFileAndLine) {
   fs::remove_all(c);
 }
 
-TEST(Identify, UnknownFreeParameterExitsTwo) {
-  const fs::path c = MinimalCase("idfree");
+// `identify` on a 40-sample record of a seat at rest, once per value of
+// `option` (with `extra` options): each exits 2 naming the option, before
+// report.json is written.
+void ExpectEachValueRefused(const std::string& case_name, const std::string& option,
+                            std::initializer_list<const char*> values, const std::string& extra = "") {
+  const fs::path c = MinimalCase(case_name);
   std::string rows;
   for (int i = 0; i < 40; ++i) rows += std::to_string(0.002 * i) + ",0,0,16,0.01,0.01,0.3,ok\n";
   WriteCsv(c / "ok.csv", rows);
-  EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "ok.csv").string() +
-                       " --free T_I_N,warp_factor --force --out " + (c / "out").string()), 2);
-  EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "ok.csv").string() +
-                       " --fix T_I_N=-5 --force --out " + (c / "out").string()), 2);
+  for (const char* bad : values) {
+    std::string err;
+    EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "ok.csv").string() + " " + extra + " " +
+                             option + " " + bad + " --force --out " + (c / "out").string(),
+                         &err),
+              2)
+        << option << " " << bad;
+    EXPECT_NE(err.find(option), std::string::npos) << option << " " << bad << ": " << err;
+    EXPECT_FALSE(fs::exists(c / "out" / "report.json")) << option << " " << bad;
+  }
   fs::remove_all(c);
+}
+
+TEST(Identify, UnknownFreeParameterExitsTwo) {
+  ExpectEachValueRefused("idfree", "--free", {"T_I_N,warp_factor"});
+  ExpectEachValueRefused("idfix", "--fix", {"T_I_N=-5", "warp_factor=1"});
 }
 
 TEST(Identify, BadSystematicErrorExitsTwoNamingTheOption) {
-  const fs::path c = MinimalCase("idsys");
-  std::string rows;
-  for (int i = 0; i < 40; ++i) rows += std::to_string(0.002 * i) + ",0,0,16,0.01,0.01,0.3,ok\n";
-  WriteCsv(c / "ok.csv", rows);
-  for (const char* bad : {"0.001,0.001,0.02", "-0.001,0.001,0.02,0.1", "0.001,0.001,0.02,0", "0.001,x,0.02,0.1",
-                          "nan,0.001,0.02,0.1", "5,0.001,0.02,0.1"}) {
-    std::string err;
-    EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "ok.csv").string() +
-                             " --systematic " + bad + " --force --out " + (c / "out").string(),
-                         &err),
-              2)
-        << bad;
-    EXPECT_NE(err.find("--systematic"), std::string::npos) << bad << ": " << err;
-  }
-  EXPECT_FALSE(fs::exists(c / "out" / "report.json"));
-  fs::remove_all(c);
+  ExpectEachValueRefused("idsys", "--systematic",
+                         {"0.001,0.001,0.02", "-0.001,0.001,0.02,0.1", "0.001,0.001,0.02,0", "0.001,x,0.02,0.1",
+                          "nan,0.001,0.02,0.1", "5,0.001,0.02,0.1"});
 }
 
 // --prior NAME=MEAN+-SD: a malformed one, an unknown name, a parameter not
-// free, a mean out of its bounds or an sd that is not positive all exit 2
-// naming the option, before report.json is written.
+// free, a mean out of its bounds or an sd that is not positive.
 TEST(Identify, BadPriorExitsTwoNamingTheOption) {
-  const fs::path c = MinimalCase("idprior");
-  std::string rows;
-  for (int i = 0; i < 40; ++i) rows += std::to_string(0.002 * i) + ",0,0,16,0.01,0.01,0.3,ok\n";
-  WriteCsv(c / "ok.csv", rows);
-  for (const char* bad : {"T_I_N", "T_I_N=27000", "T_I_N=abc+-5", "T_I_N=27000+-0", "T_I_N=27000+--5",
+  ExpectEachValueRefused("idprior", "--prior",
+                         {"T_I_N", "T_I_N=27000", "T_I_N=abc+-5", "T_I_N=27000+-0", "T_I_N=27000+--5",
                           "T_I_N=27000+-5x", "T_I_N=27000+-nan", "warp_factor=1+-1", "T_I_N=-5+-1",
-                          "eff_rail_friction=0+-0.1"}) {
-    std::string err;
-    EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "ok.csv").string() +
-                             " --no-diagnose --prior " + bad + " --force --out " + (c / "out").string(),
-                         &err),
-              2)
-        << bad;
-    EXPECT_NE(err.find("--prior"), std::string::npos) << bad << ": " << err;
-    EXPECT_FALSE(fs::exists(c / "out" / "report.json")) << bad;
-  }
-  fs::remove_all(c);
+                          "eff_rail_friction=0+-0.1"},
+                         "--no-diagnose");
 }
 
 }  // namespace
