@@ -482,24 +482,22 @@ TEST(Covariance, ASlowlyVaryingErrorWidensWhatTheModelWouldFollow) {
 
 // A prior against the film: the film's own value and sigma recovered from
 // the posterior's (precisions add) and their distance from the prior's mean.
-// The rail-friction film (seed 201) with a bench test of 27000 +- 270 N: the
-// fit gives 25849.7 +- 11.53 N, so the film alone says 25847.7 +- 11.54 N,
-// 4.26 sigma from the bench test; a prior the film agrees with is ~0.
+// A case worked by hand: the film alone says 3 sqrt(2) +- 1 and the prior
+// 0 +- 1; with equal precisions the posterior is their mean, 3/sqrt(2) +-
+// 1/sqrt(2), and the film is 3 sqrt(2) / sqrt(1 + 1) = 3 sigma from the
+// prior. A prior the fit sits on (the film agreeing) is 0 sigma away.
 TEST(CheckPriors, SaysHowFarTheFilmPutsAParameterFromItsPrior) {
   IdentifyOutcome out;
   out.nominal.free = {model::kTI, model::kCAScale};
-  out.nominal.values.model[model::kTI] = 25849.7;
-  out.nominal.priors = {{model::kTI, {27000.0, 270.0}}, {model::kCAScale, {1.0, 0.05}}};
+  out.nominal.values.model[model::kTI] = 3 / std::sqrt(2.0);
   out.nominal.values.model[model::kCAScale] = 1.0;
-  out.uncertainty.cov = Eigen::Vector2d(11.53 * 11.53, 0.01 * 0.01).asDiagonal();
+  out.nominal.priors = {{model::kTI, {0.0, 1.0}}, {model::kCAScale, {1.0, 0.05}}};
+  out.uncertainty.cov = Eigen::Vector2d(0.5, 0.01 * 0.01).asDiagonal();
   const std::vector<PriorCheck> c = CheckPriors(out);
   ASSERT_EQ(c.size(), 2u);
   EXPECT_EQ(c[0].name, "T_I_N");
-  EXPECT_NEAR(c[0].sigma, 11.53, 1e-9);
-  const double film_var = 1 / (1 / (11.53 * 11.53) - 1 / (270.0 * 270.0));
-  const double film_value = (25849.7 / (11.53 * 11.53) - 27000 / (270.0 * 270.0)) * film_var;
-  EXPECT_NEAR(c[0].conflict_sigma, (27000 - film_value) / std::sqrt(film_var + 270.0 * 270.0), 1e-9);
-  EXPECT_NEAR(c[0].conflict_sigma, 4.26, 0.01);
+  EXPECT_NEAR(c[0].sigma, 1 / std::sqrt(2.0), 1e-12);
+  EXPECT_NEAR(c[0].conflict_sigma, 3.0, 1e-12);
   EXPECT_NEAR(c[1].conflict_sigma, 0.0, 1e-12);
   // A prior on a parameter that is not free is not checked.
   out.nominal.free = {model::kCAScale};
