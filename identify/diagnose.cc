@@ -328,12 +328,13 @@ constexpr double kPulsePriorForce = 60, kPulsePriorMoment = 30;
 // parameters explain projected out, the variance inflated for coloured
 // residuals); the best grows into a neighbour while that adds a chi-square
 // (3 dof) of 16 (p 1e-3); the cluster's amplitudes are then fitted with the
-// free parameters, and kept on the tests below. Until
+// free parameters, and kept on the tests below (`severity_before`: the
+// MismatchSeverity of `current`'s windows). Until
 // session 8 the pulses covered every flagged window at once and their sum
 // was reported: on film (seed 201) the canopy strike, 60 N s aft and down at
 // 0.31 s, read as 296 N s up the back at 0.96 s.
 Fallback LocalisedLoad(const Film& film, const FitResult& current, const FitOptions& refit_opt,
-                       const std::vector<std::pair<std::string, double>>& events) {
+                       const std::vector<std::pair<std::string, double>>& events, double severity_before) {
   Fallback f;
   const int n_used = static_cast<int>(film.used.size());
   const double t_last = film.record.samples[film.used.back()].t_s;
@@ -450,7 +451,6 @@ Fallback LocalisedLoad(const Film& film, const FitResult& current, const FitOpti
   const double inflate = std::max(1.0, ColouredVarianceFactor(Weighted(current) - Weighted(fb), Weighted(current)));
   const double lr = 2.0 * (cost0 - cost1) / inflate;
   const double dbic = -lr + 3.0 * nl * std::log(std::max(3.0 * n_used / inflate, 2.0));
-  const double severity_before = MismatchSeverity(LocateMismatch(ff, current, events));
   const double left = MismatchSeverity(LocateMismatch(ff, fb, events)) / std::max(severity_before, 1e-12);
   const double share = (cost0 - cost1) / std::max(cost0 - 1.5 * n_used, 1e-9);
   LOG(INFO) << "fallback: likelihood ratio " << lr << ", BIC " << dbic << ", " << 100 * share
@@ -500,9 +500,6 @@ Fallback LocalisedLoad(const Film& film, const FitResult& current, const FitOpti
   f.t_start_s = ff.loads.front().t_start_s;
   f.t_end_s = ff.loads.back().t_start_s + ff.loads.back().duration_s;
   f.t_centre_s = wsum > 0 ? tc / wsum : 0.5 * (f.t_start_s + f.t_end_s);
-  f.axis = f.components[0].axis;
-  f.size = f.components[0].value;
-  f.unit = f.components[0].unit;
   f.rms_after = PhysicalRms(ff, fb.eval);
   auto words = [](const LoadComponent& lc) {
     const double v = std::abs(lc.value);
@@ -868,8 +865,9 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
   }
 
   // Fallback: a short load where it explains most of the mismatch left.
-  if (d.added.empty() && !LocateMismatch(film, current, events).empty())
-    d.fallback = LocalisedLoad(film, current, refit_opt, events);
+  // (No effect kept: `current` is the nominal fit, whose mismatch d.mismatch is.)
+  if (d.added.empty() && !d.mismatch.empty())
+    d.fallback = LocalisedLoad(film, current, refit_opt, events, MismatchSeverity(d.mismatch));
   // A library effect that was refitted and left less of the mismatch than the
   // fallback's load does explains it better, though it failed another test:
   // the verdict says so instead of describing a generic load (a camera at

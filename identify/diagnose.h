@@ -64,11 +64,11 @@ struct LoadComponent {
 struct Fallback {
   bool used = false;
   std::string description;
-  // The most significant component (axis, size, unit), as components[0].
-  std::string axis, unit;
-  double t_start_s = 0, t_end_s = 0, size = 0;
+  double t_start_s = 0, t_end_s = 0;
   double t_centre_s = 0;  // the load's centre, weighted by its size
-  std::vector<LoadComponent> components;  // those >= 2 sigma from zero, most significant first
+  // Those >= 2 sigma from zero, most significant first (at least one when
+  // used; report.json's axis, size and unit are the first's).
+  std::vector<LoadComponent> components;
   double left_share = 1;  // the share of the mismatch its fit leaves
   std::array<double, 3> rms_after{};
 };

@@ -507,10 +507,11 @@ void WriteRunFolder(const IdentifyRequest& req, const IdentifyOutcome& out,
     json comps = json::array();
     for (const auto& c : dg.fallback.components)
       comps.push_back({{"axis", c.axis}, {"value", c.value}, {"sigma", c.sigma}, {"unit", c.unit}});
-    diag["fallback"] = {{"description", dg.fallback.description}, {"axis", dg.fallback.axis},
+    const LoadComponent& first = dg.fallback.components.front();
+    diag["fallback"] = {{"description", dg.fallback.description}, {"axis", first.axis},
                         {"t_start_s", dg.fallback.t_start_s}, {"t_end_s", dg.fallback.t_end_s},
-                        {"t_centre_s", dg.fallback.t_centre_s}, {"size", dg.fallback.size},
-                        {"unit", dg.fallback.unit}, {"components", comps},
+                        {"t_centre_s", dg.fallback.t_centre_s}, {"size", first.value},
+                        {"unit", first.unit}, {"components", comps},
                         {"mismatch_left_share", dg.fallback.left_share},
                         {"rms_after", RmsJson(dg.fallback.rms_after)}};
   }
