@@ -7,6 +7,7 @@
 
 #include "Eigen/QR"
 #include "fmt/format.h"
+#include "fmt/ranges.h"
 #include "glog/logging.h"
 #include "identify/effects.h"
 #include "model/params.h"
@@ -132,7 +133,31 @@ double RecordFps(const Film& film) {
   return step > 0 ? 1.0 / step : 0;
 }
 
+// The longest of the windows if it spans more than kLongMismatchSamples at
+// the record's frame rate; null otherwise.
+const MismatchWindow* LongMismatch(const std::vector<MismatchWindow>& windows, double fps) {
+  const MismatchWindow* longest = nullptr;
+  for (const MismatchWindow& w : windows)
+    if (!longest || w.t_end_s - w.t_start_s > longest->t_end_s - longest->t_start_s) longest = &w;
+  if (!longest || (longest->t_end_s - longest->t_start_s) * fps <= kLongMismatchSamples) return nullptr;
+  return longest;
+}
+
+int ChannelIndex(const std::string& channel) {
+  return channel == "x_m" ? 0 : channel == "z_m" ? 1 : 2;
+}
+
 }  // namespace
+
+const char* OutcomeName(Outcome o) {
+  switch (o) {
+    case Outcome::kAdequate: return "adequate";
+    case Outcome::kEffects: return "effects";
+    case Outcome::kFallback: return "fallback";
+    case Outcome::kUnexplained: return "unexplained";
+  }
+  return "adequate";
+}
 
 double MismatchSeverity(const std::vector<MismatchWindow>& windows) {
   double s = 0;
@@ -217,7 +242,7 @@ std::vector<std::vector<double>> EffectStarts(const Values& at, const std::vecto
 
 FitResult RefitWithEffect(Film& film, const Values& at, const std::vector<int>& free,
                           const std::vector<int>& dirs, const FitOptions& options,
-                          const Eigen::VectorXd& weights, double expected_lr, double cost_at) {
+                          const Eigen::VectorXd& weights, double expected_white_lr, double cost_at) {
   const int n_loads = static_cast<int>(film.loads.size());
   FitResult best;
   double best_cost = std::numeric_limits<double>::infinity();
@@ -225,9 +250,13 @@ FitResult RefitWithEffect(Film& film, const Values& at, const std::vector<int>& 
   for (const std::vector<double>& s : EffectStarts(at, dirs, n_loads)) {
     // The refit from `at` delivered a good part of what the score test
     // expected: not stuck, so the further starts (each a full fit) are not
-    // needed.
-    if (!first && expected_lr > 0 && std::isfinite(best_cost) &&
-        2 * (cost_at - best_cost) >= kEnoughOfExpected * expected_lr)
+    // needed. Both sides as if the residuals were white: the raw cost
+    // decrease against the score before its coloured-residual correction.
+    // (Set against the corrected score, chute_delay's refit on the late
+    // parachutes' film, seed 201, gained 420 of a corrected 665 and was
+    // "not stuck" at a likelihood ratio of 10, its further starts untried.)
+    if (!first && expected_white_lr > 0 && std::isfinite(best_cost) &&
+        2 * (cost_at - best_cost) >= kEnoughOfExpected * expected_white_lr)
       break;
     first = false;
     Values v = at;
@@ -235,6 +264,8 @@ FitResult RefitWithEffect(Film& film, const Values& at, const std::vector<int>& 
     FitResult f = Fit(film, v, free, options);
     if (!f.eval.sim_ok) continue;
     const double c = WeightedCost(f.eval, weights, film, false);
+    LOG(INFO) << "refit start " << fmt::format("{}", fmt::join(s, ",")) << ": " << f.message
+              << " (" << f.iterations << " iterations), cost " << cost_at << " -> " << c;
     if (c < best_cost) {
       best_cost = c;
       best = f;
@@ -455,8 +486,17 @@ Fallback LocalisedLoad(const Film& film, const FitResult& current, const FitOpti
   const double share = (cost0 - cost1) / std::max(cost0 - 1.5 * n_used, 1e-9);
   LOG(INFO) << "fallback: likelihood ratio " << lr << ", BIC " << dbic << ", " << 100 * share
             << " % of the misfit beyond the noise, " << 100 * left << " % of the mismatch left";
-  if (dbic >= 0 || share < kMinMisfitShare || left > kConfoundedLeftShare) return f;
   f.left_share = left;
+  if (dbic >= 0 || share < kMinMisfitShare || left > kConfoundedLeftShare) {
+    f.rejected_because = fmt::format(
+        "a load at {:.2f}-{:.2f} s {}", ff.loads.front().t_start_s,
+        ff.loads.back().t_start_s + ff.loads.back().duration_s,
+        dbic >= 0 ? fmt::format("does not pay for its {} parameters (BIC {:+.0f})", 3 * nl, dbic)
+        : share < kMinMisfitShare
+            ? fmt::format("takes only {:.0f} % of the misfit beyond the noise", 100 * share)
+            : fmt::format("leaves {:.0f} % of the mismatch", 100 * left));
+    return f;
+  }
 
   // Its components, summed over the pulses, with their sigmas.
   Eigen::MatrixXd Jw = fb.eval.J;
@@ -531,6 +571,12 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
   CHECK_EQ(nominal.values.n_films(), 1) << "the diagnosis works on a single-film fit";
   Diagnosis d;
   d.mismatch = LocateMismatch(film, nominal, events);
+  {
+    double longest = 0;
+    for (const MismatchWindow& m : d.mismatch) longest = std::max(longest, m.t_end_s - m.t_start_s);
+    LOG(INFO) << "mismatch: " << d.mismatch.size() << " windows, the longest " << longest << " s, severity "
+              << MismatchSeverity(d.mismatch);
+  }
   const int n_loads = static_cast<int>(film.loads.size());
   const int n_used = static_cast<int>(film.used.size());
   // Held-out blocks: every fifth block of 20 samples.
@@ -591,7 +637,8 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       const Eigen::MatrixXd F = St.transpose() * St;
       const Eigen::VectorXd a = F.ldlt().solve(g);
       double inflate = ColouredVarianceFactor(St * a, r);
-      cs.score = F.norm() > 0 ? g.dot(a) / inflate : 0;
+      cs.white_score = F.norm() > 0 ? g.dot(a) : 0;
+      cs.score = cs.white_score / inflate;
       cs.p_value = ChiSquareSf(cs.score, static_cast<int>(dirs.size()));
       // Measured (docs/accuracy/diagnosis.md): letting such a candidate compete
       // named the T_II offset right, but also named mass or the CM offset for a
@@ -688,7 +735,7 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
         Assessed a;
         const std::vector<int> try_free = Union(current.free, try_dirs);
         a.with = RefitWithEffect(film, current.values, try_free, try_dirs, refit_opt, w,
-                                 starts ? cs.score : 1e-300, cost0);
+                                 starts ? cs.white_score : 1e-300, cost0);
         a.cost1 = WeightedCost(a.with.eval, w, film, false);
         Eigen::MatrixXd Jw = a.with.eval.J;
         for (int i = 0; i < Jw.rows(); ++i) Jw.row(i) *= w(i);
@@ -876,7 +923,11 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
     for (const CandidateScore& c : d.candidates)
       if (c.left_share >= 0 && c.left_share < d.fallback.left_share) {
         LOG(INFO) << "fallback dropped: " << c.id << " left " << 100 * c.left_share << " % of the mismatch";
-        d.fallback = Fallback();
+        Fallback dropped;
+        dropped.rejected_because = fmt::format(
+            "a load at {:.2f}-{:.2f} s leaves {:.0f} % of the mismatch, more than {} does", d.fallback.t_start_s,
+            d.fallback.t_end_s, 100 * d.fallback.left_share, c.id);
+        d.fallback = dropped;
         break;
       }
   d.final_fit = current;
@@ -889,13 +940,32 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
     for (std::size_t i = 0; i < d.added.size(); ++i)
       ids += (i ? " and " : "") + d.added[i].id +
              (d.added[i].meaning.empty() ? "" : " (" + d.added[i].meaning + ")");
+    d.outcome = Outcome::kEffects;
     d.verdict = fmt::format(
         "The film shows physics the nominal model left out: {}; with it the residuals fall to x "
         "{:.1f} cm, z {:.1f} cm, pitch {:.2f} deg RMS (from {:.1f} cm, {:.1f} cm, {:.2f} deg).",
         ids, 100 * rms1[0], 100 * rms1[1], rms1[2], 100 * rms0[0], 100 * rms0[1], rms0[2]);
     d.verdict += VerdictNearTies(d);
   } else if (d.fallback.used) {
+    d.outcome = Outcome::kFallback;
     d.verdict = "The film shows " + d.fallback.description + ".";
+  } else if (const MismatchWindow* longest = LongMismatch(d.mismatch, RecordFps(film))) {
+    // Not the noise's short windows: the model does not fit, and the reader
+    // must hear that, with what was tried, rather than "adequate" (late
+    // parachutes on film, seed 201: pitch 1.1 deg RMS, 5.3x the noise over
+    // the whole record, was called "adequate within the noise after all").
+    const int c = ChannelIndex(longest->channel);
+    d.outcome = Outcome::kUnexplained;
+    d.verdict = fmt::format(
+        "The film disagrees with the model beyond its noise, and neither a library effect nor a "
+        "localised load explains it: the nominal fit leaves x {:.1f} mm, z {:.1f} mm, pitch {:.2f} deg "
+        "RMS, the longest mismatch in {} from {:.2f} to {:.2f} s at {:.1f} times the noise.",
+        1000 * rms0[0], 1000 * rms0[1], rms0[2], kChannelWords[c], longest->t_start_s, longest->t_end_s,
+        longest->rms_std);
+    d.verdict += VerdictRefittedNotKept(d);
+    if (!d.fallback.rejected_because.empty())
+      d.verdict += " A localised load was fitted and not kept: " + d.fallback.rejected_because + ".";
+    d.verdict += VerdictNotTestable(d);
   } else {
     d.verdict = d.mismatch.empty()
                     ? fmt::format("The model is adequate: the nominal fit leaves residuals the "

@@ -32,6 +32,9 @@ double MismatchSeverity(const std::vector<MismatchWindow>& windows);
 struct CandidateScore {
   std::string id, physics;
   double score = 0, p_value = 1;
+  // The score as if the residuals were white (before the coloured-residual
+  // correction): what the refit's raw cost decrease is set against.
+  double white_score = 0;
   double distinguishable_ratio = 0;  // |S~| / |S|
   bool distinguishable = false;
   std::string decision;  // added, rejected, not significant, indistinguishable
@@ -71,7 +74,24 @@ struct Fallback {
   std::vector<LoadComponent> components;
   double left_share = 1;  // the share of the mismatch its fit leaves
   std::array<double, 3> rms_after{};
+  // Tried and not kept: why, in words ("a load at 0.80-1.00 s leaves 61 % of
+  // the mismatch"); empty when used or not tried.
+  std::string rejected_because;
 };
+
+// What the diagnosis concluded (report.json's diagnosis.outcome).
+// kAdequate: the nominal fit leaves no mismatch, or only short windows
+// (none longer than kLongMismatchSamples) that nothing explains, as a null
+// film does. kEffects: effects added. kFallback: no effect, but a localised
+// load explains the mismatch. kUnexplained: a mismatch beyond short windows
+// remains and neither explains it: the model does not fit this film.
+enum class Outcome { kAdequate, kEffects, kFallback, kUnexplained };
+const char* OutcomeName(Outcome o);  // "adequate", "effects", "fallback", "unexplained"
+
+// A mismatch window longer than this many samples is not a null film's
+// (film suite, 500 fps: the six null films' longest was 74 samples, 0.148 s;
+// the 497 fps camera's 181, late parachutes' 755).
+inline constexpr int kLongMismatchSamples = 100;
 
 struct Diagnosis {
   std::vector<MismatchWindow> mismatch;
@@ -79,6 +99,7 @@ struct Diagnosis {
   std::vector<AddedEffect> added;
   Fallback fallback;
   FitResult final_fit;
+  Outcome outcome = Outcome::kAdequate;
   std::string verdict;
 };
 

@@ -517,6 +517,7 @@ void WriteRunFolder(const IdentifyRequest& req, const IdentifyOutcome& out,
   }
   diag["verdict"] = dg.verdict;
   diag["run"] = out.diagnosed;
+  if (out.diagnosed) diag["outcome"] = OutcomeName(dg.outcome);
   report["diagnosis"] = diag;
   json evs = json::array();
   for (const auto& [n, t] : out.events) evs.push_back({{"event", n}, {"t_s", t}});

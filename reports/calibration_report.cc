@@ -645,7 +645,11 @@ std::string EffectsSection(const RunFolder& run) {
     h += "</table>\n";
   }
   h += "<h3>Effects added to the model</h3>\n";
-  if (r.effects_added.empty()) {
+  if (r.effects_added.empty() && r.outcome == "unexplained") {
+    h += "<p class=\"unexplained\">None: the nominal model was kept, but it does not fit this film. "
+         "The mismatch above is beyond the noise, and no library effect or localised load explains "
+         "it; the verdict lists what was tried.</p>\n";
+  } else if (r.effects_added.empty()) {
     h += "<p>None: the nominal model was kept.</p>\n";
   } else {
     for (const auto& e : r.effects_added) {

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "common/input_error.h"
 #include "reports/testing/synthetic_run.h"
@@ -164,6 +165,21 @@ TEST_F(CalibrationReportTest, RunWithOptionalPartsMissingStillBuilds) {
     EXPECT_TRUE(plots.count(plot)) << plot;
   EXPECT_FALSE(plots.count("loads_n"));
   EXPECT_FALSE(plots.count("correlation"));
+}
+
+// A diagnosis that kept nothing because nothing explains the mismatch must
+// not read as "the nominal model was kept" alone.
+TEST_F(CalibrationReportTest, AnUnexplainedMismatchIsNotReportedAsAFit) {
+  testing::WriteSyntheticRun(dir_);
+  nlohmann::json report = nlohmann::json::parse(Read(dir_ / "report.json"));
+  report["diagnosis"]["effects_added"] = nlohmann::json::array();
+  report["diagnosis"].erase("fallback");
+  report["diagnosis"]["outcome"] = "unexplained";
+  Write(dir_ / "report.json", report.dump());
+  WriteCalibrationReport(dir_);
+  const std::string html = Read(dir_ / "report.html");
+  EXPECT_NE(html.find("but it does not fit this film"), std::string::npos);
+  EXPECT_EQ(html.find("None: the nominal model was kept.</p>"), std::string::npos);
 }
 
 TEST_F(CalibrationReportTest, MalformedReportJsonIsNamed) {

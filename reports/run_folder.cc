@@ -250,6 +250,7 @@ void ReadDiagnosis(const JsonReader& r, const json& d, RunReport& out) {
     fb.size = r.OptNumber(*f, "size", p);
     out.fallback = std::move(fb);
   }
+  out.outcome = r.OptString(d, "outcome", path);
   out.verdict = r.OptString(d, "verdict", path);
 }
 

@@ -100,6 +100,9 @@ struct RunReport {
   std::vector<EffectAdded> effects_added;
   std::vector<Candidate> candidates;
   std::optional<Fallback> fallback;
+  // diagnosis.outcome: adequate, effects, fallback or unexplained; empty in a
+  // report.json from before it or from elsewhere.
+  std::string outcome;
   std::string verdict;
   std::vector<Event> events;
   std::optional<Loads> loads;

@@ -44,7 +44,7 @@ digitised::Record SyntheticRecord(const cli::Truth& truth, unsigned seed, const 
 }
 
 ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigned seed,
-                              const Noise& noise) {
+                              const Noise& noise, const std::function<void(digitised::Record*)>& distort) {
   const auto t0 = std::chrono::steady_clock::now();
   static const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
   model::Flight flight;
@@ -61,6 +61,7 @@ ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigne
   req.flight = flight;
   req.declared_wind_mps = truth.declared_wind_mps;
   req.record = SyntheticRecord(truth, seed, noise);
+  if (distort) distort(&req.record);
   const identify::IdentifyOutcome o = identify::Identify(req);
   if (const char* dir = std::getenv("EJECTID_CONCEALED_OUT")) {  // for a look at one case
     std::filesystem::create_directories(dir);
@@ -72,6 +73,7 @@ ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigne
   std::set<std::string> named;
   for (const auto& a : o.diagnosis.added) named.insert(a.id);
   if (o.diagnosis.fallback.used) named.insert(cli::FallbackLabel({truth_id}, o.diagnosis.fallback.t_centre_s));
+  if (o.diagnosis.outcome == identify::Outcome::kUnexplained) named.insert("unexplained");
   out.named = cli::JoinEffectIds(named);
   out.rms_nominal = identify::PhysicalRms(o.film, o.nominal.eval);
   // The fallback's localised load is not part of the final model; its own

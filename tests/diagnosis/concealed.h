@@ -4,6 +4,7 @@
 // frame times with Gaussian digitiser noise, handed to identify with the
 // case's declared knowledge only, and what the diagnosis named.
 
+#include <functional>
 #include <string>
 
 #include "cli/truth_effects.h"
@@ -24,13 +25,18 @@ digitised::Record SyntheticRecord(const cli::Truth& truth, unsigned seed, const 
 
 struct ConcealedOutcome {
   std::string truth_id, expected;
-  std::string named;  // every effect kept, sorted and joined by "+" (and "fallback"), or "none"
+  // Every effect kept, sorted and joined by "+" (and "fallback"); "unexplained"
+  // when none is but the diagnosis says the model does not fit; or "none".
+  std::string named;
   std::string verdict;
   double seconds = 0;
   std::array<double, 3> rms_nominal{}, rms_final{};  // x m, z m, theta deg
 };
 
+// `distort`, when given, changes the record before the fit (an error of the
+// camera rather than physics of the seat, say).
 ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigned seed,
-                              const Noise& noise = {});
+                              const Noise& noise = {},
+                              const std::function<void(digitised::Record*)>& distort = {});
 
 }  // namespace ejectid::testing

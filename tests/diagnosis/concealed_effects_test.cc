@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <string>
 #include <utility>
 #include <vector>
@@ -42,6 +43,27 @@ TEST(ConcealedEffects, AnUnlistedBlowIsLocatedAndDescribedByTheFallback) {
   EXPECT_LT(o.rms_final[2], 1.5 * 0.3) << o.verdict;
   EXPECT_LT(o.rms_final[0], 1.5 * 0.005) << o.verdict;
   EXPECT_LT(o.rms_final[1], 1.5 * 0.005) << o.verdict;
+}
+
+// A mismatch over the whole record that nothing in the model can make: the
+// camera rocking on its mount, its image turning by 1 deg at 3 Hz about the
+// launch point, so that the measured pitch and the position of C both
+// wobble. No library effect is physics of the camera's mount, and the
+// fallback's load is short: the verdict must say the film disagrees with
+// the model and nothing explains it, not "adequate".
+TEST(ConcealedEffects, AMismatchNothingExplainsIsReportedAsUnexplained) {
+  const ConcealedOutcome o = RunConcealed("none", 0.0, 7, Noise{}, [](digitised::Record* rec) {
+    for (digitised::Sample& s : rec->samples) {
+      const double a = 1.0 * M_PI / 180 * std::sin(2 * M_PI * 3.0 * s.t_s);
+      const double x = s.x_m, z = s.z_m;
+      s.x_m = std::cos(a) * x - std::sin(a) * z;
+      s.z_m = std::sin(a) * x + std::cos(a) * z;
+      s.theta_deg += a * 180 / M_PI;
+    }
+  });
+  EXPECT_EQ(o.named, "unexplained") << o.verdict;
+  EXPECT_NE(o.verdict.find("disagrees with the model beyond its noise"), std::string::npos) << o.verdict;
+  EXPECT_EQ(o.verdict.find("adequate"), std::string::npos) << o.verdict;
 }
 
 // Effects whose signature the free parameters mostly share (1-5 % their

@@ -110,6 +110,7 @@ int main(int argc, char** argv) {
         for (const auto& a : d.value("effects_added", nlohmann::json::array())) got.insert(a.at("id").get<std::string>());
         if (d.contains("fallback") && !d["fallback"].is_null())
           got.insert(ejectid::cli::FallbackLabel(c.truth_ids, d["fallback"].value("t_centre_s", -1.0)));
+        if (d.value("outcome", "") == "unexplained") got.insert("unexplained");
         named = ejectid::cli::JoinEffectIds(got);
         verdict = d.value("verdict", "");
       }
