@@ -665,6 +665,21 @@ std::string ReasonKind(const std::string& reason) {
   return out;
 }
 
+// The pose of a measured frame refitted to the targets in `subset` alone,
+// from the pixels the pass measured them at.
+std::optional<Eigen::Vector3d> PoseOnTargets(const Calibration& cal, const Case& c, const FrameResult& f,
+                                             const std::vector<int>& subset) {
+  std::vector<cv::Point2f> seen;
+  for (int j : subset)
+    seen.emplace_back(static_cast<float>(f.targets[j].px.x() - f.shake_px.x()),
+                      static_cast<float>(f.targets[j].px.y() - f.shake_px.y()));
+  std::vector<Eigen::Vector2d> ideal;
+  for (const cv::Point2f& p : Undistort(cal, seen)) ideal.emplace_back(p.x, p.y);
+  const RigidFit fit = FitSeat(cal, c.targets, subset, ideal, f.x_z_theta);
+  if (!fit.ok) return std::nullopt;
+  return fit.state;
+}
+
 // After the pass: ignition, dropped frames, times, pooled noise, status,
 // and the digitised record.
 // What the record's pose is (digitised::PoseSource): FitSeat's rigid fit in
@@ -758,27 +773,42 @@ void Finish(const Case& c, const Calibration& cal, const std::vector<FrameTimest
     }
     if (dd.size() >= 20) step_noise = Median(dd) / std::sqrt(3.0);
   }
-  auto same_targets = [](const FrameResult& a, const FrameResult& b) {
-    for (size_t j = 0; j < a.targets.size() && j < b.targets.size(); ++j)
-      if (a.targets[j].measured != b.targets[j].measured) return false;
-    return true;
+  // The step of C between two frames, from poses fitted to the same
+  // targets: on a seat rolled out of the plane, the rigid fits to different
+  // subsets of its targets jump by centimetres, and read as drops they shift
+  // every later time. Frames that saw different targets are both refitted
+  // to those they share (at least two). Until 2026-12-18 such steps were
+  // skipped, and a drop next to a frame with a target lost went unseen: on
+  // the film suite's seed 201, 2 of the late parachutes' 3 drops, and one
+  // of 3 on 4 other films of that seed, each putting every later time a
+  // frame late.
+  auto step_of = [&](const FrameResult& a, const FrameResult& b) -> std::optional<double> {
+    std::vector<int> common;
+    bool same = true;
+    for (size_t j = 0; j < a.targets.size() && j < b.targets.size(); ++j) {
+      same = same && a.targets[j].measured == b.targets[j].measured;
+      if (a.targets[j].measured && b.targets[j].measured) common.push_back(static_cast<int>(j));
+    }
+    if (same) return (b.x_z_theta.head<2>() - a.x_z_theta.head<2>()).norm();
+    if (common.size() < 2) return std::nullopt;
+    const std::optional<Eigen::Vector3d> pa = PoseOnTargets(cal, c, a, common), pb = PoseOnTargets(cal, c, b, common);
+    if (!pa || !pb) return std::nullopt;
+    return (pb->head<2>() - pa->head<2>()).norm();
   };
   for (size_t k = 0; k + 1 < idx.size(); ++k) {
     const FrameResult& a = frames[idx[k]];
     const FrameResult& b = frames[idx[k + 1]];
     if (b.exposure - a.exposure != 1) continue;
-    // Steps only between poses fitted to the same targets: on a seat rolled
-    // out of the plane, the rigid fits to changing subsets of its targets
-    // jump by centimetres, and read as drops they shift every later time.
-    if (!same_targets(a, b)) continue;
-    const double step = (b.x_z_theta.head<2>() - a.x_z_theta.head<2>()).norm();
+    const std::optional<double> step_ab = step_of(a, b);
+    if (!step_ab) continue;
+    const double step = *step_ab;
     std::vector<double> around;
     for (size_t m = (k >= 4 ? k - 4 : 0); m + 1 < idx.size() && m <= k + 4; ++m) {
       if (m == k) continue;
       const FrameResult& p = frames[idx[m]];
       const FrameResult& q = frames[idx[m + 1]];
-      if (q.exposure - p.exposure == 1 && same_targets(p, q))
-        around.push_back((q.x_z_theta.head<2>() - p.x_z_theta.head<2>()).norm());
+      if (q.exposure - p.exposure != 1) continue;
+      if (const std::optional<double> s = step_of(p, q)) around.push_back(*s);
     }
     if (around.size() < 4) continue;
     const double med = Median(around);

@@ -425,6 +425,33 @@ TEST_F(DigitiseDamaged, OverlayAndFramesAreWritten) {
   EXPECT_EQ(calls, r.qa.frames_read);
 }
 
+// A drop next to a frame where a target was lost (smoke, a low match): the
+// step across it is measured on the targets both frames saw. Skipped until
+// 2026-12-18, such a drop went unseen and every later time was a frame late
+// (film suite, seed 201: 2 of the late parachutes' 3 drops).
+TEST(DigitiseDrops, ADropBesideAFrameThatLostATargetIsFound) {
+  RenderOptions opt;
+  opt.duration_s = 0.6;
+  opt.drop_rate = 0.03;  // five drops on this seed, none in a row
+  const Rendered r = RenderAndDigitise("drops", opt);
+  std::vector<int> drop_truth;
+  for (const auto& d : r.truth.film["dropped_exposures"]) drop_truth.push_back(d["after_frame"].get<int>());
+  EXPECT_EQ(r.result.qa.dropped_after_frames, drop_truth);
+  // The film has such a drop (else the test would not test it).
+  std::map<int, const FrameResult*> by_frame;
+  for (const FrameResult& f : r.result.frames) by_frame[f.frame] = &f;
+  int beside_a_lost_target = 0;
+  for (int after : drop_truth) {
+    const auto a = by_frame.find(after), b = by_frame.find(after + 1);
+    if (a == by_frame.end() || b == by_frame.end() || !a->second->measured || !b->second->measured) continue;
+    bool differ = false;
+    for (std::size_t j = 0; j < a->second->targets.size(); ++j)
+      differ = differ || a->second->targets[j].measured != b->second->targets[j].measured;
+    beside_a_lost_target += differ;
+  }
+  EXPECT_GT(beside_a_lost_target, 0) << drop_truth.size() << " drops";
+}
+
 TEST(DigitiseTimestamps, TimesComeFromTheTimeCodes) {
   RenderOptions opt;
   opt.duration_s = 0.1;
