@@ -616,6 +616,23 @@ FitResult Fit(std::vector<Film>& films, const Values& start, const std::vector<i
   return FitFilms(ptrs, start, free, options);
 }
 
+FitResult CarryOn(std::vector<Film>& films, const FitResult& stopped, const std::vector<int>& free,
+                  const FitOptions& options, int more_iterations) {
+  if (stopped.converged || !stopped.eval.sim_ok || stopped.iterations < options.max_iterations) return stopped;
+  FitOptions more = options;
+  more.multistart = 0;
+  more.reestimate_noise = false;
+  more.max_iterations = more_iterations;
+  FitResult cont = Fit(films, stopped.values, free, more);
+  LOG(INFO) << "fit carried on: " << cont.message << " (" << cont.iterations << " more iterations), cost "
+            << stopped.cost << " -> " << cont.cost;
+  if (!cont.eval.sim_ok || cont.cost > stopped.cost) return stopped;
+  cont.iterations += stopped.iterations;
+  cont.starts = stopped.starts;
+  cont.starts_agreed = stopped.starts_agreed;
+  return cont;
+}
+
 FitResult FilmSlice(const FitResult& joint, int k) {
   FitResult s = joint;
   const int a = joint.eval.film_rows[k], rows = joint.eval.film_rows[k + 1] - a;

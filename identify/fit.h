@@ -186,6 +186,15 @@ FitResult Fit(Film& film, const Values& start, const std::vector<int>& free,
 FitResult Fit(std::vector<Film>& films, const Values& start, const std::vector<int>& free,
               const FitOptions& options);
 
+// A fit that ran out of its iterations (a model that misses physics is a
+// slow valley), carried on from where it stopped for up to `more_iterations`
+// more, the noise it found kept (the films' noise_scale as it left them):
+// the carried-on fit when it ends no worse, with the iterations of both;
+// `stopped` itself when it had converged, failed, or stopped for another
+// reason.
+FitResult CarryOn(std::vector<Film>& films, const FitResult& stopped, const std::vector<int>& free,
+                  const FitOptions& options, int more_iterations);
+
 // Film k's share of a joint fit (its residuals, weights and Jacobian rows,
 // every column kept), as a FitResult over that film alone.
 FitResult FilmSlice(const FitResult& joint, int k);

@@ -394,6 +394,50 @@ TEST(JointFit, RecoversEachFilmsTimeOffsetOnShortRecords) {
   EXPECT_EQ(s1.noise_scale, fit.noise_scales[1]);
 }
 
+// A fit stopped by its iteration limit is carried on to convergence, from
+// where it stopped and with the noise it found; a converged one is left as
+// it is.
+TEST(CarryOn, AFitOutOfIterationsIsFinishedWithTheNoiseItFound) {
+  std::vector<Film> films(1);
+  films[0].flight = ZeroZero();
+  films[0].record = RecordOf(ZeroZero(), 0.0, 0.0, 1.0, 3);
+  films[0].seat = &Seat();
+  Values start;
+  start.model = model::NominalParams(Seat(), 0.0);
+  SelectSamples(&films[0], start);
+  // The catapult and the rocket's profile far off: the slow valley where
+  // T_I, t_I and the knots trade off.
+  start.model[model::kTI] *= 1.3;
+  start.model[model::kTIDuration] *= 0.7;
+  std::vector<int> free = {model::kTI, model::kTIDuration, model::kDampCD, model::kCAScale,
+                           FilmIndex(kFilmXOffset, 0), FilmIndex(kFilmZOffset, 0),
+                           FilmIndex(kFilmThetaBias, 0)};
+  for (int k = 0; k < 5; ++k) {
+    start.model[model::kTII0 + k] *= k % 2 ? 0.6 : 1.4;
+    free.push_back(model::kTII0 + k);
+  }
+  FitOptions opt;
+  opt.max_iterations = 3;
+  const FitResult stopped = Fit(films, start, free, opt);
+  std::printf("[ carry on ] stopped: %s, %d iterations, cost %.6g\n", stopped.message.c_str(), stopped.iterations, stopped.cost);
+  ASSERT_TRUE(stopped.eval.sim_ok);
+  ASSERT_FALSE(stopped.converged);
+  ASSERT_GE(stopped.iterations, opt.max_iterations);  // summed over its noise passes
+  const FitResult done = CarryOn(films, stopped, free, opt, 200);
+  std::printf("[ carry on ] done: %s, %d iterations, cost %.6g\n", done.message.c_str(), done.iterations, done.cost);
+  EXPECT_TRUE(done.converged) << done.message;
+  EXPECT_LT(done.cost, stopped.cost);
+  EXPECT_GT(done.iterations, stopped.iterations);
+  EXPECT_EQ(done.noise_scale, stopped.noise_scale);
+  // The nominal T_I is the truth: within 2 % once finished.
+  const double truth = model::NominalParams(Seat(), 0.0)[model::kTI];
+  EXPECT_NEAR(done.values[model::kTI], truth, 0.02 * truth);
+  // Already converged: nothing to carry on.
+  const FitResult again = CarryOn(films, done, free, opt, 200);
+  EXPECT_EQ(again.iterations, done.iterations);
+  EXPECT_EQ(again.cost, done.cost);
+}
+
 TEST(Covariance, IndependentRecordsEachKeepTheirOwnAutocorrelation) {
   // Coloured residuals (AR(1), 0.8) on a random Jacobian.
   std::mt19937 rng(3);

@@ -287,21 +287,7 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
   // on from where it stopped, the noise it found kept. The diagnosis measures
   // every likelihood ratio from this fit, and a refit that merely finished
   // converging would otherwise count as evidence for the effect it freed.
-  if (!out.nominal.converged && out.nominal.eval.sim_ok && out.nominal.iterations >= opt.max_iterations) {
-    FitOptions more = opt;
-    more.multistart = 0;
-    more.reestimate_noise = false;
-    more.max_iterations = kNominalContinueIterations;
-    FitResult cont = Fit(films, out.nominal.values, free, more);
-    LOG(INFO) << "nominal fit continued: " << cont.message << " (" << cont.iterations << " more iterations), cost "
-              << out.nominal.cost << " -> " << cont.cost;
-    if (cont.eval.sim_ok && cont.cost <= out.nominal.cost) {
-      cont.iterations += out.nominal.iterations;
-      cont.starts = out.nominal.starts;
-      cont.starts_agreed = out.nominal.starts_agreed;
-      out.nominal = cont;
-    }
-  }
+  out.nominal = CarryOn(films, out.nominal, free, opt, kNominalContinueIterations);
   out.uncertainty = UncertaintyOf(out.nominal, films);
   auto events_of = [&](int k, const Values& v) {
     const double t_end = films[k].record.samples.back().t_s + 0.1;
