@@ -37,6 +37,7 @@ constexpr double kStartBand = 30;
 // gained less than this share of the likelihood ratio its score predicted
 // (stuck: 0.1 for a score of 102 on the late parachutes).
 constexpr double kEnoughOfExpected = 0.25;
+constexpr int kRefitCarryOnIterations = 160;  // beyond the refit's own 80, as for the nominal fit
 // A mostly confounded candidate is kept only if the mismatch it leaves is at
 // most this share of the mismatch before it (MismatchSeverity). At the film
 // level a null film leaves a few short windows near 1.5 standardised RMS, so
@@ -261,7 +262,10 @@ FitResult RefitWithEffect(Film& film, const Values& at, const std::vector<int>& 
     first = false;
     Values v = at;
     for (std::size_t k = 0; k < dirs.size(); ++k) v[dirs[k]] = s[k];
-    FitResult f = Fit(film, v, free, options);
+    // Out of iterations, carried on as the nominal fit is: a refit stopped
+    // short is not a fair test of its effect (chute_delay from -0.3 s on the
+    // late parachutes' film, seed 201, stopped at 80 iterations).
+    FitResult f = CarryOn(film, Fit(film, v, free, options), free, options, kRefitCarryOnIterations);
     if (!f.eval.sim_ok) continue;
     const double c = WeightedCost(f.eval, weights, film, false);
     LOG(INFO) << "refit start " << fmt::format("{}", fmt::join(s, ",")) << ": " << f.message

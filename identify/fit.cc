@@ -616,14 +616,15 @@ FitResult Fit(std::vector<Film>& films, const Values& start, const std::vector<i
   return FitFilms(ptrs, start, free, options);
 }
 
-FitResult CarryOn(std::vector<Film>& films, const FitResult& stopped, const std::vector<int>& free,
-                  const FitOptions& options, int more_iterations) {
+namespace {
+FitResult CarryOnFilms(const Films& films, const FitResult& stopped, const std::vector<int>& free,
+                       const FitOptions& options, int more_iterations) {
   if (stopped.converged || !stopped.eval.sim_ok || stopped.iterations < options.max_iterations) return stopped;
   FitOptions more = options;
   more.multistart = 0;
   more.reestimate_noise = false;
   more.max_iterations = more_iterations;
-  FitResult cont = Fit(films, stopped.values, free, more);
+  FitResult cont = FitFilms(films, stopped.values, free, more);
   LOG(INFO) << "fit carried on: " << cont.message << " (" << cont.iterations << " more iterations), cost "
             << stopped.cost << " -> " << cont.cost;
   if (!cont.eval.sim_ok || cont.cost > stopped.cost) return stopped;
@@ -631,6 +632,19 @@ FitResult CarryOn(std::vector<Film>& films, const FitResult& stopped, const std:
   cont.starts = stopped.starts;
   cont.starts_agreed = stopped.starts_agreed;
   return cont;
+}
+}  // namespace
+
+FitResult CarryOn(Film& film, const FitResult& stopped, const std::vector<int>& free,
+                  const FitOptions& options, int more_iterations) {
+  return CarryOnFilms({&film}, stopped, free, options, more_iterations);
+}
+
+FitResult CarryOn(std::vector<Film>& films, const FitResult& stopped, const std::vector<int>& free,
+                  const FitOptions& options, int more_iterations) {
+  Films ptrs;
+  for (Film& f : films) ptrs.push_back(&f);
+  return CarryOnFilms(ptrs, stopped, free, options, more_iterations);
 }
 
 FitResult FilmSlice(const FitResult& joint, int k) {
