@@ -134,12 +134,18 @@ double RecordFps(const Film& film) {
   return step > 0 ? 1.0 / step : 0;
 }
 
-// The longest of the windows if it spans more than kLongMismatchSamples at
-// the record's frame rate; null otherwise.
-const MismatchWindow* LongMismatch(const std::vector<MismatchWindow>& windows, double fps) {
+// The longest of the windows; null when there are none.
+const MismatchWindow* LongestWindow(const std::vector<MismatchWindow>& windows) {
   const MismatchWindow* longest = nullptr;
   for (const MismatchWindow& w : windows)
     if (!longest || w.t_end_s - w.t_start_s > longest->t_end_s - longest->t_start_s) longest = &w;
+  return longest;
+}
+
+// The longest window if it spans more than kLongMismatchSamples at the
+// record's frame rate (not a null film's); null otherwise.
+const MismatchWindow* LongMismatch(const std::vector<MismatchWindow>& windows, double fps) {
+  const MismatchWindow* longest = LongestWindow(windows);
   if (!longest || (longest->t_end_s - longest->t_start_s) * fps <= kLongMismatchSamples) return nullptr;
   return longest;
 }
@@ -575,12 +581,9 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
   CHECK_EQ(nominal.values.n_films(), 1) << "the diagnosis works on a single-film fit";
   Diagnosis d;
   d.mismatch = LocateMismatch(film, nominal, events);
-  {
-    double longest = 0;
-    for (const MismatchWindow& m : d.mismatch) longest = std::max(longest, m.t_end_s - m.t_start_s);
-    LOG(INFO) << "mismatch: " << d.mismatch.size() << " windows, the longest " << longest << " s, severity "
-              << MismatchSeverity(d.mismatch);
-  }
+  if (const MismatchWindow* longest = LongestWindow(d.mismatch))
+    LOG(INFO) << "mismatch: " << d.mismatch.size() << " windows, the longest " << longest->t_end_s - longest->t_start_s
+              << " s, severity " << MismatchSeverity(d.mismatch);
   const int n_loads = static_cast<int>(film.loads.size());
   const int n_used = static_cast<int>(film.used.size());
   // Held-out blocks: every fifth block of 20 samples.
