@@ -675,6 +675,7 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
     });
     const std::vector<MismatchWindow> mismatch_before = LocateMismatch(film, current, events);
     const bool mismatch_now = !mismatch_before.empty();
+    const bool long_now = LongMismatch(mismatch_before, RecordFps(film)) != nullptr;
     const double severity_before = MismatchSeverity(mismatch_before);
     // Refit the best-scoring candidates (the score is a linearisation at a
     // fit distorted by what is missing, so the top few are refitted) and
@@ -690,15 +691,19 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       if (cs.decision != "candidate") continue;
       // A mostly confounded candidate is refitted only if the fit without it
       // shows a mismatch or its score is beyond doubt (kBeyondDoubtP); nor
-      // once an effect has been added: then what is left is small and
-      // mostly-confounded terms soak it up as easily as any (and each refit
-      // costs a full fit: the demo's second round).
+      // once an effect has been added, unless what is left is still a long
+      // mismatch (LongMismatch): a short remainder mostly-confounded terms
+      // soak up as easily as any (and each refit costs a full fit: the
+      // demo's second round). (Session 9: with the headrest charge and a
+      // headwind concealed together, the headrest impulse left the pitch
+      // at 0.65 deg RMS, 6x the noise, over 1.3 s, and the wind, 8 % its
+      // own, was never tried.)
       const bool beyond_doubt = cs.p_value < kBeyondDoubtP;
-      if (!cs.distinguishable && ((!mismatch_now && !beyond_doubt) || round > 0)) {
+      if (!cs.distinguishable && ((!mismatch_now && !beyond_doubt) || (round > 0 && !long_now))) {
         cs.decision = "not significant";
         cs.reason = round > 0 ? fmt::format(
             "only {:.0f} % of its signature is its own on this film, and mostly confounded "
-            "candidates are tried only before any effect is added",
+            "candidates are tried after an effect is added only while a long mismatch remains",
             100 * cs.distinguishable_ratio)
                               : fmt::format(
             "only {:.0f} % of its signature is its own on this film and the fit without it "
@@ -799,14 +804,19 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
         cs.lr = lr;
         cs.refit_round = round;
       }
-      // The share of the mismatch before this refit that is left after it
-      // (located once, when a test asks).
-      std::optional<double> left_share_once;
+      // The mismatch left after this refit (located once, when a test asks),
+      // and its share of the mismatch before it.
+      std::optional<std::vector<MismatchWindow>> after_once;
+      auto after = [&]() -> const std::vector<MismatchWindow>& {
+        if (!after_once) {
+          after_once = LocateMismatch(film, with, events);
+          cs.left_share = MismatchSeverity(*after_once) / std::max(severity_before, 1e-12);
+        }
+        return *after_once;
+      };
       auto left_share = [&] {
-        if (!left_share_once)
-          cs.left_share = *(left_share_once = MismatchSeverity(LocateMismatch(film, with, events)) /
-                                              std::max(severity_before, 1e-12));
-        return *left_share_once;
+        after();
+        return cs.left_share;
       };
       std::string why;
       if (!with.eval.sim_ok) why = "the refit's simulation failed";
@@ -828,11 +838,22 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
         // could be any such term soaking up structure left by another cause,
         // so it must take away nearly all the mismatch (what is left no more
         // than kConfoundedLeftShare of it, as a null film's short windows).
+        // Nor may what it leaves be a long mismatch (LongMismatch), which
+        // a null film does not show: a share is small beside a large
+        // mismatch before (the canopy strike's digitised record, seed 561:
+        // thrust2_offset at 27 mm left 9 % of it, the pitch still 2x the
+        // noise over 0.41 s).
         if (left_share() > kConfoundedLeftShare)
           why = fmt::format(
               "only {:.0f} % of its signature is its own on this film and with it {:.0f} % of "
               "the mismatch remains (likelihood ratio {:.0f})",
               100 * cs.distinguishable_ratio, 100 * left_share(), lr);
+        else if (const MismatchWindow* longest = LongMismatch(after(), RecordFps(film)))
+          why = fmt::format(
+              "only {:.0f} % of its signature is its own on this film and with it a mismatch in "
+              "{} remains from {:.2f} to {:.2f} s (likelihood ratio {:.0f})",
+              100 * cs.distinguishable_ratio, kChannelWords[ChannelIndex(longest->channel)],
+              longest->t_start_s, longest->t_end_s, lr);
       }
       if (why.empty() && lr > best_lr) {
         // Held-out check: both models fitted without the held-out blocks.
