@@ -838,17 +838,21 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
         // could be any such term soaking up structure left by another cause,
         // so it must take away nearly all the mismatch (what is left no more
         // than kConfoundedLeftShare of it, as a null film's short windows).
-        // Nor may what it leaves be a long mismatch (LongMismatch), which
-        // a null film does not show: a share is small beside a large
-        // mismatch before (the canopy strike's digitised record, seed 561:
-        // thrust2_offset at 27 mm left 9 % of it, the pitch still 2x the
-        // noise over 0.41 s).
+        // Nor, as the first effect, may what it leaves be a long mismatch
+        // (LongMismatch), which a null film does not show: a share is small
+        // beside a large mismatch before (the canopy strike's digitised
+        // record, seed 561: thrust2_offset at 27 mm left 9 % of it, the
+        // pitch still 2x the noise over 0.41 s). After a first effect, what
+        // its own form leaves is not the later candidate's to take away:
+        // with the headrest charge and a headwind on film (seed 201), the
+        // wind took the pitch from 0.65 to 0.15 deg RMS and left a window
+        // of 165 samples. (Decided after seeing those two records.)
         if (left_share() > kConfoundedLeftShare)
           why = fmt::format(
               "only {:.0f} % of its signature is its own on this film and with it {:.0f} % of "
               "the mismatch remains (likelihood ratio {:.0f})",
               100 * cs.distinguishable_ratio, 100 * left_share(), lr);
-        else if (const MismatchWindow* longest = LongMismatch(after(), RecordFps(film)))
+        else if (const MismatchWindow* longest = round == 0 ? LongMismatch(after(), RecordFps(film)) : nullptr)
           why = fmt::format(
               "only {:.0f} % of its signature is its own on this film and with it a mismatch in "
               "{} remains from {:.2f} to {:.2f} s (likelihood ratio {:.0f})",
