@@ -90,7 +90,8 @@ const char* OutcomeName(Outcome o);  // "adequate", "effects", "fallback", "unex
 
 // A mismatch window longer than this many samples is not a null film's
 // (film suite, 500 fps: the six null films' longest was 74 samples, 0.148 s;
-// the 497 fps camera's 181, late parachutes' 755).
+// the 497 fps camera's 181; the late parachutes' with two dropped frames
+// missed by the digitiser, 755).
 inline constexpr int kLongMismatchSamples = 100;
 
 struct Diagnosis {
