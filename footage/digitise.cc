@@ -795,22 +795,19 @@ void Finish(const Case& c, const Calibration& cal, const std::vector<FrameTimest
     if (!pa || !pb) return std::nullopt;
     return (pb->head<2>() - pa->head<2>()).norm();
   };
-  for (size_t k = 0; k + 1 < idx.size(); ++k) {
-    const FrameResult& a = frames[idx[k]];
-    const FrameResult& b = frames[idx[k + 1]];
-    if (b.exposure - a.exposure != 1) continue;
-    const std::optional<double> step_ab = step_of(a, b);
-    if (!step_ab) continue;
-    const double step = *step_ab;
+  // Each step once (a step is its own test's and eight neighbours'): between
+  // consecutive measured frames one exposure apart.
+  std::vector<std::optional<double>> steps(idx.size() > 0 ? idx.size() - 1 : 0);
+  for (size_t k = 0; k < steps.size(); ++k)
+    if (frames[idx[k + 1]].exposure - frames[idx[k]].exposure == 1) steps[k] = step_of(frames[idx[k]], frames[idx[k + 1]]);
+  for (size_t k = 0; k < steps.size(); ++k) {
+    if (!steps[k]) continue;
+    const double step = *steps[k];
     std::vector<double> around;
-    for (size_t m = (k >= 4 ? k - 4 : 0); m + 1 < idx.size() && m <= k + 4; ++m) {
-      if (m == k) continue;
-      const FrameResult& p = frames[idx[m]];
-      const FrameResult& q = frames[idx[m + 1]];
-      if (q.exposure - p.exposure != 1) continue;
-      if (const std::optional<double> s = step_of(p, q)) around.push_back(*s);
-    }
+    for (size_t m = (k >= 4 ? k - 4 : 0); m < steps.size() && m <= k + 4; ++m)
+      if (m != k && steps[m]) around.push_back(*steps[m]);
     if (around.size() < 4) continue;
+    const FrameResult& a = frames[idx[k]];
     const double med = Median(around);
     const bool clear = med > 0.008 || (step_noise > 0 && med > 0.002 && step - med > 5 * step_noise);
     if (clear && step > 1.55 * med && step < 2.6 * med) {

@@ -37,7 +37,6 @@ constexpr double kStartBand = 30;
 // gained less than this share of the likelihood ratio its score predicted
 // (stuck: 0.1 for a score of 102 on the late parachutes).
 constexpr double kEnoughOfExpected = 0.25;
-constexpr int kRefitCarryOnIterations = 160;  // beyond the refit's own 80, as for the nominal fit
 // A mostly confounded candidate is kept only if the mismatch it leaves is at
 // most this share of the mismatch before it (MismatchSeverity). At the film
 // level a null film leaves a few short windows near 1.5 standardised RMS, so
@@ -151,7 +150,7 @@ const MismatchWindow* LongMismatch(const std::vector<MismatchWindow>& windows, d
 }
 
 int ChannelIndex(const std::string& channel) {
-  return channel == "x_m" ? 0 : channel == "z_m" ? 1 : 2;
+  return static_cast<int>(std::find(kChannels, kChannels + 2, channel) - kChannels);  // theta_deg: 2
 }
 
 }  // namespace
@@ -271,7 +270,7 @@ FitResult RefitWithEffect(Film& film, const Values& at, const std::vector<int>& 
     // Out of iterations, carried on as the nominal fit is: a refit stopped
     // short is not a fair test of its effect (chute_delay from -0.3 s on the
     // late parachutes' film, seed 201, stopped at 80 iterations).
-    FitResult f = CarryOn(film, Fit(film, v, free, options), free, options, kRefitCarryOnIterations);
+    FitResult f = CarryOn(film, Fit(film, v, free, options), free, options, kCarryOnIterations);
     if (!f.eval.sim_ok) continue;
     const double c = WeightedCost(f.eval, weights, film, false);
     LOG(INFO) << "refit start " << fmt::format("{}", fmt::join(s, ",")) << ": " << f.message
@@ -581,6 +580,7 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
   CHECK_EQ(nominal.values.n_films(), 1) << "the diagnosis works on a single-film fit";
   Diagnosis d;
   d.mismatch = LocateMismatch(film, nominal, events);
+  const double fps = RecordFps(film);
   if (const MismatchWindow* longest = LongestWindow(d.mismatch))
     LOG(INFO) << "mismatch: " << d.mismatch.size() << " windows, the longest " << longest->t_end_s - longest->t_start_s
               << " s, severity " << MismatchSeverity(d.mismatch);
@@ -675,7 +675,7 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
     });
     const std::vector<MismatchWindow> mismatch_before = LocateMismatch(film, current, events);
     const bool mismatch_now = !mismatch_before.empty();
-    const bool long_now = LongMismatch(mismatch_before, RecordFps(film)) != nullptr;
+    const bool long_now = LongMismatch(mismatch_before, fps) != nullptr;
     const double severity_before = MismatchSeverity(mismatch_before);
     // Refit the best-scoring candidates (the score is a linearisation at a
     // fit distorted by what is missing, so the top few are refitted) and
@@ -852,7 +852,7 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
               "only {:.0f} % of its signature is its own on this film and with it {:.0f} % of "
               "the mismatch remains (likelihood ratio {:.0f})",
               100 * cs.distinguishable_ratio, 100 * left_share(), lr);
-        else if (const MismatchWindow* longest = round == 0 ? LongMismatch(after(), RecordFps(film)) : nullptr)
+        else if (const MismatchWindow* longest = round == 0 ? LongMismatch(after(), fps) : nullptr)
           why = fmt::format(
               "only {:.0f} % of its signature is its own on this film and with it a mismatch in "
               "{} remains from {:.2f} to {:.2f} s (likelihood ratio {:.0f})",
@@ -910,7 +910,7 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
         spec_vals.push_back(it == dirs.end() ? 0.0 : vals[it - dirs.begin()]);
         spec_sigs.push_back(it == dirs.end() ? 0.0 : sigs[it - dirs.begin()]);
       }
-      ae.meaning = EffectMeaning(cs.id, spec_vals, spec_sigs, RecordFps(film));
+      ae.meaning = EffectMeaning(cs.id, spec_vals, spec_sigs, fps);
       if (!held.empty()) {
         std::string list;
         for (std::size_t k = 0; k < held.size(); ++k) list += (k ? ", " : "") + held[k];
@@ -981,7 +981,7 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
   } else if (d.fallback.used) {
     d.outcome = Outcome::kFallback;
     d.verdict = "The film shows " + d.fallback.description + ".";
-  } else if (const MismatchWindow* longest = LongMismatch(d.mismatch, RecordFps(film))) {
+  } else if (const MismatchWindow* longest = LongMismatch(d.mismatch, fps)) {
     // Not the noise's short windows: the model does not fit, and the reader
     // must hear that, with what was tried, rather than "adequate" (late
     // parachutes on film, seed 201: pitch 1.1 deg RMS, 5.3x the noise over

@@ -192,6 +192,9 @@ FitResult Fit(std::vector<Film>& films, const Values& start, const std::vector<i
 // the carried-on fit when it ends no worse, with the iterations of both;
 // `stopped` itself when it had converged, failed, or stopped for another
 // reason.
+// How many more iterations the nominal fit and the diagnosis' refits are
+// carried on for (beyond their own 40 and 80).
+inline constexpr int kCarryOnIterations = 160;
 FitResult CarryOn(Film& film, const FitResult& stopped, const std::vector<int>& free,
                   const FitOptions& options, int more_iterations);
 FitResult CarryOn(std::vector<Film>& films, const FitResult& stopped, const std::vector<int>& free,

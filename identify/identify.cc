@@ -182,10 +182,6 @@ std::vector<PriorCheck> CheckPriors(const IdentifyOutcome& out) {
   return checks;
 }
 
-namespace {
-constexpr int kNominalContinueIterations = 160;
-}  // namespace
-
 IdentifyOutcome Identify(const IdentifyRequest& req) {
   IdentifyOutcome out;
   const int n_films = 1 + static_cast<int>(req.also.size());
@@ -287,7 +283,7 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
   // on from where it stopped, the noise it found kept. The diagnosis measures
   // every likelihood ratio from this fit, and a refit that merely finished
   // converging would otherwise count as evidence for the effect it freed.
-  out.nominal = CarryOn(films, out.nominal, free, opt, kNominalContinueIterations);
+  out.nominal = CarryOn(films, out.nominal, free, opt, kCarryOnIterations);
   out.uncertainty = UncertaintyOf(out.nominal, films);
   auto events_of = [&](int k, const Values& v) {
     const double t_end = films[k].record.samples.back().t_s + 0.1;
