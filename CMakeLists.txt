@@ -16,6 +16,15 @@ if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
 endif()
 
+# Every warning GCC's -Wall -Wextra gives is cleared in the project's own
+# code (session 10: a `const double fps = fps;` had compiled silently), and
+# CI's Release build turns them into errors (EJECTID_WERROR).
+option(EJECTID_WERROR "Treat compiler warnings as errors" OFF)
+add_compile_options(-Wall -Wextra)
+if(EJECTID_WERROR)
+  add_compile_options(-Werror)
+endif()
+
 option(EJECTID_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(EJECTID_FUZZ "Build libFuzzer targets (clang only)" OFF)
 option(EJECTID_BENCHMARKS "Build Google Benchmark targets" ON)

@@ -127,38 +127,19 @@ PoseSource ParsePose(const std::string& text, const std::string& where) {
   std::copy(c.begin(), c.end(), pose.camera_W.begin());
   const std::vector<double> r = numbers(1, "axes", 9, "axes R00 R01 .. R22");
   std::copy(r.begin(), r.end(), pose.R_KW.begin());
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) {
-      double dot = 0;
-      for (int k = 0; k < 3; ++k) dot += r[3 * i + k] * r[3 * j + k];
-      if (std::abs(dot - (i == j)) > 1e-6)
-        throw InputError(where, "pose: axes: the rows are not orthonormal (not a rotation)");
-    }
-  const double det = r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6]) +
-                     r[2] * (r[3] * r[7] - r[4] * r[6]);
-  if (det < 0) throw InputError(where, "pose: axes: a reflection, not a rotation");
   const std::vector<double> f = numbers(2, "focal", 2, "focal FX FY");
-  if (!(f[0] > 0 && f[1] > 0)) throw InputError(where, "pose: focal: must be > 0 px");
   pose.fx_px = f[0];
   pose.fy_px = f[1];
   for (size_t i = 3; i < parts.size(); ++i) {
     const std::vector<std::string> w = Words(parts[i]);
     if (w.size() != 5 || w[0] != "target")
       throw InputError(where, "pose: expected 'target NAME X Y Z' (m, seat axes), got '" + parts[i] + "'");
-    if (w[1].find('+') != std::string::npos)
-      throw InputError(where, "pose: target name '" + w[1] + "' may not contain '+'");
-    for (const PoseTarget& t : pose.targets)
-      if (t.name == w[1]) throw InputError(where, "pose: target '" + w[1] + "' appears twice");
     PoseTarget t{w[1], {}};
     for (int k = 0; k < 3; ++k) t.p_S[k] = ParseFiniteNumber(w[2 + k], "pose: target " + w[1], where);
-    if (std::abs(t.p_S[1] - pose.camera_W[1]) < 0.1)
-      throw InputError(where, "pose: target '" + w[1] +
-                                  "' lies within 0.1 m of the camera's plane y (its ray cannot be followed)");
     pose.targets.push_back(t);
   }
-  if (pose.targets.size() < 2 || pose.targets.size() > 32)
-    throw InputError(where, "pose: " + std::to_string(pose.targets.size()) +
-                                " targets; a rigid fit in the plane needs 2 to 32");
+  if (const std::string problem = PoseProblem(pose); !problem.empty())
+    throw InputError(where, "pose: " + problem);
   return pose;
 }
 
@@ -197,6 +178,31 @@ std::uint32_t ParsePoseTargets(const std::string& field, const PoseSource& pose,
 }
 
 }  // namespace
+
+std::string PoseProblem(const PoseSource& pose) {
+  const std::array<double, 9>& r = pose.R_KW;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      double dot = 0;
+      for (int k = 0; k < 3; ++k) dot += r[3 * i + k] * r[3 * j + k];
+      if (std::abs(dot - (i == j)) > 1e-6) return "axes: the rows are not orthonormal (not a rotation)";
+    }
+  const double det = r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6]) +
+                     r[2] * (r[3] * r[7] - r[4] * r[6]);
+  if (det < 0) return "axes: a reflection, not a rotation";
+  if (!(pose.fx_px > 0 && pose.fy_px > 0)) return "focal: must be > 0 px";
+  for (std::size_t i = 0; i < pose.targets.size(); ++i) {
+    const PoseTarget& t = pose.targets[i];
+    if (t.name.find('+') != std::string::npos) return "target name '" + t.name + "' may not contain '+'";
+    for (std::size_t j = 0; j < i; ++j)
+      if (pose.targets[j].name == t.name) return "target '" + t.name + "' appears twice";
+    if (std::abs(t.p_S[1] - pose.camera_W[1]) < 0.1)
+      return "target '" + t.name + "' lies within 0.1 m of the camera's plane y (its ray cannot be followed)";
+  }
+  if (pose.targets.size() < 2 || pose.targets.size() > 32)
+    return std::to_string(pose.targets.size()) + " targets; a rigid fit in the plane needs 2 to 32";
+  return "";
+}
 
 Record ParseDigitised(const std::string& input, const std::string& name) {
   const std::string text = CheckedText(input, name);

@@ -58,6 +58,13 @@ struct PoseSource {
 };
 inline constexpr char kPoseTargetsColumn[] = "pose_targets";
 
+// What makes `pose` one the reader rejects, or "" when it is usable: the
+// axes a rotation, the focal lengths > 0, 2 to 32 targets with unique names
+// free of '+', none within 0.1 m of the camera's plane y (its ray could not
+// be followed). The reader and ejectid's digitiser, which writes the
+// comment, share it.
+std::string PoseProblem(const PoseSource& pose);
+
 struct Record {
   std::string case_id;          // from a "# case: ..." comment, if any
   std::vector<std::string> comments;  // other comment lines, without "# "

@@ -336,12 +336,43 @@ TEST(DigitisedCsvTest, RejectsAMalformedPoseNamingLineAndWhat) {
             "run.csv:1: pose: 1 targets; a rigid fit in the plane needs 2 to 32");
   EXPECT_EQ(ErrorOf(with_pose(cam + "target head 0 0.3 1; target head 0 0.3 0")),
             "run.csv:1: pose: target 'head' appears twice");
+  EXPECT_EQ(ErrorOf(with_pose(cam + "target he+ad 0 0.3 1; target base 0 0.3 0")),
+            "run.csv:1: pose: target name 'he+ad' may not contain '+'");
   EXPECT_EQ(ErrorOf(with_pose("camera 1 0.35 8; axes -1 0 0 0 0 -1 0 -1 0; focal 1 1; " + two)),
             "run.csv:1: pose: target 'head' lies within 0.1 m of the camera's plane y (its ray cannot be followed)");
   EXPECT_EQ(ErrorOf(std::string(kHeader) + "# pose: " + cam + two + "\n" + row),
             "run.csv:2: pose: the '# pose:' comment must come before the header row");
   EXPECT_EQ(ErrorOf(std::string(kPoseComment) + kPoseComment + kHeader + row),
             "run.csv:2: pose: a second '# pose:' comment");
+}
+
+// The reader's rule on a pose, which the digitiser asks before it writes
+// one (a pose it would refuse is not written): "" for a usable pose.
+TEST(DigitisedCsvTest, PoseProblemIsTheReadersRule) {
+  PoseSource pose;
+  pose.camera_W = {1, 30, 8};
+  pose.R_KW = {-1, 0, 0, 0, 0, -1, 0, -1, 0};
+  pose.targets = {{"head", {0, 0.3, 1}}, {"base", {0.4, 0.3, 0.07}}};
+  EXPECT_EQ(PoseProblem(pose), "");
+  PoseSource in_plane = pose;
+  in_plane.targets[1].p_S[1] = 29.95;
+  EXPECT_EQ(PoseProblem(in_plane),
+            "target 'base' lies within 0.1 m of the camera's plane y (its ray cannot be followed)");
+  PoseSource many = pose;
+  while (many.targets.size() < 33) many.targets.push_back({"t" + std::to_string(many.targets.size()), {0, 0.3, 0}});
+  EXPECT_EQ(PoseProblem(many), "33 targets; a rigid fit in the plane needs 2 to 32");
+  PoseSource skew = pose;
+  skew.R_KW[1] = 0.01;
+  EXPECT_EQ(PoseProblem(skew), "axes: the rows are not orthonormal (not a rotation)");
+  // What the reader refuses, the writer's comment would carry: the round trip
+  // of a usable pose reads back, an unusable one fails naming the rule.
+  Record r;
+  r.pose = pose;
+  r.samples.push_back(Sample{});
+  r.samples[0].sigma_x_m = r.samples[0].sigma_z_m = r.samples[0].sigma_theta_deg = 0.01;
+  EXPECT_TRUE(ParseDigitised(FormatDigitised(r), "ok.csv").pose);
+  r.pose = in_plane;
+  EXPECT_NE(ErrorOf(FormatDigitised(r)).find("lies within 0.1 m of the camera's plane y"), std::string::npos);
 }
 
 TEST(DigitisedCsvTest, RejectsPoseTargetsThePoseDoesNotDeclare) {

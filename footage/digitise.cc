@@ -686,7 +686,6 @@ std::optional<Eigen::Vector3d> PoseOnTargets(const Calibration& cal, const Case&
 // the plane to these targets' ideal pixels, through this camera. Names are labels
 // there: anything the comment cannot carry becomes '_'.
 std::optional<digitised::PoseSource> PoseSourceOf(const Case& c, const Calibration& cal) {
-  if (c.targets.size() < 2 || c.targets.size() > 32) return std::nullopt;
   digitised::PoseSource pose;
   pose.camera_W = {cal.cam.p_WK.x(), cal.cam.p_WK.y(), cal.cam.p_WK.z()};
   for (int i = 0; i < 3; ++i)
@@ -702,8 +701,7 @@ std::optional<digitised::PoseSource> PoseSourceOf(const Case& c, const Calibrati
     if (name.empty()) name = "target_" + std::to_string(pose.targets.size());
     pose.targets.push_back({name, {t.x_es_m, t.y_es_m, t.z_es_m}});
   }
-  for (const digitised::PoseTarget& t : pose.targets)
-    if (std::abs(t.p_S[1] - pose.camera_W[1]) < 0.1) return std::nullopt;
+  if (!digitised::PoseProblem(pose).empty()) return std::nullopt;  // the reader would refuse it
   return pose;
 }
 

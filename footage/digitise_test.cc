@@ -242,7 +242,9 @@ void CheckHeavySmokeLeftOutOrSuspect() {
     if (!smoky) continue;
     ++heavy;
     auto it = by_frame.find(frame);
-    if (it != by_frame.end()) EXPECT_EQ(it->second->status, digitised::SampleStatus::kSuspect) << "frame " << frame;
+    if (it != by_frame.end()) {
+      EXPECT_EQ(it->second->status, digitised::SampleStatus::kSuspect) << "frame " << frame;
+    }
   }
   EXPECT_GT(heavy, 5);  // the film does have smoke
 }

@@ -545,7 +545,7 @@ TEST(CheckPriors, SaysHowFarTheFilmPutsAParameterFromItsPrior) {
   EXPECT_NEAR(c[1].conflict_sigma, 0.0, 1e-12);
   // A prior on a parameter that is not free is not checked.
   out.nominal.free = {model::kCAScale};
-  out.uncertainty.cov = Eigen::Matrix<double, 1, 1>(0.01 * 0.01);
+  out.uncertainty.cov = Eigen::MatrixXd::Constant(1, 1, 0.01 * 0.01);
   EXPECT_EQ(CheckPriors(out).size(), 1u);
 }
 

@@ -190,7 +190,9 @@ double CheckSimulatorGradient(const Case& c, const std::vector<int>& params, boo
       std::printf("[ gradient ] %-8s %-26s step %-9.3g max|d| %-10.3g worst rel. error %.2e%s\n",
                   c.name.c_str(), col.name.c_str(), h, size, err,
                   size == 0 ? "  (no effect in this window: checked as 0 = 0)" : "");
-      if (expect) EXPECT_LE(err, kRelTol) << c.name << ": d/d " << col.name << KnownIssue(i);
+      if (expect) {
+        EXPECT_LE(err, kRelTol) << c.name << ": d/d " << col.name << KnownIssue(i);
+      }
     }
   }
   return worst_all;
