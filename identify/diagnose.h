@@ -49,6 +49,9 @@ struct CandidateScore {
 struct AddedEffect {
   std::string id, explanation;
   std::string meaning;  // what it means for the seat (EffectMeaning)
+  // When its evidence is a prior from elsewhere the film contradicted, not
+  // the residuals: that prior and how far the fit sat from it before and after.
+  std::string prior_evidence;
   std::vector<int> params;  // global indices
   std::vector<double> values, sigmas;
   std::array<double, 3> rms_after{};  // x m, z m, theta deg

@@ -604,6 +604,14 @@ Eigen::MatrixXd PriorRows(const FitResult& fit) {
   return P;
 }
 
+Eigen::VectorXd PriorResiduals(const FitResult& fit) {
+  std::vector<double> z;
+  for (const auto& [g, prior] : fit.priors)
+    if (std::find(fit.free.begin(), fit.free.end(), g) != fit.free.end())
+      z.push_back((fit.values[g] - prior.first) / prior.second);
+  return Eigen::Map<const Eigen::VectorXd>(z.data(), static_cast<Eigen::Index>(z.size()));
+}
+
 FitResult Fit(Film& film, const Values& start, const std::vector<int>& free,
               const FitOptions& options) {
   return FitFilms({&film}, start, free, options);

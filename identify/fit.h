@@ -176,6 +176,8 @@ struct FitResult {
 // The priors on free parameters as whitened rows over `free` (one row each:
 // 1 / sd in the parameter's column, natural units), for the covariance.
 Eigen::MatrixXd PriorRows(const FitResult& fit);
+// Their whitened residuals, (value - mean) / sd, in the same order.
+Eigen::VectorXd PriorResiduals(const FitResult& fit);
 
 // One film; updates film.noise_scale when the options re-estimate it.
 FitResult Fit(Film& film, const Values& start, const std::vector<int>& free,

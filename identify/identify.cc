@@ -473,6 +473,7 @@ void WriteRunFolder(const IdentifyRequest& req, const IdentifyOutcome& out,
                      {"parameters", ps},
                      {"rms_after", RmsJson(a.rms_after)}, {"delta_bic", a.delta_bic},
                      {"likelihood_ratio", a.lr}});
+    if (!a.prior_evidence.empty()) added.back()["prior_evidence"] = a.prior_evidence;
   }
   diag["effects_added"] = added;
   json cands = json::array();

@@ -44,7 +44,8 @@ digitised::Record SyntheticRecord(const cli::Truth& truth, unsigned seed, const 
 }
 
 ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigned seed,
-                              const Noise& noise, const std::function<void(digitised::Record*)>& distort) {
+                              const Noise& noise, const std::function<void(digitised::Record*)>& distort,
+                              const std::vector<identify::PriorSpec>& priors) {
   const auto t0 = std::chrono::steady_clock::now();
   static const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
   model::Flight flight;
@@ -62,6 +63,7 @@ ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigne
   req.declared_wind_mps = truth.declared_wind_mps;
   req.record = SyntheticRecord(truth, seed, noise);
   if (distort) distort(&req.record);
+  req.priors = priors;
   const identify::IdentifyOutcome o = identify::Identify(req);
   if (const char* dir = std::getenv("EJECTID_CONCEALED_OUT")) {  // for a look at one case
     std::filesystem::create_directories(dir);

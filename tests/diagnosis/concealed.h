@@ -6,6 +6,7 @@
 
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "cli/truth_effects.h"
 #include "digitised/digitised_csv.h"
@@ -34,9 +35,11 @@ struct ConcealedOutcome {
 };
 
 // `distort`, when given, changes the record before the fit (an error of the
-// camera rather than physics of the seat, say).
+// camera rather than physics of the seat, say); `priors` are what the range
+// knows from elsewhere (`--prior`: a bench test of the catapult, say).
 ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigned seed,
                               const Noise& noise = {},
-                              const std::function<void(digitised::Record*)>& distort = {});
+                              const std::function<void(digitised::Record*)>& distort = {},
+                              const std::vector<identify::PriorSpec>& priors = {});
 
 }  // namespace ejectid::testing

@@ -98,5 +98,22 @@ TEST(ConcealedEffects, TimeBaseErrorsAreNamedWithWhatTheyMean) {
       << offset.verdict;
 }
 
+// Roller friction on the rails looks, on one film, like a weaker catapult
+// (0.1 % of its signature its own): without more it is "not testable". With
+// a bench test of the catapult as a prior (27000 +- 270 N, the true force),
+// the film puts T_I ~4 sd below it and the friction is named, the prior as
+// its evidence; a null record with the same prior stays adequate.
+TEST(ConcealedEffects, RailFrictionIsNamedAgainstABenchTestOfTheCatapult) {
+  const std::vector<identify::PriorSpec> bench = {{"T_I_N", 27000, 270}};
+  const ConcealedOutcome with = RunConcealed("rail_friction", 1200, 561, Noise{}, {}, bench);
+  EXPECT_EQ(with.named, "rail_friction") << with.verdict;
+  EXPECT_NE(with.verdict.find("from its prior"), std::string::npos) << with.verdict;
+  const ConcealedOutcome without = RunConcealed("rail_friction", 1200, 561);
+  EXPECT_EQ(without.named, "none") << without.verdict;
+  EXPECT_NE(without.verdict.find("Not testable"), std::string::npos) << without.verdict;
+  const ConcealedOutcome null = RunConcealed("none", 0.0, 561, Noise{}, {}, bench);
+  EXPECT_EQ(null.named, "none") << null.verdict;
+}
+
 }  // namespace
 }  // namespace ejectid::testing
