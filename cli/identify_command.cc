@@ -100,23 +100,7 @@ std::string RunIdentifyCommand(const IdentifyArgs& a) {
       throw InputError("--fix", "expected a number in '" + kv + "'");
     }
   }
-  for (const auto& kv : SplitList(a.prior)) {
-    const auto eq = kv.find('='), pm = kv.find("+-");
-    if (eq == std::string::npos || pm == std::string::npos || pm < eq)
-      throw InputError("--prior", "expected NAME=MEAN+-SD, got '" + kv + "'");
-    identify::PriorSpec p;
-    p.name = kv.substr(0, eq);
-    std::size_t used_mean = 0, used_sd = 0;
-    try {
-      const std::string mean = kv.substr(eq + 1, pm - eq - 1), sd = kv.substr(pm + 2);
-      p.mean = std::stod(mean, &used_mean);
-      p.sd = std::stod(sd, &used_sd);
-      if (used_mean != mean.size() || used_sd != sd.size()) throw std::invalid_argument("trailing text");
-    } catch (const std::exception&) {
-      throw InputError("--prior", "expected numbers in '" + kv + "' (NAME=MEAN+-SD)");
-    }
-    req.priors.push_back(p);
-  }
+  for (const auto& kv : SplitList(a.prior)) req.priors.push_back(identify::ParsePriorSpec(kv));
   // Every --also case is checked before the output folder is touched.
   if (!a.also_digitised.empty() && a.also_digitised.size() != a.also.size())
     throw InputError("--also-digitised",

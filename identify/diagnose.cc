@@ -636,8 +636,9 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
     Eigen::MatrixXd J(n_data + P.rows(), current.eval.J.cols());
     J << current.eval.J, P;
     for (int i = 0; i < n_data; ++i) J.row(i) *= w(i);
+    const Eigen::VectorXd z0 = PriorResiduals(current);
     Eigen::VectorXd r(n_data + P.rows());
-    r << Weighted(current), PriorResiduals(current);
+    r << Weighted(current), z0;
     Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(J);
     // All candidates' sensitivities in one autodiff evaluation.
     std::vector<int> all_dirs;
@@ -816,7 +817,7 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
         const double inflate = ColouredVarianceFactor(Weighted(current) - Weighted(a.with), Weighted(current));
         // The priors' part of the likelihood ratio is white.
         a.lr = 2.0 * (cost0 - a.cost1) / std::max(inflate, 1.0) +
-               (PriorResiduals(current).squaredNorm() - PriorResiduals(a.with).squaredNorm());
+               (z0.squaredNorm() - PriorResiduals(a.with).squaredNorm());
         const double n_eff = 3.0 * n_used / std::max(inflate, 1.0);
         a.dbic = -a.lr + try_dirs.size() * std::log(std::max(n_eff, 2.0));
         for (int g : try_dirs) {
@@ -877,8 +878,7 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       };
       // The misfit counts the priors' residuals as the samples' (a prior's
       // expected share of the cost is 1/2, as a sample channel's).
-      const Eigen::VectorXd z0 = PriorResiduals(current), z1 = PriorResiduals(with);
-      const double gain = (cost0 - cost1) + 0.5 * (z0.squaredNorm() - z1.squaredNorm());
+      const double gain = (cost0 - cost1) + 0.5 * (z0.squaredNorm() - PriorResiduals(with).squaredNorm());
       const double beyond_noise = (cost0 - 0.5 * 3.0 * n_used) + 0.5 * (z0.squaredNorm() - z0.size());
       std::string why;
       if (!with.eval.sim_ok) why = "the refit's simulation failed";
@@ -956,13 +956,13 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
         // held-out spans cannot show it: they must then be predicted no
         // worse, within half a unit of cost (one parameter's expected gain
         // by chance). (Decided after seeing the digitised rail-friction
-        // record of seed 562: 4.2 sd from a bench test, likelihood ratio 17,
-        // held-out spans a shade worse.)
+        // record of seed 562, whose spans were a shade worse; at 0.53 it is
+        // still rejected. Of seeds 561-570 it let three more be named.)
         const bool prior_evidence = prior_driven(cs);
-        LOG(INFO) << cs.id << ": held-out cost " << WeightedCost(with_ho.eval, w, film, true) << " with, "
-                  << WeightedCost(base_ho.eval, w, film, true) << " without";
-        if (WeightedCost(with_ho.eval, w, film, true) >=
-            WeightedCost(base_ho.eval, w, film, true) + (prior_evidence ? 0.5 : 0.0))
+        const double ho_with = WeightedCost(with_ho.eval, w, film, true);
+        const double ho_without = WeightedCost(base_ho.eval, w, film, true);
+        LOG(INFO) << cs.id << ": held-out cost " << ho_with << " with, " << ho_without << " without";
+        if (ho_with >= ho_without + (prior_evidence ? 0.5 : 0.0))
           why = prior_evidence ? "it predicts the held-out spans worse" : "it does not predict the held-out spans better";
       } else if (why.empty()) {
         why = fmt::format("another candidate explains more (likelihood ratio {:.0f} vs {:.0f})", lr,
@@ -1027,23 +1027,21 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
           "{:.0f}, BIC {:+.0f}).",
           spec->physics, params_words, ae.meaning.empty() ? "" : ae.meaning + "; ",
           kChannelWords[worst], before[worst], ae.rms_after[worst], kChannelUnits[worst], lr, dbic);
-      if (!cs.distinguishable)
-        ae.explanation += fmt::format(
-            " Only {:.0f} % of its signature is its own on this film (the rest the free "
-            "parameters could imitate); it is named because with it {}.",
-            100 * cs.distinguishable_ratio,
-            prior_driven(cs)
-                ? fmt::format("without it the fit puts {} {:.1f} sd from its prior from elsewhere, and "
-                              "with it {:.1f} sd",
-                              InfoOf(prior_off.global, n_loads).name, prior_off.z, prior_off.ZAt(with))
-            : cs.left_share <= kConfoundedLeftShare
-                ? std::string("almost no mismatch remains")
-                : fmt::format("only short windows remain, as on a film the model fits ({:.0f} % of the mismatch)",
-                              100 * cs.left_share));
       if (prior_driven(cs))
         ae.prior_evidence = fmt::format("without it the fit puts {} {:.1f} sd from its prior from elsewhere, "
                                         "with it {:.1f} sd",
                                         InfoOf(prior_off.global, n_loads).name, prior_off.z, prior_off.ZAt(with));
+      if (!cs.distinguishable)
+        ae.explanation += fmt::format(
+            " Only {:.0f} % of its signature is its own on this film (the rest the free "
+            "parameters could imitate); it is named because {}.",
+            100 * cs.distinguishable_ratio,
+            !ae.prior_evidence.empty() ? ae.prior_evidence
+            : cs.left_share <= kConfoundedLeftShare
+                ? std::string("with it almost no mismatch remains")
+                : fmt::format("with it only short windows remain, as on a film the model fits ({:.0f} % of "
+                              "the mismatch)",
+                              100 * cs.left_share));
       ae.fit = with;
       best_added = ae;
       kept = true;

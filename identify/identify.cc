@@ -1,6 +1,7 @@
 #include "identify/identify.h"
 
 #include <cmath>
+#include <stdexcept>
 
 #include <fmt/format.h>
 #include <glog/logging.h>
@@ -153,6 +154,24 @@ Uncertainty UncertaintyOf(const FitResult& fit, const std::vector<Film>& films) 
 }
 
 }  // namespace
+
+PriorSpec ParsePriorSpec(const std::string& text, const std::string& where) {
+  const auto eq = text.find('='), pm = text.find("+-");
+  if (eq == std::string::npos || pm == std::string::npos || pm < eq)
+    throw InputError(where, "expected NAME=MEAN+-SD, got '" + text + "'");
+  PriorSpec p;
+  p.name = text.substr(0, eq);
+  std::size_t used_mean = 0, used_sd = 0;
+  try {
+    const std::string mean = text.substr(eq + 1, pm - eq - 1), sd = text.substr(pm + 2);
+    p.mean = std::stod(mean, &used_mean);
+    p.sd = std::stod(sd, &used_sd);
+    if (used_mean != mean.size() || used_sd != sd.size()) throw std::invalid_argument("trailing text");
+  } catch (const std::exception&) {
+    throw InputError(where, "expected numbers in '" + text + "' (NAME=MEAN+-SD)");
+  }
+  return p;
+}
 
 std::vector<PriorCheck> CheckPriors(const IdentifyOutcome& out) {
   std::vector<PriorCheck> checks;

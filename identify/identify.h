@@ -32,6 +32,9 @@ struct PriorSpec {
   std::string name;
   double mean = 0, sd = 0;
 };
+// "NAME=MEAN+-SD" (`--prior`'s form); an InputError naming `where` otherwise.
+// Whether NAME is a parameter and the numbers are in bounds, Identify checks.
+PriorSpec ParsePriorSpec(const std::string& text, const std::string& where = "--prior");
 
 struct IdentifyRequest {
   std::string case_id;

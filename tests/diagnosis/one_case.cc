@@ -4,7 +4,6 @@
 // folder is written where EJECTID_CONCEALED_OUT says.
 #include <cstdio>
 #include <cstdlib>
-#include <string>
 #include <vector>
 
 #include "tests/diagnosis/concealed.h"
@@ -21,15 +20,11 @@ int main(int argc, char** argv) {
   }
   const double v = argc > 2 && argv[2][0] != '\0' ? std::atof(argv[2]) : e->default_value;  // "" for the default
   std::vector<ejectid::identify::PriorSpec> priors;
-  if (argc > 4) {
-    const std::string spec = argv[4];
-    const auto eq = spec.find('='), pm = spec.find("+-");
-    if (eq == std::string::npos || pm == std::string::npos || pm < eq) {
-      std::fprintf(stderr, "one_case: prior '%s' is not NAME=MEAN+-SD\n", argv[4]);
-      return 2;
-    }
-    priors.push_back({spec.substr(0, eq), std::atof(spec.substr(eq + 1, pm - eq - 1).c_str()),
-                      std::atof(spec.substr(pm + 2).c_str())});
+  try {
+    if (argc > 4) priors.push_back(ejectid::identify::ParsePriorSpec(argv[4], "one_case: prior"));
+  } catch (const std::exception& err) {
+    std::fprintf(stderr, "%s\n", err.what());
+    return 2;
   }
   const auto o = ejectid::testing::RunConcealed(argv[1], v, argc > 3 ? std::atoi(argv[3]) : 7, {}, {}, priors);
   std::printf("%s expected %s named %s in %.1f s\n%s\nrms nominal %.4f %.4f %.3f final %.4f %.4f %.3f\n",
