@@ -1191,6 +1191,16 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
         ids, any_falls ? "fall to" : "are", 100 * rms1[0], 100 * rms1[1], rms1[2],
         any_falls ? "from" : "without it", 100 * rms0[0], 100 * rms0[1], rms0[2]);
     d.verdict += VerdictNearTies(d);
+    // What the effects named leave, when it is still a long mismatch: they
+    // describe the film better, not fully (the late parachutes on film: a
+    // later start where the truth inflates over a longer path).
+    const std::vector<MismatchWindow> left = LocateMismatch(film, current, events);
+    if (const MismatchWindow* longest = LongMismatch(left, fps))
+      d.verdict += fmt::format(
+          " A mismatch remains in {} from {:.2f} to {:.2f} s at {:.1f} times the noise: the film's physics "
+          "is near this form, not exactly it.",
+          kChannelWords[ChannelIndex(longest->channel)], longest->t_start_s, longest->t_end_s,
+          longest->rms_std);
   } else if (d.fallback.used) {
     d.outcome = Outcome::kFallback;
     d.verdict = "The film shows " + d.fallback.description + ".";

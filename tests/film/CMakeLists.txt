@@ -3,6 +3,8 @@
 ejectid_test(demo_film_test demo_film_test.cc LIBS ejectid_digitised LABELS slow)
 # Recovery of an off-nominal seat from its rendered, digitised film (slow).
 ejectid_test(film_recovery_test film_recovery_test.cc LIBS nlohmann_json::nlohmann_json LABELS slow)
-# The late parachutes of a rendered film named as the later start that fits
-# best (slow: rendered, digitised and diagnosed, ~1.5 min).
-ejectid_test(late_chutes_film_test late_chutes_film_test.cc LIBS nlohmann_json::nlohmann_json LABELS slow)
+# Concealed effects on rendered films that the digitised suite does not
+# exercise: the late parachutes named as the later start that fits best,
+# rail friction against a bench test of the catapult (slow: each rendered,
+# digitised and diagnosed, ~1.5 and ~1 min).
+ejectid_test(concealed_film_test concealed_film_test.cc LIBS nlohmann_json::nlohmann_json LABELS slow)
