@@ -77,6 +77,7 @@ struct Fallback {
   std::vector<LoadComponent> components;
   double left_share = 1;  // the share of the mismatch its fit leaves
   std::array<double, 3> rms_after{};
+  FitResult fit;  // the fit with the load (residuals.csv's with_fallback_load), when used
   // Tried and not kept: why, in words ("a load at 0.80-1.00 s leaves 61 % of
   // the mismatch"); empty when used or not tried.
   std::string rejected_because;

@@ -551,6 +551,7 @@ void WriteRunFolder(const IdentifyRequest& req, const IdentifyOutcome& out,
     os << "fit,t_s,channel,measured,simulated,residual,standardised,phase\n";
     AppendResiduals(os, "nominal", film, nom, out.events);
     for (const auto& a : dg.added) AppendResiduals(os, "after_" + a.id, film, a.fit, out.events);
+    if (dg.fallback.used) AppendResiduals(os, "with_fallback_load", film, dg.fallback.fit, out.events);
     AppendResiduals(os, "final", film, fin, out.events);
   });
   digitised::WriteDigitised(film.record, dir / "digitised.csv");

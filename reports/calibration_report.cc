@@ -151,6 +151,7 @@ std::string FitLabel(const std::string& fit) {
   if (fit == "nominal") return "nominal model, fitted (before any effect was added)";
   if (fit == "final") return "final model (all effects kept)";
   if (fit.rfind("after_", 0) == 0) return "after adding " + fit.substr(6);
+  if (fit == "with_fallback_load") return "with the localised load the diagnosis fitted (no library effect kept)";
   return fit;
 }
 

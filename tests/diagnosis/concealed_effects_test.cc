@@ -3,7 +3,14 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -34,9 +41,33 @@ TEST(ConcealedEffects, HeadrestChargeIsNamedAndTheFitImproves) {
 // nose-up 45 N m s about the launch centre of mass): the fallback puts a
 // short load where it is (the label checks 0.1 s), says it pitches the seat
 // nose up and pushes it aft, and takes the residuals to the noise.
+// The run folder's residuals.csv carries the load's fit beside the nominal
+// and final ones (which, no effect being kept, are the same).
 TEST(ConcealedEffects, AnUnlistedBlowIsLocatedAndDescribedByTheFallback) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("ejectid_canopy_" + std::to_string(getpid()));
+  std::filesystem::remove_all(dir);
+  setenv("EJECTID_CONCEALED_OUT", dir.c_str(), 1);
   const ConcealedOutcome o = RunConcealed("canopy_strike", 60, 7);
+  unsetenv("EJECTID_CONCEALED_OUT");
   EXPECT_EQ(o.named, "fallback") << o.verdict;
+  std::ifstream csv(dir / "residuals.csv");
+  std::map<std::string, int> rows;
+  std::map<std::string, double> sum_sq;
+  for (std::string line; std::getline(csv, line);) {
+    std::stringstream ss(line);
+    std::vector<std::string> f;
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    if (f.size() != 8 || f[0] == "fit" || f[2] != "theta_deg") continue;
+    ++rows[f[0]];
+    sum_sq[f[0]] += std::stod(f[6]) * std::stod(f[6]);
+  }
+  ASSERT_GT(rows["nominal"], 0);
+  EXPECT_EQ(rows["with_fallback_load"], rows["nominal"]);
+  // Its standardised pitch residual is the noise's (the nominal fit's is not).
+  EXPECT_LT(std::sqrt(sum_sq["with_fallback_load"] / rows["nominal"]), 1.5);
+  EXPECT_GT(std::sqrt(sum_sq["nominal"] / rows["nominal"]), 3.0);
+  std::filesystem::remove_all(dir);
   EXPECT_NE(o.verdict.find("nose-up"), std::string::npos) << o.verdict;
   EXPECT_NE(o.verdict.find("aft"), std::string::npos) << o.verdict;
   EXPECT_GT(o.rms_nominal[2], 3 * 0.3) << o.verdict;
