@@ -1202,11 +1202,16 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
         ids, any_falls ? "fall to" : "are", 100 * rms1[0], 100 * rms1[1], rms1[2],
         any_falls ? "from" : "without it", 100 * rms0[0], 100 * rms0[1], rms0[2]);
     d.verdict += VerdictNearTies(d);
-    // What the effects named leave, when it is still a long mismatch: they
-    // describe the film better, not fully (the late parachutes on film: a
-    // later start where the truth inflates over a longer path).
+    // What the effects named leave, when it is still a long mismatch at
+    // twice the noise or more: they describe the film better, not fully (the
+    // late parachutes on film: a later start where the truth inflates over a
+    // longer path, 3.3 times the noise over 0.8 s, seed 241). Not at less:
+    // the demo's film leaves 160 samples at 1.7 times the noise after the
+    // headrest impulse, and the rail-friction film of seed 251, where the
+    // model with the catapult fitted is right, 125 at 1.7 in free flight.
+    // (The 2 decided after seeing those.)
     const std::vector<MismatchWindow> left = LocateMismatch(film, current, events);
-    if (const MismatchWindow* longest = LongMismatch(left, fps))
+    if (const MismatchWindow* longest = LongMismatch(left, fps); longest && longest->rms_std >= 2.0)
       d.verdict += fmt::format(
           " A mismatch remains in {} from {:.2f} to {:.2f} s at {:.1f} times the noise: the film's physics "
           "is near this form, not exactly it.",
