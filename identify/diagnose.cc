@@ -1134,7 +1134,7 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       const std::string why =
           heldout_why(*rival->cs, rival->a.with, Union(current.free, rival->dirs), &rival_ho);
       LOG(INFO) << "round " << round << ": " << rival->cs->id << " fits better than " << named
-                << " on the likelihood ratio, the share left and the longest window; "
+                << " on the likelihood ratio and the share of the mismatch left; "
                 << (why.empty() ? "named instead" : why);
       if (why.empty()) {
         keep(*rival->cs, rival->dirs, rival->a, rival->held, rival->longest,
