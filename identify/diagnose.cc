@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <optional>
+#include <utility>
 #include <cmath>
 #include <limits>
 
@@ -771,7 +772,9 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       double longest = 0;  // samples
     };
     std::optional<Rival> rival;
-    double ho_base = 0;  // the held-out cost of the model without the round's candidates
+    // The held-out cost of the model without the round's candidates: one fit
+    // per round, the same for every candidate (made when the first needs it).
+    std::optional<double> ho_base;
     // The held-out check: both models fitted without the held-out blocks; an
     // empty string when the one with the candidate predicts them better. The
     // cost with it in `*ho_cost`.
@@ -779,7 +782,7 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
                            double* ho_cost) -> std::string {
       FitOptions ho = refit_opt;
       ho.use_holdout = true;
-      const FitResult base_ho = Fit(film, current.values, current.free, ho);
+      if (!ho_base) ho_base = WeightedCost(Fit(film, current.values, current.free, ho).eval, w, film, true);
       const FitResult with_ho = Fit(film, with.values, free, ho);
       // Where the evidence is a prior's (a mostly confounded candidate
       // refitted for the prior the film contradicts), the film's own
@@ -790,11 +793,9 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       // still rejected. Of seeds 561-570 it let three more be named.)
       const bool prior_evidence = prior_driven(cs);
       const double ho_with = WeightedCost(with_ho.eval, w, film, true);
-      const double ho_without = WeightedCost(base_ho.eval, w, film, true);
-      LOG(INFO) << cs.id << ": held-out cost " << ho_with << " with, " << ho_without << " without";
+      LOG(INFO) << cs.id << ": held-out cost " << ho_with << " with, " << *ho_base << " without";
       *ho_cost = ho_with;
-      ho_base = ho_without;
-      if (ho_with >= ho_without + (prior_evidence ? 0.5 : 0.0))
+      if (ho_with >= *ho_base + (prior_evidence ? 0.5 : 0.0))
         return prior_evidence ? "it predicts the held-out spans worse" : "it does not predict the held-out spans better";
       return "";
     };
@@ -1103,7 +1104,8 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       if (!why.empty()) {
         cs.decision = "rejected";
         cs.reason = why;
-        if (leftover_only && (!rival || lr > rival->a.lr)) rival = Rival{&cs, dirs, a, held, longest_samples};
+        if (leftover_only && (!rival || lr > rival->a.lr))
+          rival = Rival{&cs, dirs, std::move(a), std::move(held), longest_samples};
         continue;
       }
       keep(cs, dirs, a, held, longest_samples, "");
@@ -1144,7 +1146,7 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
                          "{:.0f}; without either {:.0f}); what it leaves says the missing physics is "
                          "near this form, not exactly it",
                          named, rival->a.lr, named_lr, 100 * rival->cs->left_share, 100 * named_left,
-                         rival->longest, named_longest, rival_ho, named_ho, ho_base));
+                         rival->longest, named_longest, rival_ho, named_ho, *ho_base));
         best_ho = rival_ho;
       } else {
         rival->cs->reason += fmt::format("; it explains more than {}, but {}", named, why);

@@ -109,7 +109,7 @@ struct RunReport {
 };
 
 struct ResidualRow {
-  std::string fit;  // nominal, final, or after_<effect_id>
+  std::string fit;  // nominal, after_<effect_id>, with_fallback_load, final
   double t_s = 0;
   std::string channel;  // x_m, z_m or theta_deg
   double measured = 0, simulated = 0, residual = 0, standardised = 0;

@@ -4,7 +4,7 @@ add_library(ejectid_concealed concealed.cc)
 target_link_libraries(ejectid_concealed PUBLIC ejectid_identify ejectid_truth)
 add_executable(concealed_suite concealed_suite.cc)
 target_link_libraries(concealed_suite PRIVATE ejectid_concealed)
-ejectid_test(concealed_effects_test concealed_effects_test.cc LIBS ejectid_concealed LABELS slow)
+ejectid_test(concealed_effects_test concealed_effects_test.cc LIBS ejectid_concealed ejectid_reports LABELS slow)
 # One concealed case, its run folder written where EJECTID_CONCEALED_OUT says:
 #   one_case EFFECT [VALUE] [SEED]
 add_executable(one_case one_case.cc)

@@ -8,13 +8,12 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <map>
-#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "reports/run_folder.h"
 #include "tests/diagnosis/concealed.h"
 
 namespace ejectid::testing {
@@ -51,16 +50,13 @@ TEST(ConcealedEffects, AnUnlistedBlowIsLocatedAndDescribedByTheFallback) {
   const ConcealedOutcome o = RunConcealed("canopy_strike", 60, 7);
   unsetenv("EJECTID_CONCEALED_OUT");
   EXPECT_EQ(o.named, "fallback") << o.verdict;
-  std::ifstream csv(dir / "residuals.csv");
+  // Read as `ejectid report` reads a run folder.
   std::map<std::string, int> rows;
   std::map<std::string, double> sum_sq;
-  for (std::string line; std::getline(csv, line);) {
-    std::stringstream ss(line);
-    std::vector<std::string> f;
-    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
-    if (f.size() != 8 || f[0] == "fit" || f[2] != "theta_deg") continue;
-    ++rows[f[0]];
-    sum_sq[f[0]] += std::stod(f[6]) * std::stod(f[6]);
+  for (const reports::ResidualRow& r : reports::ReadRunFolder(dir).residuals) {
+    if (r.channel != "theta_deg") continue;
+    ++rows[r.fit];
+    sum_sq[r.fit] += r.standardised * r.standardised;
   }
   ASSERT_GT(rows["nominal"], 0);
   EXPECT_EQ(rows["with_fallback_load"], rows["nominal"]);
