@@ -239,7 +239,7 @@ std::vector<TruthEffect> MakeTable() {
   v.push_back({"late_chutes", 45, 0.5, 200, "m",
                "the stabilising parachutes need a longer air path to inflate (true chute_fill_m; "
                "nominal 20 m)",
-               "chute_delay", ApplyLateChutes});
+               "chute_spread", ApplyLateChutes});
   v.push_back({"heavy_pilot", 15, -40, 60, "kg",
                "a heavier pilot: mass added at the pilot's own centre of mass (the seat "
                "definition's x_pilot_m, z_pilot_m), moving the centre of mass and growing the "

@@ -184,6 +184,19 @@ const MismatchWindow* LongMismatch(const std::vector<MismatchWindow>& windows, d
   return longest;
 }
 
+// A long window (LongMismatch) at this many times the noise or more is a
+// mismatch the effects named still leave, beyond what films the model fits
+// show: the demo's film leaves 160 samples at 1.7 times the noise after the
+// headrest impulse, the rail-friction film of seed 251 (the model with the
+// catapult fitted is right) 125 at 1.7 in free flight; the late parachutes
+// named as a later start left 3.3 times over 0.8 s (seed 241). (The 2
+// decided after seeing those.)
+constexpr double kRemainingRms = 2.0;
+const MismatchWindow* RemainingMismatch(const std::vector<MismatchWindow>& windows, double fps) {
+  const MismatchWindow* longest = LongMismatch(windows, fps);
+  return longest && longest->rms_std >= kRemainingRms ? longest : nullptr;
+}
+
 int ChannelIndex(const std::string& channel) {
   return static_cast<int>(std::find(kChannels, kChannels + 2, channel) - kChannels);  // theta_deg: 2
 }
@@ -730,6 +743,26 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
     const std::vector<MismatchWindow> mismatch_before = LocateMismatch(film, current, events);
     const bool mismatch_now = !mismatch_before.empty();
     const bool long_now = LongMismatch(mismatch_before, fps) != nullptr;
+    // After an effect is added, what it leaves is worth a mostly confounded
+    // candidate's refit only if it is a mismatch that remains
+    // (RemainingMismatch), not a long window at the level films the model
+    // fits show. (Late parachutes on film, seed 201: named as chute_spread,
+    // 21 m, they left 134 samples at 1.5 times the noise, and a nozzle offset
+    // of 0.57 +- 0.07 mm, 2 % its own, took 58 % of that, likelihood ratio
+    // 28. The headrest charge with a headwind, the case this refit is for,
+    // leaves the pitch at 6 times the noise over 1.3 s.)
+    const MismatchWindow* remaining = round > 0 ? RemainingMismatch(mismatch_before, fps) : nullptr;
+    if (round > 0)
+      LOG(INFO) << "round " << round << ": "
+                << (remaining ? fmt::format("a mismatch remains in {} over {:.0f} samples at {:.1f} times the noise",
+                                            remaining->channel,
+                                            (remaining->t_end_s - remaining->t_start_s) * fps, remaining->rms_std)
+                    : long_now ? fmt::format("the longest window left, {:.0f} samples at {:.1f} times the noise, is "
+                                             "as films the model fits show",
+                                             (LongestWindow(mismatch_before)->t_end_s -
+                                              LongestWindow(mismatch_before)->t_start_s) * fps,
+                                             LongestWindow(mismatch_before)->rms_std)
+                               : std::string("no long window left"));
     const PriorOff prior_off = WorstPrior(current);
     const bool prior_conflict = std::abs(prior_off.z) >= kPriorConflictSd;
     if (prior_conflict)
@@ -886,20 +919,37 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       if (cs.decision != "candidate") continue;
       // A mostly confounded candidate is refitted only if the fit without it
       // shows a mismatch or its score is beyond doubt (kBeyondDoubtP); nor
-      // once an effect has been added, unless what is left is still a long
-      // mismatch (LongMismatch): a short remainder mostly-confounded terms
+      // once an effect has been added, unless what is left is still a
+      // mismatch (`remaining` above): a short remainder mostly-confounded terms
       // soak up as easily as any (and each refit costs a full fit: the
       // demo's second round). (Session 9: with the headrest charge and a
       // headwind concealed together, the headrest impulse left the pitch
       // at 0.65 deg RMS, 6x the noise, over 1.3 s, and the wind, 8 % its
       // own, was never tried.)
       const bool beyond_doubt = cs.p_value < kBeyondDoubtP;
-      if (!cs.distinguishable && ((!mismatch_now && !beyond_doubt && !prior_conflict) || (round > 0 && !long_now))) {
+      // Once an effect has been added, a candidate with a signature of its
+      // own is refitted too only while a mismatch remains or its score is
+      // beyond doubt: "repeat while residuals stay structured". What the
+      // effect named leaves at the level of films the model fits, any
+      // candidate takes part of. (Late parachutes on film, seed 201: after
+      // chute_spread, 134 samples at 1.5 times the noise; the headrest
+      // impulse, 23 % its own, score p = 3e-4, took 57 % of that with a
+      // likelihood ratio of 27 and passed the held-out test.)
+      if (round > 0 && !remaining && cs.distinguishable && !beyond_doubt) {
+        cs.decision = "not significant";
+        cs.reason = fmt::format(
+            "score p = {:.2g}, and after an effect is added candidates are tried only while a long "
+            "mismatch at {:g} times the noise or more remains or their score is beyond doubt (p < {:g})",
+            cs.p_value, kRemainingRms, kBeyondDoubtP);
+        continue;
+      }
+      if (!cs.distinguishable && ((!mismatch_now && !beyond_doubt && !prior_conflict) || (round > 0 && !remaining))) {
         cs.decision = "not significant";
         cs.reason = round > 0 ? fmt::format(
             "only {:.0f} % of its signature is its own on this film, and mostly confounded "
-            "candidates are tried after an effect is added only while a long mismatch remains",
-            100 * cs.distinguishable_ratio)
+            "candidates are tried after an effect is added only while a long mismatch at {:g} "
+            "times the noise or more remains",
+            100 * cs.distinguishable_ratio, kRemainingRms)
                               : fmt::format(
             "only {:.0f} % of its signature is its own on this film and the fit without it "
             "leaves no mismatch for it to explain (score p = {:.2g})",
@@ -1204,16 +1254,10 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
         ids, any_falls ? "fall to" : "are", 100 * rms1[0], 100 * rms1[1], rms1[2],
         any_falls ? "from" : "without it", 100 * rms0[0], 100 * rms0[1], rms0[2]);
     d.verdict += VerdictNearTies(d);
-    // What the effects named leave, when it is still a long mismatch at
-    // twice the noise or more: they describe the film better, not fully (the
-    // late parachutes on film: a later start where the truth inflates over a
-    // longer path, 3.3 times the noise over 0.8 s, seed 241). Not at less:
-    // the demo's film leaves 160 samples at 1.7 times the noise after the
-    // headrest impulse, and the rail-friction film of seed 251, where the
-    // model with the catapult fitted is right, 125 at 1.7 in free flight.
-    // (The 2 decided after seeing those.)
+    // What the effects named leave, when it is still a mismatch
+    // (RemainingMismatch): they describe the film better, not fully.
     const std::vector<MismatchWindow> left = LocateMismatch(film, current, events);
-    if (const MismatchWindow* longest = LongMismatch(left, fps); longest && longest->rms_std >= 2.0)
+    if (const MismatchWindow* longest = RemainingMismatch(left, fps))
       d.verdict += fmt::format(
           " A mismatch remains in {} from {:.2f} to {:.2f} s at {:.1f} times the noise: the film's physics "
           "is near this form, not exactly it.",

@@ -32,6 +32,11 @@ const std::vector<EffectSpec>& EffectLibrary() {
        {"eff_chute_delay_s"}},
       {"chute_drag", "the stabilising parachutes dragging more or less than declared",
        {"eff_chute_drag"}},
+      {"chute_spread",
+       "the stabilising parachutes inflating more gradually than declared (a longer bridle or "
+       "tighter reefing, one canopy filling after the other): their fill curve spread over a "
+       "further air path",
+       {"eff_chute_spread_m"}},
       {"mass",
        "a pilot heavier or lighter than declared: the difference at the pilot's own centre of "
        "mass, so the centre of mass and the inertia move with the mass",
@@ -115,6 +120,11 @@ std::string EffectMeaning(const std::string& id, const std::vector<double>& v,
   if (id == "chute_drag")
     return fmt::format("the stabilising parachutes dragged {} % {} than declared",
                        PlusMinus(100 * a, 100 * s[0], 0), v[0] >= 0 ? "more" : "less");
+  if (id == "chute_spread")
+    return fmt::format("the stabilising parachutes' inflation was spread over {} m {} of air path "
+                       "than the model assumes, so their drag built up {}",
+                       PlusMinus(a, s[0], 0), v[0] >= 0 ? "more" : "less",
+                       v[0] >= 0 ? "more gradually" : "more abruptly");
   if (id == "mass")
     return fmt::format("the pilot was {} kg {} than declared", PlusMinus(a, s[0], 1),
                        v[0] >= 0 ? "heavier" : "lighter");

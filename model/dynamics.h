@@ -147,6 +147,26 @@ T SmoothStep(const T& u) {
   const T c = Clamp01(u);
   return c * c * (T(3) - T(2) * c);
 }
+// SmoothStep's integral from 0 to u.
+template <typename T>
+T SmoothStepIntegral(const T& u) {
+  if (ValuePart(u) <= 0) return T(0);
+  if (ValuePart(u) >= 1) return u - 0.5;
+  return u * u * u * (T(1) - 0.5 * u);
+}
+// SmoothStep averaged over [u - d, u]: a fill curve whose onsets are spread
+// uniformly over d (the library's chute_spread). At d = 0 it is SmoothStep
+// itself; below |d| = 1e-4 the Taylor series in d (exact while the window
+// stays on one piece of the cubic) replaces the difference quotient, whose
+// cancellation would cost digits and which is 0/0 at d = 0.
+template <typename T>
+T SpreadSmoothStep(const T& u, const T& d) {
+  if (std::abs(ValuePart(d)) >= 1e-4) return (SmoothStepIntegral(u) - SmoothStepIntegral(T(u - d))) / d;
+  const T f = SmoothStep(u);
+  if (ValuePart(u) <= 0 || ValuePart(u) >= 1) return f;
+  const T f1 = 6.0 * u * (T(1) - u), f2 = T(6) - 12.0 * u;
+  return f - 0.5 * d * f1 + d * d / 6.0 * f2 + 0.5 * d * d * d;
+}
 // Raised cosine over u in [0, 1] with unit area.
 template <typename T>
 T PulseShape(const T& u) {
@@ -305,7 +325,7 @@ Loads<T> SeatLoads(const SeatDefinition& def, const ParamVector<T>& p, const Run
   // Stabilising parachutes, eqs. 30-33 and 38, each at its own point,
   // inflating over an air path (physics notes: deployment, not a switch).
   if (mode.chutes) {
-    const T fill = SmoothStep(chute_path / p[kChuteFill]);
+    const T fill = SpreadSmoothStep(T(chute_path / p[kChuteFill]), T(p[kEffChuteSpread] / p[kChuteFill]));
     const T drag_area = p[kSp] * p[kCxp] * (T(1) + p[kEffChuteDrag]) * fill;
     const Vec3<T> c0(p[kCmX], T(0), p[kCmZ]);
     for (int side = -1; side <= 1; side += 2) {

@@ -160,6 +160,29 @@ TEST(Dynamics, FreeFlightConservesEnergyAndAngularMomentum) {
 // nothing of the charges gone), 15 kg at (0.30, 0.55) moves the centre of
 // mass by 15/(m+15) of the way there and grows I_y by the parallel-axis terms
 // and 15 k^2; a lighter pilot does the opposite.
+// The spread fill curve (chute_spread) is the nominal SmoothStep averaged
+// over the window [u - d, u]: checked against a midpoint-rule average, on
+// both sides of the switch from the series (|d| < 1e-4) to the quotient,
+// and equal to SmoothStep at d = 0.
+TEST(Dynamics, SpreadFillIsTheAverageOfTheNominalCurve) {
+  auto average = [](double u, double d) {
+    const int n = 20000;
+    double sum = 0;
+    for (int i = 0; i < n; ++i) sum += SmoothStep(u - d * (i + 0.5) / n);
+    return sum / n;
+  };
+  for (double u : {-0.2, 0.0, 0.05, 0.3, 0.5, 0.97, 1.0, 1.4, 2.5}) {
+    EXPECT_DOUBLE_EQ(SpreadSmoothStep(u, 0.0), SmoothStep(u)) << u;
+    for (double d : {-0.4, -2e-4, -0.99e-4, 0.5e-4, 0.99e-4, 1.01e-4, 0.01, 0.6, 1.25})
+      EXPECT_NEAR(SpreadSmoothStep(u, d), average(u, d), 1e-8) << "u " << u << " d " << d;
+  }
+  // Spread over a further path the drag builds later: below the nominal
+  // curve while it rises, and still rising where the nominal is full.
+  EXPECT_LT(SpreadSmoothStep(0.5, 1.25), SmoothStep(0.5));
+  EXPECT_LT(SpreadSmoothStep(1.5, 1.25), 1.0);
+  EXPECT_NEAR(SpreadSmoothStep(2.3, 1.25), 1.0, 1e-12);
+}
+
 TEST(Dynamics, HeavierPilotMovesTheCentreOfMassAndGrowsTheInertia) {
   ParamVector<double> p = NominalParams(Def(), 0.0);
   Mode mode;

@@ -78,6 +78,7 @@ namespace ejectid::model {
   X(kEffRailFriction, "eff_rail_friction", "-", -0.5, 0.9, "fraction of the catapult force lost to roller friction on the rails") \
   X(kEffChuteDelay, "eff_chute_delay_s", "s", -0.3, 2, "extra delay of the stabilising parachutes")  \
   X(kEffChuteDrag, "eff_chute_drag", "-", -0.95, 5, "relative change of the parachutes' drag (C_xp S_p)") \
+  X(kEffChuteSpread, "eff_chute_spread_m", "m", -10, 200, "extra air path over which the parachutes' inflation is spread (their fill curve averaged over it)") \
   X(kEffMass, "eff_mass_kg", "kg", -60, 100, "mass added to the pilot, at his own centre of mass (x_pilot_m, z_pilot_m)")     \
   X(kEffCmX, "eff_cm_x_m", "m", -0.3, 0.3, "centre of mass shift forward along x_es")              \
   X(kEffThrust2Scale, "eff_T2_scale", "-", -0.9, 2, "relative change of the whole T_II profile")    \

@@ -231,8 +231,8 @@ TEST(SimulatorGradient, EveryParameterThreeD) {
 TEST(SimulatorGradient, EveryParameterWithEffectsSwitchedOn) {
   const double worst = CheckSimulatorGradient(
       {"effects", Flight{}, 3.0, 0.02, 1.48, 1.5, 10.0,
-       {{kEffChuteDelay, 0.05}, {kEffChuteDrag, -0.3}, {kEffThrust2Offset, 0.02}, {kEffMass, 15.0},
-        {kEffCmX, 0.02}, {kEffHeadrestImpulse, 60.0}, {kEffRailFriction, 0.1}, {kEffRollYaw, 8.0}}},
+       {{kEffChuteDelay, 0.05}, {kEffChuteDrag, -0.3}, {kEffChuteSpread, 8.0},
+        {kEffThrust2Offset, 0.02}, {kEffMass, 15.0}, {kEffCmX, 0.02}, {kEffHeadrestImpulse, 60.0}, {kEffRailFriction, 0.1}, {kEffRollYaw, 8.0}}},
       AllParams(), true);
   std::printf("[ gradient ] effects on: worst relative error over all parameters %.2e\n", worst);
 }

@@ -99,7 +99,7 @@ TEST(ConcealedEffects, AMismatchNothingExplainsIsReportedAsUnexplained) {
 // ("no mismatch window left at all") named chute_drag and "adequate".
 TEST(ConcealedEffects, MostlyConfoundedEffectsAreNamedWhenTheyTakeTheMismatch) {
   for (const auto& [truth, expected] :
-       std::vector<std::pair<std::string, std::string>>{{"late_chutes", "chute_delay"},
+       std::vector<std::pair<std::string, std::string>>{{"late_chutes", "chute_spread"},
                                                         {"heavy_pilot", "mass"}}) {
     const cli::TruthEffect* e = cli::FindTruthEffect(truth);
     ASSERT_NE(e, nullptr) << truth;
