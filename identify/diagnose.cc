@@ -742,27 +742,22 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
     });
     const std::vector<MismatchWindow> mismatch_before = LocateMismatch(film, current, events);
     const bool mismatch_now = !mismatch_before.empty();
-    const bool long_now = LongMismatch(mismatch_before, fps) != nullptr;
-    // After an effect is added, what it leaves is worth a mostly confounded
-    // candidate's refit only if it is a mismatch that remains
-    // (RemainingMismatch), not a long window at the level films the model
-    // fits show. (Late parachutes on film, seed 201: named as chute_spread,
-    // 21 m, they left 134 samples at 1.5 times the noise, and a nozzle offset
-    // of 0.57 +- 0.07 mm, 2 % its own, took 58 % of that, likelihood ratio
-    // 28. The headrest charge with a headwind, the case this refit is for,
-    // leaves the pitch at 6 times the noise over 1.3 s.)
+    const MismatchWindow* long_window = LongMismatch(mismatch_before, fps);
+    const bool long_now = long_window != nullptr;
+    // After an effect is added, what it leaves is worth a further refit only
+    // if it is a mismatch that remains (RemainingMismatch), not a long window
+    // at the level films the model fits show (the gate in the loop below).
     const MismatchWindow* remaining = round > 0 ? RemainingMismatch(mismatch_before, fps) : nullptr;
     if (round > 0)
       LOG(INFO) << "round " << round << ": "
-                << (remaining ? fmt::format("a mismatch remains in {} over {:.0f} samples at {:.1f} times the noise",
-                                            remaining->channel,
-                                            (remaining->t_end_s - remaining->t_start_s) * fps, remaining->rms_std)
-                    : long_now ? fmt::format("the longest window left, {:.0f} samples at {:.1f} times the noise, is "
-                                             "as films the model fits show",
-                                             (LongestWindow(mismatch_before)->t_end_s -
-                                              LongestWindow(mismatch_before)->t_start_s) * fps,
-                                             LongestWindow(mismatch_before)->rms_std)
-                               : std::string("no long window left"));
+                << (long_window ? fmt::format("the longest window left, in {}, {:.0f} samples at {:.1f} times the "
+                                              "noise, {}",
+                                              long_window->channel,
+                                              (long_window->t_end_s - long_window->t_start_s) * fps,
+                                              long_window->rms_std,
+                                              remaining ? "is a mismatch that remains"
+                                                        : "is as films the model fits show")
+                                : std::string("no long window left"));
     const PriorOff prior_off = WorstPrior(current);
     const bool prior_conflict = std::abs(prior_off.z) >= kPriorConflictSd;
     if (prior_conflict)
@@ -917,43 +912,37 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
     };
     for (CandidateScore& cs : scores) {
       if (cs.decision != "candidate") continue;
-      // A mostly confounded candidate is refitted only if the fit without it
-      // shows a mismatch or its score is beyond doubt (kBeyondDoubtP); nor
-      // once an effect has been added, unless what is left is still a
-      // mismatch (`remaining` above): a short remainder mostly-confounded terms
-      // soak up as easily as any (and each refit costs a full fit: the
-      // demo's second round). (Session 9: with the headrest charge and a
-      // headwind concealed together, the headrest impulse left the pitch
-      // at 0.65 deg RMS, 6x the noise, over 1.3 s, and the wind, 8 % its
-      // own, was never tried.)
       const bool beyond_doubt = cs.p_value < kBeyondDoubtP;
-      // Once an effect has been added, a candidate with a signature of its
-      // own is refitted too only while a mismatch remains or its score is
-      // beyond doubt: "repeat while residuals stay structured". What the
-      // effect named leaves at the level of films the model fits, any
-      // candidate takes part of. (Late parachutes on film, seed 201: after
-      // chute_spread, 134 samples at 1.5 times the noise; the headrest
-      // impulse, 23 % its own, score p = 3e-4, took 57 % of that with a
-      // likelihood ratio of 27 and passed the held-out test.)
-      if (round > 0 && !remaining && cs.distinguishable && !beyond_doubt) {
+      // In the first round a mostly confounded candidate is refitted only if
+      // the fit without it shows a mismatch, its score is beyond doubt
+      // (kBeyondDoubtP) or a prior is contradicted.
+      if (round == 0 && !cs.distinguishable && !mismatch_now && !beyond_doubt && !prior_conflict) {
         cs.decision = "not significant";
         cs.reason = fmt::format(
-            "score p = {:.2g}, and after an effect is added candidates are tried only while a long "
-            "mismatch at {:g} times the noise or more remains or their score is beyond doubt (p < {:g})",
-            cs.p_value, kRemainingRms, kBeyondDoubtP);
-        continue;
-      }
-      if (!cs.distinguishable && ((!mismatch_now && !beyond_doubt && !prior_conflict) || (round > 0 && !remaining))) {
-        cs.decision = "not significant";
-        cs.reason = round > 0 ? fmt::format(
-            "only {:.0f} % of its signature is its own on this film, and mostly confounded "
-            "candidates are tried after an effect is added only while a long mismatch at {:g} "
-            "times the noise or more remains",
-            100 * cs.distinguishable_ratio, kRemainingRms)
-                              : fmt::format(
             "only {:.0f} % of its signature is its own on this film and the fit without it "
             "leaves no mismatch for it to explain (score p = {:.2g})",
             100 * cs.distinguishable_ratio, cs.p_value);
+        continue;
+      }
+      // Once an effect has been added, any candidate is refitted only while
+      // a mismatch remains ("repeat while residuals stay structured"), or, if
+      // it has a signature of its own, while its score is beyond doubt: what
+      // the effect named leaves at the level of films the model fits, any
+      // candidate takes part of (and each refit costs a full fit: the demo's
+      // second round). (Late parachutes on film, seed 201: chute_spread left
+      // 134 samples at 1.5 times the noise; a nozzle offset, 2 % its own, took
+      // 58 % of that with a likelihood ratio of 28, and, that barred, the
+      // headrest impulse, 23 % its own, score p = 3e-4, 57 % with 27, both
+      // passing every test. Session 9: with the headrest charge and a headwind
+      // concealed together, the headrest impulse left the pitch at 6 times the
+      // noise over 1.3 s, and the wind, 8 % its own, must be tried then.)
+      if (round > 0 && !remaining && !(cs.distinguishable && beyond_doubt)) {
+        cs.decision = "not significant";
+        cs.reason = fmt::format(
+            "after an effect is added, candidates are tried only while a long mismatch at {:g} times "
+            "the noise or more remains, or, with a signature of their own, while their score is beyond "
+            "doubt (p < {:g}); this one: {:.0f} % its own, score p = {:.2g}",
+            kRemainingRms, kBeyondDoubtP, 100 * cs.distinguishable_ratio, cs.p_value);
         continue;
       }
       if (refitted++ >= 3) {

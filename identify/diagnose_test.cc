@@ -161,6 +161,13 @@ TEST(EffectMeaning, SaysWhatTheFittedValuesMeanForTheSeat) {
             std::string::npos)
       << s;
   EXPECT_EQ(s.find("its back"), std::string::npos) << s;
+  // A spread of either sign is a more gradual inflation; a negative one starts earlier.
+  s = EffectMeaning("chute_spread", {21.4}, {0.8}, 500);
+  EXPECT_NE(s.find("spread over 21.4 +- 0.8 m more of air path than the model assumes, so"), std::string::npos) << s;
+  s = EffectMeaning("chute_spread", {-5.0}, {0.8}, 500);
+  EXPECT_NE(s.find("5.0 +- 0.8 m more of air path than the model assumes, beginning that much earlier"),
+            std::string::npos)
+      << s;
   s = EffectMeaning("undeclared_wind", {-4.2}, {0.3}, 500);
   EXPECT_NE(s.find("tailwind of 4.2 +- 0.3 m/s"), std::string::npos) << s;
   // Every library effect has words; an unknown id or mismatched sizes none.

@@ -120,11 +120,12 @@ std::string EffectMeaning(const std::string& id, const std::vector<double>& v,
   if (id == "chute_drag")
     return fmt::format("the stabilising parachutes dragged {} % {} than declared",
                        PlusMinus(100 * a, 100 * s[0], 0), v[0] >= 0 ? "more" : "less");
+  // The fill curve averaged over [u - d, u]: either sign spreads it over |d|
+  // more; d > 0 keeps its start, d < 0 keeps its end (an earlier start).
   if (id == "chute_spread")
-    return fmt::format("the stabilising parachutes' inflation was spread over {} m {} of air path "
-                       "than the model assumes, so their drag built up {}",
-                       PlusMinus(a, s[0], 0), v[0] >= 0 ? "more" : "less",
-                       v[0] >= 0 ? "more gradually" : "more abruptly");
+    return fmt::format("the stabilising parachutes' inflation was spread over {} m more of air path "
+                       "than the model assumes{}, so their drag built up more gradually",
+                       PlusMinus(a, s[0], 0), v[0] >= 0 ? "" : ", beginning that much earlier");
   if (id == "mass")
     return fmt::format("the pilot was {} kg {} than declared", PlusMinus(a, s[0], 1),
                        v[0] >= 0 ? "heavier" : "lighter");

@@ -155,11 +155,6 @@ TEST(Dynamics, FreeFlightConservesEnergyAndAngularMomentum) {
   EXPECT_LT(dh, 1e-8 * i0.h_W.norm());
 }
 
-// The mass effect: a heavier pilot puts the difference at his own centre of
-// mass, with his radius of gyration. At launch (catapult not yet burning:
-// nothing of the charges gone), 15 kg at (0.30, 0.55) moves the centre of
-// mass by 15/(m+15) of the way there and grows I_y by the parallel-axis terms
-// and 15 k^2; a lighter pilot does the opposite.
 // The spread fill curve (chute_spread) is the nominal SmoothStep averaged
 // over the window [u - d, u]: checked against a midpoint-rule average, on
 // both sides of the switch from the series (|d| < 1e-4) to the quotient,
@@ -183,6 +178,11 @@ TEST(Dynamics, SpreadFillIsTheAverageOfTheNominalCurve) {
   EXPECT_NEAR(SpreadSmoothStep(2.3, 1.25), 1.0, 1e-12);
 }
 
+// The mass effect: a heavier pilot puts the difference at his own centre of
+// mass, with his radius of gyration. At launch (catapult not yet burning:
+// nothing of the charges gone), 15 kg at (0.30, 0.55) moves the centre of
+// mass by 15/(m+15) of the way there and grows I_y by the parallel-axis terms
+// and 15 k^2; a lighter pilot does the opposite.
 TEST(Dynamics, HeavierPilotMovesTheCentreOfMassAndGrowsTheInertia) {
   ParamVector<double> p = NominalParams(Def(), 0.0);
   Mode mode;
