@@ -28,6 +28,10 @@ endif()
 option(EJECTID_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(EJECTID_FUZZ "Build libFuzzer targets (clang only)" OFF)
 option(EJECTID_BENCHMARKS "Build Google Benchmark targets" ON)
+# OFF: leave out the test binaries labelled `slow` and the study tools
+# (suites, probes) built on them; the sanitizer build, which runs only the
+# other tests, compiles about a third less (.ci/run).
+option(EJECTID_SLOW_TESTS "Build the slow end-to-end tests and the study tools" ON)
 if(EJECTID_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined)
@@ -59,9 +63,13 @@ set(EJECTID_HOT_EIGEN "EIGEN_STRONG_INLINE=inline __attribute__((always_inline))
 include(GoogleTest)
 
 # ejectid_test(name src... LIBS lib...): one GoogleTest binary registered with ctest.
-# LABELS slow keeps a long test out of the sanitizer run (.ci/run).
+# LABELS slow keeps a long test out of the sanitizer run (.ci/run), and out
+# of the build when EJECTID_SLOW_TESTS is OFF.
 function(ejectid_test name)
   cmake_parse_arguments(ARG "" "" "LIBS;LABELS" ${ARGN})
+  if("slow" IN_LIST ARG_LABELS AND NOT EJECTID_SLOW_TESTS)
+    return()
+  endif()
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE

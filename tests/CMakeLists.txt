@@ -9,7 +9,10 @@ endif()
 add_subdirectory(report)
 
 # The concealed-effect proof of the diagnosis.
-add_subdirectory(diagnosis)
+# (slow tests and study tools only: left out with EJECTID_SLOW_TESTS=OFF)
+if(EJECTID_SLOW_TESTS)
+  add_subdirectory(diagnosis)
+endif()
 
 # Coverage of the forward simulation's percentile bands.
 add_subdirectory(bands)
