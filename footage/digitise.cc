@@ -588,6 +588,53 @@ RigidFit FitSeat(const Calibration& cal, const std::vector<SeatTarget>& targets,
   return fit;
 }
 
+// The residual level of a rigid fit of the same targets in space: six
+// degrees of freedom (OpenCV's iterative solvePnP, from the planar fit's
+// pose), so it follows a seat turned out of the film's plane, which the
+// planar fit cannot: a rolled seat's outline in the plane is no longer
+// rigid, and the planar fit's residuals hold that misfit as well as the
+// targets' noise. dof = 2n - 6: none with fewer than four targets.
+struct SpatialFit {
+  double rss = 0;  // px^2
+  int dof = 0;
+};
+SpatialFit FitSeatInSpace(const Calibration& cal, const std::vector<SeatTarget>& targets, const std::vector<int>& used,
+                          const std::vector<Eigen::Vector2d>& ideal_px, const Eigen::Vector3d& planar,
+                          double planar_rss) {
+  const int n = static_cast<int>(used.size());
+  if (n < 4) return {};
+  std::vector<cv::Point3d> object;
+  std::vector<cv::Point2d> image;
+  for (int k = 0; k < n; ++k) {
+    const SeatTarget& t = targets[used[k]];
+    object.emplace_back(t.x_es_m, t.y_es_m, t.z_es_m);
+    image.emplace_back(ideal_px[k].x(), ideal_px[k].y());
+  }
+  const cv::Matx33d K(cal.cam.fx, 0, cal.cam.cx, 0, cal.cam.fy, cal.cam.cy, 0, 0, 1);
+  // The planar pose as the start: seat axes and C in the camera's frame.
+  const Eigen::Matrix3d R_KS = cal.cam.R_KW * SeatRotation(planar.z());
+  const Eigen::Vector3d p_KC = cal.cam.ToCamera(Eigen::Vector3d(planar.x(), 0, planar.y()));
+  cv::Matx33d R;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) R(i, j) = R_KS(i, j);
+  cv::Vec3d rvec, tvec(p_KC.x(), p_KC.y(), p_KC.z());
+  cv::Rodrigues(R, rvec);
+  SpatialFit fit;
+  fit.dof = 2 * n - 6;
+  fit.rss = planar_rss;  // the planar pose is one the spatial fit can take
+  try {
+    if (!cv::solvePnP(object, image, K, cv::noArray(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE)) return fit;
+    std::vector<cv::Point2d> back;
+    cv::projectPoints(object, rvec, tvec, K, cv::noArray(), back);
+    double rss = 0;
+    for (int k = 0; k < n; ++k) rss += std::pow(back[k].x - image[k].x, 2) + std::pow(back[k].y - image[k].y, 2);
+    if (std::isfinite(rss)) fit.rss = std::min(rss, planar_rss);
+  } catch (const cv::Exception&) {
+    // a degenerate target set: keep the planar level
+  }
+  return fit;
+}
+
 // Local map of a seat target from its plane to the image, from a pose.
 QuadrantLook SeatTargetLook(const Calibration& cal, const SeatTarget& t, const Eigen::Vector3d& s,
                             const Eigen::Vector3d& velocity_per_frame, double shutter) {
@@ -617,6 +664,7 @@ double Median(std::vector<double> v) {
 struct FitStats {
   double rss = 0;
   int dof = 0;
+  SpatialFit spatial;  // the same targets fitted in space
   Eigen::Matrix3d cov_unit = Eigen::Matrix3d::Zero();
   double m_per_px = 0;  // image scale at C
 };
@@ -856,12 +904,22 @@ void Finish(const Case& c, const Calibration& cal, const std::vector<FrameTimest
       qa.missing[ReasonKind(f.reason)]++;
       continue;
     }
-    double rss = 0, dof = 0;
+    // The level of the planar fits' residuals nearby flags a frame that fits
+    // much worse than its neighbours. The pose's sigma takes the level of
+    // the fits in space: on a seat rolled out of the plane the planar level
+    // also holds the outline's misfit (up to 70x the targets' noise on the
+    // concealed seat-roll film, docs/accuracy/diagnosis.md), which the
+    // fitter's observation model predicts (identify/apparent_pose.h) and
+    // must not count as noise a second time.
+    double rss = 0, dof = 0, spatial_rss = 0, spatial_dof = 0;
     for (int k = std::max(0, i - 40); k < std::min(n, i + 41); ++k) {
       rss += stats[k].rss;
       dof += stats[k].dof;
+      spatial_rss += stats[k].spatial.rss;
+      spatial_dof += stats[k].spatial.dof;
     }
     const double sigma_px = dof >= 20 ? std::sqrt(rss / dof) : qa.sigma_px;
+    const double noise_px = spatial_dof >= 20 ? std::sqrt(spatial_rss / spatial_dof) : sigma_px;
     const double chi2 = stats[i].dof > 0 ? stats[i].rss / (sigma_px * sigma_px) / stats[i].dof : 0;
     if (chi2 > 6 && !f.suspect) {
       f.suspect = true;
@@ -871,7 +929,7 @@ void Finish(const Case& c, const Calibration& cal, const std::vector<FrameTimest
       f.suspect = true;
       f.reason = "flash";
     }
-    Eigen::Vector3d sd = stats[i].cov_unit.diagonal().cwiseSqrt() * sigma_px;
+    Eigen::Vector3d sd = stats[i].cov_unit.diagonal().cwiseSqrt() * noise_px;
     // Errors common to all seat targets, which the rigid fit's residuals
     // cannot show: the survey's reference positions and each frame's shake
     // estimate (a median of the survey targets), both about calib_rms_px.
@@ -1104,9 +1162,10 @@ DigitiseResult Digitise(const Case& c, const DigitiseOptions& opt, const Progres
     }
     // Rigid fit, dropping a target that does not fit the rigid seat.
     RigidFit fit;
+    std::vector<Eigen::Vector2d> ideal;  // of the targets used
     while (true) {
       const std::vector<cv::Point2f> und = Undistort(cal, seen);
-      std::vector<Eigen::Vector2d> ideal;
+      ideal.clear();
       for (const auto& p : und) ideal.emplace_back(p.x, p.y);
       fit = FitSeat(cal, c.targets, used, ideal, predicted);
       if (!fit.ok || used.size() < 3) break;
@@ -1144,6 +1203,7 @@ DigitiseResult Digitise(const Case& c, const DigitiseOptions& opt, const Progres
       st.rss = fit.rss;
       st.dof = fit.dof;
       st.cov_unit = fit.cov_unit;
+      st.spatial = FitSeatInSpace(cal, c.targets, used, ideal, fit.state, fit.rss);
       st.m_per_px = cal.cam.ToCamera(Eigen::Vector3d(fit.state.x(), 0, fit.state.y())).z() / cal.cam.fx;
       for (int j = 0; j < n_targets; ++j)
         if (amplitude_ref[j] == 0 && amplitude_rest[j].size() >= 5) amplitude_ref[j] = Median(amplitude_rest[j]);

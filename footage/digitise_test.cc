@@ -1,14 +1,17 @@
 #include "footage/digitise.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <iostream>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <sstream>
 
 #include <unistd.h>
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -66,13 +69,14 @@ struct Rendered {
 };
 
 // `declared_shift`: frames added to case.yaml's ignition frame before digitising.
-Rendered RenderAndDigitise(const std::string& name, RenderOptions opt, double declared_shift = 0) {
+Rendered RenderAndDigitise(const std::string& name, RenderOptions opt, double declared_shift = 0,
+                           const std::function<SeatPose(double)>& pose_at = AnalyticZeroZeroPose) {
   const auto root = std::filesystem::temp_directory_path() /
                     ("ejectid_digitise_test_" + name + "_" + std::to_string(getpid()));
   std::filesystem::remove_all(root);
   FlightCondition flight;
   flight.altitude_m = 2.6;
-  RenderFilm(DefaultCase(flight, opt), AnalyticZeroZeroPose, DefaultEvents(), opt, root / "case", root / "truth");
+  RenderFilm(DefaultCase(flight, opt), pose_at, DefaultEvents(), opt, root / "case", root / "truth");
   Rendered r;
   r.c = ReadCase(root / "case");
   if (r.c.ignition_frame) *r.c.ignition_frame += declared_shift;
@@ -452,6 +456,63 @@ TEST(DigitiseDrops, ADropBesideAFrameThatLostATargetIsFound) {
     beside_a_lost_target += differ;
   }
   EXPECT_GT(beside_a_lost_target, 0) << drop_truth.size() << " drops";
+}
+
+// The analytic 0-0 flight with the seat rolled about its longitudinal axis
+// (left side down), from 0 at 0.1 s to 30 deg at 0.6 s, as a blow at rail
+// exit turns it out of the film's plane.
+SeatPose RolledZeroZeroPose(double t_s) {
+  SeatPose p = AnalyticZeroZeroPose(t_s);
+  const double roll_deg = std::clamp(60.0 * (t_s - 0.1), 0.0, 30.0);
+  p.R_WS = p.R_WS * Eigen::AngleAxisd(roll_deg * M_PI / 180, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  return p;
+}
+
+// A seat rolled out of the plane no longer fits the digitiser's rigid
+// outline in it: the level of the planar fit's residuals grows with the
+// roll. What it reports of the rolled seat (the planar reading, which
+// identify models: identify/apparent_pose.h) is still as noisy as the
+// targets' centres, and that is what a sample's sigma must say: here it
+// stays within 2x of its level before the roll. Until session 14 it followed
+// the planar level: x's and z's sigma grew 28x and 51x here, and the
+// pitch's was 3.7 deg, 104x its scatter. The pitch's scatter from second
+// differences over consecutive frames
+// (variance 6 sigma^2) is printed beside it; it sees only the frame-to-frame
+// part of the noise, not the targets' slowly varying errors (the survey's,
+// the shake's, a rolled target's foreshortened look).
+TEST(DigitiseRolled, SigmaStaysAtTheTargetsNoiseNotThePlanarMisfit) {
+  RenderOptions opt;
+  opt.duration_s = 0.8;
+  opt.duplicate_rate = 0;  // consecutive frames throughout
+  opt.drop_rate = 0;
+  const Rendered r = RenderAndDigitise("rolled", opt, 0, RolledZeroZeroPose);
+  std::map<int, const digitised::Sample*> rolled;
+  std::array<std::vector<double>, 3> before, after;
+  for (const digitised::Sample& s : r.result.record.samples) {
+    const std::array<double, 3> sigma{s.sigma_x_m, s.sigma_z_m, s.sigma_theta_deg};
+    if (s.t_s > 0.35) rolled[std::stoi(s.extra.at("frame"))] = &s;
+    for (int ch = 0; ch < 3; ++ch) {
+      if (s.t_s > 0.35) after[ch].push_back(sigma[ch]);
+      if (s.t_s < 0.1) before[ch].push_back(sigma[ch]);
+    }
+  }
+  ASSERT_GT(rolled.size(), 150u);
+  ASSERT_GT(before[0].size(), 40u);
+  std::vector<double> d2;
+  for (const auto& [frame, s] : rolled) {
+    const auto prev = rolled.find(frame - 1), next = rolled.find(frame + 1);
+    if (prev != rolled.end() && next != rolled.end())
+      d2.push_back(prev->second->theta_deg - 2 * s->theta_deg + next->second->theta_deg);
+  }
+  std::cout << "pitch's frame-to-frame scatter rolled 15-30 deg: " << Rms(d2) / std::sqrt(6.0) << " deg\n";
+  const char* names[3] = {"x (m)", "z (m)", "pitch (deg)"};
+  for (int ch = 0; ch < 3; ++ch) {
+    const double ratio = Rms(after[ch]) / Rms(before[ch]);
+    std::cout << names[ch] << ": stated sigma " << Rms(before[ch]) << " before the roll, " << Rms(after[ch])
+              << " rolled 15-30 deg (" << ratio << "x)\n";
+    EXPECT_GT(ratio, 0.5) << names[ch];
+    EXPECT_LT(ratio, 2.0) << names[ch];
+  }
 }
 
 TEST(DigitiseTimestamps, TimesComeFromTheTimeCodes) {
