@@ -593,7 +593,8 @@ RigidFit FitSeat(const Calibration& cal, const std::vector<SeatTarget>& targets,
 // pose), so it follows a seat turned out of the film's plane, which the
 // planar fit cannot: a rolled seat's outline in the plane is no longer
 // rigid, and the planar fit's residuals hold that misfit as well as the
-// targets' noise. dof = 2n - 6: none with fewer than four targets.
+// targets' noise. dof = 2n - 6: none with fewer than four targets. Where
+// solvePnP fails, the planar fit's own level (its rss and 2n - 3 dof).
 struct SpatialFit {
   double rss = 0;  // px^2
   int dof = 0;
@@ -619,20 +620,20 @@ SpatialFit FitSeatInSpace(const Calibration& cal, const std::vector<SeatTarget>&
     for (int j = 0; j < 3; ++j) R(i, j) = R_KS(i, j);
   cv::Vec3d rvec, tvec(p_KC.x(), p_KC.y(), p_KC.z());
   cv::Rodrigues(R, rvec);
-  SpatialFit fit;
-  fit.dof = 2 * n - 6;
-  fit.rss = planar_rss;  // the planar pose is one the spatial fit can take
+  const SpatialFit planar_level{planar_rss, 2 * n - 3};
   try {
-    if (!cv::solvePnP(object, image, K, cv::noArray(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE)) return fit;
+    if (!cv::solvePnP(object, image, K, cv::noArray(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE)) return planar_level;
     std::vector<cv::Point2d> back;
     cv::projectPoints(object, rvec, tvec, K, cv::noArray(), back);
     double rss = 0;
     for (int k = 0; k < n; ++k) rss += std::pow(back[k].x - image[k].x, 2) + std::pow(back[k].y - image[k].y, 2);
-    if (std::isfinite(rss)) fit.rss = std::min(rss, planar_rss);
+    // The planar pose is one the spatial fit can take: more than its rss
+    // is an iteration that went astray.
+    if (!std::isfinite(rss) || rss > planar_rss) return planar_level;
+    return {rss, 2 * n - 6};
   } catch (const cv::Exception&) {
-    // a degenerate target set: keep the planar level
+    return planar_level;  // a degenerate target set
   }
-  return fit;
 }
 
 // Local map of a seat target from its plane to the image, from a pose.
