@@ -30,7 +30,7 @@ option(EJECTID_FUZZ "Build libFuzzer targets (clang only)" OFF)
 option(EJECTID_BENCHMARKS "Build Google Benchmark targets" ON)
 # OFF: leave out the test binaries labelled `slow` and the study tools
 # (suites, probes) built on them; the sanitizer build, which runs only the
-# other tests, compiles about a third less (.ci/run).
+# other tests, compiles 61 of the 82 translation units (.ci/run).
 option(EJECTID_SLOW_TESTS "Build the slow end-to-end tests and the study tools" ON)
 if(EJECTID_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer

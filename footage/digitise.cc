@@ -611,7 +611,6 @@ SpatialFit FitSeatInSpace(const Calibration& cal, const std::vector<SeatTarget>&
     object.emplace_back(t.x_es_m, t.y_es_m, t.z_es_m);
     image.emplace_back(ideal_px[k].x(), ideal_px[k].y());
   }
-  const cv::Matx33d K(cal.cam.fx, 0, cal.cam.cx, 0, cal.cam.fy, cal.cam.cy, 0, 0, 1);
   // The planar pose as the start: seat axes and C in the camera's frame.
   const Eigen::Matrix3d R_KS = cal.cam.R_KW * SeatRotation(planar.z());
   const Eigen::Vector3d p_KC = cal.cam.ToCamera(Eigen::Vector3d(planar.x(), 0, planar.y()));
@@ -622,9 +621,9 @@ SpatialFit FitSeatInSpace(const Calibration& cal, const std::vector<SeatTarget>&
   cv::Rodrigues(R, rvec);
   const SpatialFit planar_level{planar_rss, 2 * n - 3};
   try {
-    if (!cv::solvePnP(object, image, K, cv::noArray(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE)) return planar_level;
+    if (!cv::solvePnP(object, image, cal.K, cv::noArray(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE)) return planar_level;
     std::vector<cv::Point2d> back;
-    cv::projectPoints(object, rvec, tvec, K, cv::noArray(), back);
+    cv::projectPoints(object, rvec, tvec, cal.K, cv::noArray(), back);
     double rss = 0;
     for (int k = 0; k < n; ++k) rss += std::pow(back[k].x - image[k].x, 2) + std::pow(back[k].y - image[k].y, 2);
     // The planar pose is one the spatial fit can take: more than its rss

@@ -475,11 +475,11 @@ SeatPose RolledZeroZeroPose(double t_s) {
 // targets' centres, and that is what a sample's sigma must say: here it
 // stays within 2x of its level before the roll. Until session 14 it followed
 // the planar level: x's and z's sigma grew 28x and 51x here, and the
-// pitch's was 3.7 deg, 104x its scatter. The pitch's scatter from second
-// differences over consecutive frames
-// (variance 6 sigma^2) is printed beside it; it sees only the frame-to-frame
-// part of the noise, not the targets' slowly varying errors (the survey's,
-// the shake's, a rolled target's foreshortened look).
+// pitch's was 3.7 deg, 104x its scatter. That scatter, from second
+// differences over consecutive frames (variance 6 sigma^2), is printed, not
+// held to: it sees only the frame-to-frame part of the noise, not the
+// targets' slowly varying errors (the survey's, the shake's, a rolled
+// target's foreshortened look).
 TEST(DigitiseRolled, SigmaStaysAtTheTargetsNoiseNotThePlanarMisfit) {
   RenderOptions opt;
   opt.duration_s = 0.8;
