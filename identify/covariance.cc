@@ -145,19 +145,30 @@ Uncertainty ComputeUncertainty(const Eigen::MatrixXd& J, const Eigen::VectorXd& 
         u.correlation(i, j) = u.cov(i, j) / std::sqrt(u.cov(i, i) * u.cov(j, j));
   u.determined.assign(p, 1);
   // Near-null directions: small singular values; name the parameters that
-  // carry them.
+  // carry them. Such a parameter is undetermined when the direction was cut
+  // (no sigma) or its sigma is larger than its own scale (1 % of its
+  // physical range): the singular values compare the parameters with each
+  // other, so a well-measured one (C_D to 2 % on a tumbling seat) can sit in
+  // a direction 1000 times weaker than the best-measured (the catapult's
+  // burn time to 40 us) and still be known as well as a test needs.
   for (int k = 0; k < s.size(); ++k) {
     if (s(k) > 1e-3 * smax) continue;
+    const bool cut = s(k) <= kRankTol * smax;
     Uncertainty::Direction d;
     std::vector<std::pair<double, int>> parts;
     for (int j = 0; j < p; ++j)
       if (std::abs(V(j, k)) > 0.3) parts.push_back({V(j, k), j});
     std::sort(parts.begin(), parts.end(),
               [](auto a, auto b) { return std::abs(a.first) > std::abs(b.first); });
+    bool any_undetermined = false;
     for (auto [coef, j] : parts) {
-      d.names.push_back(names[j]);
-      u.determined[j] = 0;
+      if (cut || std::sqrt(u.cov(j, j)) > scales[j]) {
+        u.determined[j] = 0;
+        any_undetermined = true;
+      }
     }
+    if (!any_undetermined) continue;  // every parameter in it measured well enough
+    for (auto [coef, j] : parts) d.names.push_back(names[j]);
     if (d.names.size() == 1) {
       d.words = d.names[0] + " has almost no effect on this film";
     } else if (!d.names.empty()) {

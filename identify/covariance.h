@@ -18,12 +18,15 @@ struct Uncertainty {
   Eigen::MatrixXd cov_raw;        // Cramer-Rao, white-noise assumption
   Eigen::MatrixXd cov;            // corrected for autocorrelated residuals
   Eigen::MatrixXd correlation;
-  std::vector<char> determined;   // per free parameter
+  // Per free parameter: 0 when it carries a near-null direction of the
+  // scaled Jacobian (singular value under 1e-3 of the largest) and that
+  // direction was cut or its sigma exceeds its scale (1 % of its range).
+  std::vector<char> determined;
   struct Direction {
     std::vector<std::string> names;
     std::string words;
   };
-  std::vector<Direction> undetermined;
+  std::vector<Direction> undetermined;  // those holding an undetermined parameter
   double condition = 0;           // sigma_max / sigma_min of the scaled Jacobian
 };
 

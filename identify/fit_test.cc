@@ -493,6 +493,36 @@ TEST(Covariance, APriorDeterminesWhatTheFilmCannot) {
   EXPECT_NEAR(with.cov(0, 0), none.cov(0, 0), 1e-12);
 }
 
+TEST(Covariance, AWeakDirectionIsUndeterminedOnlyWhereItsSigmaExceedsTheScale) {
+  // Column b is 1e4 times weaker than column a, so it forms a near-null
+  // direction of the scaled Jacobian whatever its scale. Its sigma is
+  // 1 / |b| ~ 0.04 in its own units: determined when its scale (what the
+  // parameter needs to be known to) is 1, undetermined when it is 0.01.
+  std::mt19937 rng(11);
+  std::normal_distribution<double> n01;
+  const int m = 3 * 200, p = 2;
+  Eigen::MatrixXd J(m, p);
+  Eigen::VectorXd r(m);
+  for (int i = 0; i < m; ++i) {
+    J(i, 0) = 1e4 * n01(rng);
+    J(i, 1) = n01(rng);
+    r(i) = n01(rng);
+  }
+  const std::vector<std::string> names = {"a", "b"};
+  const Uncertainty coarse = ComputeUncertainty(J, r, names, {1, 1});
+  const double sigma_b = std::sqrt(coarse.cov(1, 1));
+  EXPECT_GT(sigma_b, 0.02);
+  EXPECT_LT(sigma_b, 0.08);
+  EXPECT_EQ(coarse.determined[0], 1);
+  EXPECT_EQ(coarse.determined[1], 1);
+  EXPECT_TRUE(coarse.undetermined.empty());
+  const Uncertainty fine = ComputeUncertainty(J, r, names, {1, 0.01});
+  EXPECT_NEAR(std::sqrt(fine.cov(1, 1)), sigma_b, 1e-6 * sigma_b);  // the scale does not move the sigma
+  EXPECT_EQ(fine.determined[1], 0);
+  ASSERT_EQ(fine.undetermined.size(), 1u);
+  EXPECT_EQ(fine.undetermined[0].names, std::vector<std::string>{"b"});
+}
+
 TEST(Covariance, ASlowlyVaryingErrorWidensWhatTheModelWouldFollow) {
   // Three offsets (one per channel) on white noise of unit sd. A stated
   // error of sd 0.5 common to a whole channel (correlation time far longer

@@ -13,6 +13,10 @@ ejectid_test(identify_recovery_test identify_recovery_test.cc LIBS ejectid_conce
 # Coverage of the stated 95 % intervals over seeds (docs/accuracy/identify.md).
 add_executable(coverage_study coverage_study.cc)
 target_link_libraries(coverage_study PRIVATE ejectid_concealed)
+# What a record can say about the pitch damping C_D, by scenario
+# (docs/accuracy/identify.md):   damping_study SEEDS SCENARIO...
+add_executable(damping_study damping_study.cc)
+target_link_libraries(damping_study PRIVATE ejectid_concealed)
 # Several films in one fit (identify --also): shared seat, each film's own nuisances.
 ejectid_test(identify_joint_test identify_joint_test.cc LIBS ejectid_concealed LABELS slow)
 # The same proof at the film level: render, digitise, identify, diagnose
