@@ -447,7 +447,9 @@ void WriteRunFolder(const IdentifyRequest& req, const IdentifyOutcome& out,
   for (int g = 0; g < model::kNumParams; ++g) {
     if (std::find(nom.free.begin(), nom.free.end(), g) != nom.free.end()) continue;
     const GlobalInfo info = info_of(g);
-    if (info.name.rfind("eff_", 0) == 0) continue;  // effects: the diagnosis' business
+    // Effects are the diagnosis' business; one the seat definition declares
+    // (or --fix sets) non-zero is part of the model fitted, and listed.
+    if (info.name.rfind("eff_", 0) == 0 && nom.values[g] == 0.0) continue;
     fixed.push_back({{"name", info.name}, {"value", nom.values[g]}, {"unit", info.unit},
                      {"source", req.seat.sources[g]}});
   }

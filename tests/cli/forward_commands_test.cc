@@ -9,7 +9,10 @@
 #include <fstream>
 #include <initializer_list>
 #include <iterator>
+#include <map>
 #include <string>
+
+#include <nlohmann/json.hpp>
 
 #include "tests/cli/cli_test_util.h"
 
@@ -17,7 +20,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
+using ejectid::testing::CaseFolder;
 using ejectid::testing::RunEjectid;
+using ejectid::testing::WriteSmallCsv;
+using ejectid::testing::ZeroZeroFlight;
 
 fs::path TempDir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("ejectid_cli_" + name + "_" + std::to_string(getpid()));
@@ -155,6 +161,44 @@ void ExpectEachValueRefused(const std::string& case_name, const std::string& opt
     EXPECT_NE(err.find(option), std::string::npos) << option << " " << bad << ": " << err;
     EXPECT_FALSE(fs::exists(c / "out" / "report.json")) << option << " " << bad;
   }
+  fs::remove_all(c);
+}
+
+TEST(Identify, AnEffectTheSeatDeclaresIsListedAsFixed) {
+  // A seat definition may declare an effect parameter (a rocket known to
+  // miss the centre of mass): it is part of the fitted model, so report.json
+  // lists it among the fixed values; effects left at zero are not listed.
+  const fs::path c = CaseFolder("declared_effect", ZeroZeroFlight());
+  std::ifstream nominal(fs::path(EJECTID_SOURCE_DIR) / "model" / "seats" / "k36dm.yaml");
+  std::string seat((std::istreambuf_iterator<char>(nominal)), std::istreambuf_iterator<char>());
+  const std::size_t aero = seat.find("\naero:");
+  ASSERT_NE(aero, std::string::npos);
+  seat.insert(aero, "\n  eff_T2_offset_m: {value: -0.03, source: \"weighed before the test\"}");
+  std::ofstream(c / "seat.yaml") << seat;
+  std::string case_yaml;
+  {
+    std::ifstream in(c / "case.yaml");
+    case_yaml.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const std::size_t at = case_yaml.find("seat: k36dm");
+  ASSERT_NE(at, std::string::npos);
+  case_yaml.replace(at, 11, "seat: seat.yaml");
+  std::ofstream(c / "case.yaml") << case_yaml;
+  WriteSmallCsv(c / "rest.csv");
+  std::string err;
+  ASSERT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "rest.csv").string() +
+                           " --free T_I_N --no-diagnose --out " + (c / "out").string(),
+                       &err),
+            0)
+      << err;
+  std::ifstream in(c / "out" / "report.json");
+  const nlohmann::json r = nlohmann::json::parse(in);
+  std::map<std::string, double> fixed;
+  for (const auto& p : r["fit"]["fixed"]) fixed[p["name"].get<std::string>()] = p["value"].get<double>();
+  ASSERT_EQ(fixed.count("eff_T2_offset_m"), 1u);
+  EXPECT_EQ(fixed["eff_T2_offset_m"], -0.03);
+  EXPECT_EQ(fixed.count("eff_hr_pitch_impulse_Nms"), 0u);
+  EXPECT_EQ(fixed.count("m_pilot_kg"), 1u);
   fs::remove_all(c);
 }
 
