@@ -296,12 +296,14 @@ std::vector<std::vector<double>> EffectStarts(const Values& at, const std::vecto
 
 FitResult RefitWithEffect(Film& film, const Values& at, const std::vector<int>& free,
                           const std::vector<int>& dirs, const FitOptions& options,
-                          const Eigen::VectorXd& weights, double expected_white_lr, double cost_at) {
+                          const Eigen::VectorXd& weights, double expected_white_lr, double cost_at,
+                          const Values* definition, double enough_cost) {
   const int n_loads = static_cast<int>(film.loads.size());
   FitResult best;
   double best_cost = std::numeric_limits<double>::infinity();
   bool first = true;
-  for (const std::vector<double>& s : EffectStarts(at, dirs, n_loads)) {
+  const std::vector<std::vector<double>> starts = EffectStarts(at, dirs, n_loads);
+  for (const std::vector<double>& s : starts) {
     // The refit from `at` delivered a good part of what the score test
     // expected: not stuck, so the further starts (each a full fit) are not
     // needed. Both sides as if the residuals were white: the raw cost
@@ -326,6 +328,26 @@ FitResult RefitWithEffect(Film& film, const Values& at, const std::vector<int>& 
     if (c < best_cost) {
       best_cost = c;
       best = f;
+    }
+  }
+  if (definition && std::isfinite(best_cost) && best_cost > enough_cost) {
+    Values v = at;
+    for (int g : free) {
+      if (std::find(dirs.begin(), dirs.end(), g) != dirs.end()) continue;
+      const bool effect = g < model::kNumParams && InfoOf(g, n_loads).name.rfind("eff_", 0) == 0;
+      const bool load = g >= NumGlobal(0, 1);
+      if (!effect && !load) v[g] = (*definition)[g];
+    }
+    for (std::size_t k = 0; k < dirs.size(); ++k) v[dirs[k]] = starts.front()[k];
+    FitResult f = CarryOn(film, Fit(film, v, free, options), free, options, kCarryOnIterations);
+    if (f.eval.sim_ok) {
+      const double c = WeightedCost(f.eval, weights, film, false);
+      LOG(INFO) << "refit from the definition: " << f.message << " (" << f.iterations << " iterations), cost "
+                << cost_at << " -> " << c << " (best of the other starts " << best_cost << ")";
+      if (c < best_cost) {
+        best_cost = c;
+        best = f;
+      }
     }
   }
   if (!std::isfinite(best_cost)) return Fit(film, at, free, options);
@@ -624,7 +646,7 @@ Fallback LocalisedLoad(const Film& film, const FitResult& current, const FitOpti
 }  // namespace
 
 Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& options,
-                   const std::vector<std::pair<std::string, double>>& events) {
+                   const std::vector<std::pair<std::string, double>>& events, const Values* definition) {
   // One film (a joint fit diagnoses its first film alone: identify.cc).
   CHECK_EQ(nominal.values.n_films(), 1) << "the diagnosis works on a single-film fit";
   Diagnosis d;
@@ -974,8 +996,11 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       auto assess = [&](const std::vector<int>& try_dirs) {
         Assessed a;
         const std::vector<int> try_free = Union(current.free, try_dirs);
+        // Explained: the refit takes 90 % of the misfit beyond the noise.
+        const double enough_cost = cost0 - 0.9 * std::max(cost0 - 1.5 * n_used, 0.0);
         a.with = RefitWithEffect(film, current.values, try_free, try_dirs, refit_opt, w,
-                                 starts ? cs.white_score : 1e-300, cost0);
+                                 starts ? cs.white_score : 1e-300, cost0, starts ? definition : nullptr,
+                                 enough_cost);
         a.cost1 = WeightedCost(a.with.eval, w, film, false);
         Eigen::MatrixXd Jw = a.with.eval.J;
         for (int i = 0; i < Jw.rows(); ++i) Jw.row(i) *= w(i);

@@ -138,12 +138,25 @@ std::vector<std::vector<double>> EffectStarts(const Values& at, const std::vecto
 // expected_lr > 0 (the candidate's score) the further starts are tried only
 // when the refit from `at` gained less than a quarter of it over `cost_at`
 // (the weighted cost at `at`); expected_lr <= 0: every start.
+// With `definition` (the nominal fit's own start: the seat definition's
+// values), when the best of those refits still costs more than
+// `enough_cost`, one more from it: the model's free parameters (not the
+// effects added before, nor the localised loads) back at their definition
+// values, the effect's at its first start. A large effect bends the nominal
+// fit into a valley a refit from the fitted values cannot leave (a 30 mm
+// nozzle offset refitted from them left 49 % of the mismatch; from the
+// definition it gives 30.1 +- 0.1 mm and the noise).
 FitResult RefitWithEffect(Film& film, const Values& at, const std::vector<int>& free,
                           const std::vector<int>& dirs, const FitOptions& options,
-                          const Eigen::VectorXd& weights, double expected_lr = 0, double cost_at = 0);
+                          const Eigen::VectorXd& weights, double expected_lr = 0, double cost_at = 0,
+                          const Values* definition = nullptr, double enough_cost = 0);
 
 // `nominal`: a fit of `film` alone (one block of film nuisances).
+// `definition`: that fit's start (the seat definition's values), for the
+// refits of a candidate that the refit from the fitted values leaves
+// unexplained (RefitWithEffect); nullptr: none.
 Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& options,
-                   const std::vector<std::pair<std::string, double>>& events);
+                   const std::vector<std::pair<std::string, double>>& events,
+                   const Values* definition = nullptr);
 
 }  // namespace ejectid::identify

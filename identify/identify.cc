@@ -329,7 +329,9 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
     diag_start = out.first_alone;
   }
   if (req.diagnose && diag_start.eval.sim_ok) {
-    out.diagnosis = Diagnose(out.film, diag_start, opt, out.events);
+    Values definition = start;  // the nominal fit's own start, of the first film
+    definition.other_films.clear();
+    out.diagnosis = Diagnose(out.film, diag_start, opt, out.events, &definition);
     out.diagnosed = true;
   } else {
     out.diagnosis.final_fit = diag_start;

@@ -35,6 +35,17 @@ TEST(ConcealedEffects, HeadrestChargeIsNamedAndTheFitImproves) {
   EXPECT_GT(o.rms_nominal[2], 3 * 0.3) << o.verdict;
 }
 
+// An effect five times the suite's: a 30 mm nozzle offset tumbles the seat
+// (pitch 4.3 deg RMS off the nominal fit), which bends the nominal fit so far
+// that the refit from its values stays in a valley that leaves half the
+// mismatch, and the fallback's localised load was named instead. The refit
+// from the seat definition's values finds the offset.
+TEST(ConcealedEffects, ALargeNozzleOffsetIsNamedNotALocalisedLoad) {
+  const ConcealedOutcome o = RunConcealed("nozzle_misalignment", 0.03, 1);
+  EXPECT_EQ(o.named, "thrust2_offset") << o.verdict;
+  EXPECT_LT(o.rms_final[2], 1.5 * 0.3) << o.verdict;
+}
+
 // A blow no library effect has (the canopy strike: 60 N s aft and down on
 // the top of the headrest at 0.31 s, i.e. 56 N s aft, 20 N s down and a
 // nose-up 45 N m s about the launch centre of mass): the fallback puts a
