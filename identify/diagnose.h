@@ -145,7 +145,7 @@ std::vector<std::vector<double>> EffectStarts(const Values& at, const std::vecto
 // values, the effect's at its first start. A large effect bends the nominal
 // fit into a valley a refit from the fitted values cannot leave (a 30 mm
 // nozzle offset refitted from them left 49 % of the mismatch; from the
-// definition it gives 30.1 +- 0.1 mm and the noise).
+// definition it is named at 30.1 +- 0.4 mm, pitch 9.31 -> 0.12 deg).
 FitResult RefitWithEffect(Film& film, const Values& at, const std::vector<int>& free,
                           const std::vector<int>& dirs, const FitOptions& options,
                           const Eigen::VectorXd& weights, double expected_lr = 0, double cost_at = 0,
