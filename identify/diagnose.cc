@@ -302,8 +302,7 @@ FitResult RefitWithEffect(Film& film, const Values& at, const std::vector<int>& 
   FitResult best;
   double best_cost = std::numeric_limits<double>::infinity();
   bool first = true;
-  const std::vector<std::vector<double>> starts = EffectStarts(at, dirs, n_loads);
-  for (const std::vector<double>& s : starts) {
+  for (const std::vector<double>& s : EffectStarts(at, dirs, n_loads)) {
     // The refit from `at` delivered a good part of what the score test
     // expected: not stuck, so the further starts (each a full fit) are not
     // needed. Both sides as if the residuals were white: the raw cost
@@ -331,14 +330,13 @@ FitResult RefitWithEffect(Film& film, const Values& at, const std::vector<int>& 
     }
   }
   if (definition && std::isfinite(best_cost) && best_cost > enough_cost) {
-    Values v = at;
+    Values v = at;  // the effect's parameters as the first start had them
     for (int g : free) {
       if (std::find(dirs.begin(), dirs.end(), g) != dirs.end()) continue;
       const bool effect = g < model::kNumParams && InfoOf(g, n_loads).name.rfind("eff_", 0) == 0;
       const bool load = g >= NumGlobal(0, 1);
       if (!effect && !load) v[g] = (*definition)[g];
     }
-    for (std::size_t k = 0; k < dirs.size(); ++k) v[dirs[k]] = starts.front()[k];
     FitResult f = CarryOn(film, Fit(film, v, free, options), free, options, kCarryOnIterations);
     if (f.eval.sim_ok) {
       const double c = WeightedCost(f.eval, weights, film, false);
@@ -986,7 +984,11 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       // starts for every refit cost 1.5x its CPU time. (Late parachutes on
       // film, seed 201: chute_delay scored 845 against chute_drag's 865,
       // and refitted from zero alone it stuck at a likelihood ratio of 11.)
-      const bool explained = best_gain >= 0.9 * std::max(cost0 - 1.5 * n_used, 0.0);
+      // Explained: a refit takes 90 % of the misfit beyond the noise, to a
+      // cost of at most `explained_cost`.
+      const double explained_gain = 0.9 * std::max(cost0 - 1.5 * n_used, 0.0);
+      const double explained_cost = cost0 - explained_gain;
+      const bool explained = best_gain >= explained_gain;
       if (refitted == 1) top_score = cs.score;
       // A rival gets them even when an earlier refit seems to have taken the
       // misfit to the noise: under the Huber loss that measure flatters (the
@@ -996,11 +998,9 @@ Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& optio
       auto assess = [&](const std::vector<int>& try_dirs) {
         Assessed a;
         const std::vector<int> try_free = Union(current.free, try_dirs);
-        // Explained: the refit takes 90 % of the misfit beyond the noise.
-        const double enough_cost = cost0 - 0.9 * std::max(cost0 - 1.5 * n_used, 0.0);
         a.with = RefitWithEffect(film, current.values, try_free, try_dirs, refit_opt, w,
                                  starts ? cs.white_score : 1e-300, cost0, starts ? definition : nullptr,
-                                 enough_cost);
+                                 explained_cost);
         a.cost1 = WeightedCost(a.with.eval, w, film, false);
         Eigen::MatrixXd Jw = a.with.eval.J;
         for (int i = 0; i < Jw.rows(); ++i) Jw.row(i) *= w(i);

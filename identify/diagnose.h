@@ -142,7 +142,7 @@ std::vector<std::vector<double>> EffectStarts(const Values& at, const std::vecto
 // values), when the best of those refits still costs more than
 // `enough_cost`, one more from it: the model's free parameters (not the
 // effects added before, nor the localised loads) back at their definition
-// values, the effect's at its first start. A large effect bends the nominal
+// values, the effect's as in `at`. A large effect bends the nominal
 // fit into a valley a refit from the fitted values cannot leave (a 30 mm
 // nozzle offset refitted from them left 49 % of the mismatch; from the
 // definition it is named at 30.1 +- 0.4 mm, pitch 9.31 -> 0.12 deg).

@@ -38,15 +38,24 @@ inline std::string ZeroZeroFlight(const std::string& wind = "0.0") {
          "wind_mps: " + wind + "}";
 }
 
-// A case folder (no film: the tests give --digitised) with `flight`.
-inline std::filesystem::path CaseFolder(const std::string& name, const std::string& flight) {
+// The whole of a text file ("" when it cannot be read).
+inline std::string ReadText(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// A case folder (no film: the tests give --digitised) with `flight` and
+// `seat` (a built-in name or a file in the folder).
+inline std::filesystem::path CaseFolder(const std::string& name, const std::string& flight,
+                                        const std::string& seat = "k36dm") {
   namespace fs = std::filesystem;
   const fs::path d =
       fs::temp_directory_path() / ("ejectid_cli_" + name + "_" + std::to_string(getpid()));
   fs::remove_all(d);
   fs::create_directories(d);
-  std::ofstream(d / "case.yaml") << "format: ejectid-case/1\nid: " << name << R"(
-seat: k36dm
+  std::ofstream(d / "case.yaml") << "format: ejectid-case/1\nid: " << name << "\nseat: " << seat << R"(
 film: {file: film.mkv, fps: 500.0, ignition_frame: 10.0}
 survey:
   - {name: P1, x_m: -6.0, z_m: 0.0, radius_m: 0.35}

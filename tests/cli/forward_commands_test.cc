@@ -8,7 +8,6 @@
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
-#include <iterator>
 #include <map>
 #include <string>
 
@@ -21,6 +20,7 @@ namespace {
 namespace fs = std::filesystem;
 
 using ejectid::testing::CaseFolder;
+using ejectid::testing::ReadText;
 using ejectid::testing::RunEjectid;
 using ejectid::testing::WriteSmallCsv;
 using ejectid::testing::ZeroZeroFlight;
@@ -110,9 +110,7 @@ TEST(Identify, BadDigitisedInputExitsTwo) {
 TEST(Digitise, BadTimestampsExitTwoNamingFileAndLine) {
   const fs::path c = MinimalCase("digbadstamps");
   {
-    std::string yaml;
-    std::ifstream in(c / "case.yaml");
-    yaml.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    std::string yaml = ReadText(c / "case.yaml");
     const std::string film = "file: film.mkv";
     ASSERT_NE(yaml.find(film), std::string::npos);
     yaml.replace(yaml.find(film), film.size(), "file: frames");
@@ -168,22 +166,12 @@ TEST(Identify, AnEffectTheSeatDeclaresIsListedAsFixed) {
   // A seat definition may declare an effect parameter (a rocket known to
   // miss the centre of mass): it is part of the fitted model, so report.json
   // lists it among the fixed values; effects left at zero are not listed.
-  const fs::path c = CaseFolder("declared_effect", ZeroZeroFlight());
-  std::ifstream nominal(fs::path(EJECTID_SOURCE_DIR) / "model" / "seats" / "k36dm.yaml");
-  std::string seat((std::istreambuf_iterator<char>(nominal)), std::istreambuf_iterator<char>());
+  const fs::path c = CaseFolder("declared_effect", ZeroZeroFlight(), "seat.yaml");
+  std::string seat = ReadText(fs::path(EJECTID_SOURCE_DIR) / "model" / "seats" / "k36dm.yaml");
   const std::size_t aero = seat.find("\naero:");
   ASSERT_NE(aero, std::string::npos);
   seat.insert(aero, "\n  eff_T2_offset_m: {value: -0.03, source: \"weighed before the test\"}");
   std::ofstream(c / "seat.yaml") << seat;
-  std::string case_yaml;
-  {
-    std::ifstream in(c / "case.yaml");
-    case_yaml.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  }
-  const std::size_t at = case_yaml.find("seat: k36dm");
-  ASSERT_NE(at, std::string::npos);
-  case_yaml.replace(at, 11, "seat: seat.yaml");
-  std::ofstream(c / "case.yaml") << case_yaml;
   WriteSmallCsv(c / "rest.csv");
   std::string err;
   ASSERT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "rest.csv").string() +
@@ -191,8 +179,7 @@ TEST(Identify, AnEffectTheSeatDeclaresIsListedAsFixed) {
                        &err),
             0)
       << err;
-  std::ifstream in(c / "out" / "report.json");
-  const nlohmann::json r = nlohmann::json::parse(in);
+  const nlohmann::json r = nlohmann::json::parse(ReadText(c / "out" / "report.json"));
   std::map<std::string, double> fixed;
   for (const auto& p : r["fit"]["fixed"]) fixed[p["name"].get<std::string>()] = p["value"].get<double>();
   ASSERT_EQ(fixed.count("eff_T2_offset_m"), 1u);
@@ -234,15 +221,10 @@ namespace {
 TEST(Digitise, AFrameDroppedEarlyOnTheRailsIsFound) {
   const fs::path d = TempDir("earlydrop");
   ASSERT_EQ(RunEjectid("render --out " + d.string() + " --seed 211 --duration 0.2"), 0);
-  std::string truth;
-  {
-    std::ifstream in(d / "truth" / "film.json");
-    truth.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  }
+  const std::string truth = ReadText(d / "truth" / "film.json");
   ASSERT_NE(truth.find("\"after_frame\": 23,"), std::string::npos) << "the render's drops moved";
   ASSERT_EQ(RunEjectid("digitise " + (d / "case").string() + " --no-overlay --out " + (d / "out").string()), 0);
-  std::ifstream in(d / "out" / "qa.txt");
-  std::string qa((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string qa = ReadText(d / "out" / "qa.txt");
   EXPECT_NE(qa.find("dropped frames after: 1 23\n"), std::string::npos) << qa;
   fs::remove_all(d);
 }

@@ -43,6 +43,14 @@ digitised::Record SyntheticRecord(const cli::Truth& truth, unsigned seed, const 
   return rec;
 }
 
+cli::Truth OffNominalTruth(const model::SeatDefinition& seat, const model::Flight& flight,
+                           double wind_mps) {
+  cli::Truth truth = cli::NominalTruth(seat, flight, wind_mps, 500.0);
+  truth.p[model::kTI] *= 0.96;
+  for (int k = model::kTII0; k <= model::kTII5; ++k) truth.p[k] *= 1.05;
+  return truth;
+}
+
 ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigned seed,
                               const Noise& noise, const std::function<void(digitised::Record*)>& distort,
                               const std::vector<identify::PriorSpec>& priors) {

@@ -24,6 +24,12 @@ struct Noise {
 digitised::Record SyntheticRecord(const cli::Truth& truth, unsigned seed, const Noise& noise,
                                   double duration_s = 1.5);
 
+// The off-nominal seat of the recovery studies and tests: the catapult 4 %
+// weaker and the whole rocket profile 5 % stronger than `seat` says, the
+// declared wind as the true one, 500 fps.
+cli::Truth OffNominalTruth(const model::SeatDefinition& seat, const model::Flight& flight,
+                           double wind_mps = 0.0);
+
 struct ConcealedOutcome {
   std::string truth_id, expected;
   // Every effect kept, sorted and joined by "+" (and "fallback"); "unexplained"

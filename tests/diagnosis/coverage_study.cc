@@ -17,9 +17,7 @@ int main(int argc, char** argv) {
   const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
   model::Flight flight;
   flight.altitude_m = 2.6;
-  cli::Truth truth = cli::NominalTruth(seat, flight, 0.0, 500.0);
-  truth.p[model::kTI] *= 0.96;
-  for (int k = model::kTII0; k <= model::kTII5; ++k) truth.p[k] *= 1.05;
+  const cli::Truth truth = testing::OffNominalTruth(seat, flight);
   std::map<std::string, std::pair<int, int>> hits;  // name -> (covered, counted)
   std::map<std::string, double> sum_z2;
   int total = 0, covered = 0;

@@ -101,9 +101,7 @@ int main(int argc, char** argv) {
     Scenario sc = MakeScenario(argv[a]);
     model::Flight flight;
     flight.altitude_m = 2.6;
-    sc.truth = cli::NominalTruth(sc.seat, flight, 0.0, 500.0);
-    sc.truth.p[model::kTI] *= 0.96;
-    for (int k = model::kTII0; k <= model::kTII5; ++k) sc.truth.p[k] *= 1.05;
+    sc.truth = testing::OffNominalTruth(sc.seat, flight);
     sc.truth.p[model::kDampCD] = 2.2;
     const double cd_true = sc.truth.p[model::kDampCD];
     double sum = 0, sum_e2 = 0, sum_sd = 0, sum_z2 = 0;
@@ -114,7 +112,8 @@ int main(int argc, char** argv) {
       req.seat = sc.seat;
       req.flight = flight;
       req.declared_wind_mps = 0.0;
-      // The digitiser's white level on a film (docs/accuracy/digitise.md): ~1 mm, 0.03 deg.
+      // White noise of x, z 1 mm (twice the digitiser's 0.50 / 0.45 mm RMS on its test film,
+      // docs/accuracy/digitise.md) and pitch 0.03 deg (its 0.028).
       req.record = testing::SyntheticRecord(sc.truth, 3000 + s, testing::Noise{1e-3, 1e-3, 0.03});
       if (sc.systematic) {
         AddSlowError(slow, tau, 7000 + s, &req.record);

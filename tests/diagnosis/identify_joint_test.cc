@@ -31,9 +31,7 @@ const model::SeatDefinition& Seat() {
 // flight condition, with the film's declared ignition `offset_frames` frames
 // after the true one (film_time_offset_s = offset_frames / fps).
 cli::Truth TruthAt(const model::Flight& flight, double wind_mps, double offset_frames) {
-  cli::Truth truth = cli::NominalTruth(Seat(), flight, wind_mps, 500.0);
-  truth.p[model::kTI] *= 0.96;
-  for (int k = model::kTII0; k <= model::kTII5; ++k) truth.p[k] *= 1.05;
+  cli::Truth truth = OffNominalTruth(Seat(), flight, wind_mps);
   truth.ignition_offset_frames = offset_frames;
   return truth;
 }

@@ -20,13 +20,10 @@ struct Recovered {
 };
 
 // A 0-0 truth off the nominal: catapult 4 % weaker, rocket 5 % stronger.
-cli::Truth OffNominalTruth(const model::SeatDefinition& seat) {
+cli::Truth ZeroZeroOffNominal(const model::SeatDefinition& seat) {
   model::Flight flight;
   flight.altitude_m = 2.6;
-  cli::Truth truth = cli::NominalTruth(seat, flight, 0.0, 500.0);
-  truth.p[model::kTI] *= 0.96;
-  for (int k = model::kTII0; k <= model::kTII5; ++k) truth.p[k] *= 1.05;
-  return truth;
+  return OffNominalTruth(seat, flight);
 }
 
 identify::IdentifyRequest RequestFor(const model::SeatDefinition& seat,
@@ -61,7 +58,7 @@ double Thrust2Impulse(const model::ParamVector<double>& p) {
 
 TEST(IdentifyRecovery, RecoversThrustsFromANoisyRecord) {
   const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
-  const cli::Truth truth = OffNominalTruth(seat);
+  const cli::Truth truth = ZeroZeroOffNominal(seat);
   const identify::IdentifyOutcome o =
       identify::Identify(RequestFor(seat, SyntheticRecord(truth, 11, Noise{})));
   ASSERT_TRUE(o.nominal.eval.sim_ok);
@@ -86,7 +83,7 @@ TEST(IdentifyRecovery, RecoversThrustsFromANoisyRecord) {
 
 TEST(IdentifyRecovery, WildSamplesLeaveTheEstimatesWithinTheirSigma) {
   const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
-  const cli::Truth truth = OffNominalTruth(seat);
+  const cli::Truth truth = ZeroZeroOffNominal(seat);
   const digitised::Record clean = SyntheticRecord(truth, 12, Noise{});
   digitised::Record wild = clean;
   std::mt19937 rng(5);
@@ -106,7 +103,7 @@ TEST(IdentifyRecovery, WildSamplesLeaveTheEstimatesWithinTheirSigma) {
 
 TEST(IdentifyRecovery, UnknownFreeOrFixNamesAreInputErrors) {
   const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
-  const cli::Truth truth = OffNominalTruth(seat);
+  const cli::Truth truth = ZeroZeroOffNominal(seat);
   identify::IdentifyRequest req = RequestFor(seat, SyntheticRecord(truth, 13, Noise{}, 0.3));
   req.free = {"T_I_N", "warp_factor"};
   EXPECT_THROW(identify::Identify(req), InputError);

@@ -17,7 +17,6 @@
 #include <iostream>
 #include <map>
 #include <regex>
-#include <sstream>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -28,6 +27,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
+using ejectid::testing::ReadText;
 using ejectid::testing::RunEjectid;
 
 // The off-nominal seat the film is rendered with.
@@ -36,13 +36,6 @@ const std::map<std::string, double> kTruth = {
     {"T_II_3_N", 6300},   {"T_II_4_N", 2100},  {"C_D", 2.2},        {"t_I_s", 0.15},
     {"CA_scale", 1.0},    {"film_x_offset_m", 0.0}, {"film_z_offset_m", 0.0},
     {"film_theta_bias_deg", 0.0}};
-
-std::string Read(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 // T_II impulse of the profile (trapezoid over the knots; T_II_5 = 0 and the
 // burn time as declared), N s.
@@ -71,7 +64,7 @@ Recovered RecoverFromFilm(const std::string& label, const std::string& declared_
   const fs::path dir = fs::temp_directory_path() / ("ejectid_film_recovery_" + label + "_" + std::to_string(getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
-  const std::string nominal = Read(fs::path(EJECTID_SOURCE_DIR) / "model" / "seats" / "k36dm.yaml");
+  const std::string nominal = ReadText(fs::path(EJECTID_SOURCE_DIR) / "model" / "seats" / "k36dm.yaml");
   const std::regex after_cd("(\\n  C_D: [^\\n]*)");
   EXPECT_TRUE(std::regex_search(nominal, after_cd));
   // The seat definition with the true values put in.
@@ -96,7 +89,7 @@ Recovered RecoverFromFilm(const std::string& label, const std::string& declared_
     ADD_FAILURE() << label << ": ejectid identify failed";
     return out;
   }
-  const nlohmann::json report = nlohmann::json::parse(Read(dir / "run" / "report.json"));
+  const nlohmann::json report = nlohmann::json::parse(ReadText(dir / "run" / "report.json"));
   for (const auto& p : report.at("fit").at("parameters")) {
     out.value[p.at("name")] = p.at("value").get<double>();
     out.sigma[p.at("name")] = p.at("sigma").get<double>();
@@ -125,9 +118,10 @@ TEST(FilmRecovery, OffNominalSeatRecoveredFromItsRenderedFilm) {
   const Recovered r = RecoverFromFilm("zero-zero", "");
   // C_D within 15 % only where the film determines it. A 0-0 film barely
   // sees the pitch damping: the fit flags C_D undetermined with a sigma of
-  // ~0.49 (22 %), and its error was +13 % and +17 % on two digitiser
-  // versions, so the limit would be luck; the 2.5 sigma check holds for it
-  // as for every parameter (README, docs/accuracy/identify.md).
+  // ~0.47 (21 %), and its error was +13 %, +17 % and +14 % on three
+  // digitiser versions (20 of 30 digitised records within 15 %:
+  // damping_study), so the limit would be luck; the 2.5 sigma check holds
+  // for it as for every parameter (README, docs/accuracy/identify.md).
   ASSERT_TRUE(r.determined.count("C_D"));
   if (r.determined.at("C_D")) {
     EXPECT_NEAR(r.value.at("C_D"), 2.2, 0.15 * 2.2);
