@@ -16,9 +16,9 @@ if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
 endif()
 
-# Every warning GCC's -Wall -Wextra gives is cleared in the project's own
-# code (session 10: a `const double fps = fps;` had compiled silently), and
-# CI's Release build turns them into errors (EJECTID_WERROR).
+# Every warning of GCC's -Wall -Wextra is cleared in the project's own
+# code (a self-initialisation such as `const double fps = fps;` compiles
+# silently without them), and CI's Release build makes them errors (EJECTID_WERROR).
 option(EJECTID_WERROR "Treat compiler warnings as errors" OFF)
 add_compile_options(-Wall -Wextra)
 if(EJECTID_WERROR)
@@ -79,10 +79,15 @@ function(ejectid_test name)
 endfunction()
 
 add_subdirectory(common)
+add_subdirectory(case)
 add_subdirectory(model)
 add_subdirectory(digitised)
 add_subdirectory(footage)
 add_subdirectory(identify)
 add_subdirectory(reports)
+add_subdirectory(synthetic)
 add_subdirectory(cli)
 add_subdirectory(tests)
+if(EJECTID_SLOW_TESTS)
+  add_subdirectory(tools)
+endif()

@@ -1,8 +1,8 @@
 # The `ejectid` executable: one subcommand per stage (see commands.h).
 #
 # How a stage plugs in:
-#  1. Overwrite cli/<name>_command.cc (a placeholder until then) with your
-#     Register<Name>(CLI::App&).
+#  1. Write cli/<name>_command.cc with your Register<Name>(CLI::App&) and
+#     declare it in commands.h.
 #  2. In your stage's CMakeLists.txt, append the libraries the command needs:
 #       set(EJECTID_STAGE_LIBS ${EJECTID_STAGE_LIBS} ejectid_mystage PARENT_SCOPE)
 #     This folder is added last (top-level CMakeLists.txt), so the list is
@@ -10,13 +10,8 @@
 
 # The dispatcher and its error handling, as a library so it can be tested
 # with fake subcommands.
-add_library(ejectid_cli dispatch.cc placeholder.cc)
+add_library(ejectid_cli dispatch.cc)
 target_link_libraries(ejectid_cli PUBLIC ejectid_common CLI11::CLI11 glog::glog)
-
-# The renderer's concealed effects (truth_effects.h): the true physics of
-# synthetic films, kept apart from the diagnosis library in identify/.
-add_library(ejectid_truth truth_effects.cc)
-target_link_libraries(ejectid_truth PUBLIC ejectid_model ejectid_common fmt::fmt)
 
 add_executable(ejectid
   main.cc
@@ -34,4 +29,3 @@ target_link_libraries(ejectid PRIVATE ejectid_cli ejectid_case ejectid_truth ${E
 set_target_properties(ejectid PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 ejectid_test(dispatch_test dispatch_test.cc LIBS ejectid_cli)
-ejectid_test(truth_effects_test truth_effects_test.cc LIBS ejectid_truth)

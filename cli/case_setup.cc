@@ -2,7 +2,7 @@
 
 namespace ejectid::cli {
 
-model::Flight FlightFromCase(const footage::Case& c) {
+model::Flight FlightFromCase(const cases::Case& c) {
   model::Flight f;
   f.speed_mps = c.flight.speed_mps;
   f.alpha_deg = c.flight.alpha_deg;
@@ -16,10 +16,10 @@ model::Flight FlightFromCase(const footage::Case& c) {
   return f;
 }
 
-model::SeatDefinition SeatFromCase(const footage::Case& c) {
+model::SeatDefinition SeatFromCase(const cases::Case& c) {
   return model::ResolveSeatDefinition(c.seat, c.dir);
 }
 
-double DeclaredWind(const footage::Case& c) { return c.flight.wind_mps.value_or(0.0); }
+double DeclaredWind(const cases::Case& c) { return c.flight.wind_mps.value_or(0.0); }
 
 }  // namespace ejectid::cli

@@ -1,17 +1,17 @@
 #pragma once
 // What a case folder says about the run, in the model's terms.
 
-#include "footage/case_file.h"
+#include "case/case_file.h"
 #include "model/flight.h"
 #include "model/seat_definition.h"
 
 namespace ejectid::cli {
 
-model::Flight FlightFromCase(const footage::Case& c);
+model::Flight FlightFromCase(const cases::Case& c);
 // The case's seat: a built-in name, or a seat file inside the case folder.
-model::SeatDefinition SeatFromCase(const footage::Case& c);
+model::SeatDefinition SeatFromCase(const cases::Case& c);
 // The declared headwind; an unknown wind (null) counts as 0 here and is
 // freed by the fit.
-double DeclaredWind(const footage::Case& c);
+double DeclaredWind(const cases::Case& c);
 
 }  // namespace ejectid::cli

@@ -1,8 +1,6 @@
 #pragma once
 // The `ejectid` subcommands. cli/main.cc builds one CLI::App and calls every
-// Register* below; each is defined in cli/<name>_command.cc by the engineer
-// who builds that stage. Until a stage lands, its file is a placeholder
-// that fails with "not built yet": overwrite it with your own.
+// Register* below; each is defined in cli/<name>_command.cc.
 //
 // A Register function adds one subcommand with a description (shown by
 // --help), its options, and a callback that does the work. The callback
@@ -40,10 +38,5 @@ void RegisterReport(CLI::App& app);    // reports/: a run folder -> human-readab
 void RegisterDemo(CLI::App& app);      // the whole pipeline on a synthetic case
 void RegisterEffects(CLI::App& app);   // identify/: the documented library of effects
 void RegisterEnvelope(CLI::App& app);  // model/: runs over a grid of flight conditions
-
-// Registers a subcommand whose stage is not built yet: it parses any
-// arguments and fails with CommandFailed. For the placeholder files only.
-void RegisterPlaceholder(CLI::App& app, const std::string& name,
-                         const std::string& description);
 
 }  // namespace ejectid::cli

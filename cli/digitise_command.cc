@@ -14,7 +14,7 @@
 #include "cli/commands.h"
 #include "common/atomic_write.h"
 #include "digitised/digitised_csv.h"
-#include "footage/case_file.h"
+#include "case/case_file.h"
 #include "footage/digitise.h"
 
 namespace ejectid::cli {
@@ -28,7 +28,7 @@ struct DigitiseArgs {
 };
 
 void RunDigitise(const DigitiseArgs& a) {
-  const footage::Case c = footage::ReadCase(a.case_dir);
+  const cases::Case c = cases::ReadCase(a.case_dir);
   const std::filesystem::path out(a.out);
   PrepareOutputDir(out, a.force);
   footage::DigitiseOptions opt;

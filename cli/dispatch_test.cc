@@ -35,7 +35,6 @@ Outcome RunWith(std::vector<const char*> args) {
   app.add_subcommand("bug", "a bug")->callback([] { throw std::logic_error("index out of range"); });
   std::string value;
   app.add_subcommand("opt", "takes --n")->add_option("--n", value)->required();
-  RegisterPlaceholder(app, "later", "a stage not built yet");
   args.insert(args.begin(), "ejectid");
   std::ostringstream out, err;
   Outcome r;
@@ -82,12 +81,6 @@ TEST(DispatchTest, HelpExitsZeroAndListsSubcommands) {
   EXPECT_NE(r.out.find("bad_input"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("--verbose"), std::string::npos) << r.out;
   EXPECT_EQ(RunWith({"opt", "--help"}).code, kExitOk);
-}
-
-TEST(DispatchTest, PlaceholderAcceptsArgumentsAndFailsNotBuilt) {
-  const Outcome r = RunWith({"later", "--out", "x", "--force"});
-  EXPECT_EQ(r.code, kExitFailure);
-  EXPECT_EQ(r.err, "ejectid: error: later: not built yet\n");
 }
 
 TEST(DispatchTest, VerboseFlagIsAcceptedBeforeTheSubcommand) {

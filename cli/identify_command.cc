@@ -31,13 +31,13 @@ std::vector<std::string> SplitList(const std::string& s) {
 
 // A further case of a joint fit, checked before anything is written: a
 // case folder whose seat is the first case's and whose headwind is declared.
-footage::Case ReadAlsoCase(const std::string& dir, const model::SeatDefinition& seat) {
+cases::Case ReadAlsoCase(const std::string& dir, const model::SeatDefinition& seat) {
   std::error_code ec;
   if (!std::filesystem::is_directory(dir, ec))
     throw InputError("--also", dir + ": not a case folder (no such directory)");
   if (!std::filesystem::exists(std::filesystem::path(dir) / "case.yaml", ec))
     throw InputError("--also", dir + ": not a case folder (no case.yaml)");
-  const footage::Case c = footage::ReadCase(dir);
+  const cases::Case c = cases::ReadCase(dir);
   const std::string file = (c.dir / "case.yaml").string();
   const model::SeatDefinition other = SeatFromCase(c);
   if (other.name != seat.name ||
@@ -54,7 +54,7 @@ footage::Case ReadAlsoCase(const std::string& dir, const model::SeatDefinition& 
 
 // The case's digitised record: read from `csv`, or ("-") its film digitised
 // with the frames and the QA summary written into `dir`. *source says which.
-digitised::Record RecordOf(const footage::Case& c, const std::string& csv,
+digitised::Record RecordOf(const cases::Case& c, const std::string& csv,
                            const std::filesystem::path& dir, std::string* source) {
   if (csv != "-") {
     *source = csv;
@@ -73,7 +73,7 @@ digitised::Record RecordOf(const footage::Case& c, const std::string& csv,
 }  // namespace
 
 std::string RunIdentifyCommand(const IdentifyArgs& a) {
-  const footage::Case c = footage::ReadCase(a.case_dir);
+  const cases::Case c = cases::ReadCase(a.case_dir);
   identify::IdentifyRequest req;
   req.case_id = c.id;
   req.seat = SeatFromCase(c);
@@ -107,7 +107,7 @@ std::string RunIdentifyCommand(const IdentifyArgs& a) {
                      fmt::format("{} file(s) for {} --also case(s): give one per --also, in the "
                                  "same order ('-' digitises that case's film)",
                                  a.also_digitised.size(), a.also.size()));
-  std::vector<footage::Case> also_cases;
+  std::vector<cases::Case> also_cases;
   for (const auto& dir : a.also) also_cases.push_back(ReadAlsoCase(dir, req.seat));
   req.case_dir = c.dir.string();
   PrepareOutputDir(a.out, a.force);
@@ -115,7 +115,7 @@ std::string RunIdentifyCommand(const IdentifyArgs& a) {
   req.record = RecordOf(c, a.digitised.empty() ? "-" : a.digitised, out, &req.source);
   if (req.record.samples.empty()) throw InputError("digitised", "no samples");
   for (std::size_t i = 0; i < also_cases.size(); ++i) {
-    const footage::Case& ac = also_cases[i];
+    const cases::Case& ac = also_cases[i];
     identify::AlsoFilm f;
     f.case_id = ac.id;
     f.case_dir = ac.dir.string();

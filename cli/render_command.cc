@@ -1,5 +1,5 @@
 // ejectid render: a synthetic test-range film of a simulated run, with
-// concealed effects (cli/truth_effects.h) switched on in the true run.
+// concealed effects (synthetic/truth_effects.h) switched on in the true run.
 //
 //   DIR/case/   what the range would have: case.yaml (declared flight, wind
 //               and time base), film.mkv, timestamps.csv if asked
@@ -18,10 +18,10 @@
 #include <sstream>
 
 #include "cli/commands.h"
-#include "cli/truth_effects.h"
+#include "synthetic/truth_effects.h"
 #include "common/atomic_write.h"
 #include "common/input_error.h"
-#include "footage/case_file.h"
+#include "case/case_file.h"
 #include "footage/render.h"
 #include "model/run.h"
 #include "model/simulator.h"
@@ -132,15 +132,15 @@ json TruthJson(const Truth& truth, const RenderArgs& a, const footage::RenderOpt
 // truth's time base: declared fps, declared ignition frame, time codes.
 void DeclareTimeBase(const Truth& truth, const fs::path& case_dir) {
   if (truth.declared_fps == truth.true_fps && truth.ignition_offset_frames == 0) return;
-  footage::Case c = footage::ReadCase(case_dir);
+  cases::Case c = cases::ReadCase(case_dir);
   c.fps = truth.declared_fps;
   if (c.ignition_frame) *c.ignition_frame += truth.ignition_offset_frames;
-  footage::WriteCase(c, case_dir);
+  cases::WriteCase(c, case_dir);
   const fs::path stamps = case_dir / "timestamps.csv";
   if (fs::exists(stamps)) {
     std::ostringstream out;
     out << "frame,t_s\n";
-    for (const footage::FrameTimestamp& s : footage::ReadTimestamps(stamps))
+    for (const cases::FrameTimestamp& s : cases::ReadTimestamps(stamps))
       out << fmt::format("{},{:.7f}\n", s.frame, DeclaredTime(truth, s.t_s));
     WriteFileAtomically(stamps, out.str());
   }
@@ -239,14 +239,14 @@ void RunRender(const RenderArgs& a, const CLI::App& sub) {
     cam.p_W_look = Eigen::Vector3d(0.5 * (x0 + x1), 0, 0.5 * (z0 + z1));
   }
 
-  footage::FlightCondition declared;
+  cases::FlightCondition declared;
   declared.speed_mps = flight.speed_mps;
   declared.alpha_deg = flight.alpha_deg;
   declared.pitch_deg = flight.pitch_deg;
   declared.bank_deg = flight.bank_deg;
   declared.altitude_m = flight.altitude_m;
   declared.wind_mps = declared_wind;
-  footage::Case c = footage::DefaultCase(declared, opt);
+  cases::Case c = footage::DefaultCase(declared, opt);
   if (!a.seat_file.empty()) {
     fs::create_directories(case_dir);
     fs::copy_file(a.seat_file, case_dir / "seat.yaml", fs::copy_options::overwrite_existing);

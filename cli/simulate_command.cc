@@ -51,7 +51,7 @@ void RunSimulate(const SimulateArgs& a, const CLI::App& sub) {
   model::Flight flight;
   double wind = a.wind;
   if (!a.case_file.empty()) {
-    const footage::Case c = footage::ReadCase(a.case_file);
+    const cases::Case c = cases::ReadCase(a.case_file);
     seat = SeatFromCase(c);
     flight = FlightFromCase(c);
     wind = DeclaredWind(c);

@@ -19,12 +19,11 @@
 #include "footage/camera_model.h"
 #include "footage/film_reader.h"
 #include "footage/seat_drawing.h"
+#include "common/units.h"
 
 namespace ejectid::footage {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
 
 // How a quadrant target appears: image offset = A * (a, b) / radius for a
 // point (a, b) of the target's plane.
@@ -306,7 +305,7 @@ Located LocateQuadrant(const cv::Mat& gray, const Eigen::Vector2d& guess, double
 }
 
 Eigen::Matrix3d SeatRotation(double theta_deg) {
-  const double th = theta_deg * kDeg;
+  const double th = theta_deg * kDegToRad;
   Eigen::Matrix3d R;
   R << std::cos(th), 0, -std::sin(th), 0, 1, 0, std::sin(th), 0, std::cos(th);
   return R;

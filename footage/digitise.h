@@ -15,7 +15,7 @@
 #include <Eigen/Core>
 
 #include "digitised/digitised_csv.h"
-#include "footage/case_file.h"
+#include "case/case_file.h"
 
 namespace ejectid::footage {
 

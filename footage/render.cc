@@ -22,11 +22,11 @@
 #include "common/input_error.h"
 #include "footage/camera_model.h"
 #include "footage/seat_drawing.h"
+#include "common/units.h"
 
 namespace ejectid::footage {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // Taps (for cv::sepFilter2D) that move an image by `shift` px along one
 // axis: Lanczos-4 interpolation, exact for content the lens has blurred.

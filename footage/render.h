@@ -15,7 +15,7 @@
 
 #include <Eigen/Core>
 
-#include "footage/case_file.h"
+#include "case/case_file.h"
 
 namespace ejectid::footage {
 

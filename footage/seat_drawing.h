@@ -6,7 +6,7 @@
 #include <cmath>
 #include <vector>
 
-#include "footage/case_file.h"
+#include "case/case_file.h"
 
 namespace ejectid::footage {
 

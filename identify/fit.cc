@@ -16,11 +16,11 @@
 #include "identify/apparent_pose.h"
 #include "identify/jet.h"
 #include "model/simulator.h"
+#include "common/units.h"
 
 namespace ejectid::identify {
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
 constexpr double kFailedResidual = 100.0;  // per channel, when the run fails
 
 const char* kFilmNames[kNumFilmParams] = {"film_time_offset_s", "film_time_scale",
@@ -103,7 +103,7 @@ bool ResidualsT(const Film& film, const TypedValues<T>& v, std::vector<T>* r,
     if (film.record.pose) seen = ApparentPose<T>(*film.record.pose, m.pose_targets, s.p_WC, s.R_WS, s.theta_rad);
     const T x = seen.x_m + nuis[kFilmXOffset] + nuis[kFilmFrameTilt] * seen.z_m;
     const T z = seen.z_m * (1.0 + nuis[kFilmZScale]) + nuis[kFilmZOffset];
-    const T th = seen.theta_rad / kDeg + nuis[kFilmThetaBias];
+    const T th = seen.theta_rad / kDegToRad + nuis[kFilmThetaBias];
     (*r)[3 * k] = (x - m.x_m) / (m.sigma_x_m * inflate * film.noise_scale[0]);
     (*r)[3 * k + 1] = (z - m.z_m) / (m.sigma_z_m * inflate * film.noise_scale[1]);
     (*r)[3 * k + 2] = (th - m.theta_deg) / (m.sigma_theta_deg * inflate * film.noise_scale[2]);

@@ -8,6 +8,7 @@
 #include "common/text.h"
 #include "model/k36dm_yaml.h"  // generated: kK36dmYaml
 #include "yaml-cpp/yaml.h"
+#include "common/units.h"
 
 namespace ejectid::model {
 namespace {
@@ -68,8 +69,7 @@ UniformTable ReadTable(const Reader& r, const YAML::Node& aero, const std::strin
   if (static_cast<int>(v.size()) != expected)
     r.Fail("aero." + key, "expected " + std::to_string(expected) + " values on the " +
                               grid_key + " grid, got " + std::to_string(v.size()));
-  constexpr double kDeg = M_PI / 180.0;
-  return UniformTable(start * kDeg, step * kDeg, std::move(v), periodic);
+  return UniformTable(start * kDegToRad, step * kDegToRad, std::move(v), periodic);
 }
 
 Eigen::Vector3d ReadVector3(const Reader& r, const YAML::Node& node, const std::string& field) {

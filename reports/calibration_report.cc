@@ -16,13 +16,13 @@
 #include "reports/gnuplot.h"
 #include "reports/html.h"
 #include "reports/report_style.h"
+#include "common/units.h"
 
 namespace ejectid::reports {
 namespace fs = std::filesystem;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 // Seat outline for the chronophotograph, from point C: the back along z_es
 // and the base along x_es (lengths roughly those of the K-36DM).
 constexpr double kSeatBackLength_m = 1.0;

@@ -1,4 +1,5 @@
 #include "reports/testing/synthetic_run.h"
+#include "common/units.h"
 
 #include <algorithm>
 #include <array>
@@ -18,7 +19,6 @@ using nlohmann::json;
 namespace {
 
 constexpr double kG = 9.80665;
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kRailExit_s = 0.17;
 constexpr double kRocketBurnout_s = 0.42;
 constexpr double kEnd_s = 1.6;

@@ -35,7 +35,7 @@
 #include "model/bands.h"
 #include "model/fitted_params.h"
 #include "tests/bands/coverage.h"
-#include "tests/diagnosis/concealed.h"
+#include "synthetic/concealed.h"
 
 namespace ejectid::testing {
 namespace {
@@ -100,7 +100,7 @@ SeedOutcome RunSeed(unsigned seed) {
   static const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
   model::Flight flight;
   flight.altitude_m = 2.6;
-  cli::Truth truth = cli::NominalTruth(seat, flight, 0.0, 500.0);
+  synthetic::Truth truth = synthetic::NominalTruth(seat, flight, 0.0, 500.0);
   truth.p[model::kTI] *= 0.96;
   for (int k = model::kTII0; k <= model::kTII5; ++k) truth.p[k] *= 1.05;
 
@@ -128,7 +128,7 @@ SeedOutcome RunSeed(unsigned seed) {
   EXPECT_EQ(bands.failed, 0);
 
   // The truth on the bands' time grid.
-  const model::DenseRun run = cli::RunTruth(truth, 1.5, kDt);
+  const model::DenseRun run = synthetic::RunTruth(truth, 1.5, kDt);
   std::vector<double> tv;
   std::array<std::vector<double>, 3> vv;
   for (const auto& s : run.sim.samples) {

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "reports/run_folder.h"
-#include "tests/diagnosis/concealed.h"
+#include "synthetic/concealed.h"
 
 namespace ejectid::testing {
 namespace {
@@ -26,7 +26,7 @@ TEST(ConcealedEffects, NullCaseEndsModelAdequate) {
 }
 
 TEST(ConcealedEffects, HeadrestChargeIsNamedAndTheFitImproves) {
-  const cli::TruthEffect* e = cli::FindTruthEffect("headrest_charge");
+  const synthetic::TruthEffect* e = synthetic::FindTruthEffect("headrest_charge");
   ASSERT_NE(e, nullptr);
   const ConcealedOutcome o = RunConcealed("headrest_charge", e->default_value, 7);
   EXPECT_EQ(o.named, "headrest_impulse") << o.verdict;
@@ -112,7 +112,7 @@ TEST(ConcealedEffects, MostlyConfoundedEffectsAreNamedWhenTheyTakeTheMismatch) {
   for (const auto& [truth, expected] :
        std::vector<std::pair<std::string, std::string>>{{"late_chutes", "chute_spread"},
                                                         {"heavy_pilot", "mass"}}) {
-    const cli::TruthEffect* e = cli::FindTruthEffect(truth);
+    const synthetic::TruthEffect* e = synthetic::FindTruthEffect(truth);
     ASSERT_NE(e, nullptr) << truth;
     const ConcealedOutcome o = RunConcealed(truth, e->default_value, 501);
     EXPECT_EQ(o.named, expected) << truth << ": " << o.verdict;

@@ -17,7 +17,7 @@
 
 #include "common/input_error.h"
 #include "identify/fit.h"
-#include "tests/diagnosis/concealed.h"
+#include "synthetic/concealed.h"
 
 namespace ejectid::testing {
 namespace {
@@ -30,8 +30,8 @@ const model::SeatDefinition& Seat() {
 // The same seat, off nominal (catapult 4 % weaker, rocket 5 % stronger), at a
 // flight condition, with the film's declared ignition `offset_frames` frames
 // after the true one (film_time_offset_s = offset_frames / fps).
-cli::Truth TruthAt(const model::Flight& flight, double wind_mps, double offset_frames) {
-  cli::Truth truth = OffNominalTruth(Seat(), flight, wind_mps);
+synthetic::Truth TruthAt(const model::Flight& flight, double wind_mps, double offset_frames) {
+  synthetic::Truth truth = OffNominalTruth(Seat(), flight, wind_mps);
   truth.ignition_offset_frames = offset_frames;
   return truth;
 }
@@ -183,12 +183,12 @@ TEST_F(JointFit, RunFolderNamesEachFilmsNuisances) {
 // The diagnosis with several films: it works on the first film, and the
 // effect it keeps is refitted on both, which then fits the second film too.
 TEST(JointDiagnosis, EffectNamedOnTheFirstFilmIsRefittedOnBoth) {
-  const cli::TruthEffect* headrest = cli::FindTruthEffect("headrest_charge");
+  const synthetic::TruthEffect* headrest = synthetic::FindTruthEffect("headrest_charge");
   ASSERT_NE(headrest, nullptr);
   Film films[2] = {{"zero-zero", ZeroZero(), 0.0, 0.0, {}}, {"fast", Fast(), 4.0, 0.0, {}}};
   for (int k = 0; k < 2; ++k) {
-    cli::Truth truth = TruthAt(films[k].flight, films[k].wind_mps, 0.0);
-    cli::ApplyTruthEffect(*headrest, headrest->default_value, &truth);
+    synthetic::Truth truth = TruthAt(films[k].flight, films[k].wind_mps, 0.0);
+    synthetic::ApplyTruthEffect(*headrest, headrest->default_value, &truth);
     films[k].record = SyntheticRecord(truth, 31 + k, Noise{});
   }
   identify::IdentifyRequest req = RequestFor(films[0], {&films[1]});

@@ -9,18 +9,18 @@
 
 #include "common/input_error.h"
 #include "identify/fit.h"
-#include "tests/diagnosis/concealed.h"
+#include "synthetic/concealed.h"
 
 namespace ejectid::testing {
 namespace {
 
 struct Recovered {
   identify::IdentifyOutcome outcome;
-  cli::Truth truth;
+  synthetic::Truth truth;
 };
 
 // A 0-0 truth off the nominal: catapult 4 % weaker, rocket 5 % stronger.
-cli::Truth ZeroZeroOffNominal(const model::SeatDefinition& seat) {
+synthetic::Truth ZeroZeroOffNominal(const model::SeatDefinition& seat) {
   model::Flight flight;
   flight.altitude_m = 2.6;
   return OffNominalTruth(seat, flight);
@@ -58,7 +58,7 @@ double Thrust2Impulse(const model::ParamVector<double>& p) {
 
 TEST(IdentifyRecovery, RecoversThrustsFromANoisyRecord) {
   const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
-  const cli::Truth truth = ZeroZeroOffNominal(seat);
+  const synthetic::Truth truth = ZeroZeroOffNominal(seat);
   const identify::IdentifyOutcome o =
       identify::Identify(RequestFor(seat, SyntheticRecord(truth, 11, Noise{})));
   ASSERT_TRUE(o.nominal.eval.sim_ok);
@@ -83,7 +83,7 @@ TEST(IdentifyRecovery, RecoversThrustsFromANoisyRecord) {
 
 TEST(IdentifyRecovery, WildSamplesLeaveTheEstimatesWithinTheirSigma) {
   const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
-  const cli::Truth truth = ZeroZeroOffNominal(seat);
+  const synthetic::Truth truth = ZeroZeroOffNominal(seat);
   const digitised::Record clean = SyntheticRecord(truth, 12, Noise{});
   digitised::Record wild = clean;
   std::mt19937 rng(5);
@@ -103,7 +103,7 @@ TEST(IdentifyRecovery, WildSamplesLeaveTheEstimatesWithinTheirSigma) {
 
 TEST(IdentifyRecovery, UnknownFreeOrFixNamesAreInputErrors) {
   const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
-  const cli::Truth truth = ZeroZeroOffNominal(seat);
+  const synthetic::Truth truth = ZeroZeroOffNominal(seat);
   identify::IdentifyRequest req = RequestFor(seat, SyntheticRecord(truth, 13, Noise{}, 0.3));
   req.free = {"T_I_N", "warp_factor"};
   EXPECT_THROW(identify::Identify(req), InputError);

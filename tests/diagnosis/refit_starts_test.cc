@@ -7,7 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "identify/diagnose.h"
-#include "tests/diagnosis/concealed.h"
+#include "synthetic/concealed.h"
 
 namespace ejectid::testing {
 namespace {
@@ -16,8 +16,8 @@ TEST(RefitStarts, ADelayStuckAtZeroIsFoundFromTheOtherStarts) {
   static const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
   model::Flight flight;
   flight.altitude_m = 2.6;
-  cli::Truth truth = cli::NominalTruth(seat, flight, 0.0, 500.0);
-  cli::ApplyTruthEffect(*cli::FindTruthEffect("late_chutes"), 45, &truth);
+  synthetic::Truth truth = synthetic::NominalTruth(seat, flight, 0.0, 500.0);
+  synthetic::ApplyTruthEffect(*synthetic::FindTruthEffect("late_chutes"), 45, &truth);
   identify::IdentifyRequest req;
   req.case_id = "refit-starts";
   req.seat = seat;

@@ -9,12 +9,12 @@
 #include <string>
 
 #include "common/input_error.h"
-#include "footage/case_file.h"
+#include "case/case_file.h"
 #include "tests/fuzz/fuzz_check.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using ejectid::fuzz::Check;
-  using namespace ejectid::footage;
+  using namespace ejectid::cases;
   const std::string text(reinterpret_cast<const char*>(data), size);
   Case c;
   try {

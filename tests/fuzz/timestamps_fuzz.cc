@@ -11,12 +11,12 @@
 
 #include "common/input_error.h"
 #include "common/text.h"
-#include "footage/case_file.h"
+#include "case/case_file.h"
 #include "tests/fuzz/fuzz_check.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using ejectid::fuzz::Check;
-  using namespace ejectid::footage;
+  using namespace ejectid::cases;
   const std::string text(reinterpret_cast<const char*>(data), size);
   std::vector<FrameTimestamp> ts;
   try {

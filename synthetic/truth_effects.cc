@@ -1,4 +1,4 @@
-#include "cli/truth_effects.h"
+#include "synthetic/truth_effects.h"
 
 #include <fmt/format.h>
 
@@ -9,7 +9,7 @@
 #include "common/input_error.h"
 #include "model/simulator.h"
 
-namespace ejectid::cli {
+namespace ejectid::synthetic {
 namespace {
 
 using model::ExtraLoad;
@@ -353,4 +353,4 @@ double DeclaredTime(const Truth& truth, double t_true_s) {
   return (t_true_s * truth.true_fps - truth.ignition_offset_frames) / truth.declared_fps;
 }
 
-}  // namespace ejectid::cli
+}  // namespace ejectid::synthetic

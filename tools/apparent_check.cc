@@ -9,7 +9,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "cli/truth_effects.h"
+#include "synthetic/truth_effects.h"
 #include "digitised/digitised_csv.h"
 #include "identify/apparent_pose.h"
 #include "model/seat_definition.h"
@@ -24,8 +24,8 @@ int main(int argc, char** argv) {
   static const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
   model::Flight flight;
   flight.altitude_m = 2.6;
-  cli::Truth truth = cli::NominalTruth(seat, flight, 0.0, 500.0);
-  if (std::string(argv[1]) != "none") cli::ApplyTruthEffect(*cli::FindTruthEffect(argv[1]), std::atof(argv[2]), &truth);
+  synthetic::Truth truth = synthetic::NominalTruth(seat, flight, 0.0, 500.0);
+  if (std::string(argv[1]) != "none") synthetic::ApplyTruthEffect(*synthetic::FindTruthEffect(argv[1]), std::atof(argv[2]), &truth);
   const digitised::Record rec = digitised::ReadDigitised(argv[3]);
   if (!rec.pose) {
     std::fprintf(stderr, "%s: no '# pose:' comment\n", argv[3]);

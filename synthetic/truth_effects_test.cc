@@ -2,7 +2,7 @@
 // direction their physics says, and `none` changes nothing. The numbers
 // printed here are the ones in docs/concealed-effects.md.
 
-#include "cli/truth_effects.h"
+#include "synthetic/truth_effects.h"
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -13,7 +13,7 @@
 #include "common/input_error.h"
 #include "model/simulator.h"
 
-namespace ejectid::cli {
+namespace ejectid::synthetic {
 namespace {
 
 constexpr double kDuration = 1.5, kDt = 1e-3;
@@ -242,4 +242,4 @@ TEST_F(TruthEffectsTest, TimeBase) {
 }
 
 }  // namespace
-}  // namespace ejectid::cli
+}  // namespace ejectid::synthetic

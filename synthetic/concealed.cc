@@ -1,4 +1,4 @@
-#include "tests/diagnosis/concealed.h"
+#include "synthetic/concealed.h"
 
 #include <chrono>
 #include <cstdlib>
@@ -9,9 +9,9 @@
 
 #include "model/simulator.h"
 
-namespace ejectid::testing {
+namespace ejectid::synthetic {
 
-digitised::Record SyntheticRecord(const cli::Truth& truth, unsigned seed, const Noise& noise,
+digitised::Record SyntheticRecord(const synthetic::Truth& truth, unsigned seed, const Noise& noise,
                                   double duration_s) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> n01(0.0, 1.0);
@@ -29,7 +29,7 @@ digitised::Record SyntheticRecord(const cli::Truth& truth, unsigned seed, const 
     const auto& s = sim.samples[k];
     if (s.phase == model::Phase::kDescent) break;
     digitised::Sample d;
-    d.t_s = cli::DeclaredTime(truth, t_true[k]);
+    d.t_s = synthetic::DeclaredTime(truth, t_true[k]);
     if (d.t_s <= prev) continue;
     prev = d.t_s;
     d.x_m = s.p_WC(0) + noise.x_m * n01(rng);
@@ -43,9 +43,9 @@ digitised::Record SyntheticRecord(const cli::Truth& truth, unsigned seed, const 
   return rec;
 }
 
-cli::Truth OffNominalTruth(const model::SeatDefinition& seat, const model::Flight& flight,
+synthetic::Truth OffNominalTruth(const model::SeatDefinition& seat, const model::Flight& flight,
                            double wind_mps) {
-  cli::Truth truth = cli::NominalTruth(seat, flight, wind_mps, 500.0);
+  synthetic::Truth truth = synthetic::NominalTruth(seat, flight, wind_mps, 500.0);
   truth.p[model::kTI] *= 0.96;
   for (int k = model::kTII0; k <= model::kTII5; ++k) truth.p[k] *= 1.05;
   return truth;
@@ -58,12 +58,12 @@ ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigne
   static const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
   model::Flight flight;
   flight.altitude_m = 2.6;
-  cli::Truth truth = cli::NominalTruth(seat, flight, 0.0, 500.0);
-  const cli::TruthEffect* effect = cli::FindTruthEffect(truth_id);
+  synthetic::Truth truth = synthetic::NominalTruth(seat, flight, 0.0, 500.0);
+  const synthetic::TruthEffect* effect = synthetic::FindTruthEffect(truth_id);
   ConcealedOutcome out;
   out.truth_id = truth_id;
   out.expected = effect ? effect->expected_library_id : "?";
-  if (effect && truth_id != "none") cli::ApplyTruthEffect(*effect, value, &truth);
+  if (effect && truth_id != "none") synthetic::ApplyTruthEffect(*effect, value, &truth);
   identify::IdentifyRequest req;
   req.case_id = "concealed-" + truth_id;
   req.seat = seat;
@@ -82,9 +82,9 @@ ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigne
   // beside the right one counts as wrong.
   std::set<std::string> named;
   for (const auto& a : o.diagnosis.added) named.insert(a.id);
-  if (o.diagnosis.fallback.used) named.insert(cli::FallbackLabel({truth_id}, o.diagnosis.fallback.t_centre_s));
+  if (o.diagnosis.fallback.used) named.insert(synthetic::FallbackLabel({truth_id}, o.diagnosis.fallback.t_centre_s));
   if (o.diagnosis.outcome == identify::Outcome::kUnexplained) named.insert("unexplained");
-  out.named = cli::JoinEffectIds(named);
+  out.named = synthetic::JoinEffectIds(named);
   out.rms_nominal = identify::PhysicalRms(o.film, o.nominal.eval);
   // The fallback's localised load is not part of the final model; its own
   // fit says how much of the mismatch it takes.
@@ -94,4 +94,4 @@ ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigne
   return out;
 }
 
-}  // namespace ejectid::testing
+}  // namespace ejectid::synthetic

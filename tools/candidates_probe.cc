@@ -8,7 +8,7 @@
 
 #include "identify/diagnose.h"
 #include "identify/identify.h"
-#include "tests/diagnosis/concealed.h"
+#include "synthetic/concealed.h"
 
 using namespace ejectid;
 
@@ -22,21 +22,21 @@ int main(int argc, char** argv) {
   static const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
   model::Flight flight;
   flight.altitude_m = 2.6;
-  cli::Truth truth = cli::NominalTruth(seat, flight, 0.0, 500.0);
+  synthetic::Truth truth = synthetic::NominalTruth(seat, flight, 0.0, 500.0);
   if (id != "none") {
-    const cli::TruthEffect* effect = cli::FindTruthEffect(id);
+    const synthetic::TruthEffect* effect = synthetic::FindTruthEffect(id);
     if (!effect) {
       fprintf(stderr, "unknown truth effect %s\n", id.c_str());
       return 2;
     }
-    cli::ApplyTruthEffect(*effect, argc > 3 ? atof(argv[3]) : effect->default_value, &truth);
+    synthetic::ApplyTruthEffect(*effect, argc > 3 ? atof(argv[3]) : effect->default_value, &truth);
   }
   identify::IdentifyRequest req;
   req.case_id = "probe";
   req.seat = seat;
   req.flight = flight;
   req.declared_wind_mps = truth.declared_wind_mps;
-  req.record = testing::SyntheticRecord(truth, seed, {});
+  req.record = synthetic::SyntheticRecord(truth, seed, {});
   const identify::IdentifyOutcome o = identify::Identify(req);
   const identify::Diagnosis& d = o.diagnosis;
   printf("mismatch windows %zu severity %.3f\n", d.mismatch.size(),

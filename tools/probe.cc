@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 #include "identify/diagnose.h"
-#include "tests/diagnosis/concealed.h"
+#include "synthetic/concealed.h"
 using namespace ejectid;
 int main(int argc, char** argv) {
   const std::string id = argv[1];
@@ -15,15 +15,15 @@ int main(int argc, char** argv) {
   static const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
   model::Flight flight;
   flight.altitude_m = 2.6;
-  cli::Truth truth = cli::NominalTruth(seat, flight, 0.0, 500.0);
-  const cli::TruthEffect* effect = cli::FindTruthEffect(id);
-  if (id != "none") cli::ApplyTruthEffect(*effect, effect->default_value, &truth);
+  synthetic::Truth truth = synthetic::NominalTruth(seat, flight, 0.0, 500.0);
+  const synthetic::TruthEffect* effect = synthetic::FindTruthEffect(id);
+  if (id != "none") synthetic::ApplyTruthEffect(*effect, effect->default_value, &truth);
   identify::IdentifyRequest req;
   req.case_id = "probe";
   req.seat = seat;
   req.flight = flight;
   req.declared_wind_mps = truth.declared_wind_mps;
-  req.record = testing::SyntheticRecord(truth, seed, {});
+  req.record = synthetic::SyntheticRecord(truth, seed, {});
   req.diagnose = false;
   identify::IdentifyOutcome o = identify::Identify(req);
   identify::Film film = o.film;

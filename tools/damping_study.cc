@@ -22,7 +22,7 @@
 
 #include "identify/fit.h"
 #include "model/simulator.h"
-#include "tests/diagnosis/concealed.h"
+#include "synthetic/concealed.h"
 
 namespace {
 
@@ -30,7 +30,7 @@ using namespace ejectid;
 
 struct Scenario {
   model::SeatDefinition seat;  // what the case declares (and the truth's seat)
-  cli::Truth truth;
+  synthetic::Truth truth;
   bool systematic = true;
 };
 
@@ -71,7 +71,7 @@ void AddSlowError(const std::array<double, 3>& sd, double tau_s, unsigned seed, 
   }
 }
 
-double PeakPitchRate(const cli::Truth& truth) {
+double PeakPitchRate(const synthetic::Truth& truth) {
   std::vector<double> t;
   for (int i = 0; i <= 1500; ++i) t.push_back(i * 1e-3);
   model::SimOptions opt;
@@ -101,7 +101,7 @@ int main(int argc, char** argv) {
     Scenario sc = MakeScenario(argv[a]);
     model::Flight flight;
     flight.altitude_m = 2.6;
-    sc.truth = testing::OffNominalTruth(sc.seat, flight);
+    sc.truth = synthetic::OffNominalTruth(sc.seat, flight);
     sc.truth.p[model::kDampCD] = 2.2;
     const double cd_true = sc.truth.p[model::kDampCD];
     double sum = 0, sum_e2 = 0, sum_sd = 0, sum_z2 = 0;
@@ -114,7 +114,7 @@ int main(int argc, char** argv) {
       req.declared_wind_mps = 0.0;
       // White noise of x, z 1 mm (twice the digitiser's 0.50 / 0.45 mm RMS on its test film,
       // docs/accuracy/digitise.md) and pitch 0.03 deg (its 0.028).
-      req.record = testing::SyntheticRecord(sc.truth, 3000 + s, testing::Noise{1e-3, 1e-3, 0.03});
+      req.record = synthetic::SyntheticRecord(sc.truth, 3000 + s, synthetic::Noise{1e-3, 1e-3, 0.03});
       if (sc.systematic) {
         AddSlowError(slow, tau, 7000 + s, &req.record);
         req.systematic_sd = slow;

@@ -7,7 +7,7 @@
 #include <cstdlib>
 #include <map>
 
-#include "tests/diagnosis/concealed.h"
+#include "synthetic/concealed.h"
 
 int main(int argc, char** argv) {
   using namespace ejectid;
@@ -17,10 +17,10 @@ int main(int argc, char** argv) {
   std::map<std::string, std::map<std::string, int>> confusion;
   int right = 0, concealed = 0, false_alarms = 0;
   std::printf("| truth | seed | expected | named | s | pitch RMS before -> after (deg) |\n|---|---|---|---|---|---|\n");
-  for (const auto& e : cli::TruthEffects()) {
+  for (const auto& e : synthetic::TruthEffects()) {
     const int n = e.id == "none" ? null_seeds : seeds;
     for (int s = 1; s <= n; ++s) {
-      const testing::ConcealedOutcome o = testing::RunConcealed(e.id, e.default_value, first - 1 + s);
+      const synthetic::ConcealedOutcome o = synthetic::RunConcealed(e.id, e.default_value, first - 1 + s);
       confusion[o.expected][o.named]++;
       if (e.id == "none") {
         if (o.named != "none") ++false_alarms;

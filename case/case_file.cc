@@ -1,4 +1,4 @@
-#include "footage/case_file.h"
+#include "case/case_file.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -15,7 +15,7 @@
 #include "common/input_error.h"
 #include "common/text.h"
 
-namespace ejectid::footage {
+namespace ejectid::cases {
 namespace fs = std::filesystem;
 namespace {
 
@@ -432,4 +432,4 @@ std::vector<FrameTimestamp> ReadTimestamps(const fs::path& file) {
   return ParseTimestamps(ReadWholeFile(file), file.string());
 }
 
-}  // namespace ejectid::footage
+}  // namespace ejectid::cases

@@ -9,7 +9,7 @@
 #include <map>
 
 #include "identify/fit.h"
-#include "tests/diagnosis/concealed.h"
+#include "synthetic/concealed.h"
 
 int main(int argc, char** argv) {
   using namespace ejectid;
@@ -17,7 +17,7 @@ int main(int argc, char** argv) {
   const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
   model::Flight flight;
   flight.altitude_m = 2.6;
-  const cli::Truth truth = testing::OffNominalTruth(seat, flight);
+  const synthetic::Truth truth = synthetic::OffNominalTruth(seat, flight);
   std::map<std::string, std::pair<int, int>> hits;  // name -> (covered, counted)
   std::map<std::string, double> sum_z2;
   int total = 0, covered = 0;
@@ -27,7 +27,7 @@ int main(int argc, char** argv) {
     req.seat = seat;
     req.flight = flight;
     req.declared_wind_mps = 0.0;
-    req.record = testing::SyntheticRecord(truth, 1000 + s, testing::Noise{});
+    req.record = synthetic::SyntheticRecord(truth, 1000 + s, synthetic::Noise{});
     req.diagnose = false;
     const identify::IdentifyOutcome o = identify::Identify(req);
     for (std::size_t k = 0; k < o.nominal.free.size(); ++k) {

@@ -1,4 +1,4 @@
-#include "footage/case_file.h"
+#include "case/case_file.h"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 
 #include "common/input_error.h"
 
-namespace ejectid::footage {
+namespace ejectid::cases {
 namespace {
 
 namespace fs = std::filesystem;
@@ -374,4 +374,4 @@ TEST(CaseFileTest, ReadTimestampsNamesThePath) {
 }
 
 }  // namespace
-}  // namespace ejectid::footage
+}  // namespace ejectid::cases

@@ -1,6 +1,6 @@
 #pragma once
 // The concealed-effect proof at the digitised level: the true run (with an
-// effect in its own physics, cli/truth_effects.h) sampled at the film's
+// effect in its own physics, synthetic/truth_effects.h) sampled at the film's
 // frame times with Gaussian digitiser noise, handed to identify with the
 // case's declared knowledge only, and what the diagnosis named.
 
@@ -8,11 +8,11 @@
 #include <string>
 #include <vector>
 
-#include "cli/truth_effects.h"
+#include "synthetic/truth_effects.h"
 #include "digitised/digitised_csv.h"
 #include "identify/identify.h"
 
-namespace ejectid::testing {
+namespace ejectid::synthetic {
 
 struct Noise {
   double x_m = 0.005, z_m = 0.005, theta_deg = 0.3;
@@ -21,13 +21,13 @@ struct Noise {
 // Frames at the true frame rate over [-pre_roll, duration], stamped with the
 // declared times, with independent Gaussian errors of `noise` (and those
 // sigmas in the record).
-digitised::Record SyntheticRecord(const cli::Truth& truth, unsigned seed, const Noise& noise,
+digitised::Record SyntheticRecord(const synthetic::Truth& truth, unsigned seed, const Noise& noise,
                                   double duration_s = 1.5);
 
 // The off-nominal seat of the recovery studies and tests: the catapult 4 %
 // weaker and the whole rocket profile 5 % stronger than `seat` says, the
 // declared wind as the true one, 500 fps.
-cli::Truth OffNominalTruth(const model::SeatDefinition& seat, const model::Flight& flight,
+synthetic::Truth OffNominalTruth(const model::SeatDefinition& seat, const model::Flight& flight,
                            double wind_mps = 0.0);
 
 struct ConcealedOutcome {
@@ -48,4 +48,4 @@ ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigne
                               const std::function<void(digitised::Record*)>& distort = {},
                               const std::vector<identify::PriorSpec>& priors = {});
 
-}  // namespace ejectid::testing
+}  // namespace ejectid::synthetic

@@ -1,5 +1,5 @@
 // The concealed-effect suite at the film level: for every truth effect of
-// cli/truth_effects.h (and null cases, and two effects at once) a film is
+// synthetic/truth_effects.h (and null cases, and two effects at once) a film is
 // rendered with the effect in the true run (`ejectid render --effect`; the
 // case says nothing of it), then digitised, identified and diagnosed
 // (`ejectid identify`), and what report.json's diagnosis names is tallied.
@@ -22,7 +22,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "cli/truth_effects.h"
+#include "synthetic/truth_effects.h"
 
 namespace {
 
@@ -43,7 +43,7 @@ struct Case {
 }  // namespace
 
 int main(int argc, char** argv) {
-  using ejectid::cli::TruthEffects;
+  using ejectid::synthetic::TruthEffects;
   if (argc < 2) {
     std::fprintf(stderr, "usage: film_suite OUT_DIR [SEEDS_PER_EFFECT] [NULL_SEEDS] [FIRST_SEED] [EFFECT,...]\n");
     return 2;
@@ -109,13 +109,13 @@ int main(int argc, char** argv) {
         std::set<std::string> got;
         for (const auto& a : d.value("effects_added", nlohmann::json::array())) got.insert(a.at("id").get<std::string>());
         if (d.contains("fallback") && !d["fallback"].is_null())
-          got.insert(ejectid::cli::FallbackLabel(c.truth_ids, d["fallback"].value("t_centre_s", -1.0)));
+          got.insert(ejectid::synthetic::FallbackLabel(c.truth_ids, d["fallback"].value("t_centre_s", -1.0)));
         if (d.value("outcome", "") == "unexplained") got.insert("unexplained");
-        named = ejectid::cli::JoinEffectIds(got);
+        named = ejectid::synthetic::JoinEffectIds(got);
         verdict = d.value("verdict", "");
       }
       const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      const std::string exp = ejectid::cli::JoinEffectIds(c.expected);
+      const std::string exp = ejectid::synthetic::JoinEffectIds(c.expected);
       confusion[exp][named]++;
       if (c.truth_ids.empty()) {
         ++nulls;

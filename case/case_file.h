@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-namespace ejectid::footage {
+namespace ejectid::cases {
 
 struct CameraIntrinsics {
   double fx = 0, fy = 0, cx = 0, cy = 0;  // px
@@ -89,4 +89,4 @@ struct FrameTimestamp {
 std::vector<FrameTimestamp> ParseTimestamps(const std::string& text, const std::string& name);
 std::vector<FrameTimestamp> ReadTimestamps(const std::filesystem::path& file);
 
-}  // namespace ejectid::footage
+}  // namespace ejectid::cases

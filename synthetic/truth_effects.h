@@ -18,7 +18,7 @@
 #include "model/run.h"
 #include "model/seat_definition.h"
 
-namespace ejectid::cli {
+namespace ejectid::synthetic {
 
 // What the range does not know: the true run and the true film time base.
 struct Truth {
@@ -93,4 +93,4 @@ model::DenseRun RunTruth(const Truth& truth, double t_end_s, double dt_s, double
 // under the truth's time base: what a reader of case.yaml computes.
 double DeclaredTime(const Truth& truth, double t_true_s);
 
-}  // namespace ejectid::cli
+}  // namespace ejectid::synthetic
