@@ -1,2 +1,2 @@
-add_library(ejectid_common atomic_write.cc text.cc)
+add_library(ejectid_common atomic_write.cc progress.cc text.cc)
 target_include_directories(ejectid_common PUBLIC ${CMAKE_SOURCE_DIR})
