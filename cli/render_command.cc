@@ -72,7 +72,7 @@ class PoseTrack {
 
 json Vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 
-json TruthJson(const Truth& truth, const RenderArgs& a, const footage::RenderOptions& opt,
+json TruthJson(const synthetic::Truth& truth, const RenderArgs& a, const footage::RenderOptions& opt,
                const model::SimResult<double>& sim) {
   json j;
   j["format"] = "ejectid-truth/1";
@@ -101,7 +101,7 @@ json TruthJson(const Truth& truth, const RenderArgs& a, const footage::RenderOpt
                      a.no_ignition_frame ? json(nullptr) : json(true_ignition + truth.ignition_offset_frames)},
                     {"ignition_offset_frames", truth.ignition_offset_frames}};
   json effects = json::array();
-  for (const Truth::Applied& e : truth.applied)
+  for (const synthetic::Truth::Applied& e : truth.applied)
     effects.push_back({{"id", e.id},
                        {"value", e.value},
                        {"unit", e.unit},
@@ -130,7 +130,7 @@ json TruthJson(const Truth& truth, const RenderArgs& a, const footage::RenderOpt
 
 // case.yaml (and timestamps.csv) as the range would have them under the
 // truth's time base: declared fps, declared ignition frame, time codes.
-void DeclareTimeBase(const Truth& truth, const fs::path& case_dir) {
+void DeclareTimeBase(const synthetic::Truth& truth, const fs::path& case_dir) {
   if (truth.declared_fps == truth.true_fps && truth.ignition_offset_frames == 0) return;
   cases::Case c = cases::ReadCase(case_dir);
   c.fps = truth.declared_fps;
@@ -141,7 +141,7 @@ void DeclareTimeBase(const Truth& truth, const fs::path& case_dir) {
     std::ostringstream out;
     out << "frame,t_s\n";
     for (const cases::FrameTimestamp& s : cases::ReadTimestamps(stamps))
-      out << fmt::format("{},{:.7f}\n", s.frame, DeclaredTime(truth, s.t_s));
+      out << fmt::format("{},{:.7f}\n", s.frame, synthetic::DeclaredTime(truth, s.t_s));
     WriteFileAtomically(stamps, out.str());
   }
 }
@@ -163,8 +163,8 @@ void RunRender(const RenderArgs& a, const CLI::App& sub) {
         seat.aircraft.alpha_max_deg);
   const double declared_wind = sub.count("--wind") > 0 ? a.wind : 0.0;
 
-  Truth truth = NominalTruth(seat, flight, declared_wind, a.fps);
-  for (const std::string& spec : a.effects) ApplyTruthEffectSpec(spec, &truth);
+  synthetic::Truth truth = synthetic::NominalTruth(seat, flight, declared_wind, a.fps);
+  for (const std::string& spec : a.effects) synthetic::ApplyTruthEffectSpec(spec, &truth);
   if (truth.ignition_offset_frames != 0 && a.no_ignition_frame)
     throw InputError("--effect", "ignition_offset needs an ignition frame in case.yaml; drop --no-ignition-frame");
   const double t_sep = truth.p[model::kSeparationTime];
@@ -195,7 +195,7 @@ void RunRender(const RenderArgs& a, const CLI::App& sub) {
   pre_opt.t_end_s = kDt;
   const model::SimResult<double> pre =
       model::Simulate<double>(seat, truth.p, truth.flight, truth.extra, pre_times, pre_opt);
-  const model::DenseRun run = RunTruth(truth, t_end, kDt, kDt);
+  const model::DenseRun run = synthetic::RunTruth(truth, t_end, kDt, kDt);
   if (run.sim.status != model::SimStatus::kOk)
     throw CommandFailed("simulation failed: " + run.sim.message);
   if (pre.samples.size() != pre_times.size() ||
@@ -284,7 +284,7 @@ void RegisterRender(CLI::App& app) {
   sub->add_option("--wind", args->wind, "headwind, m/s: true and declared in case.yaml (0 if not given)");
   sub->add_option("--seat", args->seat_file, "seat definition YAML (default: built-in k36dm); copied into the case");
   std::string effect_help = "concealed effect ID=VALUE (or ID for its default), repeatable; known: ";
-  for (const TruthEffect& e : TruthEffects())
+  for (const synthetic::TruthEffect& e : synthetic::TruthEffects())
     effect_help += fmt::format("\n  {} ({} {}; library: {})", e.id, e.default_value, e.unit,
                                e.expected_library_id);
   sub->add_option("--effect", args->effects, effect_help);

@@ -109,7 +109,7 @@ SeedOutcome RunSeed(unsigned seed) {
   req.seat = seat;
   req.flight = flight;
   req.declared_wind_mps = 0.0;
-  req.record = SyntheticRecord(truth, 3000 + seed, Noise{});
+  req.record = synthetic::SyntheticRecord(truth, 3000 + seed, synthetic::Noise{});
   req.diagnose = false;
   const identify::IdentifyOutcome o = identify::Identify(req);
   const fs::path dir = fs::temp_directory_path() /

@@ -20,7 +20,7 @@ namespace ejectid::testing {
 namespace {
 
 TEST(ConcealedEffects, NullCaseEndsModelAdequate) {
-  const ConcealedOutcome o = RunConcealed("none", 0.0, 7);
+  const synthetic::ConcealedOutcome o = synthetic::RunConcealed("none", 0.0, 7);
   EXPECT_EQ(o.named, "none") << o.verdict;
   EXPECT_NE(o.verdict.find("adequate"), std::string::npos) << o.verdict;
 }
@@ -28,7 +28,7 @@ TEST(ConcealedEffects, NullCaseEndsModelAdequate) {
 TEST(ConcealedEffects, HeadrestChargeIsNamedAndTheFitImproves) {
   const synthetic::TruthEffect* e = synthetic::FindTruthEffect("headrest_charge");
   ASSERT_NE(e, nullptr);
-  const ConcealedOutcome o = RunConcealed("headrest_charge", e->default_value, 7);
+  const synthetic::ConcealedOutcome o = synthetic::RunConcealed("headrest_charge", e->default_value, 7);
   EXPECT_EQ(o.named, "headrest_impulse") << o.verdict;
   // The pitch residual comes down to within 1.5x of the 0.3 deg noise.
   EXPECT_LT(o.rms_final[2], 1.5 * 0.3) << o.verdict;
@@ -41,7 +41,7 @@ TEST(ConcealedEffects, HeadrestChargeIsNamedAndTheFitImproves) {
 // mismatch, and the fallback's localised load was named instead. The refit
 // from the seat definition's values finds the offset.
 TEST(ConcealedEffects, ALargeNozzleOffsetIsNamedNotALocalisedLoad) {
-  const ConcealedOutcome o = RunConcealed("nozzle_misalignment", 0.03, 1);
+  const synthetic::ConcealedOutcome o = synthetic::RunConcealed("nozzle_misalignment", 0.03, 1);
   EXPECT_EQ(o.named, "thrust2_offset") << o.verdict;
   EXPECT_LT(o.rms_final[2], 1.5 * 0.3) << o.verdict;
 }
@@ -58,7 +58,7 @@ TEST(ConcealedEffects, AnUnlistedBlowIsLocatedAndDescribedByTheFallback) {
       std::filesystem::temp_directory_path() / ("ejectid_canopy_" + std::to_string(getpid()));
   std::filesystem::remove_all(dir);
   setenv("EJECTID_CONCEALED_OUT", dir.c_str(), 1);
-  const ConcealedOutcome o = RunConcealed("canopy_strike", 60, 7);
+  const synthetic::ConcealedOutcome o = synthetic::RunConcealed("canopy_strike", 60, 7);
   unsetenv("EJECTID_CONCEALED_OUT");
   EXPECT_EQ(o.named, "fallback") << o.verdict;
   // Read as `ejectid report` reads a run folder.
@@ -90,7 +90,7 @@ TEST(ConcealedEffects, AnUnlistedBlowIsLocatedAndDescribedByTheFallback) {
 // fallback's load is short: the verdict must say the film disagrees with
 // the model and nothing explains it, not "adequate".
 TEST(ConcealedEffects, AMismatchNothingExplainsIsReportedAsUnexplained) {
-  const ConcealedOutcome o = RunConcealed("none", 0.0, 7, Noise{}, [](digitised::Record* rec) {
+  const synthetic::ConcealedOutcome o = synthetic::RunConcealed("none", 0.0, 7, synthetic::Noise{}, [](digitised::Record* rec) {
     for (digitised::Sample& s : rec->samples) {
       const double a = 1.0 * M_PI / 180 * std::sin(2 * M_PI * 3.0 * s.t_s);
       const double x = s.x_m, z = s.z_m;
@@ -114,7 +114,7 @@ TEST(ConcealedEffects, MostlyConfoundedEffectsAreNamedWhenTheyTakeTheMismatch) {
                                                         {"heavy_pilot", "mass"}}) {
     const synthetic::TruthEffect* e = synthetic::FindTruthEffect(truth);
     ASSERT_NE(e, nullptr) << truth;
-    const ConcealedOutcome o = RunConcealed(truth, e->default_value, 501);
+    const synthetic::ConcealedOutcome o = synthetic::RunConcealed(truth, e->default_value, 501);
     EXPECT_EQ(o.named, expected) << truth << ": " << o.verdict;
   }
 }
@@ -126,10 +126,10 @@ TEST(ConcealedEffects, MostlyConfoundedEffectsAreNamedWhenTheyTakeTheMismatch) {
 // most of it) and is refitted because its score is beyond doubt. Seed 501,
 // where both ended "adequate" before.
 TEST(ConcealedEffects, TimeBaseErrorsAreNamedWithWhatTheyMean) {
-  const ConcealedOutcome rate = RunConcealed("frame_rate", 497, 501);
+  const synthetic::ConcealedOutcome rate = synthetic::RunConcealed("frame_rate", 497, 501);
   EXPECT_EQ(rate.named, "time_scale") << rate.verdict;
   EXPECT_NE(rate.verdict.find("the camera ran at 49"), std::string::npos) << rate.verdict;
-  const ConcealedOutcome offset = RunConcealed("ignition_offset", 1.5, 501);
+  const synthetic::ConcealedOutcome offset = synthetic::RunConcealed("ignition_offset", 1.5, 501);
   EXPECT_EQ(offset.named, "time_offset") << offset.verdict;
   EXPECT_NE(offset.verdict.find("before the time the declared ignition frame gives"),
             std::string::npos)
@@ -143,13 +143,13 @@ TEST(ConcealedEffects, TimeBaseErrorsAreNamedWithWhatTheyMean) {
 // its evidence; a null record with the same prior stays adequate.
 TEST(ConcealedEffects, RailFrictionIsNamedAgainstABenchTestOfTheCatapult) {
   const std::vector<identify::PriorSpec> bench = {{"T_I_N", 27000, 270}};
-  const ConcealedOutcome with = RunConcealed("rail_friction", 1200, 561, Noise{}, {}, bench);
+  const synthetic::ConcealedOutcome with = synthetic::RunConcealed("rail_friction", 1200, 561, synthetic::Noise{}, {}, bench);
   EXPECT_EQ(with.named, "rail_friction") << with.verdict;
   EXPECT_NE(with.verdict.find("from its prior"), std::string::npos) << with.verdict;
-  const ConcealedOutcome without = RunConcealed("rail_friction", 1200, 561);
+  const synthetic::ConcealedOutcome without = synthetic::RunConcealed("rail_friction", 1200, 561);
   EXPECT_EQ(without.named, "none") << without.verdict;
   EXPECT_NE(without.verdict.find("Not testable"), std::string::npos) << without.verdict;
-  const ConcealedOutcome null = RunConcealed("none", 0.0, 561, Noise{}, {}, bench);
+  const synthetic::ConcealedOutcome null = synthetic::RunConcealed("none", 0.0, 561, synthetic::Noise{}, {}, bench);
   EXPECT_EQ(null.named, "none") << null.verdict;
 }
 

@@ -31,7 +31,7 @@ const model::SeatDefinition& Seat() {
 // flight condition, with the film's declared ignition `offset_frames` frames
 // after the true one (film_time_offset_s = offset_frames / fps).
 synthetic::Truth TruthAt(const model::Flight& flight, double wind_mps, double offset_frames) {
-  synthetic::Truth truth = OffNominalTruth(Seat(), flight, wind_mps);
+  synthetic::Truth truth = synthetic::OffNominalTruth(Seat(), flight, wind_mps);
   truth.ignition_offset_frames = offset_frames;
   return truth;
 }
@@ -93,8 +93,8 @@ class JointFit : public ::testing::Test {
     // with a declared 4 m/s headwind, declared ignition 2 frames early.
     slow_ = new Film{"zero-zero", ZeroZero(), 0.0, 3.0, {}};
     fast_ = new Film{"fast", Fast(), 4.0, -2.0, {}};
-    slow_->record = SyntheticRecord(TruthAt(slow_->flight, 0.0, 3.0), 21, Noise{});
-    fast_->record = SyntheticRecord(TruthAt(fast_->flight, 4.0, -2.0), 22, Noise{});
+    slow_->record = synthetic::SyntheticRecord(TruthAt(slow_->flight, 0.0, 3.0), 21, synthetic::Noise{});
+    fast_->record = synthetic::SyntheticRecord(TruthAt(fast_->flight, 4.0, -2.0), 22, synthetic::Noise{});
     joint_ = new identify::IdentifyOutcome(identify::Identify(RequestFor(*slow_, {fast_})));
   }
   static void TearDownTestSuite() {
@@ -189,7 +189,7 @@ TEST(JointDiagnosis, EffectNamedOnTheFirstFilmIsRefittedOnBoth) {
   for (int k = 0; k < 2; ++k) {
     synthetic::Truth truth = TruthAt(films[k].flight, films[k].wind_mps, 0.0);
     synthetic::ApplyTruthEffect(*headrest, headrest->default_value, &truth);
-    films[k].record = SyntheticRecord(truth, 31 + k, Noise{});
+    films[k].record = synthetic::SyntheticRecord(truth, 31 + k, synthetic::Noise{});
   }
   identify::IdentifyRequest req = RequestFor(films[0], {&films[1]});
   req.free = {};  // the default set, every film's offsets
@@ -211,7 +211,7 @@ TEST(JointDiagnosis, EffectNamedOnTheFirstFilmIsRefittedOnBoth) {
 }
 
 TEST(JointFitInput, AnAlsoFilmMustDeclareItsWind) {
-  Film a{"a", ZeroZero(), 0.0, 0.0, SyntheticRecord(TruthAt(ZeroZero(), 0.0, 0.0), 1, Noise{}, 0.3)};
+  Film a{"a", ZeroZero(), 0.0, 0.0, synthetic::SyntheticRecord(TruthAt(ZeroZero(), 0.0, 0.0), 1, synthetic::Noise{}, 0.3)};
   identify::IdentifyRequest req = RequestFor(a, {&a});
   req.also[0].declared_wind_mps.reset();
   EXPECT_THROW(identify::Identify(req), InputError);

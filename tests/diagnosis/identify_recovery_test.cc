@@ -23,7 +23,7 @@ struct Recovered {
 synthetic::Truth ZeroZeroOffNominal(const model::SeatDefinition& seat) {
   model::Flight flight;
   flight.altitude_m = 2.6;
-  return OffNominalTruth(seat, flight);
+  return synthetic::OffNominalTruth(seat, flight);
 }
 
 identify::IdentifyRequest RequestFor(const model::SeatDefinition& seat,
@@ -60,7 +60,7 @@ TEST(IdentifyRecovery, RecoversThrustsFromANoisyRecord) {
   const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
   const synthetic::Truth truth = ZeroZeroOffNominal(seat);
   const identify::IdentifyOutcome o =
-      identify::Identify(RequestFor(seat, SyntheticRecord(truth, 11, Noise{})));
+      identify::Identify(RequestFor(seat, synthetic::SyntheticRecord(truth, 11, synthetic::Noise{})));
   ASSERT_TRUE(o.nominal.eval.sim_ok);
   const double ti = ValueOf(o, "T_I_N");
   EXPECT_NEAR(ti / truth.p[model::kTI], 1.0, 0.02) << "T_I " << ti;
@@ -84,7 +84,7 @@ TEST(IdentifyRecovery, RecoversThrustsFromANoisyRecord) {
 TEST(IdentifyRecovery, WildSamplesLeaveTheEstimatesWithinTheirSigma) {
   const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
   const synthetic::Truth truth = ZeroZeroOffNominal(seat);
-  const digitised::Record clean = SyntheticRecord(truth, 12, Noise{});
+  const digitised::Record clean = synthetic::SyntheticRecord(truth, 12, synthetic::Noise{});
   digitised::Record wild = clean;
   std::mt19937 rng(5);
   std::uniform_int_distribution<int> pick(0, static_cast<int>(wild.samples.size()) - 1);
@@ -104,7 +104,7 @@ TEST(IdentifyRecovery, WildSamplesLeaveTheEstimatesWithinTheirSigma) {
 TEST(IdentifyRecovery, UnknownFreeOrFixNamesAreInputErrors) {
   const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
   const synthetic::Truth truth = ZeroZeroOffNominal(seat);
-  identify::IdentifyRequest req = RequestFor(seat, SyntheticRecord(truth, 13, Noise{}, 0.3));
+  identify::IdentifyRequest req = RequestFor(seat, synthetic::SyntheticRecord(truth, 13, synthetic::Noise{}, 0.3));
   req.free = {"T_I_N", "warp_factor"};
   EXPECT_THROW(identify::Identify(req), InputError);
   req.free = {};

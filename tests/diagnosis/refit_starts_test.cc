@@ -23,7 +23,7 @@ TEST(RefitStarts, ADelayStuckAtZeroIsFoundFromTheOtherStarts) {
   req.seat = seat;
   req.flight = flight;
   req.declared_wind_mps = 0.0;
-  req.record = SyntheticRecord(truth, 7, {});
+  req.record = synthetic::SyntheticRecord(truth, 7, {});
   req.diagnose = false;
   const identify::IdentifyOutcome o = identify::Identify(req);
   identify::Film film = o.film;
