@@ -51,6 +51,18 @@ synthetic::Truth OffNominalTruth(const model::SeatDefinition& seat, const model:
   return truth;
 }
 
+identify::IdentifyRequest DeclaredRequest(const std::string& case_id, const model::SeatDefinition& seat,
+                                          const model::Flight& flight, double declared_wind_mps,
+                                          digitised::Record record) {
+  identify::IdentifyRequest req;
+  req.case_id = case_id;
+  req.seat = seat;
+  req.flight = flight;
+  req.declared_wind_mps = declared_wind_mps;
+  req.record = std::move(record);
+  return req;
+}
+
 ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigned seed,
                               const Noise& noise, const std::function<void(digitised::Record*)>& distort,
                               const std::vector<identify::PriorSpec>& priors) {
@@ -64,12 +76,8 @@ ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigne
   out.truth_id = truth_id;
   out.expected = effect ? effect->expected_library_id : "?";
   if (effect && truth_id != "none") synthetic::ApplyTruthEffect(*effect, value, &truth);
-  identify::IdentifyRequest req;
-  req.case_id = "concealed-" + truth_id;
-  req.seat = seat;
-  req.flight = flight;
-  req.declared_wind_mps = truth.declared_wind_mps;
-  req.record = SyntheticRecord(truth, seed, noise);
+  identify::IdentifyRequest req = DeclaredRequest("concealed-" + truth_id, seat, flight,
+                                                  truth.declared_wind_mps, SyntheticRecord(truth, seed, noise));
   if (distort) distort(&req.record);
   req.priors = priors;
   const identify::IdentifyOutcome o = identify::Identify(req);

@@ -30,6 +30,12 @@ digitised::Record SyntheticRecord(const synthetic::Truth& truth, unsigned seed, 
 synthetic::Truth OffNominalTruth(const model::SeatDefinition& seat, const model::Flight& flight,
                            double wind_mps = 0.0);
 
+// What identify is given for a synthetic record: the seat, the flight and the
+// wind the case declares, and the record; nothing of the truth.
+identify::IdentifyRequest DeclaredRequest(const std::string& case_id, const model::SeatDefinition& seat,
+                                          const model::Flight& flight, double declared_wind_mps,
+                                          digitised::Record record);
+
 struct ConcealedOutcome {
   std::string truth_id, expected;
   // Every effect kept, sorted and joined by "+" (and "fallback"); "unexplained"

@@ -31,12 +31,8 @@ int main(int argc, char** argv) {
     }
     synthetic::ApplyTruthEffect(*effect, argc > 3 ? atof(argv[3]) : effect->default_value, &truth);
   }
-  identify::IdentifyRequest req;
-  req.case_id = "probe";
-  req.seat = seat;
-  req.flight = flight;
-  req.declared_wind_mps = truth.declared_wind_mps;
-  req.record = synthetic::SyntheticRecord(truth, seed, {});
+  identify::IdentifyRequest req = synthetic::DeclaredRequest("probe", seat, flight, truth.declared_wind_mps,
+                                                             synthetic::SyntheticRecord(truth, seed, {}));
   const identify::IdentifyOutcome o = identify::Identify(req);
   const identify::Diagnosis& d = o.diagnosis;
   printf("mismatch windows %zu severity %.3f\n", d.mismatch.size(),

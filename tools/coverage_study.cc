@@ -1,7 +1,7 @@
 // Coverage of the stated 95 % intervals on digitised data with known
 // Gaussian noise: over SEEDS records of one off-nominal 0-0 truth, how often
 // each determined free model parameter's interval contains the truth.
-//   build/tests/diagnosis/coverage_study [SEEDS]
+//   build/tools/coverage_study [SEEDS]
 
 #include <cmath>
 #include <cstdio>
@@ -22,12 +22,8 @@ int main(int argc, char** argv) {
   std::map<std::string, double> sum_z2;
   int total = 0, covered = 0;
   for (int s = 1; s <= seeds; ++s) {
-    identify::IdentifyRequest req;
-    req.case_id = "coverage";
-    req.seat = seat;
-    req.flight = flight;
-    req.declared_wind_mps = 0.0;
-    req.record = synthetic::SyntheticRecord(truth, 1000 + s, synthetic::Noise{});
+    identify::IdentifyRequest req = synthetic::DeclaredRequest(
+        "coverage", seat, flight, 0.0, synthetic::SyntheticRecord(truth, 1000 + s, synthetic::Noise{}));
     req.diagnose = false;
     const identify::IdentifyOutcome o = identify::Identify(req);
     for (std::size_t k = 0; k < o.nominal.free.size(); ++k) {

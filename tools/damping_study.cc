@@ -6,7 +6,7 @@
 // the covariance. Prints, per scenario, the largest pitch rate, the C_D
 // estimates' spread against their stated sigma and how often they fall
 // within 15 % of the truth.
-//   build/tests/diagnosis/damping_study SEEDS SCENARIO...
+//   build/tools/damping_study SEEDS SCENARIO...
 // Scenarios: zero-zero, no-chutes (the stabilising parachutes do not
 // open, declared), t2-offset-N (the rocket's line of action N mm forward
 // of the centre of mass, declared), and any of them with "+white" (white
@@ -107,14 +107,11 @@ int main(int argc, char** argv) {
     double sum = 0, sum_e2 = 0, sum_sd = 0, sum_z2 = 0;
     int within = 0, determined = 0, n = 0;
     for (int s = 1; s <= seeds; ++s) {
-      identify::IdentifyRequest req;
-      req.case_id = "damping";
-      req.seat = sc.seat;
-      req.flight = flight;
-      req.declared_wind_mps = 0.0;
       // White noise of x, z 1 mm (twice the digitiser's 0.50 / 0.45 mm RMS on its test film,
       // docs/accuracy/digitise.md) and pitch 0.03 deg (its 0.028).
-      req.record = synthetic::SyntheticRecord(sc.truth, 3000 + s, synthetic::Noise{1e-3, 1e-3, 0.03});
+      identify::IdentifyRequest req = synthetic::DeclaredRequest(
+          "damping", sc.seat, flight, 0.0,
+          synthetic::SyntheticRecord(sc.truth, 3000 + s, synthetic::Noise{1e-3, 1e-3, 0.03}));
       if (sc.systematic) {
         AddSlowError(slow, tau, 7000 + s, &req.record);
         req.systematic_sd = slow;

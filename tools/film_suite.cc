@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "synthetic/truth_effects.h"
+#include "tools/suite_tally.h"
 
 namespace {
 
@@ -78,8 +79,7 @@ int main(int argc, char** argv) {
   }
 
   fs::create_directories(root);
-  std::map<std::string, std::map<std::string, int>> confusion;
-  int right = 0, concealed = 0, false_alarms = 0, nulls = 0;
+  ejectid::tools::SuiteTally tally;
   std::printf("| truth | seed | expected | named | s | verdict |\n|---|---|---|---|---|---|\n");
   for (const auto& [c, n] : cases) {
     std::string truth = "none", effect_args;
@@ -116,26 +116,12 @@ int main(int argc, char** argv) {
       }
       const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const std::string exp = ejectid::synthetic::JoinEffectIds(c.expected);
-      confusion[exp][named]++;
-      if (c.truth_ids.empty()) {
-        ++nulls;
-        if (named != "none") ++false_alarms;
-      } else {
-        ++concealed;
-        if (named == exp) ++right;
-      }
+      tally.Add(exp, named, c.truth_ids.empty());
       std::printf("| %s | %d | %s | %s | %.0f | %s |\n", truth.c_str(), seed, exp.c_str(), named.c_str(), secs,
                   verdict.c_str());
       std::fflush(stdout);
     }
   }
-  std::printf("\nConfusion (rows: expected, columns: named)\n\n");
-  for (const auto& [exp, row] : confusion) {
-    std::printf("- %s:", exp.c_str());
-    for (const auto& [named, count] : row) std::printf(" %s x%d", named.c_str(), count);
-    std::printf("\n");
-  }
-  std::printf("\nright effect named: %d of %d concealed cases (%.0f %%); false alarms: %d of %d null cases\n", right,
-              concealed, concealed ? 100.0 * right / concealed : 0.0, false_alarms, nulls);
+  tally.Print();
   return 0;
 }

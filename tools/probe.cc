@@ -18,12 +18,8 @@ int main(int argc, char** argv) {
   synthetic::Truth truth = synthetic::NominalTruth(seat, flight, 0.0, 500.0);
   const synthetic::TruthEffect* effect = synthetic::FindTruthEffect(id);
   if (id != "none") synthetic::ApplyTruthEffect(*effect, effect->default_value, &truth);
-  identify::IdentifyRequest req;
-  req.case_id = "probe";
-  req.seat = seat;
-  req.flight = flight;
-  req.declared_wind_mps = truth.declared_wind_mps;
-  req.record = synthetic::SyntheticRecord(truth, seed, {});
+  identify::IdentifyRequest req = synthetic::DeclaredRequest("probe", seat, flight, truth.declared_wind_mps,
+                                                             synthetic::SyntheticRecord(truth, seed, {}));
   req.diagnose = false;
   identify::IdentifyOutcome o = identify::Identify(req);
   identify::Film film = o.film;

@@ -100,16 +100,10 @@ SeedOutcome RunSeed(unsigned seed) {
   static const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
   model::Flight flight;
   flight.altitude_m = 2.6;
-  synthetic::Truth truth = synthetic::NominalTruth(seat, flight, 0.0, 500.0);
-  truth.p[model::kTI] *= 0.96;
-  for (int k = model::kTII0; k <= model::kTII5; ++k) truth.p[k] *= 1.05;
+  const synthetic::Truth truth = synthetic::OffNominalTruth(seat, flight);
 
-  identify::IdentifyRequest req;
-  req.case_id = "bands";
-  req.seat = seat;
-  req.flight = flight;
-  req.declared_wind_mps = 0.0;
-  req.record = synthetic::SyntheticRecord(truth, 3000 + seed, synthetic::Noise{});
+  identify::IdentifyRequest req = synthetic::DeclaredRequest(
+      "bands", seat, flight, 0.0, synthetic::SyntheticRecord(truth, 3000 + seed, synthetic::Noise{}));
   req.diagnose = false;
   const identify::IdentifyOutcome o = identify::Identify(req);
   const fs::path dir = fs::temp_directory_path() /

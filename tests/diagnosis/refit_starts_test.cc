@@ -18,12 +18,8 @@ TEST(RefitStarts, ADelayStuckAtZeroIsFoundFromTheOtherStarts) {
   flight.altitude_m = 2.6;
   synthetic::Truth truth = synthetic::NominalTruth(seat, flight, 0.0, 500.0);
   synthetic::ApplyTruthEffect(*synthetic::FindTruthEffect("late_chutes"), 45, &truth);
-  identify::IdentifyRequest req;
-  req.case_id = "refit-starts";
-  req.seat = seat;
-  req.flight = flight;
-  req.declared_wind_mps = 0.0;
-  req.record = synthetic::SyntheticRecord(truth, 7, {});
+  identify::IdentifyRequest req =
+      synthetic::DeclaredRequest("refit-starts", seat, flight, 0.0, synthetic::SyntheticRecord(truth, 7, {}));
   req.diagnose = false;
   const identify::IdentifyOutcome o = identify::Identify(req);
   identify::Film film = o.film;
