@@ -1,0 +1,147 @@
+#!/usr/bin/python3
+"""Run `ejectid identify` on every record of an oracle suite and score the diagnosis.
+
+  run_suite.py SUITE [--ejectid PATH] [--jobs 2] [--rerun] [--extra "ARGS"]
+
+Per record: nice -n 10 ejectid identify SUITE/<r>/case --digitised SUITE/<r>/digitised.csv
+--out SUITE/<r>/identify ; then reads identify/report.json and truth/truth.json.
+Writes SUITE/scores.json and SUITE/scores.md and prints the table.
+"""
+
+import argparse
+import concurrent.futures as cf
+import json
+import os
+import shlex
+import subprocess
+import sys
+import time
+
+EJECTID = "/work/main/build/ejectid"
+# effect ids a diagnosis may add that only stand for a model form (not a
+# physical effect concealed in the run); filled from `ejectid effects` wording
+FORM_LIKE = set()
+
+
+def run_one(ejectid, rdir, extra, rerun):
+    out = os.path.join(rdir, "identify")
+    rep = os.path.join(out, "report.json")
+    if os.path.exists(rep) and not rerun:
+        return rdir, None, 0.0
+    os.makedirs(out, exist_ok=True)
+    cmd = ["nice", "-n", "10", ejectid, "identify", os.path.join(rdir, "case"),
+           "--digitised", os.path.join(rdir, "digitised.csv"), "--out", out] + extra
+    t0 = time.time()
+    with open(os.path.join(out, "log.txt"), "w") as log:
+        rc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT).returncode
+    dt = time.time() - t0
+    with open(os.path.join(out, "time_s.txt"), "w") as f:
+        f.write("%.1f %d\n" % (dt, rc))
+    return rdir, rc, dt
+
+
+def at_bounds(params):
+    hits = []
+    for p in params:
+        lo, hi = p.get("lower"), p.get("upper")
+        if p.get("at_bound"):
+            hits.append(p["name"])
+        elif lo is not None and hi is not None:
+            span = hi - lo
+            if abs(p["value"] - lo) < 1e-3 * span or abs(hi - p["value"]) < 1e-3 * span:
+                hits.append(p["name"])
+    return hits
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser()
+    ap.add_argument("suite")
+    ap.add_argument("--ejectid", default=EJECTID)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--rerun", action="store_true")
+    ap.add_argument("--extra", default="")
+    a = ap.parse_args(argv)
+    recs = sorted(d for d in os.listdir(a.suite)
+                  if os.path.isdir(os.path.join(a.suite, d, "case")))
+    extra = shlex.split(a.extra)
+    with cf.ThreadPoolExecutor(max_workers=min(a.jobs, 2)) as ex:
+        futs = [ex.submit(run_one, a.ejectid, os.path.join(a.suite, r), extra, a.rerun)
+                for r in recs]
+        for f in cf.as_completed(futs):
+            rdir, rc, dt = f.result()
+            if rc is not None:
+                print("ran %-20s rc %d %.0f s" % (os.path.basename(rdir), rc, dt), flush=True)
+    rows = []
+    for r in recs:
+        rdir = os.path.join(a.suite, r)
+        truth = json.load(open(os.path.join(rdir, "truth", "truth.json")))
+        rep_p = os.path.join(rdir, "identify", "report.json")
+        row = {"record": r, "truth": truth["effect"]["id"] if truth["effect"] else None,
+               "truth_value": truth["effect"]["value"] if truth["effect"] else None}
+        try:
+            tline = open(os.path.join(rdir, "identify", "time_s.txt")).read().split()
+            row["time_s"], row["rc"] = float(tline[0]), int(tline[1])
+        except OSError:
+            row["time_s"], row["rc"] = None, None
+        if not os.path.exists(rep_p):
+            row["error"] = "no report.json"
+            rows.append(row)
+            continue
+        rep = json.load(open(rep_p))
+        fit = rep.get("fit", {})
+        dg = rep.get("diagnosis", {})
+        added = dg.get("effects_added", [])
+        row["named"] = [e["id"] for e in added]
+        row["named_params"] = {e["id"]: e.get("parameters", []) for e in added}
+        row["verdict"] = dg.get("verdict", "")
+        row["mismatch"] = dg.get("mismatch", [])
+        row["rms"] = fit.get("rms")
+        row["at_bounds"] = at_bounds(fit.get("parameters", []))
+        row["fit_parameters"] = {p["name"]: p["value"] for p in fit.get("parameters", [])}
+        row["forms"] = {k: v for k, v in truth["forms"].items()}
+        rows.append(row)
+    # scores
+    nulls = [r for r in rows if r["truth"] is None and "named" in r]
+    effs = [r for r in rows if r["truth"] is not None and "named" in r]
+    phys_named = lambda r: [n for n in r["named"] if n not in FORM_LIKE]
+    s = {}
+    s["nulls"] = len(nulls)
+    s["nulls_naming_any_pct"] = 100.0 * sum(bool(phys_named(r)) for r in nulls) / max(len(nulls), 1)
+    s["nulls_clean"] = sum((not phys_named(r)) and not r["mismatch"] for r in nulls)
+    s["effects"] = len(effs)
+    s["effects_named_right_pct"] = 100.0 * sum(r["truth"] in r["named"] for r in effs) / max(len(effs), 1)
+    s["effects_named_first_right"] = sum(bool(r["named"]) and r["named"][0] == r["truth"] for r in effs)
+    times = [r["time_s"] for r in rows if r.get("time_s")]
+    s["time_per_case_s"] = sum(times) / len(times) if times else None
+    out = {"scores": s, "rows": rows}
+    json.dump(out, open(os.path.join(a.suite, "scores.json"), "w"), indent=1)
+    lines = ["| record | truth | named | fitted (named effect) | verdict mismatch | at bounds | time s |",
+             "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        if "named" not in r:
+            lines.append("| %s | %s | (%s) | | | | %s |" % (r["record"], r["truth"], r.get("error"), r.get("time_s")))
+            continue
+        fitted = ""
+        if r["truth"] in r["named_params"]:
+            fitted = ", ".join("%s %.4g+-%.2g" % (p["name"], p["value"], p.get("sigma", 0))
+                               for p in r["named_params"][r["truth"]])
+            fitted += " (truth %s)" % r["truth_value"]
+        elif r["named"]:
+            fitted = "; ".join("%s: " % k + ", ".join("%s %.4g" % (p["name"], p["value"]) for p in v)
+                               for k, v in r["named_params"].items())
+        mm = ", ".join("%s %.2f-%.2f" % (m["channel"], m["t_start_s"], m["t_end_s"]) for m in r["mismatch"])
+        lines.append("| %s | %s | %s | %s | %s | %s | %.0f |" % (
+            r["record"], r["truth"] or "-", ",".join(r["named"]) or "-", fitted, mm or "-",
+            ",".join(r["at_bounds"]) or "-", r["time_s"] or 0))
+    lines.append("")
+    lines.append("scores: " + json.dumps(s))
+    txt = "\n".join(lines)
+    open(os.path.join(a.suite, "scores.md"), "w").write(txt + "\n")
+    print(txt)
+    for r in rows:
+        if "verdict" in r:
+            print("%s: %s" % (r["record"], r["verdict"]))
+
+
+if __name__ == "__main__":
+    main()
