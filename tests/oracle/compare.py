@@ -41,14 +41,27 @@ def oracle(forms=None, fp=None, shape=None, effects=None, ts=TS):
 
 
 def ejectid_sim(ejectid, workdir):
-    """Runs the tool's simulate on the built-in seat, 0-0 case; returns its CSV columns."""
+    """Runs the tool's simulate (black box) on the seat file and a 0-0 case like
+    the records'; returns (trajectory columns, events)."""
+    import yaml
+    case = os.path.join(workdir, "case")
+    os.makedirs(case, exist_ok=True)
+    with open(os.path.join(case, "case.yaml"), "w") as f:
+        yaml.safe_dump(ms.case_yaml("compare"), f, sort_keys=False)
+    import shutil
+    shutil.copyfile(SEAT, os.path.join(case, "seat.yaml"))
     out = os.path.join(workdir, "ejectid_sim")
-    os.makedirs(out, exist_ok=True)
-    cmd = [ejectid, "simulate", "--seat", SEAT, "--out", out]
+    cmd = [ejectid, "simulate", "--case", case, "--seat", SEAT, "--t-end", "1.6",
+           "--dt", "0.001", "--out", out, "--force"]
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode != 0:
         raise RuntimeError("ejectid simulate failed: %s\n%s" % (" ".join(cmd), r.stderr))
-    return out, r.stdout
+    cols = read_csv(os.path.join(out, "trajectory.csv"))
+    ev = {}
+    for line in open(os.path.join(out, "events.csv")).read().split()[1:]:
+        k, v = line.split(",")
+        ev[k] = float(v)
+    return cols, ev
 
 
 def read_csv(path):
@@ -146,9 +159,25 @@ def main(argv=None):
           "phase II from %.1f ms; parachutes released %.1f ms\n" % (
               1e3 * ev["t_exit"], ev["exit_speed"], ev["exit_pitch_deg"],
               ev["exit_pitch_rate_dps"], 1e3 * ev["t_phase2"], 1e3 * ev["t_release"]))
-    if a.ejectid_csv:
-        cols = read_csv(a.ejectid_csv)
+    if a.ejectid:
+        tmp = tempfile.mkdtemp(prefix="oracle_compare_")
+        cols, eev = ejectid_sim(a.ejectid, tmp)
         tk = "t_s"
+        te = eev["rail_exit"]
+        tt = cols["t_s"]
+        i = int(np.searchsorted(tt, te))
+        # exit state from the tool's samples: linear extrapolation of the last
+        # two samples before exit (its vx, vz columns at the sample before)
+        vx = np.interp(te, tt, cols["vx_mps"])
+        vz = np.interp(te, tt, cols["vz_mps"])
+        th = cols["theta_deg"]
+        qd = (th[i - 1] - th[i - 2]) / (tt[i - 1] - tt[i - 2])
+        qa = (th[i + 2] - th[i + 1]) / (tt[i + 2] - tt[i + 1])
+        print("ejectid simulate events: " + ", ".join("%s %.6f" % kv for kv in eev.items()))
+        print("\nrail exit: oracle t %.4f s, speed %.3f m/s, pitch rate %.1f deg/s | ejectid t %.4f s, "
+              "speed %.3f m/s, pitch rate %.1f deg/s (just before) / %.1f (just after)\n" % (
+                  ev["t_exit"], ev["exit_speed"], ev["exit_pitch_rate_dps"], te,
+                  math.hypot(vx, vz), qd, qa))
         other = {"t": TS, "x": interp(cols, tk, "x_m", TS), "z": interp(cols, tk, "z_m", TS),
                  "th": interp(cols, tk, "theta_deg", TS)}
         print("| t s | oracle x | ejectid x | oracle z | ejectid z | oracle pitch | ejectid pitch | dx | dz | dpitch |")

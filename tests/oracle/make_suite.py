@@ -37,18 +37,27 @@ EFFECTS = {
     "headrest_impulse": ({"headrest_pitch_Nms": 60.0, "headrest_force_Ns": 100.0},
                          60.0, "N m s",
                          "headrest charge: 60 N m s nose-up and 100 N s down the back over 20 ms at t_hr"),
-    "roll_impulse": ({"roll_Nms": 20.0, "roll_t_s": 0.3}, 20.0, "N m s",
-                     "roll impulse 20 N m s about x_es over 20 ms at 0.3 s"),
+    "roll_impulse": ({"roll_Nms": 20.0}, 20.0, "N m s",
+                     "roll impulse 20 N m s about x_es over 20 ms from rail exit"),
     "undeclared_wind": ({"wind_mps": 3.0}, 3.0, "m/s", "3 m/s headwind, case declares 0"),
     "thrust2_offset": ({"thrust2_offset_m": 0.010}, 0.010, "m",
                        "T_II line of action 10 mm forward of the cm (nose-up moment)"),
     "rail_friction": ({"rail_mu": 0.08}, 0.08, "-",
                       "Coulomb friction mu 0.08 at every roller in contact"),
-    "time_scale": ({}, 0.01, "-", "camera ran at 505 fps, case says 500 (recorded t = 1.01 true t)"),
+    "time_scale": ({}, 0.01, "-", "camera ran at 505 fps, case says 500 (recorded t = 1.01 true t; "
+                   "true/declared fps = 1.01)"),
     "chute_delay": ({"chute_delay_s": 0.15}, 0.15, "s", "stabilising parachutes 0.15 s late"),
     "mass": ({"extra_pilot_kg": 15.0}, 15.0, "kg", "pilot 15 kg heavier than declared, at his own cm"),
     "time_offset": ({}, 0.004, "s", "ignition frame 2 frames off (recorded t = true t + 4 ms)"),
 }
+
+
+# the library's parameter for each id (`ejectid effects`), to compare magnitudes
+LIB_PARAM = {"headrest_impulse": "eff_hr_pitch_impulse_Nms", "roll_impulse": "eff_roll_impulse_Nms",
+             "undeclared_wind": "wind_mps", "thrust2_offset": "eff_T2_offset_m",
+             "rail_friction": "eff_rail_friction (share of T_I; truth: rail_friction_share_of_T_I)",
+             "time_scale": "film_time_scale", "chute_delay": "eff_chute_delay_s",
+             "mass": "eff_mass_kg", "time_offset": "film_time_offset_s"}
 
 
 def draw_forms(rng, fixed, random_forms):
@@ -189,11 +198,13 @@ def make_record(out, name, seed, effect, fixed_forms, random_forms, errors_on, c
         "name": name, "seed": seed, "oracle_commit": rev,
         "effect": None if not effect else {
             "id": effect, "value": EFFECTS[effect][1], "unit": EFFECTS[effect][2],
+            "library_parameter": LIB_PARAM[effect],
             "oracle_setting": EFFECTS[effect][0], "words": EFFECTS[effect][3]},
         "forms": forms, "form_params": fp,
         "aero_shape": shape, "seat_errors": err,
         "noise": {"white_xz_m": SIG_XZ, "white_theta_deg": SIG_TH, "correlated": bool(correlated)},
         "events": sim.events_log,
+        "rail_friction_share_of_T_I": sim.rail_friction_share() if effect == "rail_friction" else 0.0,
         "true_trajectory_every_10ms": [
             [float(a), float(b), float(c)] for a, b, c in
             zip(t_rec[::5], x[::5], th[::5])],

@@ -245,7 +245,7 @@ class Config:
         # effects (0 = absent)
         self.eff = {"headrest_pitch_Nms": 0.0, "headrest_force_Ns": 0.0,
                     "headrest_pulse_s": 0.02,
-                    "roll_Nms": 0.0, "roll_t_s": 0.3, "roll_pulse_s": 0.02,
+                    "roll_Nms": 0.0, "roll_t_s": None, "roll_pulse_s": 0.02,
                     "wind_mps": 0.0, "thrust2_offset_m": 0.0,
                     "rail_mu": 0.0, "chute_delay_s": 0.0,
                     "extra_pilot_kg": 0.0}
@@ -490,7 +490,10 @@ class Sim:
                 forces.append((R @ np.array([0.0, 0.0, -Fh]), self.pt["hr"][1]))
             couple[1] += -Mh    # nose-up positive in the effect, body y is left
         if e["roll_Nms"] and phase == 3:
-            couple[0] += half_sine_pulse(t, e["roll_t_s"], e["roll_pulse_s"], e["roll_Nms"])
+            # a blow off the plane of symmetry as the seat leaves the rails
+            # (default) or at a given time
+            t0 = e["roll_t_s"] if e["roll_t_s"] is not None else self.t_exit
+            couple[0] += half_sine_pulse(t, t0, e["roll_pulse_s"], e["roll_Nms"])
         return m, r, J, forces, couple, V
 
     # ---------------- phases I and II ----------------
@@ -553,6 +556,7 @@ class Sim:
                 a_cm = sdd * self.e_r + epsdd * d - epsd ** 2 * r
                 N_lo = m * (a_cm @ self.n_r) - Fn
                 fr = -mu * abs(N_lo) * sgn
+        self._last_fr = fr
         return np.array([sd, sdd, epsd, epsdd, V, self.T_I(t, s), self.T_II(t)])
 
     def planar_state_out(self, y):
@@ -599,9 +603,9 @@ class Sim:
         # breakpoints known in advance
         knots = self.cfg.fp["knots"]
         bps = sorted(set([p["t_I_s"]] + [p["t_I_s"] + k * p["t_II_s"] for k in knots]
-                         + [p["t_hr_s"], p["t_hr_s"] + self.cfg.eff["headrest_pulse_s"],
-                            self.cfg.eff["roll_t_s"],
-                            self.cfg.eff["roll_t_s"] + self.cfg.eff["roll_pulse_s"]]))
+                         + [p["t_hr_s"], p["t_hr_s"] + self.cfg.eff["headrest_pulse_s"]]))
+        if self.cfg.eff["roll_t_s"] is not None:
+            bps += [self.cfg.eff["roll_t_s"], self.cfg.eff["roll_t_s"] + self.cfg.eff["roll_pulse_s"]]
         if self.cfg.forms["catapult_rise"] == "ramp":
             bps.append(self.cfg.fp["catapult_rise_s"])
         t = 0.0
@@ -612,6 +616,8 @@ class Sim:
             extra = []
             if self.t_release is not None:
                 extra = [self.t_release + self.cfg.fp["chute_lag_s"] + self.cfg.eff["chute_delay_s"]]
+            if self.t_exit is not None and self.cfg.eff["roll_t_s"] is None:
+                extra += [self.t_exit + self.cfg.eff["roll_pulse_s"]]
             nxt = min([b for b in bps + extra if b > t + 1e-12] + [t_end])
             if phase in (1, 2):
                 evs = []
@@ -698,6 +704,25 @@ class Sim:
                 raise RuntimeError(sol.message)
         self.segs = segs
         return self
+
+    def rail_friction_share(self):
+        """Friction impulse on the rails over T_I's impulse there (the share of
+        the catapult force the rollers took)."""
+        fr_imp = ti_imp = 0.0
+        for (t0, t1, sol, kind) in self.segs:
+            if kind not in (1, 2) or t1 <= t0:
+                continue
+            ts = np.linspace(t0, t1, 201)
+            f = []
+            ti = []
+            for t in ts:
+                y = sol.sol(t)
+                self.planar_accel(t, y, kind)
+                f.append(-self._last_fr)
+                ti.append(self.T_I(t, y[0]))
+            fr_imp += np.trapz(f, ts) if not hasattr(np, "trapezoid") else np.trapezoid(f, ts)
+            ti_imp += np.trapz(ti, ts) if not hasattr(np, "trapezoid") else np.trapezoid(ti, ts)
+        return fr_imp / ti_imp if ti_imp else 0.0
 
     def _impulse_total_I(self):
         p = self.p
