@@ -28,14 +28,14 @@ def run_one(ejectid, rdir, extra, rerun):
     rep = os.path.join(out, "report.json")
     if os.path.exists(rep) and not rerun:
         return rdir, None, 0.0
-    os.makedirs(out, exist_ok=True)
     cmd = ["nice", "-n", "10", ejectid, "identify", os.path.join(rdir, "case"),
-           "--digitised", os.path.join(rdir, "digitised.csv"), "--out", out] + extra
+           "--digitised", os.path.join(rdir, "digitised.csv"), "--out", out, "--force"] + extra
     t0 = time.time()
-    with open(os.path.join(out, "log.txt"), "w") as log:
-        rc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT).returncode
+    with open(os.path.join(rdir, "identify.log"), "w") as log:
+        env = dict(os.environ, EJECTID_THREADS=os.environ.get("EJECTID_THREADS", "1"))
+        rc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, env=env).returncode
     dt = time.time() - t0
-    with open(os.path.join(out, "time_s.txt"), "w") as f:
+    with open(os.path.join(rdir, "identify_time_s.txt"), "w") as f:
         f.write("%.1f %d\n" % (dt, rc))
     return rdir, rc, dt
 
@@ -79,7 +79,7 @@ def main(argv=None):
         row = {"record": r, "truth": truth["effect"]["id"] if truth["effect"] else None,
                "truth_value": truth["effect"]["value"] if truth["effect"] else None}
         try:
-            tline = open(os.path.join(rdir, "identify", "time_s.txt")).read().split()
+            tline = open(os.path.join(rdir, "identify_time_s.txt")).read().split()
             row["time_s"], row["rc"] = float(tline[0]), int(tline[1])
         except OSError:
             row["time_s"], row["rc"] = None, None
