@@ -20,7 +20,9 @@ import time
 EJECTID = "/work/main/build/ejectid"
 # effect ids a diagnosis may add that only stand for a model form (not a
 # physical effect concealed in the run); filled from `ejectid effects` wording
-FORM_LIKE = set()
+# (they stand for a declared number or a form being off, not for physics the
+# model lacks): a null record naming only these still "ends in form terms"
+FORM_LIKE = {"chute_spread", "chute_drag", "thrust2_scale", "pitch_moment", "cm_offset"}
 
 
 def run_one(ejectid, rdir, extra, rerun):
@@ -40,10 +42,28 @@ def run_one(ejectid, rdir, extra, rerun):
     return rdir, rc, dt
 
 
+def library_bounds(ejectid):
+    """Parameter bounds from `ejectid effects` (lines `name unit [lo, hi]`)."""
+    import re
+    try:
+        txt = subprocess.run([ejectid, "effects"], capture_output=True, text=True).stdout
+    except OSError:
+        return {}
+    b = {}
+    for m in re.finditer(r"^\s+(\S+)\s+.*\[(\S+), (\S+)\]\s*$", txt, re.M):
+        b[m.group(1)] = (float(m.group(2)), float(m.group(3)))
+    return b
+
+
+BOUNDS = {}
+
+
 def at_bounds(params):
     hits = []
     for p in params:
         lo, hi = p.get("lower"), p.get("upper")
+        if lo is None and p.get("name") in BOUNDS:
+            lo, hi = BOUNDS[p["name"]]
         if p.get("at_bound"):
             hits.append(p["name"])
         elif lo is not None and hi is not None:
@@ -60,13 +80,15 @@ def main(argv=None):
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--rerun", action="store_true")
     ap.add_argument("--extra", default="")
+    ap.add_argument("--score-only", action="store_true", help="score the reports present, run nothing")
     a = ap.parse_args(argv)
+    BOUNDS.update(library_bounds(a.ejectid))
     recs = sorted(d for d in os.listdir(a.suite)
                   if os.path.isdir(os.path.join(a.suite, d, "case")))
     extra = shlex.split(a.extra)
     with cf.ThreadPoolExecutor(max_workers=min(a.jobs, 2)) as ex:
-        futs = [ex.submit(run_one, a.ejectid, os.path.join(a.suite, r), extra, a.rerun)
-                for r in recs]
+        futs = [] if a.score_only else [
+            ex.submit(run_one, a.ejectid, os.path.join(a.suite, r), extra, a.rerun) for r in recs]
         for f in cf.as_completed(futs):
             rdir, rc, dt = f.result()
             if rc is not None:
@@ -94,6 +116,14 @@ def main(argv=None):
         row["named"] = [e["id"] for e in added]
         row["named_params"] = {e["id"]: e.get("parameters", []) for e in added}
         row["verdict"] = dg.get("verdict", "")
+        row["outcome"] = dg.get("outcome")
+        cands = sorted(dg.get("candidates", []), key=lambda c: -c.get("score", 0.0))
+        ids = [c["id"] for c in cands]
+        if row["truth"] in ids:
+            c = cands[ids.index(row["truth"])]
+            row["truth_rank"] = ids.index(row["truth"]) + 1
+            row["truth_decision"] = c.get("decision")
+            row["truth_reason"] = c.get("reason")
         row["mismatch"] = dg.get("mismatch", [])
         row["rms"] = fit.get("rms")
         row["at_bounds"] = at_bounds(fit.get("parameters", []))
@@ -107,7 +137,13 @@ def main(argv=None):
     s = {}
     s["nulls"] = len(nulls)
     s["nulls_naming_any_pct"] = 100.0 * sum(bool(phys_named(r)) for r in nulls) / max(len(nulls), 1)
-    s["nulls_clean"] = sum((not phys_named(r)) and not r["mismatch"] for r in nulls)
+    s["nulls_adequate_or_form_terms_only"] = sum(
+        bool(r.get("outcome") == "adequate" or (r["named"] and not phys_named(r))) for r in nulls)
+    s["nulls_unexplained"] = sum(r.get("outcome") == "unexplained" for r in nulls)
+    s["at_bounds_count"] = {}
+    for r in rows:
+        for n in r.get("at_bounds", []):
+            s["at_bounds_count"][n] = s["at_bounds_count"].get(n, 0) + 1
     s["effects"] = len(effs)
     s["effects_named_right_pct"] = 100.0 * sum(r["truth"] in r["named"] for r in effs) / max(len(effs), 1)
     s["effects_named_first_right"] = sum(bool(r["named"]) and r["named"][0] == r["truth"] for r in effs)
@@ -115,11 +151,11 @@ def main(argv=None):
     s["time_per_case_s"] = sum(times) / len(times) if times else None
     out = {"scores": s, "rows": rows}
     json.dump(out, open(os.path.join(a.suite, "scores.json"), "w"), indent=1)
-    lines = ["| record | truth | named | fitted (named effect) | verdict mismatch | at bounds | time s |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| record | truth | outcome | named | fitted (named effect) | truth's rank, decision | at bounds | time s |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if "named" not in r:
-            lines.append("| %s | %s | (%s) | | | | %s |" % (r["record"], r["truth"], r.get("error"), r.get("time_s")))
+            lines.append("| %s | %s | (%s) | | | | | %s |" % (r["record"], r["truth"], r.get("error"), r.get("time_s")))
             continue
         fitted = ""
         if r["truth"] in r["named_params"]:
@@ -129,9 +165,9 @@ def main(argv=None):
         elif r["named"]:
             fitted = "; ".join("%s: " % k + ", ".join("%s %.4g" % (p["name"], p["value"]) for p in v)
                                for k, v in r["named_params"].items())
-        mm = ", ".join("%s %.2f-%.2f" % (m["channel"], m["t_start_s"], m["t_end_s"]) for m in r["mismatch"])
-        lines.append("| %s | %s | %s | %s | %s | %s | %.0f |" % (
-            r["record"], r["truth"] or "-", ",".join(r["named"]) or "-", fitted, mm or "-",
+        rk = "%s, %s" % (r.get("truth_rank"), r.get("truth_decision")) if r["truth"] else "-"
+        lines.append("| %s | %s | %s | %s | %s | %s | %s | %.0f |" % (
+            r["record"], r["truth"] or "-", r.get("outcome"), ",".join(r["named"]) or "-", fitted, rk,
             ",".join(r["at_bounds"]) or "-", r["time_s"] or 0))
     lines.append("")
     lines.append("scores: " + json.dumps(s))
