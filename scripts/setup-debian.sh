@@ -12,6 +12,7 @@ packages=(
   libopencv-dev ffmpeg gnuplot-nox
   clang libclang-rt-14-dev  # fuzzing (libFuzzer) and the sanitizer build
   chromium                  # headless screenshot of the HTML report in a test
+  python3-numpy python3-scipy python3-yaml  # the independent physics oracle (tests/oracle)
 )
 
 # One dpkg query for all: a package counts only when fully installed.

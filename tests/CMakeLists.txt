@@ -22,3 +22,7 @@ add_subdirectory(film)
 
 # Forward-simulation commands end to end.
 add_subdirectory(cli)
+
+# The independent second implementation of the seat's physics (Python), the
+# oracle for the independent-physics suites: its own physics checks.
+add_subdirectory(oracle)

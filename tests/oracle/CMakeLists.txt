@@ -1,5 +1,4 @@
 # The oracle's own physics checks (Python: Debian's numpy, scipy, PyYAML).
-# Wire in with add_subdirectory(oracle) in tests/CMakeLists.txt.
 find_program(ORACLE_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(ORACLE_PYTHON)
   add_test(NAME oracle_seatsim_test
