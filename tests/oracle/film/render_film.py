@@ -65,7 +65,7 @@ STYLES = {
         grass_rgb=(92, 118, 60), concrete_rgb=(168, 165, 158), trees_rgb=(42, 62, 40),
         fuselage_rgb=(140, 150, 156), fuselage2_rgb=(104, 116, 122),
         sun=(-0.35, 0.55, 0.76), ambient=0.42, sun_k=0.85,
-        target_tilt_deg=2.0, flash=True, smoke=True,
+        target_tilt_deg=2.0, flash=True, smoke=True, rig="range-b",
     ),
     "range-c": dict(
         size=(1024, 1280),
@@ -83,7 +83,7 @@ STYLES = {
         grass_rgb=(176, 152, 110), concrete_rgb=(140, 138, 134), trees_rgb=(110, 96, 82),
         fuselage_rgb=(186, 190, 192), fuselage2_rgb=(160, 166, 170),
         sun=(0.45, 0.40, 0.80), ambient=0.55, sun_k=0.6,
-        target_tilt_deg=4.0, flash=False, smoke=True,
+        target_tilt_deg=4.0, flash=False, smoke=True, rig="range-c",
     ),
 }
 
@@ -409,101 +409,113 @@ def flame_poly(length, width):
 AC_PPM = 100.0
 AC_X0, AC_X1, AC_Z0, AC_Z1 = -12.5, 8.0, -ALTITUDE_M - 0.05, 2.7
 
-FUSELAGE = [(7.4, -0.60), (6.2, -0.30), (4.6, -0.12), (2.6, -0.04), (1.55, -0.02),
-            (-1.25, -0.02), (-2.3, 0.36), (-5.5, 0.30), (-8.6, 0.05), (-10.8, -0.30),
-            (-11.3, -0.45), (-11.3, -1.30), (-9.0, -1.40), (-3.0, -1.72), (2.6, -1.70),
-            (3.2, -1.30), (4.8, -1.12), (6.2, -0.92)]
-WINDSCREEN_FRAME = [(1.62, -0.02), (0.95, 0.60), (0.78, 0.60), (0.80, 0.52), (1.40, -0.02)]
-INTAKE = [(2.6, -1.18), (2.9, -1.70), (-1.5, -1.72), (-1.5, -1.22)]
-NEAR_FIN = [(-7.0, 0.22), (-10.3, 2.45), (-11.15, 2.45), (-10.95, 0.05)]
-TAILPLANE = [(-8.8, -0.55), (-11.9, -0.72), (-12.0, -0.82), (-9.2, -0.78)]
-WING = [(2.2, -0.70), (-6.6, -0.72), (-6.9, -0.86), (1.5, -0.85)]
+# The aircraft is a cockpit section on a test rig (0-0 tests are often
+# shot so), not a whole aircraft: the survey masts stand in the plane y = 0,
+# the aircraft's centreline, and must not pass through it.
+RIGS = {
+    "range-b": dict(
+        body=[(4.3, -0.34), (2.6, -0.05), (1.55, -0.02), (-1.25, -0.02), (-2.3, 0.36),
+              (-3.3, 0.34), (-3.3, -1.32), (4.3, -1.32)],
+        windscreen=[(1.62, -0.02), (0.95, 0.60), (0.78, 0.60), (0.80, 0.52), (1.40, -0.02)],
+        bulkheads=(4.3, -3.3), panel_x=(3.4, 0.95, -2.4), number=(0.8, -0.35),
+        stand="trestle", x_range=(-3.3, 4.3)),
+    "range-c": dict(
+        body=[(5.2, -0.45), (3.9, -0.16), (1.75, -0.04), (-1.35, -0.04), (-2.0, 0.22),
+              (-4.6, 0.20), (-4.6, -1.45), (5.2, -1.45)],
+        windscreen=[(1.80, -0.04), (1.10, 0.66), (0.96, 0.66), (1.0, 0.58), (1.55, -0.04)],
+        bulkheads=(5.2, -4.6), panel_x=(4.2, 2.6, 0.95, -2.6, -3.6), number=(0.6, -0.45),
+        stand="trailer", x_range=(-4.6, 5.2)),
+}
 
 
-def paint_poly(img, poly, col, ppm=AC_PPM, x0=AC_X0, z1=AC_Z1, lw=0):
+def paint_poly(img, poly, col, ppm=AC_PPM, x0=AC_X0, z1=AC_Z1, lw=0, closed=True):
     p = np.array([[(x - x0) * ppm, (z1 - z) * ppm] for x, z in poly])
     ip = np.round(p * 16).astype(np.int32)
     if lw:
-        cv2.polylines(img, [ip], True, col, lw, cv2.LINE_AA, 4)
+        cv2.polylines(img, [ip], closed, col, lw, cv2.LINE_AA, 4)
     else:
         cv2.fillPoly(img, [ip], col, cv2.LINE_AA, 4)
 
 
-def aircraft_textures(st, rng):
-    """Premultiplied BGRA float textures: near side (y=0.75) and far fin (y=-2.1)."""
+def aircraft_textures(st, rng, rig):
+    """Premultiplied BGRA float texture of the rig's near side (plane y = 0.75)."""
     Wt, Ht = int((AC_X1 - AC_X0) * AC_PPM), int((AC_Z1 - AC_Z0) * AC_PPM)
+    zg = -ALTITUDE_M
     a8 = np.zeros((Ht, Wt), np.uint8)
-    paint_poly(a8, FUSELAGE, 255)
-    paint_poly(a8, WINDSCREEN_FRAME, 255)
-    paint_poly(a8, NEAR_FIN, 255)
-    paint_poly(a8, TAILPLANE, 255)
-    paint_poly(a8, WING, 255)
-    # gear: main gear leg + wheel (near side), nose gear
-    for lx, lz0, lz1 in ((-2.4, -1.7, -2.2), (4.3, -1.1, -2.25)):
-        paint_poly(a8, [(lx + 0.08, lz0), (lx + 0.08, lz1), (lx - 0.08, lz1), (lx - 0.08, lz0)], 255)
-    wheel_main = ellipse(-2.4, -2.18, 0.42, 0.42)
-    wheel_nose = ellipse(4.3, -2.3, 0.30, 0.30)
-    paint_poly(a8, wheel_main, 255)
-    paint_poly(a8, wheel_nose, 255)
-    # colours: two-tone camouflage from low-frequency noise in (x, z)
+    paint_poly(a8, rig["body"], 255)
+    paint_poly(a8, rig["windscreen"], 255)
+    zb = min(z for _, z in rig["body"])
+    x0r, x1r = rig["x_range"]
+    stand = np.zeros((Ht, Wt), np.uint8)
+    stripes = np.zeros((Ht, Wt), np.uint8)
+    if rig["stand"] == "trestle":  # two A-frame trestles, yellow and black
+        for xc in (x0r + 0.9, x1r - 1.1):
+            for sgn in (-1, 1):
+                paint_poly(stand, [(xc + sgn * 0.08, zb), (xc + sgn * 0.08 + 0.12, zb),
+                                   (xc + sgn * 0.75 + 0.06, zg), (xc + sgn * 0.75 - 0.06, zg)], 255)
+            paint_poly(stand, [(xc - 0.55, zb - 0.55), (xc + 0.55, zb - 0.55), (xc + 0.55, zb - 0.65), (xc - 0.55, zb - 0.65)], 255)
+        paint_poly(stand, [(x0r + 0.1, zg + 0.12), (x1r - 0.1, zg + 0.12), (x1r - 0.1, zg), (x0r + 0.1, zg)], 255)
+        for k in range(int((x1r - x0r) / 0.3)):
+            x = x0r + 0.1 + k * 0.3
+            paint_poly(stripes, [(x, zg + 0.12), (x + 0.15, zg + 0.12), (x + 0.05, zg), (x - 0.1, zg)], 255)
+    else:  # a flatbed trailer with wheels
+        paint_poly(stand, [(x0r - 0.4, zb), (x1r + 0.6, zb), (x1r + 0.6, zb - 0.35), (x0r - 0.4, zb - 0.35)], 255)
+        paint_poly(stand, [(x1r + 0.6, zb - 0.1), (x1r + 1.8, zg + 0.5), (x1r + 1.8, zg + 0.35), (x1r + 0.6, zb - 0.3)], 255)
+    wheels = []
+    if rig["stand"] == "trailer":
+        for xw in (x0r + 0.6, x0r + 1.6, x1r - 0.8):
+            wheels.append(ellipse(xw, zg + 0.45, 0.45, 0.45))
+    for w in wheels:
+        paint_poly(a8, w, 255)
+    a8 = np.maximum(a8, stand)
     zz, xx = np.mgrid[0:Ht, 0:Wt].astype(np.float32)
     xw, zw = xx / AC_PPM + AC_X0, AC_Z1 - zz / AC_PPM
-    nz = Noise2D(rng, 256).sample(xw, zw, 2.5, octaves=3)
+    nz = Noise2D(rng, 256).sample(xw, zw, 2.0, octaves=3)
     c1, c2 = lin(st["fuselage_rgb"]), lin(st["fuselage2_rgb"])
     m = np.clip((nz - 0.05) * 12 + 0.5, 0, 1)[..., None]
     col = c1 * (1 - m) + c2 * m
-    # shading: lighter on the upper fuselage, darker underneath (curvature)
-    shade = np.clip(1.05 - 0.25 * np.clip((-0.3 - zw) / 1.4, 0, 1), 0.6, 1.1)[..., None]
-    col = col * shade
-    col = col.astype(np.float32)
+    shade = np.clip(1.05 - 0.25 * np.clip((-0.3 - zw) / 1.2, 0, 1), 0.6, 1.1)[..., None]
+    col = (col * shade).astype(np.float32)
     dark = np.zeros((Ht, Wt), np.uint8)
-    # panel lines and details
-    for x in (5.6, 3.6, 0.95, -2.6, -4.4, -6.4, -8.2):
-        paint_poly(dark, [(x, -1.72), (x, 0.4)], 255, lw=2)
-    paint_poly(dark, [(7.4, -0.6), (-11.3, -0.62)], 255, lw=2)
-    paint_poly(dark, INTAKE, 255, lw=3)
-    paint_poly(dark, [(1.55, -0.02), (-1.25, -0.02), (-1.25, -0.08), (1.55, -0.08)], 255)  # cockpit sill shadow
-    paint_poly(dark, [(-11.3, -0.5), (-11.3, -1.3), (-10.9, -1.28), (-10.9, -0.55)], 255)
-    paint_poly(dark, wheel_main, 255)
-    paint_poly(dark, wheel_nose, 255)
+    for x in rig["panel_x"]:
+        paint_poly(dark, [(x, zb), (x, 0.4)], 255, lw=2, closed=False)
+    xb0, xb1 = rig["bulkheads"]
+    paint_poly(dark, [(xb0 + 0.3, -0.62), (xb1, -0.64)], 255, lw=2, closed=False)
+    for xb in (xb0, xb1):  # cut bulkheads: a dark frame ring at each end
+        sg = -1 if xb > 0 else 1
+        paint_poly(dark, [(xb, 0.4), (xb + sg * 0.12, 0.4), (xb + sg * 0.12, zb), (xb, zb)], 255)
+    paint_poly(dark, [(1.55, -0.02), (-1.25, -0.02), (-1.25, -0.08), (1.55, -0.08)], 255)  # sill shadow
+    for w in wheels:
+        paint_poly(dark, w, 255)
     d = dark.astype(np.float32)[..., None] / 255.0
     col = col * (1 - 0.75 * d)
-    intake_m = np.zeros((Ht, Wt), np.uint8)
-    paint_poly(intake_m, INTAKE, 255)
-    col = np.where(intake_m[..., None] > 0, col * 0.55, col)
-    # red star and white number on the intake, the range's own marking on the fin
+    col = np.where(stand[..., None] > 0, lin((214, 178, 30)).astype(np.float32), col)
+    col = np.where(stripes[..., None] > 0, lin((25, 25, 25)).astype(np.float32), col)
+    # a side number: the texture's x runs to the right but world +x runs to the
+    # image's left, so the text is painted mirrored to read right in the film
+    num = np.zeros((Ht, Wt), np.uint8)
+    tx = np.zeros((80, 150), np.uint8)
+    cv2.putText(tx, "22", (6, 70), cv2.FONT_HERSHEY_DUPLEX, 2.2, 255, 6, cv2.LINE_AA)
+    tx = cv2.flip(tx, 1)
+    ox, oy = int((rig["number"][0] - AC_X0) * AC_PPM), int((AC_Z1 - rig["number"][1]) * AC_PPM)
+    num[oy:oy + 80, ox:ox + 150] = tx
+    col = np.where(num[..., None] > 0, lin((225, 225, 225)).astype(np.float32) * 0.8, col)
     star = np.zeros((Ht, Wt), np.uint8)
-    sx, sz = -9.55, 1.25
+    sx, sz = 0.5 * (xb0 + xb1) - 1.9, -0.85
     pts = []
     for k in range(10):
-        r = 0.38 if k % 2 == 0 else 0.15
+        r = 0.26 if k % 2 == 0 else 0.10
         a = math.pi / 2 + k * math.pi / 5
         pts.append((sx + r * math.cos(a), sz + r * math.sin(a)))
     paint_poly(star, pts, 255)
     col = np.where(star[..., None] > 0, lin((180, 30, 30)).astype(np.float32), col)
-    num = np.zeros((Ht, Wt), np.uint8)
-    # the texture's x runs to the right but world +x runs to the image's left:
-    # paint text mirrored so that it reads right in the film
-    tx = np.zeros((140, 260), np.uint8)
-    cv2.putText(tx, "22", (10, 115), cv2.FONT_HERSHEY_DUPLEX, 3.2, 255, 9, cv2.LINE_AA)
-    tx = cv2.flip(tx, 1)
-    ox, oy = int((1.0 - AC_X0) * AC_PPM), int((AC_Z1 + 0.35) * AC_PPM)
-    num[oy:oy + 140, ox:ox + 260] = tx
-    col = np.where(num[..., None] > 0, lin((225, 225, 225)).astype(np.float32) * 0.8, col)
-    # windscreen: dark frame (the canopy is gone)
     wf = np.zeros((Ht, Wt), np.uint8)
-    paint_poly(wf, WINDSCREEN_FRAME, 255)
+    paint_poly(wf, rig["windscreen"], 255)
     col = np.where(wf[..., None] > 0, lin((40, 44, 48)).astype(np.float32), col)
     lightk = st["ambient"] + st["sun_k"] * max(0.0, st["sun"][1] / np.linalg.norm(st["sun"]))
     alpha = a8.astype(np.float32) / 255.0
     near = np.concatenate([col * lightk * alpha[..., None], alpha[..., None]], -1)
-    # far fin: same shape mirrored at y = -2.1, in shade
-    fa = np.zeros((Ht, Wt), np.uint8)
-    paint_poly(fa, NEAR_FIN, 255)
-    fa = fa.astype(np.float32) / 255.0
-    fcol = (c1 * 0.55 * st["ambient"]).astype(np.float32)
-    far = np.concatenate([fcol[None, None, :] * fa[..., None], fa[..., None]], -1)
-    return near.astype(np.float32), far.astype(np.float32)
+    return near.astype(np.float32)
 
 
 # ----------------------------------------------------------------------------
@@ -516,6 +528,7 @@ class Scene:
         self.frames, self.fps, self.ign = frames, fps, ign
         self.events = events
         self.parts = make_seat_parts(st)
+        self.rig = RIGS[st["rig"]]
         self.setup_camera()
         self.place_survey()
         self.setup_smoke()
@@ -596,10 +609,15 @@ class Scene:
             for (x, z) in pts:
                 if z < zg + 0.9:
                     okk = False
-                if AC_X0 - 1.2 < x < AC_X1 + 1.2 and z < AC_Z1 + 1.5:
+                # the mast (ground to the plate's top) must miss the rig and
+                # the seat: the seat may pass over a mast, well above its top
+                if self.rig["x_range"][0] - 1.5 < x < self.rig["x_range"][1] + 1.5:
                     okk = False
-                dseat = np.min(np.hypot(box[:, 0] - x, box[:, 2] - z))
-                if dseat < 2.5 or (box[:, 0].min() - 2.0 < x < box[:, 0].max() + 2.0):
+                top = z + st["plate_m"] / 2 + (1.0 if z - zg > 4 else 0.0)
+                near = np.abs(box[:, 0] - x) < 2.0
+                if near.any() and box[near, 2].min() < top + 2.0:
+                    okk = False
+                if np.min(np.hypot(box[:, 0] - x, box[:, 2] - z)) < 2.5:
                     okk = False
             if not okk:
                 continue
@@ -628,7 +646,7 @@ class Scene:
         # the flash lamp: low, clear of the aircraft, on the side away from the masts' mean
         xs = [s["x_m"] for s in self.survey]
         side = 1 if np.mean(xs) < 0 else -1
-        self.lamp = np.array([(AC_X1 + 2.0) if side > 0 else (AC_X0 - 2.0), 0.0, zg + 1.1])
+        self.lamp = np.array([(self.rig["x_range"][1] + 2.5) if side > 0 else (self.rig["x_range"][0] - 2.5), 0.0, zg + 1.1])
 
     # --- smoke ------------------------------------------------------------
     def setup_smoke(self):
@@ -733,7 +751,7 @@ class Scene:
         # aircraft shadow (sun from behind the camera): a soft dark footprint
         sun = np.array(st["sun"]) / np.linalg.norm(st["sun"])
         sh = np.zeros(len(gxg), np.float32)
-        for (xa, xb, yw) in ((-11.0, 7.0, 1.1), (-7.0, 1.5, 5.6)):
+        for (xa, xb, yw) in ((self.rig["x_range"][0], self.rig["x_range"][1], 1.1),):
             hgt = 1.6
             ox, oy = -sun[0] / sun[2] * hgt, -sun[1] / sun[2] * hgt
             inside = (gxg - ox > xa) & (gxg - ox < xb) & (np.abs(gyg - oy) < yw)
@@ -762,8 +780,7 @@ class Scene:
                             borderMode=cv2.BORDER_CONSTANT, borderValue=(0, 0, 0, 0))
             return out
 
-        near_tex, far_tex = aircraft_textures(st, rng)
-        bg = over(bg, plane_layer(-2.1, far_tex, AC_PPM, AC_X0, AC_Z1))
+        near_tex = aircraft_textures(st, rng, self.rig)
         # the range plane y = 0: masts and plates (the targets are drawn on top, exactly)
         rp_ppm = 50.0
         xs = [s["x_m"] for s in self.survey] + [self.lamp[0]]
