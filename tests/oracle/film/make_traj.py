@@ -28,6 +28,10 @@ import tempfile
 import numpy as np
 
 
+def wrap(a):
+    return (a + 180.0) % 360.0 - 180.0
+
+
 def fallback(t_end, dt=0.001):
     phi = math.radians(16.0)
     L, v_exit = 1.045, 15.0
@@ -60,7 +64,8 @@ def fallback(t_end, dt=0.001):
             q += (-75.0 - q) * dt / 0.15
             th += q * dt
         t += dt
-    ev = {"rail_exit": t_rail, "rocket_on": 0.16, "rocket_off": 0.56, "source": "make_traj.py fallback"}
+    ev = {"rail_exit": t_rail, "rocket_on": 0.16, "rocket_off": 0.56, "drogues_deploy": 0.15,
+          "headrest_jettison": 1.0, "source": "make_traj.py fallback"}
     return rows, ev
 
 
@@ -78,9 +83,15 @@ def from_ejectid(exe, t_end):
             for rec in csv.DictReader(fh):
                 if rec.get("theta_deg", "") == "":
                     continue
+                phi, psi = float(rec.get("phi_deg") or 0), float(rec.get("psi_deg") or 0)
+                # ejectid's phi/psi are ZYX Euler angles whose pitch is kept in
+                # [-90, 90]: past vertical they read (180, 180). With the
+                # unwrapped projected pitch of theta_deg the same attitude is
+                # (phi - 180, psi - 180).
+                if abs(wrap(phi)) > 90 and abs(wrap(psi)) > 90:
+                    phi, psi = wrap(phi - 180), wrap(psi - 180)
                 rows.append((float(rec["t_s"]), float(rec["x_m"]), float(rec["z_m"]), float(rec["theta_deg"]),
-                             float(rec.get("y_m") or 0), float(rec.get("phi_deg") or 0),
-                             float(rec.get("psi_deg") or 0)))
+                             float(rec.get("y_m") or 0), phi, psi))
         ev = {"source": " ".join(cmd)}
         raw = {}
         evf = os.path.join(d, "sim", "events.csv")
@@ -95,9 +106,14 @@ def from_ejectid(exe, t_end):
                 if all(s in k.lower() for s in keys):
                     return v
             return None
-        ev["rail_exit"] = pick("rail") or pick("upper") or 0.14
-        ev["rocket_on"] = pick("stage", "2") or pick("rocket", "on") or pick("ii") or ev["rail_exit"] + 0.02
-        ev["rocket_off"] = pick("stage", "2", "end") or pick("rocket", "off") or ev["rocket_on"] + 0.4
+        ev["rail_exit"] = raw.get("rail_exit") or pick("rail") or 0.14
+        # the second stage (the rocket) burns from the first stage's burnout
+        # to its own
+        ev["rocket_on"] = raw.get("stage1_burnout") or ev["rail_exit"] + 0.02
+        ev["rocket_off"] = raw.get("stage2_burnout") or ev["rocket_on"] + 0.4
+        for k_in, k_out in (("parachutes_deploy", "drogues_deploy"), ("headrest_jettison", "headrest_jettison")):
+            if k_in in raw:
+                ev[k_out] = raw[k_in]
         return rows, ev
     finally:
         shutil.rmtree(d, ignore_errors=True)

@@ -874,7 +874,47 @@ class Scene:
         if r0 <= t <= r1:
             L = (0.55 + 0.35 * frame_rng.random()) * min(1.0, (t - r0) / 0.02)
             flame = (L, 0.07 + 0.03 * frame_rng.random())
+        # stabilising parachutes: telescopic rods from the seat's back run out
+        # to (-2.06, +-0.283, -0.55) in seat axes, canopies inflate at their tips
+        td = self.events.get("drogues_deploy")
+        if td is not None and t > td:
+            ext = min(1.0, (t - td) / 0.03)
+            inf = min(1.0, max(0.0, (t - td - 0.03) / 0.10))
+            a0, a1 = np.array([-0.20, -0.10]), np.array([-2.06, -0.55])
+            tip = a0 + ext * (a1 - a0)
+            dvec = (a1 - a0) / np.linalg.norm(a1 - a0)
+            nvec = np.array([-dvec[1], dvec[0]])
+            for yd in (-0.283, 0.283):
+                rod = [a0 + 0.012 * nvec, tip + 0.012 * nvec, tip - 0.012 * nvec, a0 - 0.012 * nvec]
+                add(rod, yd, lin((60, 60, 60)) * lk, n=2)
+                if inf > 0:
+                    rr = 0.15 * inf
+                    can = [tip + dvec * (0.02 + 0.12 * inf * math.sin(a_)) + nvec * rr * math.cos(a_)
+                           for a_ in np.linspace(0, np.pi, 16)]
+                    add(can, yd, lin((232, 120, 40) if yd > 0 else (200, 200, 196)) * lk, n=2)
+        # the headrest leaves at its jettison: a free body from then on
+        tj = self.events.get("headrest_jettison")
+        hr_free = tj is not None and t > tj
+        if hr_free:
+            if not hasattr(self, "_hr0"):
+                e0 = self.traj.eval([tj - 1e-3, tj, tj + 1e-3])
+                Ps = []
+                for k in range(3):
+                    Rk = rot_seat(e0["th"][k], e0["roll"][k], e0["yaw"][k])
+                    Ps.append(np.array([e0["x"][k], e0["y"][k], e0["z"][k]]) + Rk @ np.array([0.0, 0.0, 1.31]))
+                Rj = rot_seat(e0["th"][1], e0["roll"][1], e0["yaw"][1])
+                vj = (Ps[2] - Ps[0]) / 2e-3 + Rj @ np.array([0.0, 0.0, 6.0])
+                self._hr0 = (Ps[1], vj, e0["th"][1], e0["roll"][1], e0["yaw"][1])
+            P0, v0, th0, ro0, ya0 = self._hr0
+            dt_ = t - tj
+            Ph = P0 + v0 * dt_ + np.array([0, 0, -4.9]) * dt_ * dt_
+            Rh = rot_seat(th0 + 150.0 * dt_, ro0, ya0)
+            hp = densify(next(p_ for n_, _, p_, _ in self.parts if n_ == "headrest"), 6)
+            P3 = np.stack([hp[:, 0], np.zeros(len(hp)), hp[:, 1] - 1.31], 1)
+            polys.append((cam.project(Ph + P3 @ Rh.T)[0], lin(st["seat_dark_rgb"]) * lk))
         for name, y, poly, alb in self.parts:
+            if name == "headrest" and hr_free:
+                continue
             if name == "panel" and flame is not None:
                 add(flame_poly(flame[0], flame[1]), 0.04, lin((255, 170, 60)) * 3.0)
                 add(flame_poly(flame[0] * 0.6, flame[1] * 0.5), 0.045, np.array([4.0, 6.0, 7.0]))
@@ -1028,6 +1068,8 @@ def main():
     ap.add_argument("--film-name", default="film.avi")
     ap.add_argument("--id", default=None)
     ap.add_argument("--rocket", default=None, help="T0,T1: rocket burn, s (default events.json or 0.16,0.56)")
+    ap.add_argument("--headrest", type=float, default=None, help="headrest jettison time, s (default events.json; <0: never)")
+    ap.add_argument("--drogues", type=float, default=None, help="stabilising parachutes' deployment, s (default events.json; <0: never)")
     ap.add_argument("--rail-exit", type=float, default=None)
     ap.add_argument("--force", action="store_true")
     a = ap.parse_args()
@@ -1045,6 +1087,12 @@ def main():
         events["rocket_on"], events["rocket_off"] = r0, r1
     if a.rail_exit is not None:
         events["rail_exit"] = a.rail_exit
+    for key, val in (("headrest_jettison", a.headrest), ("drogues_deploy", a.drogues)):
+        if val is not None:
+            if val < 0:
+                events.pop(key, None)
+            else:
+                events[key] = val
 
     out = os.path.abspath(a.out_case_dir)
     truth = os.path.join(os.path.dirname(out), "truth")
