@@ -643,10 +643,19 @@ class Scene:
         self.seat_phase = {t[0]: int(rng.integers(0, 2)) for t in st["seat_targets"]}
         self.seat_tilt = {t[0]: math.radians(rng.uniform(-st["target_tilt_deg"], st["target_tilt_deg"]))
                           for t in st["seat_targets"]}
-        # the flash lamp: low, clear of the aircraft, on the side away from the masts' mean
-        xs = [s["x_m"] for s in self.survey]
-        side = 1 if np.mean(xs) < 0 else -1
-        self.lamp = np.array([(self.rig["x_range"][1] + 2.5) if side > 0 else (self.rig["x_range"][0] - 2.5), 0.0, zg + 1.1])
+        # the flash lamp: low, clear of the rig and as far as it can be from the
+        # survey targets (its glow must not wash one out)
+        best_l, best_d = None, -1.0
+        for xl in np.linspace(self.rig["x_range"][0] - 6.0, self.rig["x_range"][1] + 6.0, 49):
+            if self.rig["x_range"][0] - 1.0 < xl < self.rig["x_range"][1] + 1.0:
+                continue
+            uvl, _ = cam.project(np.array([xl, 0.0, zg + 1.1]))
+            if not (40 < uvl[0] < W - 40):
+                continue
+            dl = min(math.hypot(s_["x_m"] - xl, s_["z_m"] - (zg + 1.1)) for s_ in self.survey)
+            if dl > best_d:
+                best_l, best_d = xl, dl
+        self.lamp = np.array([best_l, 0.0, zg + 1.1])
 
     # --- smoke ------------------------------------------------------------
     def setup_smoke(self):
@@ -1071,10 +1080,19 @@ def main():
     ap.add_argument("--headrest", type=float, default=None, help="headrest jettison time, s (default events.json; <0: never)")
     ap.add_argument("--drogues", type=float, default=None, help="stabilising parachutes' deployment, s (default events.json; <0: never)")
     ap.add_argument("--rail-exit", type=float, default=None)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=JSON",
+                    help="override a style parameter, e.g. --set 'dist=[0,0,0,0,0]' --set flash=false "
+                         "(keys: see STYLES in this file); recorded in truth/render.json")
     ap.add_argument("--force", action="store_true")
     a = ap.parse_args()
 
     st = dict(STYLES[a.style])
+    for kv in a.set:
+        k, _, v = kv.partition("=")
+        if k not in st:
+            sys.exit(f"--set: unknown style parameter {k!r} (known: {', '.join(sorted(st))})")
+        val = json.loads(v)
+        st[k] = tuple(val) if isinstance(val, list) else val
     rng = np.random.default_rng(a.seed)
     traj_d = read_traj(a.traj)
     traj = Trajectory(traj_d)
@@ -1171,7 +1189,7 @@ def write_case(a, st, sc, out, truth, frames, film, rng):
         fh.write("\n".join(srows) + "\n")
     with open(os.path.join(truth, "camera.json"), "w") as fh:
         json.dump(cam.to_json(), fh, indent=1)
-    info = dict(style=a.style, seed=a.seed, frames=frames, fps=st["fps"], ignition_frame=st["ignition_frame"],
+    info = dict(style=a.style, seed=a.seed, overrides=a.set, frames=frames, fps=st["fps"], ignition_frame=st["ignition_frame"],
                 film=film, distance_m=sc.D, events=sc.events, t_frame="t = (frame - ignition_frame) / fps",
                 seat_target_black_quarters={k: ("1+3" if v == 0 else "2+4") for k, v in sc.seat_phase.items()},
                 seat_target_tilt_deg={k: math.degrees(v) for k, v in sc.seat_tilt.items()},
