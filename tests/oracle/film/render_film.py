@@ -66,6 +66,7 @@ STYLES = {
         fuselage_rgb=(140, 150, 156), fuselage2_rgb=(104, 116, 122),
         sun=(-0.35, 0.55, 0.76), ambient=0.42, sun_k=0.85,
         target_tilt_deg=2.0, flash=True, smoke=True, rig="range-b",
+        fit_trajectory=True,  # move the camera back until the whole flight is in frame
     ),
     "range-c": dict(
         size=(1024, 1280),
@@ -84,6 +85,7 @@ STYLES = {
         fuselage_rgb=(186, 190, 192), fuselage2_rgb=(160, 166, 170),
         sun=(0.45, 0.40, 0.80), ambient=0.55, sun_k=0.6,
         target_tilt_deg=4.0, flash=False, smoke=True, rig="range-c",
+        fit_trajectory=True,  # move the camera back until the whole flight is in frame
     ),
 }
 
@@ -573,11 +575,11 @@ class Scene:
             uvb, _ = cam.project(box)
             uvt, _ = cam.project(np.array([[xm, 0, ztop]]))
             ok = uvb[:, 1].min() > 40 and uvt[0, 1] > 30 and uvb[:, 0].min() > 60 and uvb[:, 0].max() < W - 60
-            if ok or D > 4 * st["distance_m"]:
+            if ok or D > 4 * st["distance_m"] or not st["fit_trajectory"]:
                 break
             D *= 1.08
         if not ok:
-            print("warning: the trajectory does not fit in the frame", file=sys.stderr)
+            print("warning: the seat leaves the frame (fit_trajectory false, or too far)", file=sys.stderr)
         self.cam = cam
         self.D = D
 
