@@ -1,6 +1,6 @@
 #!/bin/bash
 # Make the oracle films (range-b and range-c, 770 and 100 frames), digitise
-# each with the black box ejectid and score it. Usage: make_films.sh [OUT]
+# each with the black box ejectid and score it. Usage: [SHORT_ONLY=1] make_films.sh [OUT]
 set -u
 OUT=${1:-/work/films}
 F=$(cd "$(dirname "$0")" && pwd)
@@ -9,6 +9,7 @@ EJ=${EJECTID:-/work/main/build/ejectid}
 mkdir -p "$OUT/sim"
 $PY "$F/make_traj.py" "$OUT/sim/traj.csv" --t-end 1.6 --ejectid "$EJ"
 while read -r name style seed frames; do
+  [ -n "${SHORT_ONLY:-}" ] && [ "$frames" = "-" ] && continue
   mkdir -p "$OUT/$name"; cp "$OUT/sim/traj.csv" "$OUT/sim/events.json" "$OUT/$name/"
   extra=(); [ "$frames" != "-" ] && extra=(--frames "$frames")
   nice -n 10 $PY "$F/render_film.py" "$OUT/$name/traj.csv" "$OUT/$name/case" --style "$style" --seed "$seed" "${extra[@]}" --force

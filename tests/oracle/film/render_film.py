@@ -362,7 +362,6 @@ def ellipse(cx, cz, rx, rz, n=40, a0=0.0):
 
 SEAT_PANEL = [(-0.20, -0.14), (0.58, -0.14), (0.60, 0.30), (0.24, 0.36), (0.28, 0.78),
               (0.31, 1.16), (0.14, 1.24), (-0.20, 1.24)]
-SEAT_PARTS = None  # built in make_seat_parts(style)
 
 
 def make_seat_parts(st):
@@ -951,7 +950,7 @@ class Scene:
 
     # --- one frame ---------------------------------------------------------
     def render_frame(self, i):
-        st, cam = self.st, self.cam
+        st = self.st
         W, H = st["size"]
         fr = np.random.default_rng([self.seed_base, i])
         t = (i - self.ign) / self.fps
