@@ -10,13 +10,59 @@
 // to a short force and moment, placed where a scan of score tests over time
 // finds it explains most, when no candidate explains it.
 
+#include <array>
 #include <string>
 #include <vector>
 
 #include "identify/covariance.h"
 #include "identify/fit.h"
+#include "nlohmann/json_fwd.hpp"
 
 namespace ejectid::identify {
+
+// The diagnosis' thresholds, one a line (docs/diagnosis.md gives the
+// evidence for each); the defaults are the rules as documented.
+struct DiagnosisOptions {
+  // Locating the mismatch.
+  int window_samples = 25;           // samples per mismatch window
+  int long_mismatch_samples = 100;   // a window longer than this (samples) is not a null film's
+  double remaining_rms = 2.0;        // a long window at this standardised RMS or more is a mismatch that remains
+  int holdout_block_samples = 20;    // the held-out spans: blocks of this many samples ...
+  int holdout_every = 5;             // ... one block in this many
+  // Scoring and gating the candidates.
+  double max_p = 1e-3;               // p-value a candidate's score must be below to be refitted
+  double beyond_doubt_p = 1e-6;      // p-value of a score beyond doubt (~5 sigma): refitted without a window
+  double own_signature = 0.1;        // own signature |S~|/|S| above which a candidate is distinguishable
+  double min_own = 1e-3;             // own signature below which a candidate is indistinguishable ...
+  double prior_own_share = 0.1;      // ... unless this share of its own lies in the priors' rows
+  double prior_conflict_sd = 3.0;    // a fit this many sd from a prior from elsewhere contradicts it
+  double prior_agreed_sd = 2.0;      // a prior-driven effect must bring the fit within this many sd of it
+  int max_effects = 3;               // rounds of the diagnosis, each adding at most one effect
+  int max_refits_per_round = 3;      // candidates refitted per round, best score first
+  // Refitting a candidate.
+  int refit_iterations = 80;         // a refit's iterations before it is carried on (kCarryOnIterations)
+  double start_band = 30;            // further refit starts at +- this many parameter scales (InfoOf)
+  double enough_of_expected = 0.25;  // share of the score a refit must gain as LR to skip the further starts
+  double rival_score = 0.5;          // a later candidate scoring this share of the round's first gets them too
+  double explained_share = 0.9;      // share of the misfit beyond the noise a refit "explaining" it takes
+  // Assessing a refit.
+  double min_misfit_share = 0.25;    // share of the misfit beyond the noise an effect or load must take
+  double min_sigma = 2.0;            // |value| / sigma an effect's parameters must reach (else held at 0)
+  double named_left_share = 0.5;     // share of the mismatch an effect may leave
+  double confounded_left_share = 0.1;  // share a mostly confounded effect or the fallback's load may leave
+  double prior_heldout_slack = 0.5;  // held-out cost a prior-driven effect may lose (one parameter's chance gain)
+  double near_tie = 0.8;             // share of the kept effect's LR that names a rejected one as a near tie
+  // The fallback's localised load.
+  double pulse_step_s = 0.02;        // spacing of the pulses, s (each two steps wide)
+  int max_pulses = 30;               // pulses in the longest load described
+  double seen_after_s = 0.1;         // a pulse ends at least this long before the record does, s
+  double pulse_prior_force_Ns = 60;  // prior sd of a pulse's force amplitudes, N s
+  double pulse_prior_moment_Nms = 30;  // prior sd of a pulse's moment amplitude, N m s
+  int fallback_iterations = 200;     // iterations of the load's fit
+
+  // True when every threshold is in its range (shares in (0, 1], counts > 0, ...).
+  bool Check() const;
+};
 
 struct MismatchWindow {
   std::string channel;  // x_m, z_m, theta_deg
@@ -29,6 +75,29 @@ struct MismatchWindow {
 // length (s) times its standardised mean square in excess of 1, summed.
 double MismatchSeverity(const std::vector<MismatchWindow>& windows);
 
+// What became of a candidate effect (report.json's candidates[].decision).
+enum class Decision { kCandidate, kNotTried, kIndistinguishable, kNotSignificant, kRejected, kAdded };
+// "candidate", "not tried", "indistinguishable", "not significant", "rejected", "added".
+const char* DecisionName(Decision d);
+void to_json(nlohmann::json& j, Decision d);  // as its name
+
+// Which test a refitted candidate failed (kNone: it passed them all or was not refitted).
+enum class Rejection {
+  kNone,
+  kSimulationFailed,      // the refit's simulation failed
+  kLikelihoodRatio,       // its likelihood ratio is below the critical value
+  kBic,                   // BIC does not improve
+  kMisfitShare,           // it takes too small a share of the misfit beyond the noise
+  kSigma,                 // a parameter is within min_sigma of zero
+  kNamedLeftShare,        // it does not take away half of the mismatch
+  kPriorNotResolved,      // prior-driven, and the fit is still far from that prior
+  kPriorLongMismatch,     // prior-driven, and a long mismatch appears with it
+  kConfoundedLeftShare,   // mostly confounded, and it leaves too much of the mismatch
+  kConfoundedLongMismatch,  // mostly confounded, and a long mismatch remains with it
+  kHeldOut,               // it does not predict the held-out spans better
+  kOutranked,             // another candidate of its round explains more
+};
+
 struct CandidateScore {
   std::string id, physics;
   double score = 0, p_value = 1;
@@ -37,8 +106,9 @@ struct CandidateScore {
   double white_score = 0;
   double distinguishable_ratio = 0;  // |S~| / |S|
   bool distinguishable = false;
-  std::string decision;  // added, rejected, not significant, indistinguishable
-  std::string reason;
+  Decision decision = Decision::kCandidate;
+  Rejection rejection = Rejection::kNone;  // when decision is kRejected after a refit
+  std::string reason;  // the decision in words
   double lr = -1;  // the refit's likelihood ratio (coloured-residual corrected); -1: not refitted
   int refit_round = -1;  // the round of that refit
   // The share of the mismatch before the refit that it left (MismatchSeverity);
@@ -85,18 +155,13 @@ struct Fallback {
 
 // What the diagnosis concluded (report.json's diagnosis.outcome).
 // kAdequate: the nominal fit leaves no mismatch, or only short windows
-// (none longer than kLongMismatchSamples) that nothing explains, as a null
-// film does. kEffects: effects added. kFallback: no effect, but a localised
-// load explains the mismatch. kUnexplained: a mismatch beyond short windows
-// remains and neither explains it: the model does not fit this film.
+// (none longer than DiagnosisOptions::long_mismatch_samples) that nothing
+// explains, as a null film does. kEffects: effects added. kFallback: no
+// effect, but a localised load explains the mismatch. kUnexplained: a
+// mismatch beyond short windows remains and neither explains it: the model
+// does not fit this film.
 enum class Outcome { kAdequate, kEffects, kFallback, kUnexplained };
 const char* OutcomeName(Outcome o);  // "adequate", "effects", "fallback", "unexplained"
-
-// A mismatch window longer than this many samples is not a null film's
-// (film suite, 500 fps: the six null films' longest was 74 samples, 0.148 s;
-// the 497 fps camera's 181; the late parachutes' with two dropped frames
-// missed by the digitiser, 755).
-inline constexpr int kLongMismatchSamples = 100;
 
 struct Diagnosis {
   std::vector<MismatchWindow> mismatch;
@@ -113,50 +178,64 @@ std::array<double, 3> PhysicalRms(const Film& film, const Evaluation& e);
 
 // Windows of the residuals that the noise does not explain.
 std::vector<MismatchWindow> LocateMismatch(const Film& film, const FitResult& fit,
-                                           const std::vector<std::pair<std::string, double>>& events);
+                                           const std::vector<std::pair<std::string, double>>& events,
+                                           const DiagnosisOptions& options = {});
 
 // Sentences the verdict appends. VerdictNearTies: for each kept effect, the
 // candidates refitted in its round and rejected whose likelihood ratio came
-// within 80 % of its own ("The film barely tells A from B (...)") or beyond
-// it ("B fits the film better than A (...) but is not kept: <why>").
+// within `near_tie` of its own ("The film barely tells A from B (...)") or
+// beyond it ("B fits the film better than A (...) but is not kept: <why>").
 // VerdictNotTestable: for an "adequate" verdict, the candidates whose
 // signature is the free parameters' (had one acted, the fit took it).
 // Empty when there is nothing to say.
-std::string VerdictNearTies(const Diagnosis& d);
+std::string VerdictNearTies(const Diagnosis& d, double near_tie = DiagnosisOptions().near_tie);
 std::string VerdictNotTestable(const Diagnosis& d);
 
 // Refit starts for an effect's parameters `dirs` (global indices) from the
-// values `at`: `at` itself, then each parameter alone moved by +-30 of its
-// scales (InfoOf), clipped to its bounds, duplicates dropped. The
-// effects' nominal value can sit where the cost has a kink or a shallow local
-// minimum (a parachute delay of exactly 0: docs/accuracy/diagnosis.md), from
-// which a refit started there does not move.
+// values `at`: `at` itself, then each parameter alone moved by
+// +-`start_band` of its scales (InfoOf), clipped to its bounds, duplicates
+// dropped. The effects' nominal value can sit where the cost has a kink or
+// a shallow local minimum (a parachute delay of exactly 0), from which a
+// refit started there does not move (tests/diagnosis/refit_starts_test.cc).
 std::vector<std::vector<double>> EffectStarts(const Values& at, const std::vector<int>& dirs,
-                                              int n_loads);
-// The refit with `free` (which includes `dirs`) from the EffectStarts
-// starts with `options`; the best by the weighted cost (`weights`). With
-// expected_lr > 0 (the candidate's score) the further starts are tried only
-// when the refit from `at` gained less than a quarter of it over `cost_at`
-// (the weighted cost at `at`); expected_lr <= 0: every start.
-// With `definition` (the nominal fit's own start: the seat definition's
-// values), when the best of those refits still costs more than
-// `enough_cost`, one more from it: the model's free parameters (not the
-// effects added before, nor the localised loads) back at their definition
-// values, the effect's as in `at`. A large effect bends the nominal
-// fit into a valley a refit from the fitted values cannot leave (a 30 mm
-// nozzle offset refitted from them left 49 % of the mismatch; from the
-// definition it is named at 30.1 +- 0.4 mm, pitch 9.31 -> 0.12 deg).
-FitResult RefitWithEffect(Film& film, const Values& at, const std::vector<int>& free,
-                          const std::vector<int>& dirs, const FitOptions& options,
-                          const Eigen::VectorXd& weights, double expected_lr = 0, double cost_at = 0,
-                          const Values* definition = nullptr, double enough_cost = 0);
+                                              int n_loads,
+                                              double start_band = DiagnosisOptions().start_band);
+
+// One candidate's refit (RefitWithEffect).
+struct EffectRefit {
+  Values at;                  // where the refit starts: the fit without the effect
+  std::vector<int> free;      // the parameters fitted, `dirs` among them
+  std::vector<int> dirs;      // the effect's parameters (global indices)
+  FitOptions options;         // of each fit
+  Eigen::VectorXd weights;    // per residual, for the weighted cost the starts are ranked by
+  // The candidate's score as if the residuals were white: with it > 0 the
+  // further starts are tried only when the refit from `at` gained less than
+  // `enough_of_expected` of it as a likelihood ratio over `cost_at` (the
+  // weighted cost at `at`); <= 0: every start.
+  double expected_white_lr = 0;
+  double cost_at = 0;
+  // The nominal fit's own start (the seat definition's values): when the
+  // best refit still costs more than `enough_cost`, one more from it (the
+  // model's free parameters back at their definition values, the effects
+  // added before, the localised loads and the effect's own as in `at`). A
+  // large effect bends the nominal fit into a valley a refit from the fitted
+  // values cannot leave (ConcealedEffects.ALargeNozzleOffsetIsNamedNotALocalisedLoad).
+  // nullptr: no such start.
+  const Values* definition = nullptr;
+  double enough_cost = 0;
+  double start_band = DiagnosisOptions().start_band;                  // EffectStarts'
+  double enough_of_expected = DiagnosisOptions().enough_of_expected;  // see expected_white_lr
+};
+// The refit from the EffectStarts starts (and the definition's), each
+// carried on when it runs out of iterations; the best by the weighted cost.
+FitResult RefitWithEffect(Film& film, const EffectRefit& refit);
 
 // `nominal`: a fit of `film` alone (one block of film nuisances).
 // `definition`: that fit's start (the seat definition's values), for the
 // refits of a candidate that the refit from the fitted values leaves
-// unexplained (RefitWithEffect); nullptr: none.
+// unexplained (EffectRefit::definition); nullptr: none.
 Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& options,
                    const std::vector<std::pair<std::string, double>>& events,
-                   const Values* definition = nullptr);
+                   const Values* definition = nullptr, const DiagnosisOptions& diagnosis = {});
 
 }  // namespace ejectid::identify

@@ -10,6 +10,7 @@
 #include "model/params.h"
 #include "model/seat_definition.h"
 #include "model/simulator.h"
+#include "nlohmann/json.hpp"
 
 namespace ejectid::identify {
 namespace {
@@ -64,7 +65,7 @@ TEST(EffectStarts, AStartOnABoundIsNotRepeated) {
 namespace ejectid::identify {
 namespace {
 
-CandidateScore Refitted(const std::string& id, const std::string& decision, double lr, int round) {
+CandidateScore Refitted(const std::string& id, Decision decision, double lr, int round) {
   CandidateScore c;
   c.id = id;
   c.decision = decision;
@@ -83,11 +84,11 @@ TEST(Verdict, NamesANearTieOfTheKeptEffectsRound) {
   a.lr = 100;
   a.round = 0;
   d.added.push_back(a);
-  d.candidates = {Refitted("chute_drag", "added", 100, 0),
-                  Refitted("chute_delay", "rejected", 108, 0),  // more, rejected on another test
-                  Refitted("mass", "rejected", 79, 0),          // below 80 %
-                  Refitted("time_offset", "rejected", 95, 1),   // another round
-                  Refitted("cm_offset", "not significant", 99, 0)};
+  d.candidates = {Refitted("chute_drag", Decision::kAdded, 100, 0),
+                  Refitted("chute_delay", Decision::kRejected, 108, 0),  // more, rejected on another test
+                  Refitted("mass", Decision::kRejected, 79, 0),          // below 80 %
+                  Refitted("time_offset", Decision::kRejected, 95, 1),   // another round
+                  Refitted("cm_offset", Decision::kNotSignificant, 99, 0)};
   d.candidates[1].reason = "with it a mismatch remains";
   std::string s = VerdictNearTies(d);
   EXPECT_NE(s.find("chute_delay fits the film better than chute_drag (likelihood ratio 108 against "
@@ -112,13 +113,13 @@ TEST(Verdict, AnAdequateVerdictNamesWhatTheFilmCouldNotTest) {
   EXPECT_EQ(VerdictNotTestable(d), "");
   CandidateScore c;
   c.id = "rail_friction";
-  c.decision = "indistinguishable";
+  c.decision = Decision::kIndistinguishable;
   d.candidates.push_back(c);
   c.id = "undeclared_wind";
-  c.decision = "not significant";
+  c.decision = Decision::kNotSignificant;
   d.candidates.push_back(c);
   c.id = "thrust2_scale";
-  c.decision = "indistinguishable";
+  c.decision = Decision::kIndistinguishable;
   d.candidates.push_back(c);
   const std::string s = VerdictNotTestable(d);
   EXPECT_NE(s.find("Not testable on this film"), std::string::npos) << s;
@@ -180,6 +181,27 @@ TEST(EffectMeaning, SaysWhatTheFittedValuesMeanForTheSeat) {
   EXPECT_NE(s.find("headwind of 3.00 +- 0.03 m/s"), std::string::npos) << s;
   EXPECT_EQ(EffectMeaning("warp_drive", {1}, {1}, 500), "");
   EXPECT_EQ(EffectMeaning("mass", {1, 2}, {1}, 500), "");
+}
+
+// The thresholds' defaults are in range; one out of range (a share above 1,
+// no refits, a beyond-doubt p above the significance) is refused.
+TEST(DiagnosisOptions, CheckAcceptsTheDefaultsAndRefusesAThresholdOutOfRange) {
+  EXPECT_TRUE(DiagnosisOptions().Check());
+  DiagnosisOptions o;
+  o.named_left_share = 1.5;
+  EXPECT_FALSE(o.Check());
+  o = DiagnosisOptions();
+  o.max_refits_per_round = 0;
+  EXPECT_FALSE(o.Check());
+  o = DiagnosisOptions();
+  o.beyond_doubt_p = 0.01;
+  EXPECT_FALSE(o.Check());
+}
+
+// report.json spells a candidate's decision as words.
+TEST(Decision, SerialisesAsItsName) {
+  EXPECT_EQ(nlohmann::json(Decision::kNotSignificant).dump(), "\"not significant\"");
+  EXPECT_STREQ(DecisionName(Decision::kNotTried), "not tried");
 }
 
 }  // namespace ejectid::identify

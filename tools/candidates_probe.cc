@@ -43,6 +43,6 @@ int main(int argc, char** argv) {
          identify::MismatchSeverity(d.mismatch));
   for (const auto& c : d.candidates)
     printf("%-17s score %9.1f own %5.1f%% lr %8.1f round %d  %s: %s\n", c.id.c_str(), c.score,
-           100 * c.distinguishable_ratio, c.lr, c.refit_round, c.decision.c_str(), c.reason.c_str());
+           100 * c.distinguishable_ratio, c.lr, c.refit_round, identify::DecisionName(c.decision), c.reason.c_str());
   printf("%s\n", d.verdict.c_str());
 }

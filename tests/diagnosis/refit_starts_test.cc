@@ -34,8 +34,13 @@ TEST(RefitStarts, ADelayStuckAtZeroIsFoundFromTheOtherStarts) {
   opt.reestimate_noise = false;
   opt.max_iterations = 80;
   const identify::FitResult plain = identify::Fit(film, o.nominal.values, free, opt);
-  const identify::FitResult multi =
-      identify::RefitWithEffect(film, o.nominal.values, free, {g}, opt, o.nominal.weights);
+  identify::EffectRefit refit;
+  refit.at = o.nominal.values;
+  refit.free = free;
+  refit.dirs = {g};
+  refit.options = opt;
+  refit.weights = o.nominal.weights;
+  const identify::FitResult multi = identify::RefitWithEffect(film, refit);
   const double noise_cost = 0.5 * 3 * film.used.size();
   // What the effect explains beyond the noise, with and without the starts.
   EXPECT_LT(multi.cost - noise_cost, 0.5 * (plain.cost - noise_cost))
