@@ -12,6 +12,12 @@ if(EJECTID_BENCHMARKS)
   # Time of a 12-parameter fit, autodiff Jacobian against central differences.
   add_executable(fit_benchmark fit_benchmark.cc)
   target_link_libraries(fit_benchmark PRIVATE ejectid_identify benchmark::benchmark)
+  if(EJECTID_SLOW_TESTS)
+    # One nominal fit and one identification with the diagnosis on a fixed
+    # digitised record (the concealed records need EJECTID_SLOW_TESTS).
+    add_executable(identify_benchmark identify_benchmark.cc)
+    target_link_libraries(identify_benchmark PRIVATE ejectid_concealed benchmark::benchmark)
+  endif()
 endif()
 # The diagnosis' refit starts for a candidate effect.
 ejectid_test(diagnose_test diagnose_test.cc LIBS ejectid_identify)

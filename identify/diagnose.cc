@@ -1,16 +1,23 @@
 #include "identify/diagnose.h"
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <exception>
+#include <functional>
 #include <limits>
 #include <optional>
+#include <thread>
 #include <utility>
 
 #include "Eigen/QR"
+#include "common/progress.h"
 #include "fmt/format.h"
 #include "fmt/ranges.h"
 #include "glog/logging.h"
 #include "identify/effects.h"
+#include "identify/jet.h"
 #include "model/params.h"
 #include "nlohmann/json.hpp"
 
@@ -176,6 +183,41 @@ std::string JoinList(const std::vector<std::string>& items) {
   std::string list;
   for (std::size_t k = 0; k < items.size(); ++k) list += (k ? ", " : "") + items[k];
   return list;
+}
+
+// Runs the tasks on up to `n_threads` threads (this one among them), each
+// thread taking the next task not yet started; an exception is rethrown
+// once all have stopped.
+void RunTasks(const std::vector<std::function<void()>>& tasks, int n_threads) {
+  n_threads = std::max(1, std::min(n_threads, static_cast<int>(tasks.size())));
+  std::atomic<std::size_t> next{0};
+  std::vector<std::exception_ptr> failed(n_threads);
+  auto work = [&](int t) {
+    try {
+      for (std::size_t i = next++; i < tasks.size(); i = next++) tasks[i]();
+    } catch (...) {
+      failed[t] = std::current_exception();
+    }
+  };
+  std::vector<std::thread> helpers;
+  for (int t = 1; t < n_threads; ++t) helpers.emplace_back(work, t);
+  work(0);
+  for (std::thread& h : helpers) h.join();
+  for (const std::exception_ptr& f : failed)
+    if (f) std::rethrow_exception(f);
+}
+
+// How many of a round's refits run at once: two where the process may use
+// two cores or more (each refit's Jacobian is itself two Jet passes side by
+// side, which leave a core idle while the rest of an iteration runs).
+int RefitThreads() { return std::min(JacobianThreads(), 2); }
+
+double SecondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::string SimulationsWords(const SimulationCount& c) {
+  return fmt::format("{} simulations and {} Jet passes", c.runs, c.jet_passes);
 }
 
 }  // namespace
@@ -696,6 +738,7 @@ class Diagnoser {
     refit_options_.reestimate_noise = false;  // keep the noise the nominal fit found
     refit_options_.multistart = 0;
     refit_options_.max_iterations = o.refit_iterations;
+    refit_options_.progress.clear();  // a line per refit instead (AssessRefit)
   }
 
   Diagnosis Run() {
@@ -706,7 +749,12 @@ class Diagnoser {
     HoldOutSpans();
     for (int round = 0; round < o_.max_effects; ++round)
       if (!RunRound(round)) break;
+    const auto t0 = std::chrono::steady_clock::now();
+    const SimulationCount sims0 = SimulationsSoFar();
     TryFallback();
+    if (d_.fallback.used || !d_.fallback.rejected_because.empty())
+      ProgressLine("identify", fmt::format("diagnosis fallback: {:.1f} s, {}", SecondsSince(t0),
+                                           SimulationsWords(SimulationsSoFar() - sims0)));
     d_.final_fit = current_;
     film_.holdout.clear();
     WriteVerdict();
@@ -744,7 +792,6 @@ class Diagnoser {
     bool prior_conflict = false;
     int refitted = 0;
     double top_score = 0;   // the score of the round's first refit
-    double best_gain = -1;  // largest cost decrease of the round's refits
     std::optional<double> ho_base;  // held-out cost without the round's candidates (fitted once, when needed)
     CandidateScore* best_cs = nullptr;  // the effect kept so far
     AddedEffect best_added;
@@ -785,6 +832,19 @@ class Diagnoser {
     Rejection rejection = Rejection::kNone;
     std::string reason;
   };
+  // A candidate the gates let through, and whether its refit tries the further starts.
+  struct Planned {
+    CandidateScore* cs = nullptr;
+    bool starts = false;
+  };
+  // A candidate's refit as run (RefitCandidate), before the tests.
+  struct Refitted {
+    Assessed a;
+    std::vector<int> dirs;  // its parameters left free (HoldUnresolved)
+    std::vector<std::string> held;
+    double seconds = 0;
+    SimulationCount sims;
+  };
 
   // Held-out spans: every holdout_every-th block of holdout_block_samples.
   void HoldOutSpans() {
@@ -800,14 +860,65 @@ class Diagnoser {
     r.w = current_.weights;
     r.z0 = PriorResiduals(current_);
     r.cost0 = WeightedCost(current_.eval, r.w, film_, false);
+    auto t0 = std::chrono::steady_clock::now();
+    SimulationCount sims0 = SimulationsSoFar();
     ScoreCandidates(&r);
     LookAtTheFit(&r);
-    for (CandidateScore& cs : r.scores) {
-      if (cs.decision != Decision::kCandidate) continue;
-      if (Gate(&r, cs)) RefitAndAssess(&r, cs);
-    }
+    const std::vector<Planned> plan = PlanRefits(&r);
+    ProgressLine("identify", fmt::format("diagnosis round {}: {} candidates scored in {:.1f} s ({}), {} to refit",
+                                         index, r.scores.size(), SecondsSince(t0),
+                                         SimulationsWords(SimulationsSoFar() - sims0), plan.size()));
+    t0 = std::chrono::steady_clock::now();
+    sims0 = SimulationsSoFar();
+    std::vector<Refitted> refits = RefitAll(&r, plan);
+    for (std::size_t k = 0; k < plan.size(); ++k) AssessRefit(&r, *plan[k].cs, std::move(refits[k]));
     ApplyRivalRule(&r);
+    if (!plan.empty())
+      ProgressLine("identify", fmt::format("diagnosis round {}: refits and tests in {:.1f} s ({}){}", index,
+                                           SecondsSince(t0), SimulationsWords(SimulationsSoFar() - sims0),
+                                           r.best_cs ? ", keeps " + r.best_cs->id : ", keeps none"));
     return EndRound(&r);
+  }
+
+  // The candidates the gates let through, best score first; the first and
+  // those whose score rivals it (rival_score) get the further starts.
+  std::vector<Planned> PlanRefits(Round* r) const {
+    std::vector<Planned> plan;
+    for (CandidateScore& cs : r->scores) {
+      if (cs.decision != Decision::kCandidate || !Gate(r, cs)) continue;
+      if (plan.empty()) r->top_score = cs.score;
+      plan.push_back({&cs, plan.empty() || cs.score >= o_.rival_score * r->top_score});
+    }
+    return plan;
+  }
+
+  // The round's refits, which depend on the fit the round starts from
+  // alone, side by side (RefitThreads); with them, the held-out fit of the
+  // model without the candidates, which the first to pass the other tests
+  // needs.
+  std::vector<Refitted> RefitAll(Round* r, const std::vector<Planned>& plan) {
+    std::vector<Refitted> out(plan.size());
+    std::vector<std::function<void()>> tasks;
+    for (std::size_t k = 0; k < plan.size(); ++k)
+      tasks.push_back([this, r, &plan, &out, k] { out[k] = RefitCandidate(*r, plan[k]); });
+    if (!plan.empty()) tasks.push_back([this, r] { r->ho_base = HeldOutBaseCost(*r); });
+    RunTasks(tasks, RefitThreads());
+    return out;
+  }
+
+  // One candidate's refit (with its unresolved parameters held, if any), on
+  // a copy of the film of its own.
+  Refitted RefitCandidate(const Round& r, const Planned& p) const {
+    const auto t0 = std::chrono::steady_clock::now();
+    const SimulationCount sims0 = SimulationsOnThisThread();
+    Film film = film_;
+    Refitted out;
+    out.dirs = EffectDirs(*FindEffect(p.cs->id), n_loads_);
+    out.a = Refit(film, r, *p.cs, out.dirs, p.starts);
+    out.held = HoldUnresolved(film, r, *p.cs, &out.dirs, &out.a, p.starts);
+    out.seconds = SecondsSince(t0);
+    out.sims = SimulationsOnThisThread() - sims0;
+    return out;
   }
 
   // Every candidate's score test on the autodiff sensitivities (one
@@ -973,8 +1084,12 @@ class Diagnoser {
   // ratio (coloured-residual corrected; the priors' part white), BIC and how
   // far each effect parameter is from zero. `starts`: the further starts
   // (EffectStarts and the definition's) are tried.
-  Assessed Refit(const Round& r, const CandidateScore& cs, const std::vector<int>& try_dirs, bool starts,
-                 double explained_cost) {
+  Assessed Refit(Film& film, const Round& r, const CandidateScore& cs, const std::vector<int>& try_dirs,
+                 bool starts) const {
+    // A refit explains the misfit when it takes explained_share of what is
+    // beyond the noise, to a cost of at most `explained_cost`: the
+    // definition's start is tried when the others do not reach it.
+    const double explained_cost = r.cost0 - o_.explained_share * std::max(r.cost0 - 1.5 * n_used_, 0.0);
     Assessed a;
     EffectRefit q;
     q.at = current_.values;
@@ -988,8 +1103,8 @@ class Diagnoser {
     q.enough_cost = explained_cost;
     q.start_band = o_.start_band;
     q.enough_of_expected = o_.enough_of_expected;
-    a.with = RefitWithEffect(film_, q);
-    a.cost1 = WeightedCost(a.with.eval, r.w, film_, false);
+    a.with = RefitWithEffect(film, q);
+    a.cost1 = WeightedCost(a.with.eval, r.w, film, false);
     const Uncertainty unc = UncertaintyOf(a.with, q.free, r.w, n_loads_);
     const double inflate = ColouredVarianceFactor(Weighted(current_) - Weighted(a.with), Weighted(current_));
     a.lr = 2.0 * (r.cost0 - a.cost1) / std::max(inflate, 1.0) +
@@ -1012,8 +1127,8 @@ class Diagnoser {
   // tell from zero are held there and the effect refitted without them (a
   // roll started at rail exit shows on the C and pitch of a digitised
   // record, its yaw part only on film). Returns those held, in words.
-  std::vector<std::string> HoldUnresolved(const Round& r, const CandidateScore& cs, std::vector<int>* dirs,
-                                          Assessed* a, bool starts, double explained_cost) {
+  std::vector<std::string> HoldUnresolved(Film& film, const Round& r, const CandidateScore& cs,
+                                          std::vector<int>* dirs, Assessed* a, bool starts) const {
     std::vector<std::string> held;
     if (!a->with.eval.sim_ok || a->min_z >= o_.min_sigma || dirs->size() <= 1) return held;
     std::vector<int> fewer = {(*dirs)[0]};
@@ -1021,7 +1136,7 @@ class Diagnoser {
       if (a->z[k] >= o_.min_sigma) fewer.push_back((*dirs)[k]);
       else held.push_back(fmt::format("{} (only {:.1f} sigma from zero)", InfoOf((*dirs)[k], n_loads_).name, a->z[k]));
     if (fewer.size() < dirs->size()) {
-      Assessed b = Refit(r, cs, fewer, starts, explained_cost);
+      Assessed b = Refit(film, r, cs, fewer, starts);
       if (b.with.eval.sim_ok) {
         *a = b;
         *dirs = fewer;
@@ -1032,25 +1147,14 @@ class Diagnoser {
     return held;
   }
 
-  // Refits a candidate, puts it to the tests and keeps it when it passes
-  // them all and explains more than the round's effect kept so far.
-  void RefitAndAssess(Round* r, CandidateScore& cs) {
-    std::vector<int> dirs = EffectDirs(*FindEffect(cs.id), n_loads_);
+  // Puts a candidate's refit to the tests and keeps it when it passes them
+  // all and explains more than the round's effect kept so far.
+  void AssessRefit(Round* r, CandidateScore& cs, Refitted refit) {
     tried_.push_back(cs.id);
-    // A refit explains the misfit when it takes explained_share of what is
-    // beyond the noise, to a cost of at most `explained_cost`.
-    const double explained_gain = o_.explained_share * std::max(r->cost0 - 1.5 * n_used_, 0.0);
-    const double explained_cost = r->cost0 - explained_gain;
-    const bool explained = r->best_gain >= explained_gain;
-    if (r->refitted == 1) r->top_score = cs.score;
-    // The further starts, each a full fit: for the round's first candidate
-    // unless a refit has explained the misfit, and for those whose score
-    // rivals it.
-    const bool starts = r->refitted == 1 ? !explained : cs.score >= o_.rival_score * r->top_score;
-    Assessed a = Refit(*r, cs, dirs, starts, explained_cost);
-    std::vector<std::string> held = HoldUnresolved(*r, cs, &dirs, &a, starts, explained_cost);
+    Assessed& a = refit.a;
+    const std::vector<int>& dirs = refit.dirs;
+    std::vector<std::string>& held = refit.held;
     const std::vector<int> free = Union(current_.free, dirs);
-    r->best_gain = std::max(r->best_gain, r->cost0 - a.cost1);
     if (a.with.eval.sim_ok) {
       cs.lr = a.lr;
       cs.refit_round = r->index;
@@ -1071,6 +1175,9 @@ class Diagnoser {
                                                100 * cs.left_share, longest_samples)
                                  : std::string("mismatch left not located"))
               << "; " << (failed.reason.empty() ? "passes" : failed.reason);
+    ProgressLine("identify", fmt::format("refit {} (score {:.1f}): likelihood ratio {:.1f}, {}; {:.1f} s, {}", cs.id,
+                                         cs.score, a.lr, failed.reason.empty() ? "passes" : failed.reason,
+                                         refit.seconds, SimulationsWords(refit.sims)));
     if (!failed.reason.empty()) {
       cs.decision = Decision::kRejected;
       cs.rejection = failed.rejection;
@@ -1078,7 +1185,7 @@ class Diagnoser {
       const bool leftover_only = failed.rejection == Rejection::kConfoundedLeftShare ||
                                  failed.rejection == Rejection::kConfoundedLongMismatch;
       if (leftover_only && (!r->rival || a.lr > r->rival->a.lr))
-        r->rival = Rival{&cs, dirs, std::move(a), std::move(held), longest_samples};
+        r->rival = Rival{&cs, refit.dirs, std::move(a), std::move(held), longest_samples};
       return;
     }
     Keep(r, cs, dirs, a, held, longest_samples, "");
@@ -1168,10 +1275,8 @@ class Diagnoser {
   // which the film's spans cannot show). Its held-out cost in `*ho_cost`.
   std::string HeldOut(Round* r, const CandidateScore& cs, const FitResult& with, const std::vector<int>& free,
                       double* ho_cost) {
-    FitOptions ho = refit_options_;
-    ho.use_holdout = true;
-    if (!r->ho_base) r->ho_base = WeightedCost(Fit(film_, current_.values, current_.free, ho).eval, r->w, film_, true);
-    const FitResult with_ho = Fit(film_, with.values, free, ho);
+    if (!r->ho_base) r->ho_base = HeldOutBaseCost(*r);
+    const FitResult with_ho = Fit(film_, with.values, free, HeldOutOptions());
     const bool prior_evidence = PriorDriven(*r, cs);
     const double ho_with = WeightedCost(with_ho.eval, r->w, film_, true);
     LOG(INFO) << cs.id << ": held-out cost " << ho_with << " with, " << *r->ho_base << " without";
@@ -1179,6 +1284,19 @@ class Diagnoser {
     if (ho_with >= *r->ho_base + (prior_evidence ? o_.prior_heldout_slack : 0.0))
       return prior_evidence ? "it predicts the held-out spans worse" : "it does not predict the held-out spans better";
     return "";
+  }
+
+  FitOptions HeldOutOptions() const {
+    FitOptions ho = refit_options_;
+    ho.use_holdout = true;
+    return ho;
+  }
+
+  // The held-out cost of the model without the round's candidates, fitted
+  // without the held-out spans (on a copy of the film of its own).
+  double HeldOutBaseCost(const Round& r) const {
+    Film film = film_;
+    return WeightedCost(Fit(film, current_.values, current_.free, HeldOutOptions()).eval, r.w, film, true);
   }
 
   // Makes `cs` the effect the round keeps (demoting the one kept before);

@@ -12,6 +12,8 @@
 #include <sched.h>
 
 #include "ceres/ceres.h"
+#include "common/progress.h"
+#include "fmt/format.h"
 #include "glog/logging.h"
 #include "identify/apparent_pose.h"
 #include "identify/jet.h"
@@ -22,6 +24,9 @@ namespace ejectid::identify {
 namespace {
 
 constexpr double kFailedResidual = 100.0;  // per channel, when the run fails
+
+std::atomic<long> g_runs{0}, g_jet_passes{0};  // SimulationsSoFar()
+thread_local long t_runs = 0, t_jet_passes = 0;  // SimulationsOnThisThread()
 
 const char* kFilmNames[kNumFilmParams] = {"film_time_offset_s", "film_time_scale",
                                           "film_x_offset_m",    "film_z_offset_m",
@@ -207,6 +212,19 @@ class PriorCost : public ceres::CostFunction {
   double base_, scale_, mean_, sd_;
 };
 
+// A progress line per iteration of a solve (FitOptions::progress).
+class ProgressCallback : public ceres::IterationCallback {
+ public:
+  explicit ProgressCallback(const std::string& label) : label_(label) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    ProgressLine("identify", fmt::format("{}, iteration {}, cost {:.6g}", label_, s.iteration, s.cost));
+    return ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  const std::string label_;
+};
+
 struct SolveOutcome {
   std::vector<double> u;
   double cost;
@@ -259,6 +277,8 @@ SolveOutcome SolveOnce(const Films& films, const Values& base, const std::vector
   sopt.parameter_tolerance = 1e-9;
   sopt.num_threads = 1;
   sopt.logging_type = ceres::SILENT;
+  ProgressCallback progress(options.progress);
+  if (!options.progress.empty()) sopt.callbacks.push_back(&progress);
   ceres::Solver::Summary summary;
   ceres::Solve(sopt, &problem, &summary);
   SolveOutcome out;
@@ -311,6 +331,8 @@ Evaluation EvaluateOne(const Film& film, const Values& values, const std::vector
   e.film_rows = {0, m};
   std::vector<double> r;
   e.sim_ok = ResidualsT<double>(film, Seed<double>(values, {}), &r, &e.simulated, &e.sim_message);
+  ++g_runs;
+  ++t_runs;
   for (int i = 0; i < m; ++i) e.r(i) = r[i];
   e.J = Eigen::MatrixXd::Zero(m, dirs.size());
   if (dirs.empty() || !e.sim_ok) return e;
@@ -325,6 +347,8 @@ Evaluation EvaluateOne(const Film& film, const Values& values, const std::vector
   // One Jet pass per kJetWidth columns; the passes are independent (each
   // writes its own columns of J), so they run on up to JacobianThreads().
   const int n_chunks = static_cast<int>((cols.size() + kJetWidth - 1) / kJetWidth);
+  g_jet_passes += n_chunks;
+  t_jet_passes += n_chunks;
   auto pass = [&](int c) {
     const std::size_t start = static_cast<std::size_t>(c) * kJetWidth;
     std::vector<int> chunk;
@@ -575,6 +599,9 @@ void SelectSamples(Film* film, const Values& nominal) {
     if (t < t_stop) film->used.push_back(i);
   }
 }
+
+SimulationCount SimulationsSoFar() { return {g_runs.load(), g_jet_passes.load()}; }
+SimulationCount SimulationsOnThisThread() { return {t_runs, t_jet_passes}; }
 
 Evaluation Evaluate(const Film& film, const Values& values, const std::vector<int>& dirs) {
   return EvaluateOne(film, values, dirs);

@@ -146,6 +146,17 @@ Evaluation Evaluate(const Film& film, const Values& values, const std::vector<in
 Evaluation Evaluate(const std::vector<Film>& films, const Values& values,
                     const std::vector<int>& dirs);
 
+// The simulations this process has run for fits and evaluations: one
+// double run per film and evaluation, and the Jet passes of its Jacobians.
+// Counted from every thread; a stage's spend is the difference of two reads.
+struct SimulationCount {
+  long runs = 0, jet_passes = 0;
+  SimulationCount operator-(const SimulationCount& o) const { return {runs - o.runs, jet_passes - o.jet_passes}; }
+};
+SimulationCount SimulationsSoFar();
+// The same, of the evaluations this thread asked for (a task's own spend).
+SimulationCount SimulationsOnThisThread();
+
 struct FitOptions {
   int max_iterations = 40;
   double huber = 3.0;  // on a sample's whitened norm
@@ -154,6 +165,9 @@ struct FitOptions {
   bool use_holdout = false;  // leave out samples marked in film.holdout
   // Gaussian priors (a residual each, reported as such): global -> (mean, sd).
   std::vector<std::pair<int, std::pair<double, double>>> priors;
+  // When not empty, a progress line per iteration ("<progress>, iteration 4,
+  // cost 1.23e+03"; common/progress.h).
+  std::string progress;
 };
 
 struct FitResult {

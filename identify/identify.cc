@@ -273,6 +273,7 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
   }
   FitOptions opt;
   opt.multistart = req.multistart;
+  opt.progress = "nominal fit";
   for (const PriorSpec& p : req.priors) {
     const std::vector<int> gs = Resolve(p.name, n_films);
     if (gs.empty()) throw InputError("--prior", "unknown parameter '" + p.name + "' (see `ejectid effects`)");
