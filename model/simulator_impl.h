@@ -82,316 +82,410 @@ bool AllFinite(const State<T>& x) {
   return true;
 }
 
+// State events: the rail travel s crossing a length, located in T.
+enum class StateEvent { kNone, kUpperRollers, kChutes, kRailExit };
+
+// The time events known at ignition; those at or before t = 0 count as done
+// (the initial mode holds them).
+template <typename T>
+std::vector<TimeEvent<T>> InitialTimeEvents(const ParamVector<T>& p,
+                                            const std::vector<ExtraLoad<T>>& extra) {
+  std::vector<TimeEvent<T>> events;
+  events.push_back({p[kTIDuration], TimeEventKind::kStage1Out});
+  events.push_back({p[kTIDuration] + p[kTIIDuration], TimeEventKind::kStage2Out});
+  events.push_back({p[kHeadrestTime], TimeEventKind::kHeadrest});
+  events.push_back({p[kHeadrestTime] + kEffectPulse_s, TimeEventKind::kHeadrestPulseEnd});
+  events.push_back({p[kSeparationTime], TimeEventKind::kSeparation});
+  for (std::size_t i = 0; i < extra.size(); ++i) {
+    events.push_back({extra[i].t_start_s, TimeEventKind::kExtraOn, static_cast<int>(i)});
+    events.push_back(
+        {extra[i].t_start_s + extra[i].duration_s, TimeEventKind::kExtraOff, static_cast<int>(i)});
+  }
+  for (std::size_t k = 1; k + 1 < kThrust2Knots.size(); ++k)
+    events.push_back({p[kTIDuration] + kThrust2Knots[k] * p[kTIIDuration], TimeEventKind::kKnot});
+  for (TimeEvent<T>& e : events) e.done = ValuePart(e.t) <= 1e-12;
+  return events;
+}
+
+// One run of Simulate<T>: its inputs, the integrator's state between steps
+// (t, x, the mode, the pending time events) and the result being filled.
+template <typename T>
+class Simulation {
+ public:
+  Simulation(const SeatDefinition& def, const ParamVector<T>& p, const Flight& flight,
+             const std::vector<ExtraLoad<T>>& extra, const std::vector<T>& sample_times,
+             const SimOptions& options)
+      : def_(def), p_(p), flight_(flight), extra_(extra), sample_times_(sample_times),
+        options_(options), frame_(MakeFrame(p, flight)), time_events_(InitialTimeEvents(p, extra)),
+        R_last_(frame_.R_WS0) {
+    mode_.extra.assign(extra.size(), 0);
+    for (std::size_t i = 0; i < extra.size(); ++i)
+      if (ValuePart(extra[i].t_start_s) <= 0 && ValuePart(extra[i].t_start_s + extra[i].duration_s) > 0)
+        mode_.extra[i] = 1;
+  }
+
+  SimResult<T> Run() {
+    if (!ParametersFinite()) return std::move(result_);
+    SampleBeforeIgnition();
+    StepOutcome outcome = StepOutcome::kGoOn;
+    while (outcome == StepOutcome::kGoOn && ValuePart(t_) < options_.t_end_s) outcome = Step();
+    if (outcome == StepOutcome::kFailed) return std::move(result_);
+    SampleAtEnd();
+    return std::move(result_);
+  }
+
+ private:
+  enum class StepOutcome { kGoOn, kLanded, kFailed };
+
+  // One RK4 step, shortened to end on the next time or state event, with the
+  // samples inside it and the events at its end.
+  StepOutcome Step() {
+    T h = NextStepSize();
+    Rk4Step<T> step = StepRk4(DerivativeFunction(), t_, x_, h);
+    const StateEvent hit = LocateStateEvent(&step, &h);
+    SampleWithin(step, h);
+    x_ = step.x1;
+    t_ = t_ + h;
+    if (!AllFinite(x_)) {
+      Fail(SimStatus::kDiverged, "the simulation diverged (non-finite or runaway state)");
+      return StepOutcome::kFailed;
+    }
+    ApplyStateEvent(hit);
+    ApplyDueTimeEvents();
+    if ((mode_.phase == Phase::kRails || mode_.phase == Phase::kRotation) && !mode_.stage1 &&
+        ValuePart(x_(1)) <= 0) {
+      Fail(SimStatus::kStuckOnRails, "the seat never left the rails (catapult burnt out)");
+      return StepOutcome::kFailed;
+    }
+    if (mode_.phase == Phase::kDescent && options_.stop_at_ground &&
+        flight_.altitude_m + ValuePart(x_(2)) <= 0) {
+      Record(kEventGround, t_);
+      return StepOutcome::kLanded;
+    }
+    return StepOutcome::kGoOn;
+  }
+
+  bool ParametersFinite() {
+    for (int i = 0; i < kNumParams; ++i)
+      if (!std::isfinite(ValuePart(p_[i]))) {
+        result_.status = SimStatus::kDiverged;
+        result_.message = "parameter " + std::string(ParamInfos()[i].name) + " is not finite";
+        return false;
+      }
+    return true;
+  }
+
+  // ---- Phase derivatives ----
+
+  State<T> Derivative(const T& t, const State<T>& x, DerivativeOutputs<T>* out = nullptr) const {
+    if (mode_.phase == Phase::kDescent) return DescentDerivative(p_, frame_, flight_, x, out);
+    return SeatDerivative(def_, p_, frame_, flight_, extra_, mode_, t, x, out);
+  }
+  auto DerivativeFunction() const {
+    return [this](const T& t, const State<T>& x) { return Derivative(t, x); };
+  }
+
+  // ---- Step size and event location ----
+
+  // The nominal step, cut to end on the next pending time event.
+  T NextStepSize() const {
+    int next = -1;
+    for (std::size_t i = 0; i < time_events_.size(); ++i) {
+      if (time_events_[i].done) continue;
+      if (next < 0 || ValuePart(time_events_[i].t) < ValuePart(time_events_[next].t))
+        next = static_cast<int>(i);
+    }
+    T h = T(std::min(options_.step_s, options_.t_end_s - ValuePart(t_)));
+    if (next >= 0 && ValuePart(time_events_[next].t) <= ValuePart(t_) + ValuePart(h) + 1e-12)
+      h = time_events_[next].t - t_;
+    return h;
+  }
+
+  T WitnessLength(StateEvent ev) const {
+    switch (ev) {
+      case StateEvent::kUpperRollers: return p_[kL1];
+      case StateEvent::kChutes: return p_[kLp];
+      default: return p_[kRailLength];
+    }
+  }
+
+  // The earliest witness s - L changing sign over the step (phases I-II),
+  // and where, linearly, as a fraction of the step.
+  StateEvent EarliestCrossing(const State<T>& x1, double* fraction) const {
+    StateEvent hit = StateEvent::kNone;
+    if (mode_.phase != Phase::kRails && mode_.phase != Phase::kRotation) return hit;
+    std::vector<StateEvent> candidates;
+    if (mode_.phase == Phase::kRails) candidates.push_back(StateEvent::kUpperRollers);
+    if (!chutes_released_) candidates.push_back(StateEvent::kChutes);
+    candidates.push_back(StateEvent::kRailExit);
+    for (StateEvent ev : candidates) {
+      const double g0 = ValuePart(x_(0) - WitnessLength(ev));
+      const double g1 = ValuePart(x1(0) - WitnessLength(ev));
+      if (g0 < 0 && g1 >= 0) {
+        const double frac = g0 / (g0 - g1);
+        // Coinciding crossings: rail exit handles the others with it.
+        if (frac < *fraction - 1e-9 ||
+            (std::abs(frac - *fraction) <= 1e-9 && ev == StateEvent::kRailExit)) {
+          *fraction = frac;
+          hit = ev;
+        }
+      }
+    }
+    return hit;
+  }
+
+  // Shortens `step` (of length *h) to end on its earliest state event: Newton
+  // on g(h*) = s(t + h*) - L with g' = ds/dt, in T, so the event time carries
+  // its derivatives.
+  StateEvent LocateStateEvent(Rk4Step<T>* step, T* h) const {
+    double fraction = 2.0;
+    const StateEvent hit = EarliestCrossing(step->x1, &fraction);
+    if (hit == StateEvent::kNone) return hit;
+    T h_star = *h * fraction;
+    const T length = WitnessLength(hit);
+    for (int it = 0; it < 4; ++it) {
+      const Rk4Step<T> trial = StepRk4(DerivativeFunction(), t_, x_, h_star);
+      h_star = h_star - (trial.x1(0) - length) / trial.x1(1);
+      if (ValuePart(h_star) < 0) h_star = T(0);
+    }
+    *step = StepRk4(DerivativeFunction(), t_, x_, h_star);
+    *h = h_star;
+    return hit;
+  }
+
+  // ---- State hand-over between phases, and the events that switch loads ----
+
+  void ApplyStateEvent(StateEvent hit) {
+    if (hit == StateEvent::kUpperRollers) {
+      mode_.phase = Phase::kRotation;  // eps = 0, d eps/dt = 0 already
+      Record(kEventUpperRollers, t_);
+    } else if (hit == StateEvent::kChutes) {
+      ReleaseChutes();
+    } else if (hit == StateEvent::kRailExit) {
+      if (mode_.phase == Phase::kRails) {
+        mode_.phase = Phase::kRotation;  // l1 == l: both leave at once
+        Record(kEventUpperRollers, t_);
+      }
+      HandOverToFreeFlight();
+    }
+  }
+
+  // Rail exit: (s, ds/dt, eps, d eps/dt) become the free body's state.
+  void HandOverToFreeFlight() {
+    const Mat3<T> R = SeatRotation(frame_, mode_, x_);
+    const T deps = x_(3);
+    State<T> y = State<T>::Zero();
+    y.template segment<3>(0) = frame_.v_ap_W * t_ + x_(0) * frame_.e_rail_W;
+    y.template segment<3>(3) = frame_.v_ap_W + x_(1) * frame_.e_rail_W;
+    y.template segment<4>(6) = RotationToQuaternion(R);
+    y(11) = deps;  // w_S = (0, d eps/dt, 0)
+    y(13) = x_(13);
+    x_ = y;
+    mode_.phase = Phase::kFree;
+    Record(kEventRailExit, t_);
+    if (!chutes_released_) ReleaseChutes();  // l_p == l
+    mode_.roll_pulse = true;
+    frame_.roll_pulse_start = t_;
+    time_events_.push_back({t_ + kEffectPulse_s, TimeEventKind::kRollPulseEnd});
+  }
+
+  // Seat-man separation: the pilot's point mass takes the centre of mass's
+  // position and velocity.
+  void HandOverToDescent(const T& t_event) {
+    DerivativeOutputs<T> out;
+    Derivative(t_, x_, &out);
+    const Vec3<T> w_W = out.R_WS * Vec3<T>(x_.template segment<3>(10));
+    State<T> y = State<T>::Zero();
+    y.template segment<3>(0) = out.p_WG;
+    y.template segment<3>(3) = out.v_WC + w_W.cross(out.R_WS * out.mass.c_S);
+    x_ = y;
+    mode_.phase = Phase::kDescent;
+    mode_.chutes = false;
+    Record(kEventSeparation, t_event);
+  }
+
+  // The rods release the parachutes now; inflation starts after the delay.
+  void ReleaseChutes() {
+    chutes_released_ = true;
+    Record(kEventChutes, t_);
+    const T start = t_ + p_[kChuteDelay] + p_[kEffChuteDelay];
+    if (ValuePart(start) <= ValuePart(t_)) {
+      // Inflation began (t - start) ago: its air path so far keeps the
+      // derivative with respect to the delay.
+      mode_.chutes = true;
+      x_(13) = (t_ - start) * Derivative(t_, x_)(13);
+    } else {
+      time_events_.push_back({start, TimeEventKind::kChuteInflation});
+    }
+  }
+
+  // Every time event now due, in time order: also one that a step ending on
+  // a state event passed by a hair (a load switched at the rail exit, found
+  // there by Newton), which would otherwise never be applied.
+  void ApplyDueTimeEvents() {
+    while (true) {
+      int due = -1;
+      for (std::size_t i = 0; i < time_events_.size(); ++i)
+        if (!time_events_[i].done && ValuePart(time_events_[i].t) <= ValuePart(t_) + 1e-12 &&
+            (due < 0 || ValuePart(time_events_[i].t) < ValuePart(time_events_[due].t)))
+          due = static_cast<int>(i);
+      if (due < 0) return;
+      time_events_[due].done = true;
+      const TimeEvent<T> e = time_events_[due];
+      ApplyTimeEvent(e);
+    }
+  }
+
+  void ApplyTimeEvent(const TimeEvent<T>& e) {
+    switch (e.kind) {
+      case TimeEventKind::kStage1Out:
+        mode_.stage1 = false;
+        mode_.stage2 = true;
+        Record(kEventStage1Out, e.t);
+        break;
+      case TimeEventKind::kStage2Out:
+        mode_.stage2 = false;
+        mode_.stage2_done = true;
+        Record(kEventStage2Out, e.t);
+        break;
+      case TimeEventKind::kHeadrest:
+        if (mode_.phase == Phase::kDescent) break;
+        mode_.headrest_gone = true;
+        mode_.hr_pulse = true;
+        frame_.hr_pulse_start = e.t;
+        Record(kEventHeadrest, e.t);
+        break;
+      case TimeEventKind::kHeadrestPulseEnd: mode_.hr_pulse = false; break;
+      case TimeEventKind::kRollPulseEnd: mode_.roll_pulse = false; break;
+      case TimeEventKind::kChuteInflation: mode_.chutes = true; break;
+      case TimeEventKind::kExtraOn: mode_.extra[e.index] = 1; break;
+      case TimeEventKind::kExtraOff: mode_.extra[e.index] = 0; break;
+      case TimeEventKind::kKnot: break;
+      case TimeEventKind::kSeparation:
+        if (mode_.phase == Phase::kFree) HandOverToDescent(e.t);  // still on the rails: ignored
+        break;
+    }
+  }
+
+  // ---- Output sampling ----
+
+  // Frames before ignition: the seat at rest in the moving aircraft.
+  void SampleBeforeIgnition() {
+    while (next_sample_ < sample_times_.size() && ValuePart(sample_times_[next_sample_]) < 0) {
+      result_.samples.push_back(MakeSample(sample_times_[next_sample_], x_));
+      ++next_sample_;
+    }
+  }
+
+  // The samples in [t, t + h), and at t + h on the run's last step, from the
+  // step's continuous extension.
+  void SampleWithin(const Rk4Step<T>& step, const T& h) {
+    const T t1 = t_ + h;
+    const bool last = ValuePart(t1) >= options_.t_end_s - 1e-12;
+    while (next_sample_ < sample_times_.size()) {
+      const double ts = ValuePart(sample_times_[next_sample_]);
+      if (ts > ValuePart(t1) || (ts == ValuePart(t1) && !last)) break;
+      const T th = ValuePart(h) > 0 ? (sample_times_[next_sample_] - t_) / h : T(0);
+      result_.samples.push_back(MakeSample(sample_times_[next_sample_], DenseRk4(x_, step, h, th)));
+      ++next_sample_;
+    }
+  }
+
+  // Samples at exactly the end time.
+  void SampleAtEnd() {
+    while (next_sample_ < sample_times_.size() &&
+           std::abs(ValuePart(sample_times_[next_sample_]) - ValuePart(t_)) < 1e-12) {
+      result_.samples.push_back(MakeSample(sample_times_[next_sample_], x_));
+      ++next_sample_;
+    }
+  }
+
+  Sample<T> MakeSample(const T& t, const State<T>& x) {
+    DerivativeOutputs<T> out;
+    Derivative(t, x, &out);
+    // Phase IV does not model the pilot's attitude: the seat's last one stands in.
+    if (mode_.phase == Phase::kDescent)
+      out.R_WS = R_last_;
+    else
+      R_last_ = out.R_WS;
+    Sample<T> s;
+    s.t_s = t;
+    s.phase = mode_.phase;
+    s.p_WC = out.p_WC;
+    s.p_WG = out.p_WG;
+    s.R_WS = out.R_WS;
+    s.v_WG = CentreOfMassVelocity(x, out);
+    s.theta_rad = UnwrappedPitch(out.R_WS);
+    if (options_.loads) AddLoads(t, out, &s);
+    return s;
+  }
+
+  Vec3<T> CentreOfMassVelocity(const State<T>& x, const DerivativeOutputs<T>& out) const {
+    if (mode_.phase == Phase::kDescent) return out.v_WC;
+    const Vec3<T> w_S = mode_.phase == Phase::kFree
+                            ? Vec3<T>(x.template segment<3>(10))
+                            : Vec3<T>(T(0), mode_.phase == Phase::kRotation ? x(3) : T(0), T(0));
+    return out.v_WC + (out.R_WS * w_S).cross(out.R_WS * out.mass.c_S);
+  }
+
+  // The spec's pitch, unwrapped: the seat may tumble past +-180 deg.
+  T UnwrappedPitch(const Mat3<T>& R_WS) {
+    using std::atan2;
+    T theta = atan2(R_WS(2, 0), R_WS(0, 0));
+    if (have_theta_) {
+      const double jump = ValuePart(theta) - ValuePart(theta_prev_);
+      theta -= 2.0 * M_PI * std::round(jump / (2.0 * M_PI));
+    }
+    theta_prev_ = theta;
+    have_theta_ = true;
+    return theta;
+  }
+
+  // Specific force in g and the distance of G from the nearer fin tip.
+  void AddLoads(const T& t, const DerivativeOutputs<T>& out, Sample<T>* s) const {
+    s->nx_g = out.specific_force_S(0) / kG0;
+    s->nz_g = out.specific_force_S(2) / kG0;
+    const Vec3<T> c0 = frame_.v_ap_W * t;
+    const Vec3<T> left = c0 + frame_.R_WA * def_.aircraft.fin_tip_left_m.cast<T>();
+    const Vec3<T> right = c0 + frame_.R_WA * def_.aircraft.fin_tip_right_m.cast<T>();
+    const T dl = (out.p_WG - left).norm(), dr = (out.p_WG - right).norm();
+    s->fin_distance_m = ValuePart(dl) < ValuePart(dr) ? dl : dr;
+  }
+
+  void Fail(SimStatus status, const std::string& what) {
+    std::ostringstream msg;
+    msg << what << " at t = " << ValuePart(t_) << " s in phase " << static_cast<int>(mode_.phase);
+    result_.status = status;
+    result_.message = msg.str();
+  }
+  void Record(const char* name, const T& when) { result_.events.push_back({name, when}); }
+
+  const SeatDefinition& def_;
+  const ParamVector<T>& p_;
+  const Flight& flight_;
+  const std::vector<ExtraLoad<T>>& extra_;
+  const std::vector<T>& sample_times_;
+  const SimOptions& options_;
+  RunFrame<T> frame_;  // its pulse start times are set by the events
+  Mode mode_;
+  std::vector<TimeEvent<T>> time_events_;
+  bool chutes_released_ = false;
+  State<T> x_ = State<T>::Zero();
+  T t_ = T(0);
+  std::size_t next_sample_ = 0;  // into sample_times_
+  T theta_prev_ = T(0);          // the last sample's pitch, for unwrapping
+  bool have_theta_ = false;
+  Mat3<T> R_last_;  // the last seat attitude sampled
+  SimResult<T> result_;
+};
+
 }  // namespace internal
 
 template <typename T>
 SimResult<T> Simulate(const SeatDefinition& def, const ParamVector<T>& p, const Flight& flight,
                       const std::vector<ExtraLoad<T>>& extra, const std::vector<T>& sample_times,
                       const SimOptions& options) {
-  using internal::TimeEvent;
-  using internal::TimeEventKind;
-  using std::atan2;
-  SimResult<T> result;
-  RunFrame<T> frame = internal::MakeFrame(p, flight);
-  Mode mode;
-  mode.extra.assign(extra.size(), 0);
-
-  std::vector<TimeEvent<T>> time_events;
-  time_events.push_back({p[kTIDuration], TimeEventKind::kStage1Out});
-  time_events.push_back({p[kTIDuration] + p[kTIIDuration], TimeEventKind::kStage2Out});
-  time_events.push_back({p[kHeadrestTime], TimeEventKind::kHeadrest});
-  time_events.push_back({p[kHeadrestTime] + kEffectPulse_s, TimeEventKind::kHeadrestPulseEnd});
-  time_events.push_back({p[kSeparationTime], TimeEventKind::kSeparation});
-  for (std::size_t i = 0; i < extra.size(); ++i) {
-    time_events.push_back({extra[i].t_start_s, TimeEventKind::kExtraOn, static_cast<int>(i)});
-    time_events.push_back(
-        {extra[i].t_start_s + extra[i].duration_s, TimeEventKind::kExtraOff, static_cast<int>(i)});
-  }
-  for (std::size_t k = 1; k + 1 < kThrust2Knots.size(); ++k)
-    time_events.push_back({p[kTIDuration] + kThrust2Knots[k] * p[kTIIDuration], TimeEventKind::kKnot});
-  for (std::size_t i = 0; i < extra.size(); ++i)
-    if (ValuePart(extra[i].t_start_s) <= 0 && ValuePart(extra[i].t_start_s + extra[i].duration_s) > 0)
-      mode.extra[i] = 1;
-  for (TimeEvent<T>& e : time_events) e.done = ValuePart(e.t) <= 1e-12;
-  bool chutes_released = false;
-  for (int i = 0; i < kNumParams; ++i)
-    if (!std::isfinite(ValuePart(p[i]))) {
-      result.status = SimStatus::kDiverged;
-      result.message = "parameter " + std::string(ParamInfos()[i].name) + " is not finite";
-      return result;
-    }
-
-  auto deriv = [&](const T& t, const State<T>& x) -> State<T> {
-    if (mode.phase == Phase::kDescent) return DescentDerivative(p, frame, flight, x);
-    return SeatDerivative(def, p, frame, flight, extra, mode, t, x);
-  };
-
-  T theta_prev = T(0);
-  bool have_theta = false;
-  Mat3<T> R_last = frame.R_WS0;
-  auto make_sample = [&](const T& t, const State<T>& x) {
-    DerivativeOutputs<T> out;
-    if (mode.phase == Phase::kDescent) {
-      DescentDerivative(p, frame, flight, x, &out);
-      out.R_WS = R_last;
-    } else {
-      SeatDerivative(def, p, frame, flight, extra, mode, t, x, &out);
-      R_last = out.R_WS;
-    }
-    Sample<T> s;
-    s.t_s = t;
-    s.phase = mode.phase;
-    s.p_WC = out.p_WC;
-    s.p_WG = out.p_WG;
-    s.R_WS = out.R_WS;
-    s.v_WG = mode.phase == Phase::kDescent
-                 ? out.v_WC
-                 : Vec3<T>(out.v_WC + (out.R_WS * (mode.phase == Phase::kFree
-                                                        ? Vec3<T>(x.template segment<3>(10))
-                                                        : Vec3<T>(T(0), mode.phase == Phase::kRotation ? x(3) : T(0), T(0))))
-                                          .cross(out.R_WS * out.mass.c_S));
-    T theta = atan2(out.R_WS(2, 0), out.R_WS(0, 0));
-    if (have_theta) {  // unwrap: the seat may tumble past +-180 deg
-      const double jump = ValuePart(theta) - ValuePart(theta_prev);
-      theta -= 2.0 * M_PI * std::round(jump / (2.0 * M_PI));
-    }
-    theta_prev = theta;
-    have_theta = true;
-    s.theta_rad = theta;
-    if (options.loads) {
-      s.nx_g = out.specific_force_S(0) / kG0;
-      s.nz_g = out.specific_force_S(2) / kG0;
-      const Vec3<T> c0 = frame.v_ap_W * t;
-      const Vec3<T> left = c0 + frame.R_WA * def.aircraft.fin_tip_left_m.cast<T>();
-      const Vec3<T> right = c0 + frame.R_WA * def.aircraft.fin_tip_right_m.cast<T>();
-      const T dl = (out.p_WG - left).norm(), dr = (out.p_WG - right).norm();
-      s.fin_distance_m = ValuePart(dl) < ValuePart(dr) ? dl : dr;
-    }
-    return s;
-  };
-
-  State<T> x = State<T>::Zero();
-  T t = T(0);
-  std::size_t next_sample = 0;
-  // Frames before ignition: the seat at rest in the moving aircraft.
-  while (next_sample < sample_times.size() && ValuePart(sample_times[next_sample]) < 0) {
-    result.samples.push_back(make_sample(sample_times[next_sample], x));
-    ++next_sample;
-  }
-
-  auto fail = [&](SimStatus status, const std::string& what) {
-    std::ostringstream msg;
-    msg << what << " at t = " << ValuePart(t) << " s in phase " << static_cast<int>(mode.phase);
-    result.status = status;
-    result.message = msg.str();
-  };
-  auto record = [&](const char* name, const T& when) { result.events.push_back({name, when}); };
-
-  auto apply_time_event = [&](const TimeEvent<T>& e) {
-    switch (e.kind) {
-      case TimeEventKind::kStage1Out:
-        mode.stage1 = false;
-        mode.stage2 = true;
-        record(kEventStage1Out, e.t);
-        break;
-      case TimeEventKind::kStage2Out:
-        mode.stage2 = false;
-        mode.stage2_done = true;
-        record(kEventStage2Out, e.t);
-        break;
-      case TimeEventKind::kHeadrest:
-        if (mode.phase == Phase::kDescent) break;
-        mode.headrest_gone = true;
-        mode.hr_pulse = true;
-        frame.hr_pulse_start = e.t;
-        record(kEventHeadrest, e.t);
-        break;
-      case TimeEventKind::kHeadrestPulseEnd:
-        mode.hr_pulse = false;
-        break;
-      case TimeEventKind::kRollPulseEnd:
-        mode.roll_pulse = false;
-        break;
-      case TimeEventKind::kChuteInflation:
-        mode.chutes = true;
-        break;
-      case TimeEventKind::kExtraOn:
-        mode.extra[e.index] = 1;
-        break;
-      case TimeEventKind::kExtraOff:
-        mode.extra[e.index] = 0;
-        break;
-      case TimeEventKind::kKnot:
-        break;
-      case TimeEventKind::kSeparation: {
-        if (mode.phase != Phase::kFree) break;  // still on the rails: ignored
-        DerivativeOutputs<T> out;
-        SeatDerivative(def, p, frame, flight, extra, mode, t, x, &out);
-        const Vec3<T> w_W = out.R_WS * Vec3<T>(x.template segment<3>(10));
-        State<T> y = State<T>::Zero();
-        y.template segment<3>(0) = out.p_WG;
-        y.template segment<3>(3) = out.v_WC + w_W.cross(out.R_WS * out.mass.c_S);
-        x = y;
-        mode.phase = Phase::kDescent;
-        mode.chutes = false;
-        record(kEventSeparation, e.t);
-        break;
-      }
-    }
-  };
-
-  // State events: rail travel crossing a length, located in T.
-  enum class StateEvent { kNone, kUpperRollers, kChutes, kRailExit };
-  auto witness_length = [&](StateEvent ev) -> T {
-    switch (ev) {
-      case StateEvent::kUpperRollers: return p[kL1];
-      case StateEvent::kChutes: return p[kLp];
-      default: return p[kRailLength];
-    }
-  };
-
-  // The rods release the parachutes now; inflation starts after the delay.
-  auto release_chutes = [&]() {
-    chutes_released = true;
-    record(kEventChutes, t);
-    const T start = t + p[kChuteDelay] + p[kEffChuteDelay];
-    if (ValuePart(start) <= ValuePart(t)) {
-      // Inflation began (t - start) ago: its air path so far keeps the
-      // derivative with respect to the delay.
-      mode.chutes = true;
-      x(13) = (t - start) * SeatDerivative(def, p, frame, flight, extra, mode, t, x)(13);
-    } else {
-      time_events.push_back({start, TimeEventKind::kChuteInflation});
-    }
-  };
-
-  const double h_nominal = options.step_s;
-  int steps = 0;
-  while (ValuePart(t) < options.t_end_s) {
-    // Next time event.
-    int next_te = -1;
-    for (std::size_t i = 0; i < time_events.size(); ++i) {
-      if (time_events[i].done) continue;
-      if (next_te < 0 || ValuePart(time_events[i].t) < ValuePart(time_events[next_te].t))
-        next_te = static_cast<int>(i);
-    }
-    T h = T(std::min(h_nominal, options.t_end_s - ValuePart(t)));
-    if (next_te >= 0 && ValuePart(time_events[next_te].t) <= ValuePart(t) + ValuePart(h) + 1e-12) {
-      h = time_events[next_te].t - t;
-    }
-    internal::Rk4Step<T> step = internal::StepRk4(deriv, t, x, h);
-
-    // State events inside the step (phases I-II), earliest first.
-    StateEvent hit = StateEvent::kNone;
-    double hit_fraction = 2.0;
-    if (mode.phase == Phase::kRails || mode.phase == Phase::kRotation) {
-      std::vector<StateEvent> candidates;
-      if (mode.phase == Phase::kRails) candidates.push_back(StateEvent::kUpperRollers);
-      if (!chutes_released) candidates.push_back(StateEvent::kChutes);
-      candidates.push_back(StateEvent::kRailExit);
-      for (StateEvent ev : candidates) {
-        const double g0 = ValuePart(x(0) - witness_length(ev));
-        const double g1 = ValuePart(step.x1(0) - witness_length(ev));
-        if (g0 < 0 && g1 >= 0) {
-          const double frac = g0 / (g0 - g1);
-          // Coinciding crossings: rail exit handles the others with it.
-          if (frac < hit_fraction - 1e-9 ||
-              (std::abs(frac - hit_fraction) <= 1e-9 && ev == StateEvent::kRailExit)) {
-            hit_fraction = frac;
-            hit = ev;
-          }
-        }
-      }
-    }
-    if (hit != StateEvent::kNone) {
-      // Newton on g(h*) = s(t + h*) - L with g' = ds/dt, in T.
-      T h_star = h * hit_fraction;
-      const T length = witness_length(hit);
-      for (int it = 0; it < 4; ++it) {
-        internal::Rk4Step<T> trial = internal::StepRk4(deriv, t, x, h_star);
-        h_star = h_star - (trial.x1(0) - length) / trial.x1(1);
-        if (ValuePart(h_star) < 0) h_star = T(0);
-      }
-      step = internal::StepRk4(deriv, t, x, h_star);
-      h = h_star;
-    }
-
-    // Samples inside [t, t + h).
-    const T t1 = t + h;
-    const bool last = ValuePart(t1) >= options.t_end_s - 1e-12;
-    while (next_sample < sample_times.size()) {
-      const double ts = ValuePart(sample_times[next_sample]);
-      if (ts > ValuePart(t1) || (ts == ValuePart(t1) && !last)) break;
-      const T th = ValuePart(h) > 0 ? (sample_times[next_sample] - t) / h : T(0);
-      result.samples.push_back(make_sample(sample_times[next_sample], internal::DenseRk4(x, step, h, th)));
-      ++next_sample;
-    }
-    x = step.x1;
-    t = t1;
-    ++steps;
-    if (!internal::AllFinite(x)) {
-      fail(SimStatus::kDiverged, "the simulation diverged (non-finite or runaway state)");
-      return result;
-    }
-
-    if (hit == StateEvent::kUpperRollers) {
-      mode.phase = Phase::kRotation;  // eps = 0, d eps/dt = 0 already
-      record(kEventUpperRollers, t);
-    } else if (hit == StateEvent::kChutes) {
-      release_chutes();
-    } else if (hit == StateEvent::kRailExit) {
-      if (mode.phase == Phase::kRails) {
-        mode.phase = Phase::kRotation;  // l1 == l: both leave at once
-        record(kEventUpperRollers, t);
-      }
-      const Mat3<T> R = SeatRotation(frame, mode, x);
-      const T deps = x(3);
-      State<T> y = State<T>::Zero();
-      y.template segment<3>(0) = frame.v_ap_W * t + x(0) * frame.e_rail_W;
-      y.template segment<3>(3) = frame.v_ap_W + x(1) * frame.e_rail_W;
-      y.template segment<4>(6) = RotationToQuaternion(R);
-      y(11) = deps;  // w_S = (0, d eps/dt, 0)
-      y(13) = x(13);
-      x = y;
-      mode.phase = Phase::kFree;
-      record(kEventRailExit, t);
-      if (!chutes_released) release_chutes();  // l_p == l
-      mode.roll_pulse = true;
-      frame.roll_pulse_start = t;
-      time_events.push_back({t + kEffectPulse_s, TimeEventKind::kRollPulseEnd});
-    }
-    // Every time event now due, in time order: also one that a step ending
-    // on a state event passed by a hair (a load switched at the rail exit,
-    // found there by Newton), which would otherwise never be applied.
-    while (true) {
-      int due = -1;
-      for (std::size_t i = 0; i < time_events.size(); ++i)
-        if (!time_events[i].done && ValuePart(time_events[i].t) <= ValuePart(t) + 1e-12 &&
-            (due < 0 || ValuePart(time_events[i].t) < ValuePart(time_events[due].t)))
-          due = static_cast<int>(i);
-      if (due < 0) break;
-      time_events[due].done = true;
-      const TimeEvent<T> e = time_events[due];
-      apply_time_event(e);
-    }
-    if ((mode.phase == Phase::kRails || mode.phase == Phase::kRotation) && !mode.stage1 &&
-        ValuePart(x(1)) <= 0) {
-      fail(SimStatus::kStuckOnRails, "the seat never left the rails (catapult burnt out)");
-      return result;
-    }
-    if (mode.phase == Phase::kDescent && options.stop_at_ground &&
-        flight.altitude_m + ValuePart(x(2)) <= 0) {
-      record(kEventGround, t);
-      break;
-    }
-  }
-  // Samples at exactly the end time.
-  while (next_sample < sample_times.size() &&
-         std::abs(ValuePart(sample_times[next_sample]) - ValuePart(t)) < 1e-12) {
-    result.samples.push_back(make_sample(sample_times[next_sample], x));
-    ++next_sample;
-  }
-  return result;
+  return internal::Simulation<T>(def, p, flight, extra, sample_times, options).Run();
 }
 
 }  // namespace ejectid::model

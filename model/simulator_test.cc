@@ -257,9 +257,8 @@ TEST(Simulator, DefaultStepKeepsPositionErrorUnderOneMillimetre) {
 
 // l_p == l is allowed by the seat definition ("must not exceed"): the
 // parachutes are then released at rail exit and must inflate as they do
-// when released a micrometre earlier. (They did not: the rail-exit branch
-// of simulator_impl.h schedules the inflation at t + delay = t, a time
-// event the loop skips as already past.)
+// when released a micrometre earlier, although their inflation is then due
+// at the very time of the step that schedules it.
 TEST(Simulator, ParachutesReleasedAtRailExitStillInflate) {
   const SeatDefinition def = BuiltinSeatDefinition("k36dm");
   const Flight flight = LevelFlight(def.aircraft, 200, 0, 0);
@@ -282,8 +281,8 @@ TEST(Simulator, ParachutesReleasedAtRailExitStillInflate) {
 // Loads switched exactly at the rail exit (a friction that ends there, a
 // blow that starts there): the step that ends on the rail exit, found by
 // Newton, may pass the switching time by a hair; the switch must still
-// happen, whatever the step. (At a 0.25 ms step it once did not: the blow
-// was lost and the friction stayed on for the whole flight.)
+// happen, whatever the step, or the blow is lost and the friction stays on
+// for the whole flight.
 TEST(Simulator, LoadsSwitchedAtTheRailExitAreAppliedAtEveryStep) {
   const SeatDefinition def = BuiltinSeatDefinition("k36dm");
   const ParamVector<double> p = NominalParams(def, 0.0);
