@@ -33,6 +33,15 @@ using Mat3 = Eigen::Matrix<T, 3, 3>;
 // the pilot. [13]: air path of the stabilising parachutes (I-III) or of the
 // main canopy (IV) since inflation began.
 inline constexpr int kStateSize = 14;
+
+// On the derivatives, the hot loop: every call inside them is inlined,
+// ceres::Jet's arithmetic too (GCC declines those on its own, and they are
+// most of a Jacobian's time).
+#if defined(__GNUC__)
+#define EJECTID_FLATTEN __attribute__((flatten))
+#else
+#define EJECTID_FLATTEN
+#endif
 template <typename T>
 using State = Eigen::Matrix<T, kStateSize, 1>;
 
@@ -64,18 +73,6 @@ struct Mode {
   std::vector<char> extra;  // per ExtraLoad: active
 };
 
-// Fixed quantities of a run: frames and flight-derived vectors, in T.
-template <typename T>
-struct RunFrame {
-  Vec3<T> v_ap_W;   // aircraft (and C0) velocity
-  Mat3<T> R_WA;     // aircraft axes in W
-  Mat3<T> R_WS0;    // seat axes at launch
-  Vec3<T> e_rail_W; // rail direction (z_es at launch)
-  Vec3<T> n_W;      // rotation axis of phase II (y_es at launch)
-  Vec3<T> wind_W;   // air velocity
-  T hr_pulse_start, roll_pulse_start;
-};
-
 inline constexpr double kEffectPulse_s = 0.02;  // headrest/roll effect pulses
 
 template <typename T>
@@ -102,15 +99,16 @@ Mat3<T> RotationAboutAxis(const Vec3<T>& n, const T& angle) {  // Rodrigues
   k << T(0), -n(2), n(1), n(2), T(0), -n(0), -n(1), n(0), T(0);
   return Mat3<T>::Identity() + sin(angle) * k + (T(1) - cos(angle)) * k * k;
 }
+// Of q, normalised: the products scaled by 1 / |q|^2, no square root.
 template <typename T>
 Mat3<T> QuaternionToRotation(const T& w, const T& x, const T& y, const T& z) {
-  using std::sqrt;
-  const T n = sqrt(w * w + x * x + y * y + z * z);
-  const T a = w / n, b = x / n, c = y / n, d = z / n;
+  const T ww = w * w, xx = x * x, yy = y * y, zz = z * z;
+  const T wx = w * x, wy = w * y, wz = w * z, xy = x * y, xz = x * z, yz = y * z;
+  const T s = T(1) / (ww + xx + yy + zz), s2 = 2.0 * s;
   Mat3<T> r;
-  r << a * a + b * b - c * c - d * d, T(2) * (b * c - a * d), T(2) * (b * d + a * c),
-      T(2) * (b * c + a * d), a * a - b * b + c * c - d * d, T(2) * (c * d - a * b),
-      T(2) * (b * d - a * c), T(2) * (c * d + a * b), a * a - b * b - c * c + d * d;
+  r << (ww + xx - yy - zz) * s, (xy - wz) * s2, (xz + wy) * s2,
+      (xy + wz) * s2, (ww - xx + yy - zz) * s, (yz - wx) * s2,
+      (xz - wy) * s2, (yz + wx) * s2, (ww - xx - yy + zz) * s;
   return r;
 }
 template <typename T>
@@ -189,42 +187,116 @@ struct MassProperties {
   Mat3<T> J_S;  // inertia about the centre of mass, seat axes
 };
 
+// The body's mass, first moment and inertia about C at ignition, and the
+// parts it loses: computed once per parameter set, so that a derivative
+// only scales the parts by how much of each is gone. Every mass of Table 1
+// lies in the seat's x-z plane and I_xy = I_yz = 0, so the inertia has four
+// entries (xx, yy, zz, xz): a quarter of the 3x3 arithmetic, which in a
+// Jet is most of the cost.
+template <typename T>
+class MassModel {
+ public:
+  MassModel() = default;
+  explicit MassModel(const ParamVector<T>& p)
+      : t_I_(p[kTIDuration]), t_II_(p[kTIIDuration]),
+        stage1_(PointMass(p[kStage1Mass], p[kStage1X], p[kStage1Z])),
+        stage2_(PointMass(p[kStage2Mass], p[kStage2X], p[kStage2Z])),
+        headrest_(PointMass(p[kHeadrestMass], p[kHeadrestX], p[kHeadrestZ])) {
+    // The launch body, and a pilot heavier (or lighter) than declared: the
+    // difference sits at the pilot's own centre of mass, with his radius of
+    // gyration, so it moves the centre of mass and grows the inertia as well
+    // as the mass.
+    full_ = PointMass(p[kPilotMass] + p[kSeatMass], p[kCmX] + p[kEffCmX], p[kCmZ]);
+    full_.Add(PointMass(p[kEffMass], p[kPilotX], p[kPilotZ]), T(1));
+    // Table 1's inertia is in the paper's axes (z down): I_xz changes sign in ours.
+    const T dm_k2 = p[kEffMass] * p[kPilotGyration] * p[kPilotGyration];
+    full_.i_xx += p[kIx] + dm_k2;
+    full_.i_yy += p[kIy] + dm_k2;
+    full_.i_zz += p[kIz] + dm_k2;
+    full_.i_xz += p[kIxz];
+  }
+
+  // The charges lose mass linearly over their burns; the headrest leaves
+  // whole.
+  MassProperties<T> At(const Mode& mode, const T& t) const {
+    Body b = full_;
+    b.Add(stage1_, mode.stage1 ? T(-Clamp01(T(t / t_I_))) : T(-1));
+    if (mode.stage2 || mode.stage2_done)
+      b.Add(stage2_, mode.stage2_done ? T(-1) : T(-Clamp01(T((t - t_I_) / t_II_))));
+    if (mode.headrest_gone) b.Add(headrest_, T(-1));
+    MassProperties<T> out;
+    out.mass = b.mass;
+    const T cx = b.m_x / b.mass, cz = b.m_z / b.mass;
+    out.c_S = Vec3<T>(cx, T(0), cz);
+    // About G: J = I_C - m S(c), S(c) = |c|^2 I - c c^T.
+    const T xz = b.i_xz + b.mass * cx * cz;
+    out.J_S << b.i_xx - b.mass * cz * cz, T(0), xz, T(0), b.i_yy - b.mass * (cx * cx + cz * cz),
+        T(0), xz, T(0), b.i_zz - b.mass * cx * cx;
+    return out;
+  }
+
+ private:
+  struct Body {  // masses in the x-z plane: mass, first moment, inertia about C
+    T mass = T(0), m_x = T(0), m_z = T(0);
+    T i_xx = T(0), i_yy = T(0), i_zz = T(0), i_xz = T(0);
+    void Add(const Body& part, const T& fraction) {
+      mass += fraction * part.mass;
+      m_x += fraction * part.m_x;
+      m_z += fraction * part.m_z;
+      i_xx += fraction * part.i_xx;
+      i_yy += fraction * part.i_yy;
+      i_zz += fraction * part.i_zz;
+      i_xz += fraction * part.i_xz;
+    }
+  };
+  // A point mass at (x, 0, z) from C: m S(r), S(r) = |r|^2 I - r r^T.
+  static Body PointMass(const T& m, const T& x, const T& z) {
+    Body b;
+    b.mass = m;
+    b.m_x = m * x;
+    b.m_z = m * z;
+    b.i_xx = m * z * z;
+    b.i_yy = m * (x * x + z * z);
+    b.i_zz = m * x * x;
+    b.i_xz = -m * x * z;
+    return b;
+  }
+
+  T t_I_ = T(1), t_II_ = T(1);  // burn times of the two stages
+  Body stage1_, stage2_, headrest_, full_;
+};
+
+// J^-1 b and J w for an inertia J of that plane-symmetric form.
+template <typename T>
+Vec3<T> PlaneInertiaSolve(const Mat3<T>& J, const Vec3<T>& b) {
+  const T det = J(0, 0) * J(2, 2) - J(0, 2) * J(0, 2);
+  return Vec3<T>((J(2, 2) * b(0) - J(0, 2) * b(2)) / det, b(1) / J(1, 1),
+                 (J(0, 0) * b(2) - J(0, 2) * b(0)) / det);
+}
+template <typename T>
+Vec3<T> PlaneInertiaTimes(const Mat3<T>& J, const Vec3<T>& w) {
+  return Vec3<T>(J(0, 0) * w(0) + J(0, 2) * w(2), J(1, 1) * w(1), J(0, 2) * w(0) + J(2, 2) * w(2));
+}
+
 template <typename T>
 MassProperties<T> MassAt(const ParamVector<T>& p, const Mode& mode, const T& t) {
-  const T m0 = p[kPilotMass] + p[kSeatMass];
-  const Vec3<T> c0(p[kCmX] + p[kEffCmX], T(0), p[kCmZ]);
-  // Table 1's inertia is in the paper's axes (z down): I_xz changes sign in ours.
-  Mat3<T> j0;
-  j0 << p[kIx], T(0), p[kIxz], T(0), p[kIy], T(0), p[kIxz], T(0), p[kIz];
-  Mat3<T> i_c = j0 + m0 * PointInertia(c0);
-  T m = m0;
-  Vec3<T> mc = m0 * c0;
-  // A pilot heavier (or lighter) than declared: the difference sits at the
-  // pilot's own centre of mass, with his radius of gyration, so it moves the
-  // centre of mass and grows the inertia as well as the mass.
-  const T dm = p[kEffMass];
-  const Vec3<T> r_pilot(p[kPilotX], T(0), p[kPilotZ]);
-  i_c += dm * (PointInertia(r_pilot) + p[kPilotGyration] * p[kPilotGyration] * Mat3<T>::Identity());
-  m += dm;
-  mc += dm * r_pilot;
-  auto remove = [&](const T& mi, const Vec3<T>& ri) {
-    i_c -= mi * PointInertia(ri);
-    m -= mi;
-    mc -= mi * ri;
-  };
-  const T f1 = mode.stage1 ? Clamp01(t / p[kTIDuration]) : T(1);
-  remove(p[kStage1Mass] * f1, Vec3<T>(p[kStage1X], T(0), p[kStage1Z]));
-  if (mode.stage2 || mode.stage2_done) {
-    const T f2 = mode.stage2_done ? T(1) : Clamp01((t - p[kTIDuration]) / p[kTIIDuration]);
-    remove(p[kStage2Mass] * f2, Vec3<T>(p[kStage2X], T(0), p[kStage2Z]));
-  }
-  if (mode.headrest_gone) remove(p[kHeadrestMass], Vec3<T>(p[kHeadrestX], T(0), p[kHeadrestZ]));
-  MassProperties<T> out;
-  out.mass = m;
-  out.c_S = mc / m;
-  out.J_S = i_c - m * PointInertia(out.c_S);
-  return out;
+  return MassModel<T>(p).At(mode, t);
 }
+
+// Fixed quantities of a run: frames, flight-derived vectors and the mass
+// model, in T.
+template <typename T>
+struct RunFrame {
+  Vec3<T> v_ap_W;   // aircraft (and C0) velocity
+  Mat3<T> R_WA;     // aircraft axes in W
+  Mat3<T> R_WS0;    // seat axes at launch
+  Vec3<T> e_rail_W; // rail direction (z_es at launch)
+  Vec3<T> n_W;      // rotation axis of phase II (y_es at launch)
+  Vec3<T> wind_W;   // air velocity
+  Vec3<T> thrust2_dir_S;  // T_II's direction, eq. 34: at phi_II to the seat back
+  T hr_pulse_start, roll_pulse_start;
+  MassModel<T> mass;
+};
 
 // Second-stage force magnitude: piecewise linear through the knots.
 template <typename T>
@@ -238,130 +310,21 @@ T Thrust2(const ParamVector<T>& p, const T& t) {
   return (a + (b - a) * w) * (T(1) + p[kEffThrust2Scale]);
 }
 
-// Forces in W and moments about G in seat axes, acting on the body.
+// What acts on the body but gravity and the constraints, in seat axes: the
+// force and its moment about G (one rotation to world axes per derivative,
+// not one per load).
 template <typename T>
 struct Loads {
-  Vec3<T> force_W = Vec3<T>::Zero();      // all but gravity and constraints
-  Vec3<T> moment_G_S = Vec3<T>::Zero();   // about G
-  Vec3<T> moment_C_W = Vec3<T>::Zero();   // about C, in W (phase II)
-  Vec3<T> catapult_W = Vec3<T>::Zero();   // the part of force_W acting at C
+  Vec3<T> force_S = Vec3<T>::Zero();
+  Vec3<T> moment_G_S = Vec3<T>::Zero();
+
+  void AddForce(const Vec3<T>& f_S, const Vec3<T>& r_GP_S) {  // acting at r_GP_S from G
+    force_S += f_S;
+    moment_G_S += r_GP_S.cross(f_S);
+  }
+  void AddCouple(const Vec3<T>& m_S) { moment_G_S += m_S; }
 };
 
-// Adds a force (world axes) acting at point p_W to `loads`.
-template <typename T>
-void AddForceAt(const Vec3<T>& f_W, const Vec3<T>& r_GP_W, const Vec3<T>& r_CP_W,
-                const Mat3<T>& R_WS, Loads<T>* loads) {
-  loads->force_W += f_W;
-  loads->moment_G_S += R_WS.transpose() * r_GP_W.cross(f_W);
-  loads->moment_C_W += r_CP_W.cross(f_W);
-}
-template <typename T>
-void AddMoment(const Vec3<T>& m_S, const Mat3<T>& R_WS, Loads<T>* loads) {
-  loads->moment_G_S += m_S;
-  loads->moment_C_W += R_WS * m_S;
-}
-
-// Everything acting on the seat but gravity and the rails. v_C_W and w_S are
-// the velocity of C and the angular velocity (seat axes).
-template <typename T>
-Loads<T> SeatLoads(const SeatDefinition& def, const ParamVector<T>& p, const RunFrame<T>& frame,
-                   const Flight& flight, const std::vector<ExtraLoad<T>>& extra, const Mode& mode,
-                   const T& t, const Vec3<T>& p_WC, const Mat3<T>& R_WS, const Vec3<T>& v_C_W,
-                   const Vec3<T>& w_S, const T& chute_path, const MassProperties<T>& mp) {
-  using std::abs;
-  using std::atan2;
-  using std::sin;
-  using std::cos;
-  using std::sqrt;
-  Loads<T> loads;
-  const Vec3<T> w_W = R_WS * w_S;
-  const Vec3<T> r_CG_W = R_WS * mp.c_S;
-  const Vec3<T> v_G_W = v_C_W + w_W.cross(r_CG_W);
-  const T rho = AirDensity(flight, T(flight.altitude_m) + p_WC(2) + r_CG_W(2));
-  const Vec3<T> zero = Vec3<T>::Zero();
-
-  // Catapult (T_I) at C along the rails; roller friction while on them.
-  if (mode.stage1) {
-    T thrust = p[kTI];
-    if (mode.phase != Phase::kFree) thrust *= T(1) - p[kEffRailFriction];
-    const Vec3<T> f = thrust * frame.e_rail_W;
-    AddForceAt<T>(f, -r_CG_W, zero, R_WS, &loads);
-    loads.catapult_W = f;
-  }
-  // Rocket (T_II), eq. 34: at phi_II to the seat back, through G unless the
-  // effect moves its line of action forward.
-  if (mode.stage2) {
-    const T phi = p[kNozzleAngle] * kDegToRad;
-    const Vec3<T> dir_S(sin(phi), T(0), cos(phi));
-    const Vec3<T> f = R_WS * (Thrust2(p, t) * dir_S);
-    const Vec3<T> offset_W = R_WS * Vec3<T>(p[kEffThrust2Offset], T(0), T(0));
-    AddForceAt<T>(f, offset_W, r_CG_W + offset_W, R_WS, &loads);
-  }
-
-  // Seat aerodynamics, eqs. 29, 36, 39, with the paper's coefficients in
-  // its axes (y right, z down): F_S = (-C_A, -C_y, +C_N) q S.
-  const Vec3<T> v_air_S = R_WS.transpose() * (v_G_W - frame.wind_W);
-  const T v2 = v_air_S.squaredNorm();
-  if (ValuePart(v2) > 1e-10) {
-    const T qbar = 0.5 * rho * v2;
-    const T alpha = atan2(-v_air_S(2), v_air_S(0));
-    const T beta = atan2(-v_air_S(1), sqrt(v_air_S(0) * v_air_S(0) + v_air_S(2) * v_air_S(2)));
-    const T ca = p[kCAScale] * def.aero.ca(alpha) + p[kCAOffset];
-    const T cn = p[kCNScale] * def.aero.cn(alpha) + p[kCNOffset];
-    const T cm = p[kCmScale] * def.aero.cm(alpha) + p[kCmOffset];
-    const T cy = def.aero.cy(beta), cl = def.aero.cl(beta), cnn = def.aero.cn_yaw(beta);
-    const T qs = qbar * p[kSes], qsd = qs * p[kDes];
-    AddForceAt<T>(R_WS * Vec3<T>(-ca * qs, -cy * qs, cn * qs), zero, r_CG_W, R_WS, &loads);
-    AddMoment<T>(Vec3<T>(cl * qsd, -cm * qsd, -cnn * qsd), R_WS, &loads);
-  }
-  // Pitch damping of a flat plate, eq. 37, with Q|Q| so that it opposes the
-  // rotation either way (the paper's Q^2 loses the sign).
-  if (mode.phase != Phase::kRails) {
-    const T q_frd = -w_S(1);
-    const T d4 = p[kDes] * p[kDes] * p[kDes] * p[kDes];
-    const T m_damp = -p[kDampCD] * rho * q_frd * abs(q_frd) / 64.0 * p[kWes] * d4;
-    AddMoment<T>(Vec3<T>(T(0), -m_damp, T(0)), R_WS, &loads);
-  }
-  // Stabilising parachutes, eqs. 30-33 and 38, each at its own point,
-  // inflating over an air path (physics notes: deployment, not a switch).
-  if (mode.chutes) {
-    const T fill = SpreadSmoothStep(T(chute_path / p[kChuteFill]), T(p[kEffChuteSpread] / p[kChuteFill]));
-    const T drag_area = p[kSp] * p[kCxp] * (T(1) + p[kEffChuteDrag]) * fill;
-    const Vec3<T> c0(p[kCmX], T(0), p[kCmZ]);
-    for (int side = -1; side <= 1; side += 2) {
-      // Paper's h_p (from the launch centre of mass, y right, z down) to ours.
-      const Vec3<T> h_C_S = c0 + Vec3<T>(p[kChuteX], double(side) * p[kChuteY], -p[kChuteZ]);
-      const Vec3<T> r_GP_W = R_WS * (h_C_S - mp.c_S);
-      const Vec3<T> v_air = v_G_W + w_W.cross(r_GP_W) - frame.wind_W;
-      const T speed = sqrt(v_air.squaredNorm() + 1e-12);
-      const Vec3<T> f = -0.5 * rho * drag_area * speed * v_air;
-      AddForceAt<T>(f, r_GP_W, R_WS * h_C_S, R_WS, &loads);
-    }
-  }
-  // Library effects that act as pulses or steady moments.
-  if (mode.hr_pulse) {
-    const T shape = PulseShape((t - frame.hr_pulse_start) / kEffectPulse_s) / kEffectPulse_s;
-    AddMoment<T>(Vec3<T>(T(0), -p[kEffHeadrestImpulse] * shape, T(0)), R_WS, &loads);
-    AddForceAt<T>(R_WS * Vec3<T>(T(0), T(0), p[kEffHeadrestForce] * shape), zero, r_CG_W, R_WS,
-                  &loads);
-  }
-  if (mode.roll_pulse) {
-    const T shape = PulseShape((t - frame.roll_pulse_start) / kEffectPulse_s) / kEffectPulse_s;
-    AddMoment<T>(Vec3<T>(p[kEffRollImpulse] * shape, T(0), p[kEffRollYaw] * shape), R_WS, &loads);
-  }
-  if (mode.phase == Phase::kFree)  // also at 0: its derivative there ranks the effect
-    AddMoment<T>(Vec3<T>(T(0), -p[kEffPitchMoment], T(0)), R_WS, &loads);
-  for (std::size_t i = 0; i < extra.size(); ++i) {
-    if (!mode.extra[i]) continue;
-    const ExtraLoad<T>& e = extra[i];
-    const T u = (t - e.t_start_s) / e.duration_s;
-    const T shape = e.impulse ? PulseShape(u) / e.duration_s : T(1);
-    const Vec3<T> r_GP_W = R_WS * (e.point_C - mp.c_S);
-    AddForceAt<T>(R_WS * (e.force * shape), r_GP_W, R_WS * e.point_C, R_WS, &loads);
-    AddMoment<T>(e.moment * shape, R_WS, &loads);
-  }
-  return loads;
-}
 
 // Outputs alongside a derivative: for loads and checks.
 template <typename T>
@@ -380,31 +343,152 @@ Mat3<T> SeatRotation(const RunFrame<T>& frame, const Mode& mode, const State<T>&
   return QuaternionToRotation(x(6), x(7), x(8), x(9));
 }
 
+// Where the body is and how it moves in phases I-III: the state's
+// kinematics, no loads.
+template <typename T>
+struct SeatKinematics {
+  MassProperties<T> mass;
+  Mat3<T> R_WS;
+  Vec3<T> p_WC, v_WC;
+  Vec3<T> w_S;     // angular velocity, seat axes
+  Vec3<T> r_CG_W;  // from C to the centre of mass, world axes
+};
+
+template <typename T>
+SeatKinematics<T> SeatKinematicsAt(const RunFrame<T>& frame, const Mode& mode, const T& t,
+                                   const State<T>& x) {
+  SeatKinematics<T> k;
+  k.mass = frame.mass.At(mode, t);
+  k.R_WS = SeatRotation(frame, mode, x);
+  k.r_CG_W = k.R_WS.col(0) * k.mass.c_S(0) + k.R_WS.col(2) * k.mass.c_S(2);  // c_y = 0
+  if (mode.phase == Phase::kFree) {
+    k.p_WC = x.template segment<3>(0);
+    k.v_WC = x.template segment<3>(3);
+    k.w_S = x.template segment<3>(10);
+  } else {
+    // C on the rails: p_C = C0(t) + s e_r, the aircraft flying straight.
+    k.p_WC = frame.v_ap_W * t + x(0) * frame.e_rail_W;
+    k.v_WC = frame.v_ap_W + x(1) * frame.e_rail_W;
+    k.w_S = Vec3<T>(T(0), mode.phase == Phase::kRotation ? x(3) : T(0), T(0));
+  }
+  return k;
+}
+
+// Everything acting on the seat but gravity and the rails, given its
+// kinematics and the air velocity of G in seat axes.
+template <typename T>
+Loads<T> SeatLoads(const SeatDefinition& def, const ParamVector<T>& p, const RunFrame<T>& frame,
+                   const Flight& flight, const std::vector<ExtraLoad<T>>& extra, const Mode& mode,
+                   const T& t, const SeatKinematics<T>& k, const Vec3<T>& v_air_S,
+                   const T& chute_path) {
+  using std::abs;
+  using std::atan2;
+  using std::sqrt;
+  Loads<T> loads;
+  const MassProperties<T>& mp = k.mass;
+  const Vec3<T>& w_S = k.w_S;
+  const T rho = AirDensity(flight, T(flight.altitude_m) + k.p_WC(2) + k.r_CG_W(2));
+
+  // Catapult (T_I) at C along the rails; roller friction while on them.
+  if (mode.stage1) {
+    T thrust = p[kTI];
+    if (mode.phase != Phase::kFree) thrust *= T(1) - p[kEffRailFriction];
+    loads.AddForce(k.R_WS.transpose() * (thrust * frame.e_rail_W), Vec3<T>(-mp.c_S));
+  }
+  // Rocket (T_II), eq. 34: at phi_II to the seat back, through G unless the
+  // effect moves its line of action forward.
+  if (mode.stage2) {
+    loads.AddForce(Thrust2(p, t) * frame.thrust2_dir_S, Vec3<T>(p[kEffThrust2Offset], T(0), T(0)));
+  }
+
+  // Seat aerodynamics, eqs. 29, 36, 39, with the paper's coefficients in
+  // its axes (y right, z down): F_S = (-C_A, -C_y, +C_N) q S.
+  const T v2 = v_air_S.squaredNorm();
+  if (ValuePart(v2) > 1e-10) {
+    const T qbar = 0.5 * rho * v2;
+    const T alpha = atan2(-v_air_S(2), v_air_S(0));
+    const T beta = atan2(-v_air_S(1), sqrt(v_air_S(0) * v_air_S(0) + v_air_S(2) * v_air_S(2)));
+    const T ca = p[kCAScale] * def.aero.ca(alpha) + p[kCAOffset];
+    const T cn = p[kCNScale] * def.aero.cn(alpha) + p[kCNOffset];
+    const T cm = p[kCmScale] * def.aero.cm(alpha) + p[kCmOffset];
+    const T cy = def.aero.cy(beta), cl = def.aero.cl(beta), cnn = def.aero.cn_yaw(beta);
+    const T qs = qbar * p[kSes], qsd = qs * p[kDes];
+    loads.force_S += Vec3<T>(-ca * qs, -cy * qs, cn * qs);  // at G
+    loads.AddCouple(Vec3<T>(cl * qsd, -cm * qsd, -cnn * qsd));
+  }
+  // Pitch damping of a flat plate, eq. 37, with Q|Q| so that it opposes the
+  // rotation either way (the paper's Q^2 loses the sign).
+  if (mode.phase != Phase::kRails) {
+    const T q_frd = -w_S(1);
+    const T d4 = p[kDes] * p[kDes] * p[kDes] * p[kDes];
+    const T m_damp = -p[kDampCD] * rho * q_frd * abs(q_frd) / 64.0 * p[kWes] * d4;
+    loads.AddCouple(Vec3<T>(T(0), -m_damp, T(0)));
+  }
+  // Stabilising parachutes, eqs. 30-33 and 38, each at its own point,
+  // inflating over an air path (physics notes: deployment, not a switch).
+  if (mode.chutes) {
+    const T fill = SpreadSmoothStep(T(chute_path / p[kChuteFill]), T(p[kEffChuteSpread] / p[kChuteFill]));
+    const T drag_area = p[kSp] * p[kCxp] * (T(1) + p[kEffChuteDrag]) * fill;
+    const Vec3<T> c0(p[kCmX], T(0), p[kCmZ]);
+    for (int side = -1; side <= 1; side += 2) {
+      // Paper's h_p (from the launch centre of mass, y right, z down) to ours.
+      const Vec3<T> h_C_S = c0 + Vec3<T>(p[kChuteX], double(side) * p[kChuteY], -p[kChuteZ]);
+      const Vec3<T> r_GP_S = h_C_S - mp.c_S;
+      const Vec3<T> v_air = v_air_S + w_S.cross(r_GP_S);
+      const T speed = sqrt(v_air.squaredNorm() + 1e-12);
+      loads.AddForce(Vec3<T>(-0.5 * rho * drag_area * speed * v_air), r_GP_S);
+    }
+  }
+  // Library effects that act as pulses or steady moments.
+  if (mode.hr_pulse) {
+    const T shape = PulseShape((t - frame.hr_pulse_start) / kEffectPulse_s) / kEffectPulse_s;
+    loads.AddCouple(Vec3<T>(T(0), -p[kEffHeadrestImpulse] * shape, T(0)));
+    loads.force_S(2) += p[kEffHeadrestForce] * shape;  // at G
+  }
+  if (mode.roll_pulse) {
+    const T shape = PulseShape((t - frame.roll_pulse_start) / kEffectPulse_s) / kEffectPulse_s;
+    loads.AddCouple(Vec3<T>(p[kEffRollImpulse] * shape, T(0), p[kEffRollYaw] * shape));
+  }
+  if (mode.phase == Phase::kFree)  // also at 0: its derivative there ranks the effect
+    loads.AddCouple(Vec3<T>(T(0), -p[kEffPitchMoment], T(0)));
+  for (std::size_t i = 0; i < extra.size(); ++i) {
+    if (!mode.extra[i]) continue;
+    const ExtraLoad<T>& e = extra[i];
+    const T u = (t - e.t_start_s) / e.duration_s;
+    const T shape = e.impulse ? PulseShape(u) / e.duration_s : T(1);
+    loads.AddForce(e.force * shape, Vec3<T>(e.point_C - mp.c_S));
+    loads.AddCouple(e.moment * shape);
+  }
+  return loads;
+}
+
 // dx/dt in phases I-III.
 template <typename T>
-State<T> SeatDerivative(const SeatDefinition& def, const ParamVector<T>& p,
+EJECTID_FLATTEN State<T> SeatDerivative(const SeatDefinition& def, const ParamVector<T>& p,
                         const RunFrame<T>& frame, const Flight& flight,
                         const std::vector<ExtraLoad<T>>& extra, const Mode& mode, const T& t,
                         const State<T>& x, DerivativeOutputs<T>* out = nullptr) {
   const Vec3<T> g_W(T(0), T(0), T(-kG0));
-  const MassProperties<T> mp = MassAt(p, mode, t);
-  const Mat3<T> R_WS = SeatRotation(frame, mode, x);
+  const SeatKinematics<T> k = SeatKinematicsAt(frame, mode, t, x);
+  const MassProperties<T>& mp = k.mass;
+  const Mat3<T>& R_WS = k.R_WS;
+  const Vec3<T>& p_WC = k.p_WC;
+  const Vec3<T>& v_WC = k.v_WC;
+  const Vec3<T>& w_S = k.w_S;
+  const Vec3<T>& r_CG_W = k.r_CG_W;
+  const Vec3<T> v_air_S = R_WS.transpose() * (v_WC - frame.wind_W) + w_S.cross(mp.c_S);  // of G
+  const Loads<T> loads = SeatLoads(def, p, frame, flight, extra, mode, t, k, v_air_S, x(13));
+  const Vec3<T> force_W = R_WS * loads.force_S;
   State<T> dx = State<T>::Zero();
-  Vec3<T> p_WC, v_WC, w_S, a_G;
-  const Vec3<T> r_CG_W = R_WS * mp.c_S;
+  Vec3<T> a_G;
   if (mode.phase == Phase::kFree) {
-    p_WC = x.template segment<3>(0);
-    v_WC = x.template segment<3>(3);
-    w_S = x.template segment<3>(10);
-    const Loads<T> loads =
-        SeatLoads(def, p, frame, flight, extra, mode, t, p_WC, R_WS, v_WC, w_S, x(13), mp);
     // eq. 22 for G, eq. 23 about G; C follows rigidly.
-    a_G = loads.force_W / mp.mass + g_W;
-    const Vec3<T> dw_S = mp.J_S.inverse() * (loads.moment_G_S - w_S.cross(mp.J_S * w_S));
-    const Vec3<T> w_W = R_WS * w_S, dw_W = R_WS * dw_S;
-    const Vec3<T> a_C = a_G - dw_W.cross(r_CG_W) - w_W.cross(w_W.cross(r_CG_W));
+    a_G = force_W / mp.mass + g_W;
+    const Vec3<T> dw_S = PlaneInertiaSolve(
+        mp.J_S, Vec3<T>(loads.moment_G_S - w_S.cross(PlaneInertiaTimes(mp.J_S, w_S))));
+    const Vec3<T> a_GC_S = dw_S.cross(mp.c_S) + w_S.cross(w_S.cross(mp.c_S));  // a_G - a_C
     dx.template segment<3>(0) = v_WC;
-    dx.template segment<3>(3) = a_C;
+    dx.template segment<3>(3) = a_G - R_WS * a_GC_S;
     // q' = q (x) (0, w) / 2
     const T qw = x(6), qx = x(7), qy = x(8), qz = x(9);
     dx(6) = 0.5 * (-qx * w_S(0) - qy * w_S(1) - qz * w_S(2));
@@ -413,15 +497,8 @@ State<T> SeatDerivative(const SeatDefinition& def, const ParamVector<T>& p,
     dx(9) = 0.5 * (qw * w_S(2) + qx * w_S(1) - qy * w_S(0));
     dx.template segment<3>(10) = dw_S;
   } else {
-    // C on the rails: p_C = C0(t) + s e_r, the aircraft flying straight.
-    const T s = x(0), ds = x(1);
-    p_WC = frame.v_ap_W * t + s * frame.e_rail_W;
-    v_WC = frame.v_ap_W + ds * frame.e_rail_W;
-    const T deps = mode.phase == Phase::kRotation ? x(3) : T(0);
-    w_S = Vec3<T>(T(0), deps, T(0));
-    const Loads<T> loads =
-        SeatLoads(def, p, frame, flight, extra, mode, t, p_WC, R_WS, v_WC, w_S, x(13), mp);
-    const Vec3<T> f_W = loads.force_W + mp.mass * g_W;
+    const T s = x(0), ds = x(1), deps = w_S(1);
+    const Vec3<T> f_W = force_W + mp.mass * g_W;
     const Vec3<T>& e = frame.e_rail_W;
     // Generalised forces: Q_s = F . e_r; Q_eps = n . (moments about C).
     const T q_s = f_W.dot(e);
@@ -435,7 +512,8 @@ State<T> SeatDerivative(const SeatDefinition& def, const ParamVector<T>& p,
       //   m s'' + m (e.d) eps''            = Q_s + m eps'^2 (e.rho)
       //   m (e.d) s'' + (I_y + m R^2) eps'' = Q_eps
       const Vec3<T> d = frame.n_W.cross(r_CG_W);
-      const T q_eps = frame.n_W.dot(loads.moment_C_W + r_CG_W.cross(mp.mass * g_W));
+      // About C, gravity's included: M_C = M_G + r_CG x F.
+      const T q_eps = frame.n_W.dot(Vec3<T>(R_WS * loads.moment_G_S + r_CG_W.cross(f_W)));
       const T m11 = mp.mass, m12 = mp.mass * e.dot(d);
       const T m22 = mp.J_S(1, 1) + mp.mass * r_CG_W.squaredNorm();
       const T b1 = q_s + mp.mass * deps * deps * e.dot(r_CG_W), b2 = q_eps;
@@ -452,9 +530,8 @@ State<T> SeatDerivative(const SeatDefinition& def, const ParamVector<T>& p,
   }
   if (mode.chutes) {
     // Air path of the parachutes: that of G, a documented simplification.
-    const Vec3<T> v_G = v_WC + (R_WS * w_S).cross(r_CG_W) - frame.wind_W;
     using std::sqrt;
-    dx(13) = sqrt(v_G.squaredNorm() + 1e-12);
+    dx(13) = sqrt(v_air_S.squaredNorm() + 1e-12);
   }
   if (out) {
     out->a_G_W = a_G;
@@ -472,7 +549,7 @@ State<T> SeatDerivative(const SeatDefinition& def, const ParamVector<T>& p,
 // main canopy, which opens over an air path. Valid for the descent's
 // trajectory only: no canopy oscillation, no pilot attitude.
 template <typename T>
-State<T> DescentDerivative(const ParamVector<T>& p, const RunFrame<T>& frame,
+EJECTID_FLATTEN State<T> DescentDerivative(const ParamVector<T>& p, const RunFrame<T>& frame,
                            const Flight& flight, const State<T>& x,
                            DerivativeOutputs<T>* out = nullptr) {
   using std::sqrt;

@@ -41,8 +41,11 @@ RunFrame<T> MakeFrame(const ParamVector<T>& p, const Flight& flight) {
   f.e_rail_W = f.R_WS0.col(2);
   f.n_W = f.R_WS0.col(1);
   f.wind_W = Vec3<T>(-p[kWind], T(0), p[kEffVerticalWind]);
+  const T phi = p[kNozzleAngle] * kDegToRad;
+  f.thrust2_dir_S = Vec3<T>(sin(phi), T(0), cos(phi));
   f.hr_pulse_start = p[kHeadrestTime];
   f.roll_pulse_start = T(0);
+  f.mass = MassModel<T>(p);
   return f;
 }
 
@@ -82,8 +85,9 @@ bool AllFinite(const State<T>& x) {
   return true;
 }
 
-// State events: the rail travel s crossing a length, located in T.
-enum class StateEvent { kNone, kUpperRollers, kChutes, kRailExit };
+// State events, located in T: the rail travel s crossing a length, and the
+// pilot reaching the ground.
+enum class StateEvent { kNone, kUpperRollers, kChutes, kRailExit, kGround };
 
 // The time events known at ignition; those at or before t = 0 count as done
 // (the initial mode holds them).
@@ -118,6 +122,7 @@ class Simulation {
       : def_(def), p_(p), flight_(flight), extra_(extra), sample_times_(sample_times),
         options_(options), frame_(MakeFrame(p, flight)), time_events_(InitialTimeEvents(p, extra)),
         R_last_(frame_.R_WS0) {
+    result_.samples.reserve(sample_times.size());
     mode_.extra.assign(extra.size(), 0);
     for (std::size_t i = 0; i < extra.size(); ++i)
       if (ValuePart(extra[i].t_start_s) <= 0 && ValuePart(extra[i].t_start_s + extra[i].duration_s) > 0)
@@ -157,8 +162,9 @@ class Simulation {
       Fail(SimStatus::kStuckOnRails, "the seat never left the rails (catapult burnt out)");
       return StepOutcome::kFailed;
     }
-    if (mode_.phase == Phase::kDescent && options_.stop_at_ground &&
-        flight_.altitude_m + ValuePart(x_(2)) <= 0) {
+    if (hit == StateEvent::kGround ||
+        (mode_.phase == Phase::kDescent && options_.stop_at_ground &&
+         flight_.altitude_m + ValuePart(x_(2)) <= 0)) {
       Record(kEventGround, t_);
       return StepOutcome::kLanded;
     }
@@ -201,26 +207,39 @@ class Simulation {
     return h;
   }
 
-  T WitnessLength(StateEvent ev) const {
+  // The witness g(x), which rises through 0 at the event, and dg/dt.
+  T Witness(StateEvent ev, const State<T>& x) const {
     switch (ev) {
-      case StateEvent::kUpperRollers: return p_[kL1];
-      case StateEvent::kChutes: return p_[kLp];
-      default: return p_[kRailLength];
+      case StateEvent::kUpperRollers: return x(0) - p_[kL1];
+      case StateEvent::kChutes: return x(0) - p_[kLp];
+      case StateEvent::kGround: return -(flight_.altitude_m + x(2));
+      default: return x(0) - p_[kRailLength];
     }
   }
+  T WitnessRate(StateEvent ev, const State<T>& x) const {
+    return ev == StateEvent::kGround ? T(-x(5)) : x(1);
+  }
 
-  // The earliest witness s - L changing sign over the step (phases I-II),
-  // and where, linearly, as a fraction of the step.
+  std::vector<StateEvent> PossibleStateEvents() const {
+    std::vector<StateEvent> events;
+    if (mode_.phase == Phase::kDescent) {
+      if (options_.stop_at_ground) events.push_back(StateEvent::kGround);
+      return events;
+    }
+    if (mode_.phase == Phase::kFree) return events;
+    if (mode_.phase == Phase::kRails) events.push_back(StateEvent::kUpperRollers);
+    if (!chutes_released_) events.push_back(StateEvent::kChutes);
+    events.push_back(StateEvent::kRailExit);
+    return events;
+  }
+
+  // The earliest witness changing sign over the step, and where, linearly,
+  // as a fraction of the step.
   StateEvent EarliestCrossing(const State<T>& x1, double* fraction) const {
     StateEvent hit = StateEvent::kNone;
-    if (mode_.phase != Phase::kRails && mode_.phase != Phase::kRotation) return hit;
-    std::vector<StateEvent> candidates;
-    if (mode_.phase == Phase::kRails) candidates.push_back(StateEvent::kUpperRollers);
-    if (!chutes_released_) candidates.push_back(StateEvent::kChutes);
-    candidates.push_back(StateEvent::kRailExit);
-    for (StateEvent ev : candidates) {
-      const double g0 = ValuePart(x_(0) - WitnessLength(ev));
-      const double g1 = ValuePart(x1(0) - WitnessLength(ev));
+    for (StateEvent ev : PossibleStateEvents()) {
+      const double g0 = ValuePart(Witness(ev, x_));
+      const double g1 = ValuePart(Witness(ev, x1));
       if (g0 < 0 && g1 >= 0) {
         const double frac = g0 / (g0 - g1);
         // Coinciding crossings: rail exit handles the others with it.
@@ -235,17 +254,15 @@ class Simulation {
   }
 
   // Shortens `step` (of length *h) to end on its earliest state event: Newton
-  // on g(h*) = s(t + h*) - L with g' = ds/dt, in T, so the event time carries
-  // its derivatives.
+  // on the witness g(t + h*), in T, so the event time carries its derivatives.
   StateEvent LocateStateEvent(Rk4Step<T>* step, T* h) const {
     double fraction = 2.0;
     const StateEvent hit = EarliestCrossing(step->x1, &fraction);
     if (hit == StateEvent::kNone) return hit;
     T h_star = *h * fraction;
-    const T length = WitnessLength(hit);
     for (int it = 0; it < 4; ++it) {
       const Rk4Step<T> trial = StepRk4(DerivativeFunction(), t_, x_, h_star);
-      h_star = h_star - (trial.x1(0) - length) / trial.x1(1);
+      h_star = h_star - Witness(hit, trial.x1) / WitnessRate(hit, trial.x1);
       if (ValuePart(h_star) < 0) h_star = T(0);
     }
     *step = StepRk4(DerivativeFunction(), t_, x_, h_star);
@@ -400,32 +417,32 @@ class Simulation {
     }
   }
 
+  // The sampled pose and velocity come from the kinematics alone; the
+  // derivative (for the loads) only when they are asked for.
   Sample<T> MakeSample(const T& t, const State<T>& x) {
-    DerivativeOutputs<T> out;
-    Derivative(t, x, &out);
-    // Phase IV does not model the pilot's attitude: the seat's last one stands in.
-    if (mode_.phase == Phase::kDescent)
-      out.R_WS = R_last_;
-    else
-      R_last_ = out.R_WS;
     Sample<T> s;
     s.t_s = t;
     s.phase = mode_.phase;
-    s.p_WC = out.p_WC;
-    s.p_WG = out.p_WG;
-    s.R_WS = out.R_WS;
-    s.v_WG = CentreOfMassVelocity(x, out);
-    s.theta_rad = UnwrappedPitch(out.R_WS);
-    if (options_.loads) AddLoads(t, out, &s);
+    DerivativeOutputs<T> out;
+    if (mode_.phase == Phase::kDescent) {
+      s.p_WC = x.template segment<3>(0);  // the pilot
+      s.p_WG = s.p_WC;
+      s.v_WG = x.template segment<3>(3);
+      // Phase IV does not model the pilot's attitude: the seat's last one stands in.
+      s.R_WS = R_last_;
+      if (options_.loads) DescentDerivative(p_, frame_, flight_, x, &out);
+    } else {
+      const SeatKinematics<T> k = SeatKinematicsAt(frame_, mode_, t, x);
+      s.p_WC = k.p_WC;
+      s.p_WG = k.p_WC + k.r_CG_W;
+      s.R_WS = k.R_WS;
+      s.v_WG = k.v_WC + (k.R_WS * k.w_S).cross(k.r_CG_W);
+      R_last_ = k.R_WS;
+      if (options_.loads) SeatDerivative(def_, p_, frame_, flight_, extra_, mode_, t, x, &out);
+    }
+    s.theta_rad = UnwrappedPitch(s.R_WS);
+    if (options_.loads) AddLoads(t, out.specific_force_S, &s);
     return s;
-  }
-
-  Vec3<T> CentreOfMassVelocity(const State<T>& x, const DerivativeOutputs<T>& out) const {
-    if (mode_.phase == Phase::kDescent) return out.v_WC;
-    const Vec3<T> w_S = mode_.phase == Phase::kFree
-                            ? Vec3<T>(x.template segment<3>(10))
-                            : Vec3<T>(T(0), mode_.phase == Phase::kRotation ? x(3) : T(0), T(0));
-    return out.v_WC + (out.R_WS * w_S).cross(out.R_WS * out.mass.c_S);
   }
 
   // The spec's pitch, unwrapped: the seat may tumble past +-180 deg.
@@ -442,13 +459,13 @@ class Simulation {
   }
 
   // Specific force in g and the distance of G from the nearer fin tip.
-  void AddLoads(const T& t, const DerivativeOutputs<T>& out, Sample<T>* s) const {
-    s->nx_g = out.specific_force_S(0) / kG0;
-    s->nz_g = out.specific_force_S(2) / kG0;
+  void AddLoads(const T& t, const Vec3<T>& specific_force_S, Sample<T>* s) const {
+    s->nx_g = specific_force_S(0) / kG0;
+    s->nz_g = specific_force_S(2) / kG0;
     const Vec3<T> c0 = frame_.v_ap_W * t;
     const Vec3<T> left = c0 + frame_.R_WA * def_.aircraft.fin_tip_left_m.cast<T>();
     const Vec3<T> right = c0 + frame_.R_WA * def_.aircraft.fin_tip_right_m.cast<T>();
-    const T dl = (out.p_WG - left).norm(), dr = (out.p_WG - right).norm();
+    const T dl = (s->p_WG - left).norm(), dr = (s->p_WG - right).norm();
     s->fin_distance_m = ValuePart(dl) < ValuePart(dr) ? dl : dr;
   }
 

@@ -35,8 +35,13 @@ class UniformTable {
     int i = static_cast<int>(std::floor(u));
     T local = (x - x0_) / dx_ - double(i);  // in [0, 1) by value
     if (periodic_) {
-      auto at = [&](int k) { return values_[((k % n) + n) % n]; };
-      return CatmullRom(at(i - 1), at(i), at(i + 1), at(i + 2), local);
+      // One division for the four neighbours: the hot loop calls this six
+      // times per derivative.
+      int k0 = (i - 1) % n;
+      if (k0 < 0) k0 += n;
+      const int k1 = k0 + 1 == n ? 0 : k0 + 1, k2 = k1 + 1 == n ? 0 : k1 + 1;
+      const int k3 = k2 + 1 == n ? 0 : k2 + 1;
+      return CatmullRom(values_[k0], values_[k1], values_[k2], values_[k3], local);
     }
     if (u <= 0) return T(values_.front());
     if (u >= n - 1) return T(values_.back());
