@@ -23,6 +23,7 @@
 #include "model/flight.h"
 #include "model/params.h"
 #include "model/seat_definition.h"
+#include "model/simulator.h"
 
 namespace ejectid::model {
 
@@ -55,7 +56,7 @@ struct Bands {
 struct BandOptions {
   int samples = 100;
   unsigned seed = 1;
-  double t_end_s = 3.0, dt_s = 1e-3, step_s = 5e-4;
+  double t_end_s = 3.0, dt_s = 1e-3, step_s = kDefaultStep_s;
 };
 
 // L with L L' = cov, through the correlation matrix: D E sqrt(max(Lambda, 0)),

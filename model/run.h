@@ -18,7 +18,7 @@ struct DenseRun {
 // Samples every `dt_s` from 0 to t_end_s, with loads and the DRI.
 DenseRun RunDense(const SeatDefinition& def, const ParamVector<double>& p, const Flight& flight,
                   const std::vector<ExtraLoad<double>>& extra, double t_end_s, double dt_s = 1e-3,
-                  double step_s = 5e-4);
+                  double step_s = kDefaultStep_s);
 
 // Euler angles of R_WS (yaw about +z, pitch, roll about x_es), deg.
 struct EulerDeg {

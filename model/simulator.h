@@ -14,8 +14,15 @@
 
 namespace ejectid::model {
 
+// The RK4 step every caller uses unless it has a reason not to. Against a
+// 0.05 ms reference it keeps the sampled position within 1 mm and the pitch
+// within 0.01 deg with a margin of more than 300 (simulator_test's
+// EveryCallersStepHoldsTheAccuracyBudget measures it); events are located,
+// not snapped, so they do not depend on it.
+inline constexpr double kDefaultStep_s = 2e-3;
+
 struct SimOptions {
-  double step_s = 5e-4;   // RK4 step; 1 mm position error budget (README)
+  double step_s = kDefaultStep_s;  // RK4 step, s
   double t_end_s = 2.0;   // the run stops here at the latest
   bool stop_at_ground = true;  // in phase IV, when the pilot lands
   bool loads = false;     // fill n_x, n_z, fin distance at samples

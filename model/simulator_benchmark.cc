@@ -1,6 +1,8 @@
 // Simulator throughput and the cost of a trajectory Jacobian: autodiff
 // (one pass of Jet<double, 12>) against central differences (24 runs in
-// double), measured in the same run; the ratio is printed at the end.
+// double), side by side in one run, at the default step (the simulation also
+// at 0.5 ms, `ejectid simulate`'s --step default, for scale); the ratios are
+// printed at the end with the aims of issue 24.
 //
 //   cmake -S . -B build-model -DEJECTID_BENCHMARKS=ON -DCMAKE_BUILD_TYPE=Release
 //   cmake --build build-model -j2 --target simulator_benchmark
@@ -44,9 +46,10 @@ std::vector<double> Times() {
   return t;
 }
 
-SimOptions Options() {
+SimOptions Options(double step_s = kDefaultStep_s) {
   SimOptions o;
   o.t_end_s = 1.5;
+  o.step_s = step_s;
   return o;
 }
 
@@ -61,16 +64,20 @@ std::vector<double> Outputs(const ParamVector<double>& p) {
   return y;
 }
 
-void BM_Simulate00(benchmark::State& state) {
+void Simulate00(benchmark::State& state, double step_s) {
   const ParamVector<double> p = NominalParams(Def(), 0.0);
   const std::vector<double> times = Times();
   for (auto _ : state) {
-    SimResult<double> r = Simulate<double>(Def(), p, Flight{}, {}, times, Options());
+    SimResult<double> r = Simulate<double>(Def(), p, Flight{}, {}, times, Options(step_s));
+    if (static_cast<int>(r.samples.size()) != kSamples) state.SkipWithError("short run");
     benchmark::DoNotOptimize(r.samples.data());
   }
   state.SetItemsProcessed(state.iterations());
 }
+void BM_Simulate00(benchmark::State& state) { Simulate00(state, kDefaultStep_s); }
+void BM_Simulate00Step05ms(benchmark::State& state) { Simulate00(state, 5e-4); }
 BENCHMARK(BM_Simulate00)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Simulate00Step05ms)->Unit(benchmark::kMillisecond);
 
 void BM_JacobianAutodiff(benchmark::State& state) {
   const ParamVector<double> p0 = NominalParams(Def(), 0.0);
@@ -114,14 +121,23 @@ int main(int argc, char** argv) {
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   ejectid::TimesReporter t;
   benchmark::RunSpecifiedBenchmarks(&t);
+  using ejectid::model::kDefaultStep_s;
   if (t.Has("BM_Simulate00"))
-    std::printf("0-0 simulations to 1.5 s (double, h = 0.5 ms): %.0f per CPU second\n",
-                1.0 / t.Cpu("BM_Simulate00"));
+    std::printf("0-0 simulation to 1.5 s (double, h = %.1f ms): %.3f ms CPU, %.0f per CPU second "
+                "(aim: <= 1 ms)\n",
+                kDefaultStep_s * 1e3, t.Cpu("BM_Simulate00") * 1e3, 1.0 / t.Cpu("BM_Simulate00"));
+  if (t.Has("BM_Simulate00") && t.Has("BM_Simulate00Step05ms"))
+    std::printf("  the same at h = 0.5 ms: %.3f ms CPU (%.1fx the default step's)\n",
+                t.Cpu("BM_Simulate00Step05ms") * 1e3,
+                t.Cpu("BM_Simulate00Step05ms") / t.Cpu("BM_Simulate00"));
   if (t.Has("BM_JacobianAutodiff") && t.Has("BM_JacobianCentral")) {
     const double ad = t.Cpu("BM_JacobianAutodiff"), cd = t.Cpu("BM_JacobianCentral");
     std::printf("Jacobian 750 x 3 outputs by 12 parameters (CPU): autodiff %.1f ms, central "
-                "differences %.1f ms; central / autodiff = %.2f\n",
-                ad * 1e3, cd * 1e3, cd / ad);
+                "differences %.1f ms; autodiff / central = %.2f (aim: <= 0.35)\n",
+                ad * 1e3, cd * 1e3, ad / cd);
+    if (t.Has("BM_Simulate00"))
+      std::printf("  in simulations: autodiff %.1f, central differences %.1f (24 runs)\n",
+                  ad / t.Cpu("BM_Simulate00"), cd / t.Cpu("BM_Simulate00"));
   }
   benchmark::Shutdown();
   return 0;

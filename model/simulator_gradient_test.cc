@@ -26,6 +26,13 @@ namespace {
 
 constexpr int kChunk = 8;
 constexpr double kRelTol = 1e-5;  // of the column's largest |derivative|
+// The runs' RK4 step. A perturbation that moves an event across a step
+// boundary re-cuts the step grid (a step of a few microseconds appears or
+// goes), a jump of the order of the local truncation error that a central
+// difference sees and the Jet, exact for the grid it took, does not: at the
+// default 2 ms step it reaches 1e-4 of an extra load's duration derivative.
+// At 0.5 ms it is far smaller, below kRelTol.
+constexpr double kStep_s = 5e-4;
 
 const SeatDefinition& Def() {
   static const SeatDefinition def = BuiltinSeatDefinition("k36dm");
@@ -147,6 +154,7 @@ double CheckSimulatorGradient(const Case& c, const std::vector<int>& params, boo
   p0[kEffRollImpulse] = c.roll_impulse;
   for (const auto& [i, v] : c.set) p0[i] = v;
   SimOptions opt;
+  opt.step_s = kStep_s;
   opt.t_end_s = c.t_end;
   const SimResult<double> nominal = Simulate<double>(Def(), p0, c.flight, {}, {}, opt);
   EXPECT_EQ(nominal.status, SimStatus::kOk) << nominal.message;
@@ -266,6 +274,7 @@ TEST(SimulatorGradient, ExtraLoadAmplitudes) {
     return e;
   };
   SimOptions opt;
+  opt.step_s = kStep_s;
   opt.t_end_s = 1.5;
   const SimResult<double> nominal = Simulate<double>(Def(), p, flight, {make(v0)}, {}, opt);
   const std::vector<double> times = SampleTimes(nominal, 0.02, 1.48, 20);

@@ -233,26 +233,91 @@ TEST(Simulator, Rk4ConvergesAtThirdOrderOrBetter) {
   }
 }
 
-double MaxPositionError(const Flight& flight, double wind, double t_end) {
+// ---------------------------------------------------------------------------
+// The accuracy budget, 1 mm in position and 0.01 deg in pitch at every
+// sample, against a 0.05 ms reference, for each step in use on runs like its
+// callers': the fit (2 ms, identify/fit.cc: films to 1.5 s, effects and
+// localised loads switched on, 3-D), the renderer's truth (0.25 ms, films with
+// concealed loads), `ejectid simulate` (its --step default, 0.5 ms, to 3 s)
+// and the envelope and reports (kDefaultStep_s, to the ground or 20 s).
+
+struct BudgetCase {
+  std::string name;
+  ParamVector<double> p;
+  Flight flight;
+  std::vector<ExtraLoad<double>> extra;
+  double t_end_s, dt_s;
+  std::vector<double> steps_s;  // the steps its callers use
+};
+
+std::vector<BudgetCase> BudgetCases() {
   const SeatDefinition def = BuiltinSeatDefinition("k36dm");
-  const DenseRun a = RunDense(def, NominalParams(def, wind), flight, {}, t_end, 1e-2, 5e-4);
-  const DenseRun b = RunDense(def, NominalParams(def, wind), flight, {}, t_end, 1e-2, 6.25e-5);
-  double worst = 0;
-  const std::size_t n = std::min(a.sim.samples.size(), b.sim.samples.size());
-  EXPECT_GT(n, 10u);
-  for (std::size_t i = 0; i < n; ++i)
-    worst = std::max(worst, (a.sim.samples[i].p_WC - b.sim.samples[i].p_WC).norm());
-  return worst;
+  const ParamVector<double> p0 = NominalParams(def, 0.0), p3 = NominalParams(def, 3.0);
+  ParamVector<double> fx = p3;  // every library effect switched on
+  fx[kEffHeadrestImpulse] = 40;
+  fx[kEffHeadrestForce] = 200;
+  fx[kEffRollImpulse] = 30;
+  fx[kEffRailFriction] = 0.1;
+  fx[kEffChuteDelay] = 0.1;
+  fx[kEffMass] = 10;
+  fx[kEffThrust2Offset] = 0.02;
+  fx[kEffPitchMoment] = 20;
+  ExtraLoad<double> blow;  // a localised load as the diagnosis fits one
+  blow.force = Vec3<double>(100, 0, 200);
+  blow.moment = Vec3<double>(0, -30, 0);
+  blow.t_start_s = 0.3;
+  ExtraLoad<double> roll;
+  roll.moment = Vec3<double>(10, 0, 0);
+  roll.t_start_s = 0.71;
+  roll.duration_s = 0.05;
+  const std::vector<double> film = {2e-3, 2.5e-4};  // the fit's, the renderer's
+  std::vector<BudgetCase> cases = {
+      {"film 0-0", p0, Flight{}, {}, 1.5, 2e-3, film},
+      {"film 200 m/s", p3, LevelFlight(def.aircraft, 200, 0, 0), {}, 1.5, 2e-3, film},
+      {"film effects 3-D", fx, LevelFlight(def.aircraft, 100, 0, 30), {blow, roll}, 1.5, 2e-3, film},
+      {"simulate 0-0", p0, Flight{}, {}, 3.0, 1e-3, {5e-4, kDefaultStep_s}},
+      {"simulate 200 m/s", p3, LevelFlight(def.aircraft, 200, 0, 0), {}, 3.0, 1e-3, {5e-4, kDefaultStep_s}},
+  };
+  for (double bank : {0.0, 90.0})
+    for (double speed : {0.0, 200.0})
+      cases.push_back({"envelope " + std::to_string(int(speed)) + " m/s, bank " + std::to_string(int(bank)),
+                       p0, LevelFlight(def.aircraft, speed, 100.0, bank), {}, 20.0, 1e-2,
+                       {kDefaultStep_s}});
+  return cases;
 }
 
-TEST(Simulator, DefaultStepKeepsPositionErrorUnderOneMillimetre) {
+TEST(Simulator, EveryCallersStepHoldsTheAccuracyBudget) {
   const SeatDefinition def = BuiltinSeatDefinition("k36dm");
-  const double e00 = MaxPositionError(Flight{}, 0.0, 1.5);
-  const double e200 = MaxPositionError(LevelFlight(def.aircraft, 200, 0, 0), 3.0, 25.0);
-  std::printf("[ accuracy ] h = 0.5 ms: max |p_C error| %.3g m over 0-0 to 1.5 s, %.3g m over the "
-              "200 m/s level flight to the ground\n", e00, e200);
-  EXPECT_LT(e00, 1e-3);
-  EXPECT_LT(e200, 1e-3);
+  for (const BudgetCase& c : BudgetCases()) {
+    std::vector<double> times;
+    for (int i = 0; i * c.dt_s <= c.t_end_s + 1e-9; ++i) times.push_back(i * c.dt_s);
+    SimOptions o;
+    o.t_end_s = c.t_end_s;
+    o.step_s = 5e-5;
+    const SimResult<double> ref = Simulate<double>(def, c.p, c.flight, c.extra, times, o);
+    ASSERT_EQ(ref.status, SimStatus::kOk) << c.name << ": " << ref.message;
+    for (double h : c.steps_s) {
+      o.step_s = h;
+      const SimResult<double> r = Simulate<double>(def, c.p, c.flight, c.extra, times, o);
+      ASSERT_EQ(r.samples.size(), ref.samples.size()) << c.name << ", h = " << h;
+      ASSERT_EQ(r.events.size(), ref.events.size()) << c.name << ", h = " << h;
+      double dp = 0, dtheta_deg = 0, dt_event = 0;
+      for (std::size_t i = 0; i < r.samples.size(); ++i) {
+        const Sample<double>& a = r.samples[i];
+        const Sample<double>& b = ref.samples[i];
+        dp = std::max(dp, (a.p_WC - b.p_WC).norm());
+        dtheta_deg = std::max(dtheta_deg, std::abs(a.theta_rad - b.theta_rad) * 180.0 / M_PI);
+      }
+      for (std::size_t i = 0; i < r.events.size(); ++i)
+        dt_event = std::max(dt_event, std::abs(r.events[i].t_s - ref.events[i].t_s));
+      std::printf("[ budget   ] %-24s h = %.2f ms: max |dp_C| %.2e m, |dtheta| %.2e deg, events %.1e s\n",
+                  c.name.c_str(), h * 1e3, dp, dtheta_deg, dt_event);
+      EXPECT_LT(dp, 1e-3) << c.name << ", h = " << h;
+      EXPECT_LT(dtheta_deg, 0.01) << c.name << ", h = " << h;
+      // Located, not snapped to the step: far below any step.
+      EXPECT_LT(dt_event, 1e-6) << c.name << ", h = " << h;
+    }
+  }
 }
 
 // l_p == l is allowed by the seat definition ("must not exceed"): the
