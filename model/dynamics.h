@@ -214,16 +214,22 @@ class MassModel {
     full_.i_yy += p[kIy] + dm_k2;
     full_.i_zz += p[kIz] + dm_k2;
     full_.i_xz += p[kIxz];
+    // What is left once a part is gone, for every combination (bit 0: the
+    // catapult charge, 1: the rocket charge, 2: the headrest).
+    const Body* parts[3] = {&stage1_, &stage2_, &headrest_};
+    for (int gone = 0; gone < 8; ++gone) {
+      left_[gone] = full_;
+      for (int k = 0; k < 3; ++k)
+        if (gone & (1 << k)) left_[gone].Add(*parts[k], T(-1));
+    }
   }
 
   // The charges lose mass linearly over their burns; the headrest leaves
   // whole.
   MassProperties<T> At(const Mode& mode, const T& t) const {
-    Body b = full_;
-    b.Add(stage1_, mode.stage1 ? T(-Clamp01(T(t / t_I_))) : T(-1));
-    if (mode.stage2 || mode.stage2_done)
-      b.Add(stage2_, mode.stage2_done ? T(-1) : T(-Clamp01(T((t - t_I_) / t_II_))));
-    if (mode.headrest_gone) b.Add(headrest_, T(-1));
+    Body b = left_[(mode.stage1 ? 0 : 1) | (mode.stage2_done ? 2 : 0) | (mode.headrest_gone ? 4 : 0)];
+    if (mode.stage1) b.Add(stage1_, T(-Clamp01(T(t / t_I_))));
+    if (mode.stage2 && !mode.stage2_done) b.Add(stage2_, T(-Clamp01(T((t - t_I_) / t_II_))));
     MassProperties<T> out;
     out.mass = b.mass;
     const T cx = b.m_x / b.mass, cz = b.m_z / b.mass;
@@ -264,6 +270,7 @@ class MassModel {
 
   T t_I_ = T(1), t_II_ = T(1);  // burn times of the two stages
   Body stage1_, stage2_, headrest_, full_;
+  Body left_[8];  // full_ less the parts gone, by bit
 };
 
 // J^-1 b and J w for an inertia J of that plane-symmetric form.

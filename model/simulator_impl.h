@@ -55,8 +55,9 @@ struct Rk4Step {
   State<T> k[4];
 };
 
-template <typename D, typename T>
-Rk4Step<T> StepRk4(const D& deriv, const T& t, const State<T>& x, const T& h) {
+// The step h may be a double when T is a Jet (a step with no derivative).
+template <typename D, typename T, typename H>
+Rk4Step<T> StepRk4(const D& deriv, const T& t, const State<T>& x, const H& h) {
   Rk4Step<T> s;
   s.k[0] = deriv(t, x);
   s.k[1] = deriv(t + 0.5 * h, State<T>(x + (0.5 * h) * s.k[0]));
@@ -67,8 +68,8 @@ Rk4Step<T> StepRk4(const D& deriv, const T& t, const State<T>& x, const T& h) {
 }
 
 // Third-order continuous extension of classical RK4 at theta in [0, 1].
-template <typename T>
-State<T> DenseRk4(const State<T>& x0, const Rk4Step<T>& s, const T& h, const T& th) {
+template <typename T, typename H>
+State<T> DenseRk4(const State<T>& x0, const Rk4Step<T>& s, const H& h, const T& th) {
   const T th2 = th * th, th3 = th2 * th;
   const T b1 = th - 1.5 * th2 + (2.0 / 3.0) * th3;
   const T b23 = th2 - (2.0 / 3.0) * th3;
@@ -143,10 +144,13 @@ class Simulation {
   enum class StepOutcome { kGoOn, kLanded, kFailed };
 
   // One RK4 step, shortened to end on the next time or state event, with the
-  // samples inside it and the events at its end.
+  // samples inside it and the events at its end. Only the steps cut by an
+  // event carry a derivative in their length: the others are taken with a
+  // double one, which halves the Jet products of the stage sums.
   StepOutcome Step() {
     T h = NextStepSize();
-    Rk4Step<T> step = StepRk4(DerivativeFunction(), t_, x_, h);
+    Rk4Step<T> step = IsConstant(h) ? StepRk4(DerivativeFunction(), t_, x_, ValuePart(h))
+                                    : StepRk4(DerivativeFunction(), t_, x_, h);
     const StateEvent hit = LocateStateEvent(&step, &h);
     SampleWithin(step, h);
     x_ = step.x1;
@@ -403,7 +407,9 @@ class Simulation {
       const double ts = ValuePart(sample_times_[next_sample_]);
       if (ts > ValuePart(t1) || (ts == ValuePart(t1) && !last)) break;
       const T th = ValuePart(h) > 0 ? (sample_times_[next_sample_] - t_) / h : T(0);
-      result_.samples.push_back(MakeSample(sample_times_[next_sample_], DenseRk4(x_, step, h, th)));
+      result_.samples.push_back(MakeSample(sample_times_[next_sample_],
+                                          IsConstant(h) ? DenseRk4(x_, step, ValuePart(h), th)
+                                                        : DenseRk4(x_, step, h, th)));
       ++next_sample_;
     }
   }

@@ -16,6 +16,11 @@ namespace ejectid::model {
 inline double ValuePart(double x) { return x; }
 template <typename J>
 double ValuePart(const J& x) { return x.a; }
+// Whether x carries no derivative: a double always, a Jet whose dual part
+// is zero.
+inline bool IsConstant(double) { return true; }
+template <typename J>
+bool IsConstant(const J& x) { return x.v.isZero(0.0); }
 
 class UniformTable {
  public:
