@@ -1,7 +1,8 @@
 cmake_minimum_required(VERSION 3.22)
 project(ejectid LANGUAGES CXX)
 
-# Data flows footage/ -> digitised/ -> identify/ (uses model/) -> reports/.
+# Data flows footage/ -> digitised/ -> identify/ (uses model/) -> reports/;
+# run_folder/ owns the formats identify writes and reports reads.
 # model/ knows nothing of film or Ceres; footage/ alone links OpenCV's video
 # and image code; identify/ alone links Ceres.
 
@@ -82,6 +83,7 @@ add_subdirectory(common)
 add_subdirectory(case)
 add_subdirectory(model)
 add_subdirectory(digitised)
+add_subdirectory(run_folder)
 add_subdirectory(footage)
 add_subdirectory(identify)
 add_subdirectory(reports)

@@ -5,7 +5,6 @@
 
 #include <fmt/format.h>
 #include <glog/logging.h>
-#include <nlohmann/json.hpp>
 
 #include "common/atomic_write.h"
 #include "common/input_error.h"
@@ -13,11 +12,11 @@
 #include "identify/effects.h"
 #include "model/fitted_params.h"
 #include "model/run.h"
+#include "run_folder/run_folder.h"
 
 namespace ejectid::identify {
 namespace {
 
-using nlohmann::json;
 const char* kChannels[3] = {"x_m", "z_m", "theta_deg"};
 const char* kPhaseNames[4] = {"I (rails)", "II (rotation on the lower rollers)", "III (free flight)",
                               "IV (descent)"};
@@ -31,17 +30,8 @@ std::vector<std::pair<std::string, double>> EventsOf(const model::SeatDefinition
   return out;
 }
 
-json ParamJson(const std::string& name, const std::string& unit, double value, double sigma,
-               double sigma_raw, double nominal, bool determined) {
-  return json{{"name", name},        {"value", value},
-              {"sigma", sigma},      {"unit", unit},
-              {"sigma_raw", sigma_raw},
-              {"ci95", {value - 1.96 * sigma, value + 1.96 * sigma}},
-              {"nominal", nominal},  {"determined", determined}};
-}
-
-json RmsJson(const std::array<double, 3>& rms) {
-  return json{{"x_m", rms[0]}, {"z_m", rms[1]}, {"theta_deg", rms[2]}};
+run_folder::ChannelValues RmsValues(const std::array<double, 3>& rms) {
+  return {{"x_m", rms[0]}, {"z_m", rms[1]}, {"theta_deg", rms[2]}};
 }
 
 // RMS over every film's samples of a joint fit.
@@ -60,8 +50,10 @@ std::array<double, 3> JointRms(const std::vector<Film>& films, const FitResult& 
   return sum;
 }
 
-void AppendResiduals(std::ostream& out, const std::string& label, const Film& film,
-                     const FitResult& fit, const std::vector<std::pair<std::string, double>>& events) {
+// One row per sample and channel of `film` under `fit`, labelled `label`.
+void AppendResiduals(std::vector<run_folder::ResidualRow>& rows, const std::string& label,
+                     const Film& film, const FitResult& fit,
+                     const std::vector<std::pair<std::string, double>>& events) {
   auto phase_at = [&](double t) {
     auto at = [&](const char* n) {
       for (const auto& [name, te] : events)
@@ -75,9 +67,8 @@ void AppendResiduals(std::ostream& out, const std::string& label, const Film& fi
     const double meas[3] = {m.x_m, m.z_m, m.theta_deg};
     for (int c = 0; c < 3; ++c) {
       const double sim = fit.eval.simulated[3 * k + c];
-      out << fmt::format("{},{:.6f},{},{:.6f},{:.6f},{:.6f},{:.4f},{}\n", label, m.t_s,
-                         kChannels[c], meas[c], sim, sim - meas[c],
-                         fit.eval.r(3 * k + c) * fit.weights(3 * k + c), phase_at(m.t_s));
+      rows.push_back({label, m.t_s, kChannels[c], meas[c], sim, sim - meas[c],
+                      fit.eval.r(3 * k + c) * fit.weights(3 * k + c), std::to_string(phase_at(m.t_s))});
     }
   }
 }
@@ -378,261 +369,328 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
   return out;
 }
 
-void WriteRunFolder(const IdentifyRequest& req, const IdentifyOutcome& out,
-                    const std::filesystem::path& dir) {
-  namespace fs = std::filesystem;
-  const Film& film = out.film;
-  const FitResult& nom = out.nominal;
-  const FitResult& fin = out.diagnosis.final_fit;
-  const int n_films = std::max<int>(1, static_cast<int>(out.films.size()));
-  const Values nominal_values = [&] {
-    Values v;
-    v.model = model::NominalParams(req.seat, req.declared_wind_mps.value_or(0.0));
-    v.other_films.assign(n_films - 1, kNominalFilm);
-    return v;
-  }();
-  auto info_of = [&](int g) { return InfoOf(g, 0, n_films); };
-  auto flight_json = [](const model::Flight& f, const std::optional<double>& wind) {
-    return json{{"speed_mps", f.speed_mps}, {"alpha_deg", f.alpha_deg},
-                {"pitch_deg", f.pitch_deg}, {"bank_deg", f.bank_deg},
-                {"altitude_m", f.altitude_m}, {"wind_mps", wind ? json(*wind) : json()}};
-  };
-  auto mismatch_json = [](const std::vector<MismatchWindow>& windows) {
-    json mism = json::array();
-    for (const auto& m : windows)
-      mism.push_back({{"channel", m.channel}, {"t_start_s", m.t_start_s}, {"t_end_s", m.t_end_s},
-                      {"phase", std::string(kPhaseNames[std::clamp(m.phase, 1, 4) - 1])},
-                      {"reason", fmt::format("standardised residual {:.1f} RMS where the noise "
-                                             "explains 1",
-                                             m.rms_std)}});
-    return mism;
-  };
-  // The case a film nuisance belongs to, for report.json.
-  auto case_of = [&](int k) { return k == 0 ? req.case_id : req.also[k - 1].case_id; };
+namespace {
 
-  json report;
-  report["format"] = "ejectid-report/1";
-  report["case"] = req.case_id;
-  report["seat"] = req.seat.name;
-  report["flight"] = flight_json(req.flight, req.declared_wind_mps);
-  json fit;
-  fit["converged"] = nom.converged;
-  fit["message"] = nom.message;
-  std::size_t n_used = 0;
-  for (const Film& f : out.films) n_used += f.used.size();
-  if (out.films.empty()) n_used = film.used.size();
-  fit["n_obs"] = 3 * n_used;  // every film's
-  fit["rms"] = RmsJson(out.films.size() > 1 ? JointRms(out.films, nom) : PhysicalRms(film, nom.eval));
-  fit["noise_scale"] = RmsJson(nom.noise_scale);  // the first film's; per film in "films"
-  // The first film's stated slowly varying error, in the sigmas (0: none).
-  fit["systematic_error"] = {{"x_m", film.systematic_sd[0]},
-                             {"z_m", film.systematic_sd[1]},
-                             {"theta_deg", film.systematic_sd[2]},
-                             {"tau_s", film.systematic_tau_s}};
-  fit["iterations"] = nom.iterations;
-  fit["multistart"] = {{"starts", nom.starts}, {"agreed", nom.starts_agreed}};
-  json params = json::array();
-  for (std::size_t k = 0; k < nom.free.size(); ++k) {
-    const GlobalInfo info = info_of(nom.free[k]);
-    params.push_back(ParamJson(info.name, info.unit, nom.values[nom.free[k]],
-                               std::sqrt(std::max(out.uncertainty.cov(k, k), 0.0)),
-                               std::sqrt(std::max(out.uncertainty.cov_raw(k, k), 0.0)),
-                               nominal_values[nom.free[k]], out.uncertainty.determined[k] != 0));
-    const int owner = FilmOf(nom.free[k], n_films);
-    if (n_films > 1 && owner >= 0) {  // which film's nuisance
-      params.back()["film"] = owner;
-      params.back()["film_case"] = case_of(owner);
-    }
+// What every step of writing the run folder reads: the request, the outcome
+// and the names of the fit's parameters.
+struct RunContext {
+  RunContext(const IdentifyRequest& request, const IdentifyOutcome& outcome)
+      : req(request), out(outcome), n_films(std::max<int>(1, static_cast<int>(outcome.films.size()))) {
+    nominal_values.model = model::NominalParams(req.seat, req.declared_wind_mps.value_or(0.0));
+    nominal_values.other_films.assign(n_films - 1, kNominalFilm);
   }
-  fit["parameters"] = params;
-  json fixed = json::array();
+  GlobalInfo Info(int g) const { return InfoOf(g, 0, n_films); }
+  // The case film k comes from (0: the request's own).
+  std::string CaseOf(int k) const { return k == 0 ? req.case_id : req.also[k - 1].case_id; }
+  std::optional<double> DeclaredWindOf(int k) const {
+    return k == 0 ? req.declared_wind_mps : out.films[k].wind_mps;
+  }
+
+  const IdentifyRequest& req;
+  const IdentifyOutcome& out;
+  const int n_films;
+  Values nominal_values;
+};
+
+run_folder::FlightSummary FlightSummaryOf(const model::Flight& f, const std::optional<double>& wind) {
+  return {f.speed_mps, f.alpha_deg, f.pitch_deg, f.bank_deg, f.altitude_m, wind};
+}
+
+std::vector<run_folder::MismatchWindow> MismatchOf(const std::vector<MismatchWindow>& windows) {
+  std::vector<run_folder::MismatchWindow> out;
+  for (const auto& m : windows)
+    out.push_back({m.channel, m.t_start_s, m.t_end_s, kPhaseNames[std::clamp(m.phase, 1, 4) - 1],
+                   fmt::format("standardised residual {:.1f} RMS where the noise explains 1", m.rms_std)});
+  return out;
+}
+
+// fit.parameters: the nominal fit's free parameters with their sigmas.
+std::vector<run_folder::ParameterEstimate> FreeParametersOf(const RunContext& ctx) {
+  const FitResult& nom = ctx.out.nominal;
+  const Uncertainty& u = ctx.out.uncertainty;
+  std::vector<run_folder::ParameterEstimate> params;
+  for (std::size_t k = 0; k < nom.free.size(); ++k) {
+    const int g = nom.free[k];
+    const GlobalInfo info = ctx.Info(g);
+    run_folder::ParameterEstimate p;
+    p.name = info.name;
+    p.unit = info.unit;
+    p.value = nom.values[g];
+    const double sigma = std::sqrt(std::max(u.cov(k, k), 0.0));
+    p.sigma = sigma;
+    p.sigma_raw = std::sqrt(std::max(u.cov_raw(k, k), 0.0));
+    p.ci95_lo = p.value - 1.96 * sigma;
+    p.ci95_hi = p.value + 1.96 * sigma;
+    p.nominal = ctx.nominal_values[g];
+    p.determined = u.determined[k] != 0;
+    const int owner = FilmOf(g, ctx.n_films);
+    if (ctx.n_films > 1 && owner >= 0) {  // which film's nuisance
+      p.film = owner;
+      p.film_case = ctx.CaseOf(owner);
+    }
+    params.push_back(std::move(p));
+  }
+  return params;
+}
+
+// fit.fixed: the model parameters held, with where their values come from.
+std::vector<run_folder::FixedParameter> FixedParametersOf(const RunContext& ctx) {
+  const FitResult& nom = ctx.out.nominal;
+  std::vector<run_folder::FixedParameter> fixed;
   for (int g = 0; g < model::kNumParams; ++g) {
     if (std::find(nom.free.begin(), nom.free.end(), g) != nom.free.end()) continue;
-    const GlobalInfo info = info_of(g);
+    const GlobalInfo info = ctx.Info(g);
     // Effects are the diagnosis' business; one the seat definition declares
     // (or --fix sets) non-zero is part of the model fitted, and listed.
     if (info.name.rfind("eff_", 0) == 0 && nom.values[g] == 0.0) continue;
-    fixed.push_back({{"name", info.name}, {"value", nom.values[g]}, {"unit", info.unit},
-                     {"source", req.seat.sources[g]}});
+    fixed.push_back({info.name, nom.values[g], info.unit, ctx.req.seat.sources[g]});
   }
-  fit["fixed"] = fixed;
-  // The Gaussian priors the fit carried (the --prior ones and the frame's own).
-  json priors = json::array();
-  for (const PriorCheck& c : CheckPriors(out))
-    priors.push_back({{"name", c.name}, {"mean", c.mean}, {"sd", c.sd}, {"unit", c.unit},
-                      {"value", c.value}, {"sigma", c.sigma}, {"conflict_sigma", c.conflict_sigma}});
-  fit["priors"] = priors;
-  std::vector<std::string> names;
-  for (int g : nom.free) names.push_back(info_of(g).name);
-  std::vector<std::vector<double>> corr(names.size(), std::vector<double>(names.size()));
-  for (std::size_t i = 0; i < names.size(); ++i)
-    for (std::size_t j = 0; j < names.size(); ++j) corr[i][j] = out.uncertainty.correlation(i, j);
-  fit["correlation"] = {{"names", names}, {"matrix", corr}};
-  json und = json::array();
-  for (const auto& d : out.uncertainty.undetermined)
-    und.push_back({{"parameters", d.names}, {"direction", d.words}});
-  fit["undetermined"] = und;
-  report["fit"] = fit;
+  return fixed;
+}
 
-  const Diagnosis& dg = out.diagnosis;
-  json diag;
-  diag["mismatch"] = mismatch_json(dg.mismatch);
-  if (n_films > 1)
-    diag["scope"] = fmt::format(
+// report.json's fit: the nominal fit, its noise, priors and uncertainty.
+void FillFit(const RunContext& ctx, run_folder::RunReport& report) {
+  const IdentifyOutcome& out = ctx.out;
+  const Film& film = out.film;
+  const FitResult& nom = out.nominal;
+  report.converged = nom.converged;
+  report.fit_message = nom.message;
+  std::size_t n_used = 0;
+  for (const Film& f : out.films) n_used += f.used.size();
+  if (out.films.empty()) n_used = film.used.size();
+  report.n_obs = static_cast<int>(3 * n_used);  // every film's
+  report.rms = RmsValues(out.films.size() > 1 ? JointRms(out.films, nom) : PhysicalRms(film, nom.eval));
+  report.noise_scale = RmsValues(nom.noise_scale);  // the first film's; per film in films[]
+  // The first film's stated slowly varying error, in the sigmas (0: none).
+  report.systematic_error = run_folder::SystematicError{film.systematic_sd[0], film.systematic_sd[1],
+                                                        film.systematic_sd[2], film.systematic_tau_s};
+  report.iterations = nom.iterations;
+  report.multistart_starts = nom.starts;
+  report.multistart_agreed = nom.starts_agreed;
+  report.parameters = FreeParametersOf(ctx);
+  report.fixed = FixedParametersOf(ctx);
+  // The Gaussian priors the fit carried (the --prior ones and the frame's own).
+  report.priors.emplace();
+  for (const PriorCheck& c : CheckPriors(out))
+    report.priors->push_back({c.name, c.mean, c.sd, c.unit, c.value, c.sigma, c.conflict_sigma});
+  run_folder::Correlation corr;
+  for (int g : nom.free) corr.names.push_back(ctx.Info(g).name);
+  const std::size_t n = corr.names.size();
+  corr.matrix.assign(n, std::vector<double>(n));
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < n; ++j) corr.matrix[i][j] = out.uncertainty.correlation(i, j);
+  report.correlation = std::move(corr);
+  for (const auto& d : out.uncertainty.undetermined) report.undetermined.push_back({d.names, d.words});
+}
+
+run_folder::EffectAdded EffectAddedOf(const RunContext& ctx, const AddedEffect& a) {
+  run_folder::EffectAdded e;
+  e.id = a.id;
+  e.explanation = a.explanation;
+  e.meaning = a.meaning;
+  e.prior_evidence = a.prior_evidence;
+  for (std::size_t k = 0; k < a.params.size(); ++k) {
+    const GlobalInfo info = ctx.Info(a.params[k]);
+    run_folder::ParameterEstimate p;
+    p.name = info.name;
+    p.value = a.values[k];
+    p.sigma = a.sigmas[k];
+    p.unit = info.unit;
+    e.parameters.push_back(std::move(p));
+  }
+  e.rms_after = RmsValues(a.rms_after);
+  e.delta_bic = a.delta_bic;
+  e.likelihood_ratio = a.lr;
+  return e;
+}
+
+run_folder::Candidate CandidateOf(const CandidateScore& c) {
+  run_folder::Candidate out;
+  out.id = c.id;
+  out.physics = c.physics;
+  out.score = c.score;
+  out.p_value = c.p_value;
+  out.distinguishable = c.distinguishable;
+  out.own_signature = c.distinguishable_ratio;
+  out.decision = c.decision;
+  out.reason = c.reason;
+  if (c.lr >= 0) out.likelihood_ratio = c.lr;  // refitted candidates only
+  if (c.left_share >= 0) out.mismatch_left_share = c.left_share;
+  return out;
+}
+
+run_folder::Fallback FallbackOf(const Fallback& f) {
+  run_folder::Fallback out;
+  const LoadComponent& first = f.components.front();
+  out.description = f.description;
+  out.axis = first.axis;
+  out.unit = first.unit;
+  out.size = first.value;
+  out.t_start_s = f.t_start_s;
+  out.t_end_s = f.t_end_s;
+  out.t_centre_s = f.t_centre_s;
+  for (const auto& c : f.components) out.components.push_back({c.axis, c.value, c.sigma, c.unit});
+  out.mismatch_left_share = f.left_share;
+  out.rms_after = RmsValues(f.rms_after);
+  return out;
+}
+
+// report.json's diagnosis: mismatch, effects kept, every candidate, fallback, verdict.
+void FillDiagnosis(const RunContext& ctx, run_folder::RunReport& report) {
+  const Diagnosis& dg = ctx.out.diagnosis;
+  report.has_diagnosis = true;
+  report.mismatch = MismatchOf(dg.mismatch);
+  if (ctx.n_films > 1)
+    report.diagnosis_scope = fmt::format(
         "the first film ({}) of the {} fitted together: its mismatch, candidates and refits are "
         "those of the first film fitted alone from the joint solution; an effect kept there is "
         "refitted on every film together (the final fit). Each film's mismatch under the joint "
         "nominal fit is in films[].mismatch.",
-        req.case_id, n_films);
-  json added = json::array();
-  for (const auto& a : dg.added) {
-    json ps = json::array();
-    for (std::size_t k = 0; k < a.params.size(); ++k) {
-      const GlobalInfo info = info_of(a.params[k]);
-      ps.push_back({{"name", info.name}, {"value", a.values[k]}, {"sigma", a.sigmas[k]},
-                    {"unit", info.unit}});
-    }
-    added.push_back({{"id", a.id}, {"explanation", a.explanation}, {"meaning", a.meaning},
-                     {"parameters", ps},
-                     {"rms_after", RmsJson(a.rms_after)}, {"delta_bic", a.delta_bic},
-                     {"likelihood_ratio", a.lr}});
-    if (!a.prior_evidence.empty()) added.back()["prior_evidence"] = a.prior_evidence;
-  }
-  diag["effects_added"] = added;
-  json cands = json::array();
-  for (const auto& c : dg.candidates) {
-    cands.push_back({{"id", c.id}, {"physics", c.physics}, {"score", c.score},
-                     {"p_value", c.p_value}, {"distinguishable", c.distinguishable},
-                     {"own_signature", c.distinguishable_ratio}, {"decision", c.decision},
-                     {"reason", c.reason}});
-    if (c.lr >= 0) cands.back()["likelihood_ratio"] = c.lr;  // refitted candidates only
-    if (c.left_share >= 0) cands.back()["mismatch_left_share"] = c.left_share;
-  }
-  diag["candidates"] = cands;
-  if (dg.fallback.used) {
-    json comps = json::array();
-    for (const auto& c : dg.fallback.components)
-      comps.push_back({{"axis", c.axis}, {"value", c.value}, {"sigma", c.sigma}, {"unit", c.unit}});
-    const LoadComponent& first = dg.fallback.components.front();
-    diag["fallback"] = {{"description", dg.fallback.description}, {"axis", first.axis},
-                        {"t_start_s", dg.fallback.t_start_s}, {"t_end_s", dg.fallback.t_end_s},
-                        {"t_centre_s", dg.fallback.t_centre_s}, {"size", first.value},
-                        {"unit", first.unit}, {"components", comps},
-                        {"mismatch_left_share", dg.fallback.left_share},
-                        {"rms_after", RmsJson(dg.fallback.rms_after)}};
-  }
-  diag["verdict"] = dg.verdict;
-  diag["run"] = out.diagnosed;
-  if (out.diagnosed) diag["outcome"] = OutcomeName(dg.outcome);
-  report["diagnosis"] = diag;
-  json evs = json::array();
-  for (const auto& [n, t] : out.events) evs.push_back({{"event", n}, {"t_s", t}});
-  report["events"] = evs;
+        ctx.req.case_id, ctx.n_films);
+  for (const auto& a : dg.added) report.effects_added.push_back(EffectAddedOf(ctx, a));
+  for (const auto& c : dg.candidates) report.candidates.push_back(CandidateOf(c));
+  if (dg.fallback.used) report.fallback = FallbackOf(dg.fallback);
+  report.verdict = dg.verdict;
+  report.diagnosis_run = ctx.out.diagnosed;
+  if (ctx.out.diagnosed) report.outcome = OutcomeName(dg.outcome);
+}
 
-  // Final trajectory and loads.
-  const double t_end = std::max(film.record.samples.back().t_s + 0.05, 0.5);
-  const model::DenseRun nom_run = model::RunDense(req.seat, nom.values.model, req.flight, {}, t_end);
-  const model::DenseRun fin_run = model::RunDense(req.seat, fin.values.model, req.flight, {}, t_end);
+// Peak loads, DRI and the closest approach to the fin over the final run,
+// phases I-III (under the parachute the pilot is not the seat's business).
+run_folder::Loads LoadsOf(const model::DenseRun& run) {
   double peak_nz = 0, peak_nx = 0, dri = 0, fin_min = 1e9, fin_t = 0;
-  for (std::size_t i = 0; i < fin_run.sim.samples.size(); ++i) {
-    const auto& s = fin_run.sim.samples[i];
+  for (std::size_t i = 0; i < run.sim.samples.size(); ++i) {
+    const auto& s = run.sim.samples[i];
     if (s.phase == model::Phase::kDescent) continue;
     peak_nz = std::max(peak_nz, std::abs(s.nz_g));
     peak_nx = std::max(peak_nx, std::abs(s.nx_g));
-    dri = std::max(dri, fin_run.dri[i]);
+    dri = std::max(dri, run.dri[i]);
     if (s.fin_distance_m < fin_min) {
       fin_min = s.fin_distance_m;
       fin_t = s.t_s;
     }
   }
-  report["loads"] = {{"peak_nz_g", peak_nz}, {"peak_nx_g", peak_nx}, {"dri", dri},
-                     {"fin_min_distance_m", fin_min}, {"fin_min_t_s", fin_t}};
+  return {peak_nz, peak_nx, dri, fin_min, fin_t};
+}
 
+// films[k]: what film k is, how the fits match it, where its files are.
+run_folder::FilmSummary FilmSummaryOf(const RunContext& ctx, int k) {
+  const Film& f = ctx.out.films[k];
+  const FitResult& nom = ctx.out.nominal;
+  run_folder::FilmSummary s;
+  s.index = k;
+  s.case_id = f.case_id;
+  s.flight = FlightSummaryOf(f.flight, ctx.DeclaredWindOf(k));
+  s.n_obs = static_cast<int>(3 * f.used.size());
+  s.rms = RmsValues(PhysicalRms(f, FilmSlice(nom, k).eval));
+  s.rms_final = RmsValues(PhysicalRms(f, FilmSlice(ctx.out.diagnosis.final_fit, k).eval));
+  s.noise_scale = RmsValues(k < static_cast<int>(nom.noise_scales.size()) ? nom.noise_scales[k]
+                                                                          : nom.noise_scale);
+  for (int g : nom.free)
+    if (FilmOf(g, ctx.n_films) == k) s.nuisances.push_back(ctx.Info(g).name);
+  // What the record's x, z, theta are, so what the model was compared with.
+  run_folder::Observation obs;
+  if (f.record.pose) {
+    obs.kind = "rigid fit in the plane to seat targets";
+    const auto& cam = f.record.pose->camera_W;
+    obs.camera_m = std::vector<double>(cam.begin(), cam.end());
+    for (const digitised::PoseTarget& t : f.record.pose->targets) obs.targets.push_back(t.name);
+  } else {
+    obs.kind = "C and pitch";
+  }
+  s.observation = std::move(obs);
+  s.case_dir = k == 0 ? ctx.req.case_dir : ctx.req.also[k - 1].case_dir;
+  s.digitised = k == 0 ? ctx.req.source : ctx.req.also[k - 1].source;
+  if (k < static_cast<int>(ctx.out.film_mismatch.size())) s.mismatch = MismatchOf(ctx.out.film_mismatch[k]);
+  if (k > 0) s.files = (std::filesystem::path("films") / std::to_string(k)).string();
+  return s;
+}
+
+// The first film's files: both trajectories, the final events, every
+// fit's residuals and the record itself.
+void WriteFirstFilmFiles(const RunContext& ctx, const model::DenseRun& nom_run,
+                         const model::DenseRun& fin_run, const std::filesystem::path& dir) {
+  const Film& film = ctx.out.film;
+  const Diagnosis& dg = ctx.out.diagnosis;
+  const auto& events = ctx.out.events;
   model::WriteTrajectoryCsv(nom_run, dir / "trajectory_nominal.csv");
   model::WriteTrajectoryCsv(fin_run, dir / "trajectory_final.csv");
   model::WriteEventsCsv(fin_run.sim, dir / "events.csv");
-  WriteFileAtomically(dir / "residuals.csv", [&](std::ostream& os) {
-    os << "fit,t_s,channel,measured,simulated,residual,standardised,phase\n";
-    AppendResiduals(os, "nominal", film, nom, out.events);
-    for (const auto& a : dg.added) AppendResiduals(os, "after_" + a.id, film, a.fit, out.events);
-    if (dg.fallback.used) AppendResiduals(os, "with_fallback_load", film, dg.fallback.fit, out.events);
-    AppendResiduals(os, "final", film, fin, out.events);
-  });
+  std::vector<run_folder::ResidualRow> rows;
+  AppendResiduals(rows, "nominal", film, ctx.out.nominal, events);
+  for (const auto& a : dg.added) AppendResiduals(rows, "after_" + a.id, film, a.fit, events);
+  if (dg.fallback.used) AppendResiduals(rows, "with_fallback_load", film, dg.fallback.fit, events);
+  AppendResiduals(rows, "final", film, dg.final_fit, events);
+  run_folder::WriteResidualsCsv(rows, dir / "residuals.csv");
   digitised::WriteDigitised(film.record, dir / "digitised.csv");
+}
 
-  // Every film of the fit (one entry for a single film); further films'
-  // files in films/<k>/.
-  json films_json = json::array();
-  for (int k = 0; k < static_cast<int>(out.films.size()); ++k) {
-    const Film& f = out.films[k];
-    const FitResult nom_k = FilmSlice(nom, k), fin_k = FilmSlice(fin, k);
-    json nuis = json::array();
-    for (int g : nom.free)
-      if (FilmOf(g, n_films) == k) nuis.push_back(info_of(g).name);
-    json e = {{"index", k},
-              {"case", f.case_id},
-              {"flight", flight_json(f.flight, k == 0 ? req.declared_wind_mps : f.wind_mps)},
-              {"n_obs", 3 * f.used.size()},
-              {"rms", RmsJson(PhysicalRms(f, nom_k.eval))},
-              {"rms_final", RmsJson(PhysicalRms(f, fin_k.eval))},
-              {"noise_scale", RmsJson(k < static_cast<int>(nom.noise_scales.size())
-                                          ? nom.noise_scales[k] : nom.noise_scale)},
-              {"nuisances", nuis}};
-    // What the record's x, z, theta are, so what the model was compared with.
-    if (f.record.pose) {
-      json names = json::array();
-      for (const digitised::PoseTarget& t : f.record.pose->targets) names.push_back(t.name);
-      e["observation"] = {{"kind", "rigid fit in the plane to seat targets"},
-                          {"camera_m", f.record.pose->camera_W},
-                          {"targets", names}};
-    } else {
-      e["observation"] = {{"kind", "C and pitch"}};
-    }
-    const std::string case_dir = k == 0 ? req.case_dir : req.also[k - 1].case_dir;
-    const std::string source = k == 0 ? req.source : req.also[k - 1].source;
-    if (!case_dir.empty()) e["case_dir"] = case_dir;
-    if (!source.empty()) e["digitised"] = source;
-    if (k < static_cast<int>(out.film_mismatch.size())) e["mismatch"] = mismatch_json(out.film_mismatch[k]);
-    if (k > 0) {
-      const fs::path fdir = dir / "films" / std::to_string(k);
-      fs::create_directories(fdir);
-      const auto& events_k = out.film_events[k];
-      WriteFileAtomically(fdir / "residuals.csv", [&](std::ostream& os) {
-        os << "fit,t_s,channel,measured,simulated,residual,standardised,phase\n";
-        AppendResiduals(os, "nominal", f, nom_k, events_k);
-        AppendResiduals(os, "final", f, fin_k, events_k);
-      });
-      digitised::WriteDigitised(f.record, fdir / "digitised.csv");
-      const double t_end_k = std::max(f.record.samples.back().t_s + 0.05, 0.5);
-      const model::DenseRun run_k =
-          model::RunDense(req.seat, ModelParamsFor(f, fin.values), f.flight, {}, t_end_k);
-      model::WriteTrajectoryCsv(run_k, fdir / "trajectory_final.csv");
-      model::WriteEventsCsv(run_k.sim, fdir / "events.csv");
-      e["files"] = (fs::path("films") / std::to_string(k)).string();
-    }
-    films_json.push_back(e);
-  }
-  report["films"] = films_json;
+// A further film k's files, in films/<k>/: its residuals under the joint
+// nominal and final fits, its record, its final trajectory and events.
+void WriteFurtherFilmFiles(const RunContext& ctx, int k, const std::filesystem::path& dir) {
+  const Film& f = ctx.out.films[k];
+  const FitResult& fin = ctx.out.diagnosis.final_fit;
+  const std::filesystem::path fdir = dir / "films" / std::to_string(k);
+  std::filesystem::create_directories(fdir);
+  const auto& events_k = ctx.out.film_events[k];
+  std::vector<run_folder::ResidualRow> rows;
+  AppendResiduals(rows, "nominal", f, FilmSlice(ctx.out.nominal, k), events_k);
+  AppendResiduals(rows, "final", f, FilmSlice(fin, k), events_k);
+  run_folder::WriteResidualsCsv(rows, fdir / "residuals.csv");
+  digitised::WriteDigitised(f.record, fdir / "digitised.csv");
+  const double t_end_k = std::max(f.record.samples.back().t_s + 0.05, 0.5);
+  const model::DenseRun run_k =
+      model::RunDense(ctx.req.seat, ModelParamsFor(f, fin.values), f.flight, {}, t_end_k);
+  model::WriteTrajectoryCsv(run_k, fdir / "trajectory_final.csv");
+  model::WriteEventsCsv(run_k.sim, fdir / "events.csv");
+}
 
+// fitted.json: the final fit's model parameters and their covariance (film
+// nuisances stay with the film).
+model::FittedParams FittedOf(const RunContext& ctx) {
+  const FitResult& fin = ctx.out.diagnosis.final_fit;
   model::FittedParams fitted;
-  fitted.seat = req.seat.name;
+  fitted.seat = ctx.req.seat.name;
   fitted.values = fin.values.model;
-  for (int g : fin.free) fitted.free.push_back(info_of(g).name);
-  for (const auto& a : dg.added) fitted.effects.push_back(a.id);
-  for (std::size_t i = 0; i < fin.free.size(); ++i) {
-    if (fin.free[i] >= model::kNumParams) continue;  // film nuisances stay with the film
-    fitted.cov_names.push_back(info_of(fin.free[i]).name);
-  }
+  for (int g : fin.free) fitted.free.push_back(ctx.Info(g).name);
+  for (const auto& a : ctx.out.diagnosis.added) fitted.effects.push_back(a.id);
   for (std::size_t i = 0; i < fin.free.size(); ++i) {
     if (fin.free[i] >= model::kNumParams) continue;
+    fitted.cov_names.push_back(ctx.Info(fin.free[i]).name);
     std::vector<double> row;
     for (std::size_t j = 0; j < fin.free.size(); ++j)
-      if (fin.free[j] < model::kNumParams) row.push_back(out.final_uncertainty.cov(i, j));
+      if (fin.free[j] < model::kNumParams) row.push_back(ctx.out.final_uncertainty.cov(i, j));
     fitted.covariance.push_back(row);
   }
-  model::WriteFittedParams(fitted, dir / "fitted.json");
+  return fitted;
+}
+
+}  // namespace
+
+void WriteRunFolder(const IdentifyRequest& req, const IdentifyOutcome& out,
+                    const std::filesystem::path& dir) {
+  const RunContext ctx(req, out);
+  run_folder::RunReport report;
+  report.case_id = req.case_id;
+  report.seat = req.seat.name;
+  report.flight = FlightSummaryOf(req.flight, req.declared_wind_mps);
+  FillFit(ctx, report);
+  FillDiagnosis(ctx, report);
+  for (const auto& [n, t] : out.events) report.events.push_back({n, t});
+
+  const double t_end = std::max(out.film.record.samples.back().t_s + 0.05, 0.5);
+  const model::DenseRun nom_run = model::RunDense(req.seat, out.nominal.values.model, req.flight, {}, t_end);
+  const model::DenseRun fin_run =
+      model::RunDense(req.seat, out.diagnosis.final_fit.values.model, req.flight, {}, t_end);
+  report.loads = LoadsOf(fin_run);
+  WriteFirstFilmFiles(ctx, nom_run, fin_run, dir);
+  for (int k = 0; k < static_cast<int>(out.films.size()); ++k) {
+    report.films.push_back(FilmSummaryOf(ctx, k));
+    if (k > 0) WriteFurtherFilmFiles(ctx, k, dir);
+  }
+  model::WriteFittedParams(FittedOf(ctx), dir / "fitted.json");
   // report.json last: its presence marks a complete run folder.
-  WriteFileAtomically(dir / "report.json", report.dump(2) + "\n");
+  run_folder::WriteRunReport(report, dir / "report.json");
 }
 
 }  // namespace ejectid::identify

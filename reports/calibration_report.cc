@@ -57,7 +57,7 @@ std::string Num(const std::optional<double>& v, int significant = 4) {
   return v ? Num(*v, significant) : std::string("–");
 }
 
-double ChannelValue(const TrajectoryRow& r, const std::string& channel) {
+double ChannelValue(const run_folder::TrajectoryRow& r, const std::string& channel) {
   if (channel == "x_m") return r.x_m;
   if (channel == "z_m") return r.z_m;
   return r.theta_deg;
@@ -66,7 +66,7 @@ double ChannelValue(const TrajectoryRow& r, const std::string& channel) {
 // A model curve t -> value for one channel: the dense trajectory where the
 // run folder has it, else the model's values at the film's samples.
 std::vector<std::pair<double, double>> ModelCurve(
-    const RunFolder& run, const std::optional<std::vector<TrajectoryRow>>& trajectory,
+    const run_folder::RunFolder& run, const std::optional<std::vector<run_folder::TrajectoryRow>>& trajectory,
     const std::string& fit, const std::string& channel) {
   std::vector<std::pair<double, double>> curve;
   if (trajectory && !trajectory->empty()) {
@@ -98,21 +98,21 @@ struct TimeRange {
 
 // The film's span, a little padded: film and residual plots show what was
 // measured, not the model running on past the last frame.
-TimeRange FilmTimeRange(const RunFolder& run) {
+TimeRange FilmTimeRange(const run_folder::RunFolder& run) {
   const double t0 = run.digitised.front().t_s, t1 = run.digitised.back().t_s;
   const double pad = std::max(0.02 * (t1 - t0), 1e-3);
   return {t0 - pad, t1 + pad};
 }
 
 // The model's span, for loads, which matter beyond the film too.
-TimeRange ModelTimeRange(const std::vector<TrajectoryRow>& traj) {
+TimeRange ModelTimeRange(const std::vector<run_folder::TrajectoryRow>& traj) {
   const double t0 = traj.front().t_s, t1 = traj.back().t_s;
   return {t0, t1 > t0 ? t1 : t0 + 1e-3};
 }
 
 // Vertical lines at the events, labelled with their names; labels of events
 // closer together than a label's width step sideways so they stay legible.
-std::string EventMarkers(const std::vector<Event>& events, TimeRange range, bool labels) {
+std::string EventMarkers(const std::vector<run_folder::Event>& events, TimeRange range, bool labels) {
   std::string gp;
   const double min_gap = 0.025 * (range.t1 - range.t0);
   double last_t = -1e300;
@@ -135,7 +135,7 @@ std::string EventMarkers(const std::vector<Event>& events, TimeRange range, bool
   return gp;
 }
 
-std::string MismatchShading(const std::vector<MismatchWindow>& windows,
+std::string MismatchShading(const std::vector<run_folder::MismatchWindow>& windows,
                             const std::string& channel) {
   std::string gp;
   for (const auto& w : windows)
@@ -157,7 +157,7 @@ std::string FitLabel(const std::string& fit) {
 
 // nominal, then after_<id> in the order the effects were added, then any
 // other stage, then final: the story of the diagnosis in order.
-std::vector<std::string> FitsInOrder(const RunFolder& run) {
+std::vector<std::string> FitsInOrder(const run_folder::RunFolder& run) {
   std::set<std::string> present;
   for (const auto& r : run.residuals) present.insert(r.fit);
   std::vector<std::string> order;
@@ -174,8 +174,8 @@ std::vector<std::string> FitsInOrder(const RunFolder& run) {
   return order;
 }
 
-std::string Header(const RunFolder& run) {
-  const RunReport& r = run.report;
+std::string Header(const run_folder::RunFolder& run) {
+  const run_folder::RunReport& r = run.report;
   std::string h;
   h += fmt::format("<header>\n<h1>Calibration report: {}</h1>\n", HtmlEscape(r.case_id));
   h += fmt::format("<p class=\"verdict\" id=\"verdict\">{}</p>\n",
@@ -186,7 +186,7 @@ std::string Header(const RunFolder& run) {
   h += fmt::format("<tr><th>Seat</th><td>{}</td></tr>\n",
                    r.seat.empty() ? "not available" : HtmlEscape(r.seat));
   if (r.flight) {
-    const FlightSummary& f = *r.flight;
+    const run_folder::FlightSummary& f = *r.flight;
     h += fmt::format(
         "<tr><th>Flight condition</th><td>speed {} m/s, angle of attack {}°, pitch {}°, "
         "bank {}°, C0 at {} m above ground, headwind {}</td></tr>\n",
@@ -222,7 +222,7 @@ std::string Header(const RunFolder& run) {
   return h;
 }
 
-std::string EventTable(const RunFolder& run) {
+std::string EventTable(const run_folder::RunFolder& run) {
   std::string h = "<h3>Event timeline</h3>\n";
   if (run.events.empty()) return h + Na("Event timeline");
   h += "<table class=\"events\"><tr><th>Event</th><th>t (s)</th></tr>\n";
@@ -232,7 +232,7 @@ std::string EventTable(const RunFolder& run) {
   return h + "</table>\n";
 }
 
-std::string FilmPlot(const RunFolder& run, const std::string& channel, TimeRange range) {
+std::string FilmPlot(const run_folder::RunFolder& run, const std::string& channel, TimeRange range) {
   std::string ok, suspect;
   for (const auto& d : run.digitised) {
     const double v = channel == "x_m" ? d.x_m : channel == "z_m" ? d.z_m : d.theta_deg;
@@ -297,7 +297,7 @@ struct Box {
 // kOutlineInterval_s, over the whole flight (left) and, where the seat is
 // still near the aircraft, the first kZoom_s at a scale where the outlines
 // are large enough to read (right). Both panels keep x and z to one scale.
-std::string TrajectoryPlot(const RunFolder& run) {
+std::string TrajectoryPlot(const run_folder::RunFolder& run) {
   constexpr double kZoom_s = 0.6;
   const auto& traj = run.trajectory_final ? run.trajectory_final : run.trajectory_nominal;
   const double t_start = run.digitised.front().t_s;
@@ -318,7 +318,7 @@ std::string TrajectoryPlot(const RunFolder& run) {
     double next_t = std::ceil(traj->front().t_s / kOutlineInterval_s - 1e-9) * kOutlineInterval_s;
     int count = 0;
     for (size_t i = 0; i < traj->size(); ++i) {
-      const TrajectoryRow& r = (*traj)[i];
+      const run_folder::TrajectoryRow& r = (*traj)[i];
       const bool last = i + 1 == traj->size();
       if (r.t_s + 1e-9 < next_t && !last) continue;
       next_t += kOutlineInterval_s;
@@ -405,7 +405,7 @@ std::string TrajectoryPlot(const RunFolder& run) {
   return PlotFigure("trajectory_zx", caption, gp, data, {1100, 820});
 }
 
-std::string Frames(const RunFolder& run) {
+std::string Frames(const run_folder::RunFolder& run) {
   std::string h = "<h3>Film frames with the tracked targets</h3>\n";
   if (run.frames.empty()) return h + Na("Film frames (frames/*.png)");
   h += "<div class=\"frames\">\n";
@@ -434,7 +434,7 @@ std::string Frames(const RunFolder& run) {
   return h + "</div>\n";
 }
 
-std::string ResidualPlot(const RunFolder& run, const std::string& fit, TimeRange range) {
+std::string ResidualPlot(const run_folder::RunFolder& run, const std::string& fit, TimeRange range) {
   std::vector<PlotData> data;
   std::string gp = fmt::format(
       "set multiplot layout 3,1 title {} font ',14'\nset xrange [{:.9g}:{:.9g}]\n"
@@ -476,7 +476,7 @@ std::string ResidualPlot(const RunFolder& run, const std::string& fit, TimeRange
                 gp, data, {1100, 760});
 }
 
-std::string RmsTable(const RunFolder& run, const std::vector<std::string>& fits) {
+std::string RmsTable(const run_folder::RunFolder& run, const std::vector<std::string>& fits) {
   std::string h =
       "<table class=\"num\"><tr><th>Fit</th><th>RMS x (m)</th><th>RMS z (m)</th><th>RMS θ "
       "(deg)</th><th>RMS x/σ</th><th>RMS z/σ</th><th>RMS θ/σ</th><th>samples</th></tr>\n";
@@ -505,7 +505,7 @@ std::string RmsTable(const RunFolder& run, const std::vector<std::string>& fits)
              "model explains the film down to its measurement noise.</p>\n";
 }
 
-std::string MismatchTable(const RunFolder& run) {
+std::string MismatchTable(const run_folder::RunFolder& run) {
   std::string h = "<h3>Mismatch windows of the nominal fit</h3>\n";
   if (run.report.mismatch.empty())
     return h + "<p>None: the nominal model agrees with the film within its noise.</p>\n";
@@ -520,7 +520,7 @@ std::string MismatchTable(const RunFolder& run) {
   return h + "</table>\n";
 }
 
-std::string ParameterRow(const ParameterEstimate& p) {
+std::string ParameterRow(const run_folder::ParameterEstimate& p) {
   std::string change = "–";
   if (p.nominal && std::isfinite(p.value)) {
     const double d = p.value - *p.nominal;
@@ -535,9 +535,9 @@ std::string ParameterRow(const ParameterEstimate& p) {
       "<tr class=\"{}\"><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>"
       "<td class=\"num\">{}</td><td class=\"num\">{}</td><td>{}</td><td class=\"num\">{}</td>"
       "<td class=\"num\">{}</td><td>{}</td></tr>\n",
-      p.determined ? "determined" : "undetermined", HtmlEscape(p.name), Num(p.value, 5),
-      Num(p.sigma, 3), Num(p.sigma_raw, 3), ci, HtmlEscape(p.unit), Num(p.nominal, 5), change,
-      p.determined ? "yes" : "<b>no</b>");
+      p.determined.value_or(true) ? "determined" : "undetermined", HtmlEscape(p.name),
+      Num(p.value, 5), Num(p.sigma, 3), Num(p.sigma_raw, 3), ci, HtmlEscape(p.unit),
+      Num(p.nominal, 5), change, p.determined.value_or(true) ? "yes" : "<b>no</b>");
 }
 
 std::string ParameterTableHead() {
@@ -546,7 +546,7 @@ std::string ParameterTableHead() {
          "<th>Change from nominal</th><th>Determined</th></tr>\n";
 }
 
-std::string CorrelationPlot(const Correlation& corr) {
+std::string CorrelationPlot(const run_folder::Correlation& corr) {
   const size_t n = corr.names.size();
   std::string matrix, tics;
   for (size_t i = 0; i < n; ++i) {
@@ -573,8 +573,8 @@ std::string CorrelationPlot(const Correlation& corr) {
                 gp, {{"corr.dat", matrix}}, {side + 300, side});
 }
 
-std::string ParametersSection(const RunFolder& run) {
-  const RunReport& r = run.report;
+std::string ParametersSection(const run_folder::RunFolder& run) {
+  const run_folder::RunReport& r = run.report;
   std::string h = "<section id=\"parameters\">\n<h2>4. Parameters</h2>\n";
   if (r.parameters.empty()) {
     h += Na("Fitted parameters");
@@ -588,7 +588,7 @@ std::string ParametersSection(const RunFolder& run) {
   if (r.undetermined.empty()) {
     std::vector<std::string> names;
     for (const auto& p : r.parameters)
-      if (!p.determined) names.push_back(HtmlEscape(p.name));
+      if (!p.determined.value_or(true)) names.push_back(HtmlEscape(p.name));
     h += names.empty() ? "<p>Every fitted parameter was determined by the film.</p>\n"
                        : fmt::format("<p>Not determined: {} (no near-null direction "
                                      "recorded).</p>\n",
@@ -628,8 +628,8 @@ std::string DecisionBadge(const std::string& decision) {
                      decision.empty() ? "–" : HtmlEscape(decision));
 }
 
-std::string EffectsSection(const RunFolder& run) {
-  const RunReport& r = run.report;
+std::string EffectsSection(const run_folder::RunFolder& run) {
+  const run_folder::RunReport& r = run.report;
   std::string h = "<section id=\"effects\">\n<h2>5. Effects tried</h2>\n";
   if (r.candidates.empty()) {
     h += Na("Candidate effects");
@@ -671,7 +671,7 @@ std::string EffectsSection(const RunFolder& run) {
     }
   }
   if (r.fallback) {
-    const Fallback& f = *r.fallback;
+    const run_folder::Fallback& f = *r.fallback;
     h += fmt::format(
         "<h3>Unexplained remainder</h3>\n<p class=\"fallback\">No effect in the library "
         "explained all of the mismatch; the tool fitted a generic correction instead: {} "
@@ -682,13 +682,13 @@ std::string EffectsSection(const RunFolder& run) {
   return h + "</section>\n";
 }
 
-std::string LoadPlot(const std::vector<TrajectoryRow>& traj, const std::vector<Event>& events,
+std::string LoadPlot(const std::vector<run_folder::TrajectoryRow>& traj, const std::vector<run_folder::Event>& events,
                      TimeRange range, bool dri) {
   std::string curve;
   double lo = 0, hi = kShortDurationLimitHigh_g;
   const size_t step = std::max<size_t>(1, traj.size() / kMaxCurvePoints);
   for (size_t i = 0; i < traj.size(); i += step) {
-    const TrajectoryRow& r = traj[i];
+    const run_folder::TrajectoryRow& r = traj[i];
     curve += dri ? fmt::format("{:.9g} {:.9g}\n", r.t_s, r.dri)
                  : fmt::format("{:.9g} {:.9g} {:.9g}\n", r.t_s, r.nx_g, r.nz_g);
     for (double v : dri ? std::vector<double>{r.dri} : std::vector<double>{r.nx_g, r.nz_g})
@@ -722,8 +722,8 @@ std::string LoadPlot(const std::vector<TrajectoryRow>& traj, const std::vector<E
                 gp, {{"loads.dat", curve}}, {1100, 440});
 }
 
-std::string FinPlot(const std::vector<TrajectoryRow>& traj, const std::vector<Event>& events,
-                    TimeRange range, const std::optional<Loads>& loads) {
+std::string FinPlot(const std::vector<run_folder::TrajectoryRow>& traj, const std::vector<run_folder::Event>& events,
+                    TimeRange range, const std::optional<run_folder::Loads>& loads) {
   std::string curve;
   const size_t step = std::max<size_t>(1, traj.size() / kMaxCurvePoints);
   size_t min_i = 0;
@@ -750,7 +750,7 @@ std::string FinPlot(const std::vector<TrajectoryRow>& traj, const std::vector<Ev
                 {1100, 440});
 }
 
-std::string LoadsSection(const RunFolder& run) {
+std::string LoadsSection(const run_folder::RunFolder& run) {
   std::string h = "<section id=\"loads\">\n<h2>6. Loads on the occupant</h2>\n";
   const auto& l = run.report.loads;
   if (l) {
@@ -784,7 +784,7 @@ std::string GeneratedAt() {
 
 }  // namespace
 
-std::string RenderCalibrationReport(const RunFolder& run) {
+std::string RenderCalibrationReport(const run_folder::RunFolder& run) {
   const TimeRange range = FilmTimeRange(run);
   const std::vector<std::string> fits = FitsInOrder(run);
   std::string h;
@@ -835,7 +835,7 @@ std::string RenderCalibrationReport(const RunFolder& run) {
 }
 
 void WriteCalibrationReport(const std::filesystem::path& run_dir) {
-  const RunFolder run = ReadRunFolder(run_dir);
+  const run_folder::RunFolder run = run_folder::ReadRunFolder(run_dir);
   WriteFileAtomically(run_dir / "report.html", RenderCalibrationReport(run));
 }
 

@@ -132,6 +132,9 @@ TEST_F(CalibrationReportTest, FullRunHasEverySectionAndPlot) {
         "badge rejected", "indistinguishable", "a constant extra lift", "headrest_impulse_Nms",
         "rail_exit", "Nearest approach to the fin"})
     EXPECT_NE(html.find(text), std::string::npos) << text;
+  // report.json's determined: false is shown as such.
+  EXPECT_NE(html.find("<tr class=\"undetermined\"><td>Iy_kgm2</td>"), std::string::npos);
+  EXPECT_NE(html.find("<tr class=\"determined\"><td>T_I_N</td>"), std::string::npos);
 
   // Self-contained: nothing to fetch.
   for (const char* attribute : {"src", "href"})

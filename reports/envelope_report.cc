@@ -11,7 +11,7 @@
 #include "reports/gnuplot.h"
 #include "reports/html.h"
 #include "reports/report_style.h"
-#include "reports/run_folder.h"
+#include "run_folder/run_folder.h"
 
 namespace ejectid::reports {
 namespace fs = std::filesystem;
@@ -25,11 +25,11 @@ const char* const kColours[] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a",
 
 struct Loaded {
   EnvelopeCondition condition;
-  std::vector<TrajectoryRow> trajectory;
+  std::vector<run_folder::TrajectoryRow> trajectory;
   EnvelopeSummary summary;
 };
 
-EnvelopeSummary Summarise(const std::vector<TrajectoryRow>& traj) {
+EnvelopeSummary Summarise(const std::vector<run_folder::TrajectoryRow>& traj) {
   EnvelopeSummary s;
   if (traj.empty()) return s;
   s.apex_z_m = s.lowest_z_m = traj.front().z_m;
@@ -109,7 +109,7 @@ std::string SpeedPlot(const std::vector<Loaded>& runs, const std::string& id,
 
 std::string BandsSection(const fs::path& file) {
   std::string h = "<section id=\"bands\">\n<h2>Dispersion: 5, 50 and 95 % bands</h2>\n";
-  const std::vector<BandRow> rows = ReadBandsCsv(file);
+  const std::vector<run_folder::BandRow> rows = run_folder::ReadBandsCsv(file);
   std::map<std::string, std::string> by_quantity;
   std::vector<std::string> order;
   for (const auto& r : rows) {
@@ -135,14 +135,14 @@ std::string BandsSection(const fs::path& file) {
 }  // namespace
 
 EnvelopeSummary SummariseTrajectory(const fs::path& trajectory_csv) {
-  return Summarise(ReadTrajectoryCsv(trajectory_csv));
+  return Summarise(run_folder::ReadTrajectoryCsv(trajectory_csv));
 }
 
 void WriteEnvelopeReport(const fs::path& dir, const std::vector<EnvelopeCondition>& conditions) {
   if (conditions.empty()) throw InputError(dir.string(), "no flight conditions to report");
   std::vector<Loaded> runs;
   for (const auto& c : conditions) {
-    Loaded l{c, ReadTrajectoryCsv(c.trajectory_csv), {}};
+    Loaded l{c, run_folder::ReadTrajectoryCsv(c.trajectory_csv), {}};
     if (l.trajectory.empty()) throw InputError(c.trajectory_csv.string(), "no rows");
     l.summary = Summarise(l.trajectory);
     runs.push_back(std::move(l));
@@ -177,20 +177,20 @@ void WriteEnvelopeReport(const fs::path& dir, const std::vector<EnvelopeConditio
   h += "<section id=\"trajectories\">\n<h2>Trajectories</h2>\n";
   h += SweepPlot(
       runs, "envelope_zx", "Trajectory z(x) of point C for each flight condition.",
-      "x (m), world, + forward", "z (m), up", [](const TrajectoryRow& r) { return r.x_m; },
-      [](const TrajectoryRow& r) { return r.z_m; });
+      "x (m), world, + forward", "z (m), up", [](const run_folder::TrajectoryRow& r) { return r.x_m; },
+      [](const run_folder::TrajectoryRow& r) { return r.z_m; });
   h += SweepPlot(
       runs, "envelope_pitch", "Seat pitch θ against time for each flight condition.", "t (s)",
-      "pitch θ (deg)", [](const TrajectoryRow& r) { return r.t_s; },
-      [](const TrajectoryRow& r) { return r.theta_deg; });
+      "pitch θ (deg)", [](const run_folder::TrajectoryRow& r) { return r.t_s; },
+      [](const run_folder::TrajectoryRow& r) { return r.theta_deg; });
   h += SweepPlot(
       runs, "envelope_fin", "Distance from the seat to the fin against time.", "t (s)",
-      "distance to the fin (m)", [](const TrajectoryRow& r) { return r.t_s; },
-      [](const TrajectoryRow& r) { return r.fin_distance_m; });
+      "distance to the fin (m)", [](const run_folder::TrajectoryRow& r) { return r.t_s; },
+      [](const run_folder::TrajectoryRow& r) { return r.fin_distance_m; });
   h += SweepPlot(
       runs, "envelope_lateral", "Lateral deviation y of point C against time (+ to the left).",
-      "t (s)", "y (m)", [](const TrajectoryRow& r) { return r.t_s; },
-      [](const TrajectoryRow& r) { return r.y_m; });
+      "t (s)", "y (m)", [](const run_folder::TrajectoryRow& r) { return r.t_s; },
+      [](const run_folder::TrajectoryRow& r) { return r.y_m; });
   h += "</section>\n<section id=\"heights\">\n<h2>Apex and minimum safe height</h2>\n";
   h += SpeedPlot(runs, "envelope_apex", "Apex height of point C against speed, per bank angle.",
                  "apex z (m)", &EnvelopeSummary::apex_z_m);

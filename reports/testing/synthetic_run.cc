@@ -1,5 +1,4 @@
 #include "reports/testing/synthetic_run.h"
-#include "common/units.h"
 
 #include <algorithm>
 #include <array>
@@ -10,11 +9,12 @@
 #include <stdexcept>
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
+
+#include "common/units.h"
+#include "run_folder/run_folder.h"
 
 namespace ejectid::reports::testing {
 namespace fs = std::filesystem;
-using nlohmann::json;
 
 namespace {
 
@@ -107,12 +107,93 @@ std::string TrajectoryCsv(const std::vector<Point>& points) {
   return s;
 }
 
-json Param(const std::string& name, double value, double sigma, const std::string& unit,
-           double nominal, bool determined = true) {
-  return {{"name", name},           {"value", value},
-          {"sigma", sigma},         {"sigma_raw", sigma / 1.6},
-          {"unit", unit},           {"ci95", {value - 1.96 * sigma, value + 1.96 * sigma}},
-          {"nominal", nominal},     {"determined", determined}};
+run_folder::ParameterEstimate Param(const std::string& name, double value, double sigma,
+                                   const std::string& unit, double nominal, bool determined = true) {
+  run_folder::ParameterEstimate p;
+  p.name = name;
+  p.value = value;
+  p.sigma = sigma;
+  p.sigma_raw = sigma / 1.6;
+  p.unit = unit;
+  p.ci95_lo = value - 1.96 * sigma;
+  p.ci95_hi = value + 1.96 * sigma;
+  p.nominal = nominal;
+  p.determined = determined;
+  return p;
+}
+
+run_folder::Candidate Candidate(const std::string& id, const std::string& physics, double score,
+                                double p_value, bool distinguishable, const std::string& decision,
+                                const std::string& reason) {
+  run_folder::Candidate c;
+  c.id = id;
+  c.physics = physics;
+  c.score = score;
+  c.p_value = p_value;
+  c.distinguishable = distinguishable;
+  c.decision = decision;
+  c.reason = reason;
+  return c;
+}
+
+// The fit and the diagnosis of the synthetic run: a late pitch-down the
+// nominal model misses, found as the headrest's impulse.
+void FillFitAndDiagnosis(run_folder::RunReport& r, int n_obs) {
+  r.seat = "K-36DM";
+  r.flight = run_folder::FlightSummary{0.0, 0.0, 0.0, 0.0, 2.6, std::nullopt};
+  r.converged = true;
+  r.n_obs = n_obs;
+  r.rms = {{"x_m", 0.021}, {"z_m", 0.034}, {"theta_deg", 1.9}};
+  r.parameters = {Param("T_I_N", 27480.0, 310.0, "N", 27150.0),
+                  Param("T_II_N", 19850.0, 420.0, "N", 20400.0),
+                  Param("CdS_m2", 0.412, 0.021, "m2", 0.45),
+                  Param("Iy_kgm2", 21.0, 9.5, "kg m2", 18.5, false),
+                  Param("Cm_q", -4.1, 2.2, "1/rad", -3.0, false)};
+  r.fixed = {{"m_seat_kg", 103.0, "kg", std::nullopt}, {"x_cg_es_m", 0.21, "m", std::nullopt}};
+  r.correlation = run_folder::Correlation{{"T_I_N", "T_II_N", "CdS_m2", "Iy_kgm2", "Cm_q"},
+                                          {{1.0, -0.31, 0.12, 0.05, -0.02},
+                                           {-0.31, 1.0, 0.58, 0.11, 0.07},
+                                           {0.12, 0.58, 1.0, -0.21, 0.15},
+                                           {0.05, 0.11, -0.21, 1.0, 0.97},
+                                           {-0.02, 0.07, 0.15, 0.97, 1.0}}};
+  r.undetermined = {{{"Iy_kgm2", "Cm_q"},
+                     "a larger pitch inertia with proportionally stronger pitch damping gives the "
+                     "same pitch history: the film fixes only their ratio"}};
+  r.multistart_starts = 8;
+  r.multistart_agreed = 7;
+  r.fit_message = "function tolerance reached";
+  r.has_diagnosis = true;
+  r.mismatch = {{"theta_deg", 0.92, 1.40, "ballistic", "the seat pitches down faster than the model"},
+                {"z_m", 1.05, 1.6, "ballistic", "slow drift above the film"}};
+  run_folder::EffectAdded headrest;
+  headrest.id = "headrest_impulse";
+  headrest.explanation =
+      "the headrest's pyrotechnic release gave the seat a nose-down kick the nominal model "
+      "leaves out";
+  headrest.parameters = {Param("headrest_impulse_Nms", 14.2, 1.1, "N m s", 0.0)};
+  headrest.rms_after = {{"x_m", 0.014}, {"z_m", 0.016}, {"theta_deg", 0.36}};
+  headrest.delta_bic = -850.0;
+  r.effects_added = {headrest};
+  r.candidates = {
+      Candidate("headrest_impulse", "pitch impulse at headrest release", -850.0, 1e-12, true,
+                "added", "explains the pitch window; ΔBIC −850"),
+      Candidate("drogue_early", "drogue chute opens before schedule", -12.0, 0.21, true,
+                "not significant", "improvement within noise"),
+      Candidate("cg_shift", "centre of mass further forward", -610.0, 1e-6, false,
+                "indistinguishable", "same pitch signature as headrest_impulse over this film"),
+      Candidate("rocket_misalignment", "rocket thrust line tilted", 35.0, 0.9, true, "rejected",
+                "makes x worse during the burn")};
+  run_folder::Fallback fallback;
+  fallback.description = "a constant extra lift after drogue deploy";
+  fallback.axis = "z";
+  fallback.t_start_s = 1.05;
+  fallback.t_end_s = 1.6;
+  fallback.size = 3.5;
+  fallback.unit = "N";
+  r.fallback = fallback;
+  r.verdict =
+      "The nominal K-36DM model misses a nose-down kick at headrest release (0.92 s); with it "
+      "added the film is matched within its noise.";
 }
 
 uint32_t Crc32(const std::string& bytes) {
@@ -256,7 +337,7 @@ void WriteSyntheticRun(const fs::path& dir, const SyntheticRunOptions& options) 
                              s.suspect ? "suspect" : "ok");
   WriteText(dir / "digitised.csv", digitised);
 
-  std::string residuals = "fit,t_s,channel,measured,simulated,residual,standardised,phase\n";
+  std::vector<run_folder::ResidualRow> residuals;
   const std::vector<std::pair<std::string, const std::vector<Point>*>> fits = {
       {"nominal", &nominal}, {"after_headrest_impulse", &truth}, {"final", &truth}};
   for (const auto& [fit, model] : fits)
@@ -265,95 +346,31 @@ void WriteSyntheticRun(const fs::path& dir, const SyntheticRunOptions& options) 
       const std::array<std::tuple<const char*, double, double, double>, 3> channels = {
           {{"x_m", s.x, m.x, s.sx}, {"z_m", s.z, m.z, s.sz}, {"theta_deg", s.theta, m.theta, s.stheta}}};
       for (const auto& [channel, measured, simulated, sigma] : channels)
-        residuals += fmt::format("{},{:.3f},{},{:.5f},{:.5f},{:.5f},{:.4f},{}\n", fit, m.t,
-                                 channel, measured, simulated, measured - simulated,
-                                 (measured - simulated) / sigma, m.phase);
+        residuals.push_back({fit, m.t, channel, measured, simulated, simulated - measured,
+                             (simulated - measured) / sigma, m.phase});
     }
-  WriteText(dir / "residuals.csv", residuals);
+  run_folder::WriteResidualsCsv(residuals, dir / "residuals.csv");
 
-  json report = {{"format", "ejectid-report/1"}, {"case", "synthetic-ground-01"}};
-  json params = json::array({Param("T_I_N", 27480.0, 310.0, "N", 27150.0),
-                             Param("T_II_N", 19850.0, 420.0, "N", 20400.0),
-                             Param("CdS_m2", 0.412, 0.021, "m2", 0.45),
-                             Param("Iy_kgm2", 21.0, 9.5, "kg m2", 18.5, false),
-                             Param("Cm_q", -4.1, 2.2, "1/rad", -3.0, false)});
+  run_folder::RunReport report;
+  report.case_id = "synthetic-ground-01";
   if (!options.with_optional_parts) {
-    report["fit"] = {{"parameters", json::array({json{{"name", "T_I_N"},
-                                                      {"value", 27480.0},
-                                                      {"sigma", 310.0},
-                                                      {"unit", "N"}}})}};
-    WriteText(dir / "report.json", report.dump(2));
+    run_folder::ParameterEstimate p;
+    p.name = "T_I_N";
+    p.value = 27480.0;
+    p.sigma = 310.0;
+    p.unit = "N";
+    report.parameters = {p};
+    run_folder::WriteRunReport(report, dir / "report.json");
     return;
   }
-  report["seat"] = "K-36DM";
-  report["flight"] = {{"speed_mps", 0.0},  {"alpha_deg", 0.0},    {"pitch_deg", 0.0},
-                      {"bank_deg", 0.0},   {"altitude_m", 2.6},   {"wind_mps", nullptr}};
-  report["fit"] = {
-      {"converged", true},
-      {"n_obs", static_cast<int>(film.size() * 3)},
-      {"rms", {{"x_m", 0.021}, {"z_m", 0.034}, {"theta_deg", 1.9}}},
-      {"parameters", params},
-      {"fixed", json::array({{{"name", "m_seat_kg"}, {"value", 103.0}, {"unit", "kg"}},
-                             {{"name", "x_cg_es_m"}, {"value", 0.21}, {"unit", "m"}}})},
-      {"correlation",
-       {{"names", {"T_I_N", "T_II_N", "CdS_m2", "Iy_kgm2", "Cm_q"}},
-        {"matrix",
-         {{1.0, -0.31, 0.12, 0.05, -0.02},
-          {-0.31, 1.0, 0.58, 0.11, 0.07},
-          {0.12, 0.58, 1.0, -0.21, 0.15},
-          {0.05, 0.11, -0.21, 1.0, 0.97},
-          {-0.02, 0.07, 0.15, 0.97, 1.0}}}}},
-      {"undetermined",
-       json::array({{{"parameters", {"Iy_kgm2", "Cm_q"}},
-                     {"direction",
-                      "a larger pitch inertia with proportionally stronger pitch damping "
-                      "gives the same pitch history: the film fixes only their ratio"}}})},
-      {"multistart", {{"starts", 8}, {"agreed", 7}}},
-      {"message", "function tolerance reached"}};
-  report["diagnosis"] = {
-      {"mismatch",
-       json::array({{{"channel", "theta_deg"}, {"t_start_s", 0.92}, {"t_end_s", 1.40},
-                     {"phase", "ballistic"},
-                     {"reason", "the seat pitches down faster than the model"}},
-                    {{"channel", "z_m"}, {"t_start_s", 1.05}, {"t_end_s", 1.6},
-                     {"phase", "ballistic"}, {"reason", "slow drift above the film"}}})},
-      {"effects_added",
-       json::array({{{"id", "headrest_impulse"},
-                     {"explanation",
-                      "the headrest's pyrotechnic release gave the seat a nose-down kick the "
-                      "nominal model leaves out"},
-                     {"parameters",
-                      json::array({Param("headrest_impulse_Nms", 14.2, 1.1, "N m s", 0.0)})},
-                     {"rms_after", {{"x_m", 0.014}, {"z_m", 0.016}, {"theta_deg", 0.36}}},
-                     {"delta_bic", -850.0}}})},
-      {"candidates",
-       json::array({{{"id", "headrest_impulse"}, {"physics", "pitch impulse at headrest release"},
-                     {"score", -850.0}, {"p_value", 1e-12}, {"distinguishable", true},
-                     {"decision", "added"}, {"reason", "explains the pitch window; ΔBIC −850"}},
-                    {{"id", "drogue_early"}, {"physics", "drogue chute opens before schedule"},
-                     {"score", -12.0}, {"p_value", 0.21}, {"distinguishable", true},
-                     {"decision", "not significant"}, {"reason", "improvement within noise"}},
-                    {{"id", "cg_shift"}, {"physics", "centre of mass further forward"},
-                     {"score", -610.0}, {"p_value", 1e-6}, {"distinguishable", false},
-                     {"decision", "indistinguishable"},
-                     {"reason", "same pitch signature as headrest_impulse over this film"}},
-                    {{"id", "rocket_misalignment"}, {"physics", "rocket thrust line tilted"},
-                     {"score", 35.0}, {"p_value", 0.9}, {"distinguishable", true},
-                     {"decision", "rejected"}, {"reason", "makes x worse during the burn"}}})},
-      {"fallback",
-       {{"description", "a constant extra lift after drogue deploy"}, {"axis", "z"},
-        {"t_start_s", 1.05}, {"t_end_s", 1.6}, {"size", 3.5}, {"unit", "N"}}},
-      {"verdict",
-       "The nominal K-36DM model misses a nose-down kick at headrest release (0.92 s); with "
-       "it added the film is matched within its noise."}};
+  FillFitAndDiagnosis(report, static_cast<int>(film.size() * 3));
   const std::vector<std::pair<std::string, double>> events = {
       {"catapult_ignition", 0.0}, {"rail_exit", kRailExit_s},       {"rocket_ignition", 0.175},
       {"stabiliser_deploy", 0.35}, {"rocket_burnout", kRocketBurnout_s},
       {"headrest_release", kHeadrestOnset_s}, {"drogue_deploy", 1.05}};
-  report["events"] = json::array();
   std::string events_csv = "event,t_s\n";
   for (const auto& [name, t] : events) {
-    report["events"].push_back({{"event", name}, {"t_s", t}});
+    report.events.push_back({name, t});
     events_csv += fmt::format("{},{:.4f}\n", name, t);
   }
   WriteText(dir / "events.csv", events_csv);
@@ -364,9 +381,8 @@ void WriteSyntheticRun(const fs::path& dir, const SyntheticRunOptions& options) 
     peak_dri = std::max(peak_dri, p.dri);
     if (p.fin < fin_min) fin_min = p.fin, fin_t = p.t;
   }
-  report["loads"] = {{"peak_nz_g", peak_nz},         {"peak_nx_g", peak_nx}, {"dri", peak_dri},
-                     {"fin_min_distance_m", fin_min}, {"fin_min_t_s", fin_t}};
-  WriteText(dir / "report.json", report.dump(2));
+  report.loads = run_folder::Loads{peak_nz, peak_nx, peak_dri, fin_min, fin_t};
+  run_folder::WriteRunReport(report, dir / "report.json");
   WriteText(dir / "trajectory_nominal.csv", TrajectoryCsv(nominal));
   WriteText(dir / "trajectory_final.csv", TrajectoryCsv(truth));
   fs::create_directories(dir / "frames");

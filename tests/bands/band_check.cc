@@ -26,7 +26,7 @@
 
 #include "common/input_error.h"
 #include "digitised/digitised_csv.h"
-#include "reports/run_folder.h"
+#include "run_folder/run_folder.h"
 #include "tests/bands/coverage.h"
 
 namespace {
@@ -35,7 +35,7 @@ using namespace ejectid;
 
 // bands.csv back into model::Bands (one time grid shared by the quantities).
 model::Bands BandsFromCsv(const std::string& file) {
-  const std::vector<reports::BandRow> rows = reports::ReadBandsCsv(file);
+  const std::vector<run_folder::BandRow> rows = run_folder::ReadBandsCsv(file);
   std::map<std::string, int> quantity;
   for (int q = 0; q < model::kNumBandQuantities; ++q) quantity[model::BandQuantityName(q)] = q;
   std::map<double, std::size_t> time_index;

@@ -14,7 +14,7 @@
 #include "model/fitted_params.h"
 #include "model/seat_definition.h"
 #include "model/simulator.h"
-#include "reports/run_folder.h"
+#include "run_folder/run_folder.h"
 
 namespace {
 
@@ -52,7 +52,7 @@ fs::path WriteFitted(const fs::path& dir, double sigma_ti) {
 // Width p95 - p05 of each quantity at t.
 std::map<std::string, double> WidthsAt(const fs::path& bands, double t) {
   std::map<std::string, double> w;
-  for (const reports::BandRow& r : reports::ReadBandsCsv(bands))  // checks p05 <= p50 <= p95
+  for (const run_folder::BandRow& r : run_folder::ReadBandsCsv(bands))  // checks p05 <= p50 <= p95
     if (std::abs(r.t_s - t) < 1e-9) w[r.quantity] = r.p95 - r.p05;
   return w;
 }

@@ -13,7 +13,7 @@
 #include <utility>
 #include <vector>
 
-#include "reports/run_folder.h"
+#include "run_folder/run_folder.h"
 #include "synthetic/concealed.h"
 
 namespace ejectid::testing {
@@ -64,7 +64,7 @@ TEST(ConcealedEffects, AnUnlistedBlowIsLocatedAndDescribedByTheFallback) {
   // Read as `ejectid report` reads a run folder.
   std::map<std::string, int> rows;
   std::map<std::string, double> sum_sq;
-  for (const reports::ResidualRow& r : reports::ReadRunFolder(dir).residuals) {
+  for (const run_folder::ResidualRow& r : run_folder::ReadRunFolder(dir).residuals) {
     if (r.channel != "theta_deg") continue;
     ++rows[r.fit];
     sum_sq[r.fit] += r.standardised * r.standardised;
