@@ -13,6 +13,7 @@
 #include "cli/commands.h"
 #include "cli/identify_run.h"
 #include "common/atomic_write.h"
+#include "common/progress.h"
 
 namespace ejectid::cli {
 namespace {
@@ -34,15 +35,15 @@ void RegisterDemo(CLI::App& app) {
               "identify, diagnose and report");
   sub->add_option("--out", *out, "output folder")->capture_default_str();
   sub->add_option("--seed", *seed, "film seed")->capture_default_str();
-  sub->add_flag("--force", *force, "overwrite a previous demo");
+  sub->add_flag("--force", *force, "replace a previous demo (its film/ and run/ are removed first)");
   sub->callback([out, force, seed] {
     const auto t0 = std::chrono::steady_clock::now();
-    PrepareOutputDir(*out, *force);
+    PrepareOutputDir(*out, *force, {"film", "run"});
     const std::filesystem::path dir(*out);
     const std::string cmd = fmt::format(
-        "'{}' render --out '{}' --effect headrest_charge --seed {} --force",
-        SelfExe(), (dir / "film").string(), *seed);
-    std::cerr << "demo: rendering the 0-0 film (headrest charge concealed)\n";
+        "'{}' render --out '{}' --effect headrest_charge --seed {} --force{}",
+        SelfExe(), (dir / "film").string(), *seed, ProgressEnabled() ? "" : " --quiet");
+    ProgressLine("demo", "rendering the 0-0 film (headrest charge concealed)");
     if (std::system(cmd.c_str()) != 0) throw CommandFailed("demo: rendering failed: " + cmd);
     IdentifyArgs args;
     args.case_dir = (dir / "film" / "case").string();

@@ -12,6 +12,7 @@
 
 #include "cli/commands.h"
 #include "common/input_error.h"
+#include "common/progress.h"
 
 namespace ejectid::cli {
 namespace {
@@ -25,8 +26,8 @@ struct Outcome {
 Outcome RunWith(std::vector<const char*> args) {
   CLI::App app{"test"};
   app.require_subcommand(1);
-  bool verbose = false;
-  AddGlobalFlags(app, &verbose);
+  GlobalFlags flags;
+  AddGlobalFlags(app, &flags);
   app.add_subcommand("ok", "succeeds")->callback([] {});
   app.add_subcommand("bad_input", "input error")->callback([] {
     throw InputError("case/case.yaml: film.fps", "must be > 0, got 0");
@@ -38,7 +39,7 @@ Outcome RunWith(std::vector<const char*> args) {
   args.insert(args.begin(), "ejectid");
   std::ostringstream out, err;
   Outcome r;
-  r.code = Dispatch(app, static_cast<int>(args.size()), args.data(), &verbose, out, err);
+  r.code = Dispatch(app, static_cast<int>(args.size()), args.data(), &flags, out, err);
   r.out = out.str();
   r.err = err.str();
   return r;
@@ -87,6 +88,20 @@ TEST(DispatchTest, VerboseFlagIsAcceptedBeforeTheSubcommand) {
   EXPECT_EQ(RunWith({"--verbose", "ok"}).code, kExitOk);
   EXPECT_EQ(FLAGS_minloglevel, google::GLOG_INFO);
   EXPECT_EQ(RunWith({"ok"}).code, kExitOk);
+  EXPECT_EQ(FLAGS_minloglevel, google::GLOG_WARNING);
+}
+
+TEST(DispatchTest, GlobalFlagsAreAcceptedAfterTheSubcommandToo) {
+  EXPECT_EQ(RunWith({"ok", "--verbose"}).code, kExitOk);
+  EXPECT_EQ(FLAGS_minloglevel, google::GLOG_INFO);
+  EXPECT_EQ(RunWith({"opt", "--n", "3", "-v"}).code, kExitOk);
+  EXPECT_EQ(FLAGS_minloglevel, google::GLOG_INFO);
+  EXPECT_EQ(RunWith({"ok", "--quiet"}).code, kExitOk);
+  EXPECT_FALSE(ProgressEnabled());
+  EXPECT_EQ(RunWith({"--quiet", "ok"}).code, kExitOk);
+  EXPECT_FALSE(ProgressEnabled());
+  EXPECT_EQ(RunWith({"ok"}).code, kExitOk);
+  EXPECT_TRUE(ProgressEnabled());
   EXPECT_EQ(FLAGS_minloglevel, google::GLOG_WARNING);
 }
 

@@ -43,6 +43,21 @@ struct EnvelopeArgs {
   bool force = false;
 };
 
+// What an earlier envelope left in `dir`: its table, page, and every
+// condition's trajectory (named trajectory_v<speed>_bank<bank>.csv).
+std::vector<std::filesystem::path> EarlierOutputs(const std::filesystem::path& dir) {
+  std::vector<std::filesystem::path> out = {"envelope.csv", "envelope.html"};
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec)) return out;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("trajectory_v", 0) == 0 && name.find("_bank") != std::string::npos &&
+        e.path().extension() == ".csv")
+      out.push_back(name);
+  }
+  return out;
+}
+
 void RunEnvelope(const EnvelopeArgs& a) {
   const std::vector<double> speeds = ParseList(a.speeds, "--speeds");
   const std::vector<double> banks = ParseList(a.banks, "--banks");
@@ -58,7 +73,7 @@ void RunEnvelope(const EnvelopeArgs& a) {
     p = model::ReadFittedParams(a.params).values;
     p[model::kWind] = a.wind;
   }
-  PrepareOutputDir(a.out, a.force);
+  PrepareOutputDir(a.out, a.force, EarlierOutputs(a.out));
   const std::filesystem::path dir(a.out);
   std::vector<reports::EnvelopeCondition> conditions;
   for (double b : banks)
@@ -114,7 +129,7 @@ void RegisterEnvelope(CLI::App& app) {
   sub->add_option("--wind", a->wind, "headwind, m/s")->capture_default_str();
   sub->add_option("--t-end", a->t_end, "longest run, s (runs stop at the ground)")->capture_default_str();
   sub->add_option("--out", a->out, "output folder")->required();
-  sub->add_flag("--force", a->force, "overwrite a previous run's outputs");
+  sub->add_flag("--force", a->force, "replace a previous sweep: its outputs are removed first");
   sub->callback([a] { RunEnvelope(*a); });
 }
 

@@ -12,10 +12,12 @@
 #include "cli/identify_run.h"
 #include "common/atomic_write.h"
 #include "common/input_error.h"
+#include "common/progress.h"
 #include "footage/digitise.h"
 #include "identify/identify.h"
 #include "model/simulator.h"
 #include "reports/calibration_report.h"
+#include "run_folder/run_folder.h"
 
 namespace ejectid::cli {
 namespace {
@@ -63,11 +65,25 @@ digitised::Record RecordOf(const cases::Case& c, const std::string& csv,
   footage::DigitiseOptions dopt;
   dopt.frames_dir = dir / "frames";
   std::filesystem::create_directories(dopt.frames_dir);
-  std::cerr << "digitising " << c.dir.string() << " ...\n";
-  footage::DigitiseResult dr = footage::Digitise(c, dopt);
+  ProgressLine("digitise", "calibrating the camera on the survey of " + c.dir.string());
+  footage::DigitiseResult dr = [&] {
+    ProgressCounter frames("digitise", "frames");
+    return footage::Digitise(c, dopt, [&frames](int done, int total) { frames.Update(done, total); });
+  }();
+  ProgressLine("digitise", fmt::format("calibration {:.2f} px ({:.1f} mm) RMS; {} of {} frames measured, "
+                                       "{} suspect", dr.qa.calib_rms_px, dr.qa.calib_rms_mm,
+                                       dr.qa.measured, dr.qa.frames_expected, dr.qa.suspect));
   WriteFileAtomically(dir / "digitise_qa.txt", dr.qa.Summary());
   *source = "digitised from " + (c.dir / c.film_file).string();
   return dr.record;
+}
+
+// --force empties a run folder's frames/ and films/: never the case's own.
+void RefuseOutputInCase(const std::filesystem::path& out, const cases::Case& c) {
+  std::error_code ec;
+  if (std::filesystem::exists(out, ec) && std::filesystem::equivalent(out, c.dir, ec))
+    throw InputError("--out", out.string() + " is the case folder " + c.dir.string() +
+                                  "; write the run folder elsewhere");
 }
 
 }  // namespace
@@ -110,7 +126,9 @@ std::string RunIdentifyCommand(const IdentifyArgs& a) {
   std::vector<cases::Case> also_cases;
   for (const auto& dir : a.also) also_cases.push_back(ReadAlsoCase(dir, req.seat));
   req.case_dir = c.dir.string();
-  PrepareOutputDir(a.out, a.force);
+  for (const cases::Case& in : also_cases) RefuseOutputInCase(a.out, in);
+  RefuseOutputInCase(a.out, c);
+  PrepareOutputDir(a.out, a.force, run_folder::RunFolderOutputs());
   const std::filesystem::path out(a.out);
   req.record = RecordOf(c, a.digitised.empty() ? "-" : a.digitised, out, &req.source);
   if (req.record.samples.empty()) throw InputError("digitised", "no samples");
@@ -179,7 +197,8 @@ void RegisterIdentify(CLI::App& app) {
       ->delimiter(',')
       ->expected(4);
   sub->add_option("--out", a->out, "output folder")->required();
-  sub->add_flag("--force", a->force, "overwrite a previous run's outputs");
+  sub->add_flag("--force", a->force,
+                "replace a previous run in --out: its run-folder files are removed first");
   sub->add_flag("!--no-diagnose", a->diagnose, "fit only; skip the diagnosis");
   sub->callback([a] { RunIdentifyCommand(*a); });
 }

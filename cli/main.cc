@@ -16,8 +16,8 @@ int main(int argc, char** argv) {
   CLI::App app{"ejectid: fit a 6-DOF model of the K-36DM ejection seat to test-range film"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "ejectid 0.1");
-  bool verbose = false;
-  ejectid::cli::AddGlobalFlags(app, &verbose);
+  ejectid::cli::GlobalFlags flags;
+  ejectid::cli::AddGlobalFlags(app, &flags);
 
   ejectid::cli::RegisterSimulate(app);
   ejectid::cli::RegisterRender(app);
@@ -28,5 +28,5 @@ int main(int argc, char** argv) {
   ejectid::cli::RegisterEffects(app);
   ejectid::cli::RegisterEnvelope(app);
 
-  return ejectid::cli::Dispatch(app, argc, argv, &verbose, std::cout, std::cerr);
+  return ejectid::cli::Dispatch(app, argc, argv, &flags, std::cout, std::cerr);
 }

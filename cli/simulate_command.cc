@@ -77,7 +77,7 @@ void RunSimulate(const SimulateArgs& a, const CLI::App& sub) {
   if (a.t_end <= 0 || a.t_end > 600) throw InputError("--t-end", "must be in (0, 600] s");
   if (a.dt <= 0 || a.dt > 1) throw InputError("--dt", "must be in (0, 1] s");
   if (a.step <= 0 || a.step > 0.01) throw InputError("--step", "must be in (0, 0.01] s");
-  PrepareOutputDir(a.out, a.force);
+  PrepareOutputDir(a.out, a.force, {"trajectory.csv", "events.csv", "bands.csv"});
   const model::DenseRun run = model::RunDense(seat, p, flight, {}, a.t_end, a.dt, a.step);
   if (run.sim.status != model::SimStatus::kOk)
     throw CommandFailed("simulation failed: " + run.sim.message);
@@ -111,7 +111,7 @@ void RegisterSimulate(CLI::App& app) {
                   "instant 90 % of the time, not 90 % of a film's noisy samples");
   sub->add_option("--seed", args->seed, "seed of the draws")->capture_default_str();
   sub->add_option("--out", args->out, "output folder")->required();
-  sub->add_flag("--force", args->force, "overwrite a previous run's outputs");
+  sub->add_flag("--force", args->force, "replace a previous run: its outputs are removed first");
   case_opt->excludes("--speed")->excludes("--altitude")->excludes("--bank");
   sub->callback([args, sub] { RunSimulate(*args, *sub); });
 }

@@ -59,4 +59,15 @@ void PrepareOutputDir(const fs::path& dir, bool force) {
   if (ec) throw InputError(dir.string(), "cannot create folder: " + ec.message());
 }
 
+void PrepareOutputDir(const fs::path& dir, bool force, const std::vector<fs::path>& outputs) {
+  PrepareOutputDir(dir, force);
+  for (const fs::path& name : outputs) {
+    if (name.empty() || name.is_absolute() || *name.begin() == "..")
+      throw std::logic_error("an output name must lie inside its folder: " + name.string());
+    std::error_code ec;
+    fs::remove_all(dir / name, ec);
+    if (ec) throw InputError((dir / name).string(), "cannot remove the earlier run's output: " + ec.message());
+  }
+}
+
 }  // namespace ejectid

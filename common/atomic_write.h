@@ -6,6 +6,7 @@
 #include <functional>
 #include <ostream>
 #include <string>
+#include <vector>
 
 namespace ejectid {
 
@@ -20,5 +21,11 @@ void WriteFileAtomically(const std::filesystem::path& path,
 // Prepares an output folder: creates it, or, if it already holds files,
 // refuses (InputError naming it) unless `force` is set.
 void PrepareOutputDir(const std::filesystem::path& dir, bool force);
+// The same, and with `force` the earlier run's outputs are removed first:
+// each of `outputs` (names relative to `dir`, files or folders the command
+// writes whole), so the folder never mixes two runs. Anything else in
+// `dir` is left alone.
+void PrepareOutputDir(const std::filesystem::path& dir, bool force,
+                      const std::vector<std::filesystem::path>& outputs);
 
 }  // namespace ejectid

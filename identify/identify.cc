@@ -8,6 +8,7 @@
 
 #include "common/atomic_write.h"
 #include "common/input_error.h"
+#include "common/progress.h"
 #include "digitised/digitised_csv.h"
 #include "identify/effects.h"
 #include "model/fitted_params.h"
@@ -280,12 +281,18 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
       opt.priors.push_back({g, {p.mean, p.sd}});
     }
   }
+  std::size_t n_samples = 0;
+  for (const Film& f : films) n_samples += f.used.size();
+  ProgressLine("identify", fmt::format("nominal fit: {} film(s), {} samples, {} free parameters",
+                                       n_films, n_samples, free.size()));
   out.nominal = Fit(films, start, free, opt);
   // The first fit ended badly (not merely out of iterations on a model that
   // misses physics, which the diagnosis is for): try a Latin hypercube.
   if (!out.nominal.converged && req.multistart == 0 &&
       (!out.nominal.eval.sim_ok || out.nominal.iterations < opt.max_iterations)) {
     opt.multistart = 6;
+    ProgressLine("identify", "the nominal fit ended badly (" + out.nominal.message +
+                                 "): trying again from 6 starts");
     FitResult again = Fit(films, start, free, opt);
     if (again.cost < out.nominal.cost) out.nominal = again;
   }
@@ -294,6 +301,8 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
   // every likelihood ratio from this fit, and a refit that merely finished
   // converging would otherwise count as evidence for the effect it freed.
   out.nominal = CarryOn(films, out.nominal, free, opt, kCarryOnIterations);
+  ProgressLine("identify", fmt::format("nominal fit done: {} iterations, {}", out.nominal.iterations,
+                                       out.nominal.converged ? "converged" : "not converged"));
   out.uncertainty = UncertaintyOf(out.nominal, films);
   auto events_of = [&](int k, const Values& v) {
     const double t_end = films[k].record.samples.back().t_s + 0.1;
@@ -322,8 +331,11 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
   if (req.diagnose && diag_start.eval.sim_ok) {
     Values definition = start;  // the nominal fit's own start, of the first film
     definition.other_films.clear();
+    ProgressLine("identify", "diagnosis: scoring the candidate effects against the residuals");
     out.diagnosis = Diagnose(out.film, diag_start, opt, out.events, &definition);
     out.diagnosed = true;
+    ProgressLine("identify", fmt::format("diagnosis done: {} ({} effect(s) added)",
+                                         OutcomeName(out.diagnosis.outcome), out.diagnosis.added.size()));
   } else {
     out.diagnosis.final_fit = diag_start;
     out.diagnosis.mismatch = LocateMismatch(out.film, diag_start, out.events);
@@ -357,6 +369,7 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
       oj.multistart = 0;
       oj.reestimate_noise = false;  // keep the noise the nominal fit found
       oj.max_iterations = 80;
+      ProgressLine("identify", "final fit: the kept effects refitted on every film together");
       final_fit = Fit(films, v, free_j, oj);
     }
     out.diagnosis.final_fit = final_fit;
@@ -669,6 +682,7 @@ model::FittedParams FittedOf(const RunContext& ctx) {
 
 void WriteRunFolder(const IdentifyRequest& req, const IdentifyOutcome& out,
                     const std::filesystem::path& dir) {
+  ProgressLine("identify", "writing the run folder " + dir.string());
   const RunContext ctx(req, out);
   run_folder::RunReport report;
   report.case_id = req.case_id;

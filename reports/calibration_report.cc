@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "common/atomic_write.h"
+#include "common/progress.h"
 #include "common/input_error.h"
 #include "reports/gnuplot.h"
 #include "reports/html.h"
@@ -835,8 +836,10 @@ std::string RenderCalibrationReport(const run_folder::RunFolder& run) {
 }
 
 void WriteCalibrationReport(const std::filesystem::path& run_dir) {
+  ProgressLine("report", "reading " + run_dir.string());
   const run_folder::RunFolder run = run_folder::ReadRunFolder(run_dir);
   WriteFileAtomically(run_dir / "report.html", RenderCalibrationReport(run));
+  ProgressLine("report", "wrote " + (run_dir / "report.html").string());
 }
 
 }  // namespace ejectid::reports

@@ -190,6 +190,12 @@ std::vector<Event> ReadEventsCsv(const fs::path& file) {
   return events;
 }
 
+std::vector<fs::path> RunFolderOutputs() {
+  return {"report.json",   "report.html",          "fitted.json",          "residuals.csv",
+          "digitised.csv", "trajectory_nominal.csv", "trajectory_final.csv", "events.csv",
+          "digitise_qa.txt", "frames",             "films"};
+}
+
 RunFolder ReadRunFolder(const fs::path& dir) {
   RunFolder run;
   run.dir = dir;

@@ -232,6 +232,11 @@ RunReport ParseRunReport(const std::string& text, const std::string& name);
 void WriteResidualsCsv(const std::vector<ResidualRow>& rows, const std::filesystem::path& file);
 std::vector<ResidualRow> ReadResidualsCsv(const std::filesystem::path& file);
 
+// Every file and folder `identify` writes into a run folder, report.json
+// (whose presence marks a complete folder) first: what --force removes
+// before a new run.
+std::vector<std::filesystem::path> RunFolderOutputs();
+
 // Required: report.json, residuals.csv, digitised.csv. Optional:
 // trajectory_nominal.csv, trajectory_final.csv, events.csv, frames/.
 // An optional file that is present but malformed still throws.
