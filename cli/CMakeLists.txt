@@ -23,8 +23,14 @@ add_executable(ejectid
   report_command.cc
   demo_command.cc
   effects_command.cc
-  envelope_command.cc)
+  envelope_command.cc
+  compare_command.cc
+  batch_command.cc
+  trace.cc)
 target_link_libraries(ejectid PRIVATE ejectid_cli ejectid_case ejectid_truth ${EJECTID_STAGE_LIBS})
+# common/build_info.h (version and commit), refreshed at every build.
+target_include_directories(ejectid PRIVATE ${CMAKE_BINARY_DIR}/generated)
+add_dependencies(ejectid ejectid_build_info)
 # build/ejectid: where the scripts and the end-to-end tests (EJECTID_BIN) look.
 set_target_properties(ejectid PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 

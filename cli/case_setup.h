@@ -14,4 +14,8 @@ model::SeatDefinition SeatFromCase(const cases::Case& c);
 // freed by the fit.
 double DeclaredWind(const cases::Case& c);
 
+// Height of C0 above the ground when no case says it: the paper's 0-0 test
+// stand, as `render` and `simulate` both assume.
+inline constexpr double kDefaultAltitudeM = 2.6;
+
 }  // namespace ejectid::cli

@@ -38,5 +38,7 @@ void RegisterReport(CLI::App& app);    // reports/: a run folder -> human-readab
 void RegisterDemo(CLI::App& app);      // the whole pipeline on a synthetic case
 void RegisterEffects(CLI::App& app);   // identify/: the documented library of effects
 void RegisterEnvelope(CLI::App& app);  // model/: runs over a grid of flight conditions
+void RegisterCompare(CLI::App& app);   // reports/: two run folders side by side
+void RegisterBatch(CLI::App& app);     // digitise -> identify -> report over many cases
 
 }  // namespace ejectid::cli

@@ -12,19 +12,11 @@
 
 #include "cli/commands.h"
 #include "cli/identify_run.h"
+#include "cli/trace.h"
 #include "common/atomic_write.h"
 #include "common/progress.h"
 
 namespace ejectid::cli {
-namespace {
-
-std::string SelfExe() {
-  std::error_code ec;
-  const auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string("ejectid") : p.string();
-}
-
-}  // namespace
 
 void RegisterDemo(CLI::App& app) {
   auto out = std::make_shared<std::string>("out/demo");

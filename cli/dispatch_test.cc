@@ -114,7 +114,8 @@ TEST(DispatchTest, ExecutableListsEveryStage) {
   std::ifstream in("dispatch_test_help.txt");
   const std::string help((std::istreambuf_iterator<char>(in)), {});
   for (const char* name :
-       {"simulate", "render", "digitise", "identify", "report", "demo", "effects", "envelope"})
+       {"simulate", "render", "digitise", "identify", "report", "demo", "effects", "envelope",
+        "compare", "batch"})
     EXPECT_NE(help.find(name), std::string::npos) << name << " missing from:\n" << help;
   EXPECT_NE(std::system((std::string(bin) + " no_such_command 2>/dev/null").c_str()), 0);
 }

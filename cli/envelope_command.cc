@@ -10,6 +10,8 @@
 #include "cli/commands.h"
 #include "common/atomic_write.h"
 #include "common/input_error.h"
+#include "common/progress.h"
+#include "model/bands.h"
 #include "model/fitted_params.h"
 #include "model/run.h"
 #include "model/sweep.h"
@@ -40,22 +42,47 @@ std::vector<double> ParseList(const std::string& text, const std::string& option
 struct EnvelopeArgs {
   std::string params, seat, speeds = "0,50,100,200", banks = "0,30,60,90", out;
   double altitude = 100, wind = 0, t_end = 20;
+  int samples = 0;
+  unsigned seed = 1;
   bool force = false;
 };
 
 // What an earlier envelope left in `dir`: its table, page, and every
-// condition's trajectory (named trajectory_v<speed>_bank<bank>.csv).
+// condition's trajectory and bands (trajectory_v<speed>_bank<bank>.csv,
+// bands_v<speed>_bank<bank>.csv).
 std::vector<std::filesystem::path> EarlierOutputs(const std::filesystem::path& dir) {
   std::vector<std::filesystem::path> out = {"envelope.csv", "envelope.html"};
   std::error_code ec;
   if (!std::filesystem::is_directory(dir, ec)) return out;
   for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
     const std::string name = e.path().filename().string();
-    if (name.rfind("trajectory_v", 0) == 0 && name.find("_bank") != std::string::npos &&
-        e.path().extension() == ".csv")
+    if ((name.rfind("trajectory_v", 0) == 0 || name.rfind("bands_v", 0) == 0) &&
+        name.find("_bank") != std::string::npos && e.path().extension() == ".csv")
       out.push_back(name);
   }
   return out;
+}
+
+// Each condition's 5/50/95 % bands over `a.samples` parameter sets drawn
+// from the fitted covariance (parameter uncertainty only), the same draws
+// (one seed) for every condition.
+void WriteConditionBands(const model::SeatDefinition& seat, const model::FittedParams& fitted,
+                         const model::ParamVector<double>& p, const std::vector<model::Flight>& flights,
+                         const EnvelopeArgs& a, std::vector<reports::EnvelopeCondition>& conditions) {
+  model::BandOptions opt;
+  opt.samples = a.samples;
+  opt.seed = a.seed;
+  opt.t_end_s = a.t_end;
+  opt.dt_s = 0.01;
+  for (std::size_t i = 0; i < conditions.size(); ++i) {
+    ProgressLine("envelope", fmt::format("bands {} of {}: {}", i + 1, conditions.size(), conditions[i].label));
+    const model::Bands bands = model::DrawBands(seat, fitted, p, flights[i], opt);
+    if (bands.failed == bands.drawn)
+      throw CommandFailed("every drawn parameter set failed to simulate at " + conditions[i].label);
+    const std::string name = conditions[i].trajectory_csv.filename().string();
+    conditions[i].bands_csv = conditions[i].trajectory_csv.parent_path() / ("bands_" + name.substr(std::string("trajectory_").size()));
+    model::WriteBandsCsv(bands, conditions[i].bands_csv);
+  }
 }
 
 void RunEnvelope(const EnvelopeArgs& a) {
@@ -69,8 +96,15 @@ void RunEnvelope(const EnvelopeArgs& a) {
   model::SeatDefinition seat = a.seat.empty() ? model::BuiltinSeatDefinition("k36dm")
                                               : model::ReadSeatDefinition(a.seat);
   model::ParamVector<double> p = model::NominalParams(seat, a.wind);
+  if (a.samples < 0 || a.samples > 2000) throw InputError("--samples", "must be in [0, 2000]");
+  if (a.samples > 0 && a.params.empty())
+    throw InputError("--samples", "needs --params fitted.json (its covariance)");
+  model::FittedParams fitted;
   if (!a.params.empty()) {
-    p = model::ReadFittedParams(a.params).values;
+    fitted = model::ReadFittedParams(a.params);
+    if (a.samples > 0 && fitted.cov_names.empty())
+      throw InputError(a.params + ": covariance", "empty; --samples needs one");
+    p = fitted.values;
     p[model::kWind] = a.wind;
   }
   PrepareOutputDir(a.out, a.force, EarlierOutputs(a.out));
@@ -109,6 +143,7 @@ void RunEnvelope(const EnvelopeArgs& a) {
                         s.peak_nz_g, s.peak_dri, c.trajectory_csv.filename().string());
     }
   });
+  if (a.samples > 0) WriteConditionBands(seat, fitted, p, flights, a, conditions);
   reports::WriteEnvelopeReport(dir, conditions);
   std::cout << fmt::format("wrote {} conditions: {}/envelope.csv and {}/envelope.html\n",
                            conditions.size(), a.out, a.out);
@@ -128,6 +163,10 @@ void RegisterEnvelope(CLI::App& app) {
   sub->add_option("--altitude", a->altitude, "height of C0 above ground, m")->capture_default_str();
   sub->add_option("--wind", a->wind, "headwind, m/s")->capture_default_str();
   sub->add_option("--t-end", a->t_end, "longest run, s (runs stop at the ground)")->capture_default_str();
+  sub->add_option("--samples", a->samples,
+                  "draw N parameter sets from --params' covariance: each condition's 5/50/95 % "
+                  "bands (bands_v<speed>_bank<bank>.csv), drawn on the page");
+  sub->add_option("--seed", a->seed, "seed of the draws")->capture_default_str();
   sub->add_option("--out", a->out, "output folder")->required();
   sub->add_flag("--force", a->force, "replace a previous sweep: its outputs are removed first");
   sub->callback([a] { RunEnvelope(*a); });

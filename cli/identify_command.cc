@@ -10,6 +10,7 @@
 #include "cli/case_setup.h"
 #include "cli/commands.h"
 #include "cli/identify_run.h"
+#include "cli/trace.h"
 #include "common/atomic_write.h"
 #include "common/input_error.h"
 #include "common/progress.h"
@@ -78,6 +79,33 @@ digitised::Record RecordOf(const cases::Case& c, const std::string& csv,
   return dr.record;
 }
 
+// The files a case's part of the run read: case.yaml, a seat file in the
+// case folder, timestamps.csv, and the film (`csv` "-") or the record.
+void AddCaseInputs(const cases::Case& c, const std::string& csv,
+                   std::vector<std::pair<std::string, std::filesystem::path>>* inputs) {
+  const std::string of = " (" + c.id + ")";
+  inputs->push_back({"case.yaml" + of, c.dir / "case.yaml"});
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(c.dir / c.seat, ec)) inputs->push_back({"seat" + of, c.dir / c.seat});
+  if (csv != "-") {
+    inputs->push_back({"digitised record" + of, csv});
+    return;
+  }
+  inputs->push_back({"film" + of, c.dir / c.film_file});
+  if (std::filesystem::exists(c.dir / "timestamps.csv", ec))
+    inputs->push_back({"timestamps" + of, c.dir / "timestamps.csv"});
+}
+
+std::vector<std::pair<std::string, std::filesystem::path>> TraceInputs(
+    const cases::Case& c, const std::string& csv, const std::vector<cases::Case>& also,
+    const std::vector<std::string>& also_csv) {
+  std::vector<std::pair<std::string, std::filesystem::path>> inputs;
+  AddCaseInputs(c, csv, &inputs);
+  for (std::size_t i = 0; i < also.size(); ++i)
+    AddCaseInputs(also[i], also_csv.empty() ? "-" : also_csv[i], &inputs);
+  return inputs;
+}
+
 // --force empties a run folder's frames/ and films/: never the case's own.
 void RefuseOutputInCase(const std::filesystem::path& out, const cases::Case& c) {
   std::error_code ec;
@@ -144,6 +172,7 @@ std::string RunIdentifyCommand(const IdentifyArgs& a) {
     if (f.record.samples.empty()) throw InputError(f.source, "no samples");
     req.also.push_back(std::move(f));
   }
+  req.trace = MakeTrace(TraceInputs(c, a.digitised.empty() ? "-" : a.digitised, also_cases, a.also_digitised));
   const identify::IdentifyOutcome outcome = identify::Identify(req);
   identify::WriteRunFolder(req, outcome, out);
   reports::WriteCalibrationReport(out);

@@ -7,6 +7,7 @@
 
 #include "cli/commands.h"
 #include "cli/dispatch.h"
+#include "cli/trace.h"
 
 int main(int argc, char** argv) {
   FLAGS_logtostderr = true;
@@ -15,7 +16,8 @@ int main(int argc, char** argv) {
 
   CLI::App app{"ejectid: fit a 6-DOF model of the K-36DM ejection seat to test-range film"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "ejectid 0.1");
+  app.set_version_flag("--version", ejectid::cli::ToolVersion());
+  ejectid::cli::SetCommandLine(argc, argv);
   ejectid::cli::GlobalFlags flags;
   ejectid::cli::AddGlobalFlags(app, &flags);
 
@@ -27,6 +29,8 @@ int main(int argc, char** argv) {
   ejectid::cli::RegisterDemo(app);
   ejectid::cli::RegisterEffects(app);
   ejectid::cli::RegisterEnvelope(app);
+  ejectid::cli::RegisterCompare(app);
+  ejectid::cli::RegisterBatch(app);
 
   return ejectid::cli::Dispatch(app, argc, argv, &flags, std::cout, std::cerr);
 }

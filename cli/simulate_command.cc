@@ -8,16 +8,18 @@
 #include "cli/commands.h"
 #include "common/atomic_write.h"
 #include "common/input_error.h"
+#include "common/progress.h"
 #include "model/bands.h"
 #include "model/fitted_params.h"
 #include "model/run.h"
+#include "reports/simulation_report.h"
 
 namespace ejectid::cli {
 namespace {
 
 struct SimulateArgs {
   std::string case_file, seat_file, params_file, out;
-  double speed = 0, altitude = 0, bank = 0, wind = 0, t_end = 3.0, dt = 1e-3, step = 5e-4;
+  double speed = 0, altitude = kDefaultAltitudeM, bank = 0, wind = 0, t_end = 3.0, dt = 1e-3, step = 5e-4;
   int samples = 0;
   unsigned seed = 1;
   bool force = false;
@@ -71,21 +73,36 @@ void RunSimulate(const SimulateArgs& a, const CLI::App& sub) {
     throw InputError("--samples", "needs --params fitted.json (its covariance)");
   if (!a.params_file.empty()) {
     fitted = model::ReadFittedParams(a.params_file);
+    if (fitted.seat != seat.name)
+      throw InputError(a.params_file + ": seat",
+                       fmt::format("fitted for '{}', but this run's seat is '{}' ({}); give the "
+                                   "seat it was fitted for with --seat or --case",
+                                   fitted.seat, seat.name,
+                                   !a.seat_file.empty() ? "--seat " + a.seat_file
+                                   : !a.case_file.empty() ? "the case's" : "the built-in default"));
     p = fitted.values;
     if (sub.count("--wind") > 0) p[model::kWind] = wind;
   }
   if (a.t_end <= 0 || a.t_end > 600) throw InputError("--t-end", "must be in (0, 600] s");
   if (a.dt <= 0 || a.dt > 1) throw InputError("--dt", "must be in (0, 1] s");
   if (a.step <= 0 || a.step > 0.01) throw InputError("--step", "must be in (0, 0.01] s");
-  PrepareOutputDir(a.out, a.force, {"trajectory.csv", "events.csv", "bands.csv"});
+  PrepareOutputDir(a.out, a.force, {"trajectory.csv", "events.csv", "bands.csv", "simulation.html"});
+  ProgressLine("simulate", fmt::format("{} from 0 to {} s", seat.name, a.t_end));
   const model::DenseRun run = model::RunDense(seat, p, flight, {}, a.t_end, a.dt, a.step);
   if (run.sim.status != model::SimStatus::kOk)
     throw CommandFailed("simulation failed: " + run.sim.message);
   model::WriteTrajectoryCsv(run, std::filesystem::path(a.out) / "trajectory.csv");
   model::WriteEventsCsv(run.sim, std::filesystem::path(a.out) / "events.csv");
-  if (a.samples > 0) WriteBands(seat, fitted, p, flight, a, std::filesystem::path(a.out) / "bands.csv");
-  std::cout << fmt::format("wrote {}/trajectory.csv ({} samples) and {}/events.csv\n", a.out,
-                           run.sim.samples.size(), a.out);
+  if (a.samples > 0) {
+    ProgressLine("simulate", fmt::format("bands: {} parameter sets drawn from {}", a.samples, a.params_file));
+    WriteBands(seat, fitted, p, flight, a, std::filesystem::path(a.out) / "bands.csv");
+  }
+  reports::SimulationFacts facts{seat.name, a.params_file.empty() ? "nominal (the seat definition's)"
+                                                                  : a.params_file,
+                                 flight.speed_mps, flight.altitude_m, flight.bank_deg, p[model::kWind]};
+  reports::WriteSimulationReport(a.out, facts);
+  std::cout << fmt::format("wrote {}/trajectory.csv ({} samples), {}/events.csv and {}/simulation.html\n",
+                           a.out, run.sim.samples.size(), a.out, a.out);
 }
 
 }  // namespace
@@ -97,11 +114,12 @@ void RegisterSimulate(CLI::App& app) {
   CLI::Option* case_opt =
       sub->add_option("--case", args->case_file, "case.yaml (or its folder) for the flight condition");
   sub->add_option("--speed", args->speed, "aircraft speed, m/s (level flight trim)");
-  sub->add_option("--altitude", args->altitude, "height of C0 above ground, m");
+  sub->add_option("--altitude", args->altitude, "height of C0 above ground, m")->capture_default_str();
   sub->add_option("--bank", args->bank, "bank angle, deg (right wing down +)");
   sub->add_option("--wind", args->wind, "headwind, m/s");
   sub->add_option("--seat", args->seat_file, "seat definition YAML (default: built-in k36dm)");
-  sub->add_option("--params", args->params_file, "fitted.json from `ejectid identify`");
+  sub->add_option("--params", args->params_file,
+                  "fitted.json from `ejectid identify` (its seat must be this run's)");
   sub->add_option("--t-end", args->t_end, "end of the run, s")->capture_default_str();
   sub->add_option("--dt", args->dt, "output interval, s")->capture_default_str();
   sub->add_option("--step", args->step, "integration step, s")->capture_default_str();

@@ -417,6 +417,16 @@ std::vector<run_folder::MismatchWindow> MismatchOf(const std::vector<MismatchWin
   return out;
 }
 
+// Where `value` sits against its parameter's bounds. The optimiser leaves a
+// parameter whose bound is active on it, up to the round-off of its
+// scaling: within a millionth of the parameter's typical size.
+run_folder::Bound BoundOf(double value, const GlobalInfo& info) {
+  const double tolerance = 1e-6 * info.scale;
+  if (value <= info.lower + tolerance) return run_folder::Bound::kLower;
+  if (value >= info.upper - tolerance) return run_folder::Bound::kUpper;
+  return run_folder::Bound::kNone;
+}
+
 // fit.parameters: the nominal fit's free parameters with their sigmas.
 std::vector<run_folder::ParameterEstimate> FreeParametersOf(const RunContext& ctx) {
   const FitResult& nom = ctx.out.nominal;
@@ -436,6 +446,7 @@ std::vector<run_folder::ParameterEstimate> FreeParametersOf(const RunContext& ct
     p.ci95_hi = p.value + 1.96 * sigma;
     p.nominal = ctx.nominal_values[g];
     p.determined = u.determined[k] != 0;
+    p.at_bound = BoundOf(p.value, info);
     const int owner = FilmOf(g, ctx.n_films);
     if (ctx.n_films > 1 && owner >= 0) {  // which film's nuisance
       p.film = owner;
@@ -688,6 +699,7 @@ void WriteRunFolder(const IdentifyRequest& req, const IdentifyOutcome& out,
   report.case_id = req.case_id;
   report.seat = req.seat.name;
   report.flight = FlightSummaryOf(req.flight, req.declared_wind_mps);
+  report.trace = req.trace;
   FillFit(ctx, report);
   FillDiagnosis(ctx, report);
   for (const auto& [n, t] : out.events) report.events.push_back({n, t});

@@ -13,6 +13,7 @@
 #include "identify/diagnose.h"
 #include "model/flight.h"
 #include "model/seat_definition.h"
+#include "run_folder/run_folder.h"
 
 namespace ejectid::identify {
 
@@ -61,6 +62,8 @@ struct IdentifyRequest {
   // record it wrote, none for any other.
   std::optional<std::array<double, 3>> systematic_sd;
   double systematic_tau_s = kEjectidDigitiserSystematicTauS;
+  // What the run was made from and by, for report.json; nullopt: not said.
+  std::optional<run_folder::Trace> trace;
 };
 
 // The default free set of a nominal fit (~12 parameters).

@@ -3,8 +3,10 @@ add_library(ejectid_reports
   calibration_report.cc
   envelope_report.cc
   gnuplot.cc
-  html.cc)
-target_link_libraries(ejectid_reports PUBLIC ejectid_common ejectid_run_folder
+  html.cc
+  simulation_report.cc
+  compare_report.cc)
+target_link_libraries(ejectid_reports PUBLIC ejectid_common ejectid_run_folder ejectid_model
   nlohmann_json::nlohmann_json fmt::fmt glog::glog)
 set(EJECTID_STAGE_LIBS ${EJECTID_STAGE_LIBS} ejectid_reports PARENT_SCOPE)
 

@@ -18,6 +18,7 @@
 #include "reports/html.h"
 #include "reports/report_style.h"
 #include "common/units.h"
+#include "model/params.h"
 
 namespace ejectid::reports {
 namespace fs = std::filesystem;
@@ -532,19 +533,24 @@ std::string ParameterRow(const run_folder::ParameterEstimate& p) {
   const std::string ci = p.ci95_lo && p.ci95_hi
                              ? fmt::format("[{}, {}]", Num(*p.ci95_lo), Num(*p.ci95_hi))
                              : std::string("–");
+  const bool determined = p.determined.value_or(true);
+  const char* bound = !p.at_bound ? "–"
+                      : *p.at_bound == run_folder::Bound::kLower ? "<b>at its lower bound</b>"
+                      : *p.at_bound == run_folder::Bound::kUpper ? "<b>at its upper bound</b>"
+                                                                 : "inside";
   return fmt::format(
       "<tr class=\"{}\"><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>"
       "<td class=\"num\">{}</td><td class=\"num\">{}</td><td>{}</td><td class=\"num\">{}</td>"
-      "<td class=\"num\">{}</td><td>{}</td></tr>\n",
-      p.determined.value_or(true) ? "determined" : "undetermined", HtmlEscape(p.name),
-      Num(p.value, 5), Num(p.sigma, 3), Num(p.sigma_raw, 3), ci, HtmlEscape(p.unit),
-      Num(p.nominal, 5), change, p.determined.value_or(true) ? "yes" : "<b>no</b>");
+      "<td class=\"num\">{}</td><td>{}</td><td>{}</td></tr>\n",
+      determined ? "determined" : "undetermined", HtmlEscape(p.name), Num(p.value, 5),
+      Num(p.sigma, 3), Num(p.sigma_raw, 3), ci, HtmlEscape(p.unit), Num(p.nominal, 5), change,
+      determined ? "yes" : "<b>no</b>", bound);
 }
 
 std::string ParameterTableHead() {
   return "<table class=\"params\"><tr><th>Parameter</th><th>Value</th><th>σ (corrected)</th>"
          "<th>σ (raw)</th><th>95 % interval</th><th>Unit</th><th>Nominal</th>"
-         "<th>Change from nominal</th><th>Determined</th></tr>\n";
+         "<th>Change from nominal</th><th>Determined</th><th>Bounds</th></tr>\n";
 }
 
 std::string CorrelationPlot(const run_folder::Correlation& corr) {
@@ -572,6 +578,46 @@ std::string CorrelationPlot(const run_folder::Correlation& corr) {
                 "Correlation matrix of the fitted parameters (red: positive, blue: negative); "
                 "|r| near 1 means the film cannot tell those parameters apart.",
                 gp, {{"corr.dat", matrix}}, {side + 300, side});
+}
+
+// A fitted or fixed parameter's value and sigma (0 when fixed); nullopt
+// when report.json has neither.
+std::optional<std::pair<double, double>> ValueOf(const run_folder::RunReport& r, const std::string& name) {
+  for (const auto& p : r.parameters)
+    if (p.name == name) return std::make_pair(p.value, p.sigma.value_or(0.0));
+  for (const auto& p : r.fixed)
+    if (p.name == name) return std::make_pair(p.value, 0.0);
+  return std::nullopt;
+}
+
+// The two stages' force as fitted: T_I constant over t_I, then T_II linear
+// through its knots (model::kThrust2Knots) over t_II, scaled by
+// 1 + eff_T2_scale when the fit has it. The band is each force value's own
+// 95 % interval (its sigma alone; the times held at their fitted values).
+std::string ThrustPlot(const run_folder::RunFolder& run) {
+  const run_folder::RunReport& r = run.report;
+  const auto t1 = ValueOf(r, "T_I_N"), d1 = ValueOf(r, "t_I_s"), d2 = ValueOf(r, "t_II_s");
+  std::vector<std::pair<double, double>> knots;
+  for (size_t k = 0; k < model::kThrust2Knots.size(); ++k)
+    if (const auto v = ValueOf(r, fmt::format("T_II_{}_N", k))) knots.push_back(*v);
+  if (!t1 || !d1 || !d2 || knots.size() != model::kThrust2Knots.size())
+    return Na("Thrust curves (T_I_N, t_I_s, T_II_k_N and t_II_s in report.json)");
+  const double scale = 1 + ValueOf(r, "eff_T2_scale").value_or(std::make_pair(0.0, 0.0)).first;
+  std::string d = fmt::format("0 {0:.9g} {1:.9g} {2:.9g}\n{3:.9g} {0:.9g} {1:.9g} {2:.9g}\n\n", t1->first,
+                              t1->first - 1.96 * t1->second, t1->first + 1.96 * t1->second, d1->first);
+  for (size_t k = 0; k < knots.size(); ++k) {
+    const auto& [v, s] = knots[k];
+    d += fmt::format("{:.9g} {:.9g} {:.9g} {:.9g}\n", d1->first + model::kThrust2Knots[k] * d2->first,
+                     v * scale, (v - 1.96 * s) * scale, (v + 1.96 * s) * scale);
+  }
+  const std::string gp =
+      "set xlabel 't (s), from catapult ignition'\nset ylabel 'force (N)'\nset grid lc rgb '#e0e0e0'\n"
+      "set key outside top horizontal center box lc rgb '#c0c0c0'\n"
+      "plot 'thrust.dat' using 1:3:4 with filledcurves fc rgb '#9ecae1' fs solid 0.5 noborder "
+      "title '95 % of each value', 'thrust.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.7 "
+      "lc rgb '#08519c' title 'T_I then T_II, as fitted'\n";
+  return PlotFigure("thrust", "The catapult's force T_I and the rocket's T_II through its knots, as fitted.",
+                    gp, {{"thrust.dat", d}}, {1100, 420});
 }
 
 std::string ParametersSection(const run_folder::RunFolder& run) {
@@ -607,6 +653,7 @@ std::string ParametersSection(const run_folder::RunFolder& run) {
   h += "<h3>Correlations</h3>\n";
   h += r.correlation && !r.correlation->names.empty() ? CorrelationPlot(*r.correlation)
                                                        : Na("Correlation matrix");
+  h += "<h3>Thrust as fitted</h3>\n" + ThrustPlot(run);
   h += "<h3>Fixed parameters</h3>\n";
   if (r.fixed.empty()) {
     h += Na("Fixed parameters");
@@ -618,6 +665,172 @@ std::string ParametersSection(const run_folder::RunFolder& run) {
     h += "</table>\n";
   }
   return h + "</section>\n";
+}
+
+std::string ChannelCells(const run_folder::ChannelValues& v, int significant = 3) {
+  auto at = [&](const char* c) {
+    const auto it = v.find(c);
+    return it == v.end() ? std::string("–") : Num(it->second, significant);
+  };
+  return fmt::format("<td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>",
+                     at("x_m"), at("z_m"), at("theta_deg"));
+}
+
+// What the fit assumed beyond the film: priors (and how far the fit sits
+// from each), the records' slowly varying error, the noise scale it found
+// per channel, and any parameter stopped at a bound.
+std::string AssumptionsSection(const run_folder::RunFolder& run) {
+  const run_folder::RunReport& r = run.report;
+  std::string h = "<section id=\"assumptions\">\n<h2>What the fit assumed</h2>\n<h3>Priors</h3>\n";
+  if (!r.priors) {
+    h += Na("Priors (report.json: fit.priors)");
+  } else if (r.priors->empty()) {
+    h += "<p>None: every free parameter was left to the film.</p>\n";
+  } else {
+    h += "<table class=\"num\"><tr><th>Parameter</th><th>Prior</th><th>Fitted (with it)</th>"
+         "<th>Film alone from the prior</th></tr>\n";
+    for (const auto& c : *r.priors)
+      h += fmt::format("<tr><td class=\"text\">{}</td><td>{} ± {} {}</td><td>{} ± {}</td><td>{}{:.1f} σ</td></tr>\n",
+                       HtmlEscape(c.name), Num(c.mean, 6), Num(c.sd, 3), HtmlEscape(c.unit),
+                       Num(c.value, 6), Num(c.sigma, 3), c.conflict_sigma >= 3 ? "<b>conflict</b> " : "",
+                       c.conflict_sigma);
+    h += "</table>\n<p class=\"note\">Film alone from the prior: the film's own estimate against "
+         "the prior's mean, in their combined σ; 3 σ or more says something the film sees acts "
+         "against the prior.</p>\n";
+  }
+  h += "<h3>Measurement error</h3>\n<table class=\"num\"><tr><th></th><th>x (m)</th><th>z (m)</th>"
+       "<th>θ (deg)</th><th>τ (s)</th></tr>\n";
+  if (const auto& s = r.systematic_error)
+    h += fmt::format("<tr><td class=\"text\">Systematic error (slowly varying, counted in σ)</td>"
+                     "<td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+                     Num(s->x_m, 3), Num(s->z_m, 3), Num(s->theta_deg, 3), Num(s->tau_s, 3));
+  else
+    h += "<tr><td class=\"text\">Systematic error</td><td colspan=\"4\">not available</td></tr>\n";
+  h += "<tr><td class=\"text\">Noise scale found (× the record's σ)</td>" +
+       (r.noise_scale.empty() ? std::string("<td colspan=\"3\">not available</td>") : ChannelCells(r.noise_scale)) +
+       "<td></td></tr>\n</table>\n";
+  std::vector<std::string> bound;
+  for (const auto& p : r.parameters)
+    if (p.at_bound && *p.at_bound != run_folder::Bound::kNone)
+      bound.push_back(fmt::format("<b>{}</b> ({})", HtmlEscape(p.name),
+                                  *p.at_bound == run_folder::Bound::kLower ? "lower" : "upper"));
+  h += "<h3>Parameters at their bounds</h3>\n";
+  const bool said = std::any_of(r.parameters.begin(), r.parameters.end(),
+                                [](const auto& p) { return p.at_bound.has_value(); });
+  h += !said ? Na("Bounds (report.json: fit.parameters[].at_bound)")
+       : bound.empty() ? "<p>None: every fitted value lies inside its bounds.</p>\n"
+                       : fmt::format("<p>Stopped at a bound, so the film pointed further than the "
+                                     "model allows and its σ understates the doubt: {}.</p>\n",
+                                     fmt::join(bound, ", "));
+  return h + "</section>\n";
+}
+
+// Each film of a joint fit (--also): its case, flight, how well the fits
+// match it and its own nuisances.
+std::string FilmsSection(const run_folder::RunFolder& run) {
+  const auto& films = run.report.films;
+  if (films.size() < 2) return "";
+  std::string h = "<section id=\"films\">\n<h2>Every film of the joint fit</h2>\n"
+                  "<table class=\"num\"><tr><th>Film</th><th>Case</th><th>Speed (m/s)</th>"
+                  "<th>Samples</th><th colspan=\"3\">RMS nominal: x (m), z (m), θ (deg)</th>"
+                  "<th colspan=\"3\">RMS final: x (m), z (m), θ (deg)</th><th>Mismatch windows</th>"
+                  "<th>Own nuisances</th></tr>\n";
+  for (const auto& f : films)
+    h += fmt::format("<tr><td>{}</td><td class=\"text\">{}</td><td>{}</td><td>{}</td>{}{}<td>{}</td>"
+                     "<td class=\"text\">{}</td></tr>\n",
+                     f.index, HtmlEscape(f.case_id), f.flight ? Num(f.flight->speed_mps, 4) : "–",
+                     f.n_obs ? std::to_string(*f.n_obs / 3) : "–", ChannelCells(f.rms),
+                     ChannelCells(f.rms_final), f.mismatch ? std::to_string(f.mismatch->size()) : "–",
+                     HtmlEscape(fmt::format("{}", fmt::join(f.nuisances, ", "))));
+  h += "</table>\n";
+  if (!run.report.diagnosis_scope.empty())
+    h += "<p class=\"note\">The diagnosis: " + HtmlEscape(run.report.diagnosis_scope) + "</p>\n";
+  return h + "</section>\n";
+}
+
+// How good the film measurement was (digitise_qa.txt): calibration
+// residuals, frames measured, lost, dropped and suspect, the flash against
+// the declared ignition.
+std::string FilmQaSection(const run_folder::RunFolder& run) {
+  std::string h = "<section id=\"qa\">\n<h2>Film measurement (digitiser QA)</h2>\n";
+  if (!run.qa) {
+    const std::string source = run.report.films.empty() ? "" : run.report.films.front().digitised;
+    return h + Na("Digitiser QA (digitise_qa.txt: the record was given" +
+                  (source.empty() ? std::string(")") : ", " + source + ")")) +
+           "</section>\n";
+  }
+  const run_folder::FilmQa& q = *run.qa;
+  auto opt = [](const std::optional<int>& v) { return v ? std::to_string(*v) : std::string("–"); };
+  h += "<table class=\"facts\">\n";
+  h += fmt::format("<tr><th>Calibration</th><td>{} survey targets; residual RMS {} px (max {}), "
+                   "{} mm (max {})</td></tr>\n",
+                   opt(q.survey_targets), Num(q.calib_rms_px, 3), Num(q.calib_max_px, 3),
+                   Num(q.calib_rms_mm, 3), Num(q.calib_max_mm, 3));
+  h += fmt::format("<tr><th>Ignition</th><td>frame {}</td></tr>\n",
+                   q.ignition.empty() ? "–" : HtmlEscape(q.ignition));
+  h += fmt::format("<tr><th>Frames</th><td>{} read of {} announced, {} unreadable; {} measured, "
+                   "{} of them suspect</td></tr>\n",
+                   opt(q.frames_read), opt(q.frames_announced), opt(q.frames_unreadable),
+                   opt(q.measured), opt(q.suspect));
+  h += fmt::format("<tr><th>Dropped frames</th><td>{}</td></tr>\n",
+                   q.dropped_after_frames.empty() ? std::string("none")
+                       : fmt::format("after frame {}", fmt::join(q.dropped_after_frames, ", ")));
+  h += fmt::format("<tr><th>Duplicated frames</th><td>{}</td></tr>\n",
+                   q.duplicate_frames.empty() ? std::string("none")
+                                              : fmt::format("{}", fmt::join(q.duplicate_frames, ", ")));
+  std::vector<std::string> lost;
+  for (const auto& [why, n] : q.not_measured) lost.push_back(fmt::format("{}: {}", HtmlEscape(why), n));
+  h += fmt::format("<tr><th>Not measured</th><td>{}</td></tr>\n",
+                   lost.empty() ? std::string("none") : fmt::format("{}", fmt::join(lost, "; ")));
+  h += fmt::format("<tr><th>Target noise</th><td>{} px (pooled)</td></tr>\n", Num(q.target_noise_px, 3));
+  for (const auto& n : q.notes) h += "<tr><th>Note</th><td>" + HtmlEscape(n) + "</td></tr>\n";
+  h += "</table>\n";
+  if (!q.calib_rms_px) {
+    std::string raw;
+    for (const auto& l : q.lines) raw += HtmlEscape(l) + "\n";
+    h += "<p class=\"note\">digitise_qa.txt as written:</p>\n<pre>" + raw + "</pre>\n";
+  }
+  return h + "</section>\n";
+}
+
+// Point C's speed and the seat's pitch rate as it leaves the rails, from
+// the final trajectory.
+std::string RailExitState(const run_folder::RunFolder& run) {
+  std::string h = "<h3>Rail exit</h3>\n";
+  const auto exit = std::find_if(run.events.begin(), run.events.end(),
+                                 [](const run_folder::Event& e) { return e.event == "rail_exit"; });
+  if (exit == run.events.end() || !run.trajectory_final || run.trajectory_final->size() < 3)
+    return h + Na("Rail-exit state (rail_exit in events and trajectory_final.csv)");
+  const auto& traj = *run.trajectory_final;
+  size_t i = 1;
+  while (i + 1 < traj.size() && traj[i].t_s < exit->t_s) ++i;
+  const auto& a = traj[i - 1];
+  const auto& b = traj[i + 1];
+  const double speed = std::hypot(traj[i].vx_mps, traj[i].vz_mps);
+  const double rate = (b.theta_deg - a.theta_deg) / (b.t_s - a.t_s);
+  return h + fmt::format("<table class=\"facts\"><tr><th>Time</th><td>{:.4f} s</td></tr>"
+                         "<tr><th>Speed of C</th><td>{:.2f} m/s</td></tr>"
+                         "<tr><th>Pitch rate</th><td>{:.1f} deg/s</td></tr>"
+                         "<tr><th>Pitch</th><td>{:.2f} deg</td></tr></table>\n",
+                         exit->t_s, speed, rate, traj[i].theta_deg);
+}
+
+// What the report traces to: the tool and commit that made the run, its
+// command line, when, and the SHA-256 of every input file.
+std::string TraceSection(const run_folder::RunFolder& run) {
+  std::string h = "<section id=\"trace\">\n<h2>Traceability</h2>\n";
+  if (!run.report.trace) return h + Na("Traceability (report.json: trace)") + "</section>\n";
+  const run_folder::Trace& t = *run.report.trace;
+  h += fmt::format("<table class=\"facts\"><tr><th>Tool</th><td>{}</td></tr><tr><th>Commit</th>"
+                   "<td><code>{}</code></td></tr><tr><th>Command line</th><td><code>{}</code></td></tr>"
+                   "<tr><th>Run made</th><td>{}</td></tr></table>\n",
+                   HtmlEscape(t.tool), HtmlEscape(t.commit), HtmlEscape(t.command_line),
+                   HtmlEscape(t.date_utc));
+  h += "<table><tr><th>Input</th><th>Path</th><th>SHA-256</th></tr>\n";
+  for (const auto& i : t.inputs)
+    h += fmt::format("<tr><td>{}</td><td>{}</td><td><code>{}</code></td></tr>\n", HtmlEscape(i.role),
+                     HtmlEscape(i.path), HtmlEscape(i.sha256));
+  return h + "</table>\n</section>\n";
 }
 
 std::string DecisionBadge(const std::string& decision) {
@@ -796,11 +1009,13 @@ std::string RenderCalibrationReport(const run_folder::RunFolder& run) {
       HtmlEscape(run.report.case_id), kReportCss);
   h += "<nav><a href=\"#film\">Film against model</a> <a href=\"#residuals\">Residuals</a> "
        "<a href=\"#parameters\">Parameters</a> <a href=\"#effects\">Effects tried</a> "
-       "<a href=\"#loads\">Loads</a></nav>\n";
+       "<a href=\"#loads\">Loads</a> <a href=\"#qa\">Film QA</a> <a href=\"#assumptions\">"
+       "Assumptions</a> <a href=\"#trace\">Traceability</a></nav>\n";
   h += Header(run);
 
   h += "<section id=\"run\">\n<h2>1. The run</h2>\n";
   h += EventTable(run);
+  h += RailExitState(run);
   h += "</section>\n";
 
   h += "<section id=\"film\">\n<h2>2. Film against model</h2>\n";
@@ -819,9 +1034,13 @@ std::string RenderCalibrationReport(const run_folder::RunFolder& run) {
   }
   h += "</section>\n";
 
+  h += FilmQaSection(run);
   h += ParametersSection(run);
+  h += AssumptionsSection(run);
+  h += FilmsSection(run);
   h += EffectsSection(run);
   h += LoadsSection(run);
+  h += TraceSection(run);
 
   h += fmt::format(
       "<footer>\n<div class=\"signoff\"><div>Test engineer: <span "

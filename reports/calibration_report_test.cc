@@ -94,11 +94,12 @@ TEST_F(CalibrationReportTest, FullRunHasEverySectionAndPlot) {
   EXPECT_NE(html.find("synthetic-ground-01"), std::string::npos);
   EXPECT_NE(html.find("K-36DM"), std::string::npos);
   EXPECT_NE(html.find("headwind not measured"), std::string::npos);
-  for (const char* section : {"run", "film", "residuals", "parameters", "effects", "loads"})
+  for (const char* section : {"run", "qa", "film", "residuals", "parameters", "assumptions", "films",
+                              "effects", "loads", "trace"})
     EXPECT_NE(html.find(fmt::format("<section id=\"{}\">", section)), std::string::npos) << section;
   const std::set<std::string> expected_plots = {
       "film_x", "film_z", "film_pitch", "trajectory_zx", "residuals_nominal",
-      "residuals_after_headrest_impulse", "residuals_final", "correlation", "loads_n",
+      "residuals_after_headrest_impulse", "residuals_final", "correlation", "thrust", "loads_n",
       "loads_dri", "fin_distance"};
   EXPECT_EQ(Captures(html, "data-plot"), expected_plots);
   EXPECT_EQ(Captures(html, "data-frame").size(), 3u);
@@ -135,6 +136,18 @@ TEST_F(CalibrationReportTest, FullRunHasEverySectionAndPlot) {
   // report.json's determined: false is shown as such.
   EXPECT_NE(html.find("<tr class=\"undetermined\"><td>Iy_kgm2</td>"), std::string::npos);
   EXPECT_NE(html.find("<tr class=\"determined\"><td>T_I_N</td>"), std::string::npos);
+
+  // What a signature needs: the film's QA, the fit's assumptions, every
+  // film of the joint fit, the rail-exit state and the trace to the inputs.
+  for (const char* text :
+       {"residual RMS 0.412 px (max 0.731), 3.1 mm (max 5.6)", "318 measured, 6 of them suspect",
+        "after frame 23", "seat hidden by smoke: 3", "frame 10.02 (found from the flash)",
+        "the flash puts ignition 0.4 frames after", "26000 ± 500 N", "<b>conflict</b> 3.4 σ",
+        "Noise scale found", "<td class=\"num\">1.3</td>", "<b>Cm_q</b> (upper)",
+        "at its upper bound", "synthetic-ground-02", "film_x_offset_m[1]", "Speed of C",
+        "Pitch rate", "0123456789ab", "ejectid identify case --out run",
+        "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"})
+    EXPECT_NE(html.find(text), std::string::npos) << text;
 
   // Self-contained: nothing to fetch.
   for (const char* attribute : {"src", "href"})

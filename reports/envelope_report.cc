@@ -132,6 +132,37 @@ std::string BandsSection(const fs::path& file) {
   return h + "</section>\n";
 }
 
+// Each condition's band of `quantity` (bands_csv) over the draws, one
+// colour per condition, its median as a line.
+std::string ConditionBandsPlot(const std::vector<Loaded>& runs, const std::string& quantity,
+                               const std::string& ylabel) {
+  std::vector<PlotData> data;
+  std::vector<std::string> plots;
+  for (size_t i = 0; i < runs.size(); ++i) {
+    if (runs[i].condition.bands_csv.empty()) continue;
+    std::string d;
+    for (const auto& r : run_folder::ReadBandsCsv(runs[i].condition.bands_csv))
+      if (r.quantity == quantity) d += fmt::format("{:.9g} {:.9g} {:.9g} {:.9g}\n", r.t_s, r.p05, r.p50, r.p95);
+    const std::string file = fmt::format("band{}.dat", i);
+    data.push_back({file, d});
+    const char* colour = kColours[i % std::size(kColours)];
+    plots.push_back(fmt::format("'{}' using 1:2:4 with filledcurves fc rgb '{}' fs transparent solid "
+                                "0.25 noborder notitle",
+                                file, colour));
+    plots.push_back(fmt::format("'{}' using 1:3 with lines {} title {}", file, Style(i),
+                                GnuplotQuote(runs[i].condition.label)));
+  }
+  const std::string gp = fmt::format(
+      "set xlabel 't (s)'\nset ylabel {}\nset grid lc rgb '#e0e0e0'\n"
+      "set key outside right top box lc rgb '#c0c0c0'\nplot {}\n",
+      GnuplotQuote(ylabel), fmt::join(plots, ", \\\n  "));
+  return PlotFigure("condition_bands_" + quantity,
+                    fmt::format("{} against time per condition: median of the draws and its 5–95 % "
+                                "band (parameter uncertainty only).",
+                                ylabel),
+                    gp, data, {1100, 460});
+}
+
 }  // namespace
 
 EnvelopeSummary SummariseTrajectory(const fs::path& trajectory_csv) {
@@ -198,6 +229,13 @@ void WriteEnvelopeReport(const fs::path& dir, const std::vector<EnvelopeConditio
                  "Minimum safe height against speed, per bank angle.",
                  "minimum safe height (m)", &EnvelopeSummary::min_safe_height_m);
   h += "</section>\n";
+  if (std::any_of(runs.begin(), runs.end(), [](const Loaded& l) { return !l.condition.bands_csv.empty(); })) {
+    h += "<section id=\"condition_bands\">\n<h2>Bands of the drawn parameter sets</h2>\n";
+    h += ConditionBandsPlot(runs, "z_m", "z (m)");
+    h += ConditionBandsPlot(runs, "theta_deg", "pitch θ (deg)");
+    h += ConditionBandsPlot(runs, "fin_distance_m", "distance to the fin (m)");
+    h += "</section>\n";
+  }
   if (fs::exists(dir / "bands.csv")) h += BandsSection(dir / "bands.csv");
   h += "</body>\n</html>\n";
   WriteFileAtomically(dir / "envelope.html", h);

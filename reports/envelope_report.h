@@ -19,6 +19,9 @@ struct EnvelopeCondition {
   // A trajectory CSV with the columns of trajectory_final.csv
   // (t_s,phase,x_m,y_m,z_m,theta_deg,...,fin_distance_m,dri).
   std::filesystem::path trajectory_csv;
+  // Its bands.csv (`t_s,quantity,p05,p50,p95`) over drawn parameter sets;
+  // empty: none drawn.
+  std::filesystem::path bands_csv;
 };
 
 // What the report derives from one condition's trajectory.
@@ -34,7 +37,8 @@ struct EnvelopeSummary {
 };
 EnvelopeSummary SummariseTrajectory(const std::filesystem::path& trajectory_csv);
 
-// Writes `dir/envelope.html` atomically. Adds the percentile bands when
+// Writes `dir/envelope.html` atomically. Draws each condition's bands when
+// it has a bands_csv, and a sweep-wide dispersion section when
 // `dir/bands.csv` exists (`t_s,quantity,p05,p50,p95`). Throws InputError
 // naming the file and line of a malformed CSV, or when `conditions` is
 // empty.

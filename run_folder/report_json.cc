@@ -31,6 +31,9 @@ json ParameterJson(const ParameterEstimate& p) {
     j["film"] = *p.film;
     j["film_case"] = p.film_case;
   }
+  if (p.at_bound)
+    j["at_bound"] = *p.at_bound == Bound::kLower ? json("lower")
+                    : *p.at_bound == Bound::kUpper ? json("upper") : json();
   return j;
 }
 
@@ -296,6 +299,13 @@ ParameterEstimate ReadParameter(const JsonReader& r, const json& p, const std::s
   e.determined = r.OptBool(p, "determined", path);
   e.film = r.OptInt(p, "film", path);
   e.film_case = r.OptString(p, "film_case", path);
+  if (const auto it = p.find("at_bound"); it != p.end()) {
+    const std::string b = it->is_null() ? "" : r.OptString(p, "at_bound", path);
+    if (b == "lower") e.at_bound = Bound::kLower;
+    else if (b == "upper") e.at_bound = Bound::kUpper;
+    else if (b.empty()) e.at_bound = Bound::kNone;
+    else r.Fail(JsonReader::Join(path, "at_bound"), "expected \"lower\", \"upper\" or null, got '" + b + "'");
+  }
   return e;
 }
 
@@ -514,6 +524,13 @@ std::string FormatRunReport(const RunReport& r) {
     put("fin_min_t_s", l->fin_min_t_s);
     report["loads"] = loads;
   }
+  if (const auto& t = r.trace) {
+    json inputs = json::array();
+    for (const TraceInput& i : t->inputs)
+      inputs.push_back({{"role", i.role}, {"path", i.path}, {"sha256", i.sha256}});
+    report["trace"] = {{"tool", t->tool}, {"commit", t->commit}, {"command_line", t->command_line},
+                       {"date_utc", t->date_utc}, {"inputs", inputs}};
+  }
   if (!r.films.empty()) {
     json films = json::array();
     for (const FilmSummary& f : r.films) films.push_back(FilmJson(f));
@@ -557,6 +574,20 @@ RunReport ParseRunReport(const std::string& text, const std::string& name) {
     loads.fin_min_distance_m = r.OptNumber(*l, "fin_min_distance_m", "loads");
     loads.fin_min_t_s = r.OptNumber(*l, "fin_min_t_s", "loads");
     out.loads = loads;
+  }
+  if (const json* t = r.Optional(j, "trace")) {
+    Trace trace;
+    trace.tool = r.OptString(*t, "tool", "trace");
+    trace.commit = r.OptString(*t, "commit", "trace");
+    trace.command_line = r.OptString(*t, "command_line", "trace");
+    trace.date_utc = r.OptString(*t, "date_utc", "trace");
+    const json& inputs = r.OptArray(*t, "inputs", "trace");
+    for (size_t i = 0; i < inputs.size(); ++i) {
+      const std::string p = JsonReader::Index("trace.inputs", i);
+      trace.inputs.push_back({r.OptString(inputs[i], "role", p), r.String(inputs[i], "path", p),
+                              r.String(inputs[i], "sha256", p)});
+    }
+    out.trace = std::move(trace);
   }
   const json& films = r.OptArray(j, "films", "");
   for (size_t i = 0; i < films.size(); ++i)

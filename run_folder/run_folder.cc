@@ -2,6 +2,7 @@
 // report_json.cc's).
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -190,6 +191,60 @@ std::vector<Event> ReadEventsCsv(const fs::path& file) {
   return events;
 }
 
+namespace {
+
+// The numbers after `prefix` in `line` ("dropped frames after: 2 23 61"):
+// the count first, then the frames.
+std::vector<int> FrameList(const std::string& line, const std::string& prefix) {
+  std::istringstream in(line.substr(prefix.size()));
+  std::vector<int> out;
+  int count = 0;
+  in >> count;
+  for (int f; in >> f;) out.push_back(f);
+  return out;
+}
+
+}  // namespace
+
+FilmQa ParseFilmQa(const std::string& text) {
+  FilmQa qa;
+  std::istringstream in(text);
+  bool in_missing = false;
+  for (std::string line; std::getline(in, line);) {
+    qa.lines.push_back(line);
+    int a = 0, b = 0, c = 0, d = 0, e = 0;
+    double x = 0, y = 0, u = 0, v = 0;
+    if (std::sscanf(line.c_str(), "calibration: %d survey targets, residual RMS %lf px (max %lf), %lf mm (max %lf)",
+                    &a, &x, &y, &u, &v) == 5) {
+      qa.survey_targets = a;
+      qa.calib_rms_px = x, qa.calib_max_px = y, qa.calib_rms_mm = u, qa.calib_max_mm = v;
+    } else if (line.rfind("ignition frame: ", 0) == 0) {
+      qa.ignition = line.substr(16);
+    } else if (std::sscanf(line.c_str(), "frames: %d read of %d announced, %d unreadable; %d measured, %d of them suspect",
+                           &a, &b, &c, &d, &e) == 5) {
+      qa.frames_read = a, qa.frames_announced = b, qa.frames_unreadable = c, qa.measured = d, qa.suspect = e;
+    } else if (std::sscanf(line.c_str(), "target noise (pooled): %lf px", &x) == 1) {
+      qa.target_noise_px = x;
+    } else if (line.rfind("duplicate frames: ", 0) == 0) {
+      qa.duplicate_frames = FrameList(line, "duplicate frames: ");
+    } else if (line.rfind("dropped frames after: ", 0) == 0) {
+      qa.dropped_after_frames = FrameList(line, "dropped frames after: ");
+    } else if (line == "not measured:") {
+      in_missing = true;
+      continue;
+    } else if (line.rfind("note: ", 0) == 0) {
+      qa.notes.push_back(line.substr(6));
+    } else if (in_missing && line.rfind("  ", 0) == 0) {
+      const auto colon = line.rfind(": ");
+      if (colon != std::string::npos && std::sscanf(line.c_str() + colon + 2, "%d frames", &a) == 1)
+        qa.not_measured.push_back({line.substr(2, colon - 2), a});
+      continue;
+    }
+    in_missing = false;
+  }
+  return qa;
+}
+
 std::vector<fs::path> RunFolderOutputs() {
   return {"report.json",   "report.html",          "fitted.json",          "residuals.csv",
           "digitised.csv", "trajectory_nominal.csv", "trajectory_final.csv", "events.csv",
@@ -210,6 +265,7 @@ RunFolder ReadRunFolder(const fs::path& dir) {
   run.events = fs::exists(dir / "events.csv") ? ReadEventsCsv(dir / "events.csv") : run.report.events;
   std::sort(run.events.begin(), run.events.end(),
             [](const Event& a, const Event& b) { return a.t_s < b.t_s; });
+  if (fs::exists(dir / "digitise_qa.txt")) run.qa = ParseFilmQa(ReadWholeFile(dir / "digitise_qa.txt"));
   std::error_code ec;
   if (fs::is_directory(dir / "frames", ec)) {
     for (const auto& entry : fs::directory_iterator(dir / "frames", ec))

@@ -25,6 +25,10 @@ struct FlightSummary {
   std::optional<double> wind_mps;  // headwind; nullopt: not measured
 };
 
+// Where a fitted value sits against its bounds: on one of them, the fit
+// could not go where the film pointed.
+enum class Bound { kNone, kLower, kUpper };
+
 struct ParameterEstimate {
   std::string name;
   double value = 0;                 // NaN (null): a fit that failed
@@ -37,6 +41,7 @@ struct ParameterEstimate {
   // A film nuisance of a joint fit: which film (0 = the first) and its case.
   std::optional<int> film;
   std::string film_case;
+  std::optional<Bound> at_bound;  // written as "lower", "upper" or null; absent: not said
 };
 
 struct FixedParameter {
@@ -139,6 +144,19 @@ struct FilmSummary {
   std::string files;  // its own files' folder, relative (films/<k>), empty for the first
 };
 
+// What the run was made from and by: a signed report traces to these.
+struct TraceInput {
+  std::string role;  // case.yaml, seat, film, digitised record, ... (of which case)
+  std::string path;
+  std::string sha256;  // hex; a folder: of its files' names and hashes, in name order
+};
+struct Trace {
+  std::string tool, commit;  // version and git commit baked in at build time
+  std::string command_line;
+  std::string date_utc;  // when the run was made, ISO 8601
+  std::vector<TraceInput> inputs;
+};
+
 // report.json. Only `format`, `case` and `fit.parameters` are required;
 // everything else is optional and left empty when absent.
 struct RunReport {
@@ -170,8 +188,23 @@ struct RunReport {
   std::vector<Event> events;
   std::optional<Loads> loads;
   std::vector<FilmSummary> films;
+  std::optional<Trace> trace;
 };
 
+// The digitiser's QA summary (digitise_qa.txt), as far as it is recognised:
+// every line is kept, and the figures of the lines known are picked out.
+struct FilmQa {
+  std::vector<std::string> lines;
+  std::optional<int> survey_targets;
+  std::optional<double> calib_rms_px, calib_max_px, calib_rms_mm, calib_max_mm;
+  std::string ignition;  // the ignition line's text after "ignition frame: "
+  std::optional<int> frames_read, frames_announced, frames_unreadable, measured, suspect;
+  std::optional<double> target_noise_px;
+  std::vector<int> duplicate_frames, dropped_after_frames;
+  std::vector<std::pair<std::string, int>> not_measured;  // reason, frames
+  std::vector<std::string> notes;
+};
+FilmQa ParseFilmQa(const std::string& text);
 
 struct ResidualRow {
   std::string fit;  // nominal, after_<effect_id>, with_fallback_load, final
@@ -210,6 +243,7 @@ struct RunFolder {
   std::optional<std::vector<TrajectoryRow>> trajectory_final;
   std::vector<Event> events;  // events.csv, else report.json's events[]
   std::vector<std::filesystem::path> frames;  // frames/*.png, sorted
+  std::optional<FilmQa> qa;                   // digitise_qa.txt, when the film was digitised
 };
 
 // One row of bands.csv: percentiles over a Monte Carlo sweep of one

@@ -114,5 +114,39 @@ TEST(RunReportParse, BadFieldsOfAFilmAreNamed) {
   }
 }
 
+TEST(RunReportParse, AnUnknownBoundIsNamed) {
+  try {
+    ParseRunReport(R"({"format": "ejectid-report/1", "case": "c", "fit": {"parameters": [
+                    {"name": "T_I_N", "value": 1, "at_bound": "sideways"}]}})", "r.json");
+    FAIL() << "an unknown bound was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("fit.parameters[0].at_bound"), std::string::npos) << e.what();
+  }
+  const RunReport r = ParseRunReport(R"({"format": "ejectid-report/1", "case": "c", "fit": {"parameters": [
+      {"name": "a", "value": 1, "at_bound": null}, {"name": "b", "value": 1, "at_bound": "upper"},
+      {"name": "c", "value": 1}]}})", "r.json");
+  EXPECT_EQ(r.parameters[0].at_bound, Bound::kNone);
+  EXPECT_EQ(r.parameters[1].at_bound, Bound::kUpper);
+  EXPECT_FALSE(r.parameters[2].at_bound) << "not said";
+}
+
+// The digitiser's summary: its figures picked out, a line not known kept.
+TEST(FilmQaParse, FiguresArePickedOutAndEveryLineKept) {
+  const FilmQa q = ParseFilmQa(
+      "calibration: 5 survey targets, residual RMS 0.250 px (max 0.600), 1.9 mm (max 4.2)\n"
+      "frames: 100 read of 101 announced, 1 unreadable; 97 measured, 2 of them suspect\n"
+      "dropped frames after: 2 23 61\n"
+      "not measured:\n"
+      "  target lost: 3 frames\n"
+      "something new: 7\n");
+  EXPECT_EQ(q.survey_targets, 5);
+  EXPECT_EQ(q.calib_rms_mm, 1.9);
+  EXPECT_EQ(q.measured, 97);
+  EXPECT_EQ(q.dropped_after_frames, (std::vector<int>{23, 61}));
+  ASSERT_EQ(q.not_measured.size(), 1u);
+  EXPECT_EQ(q.not_measured[0].first, "target lost");
+  EXPECT_EQ(q.lines.back(), "something new: 7");
+}
+
 }  // namespace
 }  // namespace ejectid::run_folder

@@ -161,6 +161,34 @@ void FillFitAndDiagnosis(run_folder::RunReport& r, int n_obs) {
                      "same pitch history: the film fixes only their ratio"}};
   r.multistart_starts = 8;
   r.multistart_agreed = 7;
+  r.noise_scale = {{"x_m", 1.3}, {"z_m", 1.1}, {"theta_deg", 0.9}};
+  // The rest of the thrust profile, held: T_I over t_I, then T_II's knots over t_II.
+  r.fixed.push_back({"t_I_s", 0.17, "s", std::nullopt});
+  r.fixed.push_back({"t_II_s", 0.25, "s", std::nullopt});
+  const double knots_N[6] = {30000, 33000, 24000, 6000, 2000, 500};
+  for (int k = 0; k < 6; ++k) r.fixed.push_back({fmt::format("T_II_{}_N", k), knots_N[k], "N", std::nullopt});
+  r.systematic_error = run_folder::SystematicError{0.0005, 0.0005, 0.02, 0.1};
+  r.priors = std::vector<run_folder::PriorCheck>{{"T_I_N", 26000.0, 500.0, "N", 27480.0, 310.0, 3.4}};
+  for (auto& p : r.parameters) p.at_bound = run_folder::Bound::kNone;
+  r.parameters.back().at_bound = run_folder::Bound::kUpper;  // Cm_q stopped at its bound
+  r.trace = run_folder::Trace{"ejectid 0.1", "0123456789ab", "ejectid identify case --out run",
+                              "2026-01-01T00:00:00Z",
+                              {{"case.yaml (synthetic-ground-01)", "case/case.yaml",
+                                "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"}}};
+  for (int k = 0; k < 2; ++k) {  // a joint fit with a second film
+    run_folder::FilmSummary f;
+    f.index = k;
+    f.case_id = k == 0 ? "synthetic-ground-01" : "synthetic-ground-02";
+    f.flight = *r.flight;
+    f.n_obs = n_obs;
+    f.rms = r.rms;
+    f.rms_final = {{"x_m", 0.014}, {"z_m", 0.016}, {"theta_deg", 0.36}};
+    f.nuisances = {k == 0 ? "film_x_offset_m" : "film_x_offset_m[1]"};
+    f.mismatch = std::vector<run_folder::MismatchWindow>{};
+    if (k > 0) f.files = "films/1";
+    r.films.push_back(f);
+  }
+  r.diagnosis_scope = "the first film of the 2 fitted together";
   r.fit_message = "function tolerance reached";
   r.has_diagnosis = true;
   r.mismatch = {{"theta_deg", 0.92, 1.40, "ballistic", "the seat pitches down faster than the model"},
@@ -383,6 +411,18 @@ void WriteSyntheticRun(const fs::path& dir, const SyntheticRunOptions& options) 
   }
   report.loads = run_folder::Loads{peak_nz, peak_nx, peak_dri, fin_min, fin_t};
   run_folder::WriteRunReport(report, dir / "report.json");
+  // The digitiser's QA summary, as `identify` leaves it beside a film it digitised.
+  WriteText(dir / "digitise_qa.txt",
+            "calibration: 4 survey targets, residual RMS 0.412 px (max 0.731), 3.1 mm (max 5.6)\n"
+            "focal length: 1650.0 px (estimated from the survey)\n"
+            "ignition frame: 10.02 (found from the flash)\n"
+            "frames: 321 read of 322 announced, 0 unreadable; 318 measured, 6 of them suspect\n"
+            "target noise (pooled): 0.180 px\n"
+            "duplicate frames: 1 140\n"
+            "dropped frames after: 1 23\n"
+            "not measured:\n"
+            "  seat hidden by smoke: 3 frames\n"
+            "note: the flash puts ignition 0.4 frames after the declared one\n");
   WriteText(dir / "trajectory_nominal.csv", TrajectoryCsv(nominal));
   WriteText(dir / "trajectory_final.csv", TrajectoryCsv(truth));
   fs::create_directories(dir / "frames");

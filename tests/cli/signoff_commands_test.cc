@@ -1,13 +1,21 @@
 // What a test engineer relies on from the command line, through the built
-// executable (EJECTID_BIN): progress on a log file, --force replacing a run.
+// executable (EJECTID_BIN): progress on a log file, --force replacing a
+// run, the forward simulation's and the envelope's bands, report.json's
+// bounds and trace, batch and compare.
 
 #include <gtest/gtest.h>
 
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <sstream>
 #include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "tests/cli/cli_test_util.h"
 
@@ -106,3 +114,174 @@ TEST(Force, EnvelopeDropsTheEarlierSweepsTrajectories) {
 
 }  // namespace
 
+namespace {
+
+int CountOf(const std::string& text, const std::string& what) {
+  int n = 0;
+  for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
+// A run folder whose fitted.json has a covariance (T_I_N's, from the
+// nominal seat's own first 0.25 s as a record): what `simulate --params`
+// and `envelope --params` read.
+fs::path FittedRun(const std::string& name) {
+  const fs::path c = CaseFolder(name, ZeroZeroFlight());
+  EXPECT_EQ(RunEjectid("simulate --quiet --t-end 0.3 --dt 0.002 --out " + (c / "nominal").string()), 0);
+  std::istringstream traj(ReadText(c / "nominal" / "trajectory.csv"));
+  std::ofstream rec(c / "nominal.csv");
+  rec << "# ejectid-digitised/1\nt_s,x_m,z_m,theta_deg,sigma_x_m,sigma_z_m,sigma_theta_deg,status\n";
+  std::string line;
+  std::getline(traj, line);  // t_s,phase,x_m,y_m,z_m,theta_deg,...
+  while (std::getline(traj, line)) {
+    std::vector<std::string> f;
+    std::stringstream fields(line);
+    for (std::string field; std::getline(fields, field, ',');) f.push_back(field);
+    if (std::stod(f[0]) <= 0.25) rec << f[0] << "," << f[2] << "," << f[4] << "," << f[5] << ",0.005,0.005,0.3,ok\n";
+  }
+  rec.close();
+  EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "nominal.csv").string() +
+                       " --free T_I_N --no-diagnose --quiet --out " + (c / "out").string()), 0);
+  return c;
+}
+
+TEST(Simulate, WritesAPageOfEveryPlotAtTheRenderDefaults) {
+  const fs::path d = fs::temp_directory_path() / ("ejectid_cli_simpage_" + std::to_string(getpid()));
+  fs::remove_all(d);
+  ASSERT_EQ(RunEjectid("simulate --quiet --t-end 1.5 --out " + d.string()), 0);
+  const std::string html = ReadText(d / "simulation.html");
+  for (const char* id : {"sim_zx", "sim_x", "sim_z", "sim_pitch", "sim_loads", "sim_dri"})
+    EXPECT_EQ(CountOf(html, std::string("data-plot=\"") + id + "\""), 1) << id;
+  EXPECT_EQ(CountOf(html, "data:image/svg+xml;base64,"), 6) << "every plot drawn";
+  EXPECT_NE(html.find("C0 2.6 m above the ground"), std::string::npos) << "render's altitude";
+  EXPECT_EQ(html.find("5–95 % band"), std::string::npos) << "no draws, no bands";
+  fs::remove_all(d);
+}
+
+TEST(Simulate, SamplesDrawBandsOnThePage) {
+  const fs::path c = FittedRun("simbands");
+  const fs::path d = c / "sim";
+  ASSERT_EQ(RunEjectid("simulate --quiet --t-end 1 --samples 12 --params " +
+                       (c / "out" / "fitted.json").string() + " --out " + d.string()), 0);
+  const std::string html = ReadText(d / "simulation.html");
+  EXPECT_TRUE(fs::exists(d / "bands.csv"));
+  EXPECT_NE(html.find("5–95 % over the parameter draws"), std::string::npos);
+  EXPECT_EQ(CountOf(html, "data:image/svg+xml;base64,"), 6);
+  fs::remove_all(c);
+}
+
+TEST(Simulate, ParamsOfAnotherSeatAreRefusedNamingBoth) {
+  const fs::path c = FittedRun("simseat");
+  std::string fitted = ReadText(c / "out" / "fitted.json");
+  const nlohmann::json j = nlohmann::json::parse(fitted);
+  const std::string seat = j["seat"].get<std::string>();
+  nlohmann::json other = j;
+  other["seat"] = "ACES-II";
+  std::ofstream(c / "other.json") << other.dump(2);
+  std::string err;
+  EXPECT_EQ(RunEjectid("simulate --params " + (c / "other.json").string() + " --out " +
+                           (c / "sim").string(), &err), 2);
+  EXPECT_NE(err.find("'ACES-II'"), std::string::npos) << err;
+  EXPECT_NE(err.find("'" + seat + "'"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(c / "sim" / "trajectory.csv"));
+  fs::remove_all(c);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(Envelope, SamplesDrawEachConditionsBands) {
+  const fs::path c = FittedRun("envbands");
+  const fs::path d = c / "env";
+  ASSERT_EQ(RunEjectid("envelope --quiet --speeds 0,100 --banks 0 --t-end 2 --samples 8 --params " +
+                       (c / "out" / "fitted.json").string() + " --out " + d.string()), 0);
+  EXPECT_TRUE(fs::exists(d / "bands_v0_bank0.csv"));
+  EXPECT_TRUE(fs::exists(d / "bands_v100_bank0.csv"));
+  const std::string html = ReadText(d / "envelope.html");
+  for (const char* id : {"condition_bands_z_m", "condition_bands_theta_deg", "condition_bands_fin_distance_m"})
+    EXPECT_EQ(CountOf(html, std::string("data-plot=\"") + id + "\""), 1) << id;
+  EXPECT_EQ(html.find("Plot not drawn"), std::string::npos);
+  EXPECT_EQ(RunEjectid("envelope --quiet --samples 8 --out " + (c / "env2").string()), 2) << "needs --params";
+  fs::remove_all(c);
+}
+
+}  // namespace
+
+namespace {
+
+// Two cases through batch (their records given, so no film is needed): a
+// run folder each, and one summary row each naming its fitted parameters.
+TEST(Batch, RunsEveryCaseAndSummarisesThem) {
+  const fs::path a = CaseFolder("batch_a", ZeroZeroFlight());
+  const fs::path b = CaseFolder("batch_b", ZeroZeroFlight());
+  WriteSmallCsv(a / "rest.csv");
+  WriteSmallCsv(b / "rest.csv");
+  const fs::path out = a.parent_path() / ("ejectid_cli_batch_out_" + std::to_string(getpid()));
+  fs::remove_all(out);
+  std::string err;
+  ASSERT_EQ(RunEjectid("batch " + a.string() + " " + b.string() + " --digitised rest.csv --free T_I_N "
+                       "--no-diagnose --out " + out.string(), &err), 0) << err;
+  EXPECT_TRUE(fs::exists(out / "batch_a" / "report.html"));
+  EXPECT_TRUE(fs::exists(out / "batch_b" / "report.json"));
+  const std::string csv = ReadText(out / "summary.csv");
+  EXPECT_EQ(CountOf(csv, "\n"), 3) << csv;
+  EXPECT_NE(csv.find("batch_a,ok,"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("batch_b,ok,"), std::string::npos) << csv;
+  EXPECT_EQ(CountOf(csv, "T_I_N="), 2) << csv;
+  EXPECT_NE(ReadText(out / "summary.html").find("<td>batch_b</td>"), std::string::npos);
+  EXPECT_NE(err.find("] batch: 2 of 2 done"), std::string::npos) << err;
+
+  // The two runs compared: a row for T_I_N in sigmas, trajectories and residuals overlaid.
+  const fs::path page = out / "compare.html";
+  ASSERT_EQ(RunEjectid("compare " + (out / "batch_a").string() + " " + (out / "batch_b").string() +
+                       " --out " + page.string()), 0);
+  const std::string html = ReadText(page);
+  EXPECT_NE(html.find("<td class=\"text\">T_I_N</td>"), std::string::npos);
+  EXPECT_NE(html.find("+0.0 σ"), std::string::npos) << "the same record fitted twice";
+  for (const char* id : {"compare_zx", "compare_pitch", "compare_residuals_x_m",
+                         "compare_residuals_z_m", "compare_residuals_theta_deg"})
+    EXPECT_EQ(CountOf(html, std::string("data-plot=\"") + id + "\""), 1) << id;
+  EXPECT_EQ(html.find("Plot not drawn"), std::string::npos);
+  EXPECT_EQ(RunEjectid("compare " + (out / "batch_a").string() + " " + (out / "batch_b").string() +
+                       " --out " + page.string()), 2) << "an existing page needs --force";
+  fs::remove_all(out);
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
+}  // namespace
+
+namespace {
+
+std::string Sha256Sum(const fs::path& file) {
+  const fs::path out = file.parent_path() / "sha.txt";
+  if (std::system(("sha256sum '" + file.string() + "' > '" + out.string() + "'").c_str()) != 0) return "";
+  return ReadText(out).substr(0, 64);
+}
+
+// report.json says where each fitted value sits against its bounds, and
+// traces the run to its tool, command line and inputs.
+TEST(Identify, ReportJsonFlagsBoundsAndTracesItsInputs) {
+  const fs::path c = FittedRun("trace");
+  const nlohmann::json r = nlohmann::json::parse(ReadText(c / "out" / "report.json"));
+  ASSERT_EQ(r["fit"]["parameters"].size(), 1u);
+  const nlohmann::json& p = r["fit"]["parameters"][0];
+  ASSERT_TRUE(p.contains("at_bound"));
+  EXPECT_TRUE(p["at_bound"].is_null() || p["at_bound"] == "lower" || p["at_bound"] == "upper") << p;
+  const nlohmann::json& t = r["trace"];
+  EXPECT_EQ(t["tool"], "ejectid 0.1");
+  EXPECT_FALSE(t["commit"].get<std::string>().empty());
+  EXPECT_NE(t["command_line"].get<std::string>().find(" identify " + c.string()), std::string::npos) << t;
+  EXPECT_EQ(t["date_utc"].get<std::string>().size(), 20u) << t;  // 2026-12-22T05:40:00Z
+  std::map<std::string, std::string> sha;
+  for (const auto& i : t["inputs"]) sha[i["path"].get<std::string>()] = i["sha256"].get<std::string>();
+  ASSERT_EQ(sha.size(), 2u) << t;
+  EXPECT_EQ(sha[(c / "case.yaml").string()], Sha256Sum(c / "case.yaml"));
+  EXPECT_EQ(sha[(c / "nominal.csv").string()], Sha256Sum(c / "nominal.csv"));
+  const std::string html = ReadText(c / "out" / "report.html");
+  EXPECT_NE(html.find(Sha256Sum(c / "nominal.csv")), std::string::npos) << "the report shows the hashes";
+  fs::remove_all(c);
+}
+
+}  // namespace

@@ -21,6 +21,7 @@
 
 #include "reports/calibration_report.h"
 #include "reports/envelope_report.h"
+#include "reports/simulation_report.h"
 #include "reports/testing/synthetic_run.h"
 
 namespace ejectid {
@@ -312,6 +313,17 @@ TEST_F(ReportInChromiumTest, EnvelopePlotsDraw) {
   const fs::path sweep = dir_ / "envelope";
   reports::WriteEnvelopeReport(sweep, reports::testing::WriteSyntheticEnvelope(sweep));
   CheckEveryPlotDraws(sweep / "envelope.html", 9, 0, "envelope");
+}
+
+// `ejectid simulate`'s page: every plot draws, with the bands of a
+// bands.csv beside the trajectory.
+TEST_F(ReportInChromiumTest, SimulationPlotsDraw) {
+  const fs::path sim = dir_ / "simulation";
+  const std::vector<reports::EnvelopeCondition> conditions = reports::testing::WriteSyntheticEnvelope(sim);
+  fs::copy_file(conditions.front().trajectory_csv, sim / "trajectory.csv");
+  reports::WriteSimulationReport(sim, {"K-36DM", "nominal", 0.0, 30.0, 0.0, 0.0});
+  EXPECT_NE(Read(sim / "simulation.html").find("5–95 % over the parameter draws"), std::string::npos);
+  CheckEveryPlotDraws(sim / "simulation.html", 6, 0, "simulation");
 }
 
 }  // namespace
