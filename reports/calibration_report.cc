@@ -1017,6 +1017,7 @@ std::string RenderCalibrationReport(const run_folder::RunFolder& run) {
   h += EventTable(run);
   h += RailExitState(run);
   h += "</section>\n";
+  h += FilmQaSection(run);
 
   h += "<section id=\"film\">\n<h2>2. Film against model</h2>\n";
   for (const char* channel : kChannels) h += FilmPlot(run, channel, range);
@@ -1034,7 +1035,6 @@ std::string RenderCalibrationReport(const run_folder::RunFolder& run) {
   }
   h += "</section>\n";
 
-  h += FilmQaSection(run);
   h += ParametersSection(run);
   h += AssumptionsSection(run);
   h += FilmsSection(run);
