@@ -12,18 +12,11 @@
 
 #include "cli/commands.h"
 #include "cli/identify_run.h"
+#include "cli/trace.h"
 #include "common/atomic_write.h"
+#include "common/progress.h"
 
 namespace ejectid::cli {
-namespace {
-
-std::string SelfExe() {
-  std::error_code ec;
-  const auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string("ejectid") : p.string();
-}
-
-}  // namespace
 
 void RegisterDemo(CLI::App& app) {
   auto out = std::make_shared<std::string>("out/demo");
@@ -34,15 +27,15 @@ void RegisterDemo(CLI::App& app) {
               "identify, diagnose and report");
   sub->add_option("--out", *out, "output folder")->capture_default_str();
   sub->add_option("--seed", *seed, "film seed")->capture_default_str();
-  sub->add_flag("--force", *force, "overwrite a previous demo");
+  sub->add_flag("--force", *force, "replace a previous demo (its film/ and run/ are removed first)");
   sub->callback([out, force, seed] {
     const auto t0 = std::chrono::steady_clock::now();
-    PrepareOutputDir(*out, *force);
+    PrepareOutputDir(*out, *force, {"film", "run"});
     const std::filesystem::path dir(*out);
     const std::string cmd = fmt::format(
-        "'{}' render --out '{}' --effect headrest_charge --seed {} --force",
-        SelfExe(), (dir / "film").string(), *seed);
-    std::cerr << "demo: rendering the 0-0 film (headrest charge concealed)\n";
+        "'{}' render --out '{}' --effect headrest_charge --seed {} --force{}",
+        SelfExe(), (dir / "film").string(), *seed, ProgressEnabled() ? "" : " --quiet");
+    ProgressLine("demo", "rendering the 0-0 film (headrest charge concealed)");
     if (std::system(cmd.c_str()) != 0) throw CommandFailed("demo: rendering failed: " + cmd);
     IdentifyArgs args;
     args.case_dir = (dir / "film" / "case").string();

@@ -10,12 +10,15 @@
 #include "cli/case_setup.h"
 #include "cli/commands.h"
 #include "cli/identify_run.h"
+#include "cli/trace.h"
 #include "common/atomic_write.h"
 #include "common/input_error.h"
+#include "common/progress.h"
 #include "footage/digitise.h"
 #include "identify/identify.h"
 #include "model/simulator.h"
 #include "reports/calibration_report.h"
+#include "run_folder/run_folder.h"
 
 namespace ejectid::cli {
 namespace {
@@ -63,11 +66,52 @@ digitised::Record RecordOf(const cases::Case& c, const std::string& csv,
   footage::DigitiseOptions dopt;
   dopt.frames_dir = dir / "frames";
   std::filesystem::create_directories(dopt.frames_dir);
-  std::cerr << "digitising " << c.dir.string() << " ...\n";
-  footage::DigitiseResult dr = footage::Digitise(c, dopt);
+  ProgressLine("digitise", "calibrating the camera on the survey of " + c.dir.string());
+  footage::DigitiseResult dr = [&] {
+    ProgressCounter frames("digitise", "frames");
+    return footage::Digitise(c, dopt, [&frames](int done, int total) { frames.Update(done, total); });
+  }();
+  ProgressLine("digitise", fmt::format("calibration {:.2f} px ({:.1f} mm) RMS; {} of {} frames measured, "
+                                       "{} suspect", dr.qa.calib_rms_px, dr.qa.calib_rms_mm,
+                                       dr.qa.measured, dr.qa.frames_expected, dr.qa.suspect));
   WriteFileAtomically(dir / "digitise_qa.txt", dr.qa.Summary());
   *source = "digitised from " + (c.dir / c.film_file).string();
   return dr.record;
+}
+
+// The files a case's part of the run read: case.yaml, a seat file in the
+// case folder, timestamps.csv, and the film (`csv` "-") or the record.
+void AddCaseInputs(const cases::Case& c, const std::string& csv,
+                   std::vector<std::pair<std::string, std::filesystem::path>>* inputs) {
+  const std::string of = " (" + c.id + ")";
+  inputs->push_back({"case.yaml" + of, c.dir / "case.yaml"});
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(c.dir / c.seat, ec)) inputs->push_back({"seat" + of, c.dir / c.seat});
+  if (csv != "-") {
+    inputs->push_back({"digitised record" + of, csv});
+    return;
+  }
+  inputs->push_back({"film" + of, c.dir / c.film_file});
+  if (std::filesystem::exists(c.dir / "timestamps.csv", ec))
+    inputs->push_back({"timestamps" + of, c.dir / "timestamps.csv"});
+}
+
+std::vector<std::pair<std::string, std::filesystem::path>> TraceInputs(
+    const cases::Case& c, const std::string& csv, const std::vector<cases::Case>& also,
+    const std::vector<std::string>& also_csv) {
+  std::vector<std::pair<std::string, std::filesystem::path>> inputs;
+  AddCaseInputs(c, csv, &inputs);
+  for (std::size_t i = 0; i < also.size(); ++i)
+    AddCaseInputs(also[i], also_csv.empty() ? "-" : also_csv[i], &inputs);
+  return inputs;
+}
+
+// --force empties a run folder's frames/ and films/: never the case's own.
+void RefuseOutputInCase(const std::filesystem::path& out, const cases::Case& c) {
+  std::error_code ec;
+  if (std::filesystem::exists(out, ec) && std::filesystem::equivalent(out, c.dir, ec))
+    throw InputError("--out", out.string() + " is the case folder " + c.dir.string() +
+                                  "; write the run folder elsewhere");
 }
 
 }  // namespace
@@ -110,7 +154,9 @@ std::string RunIdentifyCommand(const IdentifyArgs& a) {
   std::vector<cases::Case> also_cases;
   for (const auto& dir : a.also) also_cases.push_back(ReadAlsoCase(dir, req.seat));
   req.case_dir = c.dir.string();
-  PrepareOutputDir(a.out, a.force);
+  for (const cases::Case& in : also_cases) RefuseOutputInCase(a.out, in);
+  RefuseOutputInCase(a.out, c);
+  PrepareOutputDir(a.out, a.force, run_folder::RunFolderOutputs());
   const std::filesystem::path out(a.out);
   req.record = RecordOf(c, a.digitised.empty() ? "-" : a.digitised, out, &req.source);
   if (req.record.samples.empty()) throw InputError("digitised", "no samples");
@@ -126,6 +172,7 @@ std::string RunIdentifyCommand(const IdentifyArgs& a) {
     if (f.record.samples.empty()) throw InputError(f.source, "no samples");
     req.also.push_back(std::move(f));
   }
+  req.trace = MakeTrace(TraceInputs(c, a.digitised.empty() ? "-" : a.digitised, also_cases, a.also_digitised));
   const identify::IdentifyOutcome outcome = identify::Identify(req);
   identify::WriteRunFolder(req, outcome, out);
   reports::WriteCalibrationReport(out);
@@ -179,7 +226,8 @@ void RegisterIdentify(CLI::App& app) {
       ->delimiter(',')
       ->expected(4);
   sub->add_option("--out", a->out, "output folder")->required();
-  sub->add_flag("--force", a->force, "overwrite a previous run's outputs");
+  sub->add_flag("--force", a->force,
+                "replace a previous run in --out: its run-folder files are removed first");
   sub->add_flag("!--no-diagnose", a->diagnose, "fit only; skip the diagnosis");
   sub->callback([a] { RunIdentifyCommand(*a); });
 }
