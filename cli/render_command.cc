@@ -31,6 +31,13 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using synthetic::ApplyTruthEffectSpec;
+using synthetic::DeclaredTime;
+using synthetic::NominalTruth;
+using synthetic::RunTruth;
+using synthetic::Truth;
+using synthetic::TruthEffect;
+using synthetic::TruthEffects;
 
 struct RenderArgs {
   std::string out, seat_file;

@@ -349,11 +349,11 @@ bool FocalFromHomography(const cv::Mat& H, double cx, double cy, double* f) {
   return std::isfinite(*f);
 }
 
-Calibration Calibrate(const Case& c, const cv::Mat& gray, DigitiseQa* qa) {
+Calibration Calibrate(const cases::Case& c, const cv::Mat& gray, DigitiseQa* qa) {
   const std::string where = (c.dir / "case.yaml").string();
   if (c.survey.size() < 4) throw InputError(where + ": survey", fmt::format("{} targets; at least 4 are needed", c.survey.size()));
   std::vector<cv::Point2f> world_guess, px_guess;
-  for (const SurveyTarget& s : c.survey)
+  for (const cases::SurveyTarget& s : c.survey)
     if (s.u_px && s.v_px) {
       world_guess.emplace_back(static_cast<float>(s.x_m), static_cast<float>(s.z_m));
       px_guess.emplace_back(static_cast<float>(*s.u_px), static_cast<float>(*s.v_px));
@@ -381,7 +381,7 @@ Calibration Calibrate(const Case& c, const cv::Mat& gray, DigitiseQa* qa) {
   Calibration cal;
   std::vector<cv::Point2f> world, px;
   std::vector<int> found_index;  // survey index of each point in world/px
-  for (const SurveyTarget& s : c.survey) {
+  for (const cases::SurveyTarget& s : c.survey) {
     const Eigen::Vector2d g = s.u_px && s.v_px ? Eigen::Vector2d(*s.u_px, *s.v_px) : apply(H_guess, s.x_m, s.z_m);
     const Eigen::Vector2d gx = apply(H_guess, s.x_m + s.radius_m, s.z_m) - apply(H_guess, s.x_m, s.z_m);
     const Eigen::Vector2d gz = apply(H_guess, s.x_m, s.z_m + s.radius_m) - apply(H_guess, s.x_m, s.z_m);
@@ -477,7 +477,7 @@ Calibration Calibrate(const Case& c, const cv::Mat& gray, DigitiseQa* qa) {
     bool moved = false;
     for (size_t i = 0; i < found_index.size(); ++i) {
       const int k = found_index[i];
-      const SurveyTarget& s = c.survey[k];
+      const cases::SurveyTarget& s = c.survey[k];
       const Eigen::Vector2d p0 = cal.cam.Project({s.x_m, 0, s.z_m});
       QuadrantLook look;
       look.A.col(0) = cal.cam.Project({s.x_m + s.radius_m, 0, s.z_m}) - p0;
@@ -548,7 +548,7 @@ struct RigidFit {
   bool ok = false;
 };
 
-RigidFit FitSeat(const Calibration& cal, const std::vector<SeatTarget>& targets, const std::vector<int>& used,
+RigidFit FitSeat(const Calibration& cal, const std::vector<cases::SeatTarget>& targets, const std::vector<int>& used,
                  const std::vector<Eigen::Vector2d>& ideal_px, const Eigen::Vector3d& start) {
   RigidFit fit;
   fit.state = start;
@@ -559,7 +559,7 @@ RigidFit FitSeat(const Calibration& cal, const std::vector<SeatTarget>& targets,
     const Eigen::Matrix3d R_WS = SeatRotation(s.z());
     const Eigen::Vector3d p_WC(s.x(), 0, s.y());
     for (int k = 0; k < n; ++k) {
-      const SeatTarget& t = targets[used[k]];
+      const cases::SeatTarget& t = targets[used[k]];
       const Eigen::Vector2d p = cal.cam.ProjectIdeal(p_WC + R_WS * Eigen::Vector3d(t.x_es_m, t.y_es_m, t.z_es_m));
       r.segment<2>(2 * k) = p - ideal_px[k];
     }
@@ -598,7 +598,7 @@ struct SpatialFit {
   double rss = 0;  // px^2
   int dof = 0;
 };
-SpatialFit FitSeatInSpace(const Calibration& cal, const std::vector<SeatTarget>& targets, const std::vector<int>& used,
+SpatialFit FitSeatInSpace(const Calibration& cal, const std::vector<cases::SeatTarget>& targets, const std::vector<int>& used,
                           const std::vector<Eigen::Vector2d>& ideal_px, const Eigen::Vector3d& planar,
                           double planar_rss) {
   const int n = static_cast<int>(used.size());
@@ -606,7 +606,7 @@ SpatialFit FitSeatInSpace(const Calibration& cal, const std::vector<SeatTarget>&
   std::vector<cv::Point3d> object;
   std::vector<cv::Point2d> image;
   for (int k = 0; k < n; ++k) {
-    const SeatTarget& t = targets[used[k]];
+    const cases::SeatTarget& t = targets[used[k]];
     object.emplace_back(t.x_es_m, t.y_es_m, t.z_es_m);
     image.emplace_back(ideal_px[k].x(), ideal_px[k].y());
   }
@@ -635,7 +635,7 @@ SpatialFit FitSeatInSpace(const Calibration& cal, const std::vector<SeatTarget>&
 }
 
 // Local map of a seat target from its plane to the image, from a pose.
-QuadrantLook SeatTargetLook(const Calibration& cal, const SeatTarget& t, const Eigen::Vector3d& s,
+QuadrantLook SeatTargetLook(const Calibration& cal, const cases::SeatTarget& t, const Eigen::Vector3d& s,
                             const Eigen::Vector3d& velocity_per_frame, double shutter) {
   const Eigen::Matrix3d R_WS = SeatRotation(s.z());
   const Eigen::Vector3d p_WC(s.x(), 0, s.y());
@@ -650,7 +650,7 @@ QuadrantLook SeatTargetLook(const Calibration& cal, const SeatTarget& t, const E
   return look;
 }
 
-Eigen::Vector2d SeatTargetPx(const Calibration& cal, const SeatTarget& t, const Eigen::Vector3d& s) {
+Eigen::Vector2d SeatTargetPx(const Calibration& cal, const cases::SeatTarget& t, const Eigen::Vector3d& s) {
   return cal.cam.Project(Eigen::Vector3d(s.x(), 0, s.y()) + SeatRotation(s.z()) * Eigen::Vector3d(t.x_es_m, t.y_es_m, t.z_es_m));
 }
 
@@ -668,7 +668,7 @@ struct FitStats {
   double m_per_px = 0;  // image scale at C
 };
 
-void DrawOverlay(cv::Mat& canvas, const FrameResult& fr, const Calibration& cal, const Case& c) {
+void DrawOverlay(cv::Mat& canvas, const FrameResult& fr, const Calibration& cal, const cases::Case& c) {
   const cv::Scalar green(0, 220, 0), red(0, 0, 255), yellow(0, 220, 255);
   for (size_t j = 0; j < fr.targets.size(); ++j) {
     const TargetDetection& d = fr.targets[j];
@@ -714,7 +714,7 @@ std::string ReasonKind(const std::string& reason) {
 
 // The pose of a measured frame refitted to the targets in `subset` alone,
 // from the pixels the pass measured them at.
-std::optional<Eigen::Vector3d> PoseOnTargets(const Calibration& cal, const Case& c, const FrameResult& f,
+std::optional<Eigen::Vector3d> PoseOnTargets(const Calibration& cal, const cases::Case& c, const FrameResult& f,
                                              const std::vector<int>& subset) {
   std::vector<cv::Point2f> seen;
   for (int j : subset)
@@ -732,14 +732,14 @@ std::optional<Eigen::Vector3d> PoseOnTargets(const Calibration& cal, const Case&
 // What the record's pose is (digitised::PoseSource): FitSeat's rigid fit in
 // the plane to these targets' ideal pixels, through this camera. Names are labels
 // there: anything the comment cannot carry becomes '_'.
-std::optional<digitised::PoseSource> PoseSourceOf(const Case& c, const Calibration& cal) {
+std::optional<digitised::PoseSource> PoseSourceOf(const cases::Case& c, const Calibration& cal) {
   digitised::PoseSource pose;
   pose.camera_W = {cal.cam.p_WK.x(), cal.cam.p_WK.y(), cal.cam.p_WK.z()};
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) pose.R_KW[3 * i + j] = cal.cam.R_KW(i, j);
   pose.fx_px = cal.cam.fx;
   pose.fy_px = cal.cam.fy;
-  for (const SeatTarget& t : c.targets) {
+  for (const cases::SeatTarget& t : c.targets) {
     std::string name = t.name;
     for (char& ch : name)
       if (ch == '+' || ch == ';' || std::isspace(static_cast<unsigned char>(ch))) ch = '_';
@@ -752,7 +752,7 @@ std::optional<digitised::PoseSource> PoseSourceOf(const Case& c, const Calibrati
   return pose;
 }
 
-void Finish(const Case& c, const Calibration& cal, const std::vector<FrameTimestamp>& stamps,
+void Finish(const cases::Case& c, const Calibration& cal, const std::vector<cases::FrameTimestamp>& stamps,
             const std::vector<FitStats>& stats, DigitiseResult* result) {
   DigitiseQa& qa = result->qa;
   std::vector<FrameResult>& frames = result->frames;
@@ -869,7 +869,7 @@ void Finish(const Case& c, const Calibration& cal, const std::vector<FrameTimest
   }
   qa.sigma_px = dof_all > 0 ? std::sqrt(rss_all / dof_all) : 0.15;
   std::map<int, double> stamp;
-  for (const FrameTimestamp& t : stamps) stamp[t.frame] = t.t_s;
+  for (const cases::FrameTimestamp& t : stamps) stamp[t.frame] = t.t_s;
   const double ign_exposure = qa.ignition_frame;  // no frame faults before ignition are assumed
   digitised::Record& rec = result->record;
   rec.case_id = c.id;
@@ -981,7 +981,7 @@ std::string DigitiseQa::Summary() const {
   return s.str();
 }
 
-DigitiseResult Digitise(const Case& c, const DigitiseOptions& opt, const ProgressCallback& progress) {
+DigitiseResult Digitise(const cases::Case& c, const DigitiseOptions& opt, const ProgressCallback& progress) {
   DigitiseResult result;
   DigitiseQa& qa = result.qa;
   const std::string where = (c.dir / "case.yaml").string();
@@ -989,8 +989,8 @@ DigitiseResult Digitise(const Case& c, const DigitiseOptions& opt, const Progres
   if (!(c.fps > 0)) throw InputError(where + ": film.fps", "must be > 0");
   FilmReader film(c.dir / c.film_file);
   qa.frames_expected = film.AnnouncedFrames();
-  std::vector<FrameTimestamp> stamps;
-  if (std::filesystem::exists(c.dir / "timestamps.csv")) stamps = ReadTimestamps(c.dir / "timestamps.csv");
+  std::vector<cases::FrameTimestamp> stamps;
+  if (std::filesystem::exists(c.dir / "timestamps.csv")) stamps = cases::ReadTimestamps(c.dir / "timestamps.csv");
 
   cv::Mat gray, prev_gray;
   int failures = 0;
@@ -1012,7 +1012,7 @@ DigitiseResult Digitise(const Case& c, const DigitiseOptions& opt, const Progres
     for (double th = -180; th < 180; th += 2) {
       const Eigen::Vector3d s(0, 0, th);
       double sum = 0;
-      for (const SeatTarget& t : c.targets) {
+      for (const cases::SeatTarget& t : c.targets) {
         const QuadrantLook look = SeatTargetLook(cal, t, s, Eigen::Vector3d::Zero(), 0);
         const Located l = LocateQuadrant(gray, SeatTargetPx(cal, t, s), 3, look,
                                          std::sqrt(std::abs(look.A.determinant())), -1, 2);

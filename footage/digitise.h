@@ -92,6 +92,6 @@ using ProgressCallback = std::function<void(int done, int total)>;
 // degenerate survey, a survey not found in the first frame, or a seat not
 // found at C0. A film damaged part-way is digitised up to where it can be
 // read, and the rest reported in the QA.
-DigitiseResult Digitise(const Case& c, const DigitiseOptions& opt, const ProgressCallback& progress = {});
+DigitiseResult Digitise(const cases::Case& c, const DigitiseOptions& opt, const ProgressCallback& progress = {});
 
 }  // namespace ejectid::footage

@@ -14,22 +14,22 @@
 namespace ejectid::footage {
 namespace {
 
-const Case& BenchmarkCase() {
-  static const Case c = [] {
+const cases::Case& BenchmarkCase() {
+  static const cases::Case c = [] {
     cv::setNumThreads(1);
     const auto root = std::filesystem::temp_directory_path() / "ejectid_digitise_benchmark";
     std::filesystem::remove_all(root);
     RenderOptions opt;  // realistic film, full frame size
     opt.duration_s = 0.3;
-    FlightCondition flight;
+    cases::FlightCondition flight;
     flight.altitude_m = 2.6;
     RenderFilm(DefaultCase(flight, opt), AnalyticZeroZeroPose, DefaultEvents(), opt, root / "case", root / "truth");
-    return ReadCase(root / "case");
+    return cases::ReadCase(root / "case");
   }();
   return c;
 }
 
-double DecodeSeconds(const Case& c, int* frames) {
+double DecodeSeconds(const cases::Case& c, int* frames) {
   const auto t0 = std::chrono::steady_clock::now();
   FilmReader film(c.dir / c.film_file);
   cv::Mat gray;
@@ -39,7 +39,7 @@ double DecodeSeconds(const Case& c, int* frames) {
 }
 
 void BM_DigitiseVsDecode(benchmark::State& state) {
-  const Case& c = BenchmarkCase();
+  const cases::Case& c = BenchmarkCase();
   double decode_s = 0, digitise_s = 0;
   int frames = 0;
   for (auto _ : state) {

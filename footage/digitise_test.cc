@@ -63,7 +63,7 @@ Truth ReadTruth(const std::filesystem::path& dir) {
 }
 
 struct Rendered {
-  Case c;
+  cases::Case c;
   Truth truth;
   DigitiseResult result;
 };
@@ -74,11 +74,11 @@ Rendered RenderAndDigitise(const std::string& name, RenderOptions opt, double de
   const auto root = std::filesystem::temp_directory_path() /
                     ("ejectid_digitise_test_" + name + "_" + std::to_string(getpid()));
   std::filesystem::remove_all(root);
-  FlightCondition flight;
+  cases::FlightCondition flight;
   flight.altitude_m = 2.6;
   RenderFilm(DefaultCase(flight, opt), pose_at, DefaultEvents(), opt, root / "case", root / "truth");
   Rendered r;
-  r.c = ReadCase(root / "case");
+  r.c = cases::ReadCase(root / "case");
   if (r.c.ignition_frame) *r.c.ignition_frame += declared_shift;
   r.truth = ReadTruth(root / "truth");
   r.result = Digitise(r.c, DigitiseOptions{});
@@ -242,7 +242,7 @@ void CheckHeavySmokeLeftOutOrSuspect() {
   int heavy = 0;
   for (const auto& [frame, truth] : r_->truth.frames) {
     bool smoky = false;
-    for (const SeatTarget& t : r_->c.targets) smoky = smoky || r_->truth.targets.at({frame, t.name}).visible < 0.5;
+    for (const cases::SeatTarget& t : r_->c.targets) smoky = smoky || r_->truth.targets.at({frame, t.name}).visible < 0.5;
     if (!smoky) continue;
     ++heavy;
     auto it = by_frame.find(frame);
@@ -334,8 +334,8 @@ TEST(DigitiseIgnition, FoundFromTheFlash) {
 }
 
 TEST(DigitiseBadInput, MissingFilmIsAnInputError) {
-  FlightCondition flight;
-  Case c = DefaultCase(flight, RenderOptions{});
+  cases::FlightCondition flight;
+  cases::Case c = DefaultCase(flight, RenderOptions{});
   c.dir = std::filesystem::temp_directory_path() / "ejectid_no_such_case";
   EXPECT_THROW(Digitise(c, DigitiseOptions{}), InputError);
 }
@@ -348,14 +348,14 @@ class DigitiseDamaged : public ::testing::Test {
     RenderOptions opt = CleanRenderOptions();
     opt.width_px = 1024;
     opt.duration_s = 0.06;
-    FlightCondition flight;
+    cases::FlightCondition flight;
     flight.altitude_m = 2.6;
     RenderFilm(DefaultCase(flight, opt), AnalyticZeroZeroPose, DefaultEvents(), opt, root_ / "case", root_ / "truth");
-    c_ = ReadCase(root_ / "case");
+    c_ = cases::ReadCase(root_ / "case");
   }
   void TearDown() override { std::filesystem::remove_all(root_); }
   std::filesystem::path root_;
-  Case c_;
+  cases::Case c_;
 };
 
 TEST_F(DigitiseDamaged, UnreadableFilmIsAnInputError) {
@@ -414,7 +414,7 @@ TEST_F(DigitiseDamaged, CaseWithAMissingFieldIsAnInputError) {
     if (line.find("fps:") == std::string::npos) kept << line << "\n";
   in.close();
   std::ofstream(yaml, std::ios::trunc) << kept.str();
-  EXPECT_THROW(ReadCase(root_ / "case"), InputError);
+  EXPECT_THROW(cases::ReadCase(root_ / "case"), InputError);
 }
 
 TEST_F(DigitiseDamaged, OverlayAndFramesAreWritten) {

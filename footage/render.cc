@@ -138,7 +138,7 @@ struct SmokePuff {
 };
 
 struct Renderer {
-  const Case& c;
+  const cases::Case& c;
   const RenderOptions& opt;
   PinholeCamera cam;
   UndistortMap map;
@@ -147,7 +147,7 @@ struct Renderer {
   std::vector<SmokePuff> puffs;
   std::vector<FilmEvent> events;
 
-  Renderer(const Case& c_in, const RenderOptions& o, unsigned seed)
+  Renderer(const cases::Case& c_in, const RenderOptions& o, unsigned seed)
       : c(c_in), opt(o), noise(seed * 7919u + 13u) {}
 
   Eigen::Vector3d RayW(const Eigen::Vector2d& n) const {
@@ -178,7 +178,7 @@ struct Renderer {
     if (s <= 0) return NAN;
     const double x = cam.p_WK.x() + s * d_W.x(), z = cam.p_WK.z() + s * d_W.z();
     const double ground_z = -c.flight.altitude_m;
-    for (const SurveyTarget& t : c.survey) {
+    for (const cases::SurveyTarget& t : c.survey) {
       const double dx = x - t.x_m, dz = z - t.z_m;
       const double r = t.radius_m;
       if (dx * dx + dz * dz < r * r) return QuadrantShade(dx, dz);
@@ -193,7 +193,7 @@ struct Renderer {
     background.create(h, w);
     // Survey boards in the image, where the plane needs fine sampling.
     std::vector<cv::Rect> boards;
-    for (const SurveyTarget& t : c.survey) {
+    for (const cases::SurveyTarget& t : c.survey) {
       const Eigen::Vector2d p = cam.Project({t.x_m, 0, t.z_m});
       const Eigen::Vector2d q = cam.Project({t.x_m + 1.4 * t.radius_m, 0, t.z_m});
       const int r = static_cast<int>((q - p).norm() * 1.5) + 4;
@@ -246,7 +246,7 @@ struct Renderer {
     if (ab.z() > 0) {
       const double a = ab.x() / ab.z(), b = ab.y() / ab.z();
       if (InSeatSide(a, b)) {
-        for (const SeatTarget& t : c.targets) {
+        for (const cases::SeatTarget& t : c.targets) {
           const double da = a - t.x_es_m, db = b - t.z_es_m;
           if (da * da + db * db < t.radius_m * t.radius_m) return QuadrantShade(da, db);
         }
@@ -516,8 +516,8 @@ RenderOptions CleanRenderOptions() {
   return o;
 }
 
-Case DefaultCase(const FlightCondition& flight, const RenderOptions& opt) {
-  Case c;
+cases::Case DefaultCase(const cases::FlightCondition& flight, const RenderOptions& opt) {
+  cases::Case c;
   c.id = fmt::format("synthetic-seed{}", opt.seed);
   c.film_file = "film.mkv";
   c.fps = opt.fps;
@@ -639,7 +639,7 @@ class FrameWriterThread {
 
 }  // namespace
 
-void RenderFilm(const Case& c_in, const std::function<SeatPose(double t_s)>& pose_at,
+void RenderFilm(const cases::Case& c_in, const std::function<SeatPose(double t_s)>& pose_at,
                 const std::vector<FilmEvent>& events, const RenderOptions& opt,
                 const std::filesystem::path& case_dir, const std::filesystem::path& truth_dir) {
   CheckOptions(opt);
@@ -647,7 +647,7 @@ void RenderFilm(const Case& c_in, const std::function<SeatPose(double t_s)>& pos
   if (c_in.targets.empty()) throw InputError("render: case", "no seat targets");
   std::filesystem::create_directories(case_dir);
   std::filesystem::create_directories(truth_dir);
-  Case c = c_in;
+  cases::Case c = c_in;
   c.fps = opt.fps;
   if (c.film_file.empty()) c.film_file = "film.mkv";
 
@@ -670,7 +670,7 @@ void RenderFilm(const Case& c_in, const std::function<SeatPose(double t_s)>& pos
   r.EmitSmoke(pose_at, rng);
 
   // The survey as the range knows it: image guesses a few px off.
-  for (SurveyTarget& s : c.survey) {
+  for (cases::SurveyTarget& s : c.survey) {
     const Eigen::Vector2d px = r.cam.Project({s.x_m, 0, s.z_m});
     s.u_px = std::round((px.x() + opt.survey_guess_px * gauss(rng)) * 10) / 10;
     s.v_px = std::round((px.y() + opt.survey_guess_px * gauss(rng)) * 10) / 10;
@@ -678,7 +678,7 @@ void RenderFilm(const Case& c_in, const std::function<SeatPose(double t_s)>& pos
   const double ignition_exposure = opt.pre_roll_s * opt.fps;
   if (opt.write_ignition_frame) c.ignition_frame = ignition_exposure; else c.ignition_frame.reset();
   if (opt.write_intrinsics) {
-    CameraIntrinsics k;
+    cases::CameraIntrinsics k;
     k.fx = r.cam.fx;
     k.fy = r.cam.fy;
     k.cx = r.cam.cx;
@@ -745,7 +745,7 @@ void RenderFilm(const Case& c_in, const std::function<SeatPose(double t_s)>& pos
     if (opt.motion_blur) {
       const SeatPose a = pose_at(t_mid - half), b = pose_at(t_mid + half);
       double motion = 0;
-      for (const SeatTarget& t : c.targets) {
+      for (const cases::SeatTarget& t : c.targets) {
         const Eigen::Vector3d p_S(t.x_es_m, t.y_es_m, t.z_es_m);
         motion = std::max(motion, (r.cam.Project(a.p_WC + a.R_WS * p_S) -
                                    r.cam.Project(b.p_WC + b.R_WS * p_S)).norm());
@@ -804,7 +804,7 @@ void RenderFilm(const Case& c_in, const std::function<SeatPose(double t_s)>& pos
     traj << frame << last_traj_row;
     last_target_rows.clear();
     const Eigen::Vector2d offset = shaken ? shake : Eigen::Vector2d::Zero();
-    for (const SeatTarget& t : c.targets) {
+    for (const cases::SeatTarget& t : c.targets) {
       const Eigen::Vector3d p_W = p.p_WC + p.R_WS * Eigen::Vector3d(t.x_es_m, t.y_es_m, t.z_es_m);
       const Eigen::Vector3d p_K = r.cam.ToCamera(p_W);
       const Eigen::Vector2d px = r.cam.Project(p_W) + offset;
@@ -817,7 +817,7 @@ void RenderFilm(const Case& c_in, const std::function<SeatPose(double t_s)>& pos
       vis *= std::max(0.0, 1 - 2.5 * flash);
       last_target_rows.push_back(fmt::format(",{},{:.4f},{:.4f},{:.3f}\n", t.name, px.x(), px.y(), vis));
     }
-    for (const SurveyTarget& s : c.survey) {
+    for (const cases::SurveyTarget& s : c.survey) {
       const Eigen::Vector2d px = r.cam.Project({s.x_m, 0, s.z_m}) + offset;
       const double vis = r.Transmission(px, s.radius_m * r.cam.fx / r.cam.ToCamera({s.x_m, 0, s.z_m}).z(),
                                         t_mid) * std::max(0.0, 1 - 2.5 * flash);
@@ -831,7 +831,7 @@ void RenderFilm(const Case& c_in, const std::function<SeatPose(double t_s)>& pos
   writer.release();
   std::filesystem::rename(film_tmp, film_path);
   if (opt.write_timestamps) WriteFileAtomically(case_dir / "timestamps.csv", stamps.str());
-  WriteCase(c, case_dir);
+  cases::WriteCase(c, case_dir);
 
   WriteFileAtomically(truth_dir / "trajectory.csv", traj.str());
   WriteFileAtomically(truth_dir / "targets.csv", targets_csv.str());

@@ -82,7 +82,7 @@ RenderOptions CleanRenderOptions();
 // in the plane y = 0 around the run, four quadrant targets on the seat's
 // left side (y_es = 0.30 m). Image guesses of the survey are filled in by
 // RenderFilm.
-Case DefaultCase(const FlightCondition& flight, const RenderOptions& opt);
+cases::Case DefaultCase(const cases::FlightCondition& flight, const RenderOptions& opt);
 
 // The K-36DM sequence: catapult at t = 0, rocket at 0.2 s, headrest
 // charge at 1.0 s.
@@ -98,7 +98,7 @@ SeatPose AnalyticZeroZeroPose(double t_s);
 // film.json). `c` gives the survey and seat targets and the flight; its
 // film and camera blocks are filled in from `opt`. Throws InputError when
 // `opt` is out of range, std::runtime_error if the film cannot be written.
-void RenderFilm(const Case& c, const std::function<SeatPose(double t_s)>& pose_at,
+void RenderFilm(const cases::Case& c, const std::function<SeatPose(double t_s)>& pose_at,
                 const std::vector<FilmEvent>& events, const RenderOptions& opt,
                 const std::filesystem::path& case_dir,
                 const std::filesystem::path& truth_dir);

@@ -26,7 +26,7 @@ std::filesystem::path Render(const std::string& name, const RenderOptions& opt) 
   const auto root =
       std::filesystem::temp_directory_path() / ("ejectid_render_test_" + name + "_" + std::to_string(getpid()));
   std::filesystem::remove_all(root);
-  FlightCondition flight;
+  cases::FlightCondition flight;
   flight.altitude_m = 2.6;
   RenderFilm(DefaultCase(flight, opt), AnalyticZeroZeroPose, DefaultEvents(), opt, root / "case", root / "truth");
   return root;

@@ -33,7 +33,7 @@ inline double PilotShade(double a, double b) {
 }
 
 // Four quadrant targets spread over the side plate's height and depth.
-inline std::vector<SeatTarget> SeatTargetsK36(double radius_m = 0.10) {
+inline std::vector<cases::SeatTarget> SeatTargetsK36(double radius_m = 0.10) {
   return {{"base_front", 0.40, kSideY, 0.07, radius_m},
           {"base_rear", -0.04, kSideY, 0.07, radius_m},
           {"back", -0.03, kSideY, 0.62, radius_m},
