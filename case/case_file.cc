@@ -14,6 +14,7 @@
 #include "common/atomic_write.h"
 #include "common/input_error.h"
 #include "common/text.h"
+#include "common/yaml_reader.h"
 
 namespace ejectid::cases {
 namespace fs = std::filesystem;
@@ -36,124 +37,6 @@ std::string ReadWholeFile(const fs::path& file) {
   return text;
 }
 
-// Reads typed fields from a YAML map, naming the file and the field's path
-// ("survey[2].x_m") and its line in every error.
-class Reader {
- public:
-  explicit Reader(std::string file) : file_(std::move(file)) {}
-
-  [[noreturn]] void Fail(const std::string& path, const YAML::Node& node,
-                         const std::string& what) const {
-    std::string where = file_ + ": " + path;
-    const YAML::Mark mark = node.Mark();
-    if (!mark.is_null()) where += " (line " + std::to_string(mark.line + 1) + ")";
-    throw InputError(where, what);
-  }
-  [[noreturn]] void FailNoMark(const std::string& path, const std::string& what) const {
-    throw InputError(file_ + ": " + path, what);
-  }
-
-  static std::string Join(const std::string& parent, const std::string& key) {
-    return parent.empty() ? key : parent + "." + key;
-  }
-
-  // The child `key` of map `map`; an undefined node when absent.
-  static YAML::Node Child(const YAML::Node& map, const std::string& key) {
-    for (const auto& kv : map)
-      if (kv.first.IsScalar() && kv.first.Scalar() == key) return kv.second;
-    return YAML::Node(YAML::NodeType::Undefined);
-  }
-
-  YAML::Node Map(const YAML::Node& parent, const std::string& parent_path,
-                 const std::string& key, bool required) const {
-    const YAML::Node node = Child(parent, key);
-    const std::string path = Join(parent_path, key);
-    if (!node.IsDefined() || node.IsNull()) {
-      if (required) Fail(path, parent, "missing field");
-      return YAML::Node(YAML::NodeType::Undefined);
-    }
-    if (!node.IsMap()) Fail(path, node, "expected a map of fields");
-    return node;
-  }
-
-  YAML::Node Sequence(const YAML::Node& parent, const std::string& parent_path,
-                      const std::string& key) const {
-    const YAML::Node node = Child(parent, key);
-    const std::string path = Join(parent_path, key);
-    if (!node.IsDefined() || node.IsNull()) Fail(path, parent, "missing field");
-    if (!node.IsSequence()) Fail(path, node, "expected a list");
-    return node;
-  }
-
-  std::string String(const YAML::Node& parent, const std::string& parent_path,
-                     const std::string& key) const {
-    const YAML::Node node = Child(parent, key);
-    const std::string path = Join(parent_path, key);
-    if (!node.IsDefined() || node.IsNull()) Fail(path, parent, "missing field");
-    if (!node.IsScalar()) Fail(path, node, "expected text");
-    if (node.Scalar().empty()) Fail(path, node, "is empty");
-    return node.Scalar();
-  }
-
-  double NumberAt(const YAML::Node& node, const std::string& path) const {
-    if (!node.IsScalar()) Fail(path, node, "expected a number");
-    std::string text = node.Scalar();
-    // YAML 1.2 core schema spellings of the special values: reject them by
-    // name rather than let them through as NaN or inf.
-    static const std::set<std::string> kSpecial = {
-        ".nan", ".NaN", ".NAN", ".inf", ".Inf", ".INF", "+.inf", "+.Inf", "+.INF",
-        "-.inf", "-.Inf", "-.INF", "nan", "NaN", "inf", "-inf", "+inf", "Infinity", "-Infinity"};
-    if (kSpecial.count(text)) Fail(path, node, "'" + text + "' is not a finite number");
-    const char* begin = text.data();
-    const char* end = text.data() + text.size();
-    if (begin != end && *begin == '+') ++begin;
-    double value = 0;
-    const auto [ptr, ec] = std::from_chars(begin, end, value);
-    if (ec == std::errc::result_out_of_range) Fail(path, node, "'" + text + "' is out of range");
-    if (ec != std::errc() || ptr != end || begin == end)
-      Fail(path, node, "expected a number, got '" + text + "'");
-    if (!std::isfinite(value)) Fail(path, node, "'" + text + "' is not a finite number");
-    if (std::abs(value) > kMaxInputMagnitude)
-      Fail(path, node, text + " is implausibly large (|value| > 1e9)");
-    return value;
-  }
-
-  std::optional<double> OptionalNumber(const YAML::Node& parent, const std::string& parent_path,
-                                       const std::string& key) const {
-    const YAML::Node node = Child(parent, key);
-    if (!node.IsDefined() || node.IsNull()) return std::nullopt;
-    return NumberAt(node, Join(parent_path, key));
-  }
-
-  double Number(const YAML::Node& parent, const std::string& parent_path,
-                const std::string& key) const {
-    const YAML::Node node = Child(parent, key);
-    if (!node.IsDefined() || node.IsNull()) Fail(Join(parent_path, key), parent, "missing field");
-    return NumberAt(node, Join(parent_path, key));
-  }
-
-  double Positive(const YAML::Node& parent, const std::string& parent_path,
-                  const std::string& key) const {
-    const double v = Number(parent, parent_path, key);
-    if (!(v > 0)) Fail(Join(parent_path, key), Child(parent, key), "must be > 0, got " + Child(parent, key).Scalar());
-    return v;
-  }
-
-  double InRange(const YAML::Node& parent, const std::string& parent_path,
-                 const std::string& key, double lo, double hi) const {
-    const double v = Number(parent, parent_path, key);
-    if (v < lo || v > hi) {
-      std::ostringstream what;
-      what << "must be in [" << lo << ", " << hi << "], got " << Child(parent, key).Scalar();
-      Fail(Join(parent_path, key), Child(parent, key), what.str());
-    }
-    return v;
-  }
-
- private:
-  std::string file_;
-};
-
 // True when every point lies on one line: the plane y = 0 is then not
 // pinned down and the camera cannot be calibrated from the survey.
 bool Collinear(const std::vector<SurveyTarget>& survey) {
@@ -174,31 +57,35 @@ bool Collinear(const std::vector<SurveyTarget>& survey) {
 }
 
 Case FromYaml(const YAML::Node& root, const std::string& name) {
-  const Reader r(name);
+  const YamlReader r(name);
+  r.RejectUnknownKeys(root, "", {"format", "id", "seat", "film", "camera", "survey", "targets", "flight",
+                                 "atmosphere"});
   Case c;
   c.format = r.String(root, "", "format");
   if (c.format != kCaseFormat)
-    r.Fail("format", Reader::Child(root, "format"),
+    r.Fail("format", YamlReader::Find(root, "format"),
            "unsupported format '" + c.format + "' (this reader knows " + kCaseFormat + ")");
   c.id = r.String(root, "", "id");
-  if (Reader::Child(root, "seat").IsDefined()) c.seat = r.String(root, "", "seat");
+  if (YamlReader::Find(root, "seat").IsDefined()) c.seat = r.String(root, "", "seat");
 
   const YAML::Node film = r.Map(root, "", "film", true);
+  r.RejectUnknownKeys(film, "film", {"file", "fps", "ignition_frame"});
   c.film_file = r.String(film, "film", "file");
   c.fps = r.Positive(film, "film", "fps");
   c.ignition_frame = r.OptionalNumber(film, "film", "ignition_frame");
 
   if (const YAML::Node cam = r.Map(root, "", "camera", false); cam.IsDefined()) {
+    r.RejectUnknownKeys(cam, "camera", {"fx", "fy", "cx", "cy", "dist"});
     CameraIntrinsics k;
     k.fx = r.Positive(cam, "camera", "fx");
     k.fy = r.Positive(cam, "camera", "fy");
     k.cx = r.Number(cam, "camera", "cx");
     k.cy = r.Number(cam, "camera", "cy");
-    const YAML::Node dist = Reader::Child(cam, "dist");
+    const YAML::Node dist = YamlReader::Find(cam, "dist");
     if (dist.IsDefined() && !dist.IsNull()) {
       if (!dist.IsSequence()) r.Fail("camera.dist", dist, "expected a list of numbers");
       for (size_t i = 0; i < dist.size(); ++i)
-        k.dist.push_back(r.NumberAt(dist[i], "camera.dist[" + std::to_string(i) + "]"));
+        k.dist.push_back(r.Number(dist[i], "camera.dist[" + std::to_string(i) + "]"));
       // The lengths OpenCV's distortion models accept.
       static const std::set<size_t> kLengths = {4, 5, 8, 12, 14};
       if (!kLengths.count(k.dist.size()))
@@ -214,6 +101,7 @@ Case FromYaml(const YAML::Node& root, const std::string& name) {
   for (size_t i = 0; i < survey.size(); ++i) {
     const std::string path = "survey[" + std::to_string(i) + "]";
     if (!survey[i].IsMap()) r.Fail(path, survey[i], "expected a map of fields");
+    r.RejectUnknownKeys(survey[i], path, {"name", "x_m", "z_m", "radius_m", "u_px", "v_px"});
     SurveyTarget t;
     t.name = r.String(survey[i], path, "name");
     if (!names.insert(t.name).second)
@@ -236,6 +124,7 @@ Case FromYaml(const YAML::Node& root, const std::string& name) {
   for (size_t i = 0; i < targets.size(); ++i) {
     const std::string path = "targets[" + std::to_string(i) + "]";
     if (!targets[i].IsMap()) r.Fail(path, targets[i], "expected a map of fields");
+    r.RejectUnknownKeys(targets[i], path, {"name", "x_es_m", "y_es_m", "z_es_m", "radius_m"});
     SeatTarget t;
     t.name = r.String(targets[i], path, "name");
     if (!names.insert(t.name).second)
@@ -249,6 +138,8 @@ Case FromYaml(const YAML::Node& root, const std::string& name) {
   if (c.targets.empty()) r.Fail("targets", targets, "needs at least one seat target");
 
   const YAML::Node flight = r.Map(root, "", "flight", true);
+  r.RejectUnknownKeys(flight, "flight",
+                      {"speed_mps", "alpha_deg", "pitch_deg", "bank_deg", "altitude_m", "wind_mps"});
   // A seat leaves an aircraft below Mach 3 or so; angles are plain degrees.
   c.flight.speed_mps = r.InRange(flight, "flight", "speed_mps", 0, 1000);
   c.flight.alpha_deg = r.InRange(flight, "flight", "alpha_deg", -180, 180);
@@ -258,6 +149,7 @@ Case FromYaml(const YAML::Node& root, const std::string& name) {
   c.flight.wind_mps = r.OptionalNumber(flight, "flight", "wind_mps");
 
   if (const YAML::Node atm = r.Map(root, "", "atmosphere", false); atm.IsDefined()) {
+    r.RejectUnknownKeys(atm, "atmosphere", {"temperature_K", "pressure_Pa"});
     Atmosphere a;
     a.temperature_K = r.Positive(atm, "atmosphere", "temperature_K");
     a.pressure_Pa = r.Positive(atm, "atmosphere", "pressure_Pa");
@@ -297,15 +189,7 @@ std::string OptNum(const std::optional<double>& v) { return v ? Num(*v) : "null"
 }  // namespace
 
 Case ParseCase(const std::string& input, const std::string& name) {
-  const std::string text = CheckedText(input, name);
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw InputError(name + ":" + std::to_string(e.mark.line + 1),
-                     "column " + std::to_string(e.mark.column + 1) + ": not valid YAML: " + e.msg);
-  }
-  if (!root.IsDefined() || root.IsNull()) throw InputError(name, "empty file");
+  const YAML::Node root = LoadYaml(input, name);
   if (!root.IsMap()) throw InputError(name, "expected a map of fields at the top level");
   try {
     return FromYaml(root, name);

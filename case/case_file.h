@@ -60,9 +60,11 @@ struct Case {
 // of the wrong type, non-finite or out of range (fps <= 0, radius <= 0,
 // fewer than 4 survey targets, a survey whose points are collinear, no seat
 // targets, an unknown format version).
-// `seat` may be left out (the built-in k36dm); fields the spec does not
-// name are ignored, so that a later version's file still reads. Errors name
-// the field's path with 0-based list indices: "survey[2].x_m".
+// `seat` may be left out (the built-in k36dm); a field the spec does not
+// name is refused with its line (a misspelt `ignition_frame` would else
+// read as absent and switch to finding the flash). A later version names
+// itself in `format`. Errors name the field's path with 0-based list
+// indices and its line: "survey[2].x_m (line 17)".
 Case ReadCase(const std::filesystem::path& dir_or_file);
 
 // The same from text in memory; `name` stands for the file in errors.

@@ -224,11 +224,37 @@ TEST(CaseFileTest, RejectsWrongTypes) {
                "expected a number, got 'high'");
   EXPECT_ERROR(Edited("  fps: 500.0", "  fps: [500]"), "film\\.fps", "expected a number");
   EXPECT_ERROR(Edited("  file: film.mkv", "  file: {a: 1}"), "film\\.file", "expected text");
-  EXPECT_ERROR(Edited("film:\n  file: film.mkv\n  fps: 500.0", "film: 3\nx:\n  fps: 500.0"), "film",
-               "expected a map of fields");
+  EXPECT_ERROR(std::regex_replace(std::string(kSpecExample), std::regex("film:\n(  .*\n|\\s+#.*\n)*"), "film: 3\n"),
+               "film", "expected a map of fields");
   EXPECT_ERROR(Edited("  dist: [-0.1, 0.01, 0.0, 0.0, 0.0]", "  dist: [-0.1, x, 0.0, 0.0, 0.0]"),
                "camera\\.dist\\[1\\]", "expected a number");
-  EXPECT_ERROR(Edited("targets:", "targets: 7\nold_targets:"), "targets", "expected a list");
+  EXPECT_ERROR(Edited("targets:", "targets: 7\nx:"), "x", "unknown field 'x'");
+}
+
+TEST(CaseFileTest, RejectsUnknownFieldsNamingTheKeyAndLine) {
+  // A misspelt ignition frame must not read as absent (which would switch
+  // the time base to the flash).
+  const std::string msg = ErrorOf(Edited("  ignition_frame: 12.0", "  ignition_fram: 12.0"));
+  EXPECT_EQ(msg.rfind("case.yaml: film.ignition_fram (line 7): unknown field 'ignition_fram'", 0), 0u) << msg;
+  EXPECT_ERROR(Edited("flight:", "flihgt: {}\nflight:"), "flihgt", "unknown field 'flihgt'");
+  EXPECT_ERROR(Edited("  fx: 1450.0", "  f: 1450.0"), "camera\\.f", "unknown field 'f'");
+  EXPECT_ERROR(Edited("radius_m: 0.35, u_px: 212.4", "radius_m: 0.35, u: 212.4"), "survey\\[1\\]\\.u",
+               "unknown field 'u'");
+  EXPECT_ERROR(Edited("y_es_m: 0.30, z_es_m: 0.05", "y_m: 0.30, z_es_m: 0.05"), "targets\\[1\\]\\.y_m",
+               "unknown field 'y_m'");
+  EXPECT_ERROR(Edited("  wind_mps: null", "  wind: 3"), "flight\\.wind", "unknown field 'wind'");
+  EXPECT_ERROR(Edited("  pressure_Pa: 101325.0", "  pressure_hPa: 1013.25"), "atmosphere\\.pressure_hPa",
+               "unknown field");
+  EXPECT_ERROR(Edited("  fx: 1450.0", "  ? [a]\n  : 1\n  fx: 1450.0"), "camera", "a key must be plain text");
+}
+
+TEST(CaseFileTest, ImageGuessesOfTheSurveyAreOptional) {
+  std::string text = kSpecExample;
+  text = std::regex_replace(text, std::regex(", u_px: [0-9.]+, v_px: [0-9.]+"), "");
+  const Case c = ParseCase(text, "case.yaml");
+  ASSERT_EQ(c.survey.size(), 4u);
+  for (const SurveyTarget& t : c.survey) EXPECT_FALSE(t.u_px || t.v_px) << t.name;
+  EXPECT_EQ(ParseCase(FormatCase(c), "again.yaml").survey[0].u_px, std::nullopt);
 }
 
 TEST(CaseFileTest, RejectsNanAndInf) {

@@ -5,59 +5,14 @@
 #include <sstream>
 
 #include "common/input_error.h"
-#include "common/text.h"
+#include "common/yaml_reader.h"
 #include "model/k36dm_yaml.h"  // generated: kK36dmYaml
-#include "yaml-cpp/yaml.h"
 #include "common/units.h"
 
 namespace ejectid::model {
 namespace {
 
-class Reader {
- public:
-  explicit Reader(std::string file) : file_(std::move(file)) {}
-
-  [[noreturn]] void Fail(const std::string& field, const std::string& what) const {
-    throw InputError(file_ + ": " + field, what);
-  }
-
-  YAML::Node Child(const YAML::Node& node, const std::string& key,
-                   const std::string& field) const {
-    if (!node.IsMap()) Fail(field, "expected a mapping");
-    YAML::Node child = node[key];
-    if (!child) Fail(field.empty() ? key : field + "." + key, "missing");
-    return child;
-  }
-
-  double Number(const YAML::Node& node, const std::string& field) const {
-    if (!node.IsScalar()) Fail(field, "expected a number");
-    double v;
-    try {
-      v = node.as<double>();
-    } catch (const YAML::Exception&) {
-      Fail(field, "expected a number, got '" + node.Scalar() + "'");
-    }
-    if (!std::isfinite(v)) Fail(field, "must be finite");
-    if (std::abs(v) > 1e9) Fail(field, "value out of range");
-    return v;
-  }
-
-  std::string Text(const YAML::Node& node, const std::string& field) const {
-    if (!node.IsScalar()) Fail(field, "expected text");
-    return node.Scalar();
-  }
-
-  std::vector<double> Numbers(const YAML::Node& node, const std::string& field) const {
-    if (!node.IsSequence()) Fail(field, "expected a list of numbers");
-    std::vector<double> out;
-    for (std::size_t i = 0; i < node.size(); ++i)
-      out.push_back(Number(node[i], field + "[" + std::to_string(i) + "]"));
-    return out;
-  }
-
- private:
-  std::string file_;
-};
+using Reader = YamlReader;
 
 UniformTable ReadTable(const Reader& r, const YAML::Node& aero, const std::string& grid_key,
                        const std::string& key, int expected, bool periodic) {
@@ -94,15 +49,7 @@ SeatDefinition ParseSeatDefinition(const std::string& yaml_text, const std::stri
 
 SeatDefinition ParseSeatDefinitionUnchecked(const std::string& yaml_text, const std::string& name) {
   const Reader r(name);
-  YAML::Node root;
-  // Bytes first: yaml-cpp would pass invalid UTF-8 through into names.
-  const std::string text = CheckedText(yaml_text, name);
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw InputError(name + ":" + std::to_string(e.mark.line + 1), "not valid YAML: " + e.msg);
-  }
-  if (!root || root.IsNull()) throw InputError(name, "empty seat definition");
+  const YAML::Node root = LoadYaml(yaml_text, name);
   SeatDefinition def;
   const std::string format = r.Text(r.Child(root, "format", ""), "format");
   if (format != "ejectid-seat/1") r.Fail("format", "expected 'ejectid-seat/1', got '" + format + "'");
@@ -114,7 +61,7 @@ SeatDefinition ParseSeatDefinitionUnchecked(const std::string& yaml_text, const 
   for (auto it = params.begin(); it != params.end(); ++it) {
     if (!it->first.IsScalar()) r.Fail("parameters", "a parameter name must be plain text");
     const std::string key = it->first.as<std::string>();
-    if (ParamFromName(key) == kNumParams) r.Fail("parameters." + key, "unknown parameter");
+    if (ParamFromName(key) == kNumParams) r.Fail("parameters." + key, it->second, "unknown parameter");
   }
   for (int i = 0; i < kNumParams; ++i) {
     const std::string key(infos[i].name);

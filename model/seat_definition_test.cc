@@ -73,6 +73,27 @@ TEST(SeatDefinition, NanInATableIsNamed) {
   ExpectRejected(yaml, "aero.C_A[0]");
 }
 
+TEST(SeatDefinition, ErrorsGiveTheLine) {
+  // The same reader as case.yaml's: the field, then its line.
+  const std::string yaml = std::regex_replace(Builtin(), std::regex("T_I_N: \\{value: 27000"),
+                                              "T_I_N: {value: .inf");
+  try {
+    ParseSeatDefinition(yaml, "seat.yaml");
+    FAIL() << "accepted an infinite catapult force";
+  } catch (const InputError& e) {
+    EXPECT_TRUE(std::regex_search(e.what(), std::regex("^seat\\.yaml: parameters\\.T_I_N\\.value \\(line \\d+\\): "
+                                                       "'\\.inf' is not a finite number")))
+        << e.what();
+  }
+  try {
+    ParseSeatDefinition(std::regex_replace(Builtin(), std::regex("  C_D:"), "  C_DD:"), "seat.yaml");
+    FAIL() << "accepted an unknown parameter";
+  } catch (const InputError& e) {
+    EXPECT_TRUE(std::regex_search(e.what(), std::regex("parameters\\.C_DD \\(line \\d+\\): unknown parameter")))
+        << e.what();
+  }
+}
+
 TEST(SeatDefinition, TextInANumberIsNamed) {
   const std::string yaml = std::regex_replace(Builtin(), std::regex("T_I_N: \\{value: 27000"),
                                               "T_I_N: {value: strong");

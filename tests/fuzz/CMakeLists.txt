@@ -22,14 +22,15 @@ endfunction()
 
 set(EJECTID_FUZZ_COMMON ${CMAKE_SOURCE_DIR}/common/atomic_write.cc
                         ${CMAKE_SOURCE_DIR}/common/text.cc)
+set(EJECTID_FUZZ_YAML ${CMAKE_SOURCE_DIR}/common/yaml_reader.cc)
 ejectid_fuzzer(digitised_fuzz digitised_fuzz.cc
   ${CMAKE_SOURCE_DIR}/digitised/digitised_csv.cc ${EJECTID_FUZZ_COMMON})
 ejectid_fuzzer(case_fuzz case_fuzz.cc
-  ${CMAKE_SOURCE_DIR}/case/case_file.cc ${EJECTID_FUZZ_COMMON} LIBS yaml-cpp)
+  ${CMAKE_SOURCE_DIR}/case/case_file.cc ${EJECTID_FUZZ_COMMON} ${EJECTID_FUZZ_YAML} LIBS yaml-cpp)
 ejectid_fuzzer(timestamps_fuzz timestamps_fuzz.cc
-  ${CMAKE_SOURCE_DIR}/case/case_file.cc ${EJECTID_FUZZ_COMMON} LIBS yaml-cpp)
+  ${CMAKE_SOURCE_DIR}/case/case_file.cc ${EJECTID_FUZZ_COMMON} ${EJECTID_FUZZ_YAML} LIBS yaml-cpp)
 ejectid_fuzzer(fitted_fuzz fitted_fuzz.cc ${CMAKE_SOURCE_DIR}/model/fitted_params.cc
   ${CMAKE_SOURCE_DIR}/model/params.cc ${EJECTID_FUZZ_COMMON} LIBS nlohmann_json::nlohmann_json)
 ejectid_fuzzer(seat_fuzz seat_fuzz.cc ${CMAKE_SOURCE_DIR}/model/seat_definition.cc
-  ${CMAKE_SOURCE_DIR}/model/params.cc ${EJECTID_FUZZ_COMMON} LIBS yaml-cpp Eigen3::Eigen)
+  ${CMAKE_SOURCE_DIR}/model/params.cc ${EJECTID_FUZZ_COMMON} ${EJECTID_FUZZ_YAML} LIBS yaml-cpp Eigen3::Eigen)
 target_include_directories(seat_fuzz PRIVATE ${CMAKE_BINARY_DIR}/model/generated)
