@@ -639,6 +639,176 @@ class FrameWriterThread {
 
 }  // namespace
 
+namespace {
+
+// The camera of `opt` in `r`, its pixel map and the static background
+// (sky, ground, survey) with the lens's blur.
+void SetUpCamera(const RenderOptions& opt, Renderer* r) {
+  r->cam.fx = r->cam.fy = opt.camera.focal_px;
+  r->cam.cx = (opt.width_px - 1) / 2.0 + opt.camera.principal_offset_px.x();
+  r->cam.cy = (opt.height_px - 1) / 2.0 + opt.camera.principal_offset_px.y();
+  r->cam.dist = opt.camera.dist;
+  r->cam.p_WK = opt.camera.p_WK;
+  r->cam.R_KW = LookAt(opt.camera.p_WK, opt.camera.p_W_look);
+  r->map.Build(r->cam, opt.width_px, opt.height_px);
+  r->BuildBackground();
+  if (opt.optics_blur_px > 0) cv::GaussianBlur(r->background, r->background, cv::Size(0, 0), opt.optics_blur_px);
+}
+
+// What the range writes in case.yaml: survey image guesses a few px off,
+// the ignition frame and the intrinsics, where `opt` asks for them.
+void DeclareCase(const RenderOptions& opt, const PinholeCamera& cam, std::mt19937& rng,
+                 std::normal_distribution<double>& gauss, cases::Case* c) {
+  for (cases::SurveyTarget& s : c->survey) {
+    const Eigen::Vector2d px = cam.Project({s.x_m, 0, s.z_m});
+    s.u_px = std::round((px.x() + opt.survey_guess_px * gauss(rng)) * 10) / 10;
+    s.v_px = std::round((px.y() + opt.survey_guess_px * gauss(rng)) * 10) / 10;
+  }
+  if (opt.write_ignition_frame) c->ignition_frame = opt.pre_roll_s * opt.fps; else c->ignition_frame.reset();
+  if (opt.write_intrinsics) {
+    cases::CameraIntrinsics k;
+    k.fx = cam.fx;
+    k.fy = cam.fy;
+    k.cx = cam.cx;
+    k.cy = cam.cy;
+    k.dist = cam.dist;
+    c->camera = k;
+  } else {
+    c->camera.reset();
+  }
+}
+
+// The seat's poses over one exposure: enough sub-exposure samples that
+// blur steps stay below ~0.3 px.
+std::vector<SeatPose> ExposurePoses(const std::function<SeatPose(double t_s)>& pose_at, const cases::Case& c,
+                                    const PinholeCamera& cam, double t_mid, double half) {
+  int n_t = 1;
+  if (half > 0) {
+    const SeatPose a = pose_at(t_mid - half), b = pose_at(t_mid + half);
+    double motion = 0;
+    for (const cases::SeatTarget& t : c.targets) {
+      const Eigen::Vector3d p_S(t.x_es_m, t.y_es_m, t.z_es_m);
+      motion = std::max(motion, (cam.Project(a.p_WC + a.R_WS * p_S) - cam.Project(b.p_WC + b.R_WS * p_S)).norm());
+    }
+    n_t = std::clamp(static_cast<int>(std::ceil(motion / 0.25)), 1, 16);
+  }
+  std::vector<SeatPose> poses;
+  for (int k = 0; k < n_t; ++k) {
+    const double t = n_t == 1 ? t_mid : t_mid - half + 2 * half * (k + 0.5) / n_t;
+    SeatPose p = pose_at(t);
+    p.t_s = t;
+    poses.push_back(p);
+  }
+  return poses;
+}
+
+// One exposure as the sensor records it: seat (with the lens's blur),
+// smoke, flash, shake, noise and compression. *flash: the flash over it.
+cv::Mat1b ExposeFrame(const RenderOptions& opt, Renderer& r, const std::vector<SeatPose>& poses, double t_mid,
+                      const Eigen::Vector2d& shake, SensorNoise& noise, std::mt19937& rng, double* flash) {
+  const double dt = 1.0 / opt.fps;
+  cv::Mat1f img, shaken_img;
+  cv::Mat1b out;
+  r.background.copyTo(img);
+  // Only the seat's region changes; the background already has the PSF.
+  const cv::Rect drawn = r.DrawSeat(img, poses);
+  if (drawn.area() > 0 && opt.optics_blur_px > 0) {
+    const int m = static_cast<int>(std::ceil(3 * opt.optics_blur_px)) + 1;
+    const cv::Rect roi = cv::Rect(drawn.x - m, drawn.y - m, drawn.width + 2 * m, drawn.height + 2 * m) &
+                         cv::Rect(0, 0, img.cols, img.rows);
+    cv::Mat1f diff = img(roi) - r.background(roi);
+    cv::GaussianBlur(diff, diff, cv::Size(0, 0), opt.optics_blur_px);
+    cv::add(r.background(roi), diff, img(roi));
+  }
+  const double exp_half = 0.5 * opt.shutter * dt;
+  *flash = r.FlashOver(t_mid - exp_half, t_mid + exp_half);
+  r.DrawSmoke(img, t_mid, *flash);
+  if (*flash > 1e-4) img = img * (1 + 0.6 * *flash) + 255.0 * *flash;
+  if (opt.shake_px > 0) {
+    cv::sepFilter2D(img, shaken_img, CV_32F, ShiftKernel(shake.x()), ShiftKernel(shake.y()), cv::Point(-1, -1), 0,
+                    cv::BORDER_REPLICATE);
+    std::swap(img, shaken_img);
+  }
+  if (opt.read_noise_dn > 0 || opt.shot_noise_gain > 0) {
+    noise.AddTo(img, out, rng);
+  } else {
+    img.convertTo(out, CV_8U);
+  }
+  if (opt.jpeg_quality > 0) {
+    std::vector<uchar> buf;
+    cv::imencode(".jpg", out, buf, {cv::IMWRITE_JPEG_QUALITY, opt.jpeg_quality});
+    out = cv::imdecode(buf, cv::IMREAD_GRAYSCALE);
+  }
+  return out;
+}
+
+// targets.csv's rows of one frame (after its frame number): each target's
+// true pixel (with the frame's shake) and how much of it is in view.
+std::vector<std::string> TargetTruthRows(const RenderOptions& opt, const Renderer& r, const cases::Case& c,
+                                         const SeatPose& p, double t_mid, const Eigen::Vector2d& offset,
+                                         double flash) {
+  std::vector<std::string> rows;
+  for (const cases::SeatTarget& t : c.targets) {
+    const Eigen::Vector3d p_W = p.p_WC + p.R_WS * Eigen::Vector3d(t.x_es_m, t.y_es_m, t.z_es_m);
+    const Eigen::Vector3d p_K = r.cam.ToCamera(p_W);
+    const Eigen::Vector2d px = r.cam.Project(p_W) + offset;
+    const double r_px = t.radius_m * r.cam.fx / p_K.z();
+    double vis = r.Transmission(px, r_px, t_mid);
+    if (px.x() < r_px || px.y() < r_px || px.x() > opt.width_px - 1 - r_px || px.y() > opt.height_px - 1 - r_px)
+      vis = 0;
+    // The flash's glare hides a target as smoke does.
+    vis *= std::max(0.0, 1 - 2.5 * flash);
+    rows.push_back(fmt::format(",{},{:.4f},{:.4f},{:.3f}\n", t.name, px.x(), px.y(), vis));
+  }
+  for (const cases::SurveyTarget& s : c.survey) {
+    const Eigen::Vector2d px = r.cam.Project({s.x_m, 0, s.z_m}) + offset;
+    const double vis = r.Transmission(px, s.radius_m * r.cam.fx / r.cam.ToCamera({s.x_m, 0, s.z_m}).z(), t_mid) *
+                       std::max(0.0, 1 - 2.5 * flash);
+    rows.push_back(fmt::format(",{},{:.4f},{:.4f},{:.3f}\n", s.name, px.x(), px.y(), vis));
+  }
+  return rows;
+}
+
+// film.json: what the renderer did (options, frame faults, events, camera).
+nlohmann::json FilmJson(const RenderOptions& opt, const std::vector<FilmEvent>& events, const PinholeCamera& cam,
+                        int frames, int n_exposures, const nlohmann::json& duplicated, const nlohmann::json& dropped) {
+  nlohmann::json film;
+  film["seed"] = opt.seed;
+  film["fps"] = opt.fps;
+  film["frames"] = frames;
+  film["exposures"] = n_exposures;
+  film["width_px"] = opt.width_px;
+  film["height_px"] = opt.height_px;
+  film["ignition_frame"] = opt.pre_roll_s * opt.fps;
+  film["duplicated_frames"] = duplicated;
+  film["dropped_exposures"] = dropped;
+  film["shutter"] = opt.shutter;
+  film["motion_blur"] = opt.motion_blur;
+  film["optics_blur_px"] = opt.optics_blur_px;
+  film["read_noise_dn"] = opt.read_noise_dn;
+  film["shot_noise_gain"] = opt.shot_noise_gain;
+  film["jpeg_quality"] = opt.jpeg_quality;
+  film["shake_px"] = opt.shake_px;
+  nlohmann::json smoke = nlohmann::json::array();
+  for (const FilmEvent& e : events)
+    smoke.push_back({{"name", e.name}, {"t_s", e.t_s}, {"burn_s", e.burn_s}, {"flash", e.flash},
+                     {"smoke", e.smoke}, {"flame_length_m", e.flame_length_m}});
+  film["events"] = smoke;
+  nlohmann::json camera;
+  camera["fx"] = cam.fx;
+  camera["fy"] = cam.fy;
+  camera["cx"] = cam.cx;
+  camera["cy"] = cam.cy;
+  camera["dist"] = cam.dist;
+  camera["p_WK"] = {cam.p_WK.x(), cam.p_WK.y(), cam.p_WK.z()};
+  std::vector<double> R(cam.R_KW.data(), cam.R_KW.data() + 9);
+  camera["R_KW_colmajor"] = R;
+  film["camera"] = camera;
+  return film;
+}
+
+}  // namespace
+
 void RenderFilm(const cases::Case& c_in, const std::function<SeatPose(double t_s)>& pose_at,
                 const std::vector<FilmEvent>& events, const RenderOptions& opt,
                 const std::filesystem::path& case_dir, const std::filesystem::path& truth_dir) {
@@ -653,41 +823,13 @@ void RenderFilm(const cases::Case& c_in, const std::function<SeatPose(double t_s
 
   Renderer r(c, opt, opt.seed);
   r.events = events;
-  r.cam.fx = r.cam.fy = opt.camera.focal_px;
-  r.cam.cx = (opt.width_px - 1) / 2.0 + opt.camera.principal_offset_px.x();
-  r.cam.cy = (opt.height_px - 1) / 2.0 + opt.camera.principal_offset_px.y();
-  r.cam.dist = opt.camera.dist;
-  r.cam.p_WK = opt.camera.p_WK;
-  r.cam.R_KW = LookAt(opt.camera.p_WK, opt.camera.p_W_look);
-  r.map.Build(r.cam, opt.width_px, opt.height_px);
-  r.BuildBackground();
-  if (opt.optics_blur_px > 0)
-    cv::GaussianBlur(r.background, r.background, cv::Size(0, 0), opt.optics_blur_px);
-
+  SetUpCamera(opt, &r);
   std::mt19937 rng(opt.seed);
   std::normal_distribution<double> gauss(0, 1);
   std::uniform_real_distribution<double> unif(0, 1);
   r.EmitSmoke(pose_at, rng);
-
-  // The survey as the range knows it: image guesses a few px off.
-  for (cases::SurveyTarget& s : c.survey) {
-    const Eigen::Vector2d px = r.cam.Project({s.x_m, 0, s.z_m});
-    s.u_px = std::round((px.x() + opt.survey_guess_px * gauss(rng)) * 10) / 10;
-    s.v_px = std::round((px.y() + opt.survey_guess_px * gauss(rng)) * 10) / 10;
-  }
+  DeclareCase(opt, r.cam, rng, gauss, &c);
   const double ignition_exposure = opt.pre_roll_s * opt.fps;
-  if (opt.write_ignition_frame) c.ignition_frame = ignition_exposure; else c.ignition_frame.reset();
-  if (opt.write_intrinsics) {
-    cases::CameraIntrinsics k;
-    k.fx = r.cam.fx;
-    k.fy = r.cam.fy;
-    k.cx = r.cam.cx;
-    k.cy = r.cam.cy;
-    k.dist = r.cam.dist;
-    c.camera = k;
-  } else {
-    c.camera.reset();
-  }
 
   const std::filesystem::path film_path = case_dir / c.film_file;
   const std::filesystem::path film_tmp = case_dir / ("tmp-" + c.film_file);
@@ -711,8 +853,6 @@ void RenderFilm(const cases::Case& c_in, const std::function<SeatPose(double t_s
   std::vector<std::string> last_target_rows;
   cv::Mat1b last_frame;
   bool last_fault = true;
-  cv::Mat1f img, shaken_img;
-  cv::Mat1b out;
   SensorNoise noise(opt, opt.seed);
   for (int e = 0; e < n_exposures; ++e) {
     const double t_mid = (e - ignition_exposure) * dt;
@@ -740,58 +880,9 @@ void RenderFilm(const cases::Case& c_in, const std::function<SeatPose(double t_s
     }
     last_fault = duplicated_now;
     const double half = opt.motion_blur ? 0.5 * opt.shutter * dt : 0.0;
-    // Sub-exposure samples: enough that blur steps stay below ~0.3 px.
-    int n_t = 1;
-    if (opt.motion_blur) {
-      const SeatPose a = pose_at(t_mid - half), b = pose_at(t_mid + half);
-      double motion = 0;
-      for (const cases::SeatTarget& t : c.targets) {
-        const Eigen::Vector3d p_S(t.x_es_m, t.y_es_m, t.z_es_m);
-        motion = std::max(motion, (r.cam.Project(a.p_WC + a.R_WS * p_S) -
-                                   r.cam.Project(b.p_WC + b.R_WS * p_S)).norm());
-      }
-      n_t = std::clamp(static_cast<int>(std::ceil(motion / 0.25)), 1, 16);
-    }
-    std::vector<SeatPose> poses;
-    for (int k = 0; k < n_t; ++k) {
-      const double t = n_t == 1 ? t_mid : t_mid - half + 2 * half * (k + 0.5) / n_t;
-      SeatPose p = pose_at(t);
-      p.t_s = t;
-      poses.push_back(p);
-    }
-    r.background.copyTo(img);
-    {
-      // Only the seat's region changes; the background already has the PSF.
-      const cv::Rect drawn = r.DrawSeat(img, poses);
-      if (drawn.area() > 0 && opt.optics_blur_px > 0) {
-        const int m = static_cast<int>(std::ceil(3 * opt.optics_blur_px)) + 1;
-        const cv::Rect roi = cv::Rect(drawn.x - m, drawn.y - m, drawn.width + 2 * m, drawn.height + 2 * m) &
-                             cv::Rect(0, 0, img.cols, img.rows);
-        cv::Mat1f diff = img(roi) - r.background(roi);
-        cv::GaussianBlur(diff, diff, cv::Size(0, 0), opt.optics_blur_px);
-        cv::add(r.background(roi), diff, img(roi));
-      }
-    }
-    const double exp_half = 0.5 * opt.shutter * dt;
-    const double flash = r.FlashOver(t_mid - exp_half, t_mid + exp_half);
-    r.DrawSmoke(img, t_mid, flash);
-    if (flash > 1e-4) img = img * (1 + 0.6 * flash) + 255.0 * flash;
-    const bool shaken = opt.shake_px > 0;
-    if (shaken) {
-      cv::sepFilter2D(img, shaken_img, CV_32F, ShiftKernel(shake.x()), ShiftKernel(shake.y()), cv::Point(-1, -1), 0,
-                      cv::BORDER_REPLICATE);
-      std::swap(img, shaken_img);
-    }
-    if (opt.read_noise_dn > 0 || opt.shot_noise_gain > 0) {
-      noise.AddTo(img, out, rng);
-    } else {
-      img.convertTo(out, CV_8U);
-    }
-    if (opt.jpeg_quality > 0) {
-      std::vector<uchar> buf;
-      cv::imencode(".jpg", out, buf, {cv::IMWRITE_JPEG_QUALITY, opt.jpeg_quality});
-      out = cv::imdecode(buf, cv::IMREAD_GRAYSCALE);
-    }
+    double flash = 0;
+    const cv::Mat1b out =
+        ExposeFrame(opt, r, ExposurePoses(pose_at, c, r.cam, t_mid, half), t_mid, shake, noise, rng, &flash);
     encoder.Write(out);
     last_frame = out.clone();
 
@@ -802,27 +893,8 @@ void RenderFilm(const cases::Case& c_in, const std::function<SeatPose(double t_s
     theta_prev = theta;
     last_traj_row = fmt::format(",{:.7f},{:.6f},{:.6f},{:.5f}\n", t_mid, p.p_WC.x(), p.p_WC.z(), theta);
     traj << frame << last_traj_row;
-    last_target_rows.clear();
-    const Eigen::Vector2d offset = shaken ? shake : Eigen::Vector2d::Zero();
-    for (const cases::SeatTarget& t : c.targets) {
-      const Eigen::Vector3d p_W = p.p_WC + p.R_WS * Eigen::Vector3d(t.x_es_m, t.y_es_m, t.z_es_m);
-      const Eigen::Vector3d p_K = r.cam.ToCamera(p_W);
-      const Eigen::Vector2d px = r.cam.Project(p_W) + offset;
-      const double r_px = t.radius_m * r.cam.fx / p_K.z();
-      double vis = r.Transmission(px, r_px, t_mid);
-      if (px.x() < r_px || px.y() < r_px || px.x() > opt.width_px - 1 - r_px ||
-          px.y() > opt.height_px - 1 - r_px)
-        vis = 0;
-      // The flash's glare hides a target as smoke does.
-      vis *= std::max(0.0, 1 - 2.5 * flash);
-      last_target_rows.push_back(fmt::format(",{},{:.4f},{:.4f},{:.3f}\n", t.name, px.x(), px.y(), vis));
-    }
-    for (const cases::SurveyTarget& s : c.survey) {
-      const Eigen::Vector2d px = r.cam.Project({s.x_m, 0, s.z_m}) + offset;
-      const double vis = r.Transmission(px, s.radius_m * r.cam.fx / r.cam.ToCamera({s.x_m, 0, s.z_m}).z(),
-                                        t_mid) * std::max(0.0, 1 - 2.5 * flash);
-      last_target_rows.push_back(fmt::format(",{},{:.4f},{:.4f},{:.3f}\n", s.name, px.x(), px.y(), vis));
-    }
+    last_target_rows =
+        TargetTruthRows(opt, r, c, p, t_mid, opt.shake_px > 0 ? shake : Eigen::Vector2d::Zero(), flash);
     for (const std::string& row : last_target_rows) targets_csv << frame << row;
     stamps << fmt::format("{},{:.7f}\n", frame, t_mid);
     ++frame;
@@ -832,42 +904,10 @@ void RenderFilm(const cases::Case& c_in, const std::function<SeatPose(double t_s
   std::filesystem::rename(film_tmp, film_path);
   if (opt.write_timestamps) WriteFileAtomically(case_dir / "timestamps.csv", stamps.str());
   cases::WriteCase(c, case_dir);
-
   WriteFileAtomically(truth_dir / "trajectory.csv", traj.str());
   WriteFileAtomically(truth_dir / "targets.csv", targets_csv.str());
-  nlohmann::json film;
-  film["seed"] = opt.seed;
-  film["fps"] = opt.fps;
-  film["frames"] = frame;
-  film["exposures"] = n_exposures;
-  film["width_px"] = opt.width_px;
-  film["height_px"] = opt.height_px;
-  film["ignition_frame"] = ignition_exposure;
-  film["duplicated_frames"] = duplicated;
-  film["dropped_exposures"] = dropped;
-  film["shutter"] = opt.shutter;
-  film["motion_blur"] = opt.motion_blur;
-  film["optics_blur_px"] = opt.optics_blur_px;
-  film["read_noise_dn"] = opt.read_noise_dn;
-  film["shot_noise_gain"] = opt.shot_noise_gain;
-  film["jpeg_quality"] = opt.jpeg_quality;
-  film["shake_px"] = opt.shake_px;
-  nlohmann::json smoke = nlohmann::json::array();
-  for (const FilmEvent& e : events)
-    smoke.push_back({{"name", e.name}, {"t_s", e.t_s}, {"burn_s", e.burn_s}, {"flash", e.flash},
-                     {"smoke", e.smoke}, {"flame_length_m", e.flame_length_m}});
-  film["events"] = smoke;
-  nlohmann::json camera;
-  camera["fx"] = r.cam.fx;
-  camera["fy"] = r.cam.fy;
-  camera["cx"] = r.cam.cx;
-  camera["cy"] = r.cam.cy;
-  camera["dist"] = r.cam.dist;
-  camera["p_WK"] = {r.cam.p_WK.x(), r.cam.p_WK.y(), r.cam.p_WK.z()};
-  std::vector<double> R(r.cam.R_KW.data(), r.cam.R_KW.data() + 9);
-  camera["R_KW_colmajor"] = R;
-  film["camera"] = camera;
-  WriteFileAtomically(truth_dir / "film.json", film.dump(2) + "\n");
+  WriteFileAtomically(truth_dir / "film.json",
+                      FilmJson(opt, events, r.cam, frame, n_exposures, duplicated, dropped).dump(2) + "\n");
 }
 
 }  // namespace ejectid::footage
