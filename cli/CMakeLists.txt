@@ -19,6 +19,8 @@ add_executable(ejectid
   simulate_command.cc
   render_command.cc
   digitise_command.cc
+  import_command.cc
+  survey_command.cc
   identify_command.cc
   report_command.cc
   demo_command.cc

@@ -33,6 +33,8 @@ class CommandFailed : public std::runtime_error {
 void RegisterSimulate(CLI::App& app);  // model/: integrate a seat from parameters
 void RegisterRender(CLI::App& app);    // footage/: synthetic film of a simulated run
 void RegisterDigitise(CLI::App& app);  // footage/: film -> digitised CSV
+void RegisterImport(CLI::App& app);    // footage/: another tool's pixel tracks -> digitised CSV
+void RegisterSurvey(CLI::App& app);    // footage/: the survey's pixels found in the first frame
 void RegisterIdentify(CLI::App& app);  // identify/: fit the model to a digitised CSV
 void RegisterReport(CLI::App& app);    // reports/: a run folder -> human-readable report
 void RegisterDemo(CLI::App& app);      // the whole pipeline on a synthetic case

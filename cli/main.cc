@@ -22,6 +22,8 @@ int main(int argc, char** argv) {
   ejectid::cli::RegisterSimulate(app);
   ejectid::cli::RegisterRender(app);
   ejectid::cli::RegisterDigitise(app);
+  ejectid::cli::RegisterImport(app);
+  ejectid::cli::RegisterSurvey(app);
   ejectid::cli::RegisterIdentify(app);
   ejectid::cli::RegisterReport(app);
   ejectid::cli::RegisterDemo(app);

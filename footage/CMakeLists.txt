@@ -1,5 +1,5 @@
 # Film rendering and digitising: the only stage that links OpenCV.
-add_library(ejectid_footage render.cc film_reader.cc digitise.cc)
+add_library(ejectid_footage render.cc film_reader.cc digitise.cc tracks_csv.cc survey_finder.cc)
 target_link_libraries(ejectid_footage PUBLIC ejectid_case ejectid_digitised
   ${OpenCV_LIBS} Eigen3::Eigen glog::glog fmt::fmt nlohmann_json::nlohmann_json)
 target_include_directories(ejectid_footage PUBLIC ${OpenCV_INCLUDE_DIRS})
@@ -11,3 +11,6 @@ if(EJECTID_BENCHMARKS)
   target_link_libraries(digitise_benchmark PRIVATE ejectid_footage benchmark::benchmark)
 endif()
 ejectid_test(render_test render_test.cc LIBS ejectid_footage LABELS slow)
+ejectid_test(tracks_csv_test tracks_csv_test.cc LIBS ejectid_footage)
+# Imported tracks against the digitiser on one rendered film.
+ejectid_test(import_tracks_test import_tracks_test.cc LIBS ejectid_footage LABELS slow)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <climits>
 #include <cmath>
 #include <numeric>
 #include <optional>
@@ -30,6 +31,9 @@ namespace {
 struct QuadrantLook {
   Eigen::Matrix2d A = Eigen::Matrix2d::Identity();
   double background = kSeatShade;
+  // Which quarters are white: false where a * b > 0 (the renderer's), true
+  // for the other phase. Each range paints its own, so it is found at rest.
+  bool inverted = false;
   Eigen::Vector2d motion_px = Eigen::Vector2d::Zero();  // blur streak over the exposure
   // When set, the exact map (perspective) from image offset to (a, b) /
   // radius, homogeneous; A is then its affine part at the centre. Matters
@@ -95,15 +99,17 @@ cv::Mat1f MakeTemplate(const QuadrantLook& look, int half, const Eigen::Vector2d
           const double ca = cover(ab.x() / grad_a, &sa), cb = cover(ab.y() / grad_b, &sb);
           const double rho = ab.norm();
           const double inside = cover((1 - rho) / grad_r, &sr);
-          const double bright = ca * cb + (1 - ca) * (1 - cb);
+          const double same = ca * cb + (1 - ca) * (1 - cb);
+          const double bright = look.inverted ? 1 - same : same;
           const double shade = kDark + kSpan * bright;
           sum += inside * shade + (1 - inside) * look.background;
           if (!derivs || (sa == 0 && sb == 0 && sr == 0)) continue;
           // d value / d ab, then / d offset = -(d ab / d d)^T d value / d ab.
           Eigen::Vector2d g = Eigen::Vector2d::Zero();
           if (sr != 0 && rho > 1e-12) g += (shade - look.background) * (-sr / grad_r) * ab / rho;
-          g.x() += inside * kSpan * (2 * cb - 1) * sa / grad_a;
-          g.y() += inside * kSpan * (2 * ca - 1) * sb / grad_b;
+          const double phase = look.inverted ? -1 : 1;
+          g.x() += phase * inside * kSpan * (2 * cb - 1) * sa / grad_a;
+          g.y() += phase * inside * kSpan * (2 * ca - 1) * sb / grad_b;
           dsum -= dab_dd.transpose() * g;
         }
       t(v, u) = static_cast<float>(sum / (kSub * kSub));
@@ -304,6 +310,20 @@ Located LocateQuadrant(const cv::Mat& gray, const Eigen::Vector2d& guess, double
   return out;
 }
 
+// LocateQuadrant in the look's phase and in the other; *look keeps the
+// phase that was found (or, neither found, scored higher).
+Located LocateInEitherPhase(const cv::Mat& gray, const Eigen::Vector2d& guess, double search_px, QuadrantLook* look,
+                            double radius_px, double min_score, double max_ambiguity) {
+  const Located as_given = LocateQuadrant(gray, guess, search_px, *look, radius_px, min_score, max_ambiguity, nullptr, true);
+  QuadrantLook other = *look;
+  other.inverted = !look->inverted;
+  const Located flipped = LocateQuadrant(gray, guess, search_px, other, radius_px, min_score, max_ambiguity, nullptr, true);
+  const bool take_flipped = flipped.ok != as_given.ok ? flipped.ok : flipped.score > as_given.score;
+  if (!take_flipped) return as_given;
+  *look = other;
+  return flipped;
+}
+
 Eigen::Matrix3d SeatRotation(double theta_deg) {
   const double th = theta_deg * kDegToRad;
   Eigen::Matrix3d R;
@@ -349,8 +369,9 @@ bool FocalFromHomography(const cv::Mat& H, double cx, double cy, double* f) {
   return std::isfinite(*f);
 }
 
-Calibration Calibrate(const cases::Case& c, const cv::Mat& gray, DigitiseQa* qa) {
-  const std::string where = (c.dir / "case.yaml").string();
+// The homography from the survey's world coordinates to the image guesses
+// typed into case.yaml; throws InputError on a survey that cannot give one.
+cv::Mat GuessHomography(const cases::Case& c, const std::string& where) {
   if (c.survey.size() < 4) throw InputError(where + ": survey", fmt::format("{} targets; at least 4 are needed", c.survey.size()));
   std::vector<cv::Point2f> world_guess, px_guess;
   for (const cases::SurveyTarget& s : c.survey)
@@ -360,180 +381,271 @@ Calibration Calibrate(const cases::Case& c, const cv::Mat& gray, DigitiseQa* qa)
     }
   if (world_guess.size() < 4)
     throw InputError(where + ": survey", "u_px/v_px guesses are needed for at least 4 targets");
-  {
-    // Degenerate: collinear world points, or image guesses.
-    cv::Mat w(world_guess), p(px_guess);
-    std::vector<cv::Point2f> hull_w, hull_p;
-    cv::convexHull(world_guess, hull_w);
-    cv::convexHull(px_guess, hull_p);
-    double span_w = 0;
-    for (auto& a : world_guess)
-      for (auto& b : world_guess) span_w = std::max(span_w, static_cast<double>(cv::norm(a - b)));
-    if (cv::contourArea(hull_w) < 1e-3 * span_w * span_w || cv::contourArea(hull_p) < 25)
-      throw InputError(where + ": survey", "degenerate survey: the targets are (nearly) collinear");
-  }
+  std::vector<cv::Point2f> hull_w, hull_p;
+  cv::convexHull(world_guess, hull_w);
+  cv::convexHull(px_guess, hull_p);
+  double span_w = 0;
+  for (auto& a : world_guess)
+    for (auto& b : world_guess) span_w = std::max(span_w, static_cast<double>(cv::norm(a - b)));
+  if (cv::contourArea(hull_w) < 1e-3 * span_w * span_w || cv::contourArea(hull_p) < 25)
+    throw InputError(where + ": survey", "degenerate survey: the targets are (nearly) collinear");
   const cv::Mat H_guess = cv::findHomography(world_guess, px_guess, 0);
   if (H_guess.empty()) throw InputError(where + ": survey", "degenerate survey: no homography from the guesses");
-  auto apply = [](const cv::Mat& H, double x, double z) {
-    const cv::Mat v = H * (cv::Mat_<double>(3, 1) << x, z, 1);
-    return Eigen::Vector2d(v.at<double>(0) / v.at<double>(2), v.at<double>(1) / v.at<double>(2));
-  };
-  Calibration cal;
+  return H_guess;
+}
+
+Eigen::Vector2d ApplyHomography(const cv::Mat& H, double x, double z) {
+  const cv::Mat v = H * (cv::Mat_<double>(3, 1) << x, z, 1);
+  return {v.at<double>(0) / v.at<double>(2), v.at<double>(1) / v.at<double>(2)};
+}
+
+// The survey targets found in the image, in world/px order.
+struct SurveyPoints {
   std::vector<cv::Point2f> world, px;
-  std::vector<int> found_index;  // survey index of each point in world/px
+  std::vector<int> index;  // survey index of each point
+};
+
+// First pass: each survey target near its guess, with a template shaped by
+// the guesses' homography, in whichever quadrant phase matches best.
+SurveyPoints LocateSurvey(const cases::Case& c, const cv::Mat& gray, const cv::Mat& H_guess, Calibration* cal,
+                          DigitiseQa* qa) {
+  SurveyPoints pts;
   for (const cases::SurveyTarget& s : c.survey) {
-    const Eigen::Vector2d g = s.u_px && s.v_px ? Eigen::Vector2d(*s.u_px, *s.v_px) : apply(H_guess, s.x_m, s.z_m);
-    const Eigen::Vector2d gx = apply(H_guess, s.x_m + s.radius_m, s.z_m) - apply(H_guess, s.x_m, s.z_m);
-    const Eigen::Vector2d gz = apply(H_guess, s.x_m, s.z_m + s.radius_m) - apply(H_guess, s.x_m, s.z_m);
+    const Eigen::Vector2d g0 = ApplyHomography(H_guess, s.x_m, s.z_m);
+    const Eigen::Vector2d g = s.u_px && s.v_px ? Eigen::Vector2d(*s.u_px, *s.v_px) : g0;
     QuadrantLook look;
-    look.A.col(0) = gx;
-    look.A.col(1) = gz;
+    look.A.col(0) = ApplyHomography(H_guess, s.x_m + s.radius_m, s.z_m) - g0;
+    look.A.col(1) = ApplyHomography(H_guess, s.x_m, s.z_m + s.radius_m) - g0;
     look.background = 128;
     const double radius_px = std::sqrt(std::abs(look.A.determinant()));
     // Centre by the model fit, as the seat's targets: cornerSubPix's saddle
     // on a static target keeps a bias of up to 0.1 px that depends on its
     // sub-pixel phase, and the homography inherits it as a smooth error of
     // the seat's position of 1-2 mm over the whole film.
-    const Located loc = LocateQuadrant(gray, g, std::max(6.0, 1.5 * radius_px), look, radius_px, 0.5, 0.97,
-                                       nullptr, true);
-    cal.survey_found.push_back(loc.ok);
-    cal.survey_px.push_back(loc.ok ? loc.px : g);
-    cal.survey_radius_px.push_back(radius_px);
-    cal.survey_look.push_back(look);
-    cal.survey_template.push_back(MakeTemplate(look, TemplateHalf(look, radius_px)));
+    const double search = std::max(6.0, 1.5 * radius_px);
+    const Located loc = LocateInEitherPhase(gray, g, search, &look, radius_px, 0.5, 0.97);
+    cal->survey_found.push_back(loc.ok);
+    cal->survey_px.push_back(loc.ok ? loc.px : g);
+    cal->survey_radius_px.push_back(radius_px);
+    cal->survey_look.push_back(look);
+    cal->survey_template.push_back(MakeTemplate(look, TemplateHalf(look, radius_px)));
+    SurveyTargetQa sq;
+    sq.name = s.name;
+    sq.found = loc.ok;
+    sq.px = loc.ok ? loc.px : g;
+    sq.guess_px = g;
+    sq.search_px = search;
+    sq.score = loc.score;
+    sq.inverted = look.inverted;
+    sq.reason = loc.reason;
+    qa->survey.push_back(sq);
     if (loc.ok) {
-      found_index.push_back(static_cast<int>(cal.survey_px.size()) - 1);
-      world.emplace_back(static_cast<float>(s.x_m), static_cast<float>(s.z_m));
-      px.emplace_back(static_cast<float>(loc.px.x()), static_cast<float>(loc.px.y()));
+      pts.index.push_back(static_cast<int>(cal->survey_px.size()) - 1);
+      pts.world.emplace_back(static_cast<float>(s.x_m), static_cast<float>(s.z_m));
+      pts.px.emplace_back(static_cast<float>(loc.px.x()), static_cast<float>(loc.px.y()));
     } else {
       qa->notes.push_back(fmt::format("survey target {} not found: {}", s.name, loc.reason));
     }
   }
-  qa->survey_found = static_cast<int>(world.size());
-  if (world.size() < 4)
-    throw InputError(where + ": survey", fmt::format("only {} survey targets found in the first frame", world.size()));
+  qa->survey_found = static_cast<int>(pts.world.size());
+  return pts;
+}
 
-  const double cx0 = (gray.cols - 1) / 2.0, cy0 = (gray.rows - 1) / 2.0;
-  if (c.camera) {
-    cal.K = cv::Matx33d(c.camera->fx, 0, c.camera->cx, 0, c.camera->fy, c.camera->cy, 0, 0, 1);
-    cal.dist = c.camera->dist;
+// Focal length from the case, or from the survey's homography with the
+// principal point at the image centre.
+cv::Matx33d Intrinsics(const cases::Case& c, const cv::Mat& H, const cv::Size& image, DigitiseQa* qa) {
+  if (c.camera) return cv::Matx33d(c.camera->fx, 0, c.camera->cx, 0, c.camera->fy, c.camera->cy, 0, 0, 1);
+  const double cx0 = (image.width - 1) / 2.0, cy0 = (image.height - 1) / 2.0;
+  double f = 0;
+  qa->focal_estimated = true;
+  if (!FocalFromHomography(H, cx0, cy0, &f) || f < 0.2 * image.width || f > 50 * image.width) {
+    f = 1.2 * std::max(image.width, image.height);
+    qa->notes.push_back("focal length not determined by the survey (camera square to the plane?); assumed 1.2 x frame size");
   }
-  std::vector<cv::Point2f> und = c.camera ? Undistort(cal, px) : px;
-  cv::Mat H = cv::findHomography(world, und, 0);
-  if (H.empty()) throw InputError(where + ": survey", "degenerate survey: no homography");
-  if (!c.camera) {
-    double f = 0;
-    qa->focal_estimated = true;
-    if (!FocalFromHomography(H, cx0, cy0, &f) || f < 0.2 * gray.cols || f > 50 * gray.cols) {
-      f = 1.2 * std::max(gray.cols, gray.rows);
-      qa->notes.push_back("focal length not determined by the survey (camera square to the plane?); assumed 1.2 x frame size");
-    }
-    cal.K = cv::Matx33d(f, 0, cx0, 0, f, cy0, 0, 0, 1);
-  }
-  qa->focal_px = cal.K(0, 0);
-  // Camera pose: homography decomposition as the start, then solvePnP.
+  return cv::Matx33d(f, 0, cx0, 0, f, cy0, 0, 0, 1);
+}
+
+// The camera's pose from the plane's homography: the start for solvePnP.
+void PoseFromHomography(const cv::Matx33d& K, const cv::Mat& H, cv::Mat* rvec, cv::Mat* tvec) {
+  const cv::Mat M = cv::Mat(K).inv() * H;
+  cv::Mat r1 = M.col(0), r3 = M.col(1), t = M.col(2);
+  double lambda = 2.0 / (cv::norm(r1) + cv::norm(r3));
+  if (t.at<double>(2) * lambda < 0) lambda = -lambda;
+  cv::Mat R(3, 3, CV_64F);
+  cv::Mat c0 = r1 * lambda, c2 = r3 * lambda;
+  cv::Mat c1 = c2.cross(c0);
+  c0.copyTo(R.col(0));
+  c1.copyTo(R.col(1));
+  c2.copyTo(R.col(2));
+  cv::Mat w, u, vt;
+  cv::SVDecomp(R, w, u, vt);
+  R = u * vt;
+  cv::Rodrigues(R, *rvec);
+  *tvec = t * lambda;
+}
+
+// The pose refined by solvePnP from rvec/tvec, into cal->cam.
+void SolvePose(const SurveyPoints& pts, Calibration* cal, cv::Mat* rvec, cv::Mat* tvec) {
   std::vector<cv::Point3f> obj;
-  for (const auto& w : world) obj.emplace_back(w.x, 0.f, w.y);
-  cv::Mat rvec, tvec;
-  {
-    const cv::Mat M = cv::Mat(cal.K).inv() * H;
-    cv::Mat r1 = M.col(0), r3 = M.col(1), t = M.col(2);
-    double lambda = 2.0 / (cv::norm(r1) + cv::norm(r3));
-    if (t.at<double>(2) * lambda < 0) lambda = -lambda;
-    cv::Mat R(3, 3, CV_64F);
-    cv::Mat c0 = r1 * lambda, c2 = r3 * lambda;
-    cv::Mat c1 = c2.cross(c0);
-    c0.copyTo(R.col(0));
-    c1.copyTo(R.col(1));
-    c2.copyTo(R.col(2));
-    cv::Mat w, u, vt;
-    cv::SVDecomp(R, w, u, vt);
-    R = u * vt;
-    cv::Rodrigues(R, rvec);
-    tvec = t * lambda;
+  for (const auto& w : pts.world) obj.emplace_back(w.x, 0.f, w.y);
+  cv::solvePnP(obj, pts.px, cal->K, cal->dist, *rvec, *tvec, true, cv::SOLVEPNP_ITERATIVE);
+  cv::Mat R;
+  cv::Rodrigues(*rvec, R);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) cal->cam.R_KW(i, j) = R.at<double>(i, j);
+  const Eigen::Vector3d t_K(tvec->at<double>(0), tvec->at<double>(1), tvec->at<double>(2));
+  cal->cam.p_WK = -cal->cam.R_KW.transpose() * t_K;
+}
+
+// A survey target's look from the calibrated camera, with the exact
+// perspective map of its disc.
+QuadrantLook SurveyLook(const PinholeCamera& cam, const cases::SurveyTarget& s, const QuadrantLook& first) {
+  const Eigen::Vector2d p0 = cam.Project({s.x_m, 0, s.z_m});
+  QuadrantLook look;
+  look.A.col(0) = cam.Project({s.x_m + s.radius_m, 0, s.z_m}) - p0;
+  look.A.col(1) = cam.Project({s.x_m, 0, s.z_m + s.radius_m}) - p0;
+  look.background = first.background;
+  look.inverted = first.inverted;
+  std::vector<cv::Point2f> img_pts, plane_pts;
+  for (int q = 0; q < 8; ++q) {
+    const double a = std::cos(q * kPi / 4), b = std::sin(q * kPi / 4);
+    const Eigen::Vector2d o = cam.Project({s.x_m + a * s.radius_m, 0, s.z_m + b * s.radius_m}) - p0;
+    img_pts.emplace_back(static_cast<float>(o.x()), static_cast<float>(o.y()));
+    plane_pts.emplace_back(static_cast<float>(a), static_cast<float>(b));
   }
-  // The pose refined by solvePnP from the current rvec/tvec, into cal.cam.
-  auto solve_pose = [&]() {
-    cv::solvePnP(obj, px, cal.K, cal.dist, rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
-    cv::Mat R;
-    cv::Rodrigues(rvec, R);
+  img_pts.emplace_back(0.f, 0.f);
+  plane_pts.emplace_back(0.f, 0.f);
+  const cv::Mat G = cv::findHomography(img_pts, plane_pts, 0);
+  if (!G.empty()) {
+    Eigen::Matrix3d g;
     for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) cal.cam.R_KW(i, j) = R.at<double>(i, j);
-    const Eigen::Vector3d t_K(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
-    cal.cam.p_WK = -cal.cam.R_KW.transpose() * t_K;
-  };
-  solve_pose();
-  cal.cam.fx = cal.K(0, 0);
-  cal.cam.fy = cal.K(1, 1);
-  cal.cam.cx = cal.K(0, 2);
-  cal.cam.cy = cal.K(1, 2);
-  cal.cam.dist = cal.dist;
-
-  // Second pass: each survey target's look (scale, shear, rotation) from the
-  // calibrated camera rather than from the typed-in guesses, which are a few
-  // px off; a template of the wrong shape leaves a bias of up to 0.09 px in
-  // the centre, and the homography would carry it into the seat's position.
-  {
-    bool moved = false;
-    for (size_t i = 0; i < found_index.size(); ++i) {
-      const int k = found_index[i];
-      const cases::SurveyTarget& s = c.survey[k];
-      const Eigen::Vector2d p0 = cal.cam.Project({s.x_m, 0, s.z_m});
-      QuadrantLook look;
-      look.A.col(0) = cal.cam.Project({s.x_m + s.radius_m, 0, s.z_m}) - p0;
-      look.A.col(1) = cal.cam.Project({s.x_m, 0, s.z_m + s.radius_m}) - p0;
-      look.background = 128;
-      {
-        std::vector<cv::Point2f> img_pts, plane_pts;
-        for (int q = 0; q < 8; ++q) {
-          const double a = std::cos(q * kPi / 4), b = std::sin(q * kPi / 4);
-          const Eigen::Vector2d o = cal.cam.Project({s.x_m + a * s.radius_m, 0, s.z_m + b * s.radius_m}) - p0;
-          img_pts.emplace_back(static_cast<float>(o.x()), static_cast<float>(o.y()));
-          plane_pts.emplace_back(static_cast<float>(a), static_cast<float>(b));
-        }
-        img_pts.emplace_back(0.f, 0.f);
-        plane_pts.emplace_back(0.f, 0.f);
-        const cv::Mat G = cv::findHomography(img_pts, plane_pts, 0);
-        if (!G.empty()) {
-          Eigen::Matrix3d g;
-          for (int i = 0; i < 3; ++i)
-            for (int j = 0; j < 3; ++j) g(i, j) = G.at<double>(i, j);
-          look.image_to_plane = g;
-        }
-      }
-      const double radius_px = std::sqrt(std::abs(look.A.determinant()));
-      const Located loc = LocateQuadrant(gray, cal.survey_px[k], 2, look, radius_px, 0.5, 0.97, nullptr, true);
-      if (!loc.ok || !(radius_px > 1)) continue;
-      cal.survey_px[k] = loc.px;
-      cal.survey_radius_px[k] = radius_px;
-      cal.survey_look[k] = look;
-      cal.survey_template[k] = MakeTemplate(look, TemplateHalf(look, radius_px));
-      px[i] = cv::Point2f(static_cast<float>(loc.px.x()), static_cast<float>(loc.px.y()));
-      moved = true;
-    }
-    if (moved) {
-      und = c.camera ? Undistort(cal, px) : px;
-      const cv::Mat H2 = cv::findHomography(world, und, 0);
-      if (!H2.empty()) H = H2;
-      solve_pose();
-    }
+      for (int j = 0; j < 3; ++j) g(i, j) = G.at<double>(i, j);
+    look.image_to_plane = g;
   }
+  return look;
+}
 
-  // Residuals: image (px) of the pose, and in the plane (mm) through H.
+// Second pass: each survey target's look (scale, shear, rotation) from the
+// calibrated camera rather than from the typed-in guesses, which are a few
+// px off; a template of the wrong shape leaves a bias of up to 0.09 px in
+// the centre, and the homography would carry it into the seat's position.
+// True when any target moved.
+bool RefineSurveyLooks(const cases::Case& c, const cv::Mat& gray, SurveyPoints* pts, Calibration* cal) {
+  bool moved = false;
+  for (size_t i = 0; i < pts->index.size(); ++i) {
+    const int k = pts->index[i];
+    const QuadrantLook look = SurveyLook(cal->cam, c.survey[k], cal->survey_look[k]);
+    const double radius_px = std::sqrt(std::abs(look.A.determinant()));
+    const Located loc = LocateQuadrant(gray, cal->survey_px[k], 2, look, radius_px, 0.5, 0.97, nullptr, true);
+    if (!loc.ok || !(radius_px > 1)) continue;
+    cal->survey_px[k] = loc.px;
+    cal->survey_radius_px[k] = radius_px;
+    cal->survey_look[k] = look;
+    cal->survey_template[k] = MakeTemplate(look, TemplateHalf(look, radius_px));
+    pts->px[i] = cv::Point2f(static_cast<float>(loc.px.x()), static_cast<float>(loc.px.y()));
+    moved = true;
+  }
+  return moved;
+}
+
+// Residuals: image (px) of the pose, and in the plane (mm) through H.
+void SurveyResiduals(const SurveyPoints& pts, const std::vector<cv::Point2f>& und, const cv::Mat& H,
+                     const Calibration& cal, DigitiseQa* qa) {
   const cv::Mat H_inv = H.inv();
   double ss_px = 0, ss_mm = 0;
-  for (size_t i = 0; i < world.size(); ++i) {
-    const Eigen::Vector2d proj = cal.cam.Project({world[i].x, 0, world[i].y});
-    const double e_px = (proj - Eigen::Vector2d(px[i].x, px[i].y)).norm();
-    const Eigen::Vector2d back = apply(H_inv, und[i].x, und[i].y);
-    const double e_mm = 1000 * (back - Eigen::Vector2d(world[i].x, world[i].y)).norm();
+  for (size_t i = 0; i < pts.world.size(); ++i) {
+    const Eigen::Vector2d proj = cal.cam.Project({pts.world[i].x, 0, pts.world[i].y});
+    const double e_px = (proj - Eigen::Vector2d(pts.px[i].x, pts.px[i].y)).norm();
+    const Eigen::Vector2d back = ApplyHomography(H_inv, und[i].x, und[i].y);
+    const double e_mm = 1000 * (back - Eigen::Vector2d(pts.world[i].x, pts.world[i].y)).norm();
     ss_px += e_px * e_px;
     ss_mm += e_mm * e_mm;
     qa->calib_max_px = std::max(qa->calib_max_px, e_px);
     qa->calib_max_mm = std::max(qa->calib_max_mm, e_mm);
+    SurveyTargetQa& sq = qa->survey[pts.index[i]];
+    sq.px = {pts.px[i].x, pts.px[i].y};
+    sq.residual_px = e_px;
+    sq.residual_mm = e_mm;
   }
-  qa->calib_rms_px = std::sqrt(ss_px / world.size());
-  qa->calib_rms_mm = std::sqrt(ss_mm / world.size());
+  qa->calib_rms_px = std::sqrt(ss_px / pts.world.size());
+  qa->calib_rms_mm = std::sqrt(ss_mm / pts.world.size());
+}
+
+// The camera from the survey points: intrinsics (the case's, or the focal
+// length from the plane), pose, and the calibration's residuals; with
+// `gray`, each target's look refined from the calibrated camera first.
+void CameraFromSurvey(const cases::Case& c, const cv::Size& image, const cv::Mat* gray, SurveyPoints* pts,
+                      Calibration* cal, DigitiseQa* qa) {
+  const std::string where = (c.dir / "case.yaml").string();
+  if (c.camera) {
+    cal->K = Intrinsics(c, cv::Mat(), image, qa);
+    cal->dist = c.camera->dist;
+  }
+  std::vector<cv::Point2f> und = c.camera ? Undistort(*cal, pts->px) : pts->px;
+  cv::Mat H = cv::findHomography(pts->world, und, 0);
+  if (H.empty()) throw InputError(where + ": survey", "degenerate survey: no homography");
+  if (!c.camera) cal->K = Intrinsics(c, H, image, qa);
+  qa->focal_px = cal->K(0, 0);
+  cv::Mat rvec, tvec;
+  PoseFromHomography(cal->K, H, &rvec, &tvec);
+  SolvePose(*pts, cal, &rvec, &tvec);
+  cal->cam.fx = cal->K(0, 0);
+  cal->cam.fy = cal->K(1, 1);
+  cal->cam.cx = cal->K(0, 2);
+  cal->cam.cy = cal->K(1, 2);
+  cal->cam.dist = cal->dist;
+  if (gray && RefineSurveyLooks(c, *gray, pts, cal)) {
+    und = c.camera ? Undistort(*cal, pts->px) : pts->px;
+    const cv::Mat H2 = cv::findHomography(pts->world, und, 0);
+    if (!H2.empty()) H = H2;
+    SolvePose(*pts, cal, &rvec, &tvec);
+  }
+  SurveyResiduals(*pts, und, H, *cal, qa);
+}
+
+// The camera from the survey in the first frame. Throws InputError on a
+// survey the case cannot calibrate from, DigitiseFailed when the film does
+// not show it.
+Calibration Calibrate(const cases::Case& c, const cv::Mat& gray, DigitiseQa* qa) {
+  const cv::Mat H_guess = GuessHomography(c, (c.dir / "case.yaml").string());
+  Calibration cal;
+  SurveyPoints pts = LocateSurvey(c, gray, H_guess, &cal, qa);
+  if (pts.world.size() < 4)
+    throw DigitiseFailed(DigitiseStage::kCalibration,
+                         fmt::format("only {} of {} survey targets found in the first frame near their "
+                                     "u_px/v_px guesses; check the guesses (the QA lists each target's "
+                                     "search window and score) and the survey's x_m/z_m",
+                                     pts.world.size(), c.survey.size()));
+  CameraFromSurvey(c, gray.size(), &gray, &pts, &cal, qa);
+  return cal;
+}
+
+// The camera from survey pixels measured elsewhere (nullopt: not measured).
+Calibration CalibrateOnPixels(const cases::Case& c, const std::vector<std::optional<Eigen::Vector2d>>& px,
+                              const cv::Size& image, DigitiseQa* qa) {
+  Calibration cal;
+  SurveyPoints pts;
+  for (size_t k = 0; k < c.survey.size(); ++k) {
+    const cases::SurveyTarget& s = c.survey[k];
+    SurveyTargetQa sq;
+    sq.name = s.name;
+    sq.found = px[k].has_value();
+    if (!sq.found) sq.reason = "not in the tracks";
+    cal.survey_found.push_back(sq.found);
+    cal.survey_px.push_back(px[k].value_or(Eigen::Vector2d::Zero()));
+    if (sq.found) {
+      sq.px = sq.guess_px = *px[k];
+      pts.index.push_back(static_cast<int>(k));
+      pts.world.emplace_back(static_cast<float>(s.x_m), static_cast<float>(s.z_m));
+      pts.px.emplace_back(static_cast<float>(px[k]->x()), static_cast<float>(px[k]->y()));
+    }
+    qa->survey.push_back(sq);
+  }
+  qa->survey_found = static_cast<int>(pts.world.size());
+  if (pts.world.size() < 4)
+    throw DigitiseFailed(DigitiseStage::kCalibration,
+                         fmt::format("only {} survey targets have pixels; at least 4 are needed", pts.world.size()));
+  CameraFromSurvey(c, image, nullptr, &pts, &cal, qa);
   return cal;
 }
 
@@ -636,7 +748,7 @@ SpatialFit FitSeatInSpace(const Calibration& cal, const std::vector<cases::SeatT
 
 // Local map of a seat target from its plane to the image, from a pose.
 QuadrantLook SeatTargetLook(const Calibration& cal, const cases::SeatTarget& t, const Eigen::Vector3d& s,
-                            const Eigen::Vector3d& velocity_per_frame, double shutter) {
+                            const Eigen::Vector3d& velocity_per_frame, double shutter, bool inverted) {
   const Eigen::Matrix3d R_WS = SeatRotation(s.z());
   const Eigen::Vector3d p_WC(s.x(), 0, s.y());
   const Eigen::Vector3d p_S(t.x_es_m, t.y_es_m, t.z_es_m);
@@ -647,6 +759,7 @@ QuadrantLook SeatTargetLook(const Calibration& cal, const cases::SeatTarget& t, 
   const Eigen::Vector3d s1 = s + velocity_per_frame * shutter;
   const Eigen::Vector2d c1 = cal.cam.Project(Eigen::Vector3d(s1.x(), 0, s1.y()) + SeatRotation(s1.z()) * p_S);
   look.motion_px = c1 - c;
+  look.inverted = inverted;
   return look;
 }
 
@@ -666,6 +779,7 @@ struct FitStats {
   SpatialFit spatial;  // the same targets fitted in space
   Eigen::Matrix3d cov_unit = Eigen::Matrix3d::Zero();
   double m_per_px = 0;  // image scale at C
+  std::optional<double> given_sigma_px;  // the targets' noise as their tracker stated it
 };
 
 void DrawOverlay(cv::Mat& canvas, const FrameResult& fr, const Calibration& cal, const cases::Case& c) {
@@ -701,14 +815,22 @@ void DrawOverlay(cv::Mat& canvas, const FrameResult& fr, const Calibration& cal,
               fr.measured && !fr.suspect ? green : red, 2);
 }
 
-// A reason without its numbers, to count frames by kind.
+// A reason with its numbers as N and without its parenthesis, to count
+// frames by kind.
 std::string ReasonKind(const std::string& reason) {
   std::string out;
-  for (char ch : reason) {
-    if (std::isdigit(static_cast<unsigned char>(ch)) || ch == '(') break;
-    out += ch;
+  for (size_t i = 0; i < reason.size() && reason[i] != '('; ++i) {
+    const char ch = reason[i];
+    if (!std::isdigit(static_cast<unsigned char>(ch))) {
+      out += ch;
+      continue;
+    }
+    out += 'N';
+    while (i + 1 < reason.size() && (std::isdigit(static_cast<unsigned char>(reason[i + 1])) || reason[i + 1] == '.'))
+      ++i;
   }
-  while (!out.empty() && (out.back() == ' ' || out.back() == '.' || out.back() == ',')) out.pop_back();
+  while (!out.empty() && (out.back() == ' ' || out.back() == '.' || out.back() == ',' || out.back() == ':'))
+    out.pop_back();
   return out;
 }
 
@@ -727,8 +849,6 @@ std::optional<Eigen::Vector3d> PoseOnTargets(const Calibration& cal, const cases
   return fit.state;
 }
 
-// After the pass: ignition, dropped frames, times, pooled noise, status,
-// and the digitised record.
 // What the record's pose is (digitised::PoseSource): FitSeat's rigid fit in
 // the plane to these targets' ideal pixels, through this camera. Names are labels
 // there: anything the comment cannot carry becomes '_'.
@@ -752,99 +872,108 @@ std::optional<digitised::PoseSource> PoseSourceOf(const cases::Case& c, const Ca
   return pose;
 }
 
-void Finish(const cases::Case& c, const Calibration& cal, const std::vector<cases::FrameTimestamp>& stamps,
-            const std::vector<FitStats>& stats, DigitiseResult* result) {
-  DigitiseQa& qa = result->qa;
-  std::vector<FrameResult>& frames = result->frames;
-  const int n = static_cast<int>(frames.size());
-  // Flash: frame brightness against the film's start.
+// The charge's flash against the film's start, and the ignition frame it
+// gives or that the case declares.
+struct Ignition {
+  double base = 0;             // brightness before ignition
+  double flash_threshold = 0;  // above base: lit by a flash
+  std::string flash_note;      // a declared ignition the flash contradicts
+};
+
+Ignition FindIgnition(const cases::Case& c, const std::vector<FrameResult>& frames, DigitiseQa* qa) {
+  Ignition ign;
   std::vector<double> early;
   for (const FrameResult& f : frames)
     if (f.read && !f.duplicate && early.size() < 8) early.push_back(f.brightness);
-  const double base = Median(early);
+  ign.base = Median(early);
   std::vector<double> dev;
-  for (double b : early) dev.push_back(std::abs(b - base));
-  const double flash_threshold = std::max(4.0, 8 * 1.4826 * Median(dev));
+  for (double b : early) dev.push_back(std::abs(b - ign.base));
+  ign.flash_threshold = std::max(4.0, 8 * 1.4826 * Median(dev));
   int first_lit = -1;
   for (const FrameResult& f : frames)
-    if (f.read && !f.duplicate && f.brightness - base > flash_threshold) {
+    if (f.read && !f.duplicate && f.brightness - ign.base > ign.flash_threshold) {
       first_lit = f.frame;
       break;
     }
-  if (first_lit >= 0) qa.flash_ignition_frame = first_lit - 0.5;
-  std::string flash_note;  // for the QA and the record's comments
+  if (first_lit >= 0) qa->flash_ignition_frame = first_lit - 0.5;
   if (c.ignition_frame) {
-    qa.ignition_frame = *c.ignition_frame;
+    qa->ignition_frame = *c.ignition_frame;
     // A range's declared ignition against the film's own flash: more than a
     // frame apart (the flash fixes it to +-0.5), the time base is suspect.
-    if (qa.flash_ignition_frame && std::abs(*c.ignition_frame - *qa.flash_ignition_frame) > 1.0) {
-      flash_note = fmt::format(
+    if (qa->flash_ignition_frame && std::abs(*c.ignition_frame - *qa->flash_ignition_frame) > 1.0) {
+      ign.flash_note = fmt::format(
           "case.yaml puts ignition at frame {:.2f}, but the charge's flash is first seen in frame "
           "{} (ignition between frames {} and {}): {:.1f} frames ({:.1f} ms) apart, so the "
           "declared time base is suspect",
           *c.ignition_frame, first_lit, first_lit - 1, first_lit,
-          *c.ignition_frame - *qa.flash_ignition_frame,
-          1e3 * (*c.ignition_frame - *qa.flash_ignition_frame) / c.fps);
-      qa.notes.push_back(flash_note);
+          *c.ignition_frame - *qa->flash_ignition_frame,
+          1e3 * (*c.ignition_frame - *qa->flash_ignition_frame) / c.fps);
+      qa->notes.push_back(ign.flash_note);
     }
   } else {
     if (first_lit < 0)
       throw InputError((c.dir / "case.yaml").string() + ": film.ignition_frame",
                        "omitted, and no flash of the charge was found in the film");
     // The flash starts within the interval before the first lit frame.
-    qa.ignition_frame = first_lit - 0.5;
-    qa.ignition_from_flash = true;
+    qa->ignition_frame = first_lit - 0.5;
+    qa->ignition_from_flash = true;
   }
-  // Dropped frames: a step of the seat about twice its neighbours'.
+  return ign;
+}
+
+// The noise of one step of C, from the film's second differences (robust:
+// a second difference carries sqrt(3) step noises; the seat's own
+// acceleration adds ~0.5 mm a frame squared on the rails); 0 with too few.
+double StepNoise(const std::vector<FrameResult>& frames, const std::vector<int>& idx) {
+  std::vector<double> dd;
+  for (size_t k = 0; k + 2 < idx.size(); ++k) {
+    const FrameResult& a = frames[idx[k]];
+    const FrameResult& b = frames[idx[k + 1]];
+    const FrameResult& c2 = frames[idx[k + 2]];
+    if (b.exposure - a.exposure != 1 || c2.exposure - b.exposure != 1) continue;
+    dd.push_back((c2.x_z_theta.head<2>() - 2 * b.x_z_theta.head<2>() + a.x_z_theta.head<2>()).norm());
+  }
+  return dd.size() >= 20 ? Median(dd) / std::sqrt(3.0) : 0;
+}
+
+// The step of C between two frames, from poses fitted to the same targets:
+// on a seat rolled out of the plane, the rigid fits to different subsets of
+// its targets jump by centimetres, and read as drops they would shift every
+// later time. Frames that saw different targets are both refitted to those
+// they share (at least two). Regression test:
+// DigitiseDrops.ADropBesideAFrameThatLostATargetIsFound.
+std::optional<double> StepOfC(const cases::Case& c, const Calibration& cal, const FrameResult& a, const FrameResult& b) {
+  std::vector<int> common;
+  bool same = true;
+  for (size_t j = 0; j < a.targets.size() && j < b.targets.size(); ++j) {
+    same = same && a.targets[j].measured == b.targets[j].measured;
+    if (a.targets[j].measured && b.targets[j].measured) common.push_back(static_cast<int>(j));
+  }
+  if (same) return (b.x_z_theta.head<2>() - a.x_z_theta.head<2>()).norm();
+  if (common.size() < 2) return std::nullopt;
+  const std::optional<Eigen::Vector3d> pa = PoseOnTargets(cal, c, a, common), pb = PoseOnTargets(cal, c, b, common);
+  if (!pa || !pb) return std::nullopt;
+  return (pb->head<2>() - pa->head<2>()).norm();
+}
+
+// Dropped frames: a step of the seat about twice its neighbours'. Below the
+// 8 mm steps where the ratio test alone is safe, a step must also stand 5
+// step noises above its neighbours' (a drop early on the rails, where the
+// seat moves 4-8 mm a frame, shifts every later time by a frame). Each
+// later frame's exposure counter is moved on by the drops before it.
+void FindDroppedFrames(const cases::Case& c, const Calibration& cal, std::vector<FrameResult>* frames, DigitiseQa* qa) {
+  const int n = static_cast<int>(frames->size());
   std::vector<int> idx;
   for (int i = 0; i < n; ++i)
-    if (frames[i].measured) idx.push_back(i);
-  std::vector<int> extra(n, 0);
-  // The noise of one step of C, from the film's second differences (robust:
-  // a second difference carries sqrt(3) step noises; the seat's own
-  // acceleration adds ~0.5 mm a frame squared on the rails). Below the
-  // 8 mm steps where the ratio test alone is safe, a step must also stand
-  // 5 of these above its neighbours' (a drop early on the rails, where the
-  // seat moves 4-8 mm a frame, shifts every later time by a frame).
-  double step_noise = 0;
-  {
-    std::vector<double> dd;
-    for (size_t k = 0; k + 2 < idx.size(); ++k) {
-      const FrameResult& a = frames[idx[k]];
-      const FrameResult& b = frames[idx[k + 1]];
-      const FrameResult& c2 = frames[idx[k + 2]];
-      if (b.exposure - a.exposure != 1 || c2.exposure - b.exposure != 1) continue;
-      dd.push_back((c2.x_z_theta.head<2>() - 2 * b.x_z_theta.head<2>() + a.x_z_theta.head<2>()).norm());
-    }
-    if (dd.size() >= 20) step_noise = Median(dd) / std::sqrt(3.0);
-  }
-  // The step of C between two frames, from poses fitted to the same
-  // targets: on a seat rolled out of the plane, the rigid fits to different
-  // subsets of its targets jump by centimetres, and read as drops they shift
-  // every later time. Frames that saw different targets are both refitted
-  // to those they share (at least two). Until 2026-12-18 such steps were
-  // skipped, and a drop next to a frame with a target lost went unseen: on
-  // the film suite's seed 201, 2 of the late parachutes' 3 drops, and one
-  // of 3 on 4 other films of that seed, each putting every later time a
-  // frame late.
-  auto step_of = [&](const FrameResult& a, const FrameResult& b) -> std::optional<double> {
-    std::vector<int> common;
-    bool same = true;
-    for (size_t j = 0; j < a.targets.size() && j < b.targets.size(); ++j) {
-      same = same && a.targets[j].measured == b.targets[j].measured;
-      if (a.targets[j].measured && b.targets[j].measured) common.push_back(static_cast<int>(j));
-    }
-    if (same) return (b.x_z_theta.head<2>() - a.x_z_theta.head<2>()).norm();
-    if (common.size() < 2) return std::nullopt;
-    const std::optional<Eigen::Vector3d> pa = PoseOnTargets(cal, c, a, common), pb = PoseOnTargets(cal, c, b, common);
-    if (!pa || !pb) return std::nullopt;
-    return (pb->head<2>() - pa->head<2>()).norm();
-  };
+    if ((*frames)[i].measured) idx.push_back(i);
+  const double step_noise = StepNoise(*frames, idx);
   // Each step once (a step is its own test's and eight neighbours'): between
   // consecutive measured frames one exposure apart.
   std::vector<std::optional<double>> steps(idx.size() > 0 ? idx.size() - 1 : 0);
   for (size_t k = 0; k < steps.size(); ++k)
-    if (frames[idx[k + 1]].exposure - frames[idx[k]].exposure == 1) steps[k] = step_of(frames[idx[k]], frames[idx[k + 1]]);
+    if ((*frames)[idx[k + 1]].exposure - (*frames)[idx[k]].exposure == 1)
+      steps[k] = StepOfC(c, cal, (*frames)[idx[k]], (*frames)[idx[k + 1]]);
+  std::vector<int> extra(n, 0);
   for (size_t k = 0; k < steps.size(); ++k) {
     if (!steps[k]) continue;
     const double step = *steps[k];
@@ -852,121 +981,526 @@ void Finish(const cases::Case& c, const Calibration& cal, const std::vector<case
     for (size_t m = (k >= 4 ? k - 4 : 0); m < steps.size() && m <= k + 4; ++m)
       if (m != k && steps[m]) around.push_back(*steps[m]);
     if (around.size() < 4) continue;
-    const FrameResult& a = frames[idx[k]];
     const double med = Median(around);
     const bool clear = med > 0.008 || (step_noise > 0 && med > 0.002 && step - med > 5 * step_noise);
     if (clear && step > 1.55 * med && step < 2.6 * med) {
-      qa.dropped_after_frames.push_back(a.frame);
+      qa->dropped_after_frames.push_back((*frames)[idx[k]].frame);
       for (int i = idx[k + 1]; i < n; ++i) extra[i] += 1;
     }
   }
-  for (int i = 0; i < n; ++i) frames[i].exposure += extra[i];
-  // Pooled target noise, locally: residuals of the rigid fits nearby.
+  for (int i = 0; i < n; ++i) (*frames)[i].exposure += extra[i];
+}
+
+// One frame's standard deviations of x, z, theta. The level of the planar
+// fits' residuals nearby flags a frame that fits much worse than its
+// neighbours (*chi2 per dof). The pose's sigma takes the level of the fits
+// in space: on a seat rolled out of the plane the planar level also holds
+// the outline's misfit (up to 70x the targets' noise on the concealed
+// seat-roll film), which the fitter's observation model predicts
+// (identify/apparent_pose.h) and must not count as noise a second time.
+Eigen::Vector3d FrameSigma(const std::vector<FitStats>& stats, int i, const DigitiseQa& qa, double* chi2) {
+  const int n = static_cast<int>(stats.size());
+  double rss = 0, dof = 0, spatial_rss = 0, spatial_dof = 0;
+  for (int k = std::max(0, i - 40); k < std::min(n, i + 41); ++k) {
+    rss += stats[k].rss;
+    dof += stats[k].dof;
+    spatial_rss += stats[k].spatial.rss;
+    spatial_dof += stats[k].spatial.dof;
+  }
+  const double sigma_px = dof >= 20 ? std::sqrt(rss / dof) : qa.sigma_px;
+  const double noise_px = stats[i].given_sigma_px ? *stats[i].given_sigma_px
+                         : spatial_dof >= 20           ? std::sqrt(spatial_rss / spatial_dof)
+                                                       : sigma_px;
+  *chi2 = stats[i].dof > 0 ? stats[i].rss / (sigma_px * sigma_px) / stats[i].dof : 0;
+  Eigen::Vector3d sd = stats[i].cov_unit.diagonal().cwiseSqrt() * noise_px;
+  // Errors common to all seat targets, which the rigid fit's residuals
+  // cannot show: the survey's reference positions and each frame's shake
+  // estimate (a median of the survey targets), both about calib_rms_px.
+  const double common_px = 1.25 * qa.calib_rms_px * std::sqrt(2.0 / std::max(1, qa.survey_found));
+  const double common_m = common_px * stats[i].m_per_px;
+  sd.head<2>() = (sd.head<2>().array().square() + common_m * common_m).sqrt();
+  return sd;
+}
+
+// Each frame's time: its time code, or its exposure from ignition; false
+// (the frame counted as missing) where the time codes leave it out.
+bool FrameTime(const cases::Case& c, const std::map<int, double>& stamp, double ignition_frame, FrameResult* f,
+               DigitiseQa* qa) {
+  if (stamp.empty()) {
+    f->t_s = (f->exposure - ignition_frame) / c.fps;
+    return true;
+  }
+  auto it = stamp.find(f->frame);
+  if (it == stamp.end()) {
+    f->measured = false;
+    f->reason = "no time code";
+    qa->missing["no time code"]++;
+    return false;
+  }
+  f->t_s = it->second;
+  return true;
+}
+
+digitised::Sample SampleOf(const FrameResult& f, bool with_pose_targets) {
+  digitised::Sample s;
+  s.t_s = f.t_s;
+  s.x_m = f.x_z_theta.x();
+  s.z_m = f.x_z_theta.y();
+  s.theta_deg = f.x_z_theta.z();
+  s.sigma_x_m = std::max(f.sigma.x(), 1e-5);
+  s.sigma_z_m = std::max(f.sigma.y(), 1e-5);
+  s.sigma_theta_deg = std::max(f.sigma.z(), 1e-4);
+  s.status = f.suspect ? digitised::SampleStatus::kSuspect : digitised::SampleStatus::kOk;
+  int seen = 0;
+  for (const TargetDetection& d : f.targets) seen += d.measured;
+  s.extra["frame"] = std::to_string(f.frame);
+  s.extra["n_targets"] = std::to_string(seen);
+  if (with_pose_targets)
+    for (size_t j = 0; j < f.targets.size(); ++j)
+      if (f.targets[j].measured) s.pose_targets |= 1u << j;
+  return s;
+}
+
+// After the pass: ignition, dropped frames, times, pooled noise, status,
+// and the digitised record.
+// `find_drops`: look for dropped frames (film read here; another tool's
+// frame numbers are taken as they are).
+void Finish(const cases::Case& c, const Calibration& cal, const std::vector<cases::FrameTimestamp>& stamps,
+            const std::vector<FitStats>& stats, bool find_drops, DigitiseResult* result) {
+  DigitiseQa& qa = result->qa;
+  std::vector<FrameResult>& frames = result->frames;
+  const Ignition ign = FindIgnition(c, frames, &qa);
+  if (find_drops) FindDroppedFrames(c, cal, &frames, &qa);
+  // Pooled target noise: residuals of every rigid fit.
   double rss_all = 0, dof_all = 0;
-  for (int i = 0; i < n; ++i) {
-    rss_all += stats[i].rss;
-    dof_all += stats[i].dof;
+  for (const FitStats& st : stats) {
+    rss_all += st.rss;
+    dof_all += st.dof;
   }
   qa.sigma_px = dof_all > 0 ? std::sqrt(rss_all / dof_all) : 0.15;
   std::map<int, double> stamp;
   for (const cases::FrameTimestamp& t : stamps) stamp[t.frame] = t.t_s;
-  const double ign_exposure = qa.ignition_frame;  // no frame faults before ignition are assumed
   digitised::Record& rec = result->record;
   rec.case_id = c.id;
   rec.comments.push_back(fmt::format("digitised by ejectid from {}", c.film_file));
-  if (!flash_note.empty()) rec.comments.push_back(digitised::kFlashDisagreesComment + flash_note);
+  if (!ign.flash_note.empty()) rec.comments.push_back(digitised::kFlashDisagreesComment + ign.flash_note);
   rec.pose = PoseSourceOf(c, cal);
   double last_t = -1e300;
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < static_cast<int>(frames.size()); ++i) {
     FrameResult& f = frames[i];
-    if (!f.read) {
-      qa.missing["unreadable frame"]++;
+    if (!f.read || f.duplicate) {
+      qa.missing[f.read ? "duplicate of the previous frame" : "unreadable frame"]++;
       continue;
     }
-    if (f.duplicate) {
-      qa.missing["duplicate of the previous frame"]++;
-      continue;
-    }
-    if (!stamps.empty()) {
-      auto it = stamp.find(f.frame);
-      if (it == stamp.end()) {
-        f.measured = false;
-        f.reason = "no time code";
-        qa.missing["no time code"]++;
-        continue;
-      }
-      f.t_s = it->second;
-    } else {
-      f.t_s = (f.exposure - ign_exposure) / c.fps;
-    }
+    // No frame faults before ignition are assumed: its exposure is its frame.
+    if (!FrameTime(c, stamp, qa.ignition_frame, &f, &qa)) continue;
     if (!f.measured) {
       qa.missing[ReasonKind(f.reason)]++;
       continue;
     }
-    // The level of the planar fits' residuals nearby flags a frame that fits
-    // much worse than its neighbours. The pose's sigma takes the level of
-    // the fits in space: on a seat rolled out of the plane the planar level
-    // also holds the outline's misfit (up to 70x the targets' noise on the
-    // concealed seat-roll film, docs/accuracy/diagnosis.md), which the
-    // fitter's observation model predicts (identify/apparent_pose.h) and
-    // must not count as noise a second time.
-    double rss = 0, dof = 0, spatial_rss = 0, spatial_dof = 0;
-    for (int k = std::max(0, i - 40); k < std::min(n, i + 41); ++k) {
-      rss += stats[k].rss;
-      dof += stats[k].dof;
-      spatial_rss += stats[k].spatial.rss;
-      spatial_dof += stats[k].spatial.dof;
-    }
-    const double sigma_px = dof >= 20 ? std::sqrt(rss / dof) : qa.sigma_px;
-    const double noise_px = spatial_dof >= 20 ? std::sqrt(spatial_rss / spatial_dof) : sigma_px;
-    const double chi2 = stats[i].dof > 0 ? stats[i].rss / (sigma_px * sigma_px) / stats[i].dof : 0;
+    double chi2 = 0;
+    f.sigma = FrameSigma(stats, i, qa, &chi2);
     if (chi2 > 6 && !f.suspect) {
       f.suspect = true;
       f.reason = fmt::format("poor rigid fit (chi2/dof {:.1f})", chi2);
     }
-    if (f.brightness - base > flash_threshold && !f.suspect) {
+    if (f.brightness - ign.base > ign.flash_threshold && !f.suspect) {
       f.suspect = true;
       f.reason = "flash";
     }
-    Eigen::Vector3d sd = stats[i].cov_unit.diagonal().cwiseSqrt() * noise_px;
-    // Errors common to all seat targets, which the rigid fit's residuals
-    // cannot show: the survey's reference positions and each frame's shake
-    // estimate (a median of the survey targets), both about calib_rms_px.
-    const double common_px = 1.25 * qa.calib_rms_px * std::sqrt(2.0 / std::max(1, qa.survey_found));
-    const double common_m = common_px * stats[i].m_per_px;
-    sd.head<2>() = (sd.head<2>().array().square() + common_m * common_m).sqrt();
-    f.sigma = sd;
     if (!(f.t_s > last_t)) continue;
     last_t = f.t_s;
-    digitised::Sample s;
-    s.t_s = f.t_s;
-    s.x_m = f.x_z_theta.x();
-    s.z_m = f.x_z_theta.y();
-    s.theta_deg = f.x_z_theta.z();
-    s.sigma_x_m = std::max(sd.x(), 1e-5);
-    s.sigma_z_m = std::max(sd.y(), 1e-5);
-    s.sigma_theta_deg = std::max(sd.z(), 1e-4);
-    s.status = f.suspect ? digitised::SampleStatus::kSuspect : digitised::SampleStatus::kOk;
-    int seen = 0;
-    for (const TargetDetection& d : f.targets) seen += d.measured;
-    s.extra["frame"] = std::to_string(f.frame);
-    s.extra["n_targets"] = std::to_string(seen);
-    if (rec.pose)
-      for (size_t j = 0; j < f.targets.size(); ++j)
-        if (f.targets[j].measured) s.pose_targets |= 1u << j;
-    rec.samples.push_back(s);
+    rec.samples.push_back(SampleOf(f, rec.pose.has_value()));
     ++qa.measured;
     qa.suspect += f.suspect;
   }
 }
 
+// The seat at rest in the first frame: C at C0 (the world's origin) and
+// the pitch searched near the expected one (over the whole circle without
+// one), each target in whichever quadrant phase scores higher. Returns the
+// pitch found and sets each target's phase.
+double FindSeatAtRest(const cases::Case& c, const Calibration& cal, const cv::Mat& gray, const DigitiseOptions& opt,
+                      std::vector<bool>* inverted, DigitiseQa* qa) {
+  const int n = static_cast<int>(c.targets.size());
+  qa->rest_pitch_expected_deg = opt.rest_pitch_deg;
+  const double lo = opt.rest_pitch_deg ? *opt.rest_pitch_deg - opt.rest_pitch_window_deg : -180;
+  const double hi = opt.rest_pitch_deg ? *opt.rest_pitch_deg + opt.rest_pitch_window_deg + 1e-9 : 180 - 1e-9;
+  qa->rest_pitch_lo_deg = lo;
+  qa->rest_pitch_hi_deg = std::min(hi, 180.0);
+  double best = -1e9, best_th = lo;
+  std::vector<RestTargetQa> best_targets;
+  for (double th = lo; th < hi; th += opt.rest_pitch_step_deg) {
+    const Eigen::Vector3d s(0, 0, th);
+    double sum = 0;
+    std::vector<RestTargetQa> seen;
+    for (const cases::SeatTarget& t : c.targets) {
+      RestTargetQa r{t.name, SeatTargetPx(cal, t, s), -2, false};
+      for (const bool inv : {false, true}) {
+        const QuadrantLook look = SeatTargetLook(cal, t, s, Eigen::Vector3d::Zero(), 0, inv);
+        const Located l = LocateQuadrant(gray, r.predicted_px, 3, look, std::sqrt(std::abs(look.A.determinant())), -1, 2);
+        if (l.score > r.score) r.score = l.score, r.inverted = inv;
+      }
+      sum += r.score;
+      seen.push_back(r);
+    }
+    if (sum > best) best = sum, best_th = th, best_targets = seen;
+  }
+  qa->rest_pitch_deg = best_th;
+  qa->rest_score = best / n;
+  qa->rest_targets = best_targets;
+  inverted->clear();
+  for (const RestTargetQa& r : best_targets) inverted->push_back(r.inverted);
+  if (qa->rest_score < opt.min_score) {
+    std::string each;
+    for (const RestTargetQa& r : best_targets)
+      each += fmt::format("{}{} {:.2f} at ({:.0f}, {:.0f}) px", each.empty() ? "" : ", ", r.name, r.score,
+                          r.predicted_px.x(), r.predicted_px.y());
+    throw DigitiseFailed(
+        DigitiseStage::kSeatAtRest,
+        fmt::format("the seat's targets were not found with C at C0 and the pitch in [{:.0f}, {:.0f}] deg "
+                    "(best {:.0f} deg, match scores {}; {:.2f} needed); check the targets' x_es_m/y_es_m/z_es_m "
+                    "and radius_m, the seat's phi_es and flight.pitch_deg, and that the first frame shows the "
+                    "seat at rest (first_frame.png)",
+                    lo, qa->rest_pitch_hi_deg, best_th, each, opt.min_score));
+  }
+  return best_th;
+}
+
+// The seat tracked frame by frame from its pose at rest: each frame's
+// shake, a prediction from the recent fits, each target searched for near
+// its predicted position, and the rigid fit of those found.
+class Tracker {
+ public:
+  Tracker(const cases::Case& c, const Calibration& cal, const DigitiseOptions& opt, double rest_pitch_deg,
+          std::vector<bool> inverted)
+      : c_(c), cal_(cal), opt_(opt), n_(static_cast<int>(c.targets.size())), inverted_(std::move(inverted)),
+        state_(0, 0, rest_pitch_deg), amplitude_ref_(n_, 0), amplitude_rest_(n_) {}
+
+  // Measures frame `fr` (read, not a duplicate) in `gray`; its fit's statistics.
+  FitStats Track(const cv::Mat& gray, FrameResult* fr) {
+    fr->shake_px = Shake(gray);
+    const Prediction pred = Predict(fr->exposure);
+    state_ = pred.state;
+    Detections det = Detect(gray, pred, fr);
+    std::vector<Eigen::Vector2d> ideal;
+    const RigidFit fit = FitDroppingOutliers(pred.state, fr, &det, &ideal);
+    return Accept(fit, det, ideal, fr);
+  }
+
+ private:
+  struct Prediction {
+    Eigen::Vector3d state = Eigen::Vector3d::Zero(), velocity = Eigen::Vector3d::Zero();
+    double err_px = 0.5;  // expected error of the prediction
+  };
+  struct Detections {
+    std::vector<int> used;            // targets measured
+    std::vector<cv::Point2f> seen;    // their pixels, shake removed
+    std::vector<bool> low_contrast;   // per target
+  };
+
+  // The survey targets' common shift from their reference.
+  Eigen::Vector2d Shake(const cv::Mat& gray) const {
+    std::vector<double> du, dv;
+    for (size_t k = 0; k < c_.survey.size(); ++k) {
+      if (!cal_.survey_found[k]) continue;
+      const Located l = LocateQuadrant(gray, cal_.survey_px[k], 3, cal_.survey_look[k], cal_.survey_radius_px[k],
+                                       opt_.min_score, opt_.max_ambiguity, &cal_.survey_template[k], true);
+      if (!l.ok) continue;
+      du.push_back(l.px.x() - cal_.survey_px[k].x());
+      dv.push_back(l.px.y() - cal_.survey_px[k].y());
+    }
+    if (du.size() < 2) return Eigen::Vector2d::Zero();
+    return {Median(du), Median(dv)};
+  }
+
+  // A quadratic through the recent fits (the last state with none).
+  Prediction Predict(int exposure) const {
+    Prediction p;
+    p.state = state_;
+    std::vector<std::pair<int, Eigen::Vector3d>> recent;
+    for (auto it = history_.rbegin(); it != history_.rend() && recent.size() < 8; ++it)
+      if (exposure - it->first <= 20) recent.push_back(*it);
+    if (recent.empty()) return p;
+    const int m = static_cast<int>(recent.size());
+    const int order = m >= 5 ? 2 : (m >= 2 ? 1 : 0);
+    Eigen::MatrixXd A(m, order + 1);
+    Eigen::MatrixXd Y(m, 3);
+    for (int i = 0; i < m; ++i) {
+      const double dt = recent[i].first - exposure;
+      for (int o = 0; o <= order; ++o) A(i, o) = std::pow(dt, o);
+      Y.row(i) = recent[i].second.transpose();
+    }
+    const Eigen::MatrixXd coef = A.colPivHouseholderQr().solve(Y);
+    p.state = coef.row(0).transpose();
+    if (order >= 1) p.velocity = coef.row(1).transpose();
+    p.err_px = 0.5 + 0.5 * (exposure - recent.front().first);
+    return p;
+  }
+
+  // Each target near its prediction, with its contrast against its own at rest.
+  Detections Detect(const cv::Mat& gray, const Prediction& pred, FrameResult* fr) {
+    Detections det;
+    det.low_contrast.assign(n_, false);
+    const double speed_px = (SeatTargetPx(cal_, c_.targets[0], pred.state + pred.velocity) -
+                             SeatTargetPx(cal_, c_.targets[0], pred.state)).norm();
+    const double search =
+        std::clamp(opt_.min_search_px + 3 * pred.err_px + speed_px, opt_.min_search_px, opt_.max_search_px);
+    for (int j = 0; j < n_; ++j)
+      fr->targets[j].predicted_px = SeatTargetPx(cal_, c_.targets[j], pred.state) + fr->shake_px;
+    for (int j = 0; j < n_; ++j) {
+      TargetDetection& d = fr->targets[j];
+      const QuadrantLook look = SeatTargetLook(cal_, c_.targets[j], pred.state, pred.velocity, opt_.shutter, inverted_[j]);
+      const double radius_px = std::sqrt(std::abs(look.A.determinant()));
+      d.search_px = search;
+      std::vector<Eigen::Vector2d> others;
+      for (int k = 0; k < n_; ++k)
+        if (k != j && (fr->targets[k].predicted_px - d.predicted_px).norm() < 2 * (search + radius_px) + 2)
+          others.push_back(fr->targets[k].predicted_px);
+      const Located l = LocateQuadrant(gray, d.predicted_px, search, look, radius_px, opt_.min_score,
+                                       opt_.max_ambiguity, nullptr, true, others);
+      d.score = l.score;
+      if (!l.ok) {
+        d.reason = l.reason;
+        continue;
+      }
+      d.px = l.px;
+      if (amplitude_ref_[j] > 0) {
+        d.contrast = l.amplitude / amplitude_ref_[j];
+        if (d.contrast < opt_.reject_contrast) {
+          d.reason = fmt::format("contrast {:.2f} of the target's own (smoke or flame)", d.contrast);
+          continue;
+        }
+        det.low_contrast[j] = d.contrast < opt_.suspect_contrast || d.contrast > 1.6;
+        if (det.low_contrast[j]) d.reason = fmt::format("contrast {:.2f}", d.contrast);
+      } else {
+        d.contrast = 1;
+        amplitude_rest_[j].push_back(l.amplitude);
+      }
+      d.measured = true;
+      det.used.push_back(j);
+      det.seen.emplace_back(static_cast<float>(l.px.x() - fr->shake_px.x()),
+                            static_cast<float>(l.px.y() - fr->shake_px.y()));
+    }
+    return det;
+  }
+
+  // The rigid fit, dropping a target that does not fit the rigid seat.
+  RigidFit FitDroppingOutliers(const Eigen::Vector3d& start, FrameResult* fr, Detections* det,
+                               std::vector<Eigen::Vector2d>* ideal) const {
+    while (true) {
+      const std::vector<cv::Point2f> und = Undistort(cal_, det->seen);
+      ideal->clear();
+      for (const auto& p : und) ideal->emplace_back(p.x, p.y);
+      const RigidFit fit = FitSeat(cal_, c_.targets, det->used, *ideal, start);
+      if (!fit.ok || det->used.size() < 3) return fit;
+      const auto worst = std::max_element(fit.residual_px.begin(), fit.residual_px.end());
+      if (*worst < opt_.outlier_sigma * sigma_px_run_) return fit;
+      const size_t k = static_cast<size_t>(worst - fit.residual_px.begin());
+      TargetDetection& d = fr->targets[det->used[k]];
+      d.measured = false;
+      d.reason = fmt::format("{:.2f} px off the rigid seat (distance between targets)", *worst);
+      det->used.erase(det->used.begin() + static_cast<long>(k));
+      det->seen.erase(det->seen.begin() + static_cast<long>(k));
+    }
+  }
+
+  // The frame's pose, status and reasons from the fit; the tracker's state.
+  FitStats Accept(const RigidFit& fit, const Detections& det, const std::vector<Eigen::Vector2d>& ideal,
+                  FrameResult* fr) {
+    FitStats st;
+    if (!fit.ok) {
+      fr->reason = det.used.empty() ? "no target measured" : "fewer than 2 targets measured";
+      for (const auto& d : fr->targets)
+        if (!d.measured && !d.reason.empty()) {
+          fr->reason += ": " + d.reason;
+          break;
+        }
+      return st;
+    }
+    fr->measured = true;
+    fr->x_z_theta = fit.state;
+    state_ = fit.state;
+    history_.emplace_back(fr->exposure, fit.state);
+    if (fit.dof > 0) sigma_px_run_ = 0.95 * sigma_px_run_ + 0.05 * std::sqrt(fit.rss / fit.dof);
+    for (int j = 0; j < n_; ++j) {
+      if (!fr->targets[j].measured || det.low_contrast[j]) {
+        fr->suspect = true;
+        if (fr->reason.empty())
+          fr->reason = c_.targets[j].name + ": " + (fr->targets[j].reason.empty() ? "not measured" : fr->targets[j].reason);
+      }
+    }
+    // Two targets fix the pose but cannot show one of them is off.
+    if (det.used.size() < std::min<size_t>(3, n_)) {
+      fr->suspect = true;
+      if (fr->reason.empty()) fr->reason = "fewer than 3 targets measured";
+    }
+    st.rss = fit.rss;
+    st.dof = fit.dof;
+    st.cov_unit = fit.cov_unit;
+    st.spatial = FitSeatInSpace(cal_, c_.targets, det.used, ideal, fit.state, fit.rss);
+    st.m_per_px = cal_.cam.ToCamera(Eigen::Vector3d(fit.state.x(), 0, fit.state.y())).z() / cal_.cam.fx;
+    for (int j = 0; j < n_; ++j)
+      if (amplitude_ref_[j] == 0 && amplitude_rest_[j].size() >= 5) amplitude_ref_[j] = Median(amplitude_rest_[j]);
+    return st;
+  }
+
+  const cases::Case& c_;
+  const Calibration& cal_;
+  const DigitiseOptions& opt_;
+  const int n_;
+  const std::vector<bool> inverted_;  // each target's quadrant phase
+  Eigen::Vector3d state_;             // the last fit, or the prediction
+  std::vector<double> amplitude_ref_;  // each target's contrast at rest; 0: not yet known
+  std::vector<std::vector<double>> amplitude_rest_;
+  std::vector<std::pair<int, Eigen::Vector3d>> history_;  // (exposure, fitted state)
+  double sigma_px_run_ = 0.15;
+};
+
+// The first frame with the survey found (green: used, with its residual;
+// red: not found, with its search window) and the seat's targets where they
+// were looked for at rest (yellow circles).
+void WriteFirstFrame(const cv::Mat& gray, const DigitiseQa& qa, const std::filesystem::path& file) {
+  if (file.empty() || gray.empty()) return;
+  cv::Mat canvas;
+  cv::cvtColor(gray, canvas, cv::COLOR_GRAY2BGR);
+  const cv::Scalar green(0, 220, 0), red(0, 0, 255), yellow(0, 220, 255);
+  for (const SurveyTargetQa& s : qa.survey) {
+    const cv::Point2d g(s.guess_px.x(), s.guess_px.y());
+    if (s.found) {
+      cv::drawMarker(canvas, cv::Point2d(s.px.x(), s.px.y()), green, cv::MARKER_CROSS, 15, 1);
+      const std::string label = std::isnan(s.residual_px) ? s.name : fmt::format("{} {:.2f} px", s.name, s.residual_px);
+      cv::putText(canvas, label, cv::Point2d(s.px.x() + 10, s.px.y() - 10), cv::FONT_HERSHEY_PLAIN, 1.0, green);
+    } else {
+      cv::rectangle(canvas, g - cv::Point2d(s.search_px, s.search_px), g + cv::Point2d(s.search_px, s.search_px), red, 1);
+      cv::putText(canvas, s.name + " not found", cv::Point2d(g.x + s.search_px + 3, g.y), cv::FONT_HERSHEY_PLAIN, 1.0, red);
+    }
+  }
+  for (const RestTargetQa& r : qa.rest_targets) {
+    cv::circle(canvas, cv::Point2d(r.predicted_px.x(), r.predicted_px.y()), 6, yellow, 1);
+    cv::putText(canvas, fmt::format("{} {:.2f}", r.name, r.score), cv::Point2d(r.predicted_px.x() + 8, r.predicted_px.y()),
+                cv::FONT_HERSHEY_PLAIN, 0.9, yellow);
+  }
+  std::string label = fmt::format("first frame: {} survey targets found", qa.survey_found);
+  if (!qa.rest_targets.empty()) label += fmt::format(", seat at rest: pitch {:.0f} deg", qa.rest_pitch_deg);
+  if (qa.failed_stage) label += std::string(" - FAILED: ") + StageName(*qa.failed_stage);
+  cv::putText(canvas, label, cv::Point(10, 24), cv::FONT_HERSHEY_SIMPLEX, 0.6, qa.failed_stage ? red : green, 2);
+  cv::imwrite(file.string(), canvas);
+}
+
+// The film with the detections drawn, and a few of its frames as PNG.
+class OverlayWriter {
+ public:
+  OverlayWriter(const DigitiseOptions& opt, int frames_expected, double fps)
+      : opt_(opt), fps_(fps),
+        snapshot_every_(frames_expected > 0 ? std::max(1, frames_expected / opt.n_snapshots) : 100) {
+    tmp_ = opt.overlay_file;
+    tmp_.replace_filename("tmp-" + opt.overlay_file.filename().string());
+    if (!opt.frames_dir.empty()) std::filesystem::create_directories(opt.frames_dir);
+  }
+  void Add(const cv::Mat& gray, const FrameResult& fr, const Calibration& cal, const cases::Case& c) {
+    if (opt_.overlay_file.empty() && opt_.frames_dir.empty()) return;
+    cv::Mat canvas;
+    cv::cvtColor(gray, canvas, cv::COLOR_GRAY2BGR);
+    DrawOverlay(canvas, fr, cal, c);
+    if (!opt_.overlay_file.empty()) {
+      if (!video_.isOpened()) {
+        video_.open(tmp_.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), std::min(fps_, 60.0),
+                    canvas.size(), true);
+        if (!video_.isOpened()) throw std::runtime_error("cannot write " + opt_.overlay_file.string());
+      }
+      video_.write(canvas);
+    }
+    if (!opt_.frames_dir.empty() && fr.frame % snapshot_every_ == snapshot_every_ / 2)
+      cv::imwrite((opt_.frames_dir / fmt::format("frame_{:04d}.png", fr.frame)).string(), canvas);
+  }
+  // The overlay film whole, or not there.
+  void Close() {
+    video_.release();
+    if (!opt_.overlay_file.empty() && std::filesystem::exists(tmp_)) std::filesystem::rename(tmp_, opt_.overlay_file);
+  }
+
+ private:
+  const DigitiseOptions& opt_;
+  double fps_;
+  int snapshot_every_;
+  std::filesystem::path tmp_;
+  cv::VideoWriter video_;
+};
+
+// The film's first readable frame; InputError when none can be read.
+cv::Mat FirstFrame(FilmReader* film, int max_failures) {
+  cv::Mat gray;
+  int failures = 0;
+  while (!film->Next(&gray))
+    if (film->AtEnd() || ++failures > max_failures)
+      throw InputError(film->path().string(), "no frame of the film can be read");
+  return gray;
+}
+
+// The tracking stage's outcome in the QA: no frame measured, or the seat
+// lost before the film's end.
+void NoteTrackingLoss(const DigitiseResult& r, DigitiseQa* qa) {
+  int last_measured = -1, first_measured = -1;
+  for (const FrameResult& f : r.frames)
+    if (f.measured) {
+      last_measured = f.frame;
+      if (first_measured < 0) first_measured = f.frame;
+    }
+  std::map<std::string, int> why;
+  for (const FrameResult& f : r.frames)
+    if (f.read && !f.duplicate && !f.measured && f.frame > last_measured) why[ReasonKind(f.reason)]++;
+  if (why.empty()) return;
+  const auto top = std::max_element(why.begin(), why.end(), [](auto& a, auto& b) { return a.second < b.second; });
+  const int lost = static_cast<int>(std::count_if(r.frames.begin(), r.frames.end(), [&](const FrameResult& f) {
+    return f.read && !f.duplicate && f.frame > last_measured;
+  }));
+  if (r.record.samples.empty()) {
+    qa->failed_stage = DigitiseStage::kTracking;
+    qa->failure = fmt::format(
+        "no frame of the film could be measured (most often: '{}', {} frames); check the overlay and "
+        "first_frame.png: the seat's targets at rest, their radius_m and the search they were given",
+        top->first, top->second);
+  } else if (lost >= 10) {
+    qa->notes.push_back(fmt::format("seat lost after frame {}: {} frames to the film's end not measured (most often: "
+                                    "'{}'); frames.csv gives each frame's reason",
+                                    last_measured, lost, top->first));
+  }
+}
+
 }  // namespace
+
+const char* StageName(DigitiseStage stage) {
+  switch (stage) {
+    case DigitiseStage::kCalibration: return "calibration";
+    case DigitiseStage::kSeatAtRest: return "seat at rest";
+    case DigitiseStage::kTracking: return "tracking";
+  }
+  return "digitising";
+}
 
 std::string DigitiseQa::Summary() const {
   std::ostringstream s;
+  if (failed_stage) s << "FAILED at " << StageName(*failed_stage) << ": " << failure << "\n";
   s << fmt::format("calibration: {} survey targets, residual RMS {:.3f} px (max {:.3f}), {:.1f} mm (max {:.1f})\n",
                    survey_found, calib_rms_px, calib_max_px, calib_rms_mm, calib_max_mm);
+  for (const SurveyTargetQa& t : survey) {
+    if (t.found)
+      s << fmt::format("  {}: at ({:.2f}, {:.2f}) px, score {:.2f}, residual {:.3f} px, {:.1f} mm{}\n", t.name, t.px.x(),
+                       t.px.y(), t.score, t.residual_px, t.residual_mm, t.inverted ? ", other quadrant phase" : "");
+    else
+      s << fmt::format("  {}: NOT FOUND within {:.0f} px of ({:.1f}, {:.1f}): {}\n", t.name, t.search_px, t.guess_px.x(),
+                       t.guess_px.y(), t.reason);
+  }
   s << fmt::format("focal length: {:.1f} px ({})\n", focal_px, focal_estimated ? "estimated from the survey" : "from case.yaml");
+  if (!rest_targets.empty()) {
+    s << fmt::format("seat at rest: C at C0, pitch {:.1f} deg (searched {:.1f} to {:.1f}{}), mean score {:.2f}\n",
+                     rest_pitch_deg, rest_pitch_lo_deg, rest_pitch_hi_deg,
+                     rest_pitch_expected_deg ? fmt::format(" around {:.1f}", *rest_pitch_expected_deg) : "", rest_score);
+    for (const RestTargetQa& t : rest_targets)
+      s << fmt::format("  {}: looked for at ({:.1f}, {:.1f}) px, score {:.2f}{}\n", t.name, t.predicted_px.x(),
+                       t.predicted_px.y(), t.score, t.inverted ? ", other quadrant phase" : "");
+  }
   s << fmt::format("ignition frame: {:.2f} ({})\n", ignition_frame, ignition_from_flash ? "found from the flash" : "from case.yaml");
   s << fmt::format("frames: {} read of {} announced, {} unreadable; {} measured, {} of them suspect\n", frames_read,
                    frames_expected, frames_unreadable, measured, suspect);
@@ -981,6 +1515,20 @@ std::string DigitiseQa::Summary() const {
   return s.str();
 }
 
+namespace {
+
+// Fails with the QA found so far, after writing the first frame.
+[[noreturn]] void FailWith(DigitiseFailed e, DigitiseResult&& result, const cv::Mat& first,
+                           const DigitiseOptions& opt) {
+  result.qa.failed_stage = e.stage();
+  result.qa.failure = e.reason();
+  WriteFirstFrame(first, result.qa, opt.first_frame_file);
+  e.partial = std::make_shared<const DigitiseResult>(std::move(result));
+  throw e;
+}
+
+}  // namespace
+
 DigitiseResult Digitise(const cases::Case& c, const DigitiseOptions& opt, const ProgressCallback& progress) {
   DigitiseResult result;
   DigitiseQa& qa = result.qa;
@@ -992,56 +1540,24 @@ DigitiseResult Digitise(const cases::Case& c, const DigitiseOptions& opt, const 
   std::vector<cases::FrameTimestamp> stamps;
   if (std::filesystem::exists(c.dir / "timestamps.csv")) stamps = cases::ReadTimestamps(c.dir / "timestamps.csv");
 
-  cv::Mat gray, prev_gray;
-  int failures = 0;
-  bool have_first = false;
-  while (!have_first) {
-    if (film.Next(&gray)) {
-      have_first = true;
-    } else if (film.AtEnd() || ++failures > opt.max_consecutive_read_failures) {
-      throw InputError(film.path().string(), "no frame of the film can be read");
-    }
+  cv::Mat gray = FirstFrame(&film, opt.max_consecutive_read_failures);
+  Calibration cal;
+  std::vector<bool> inverted;
+  double rest_pitch = 0;
+  try {
+    cal = Calibrate(c, gray, &qa);
+    rest_pitch = FindSeatAtRest(c, cal, gray, opt, &inverted, &qa);
+  } catch (const DigitiseFailed& e) {
+    FailWith(e, std::move(result), gray, opt);
   }
-  const Calibration cal = Calibrate(c, gray, &qa);
-  const int n_targets = static_cast<int>(c.targets.size());
+  WriteFirstFrame(gray, qa, opt.first_frame_file);
 
-  // The seat at rest at C0: find its pitch by scoring the targets' looks.
-  Eigen::Vector3d state(0, 0, 0);
-  {
-    double best = -1e9;
-    for (double th = -180; th < 180; th += 2) {
-      const Eigen::Vector3d s(0, 0, th);
-      double sum = 0;
-      for (const cases::SeatTarget& t : c.targets) {
-        const QuadrantLook look = SeatTargetLook(cal, t, s, Eigen::Vector3d::Zero(), 0);
-        const Located l = LocateQuadrant(gray, SeatTargetPx(cal, t, s), 3, look,
-                                         std::sqrt(std::abs(look.A.determinant())), -1, 2);
-        sum += l.score;
-      }
-      if (sum > best) {
-        best = sum;
-        state.z() = th;
-      }
-    }
-    if (best / n_targets < opt.min_score)
-      throw InputError(film.path().string(), "the seat's targets were not found at C0 in the first frame");
-  }
-
-  cv::VideoWriter overlay;
-  std::filesystem::path overlay_tmp = opt.overlay_file;
-  overlay_tmp.replace_filename("tmp-" + opt.overlay_file.filename().string());
-  const int snapshot_every = qa.frames_expected > 0 ? std::max(1, qa.frames_expected / opt.n_snapshots) : 100;
-  if (!opt.frames_dir.empty()) std::filesystem::create_directories(opt.frames_dir);
-
-  std::vector<double> amplitude_ref(n_targets, 0);
-  std::vector<std::vector<double>> amplitude_rest(n_targets);
-  std::vector<std::pair<int, Eigen::Vector3d>> history;  // (exposure-ish index, state)
-  double sigma_px_run = 0.15;
+  Tracker tracker(c, cal, opt, rest_pitch, inverted);
+  OverlayWriter overlay(opt, qa.frames_expected, c.fps);
   std::vector<FitStats> stats;  // per frame, parallel to result.frames
-  int index = 0, dup_count = 0;
-  bool first = true;
-  failures = 0;
-  while (true) {
+  cv::Mat prev_gray;
+  int index = 0, dup_count = 0, failures = 0;
+  for (bool first = true;; first = false) {
     if (!first) {
       cv::Mat next;
       if (!film.Next(&next)) {
@@ -1062,176 +1578,194 @@ DigitiseResult Digitise(const cases::Case& c, const DigitiseOptions& opt, const 
       prev_gray = gray;
       gray = next;
     }
-    first = false;
     FrameResult fr;
     fr.frame = index++;
     fr.read = true;
-    fr.targets.resize(n_targets);
+    fr.targets.resize(c.targets.size());
     ++qa.frames_read;
     fr.brightness = cv::mean(gray(cv::Rect(0, 0, gray.cols, gray.rows / 2 * 2)))[0];
-    if (!prev_gray.empty() && prev_gray.size() == gray.size() &&
-        cv::norm(gray, prev_gray, cv::NORM_INF) == 0) {  // a repeat, byte for byte: a real sensor never gives this
+    FitStats st;
+    // A repeat, byte for byte: a real sensor never gives this.
+    if (!prev_gray.empty() && prev_gray.size() == gray.size() && cv::norm(gray, prev_gray, cv::NORM_INF) == 0) {
       fr.duplicate = true;
       fr.reason = "duplicate of the previous frame";
       ++dup_count;
       qa.duplicate_frames.push_back(fr.frame);
-      result.frames.push_back(fr);
-      stats.resize(result.frames.size());
-      if (progress) progress(index, qa.frames_expected);
-      continue;
-    }
-    fr.exposure = fr.frame - dup_count;
-    // Shake: the survey targets' common shift from their reference.
-    {
-      std::vector<double> du, dv;
-      for (size_t k = 0; k < c.survey.size(); ++k) {
-        if (!cal.survey_found[k]) continue;
-        const Located l = LocateQuadrant(gray, cal.survey_px[k], 3, cal.survey_look[k], cal.survey_radius_px[k],
-                                         opt.min_score, opt.max_ambiguity, &cal.survey_template[k], true);
-        if (!l.ok) continue;
-        du.push_back(l.px.x() - cal.survey_px[k].x());
-        dv.push_back(l.px.y() - cal.survey_px[k].y());
-      }
-      if (du.size() >= 2) fr.shake_px = {Median(du), Median(dv)};
-    }
-    // Prediction: a quadratic through the recent fits.
-    Eigen::Vector3d predicted = state, velocity = Eigen::Vector3d::Zero();
-    double pred_err_px = 0.5;
-    {
-      std::vector<std::pair<int, Eigen::Vector3d>> recent;
-      for (auto it = history.rbegin(); it != history.rend() && recent.size() < 8; ++it)
-        if (fr.exposure - it->first <= 20) recent.push_back(*it);
-      if (!recent.empty()) {
-        const int m = static_cast<int>(recent.size());
-        const int order = m >= 5 ? 2 : (m >= 2 ? 1 : 0);
-        Eigen::MatrixXd A(m, order + 1);
-        Eigen::MatrixXd Y(m, 3);
-        for (int i = 0; i < m; ++i) {
-          const double dt = recent[i].first - fr.exposure;
-          for (int o = 0; o <= order; ++o) A(i, o) = std::pow(dt, o);
-          Y.row(i) = recent[i].second.transpose();
-        }
-        const Eigen::MatrixXd coef = A.colPivHouseholderQr().solve(Y);
-        predicted = coef.row(0).transpose();
-        if (order >= 1) velocity = coef.row(1).transpose();
-        const int gap = fr.exposure - recent.front().first;
-        pred_err_px = 0.5 + 0.5 * gap;
-      }
-      state = predicted;
-    }
-    // Per-target detection.
-    std::vector<int> used;
-    std::vector<cv::Point2f> seen;
-    std::vector<bool> low_contrast(n_targets, false);
-    const double speed_px = (SeatTargetPx(cal, c.targets[0], predicted + velocity) - SeatTargetPx(cal, c.targets[0], predicted)).norm();
-    const double search = std::clamp(opt.min_search_px + 3 * pred_err_px + speed_px, opt.min_search_px, opt.max_search_px);
-    for (int j = 0; j < n_targets; ++j) fr.targets[j].predicted_px = SeatTargetPx(cal, c.targets[j], predicted) + fr.shake_px;
-    for (int j = 0; j < n_targets; ++j) {
-      TargetDetection& d = fr.targets[j];
-      const QuadrantLook look = SeatTargetLook(cal, c.targets[j], predicted, velocity, opt.shutter);
-      const double radius_px = std::sqrt(std::abs(look.A.determinant()));
-      d.search_px = search;
-      std::vector<Eigen::Vector2d> others;
-      for (int k = 0; k < n_targets; ++k)
-        if (k != j && (fr.targets[k].predicted_px - d.predicted_px).norm() < 2 * (search + radius_px) + 2)
-          others.push_back(fr.targets[k].predicted_px);
-      const Located l = LocateQuadrant(gray, d.predicted_px, search, look, radius_px, opt.min_score,
-                                       opt.max_ambiguity, nullptr, true, others);
-      d.score = l.score;
-      if (!l.ok) {
-        d.reason = l.reason;
-        continue;
-      }
-      d.px = l.px;
-      if (amplitude_ref[j] > 0) {
-        d.contrast = l.amplitude / amplitude_ref[j];
-        if (d.contrast < opt.reject_contrast) {
-          d.reason = fmt::format("contrast {:.2f} of the target's own (smoke or flame)", d.contrast);
-          continue;
-        }
-        low_contrast[j] = d.contrast < opt.suspect_contrast || d.contrast > 1.6;
-        if (low_contrast[j]) d.reason = fmt::format("contrast {:.2f}", d.contrast);
-      } else {
-        d.contrast = 1;
-        amplitude_rest[j].push_back(l.amplitude);
-      }
-      d.measured = true;
-      used.push_back(j);
-      seen.emplace_back(static_cast<float>(l.px.x() - fr.shake_px.x()), static_cast<float>(l.px.y() - fr.shake_px.y()));
-    }
-    // Rigid fit, dropping a target that does not fit the rigid seat.
-    RigidFit fit;
-    std::vector<Eigen::Vector2d> ideal;  // of the targets used
-    while (true) {
-      const std::vector<cv::Point2f> und = Undistort(cal, seen);
-      ideal.clear();
-      for (const auto& p : und) ideal.emplace_back(p.x, p.y);
-      fit = FitSeat(cal, c.targets, used, ideal, predicted);
-      if (!fit.ok || used.size() < 3) break;
-      const auto worst = std::max_element(fit.residual_px.begin(), fit.residual_px.end());
-      if (*worst < opt.outlier_sigma * sigma_px_run) break;
-      const size_t k = static_cast<size_t>(worst - fit.residual_px.begin());
-      TargetDetection& d = fr.targets[used[k]];
-      d.measured = false;
-      d.reason = fmt::format("{:.2f} px off the rigid seat (distance between targets)", *worst);
-      used.erase(used.begin() + static_cast<long>(k));
-      seen.erase(seen.begin() + static_cast<long>(k));
-    }
-    FitStats st;
-    if (!fit.ok) {
-      fr.reason = used.empty() ? "no target measured" : "fewer than 2 targets measured";
-      for (const auto& d : fr.targets)
-        if (!d.measured && !d.reason.empty()) {
-          fr.reason += ": " + d.reason;
-          break;
-        }
     } else {
-      fr.measured = true;
-      fr.x_z_theta = fit.state;
-      state = fit.state;
-      history.emplace_back(fr.exposure, fit.state);
-      if (fit.dof > 0) sigma_px_run = 0.95 * sigma_px_run + 0.05 * std::sqrt(fit.rss / fit.dof);
-      for (int j = 0; j < n_targets; ++j) {
-        if (!fr.targets[j].measured || low_contrast[j]) {
-          fr.suspect = true;
-          if (fr.reason.empty())
-            fr.reason = c.targets[j].name + ": " + (fr.targets[j].reason.empty() ? "not measured" : fr.targets[j].reason);
-        }
-      }
-      if (used.size() < 3) fr.suspect = true;
-      st.rss = fit.rss;
-      st.dof = fit.dof;
-      st.cov_unit = fit.cov_unit;
-      st.spatial = FitSeatInSpace(cal, c.targets, used, ideal, fit.state, fit.rss);
-      st.m_per_px = cal.cam.ToCamera(Eigen::Vector3d(fit.state.x(), 0, fit.state.y())).z() / cal.cam.fx;
-      for (int j = 0; j < n_targets; ++j)
-        if (amplitude_ref[j] == 0 && amplitude_rest[j].size() >= 5) amplitude_ref[j] = Median(amplitude_rest[j]);
-    }
-    if (!opt.overlay_file.empty() || !opt.frames_dir.empty()) {
-      cv::Mat canvas;
-      cv::cvtColor(gray, canvas, cv::COLOR_GRAY2BGR);
-      DrawOverlay(canvas, fr, cal, c);
-      if (!opt.overlay_file.empty()) {
-        if (!overlay.isOpened()) {
-          overlay.open(overlay_tmp.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
-                       std::min(c.fps, 60.0), canvas.size(), true);
-          if (!overlay.isOpened()) throw std::runtime_error("cannot write " + opt.overlay_file.string());
-        }
-        overlay.write(canvas);
-      }
-      if (!opt.frames_dir.empty() && fr.frame % snapshot_every == snapshot_every / 2)
-        cv::imwrite((opt.frames_dir / fmt::format("frame_{:04d}.png", fr.frame)).string(), canvas);
+      fr.exposure = fr.frame - dup_count;
+      st = tracker.Track(gray, &fr);
+      overlay.Add(gray, fr, cal, c);
     }
     result.frames.push_back(fr);
-    stats.resize(result.frames.size());
-    stats.back() = st;
+    stats.push_back(st);
     if (progress) progress(index, qa.frames_expected);
   }
-  overlay.release();
-  if (!opt.overlay_file.empty() && std::filesystem::exists(overlay_tmp))
-    std::filesystem::rename(overlay_tmp, opt.overlay_file);  // whole, or not there
+  overlay.Close();
   stats.resize(result.frames.size());
-  Finish(c, cal, stamps, stats, &result);
+  Finish(c, cal, stamps, stats, true, &result);
+  NoteTrackingLoss(result, &qa);
+  return result;
+}
+
+namespace {
+
+// The tracks by frame and target index; InputError for a name the case lacks.
+struct TrackTable {
+  std::map<int, std::map<int, const TrackPoint*>> seat;    // frame -> seat target -> point
+  std::map<int, std::map<int, const TrackPoint*>> survey;  // frame -> survey target -> point
+};
+
+TrackTable TableOf(const cases::Case& c, const std::vector<TrackPoint>& tracks, const std::string& name) {
+  std::map<std::string, int> seat, survey;
+  for (size_t j = 0; j < c.targets.size(); ++j) seat[c.targets[j].name] = static_cast<int>(j);
+  for (size_t k = 0; k < c.survey.size(); ++k) survey[c.survey[k].name] = static_cast<int>(k);
+  TrackTable t;
+  for (const TrackPoint& p : tracks) {
+    if (seat.count(p.target)) {
+      t.seat[p.frame][seat[p.target]] = &p;
+    } else if (survey.count(p.target)) {
+      t.survey[p.frame][survey[p.target]] = &p;
+    } else {
+      std::string known;
+      for (const auto& [n, j] : seat) known += (known.empty() ? "" : ", ") + n;
+      for (const auto& [n, k] : survey) known += ", " + n;
+      throw InputError(name + ":" + std::to_string(p.line),
+                       "target '" + p.target + "' is not in case.yaml (its targets and survey: " + known + ")");
+    }
+  }
+  if (t.seat.empty()) throw InputError(name, "no seat target is tracked in any frame");
+  return t;
+}
+
+// Each survey target's median pixel over the frames that track it.
+std::vector<std::optional<Eigen::Vector2d>> SurveyMedians(const cases::Case& c, const TrackTable& t) {
+  std::vector<std::vector<double>> u(c.survey.size()), v(c.survey.size());
+  for (const auto& [frame, points] : t.survey)
+    for (const auto& [k, p] : points) {
+      u[k].push_back(p->u_px);
+      v[k].push_back(p->v_px);
+    }
+  std::vector<std::optional<Eigen::Vector2d>> out(c.survey.size());
+  for (size_t k = 0; k < c.survey.size(); ++k)
+    if (!u[k].empty()) out[k] = Eigen::Vector2d(Median(u[k]), Median(v[k]));
+  return out;
+}
+
+// The camera for imported tracks: from the tracked survey, the film, or
+// the case's image guesses, in that order.
+Calibration CalibrateForTracks(const cases::Case& c, const TrackTable& t, DigitiseQa* qa) {
+  std::vector<std::optional<Eigen::Vector2d>> px = SurveyMedians(c, t);
+  const int tracked = static_cast<int>(std::count_if(px.begin(), px.end(), [](auto& p) { return p.has_value(); }));
+  const std::filesystem::path film = c.dir / c.film_file;
+  const bool have_film = std::filesystem::is_regular_file(film) || std::filesystem::is_directory(film);
+  cv::Mat gray;
+  if (have_film) {
+    FilmReader reader(film);
+    gray = FirstFrame(&reader, 8);
+  }
+  if (tracked < 2)
+    qa->notes.push_back("fewer than 2 survey targets tracked: camera shake, if any, is left in the pose");
+  if (tracked < 4 && have_film) {
+    qa->notes.push_back(fmt::format("{} survey targets tracked: the survey is found in the film's first frame", tracked));
+    return Calibrate(c, gray, qa);
+  }
+  if (!have_film && !c.camera)
+    throw InputError((c.dir / "case.yaml").string() + ": camera",
+                     "needed to import tracks when the case folder has no film (its size and the principal point)");
+  const cv::Size image = have_film ? gray.size() : cv::Size(static_cast<int>(2 * c.camera->cx + 1),
+                                                              static_cast<int>(2 * c.camera->cy + 1));
+  if (tracked < 4) {
+    qa->notes.push_back(fmt::format("{} survey targets tracked: case.yaml's u_px/v_px are taken as measured", tracked));
+    for (size_t k = 0; k < c.survey.size(); ++k)
+      px[k] = c.survey[k].u_px && c.survey[k].v_px ? std::optional<Eigen::Vector2d>({*c.survey[k].u_px, *c.survey[k].v_px})
+                                                   : std::nullopt;
+  }
+  return CalibrateOnPixels(c, px, image, qa);
+}
+
+// One frame of tracks: the shake from its survey points, the rigid fit of
+// its seat targets, and the fit's statistics.
+FitStats FitTrackedFrame(const cases::Case& c, const Calibration& cal, const TrackTable& t, int frame,
+                         Eigen::Vector3d* state, FrameResult* fr) {
+  FitStats st;
+  if (auto it = t.survey.find(frame); it != t.survey.end()) {
+    std::vector<double> du, dv;
+    for (const auto& [k, p] : it->second) {
+      du.push_back(p->u_px - cal.survey_px[k].x());
+      dv.push_back(p->v_px - cal.survey_px[k].y());
+    }
+    if (du.size() >= 2) fr->shake_px = {Median(du), Median(dv)};
+  }
+  std::vector<int> used;
+  std::vector<cv::Point2f> seen;
+  double ss_sigma = 0;
+  bool all_sigma = true;
+  if (auto it = t.seat.find(frame); it != t.seat.end())
+    for (const auto& [j, p] : it->second) {
+      TargetDetection& d = fr->targets[j];
+      d.measured = true;
+      d.px = {p->u_px, p->v_px};
+      used.push_back(j);
+      seen.emplace_back(static_cast<float>(p->u_px - fr->shake_px.x()), static_cast<float>(p->v_px - fr->shake_px.y()));
+      all_sigma = all_sigma && p->sigma_px.has_value();
+      ss_sigma += p->sigma_px.value_or(0) * p->sigma_px.value_or(0);
+    }
+  for (int j = 0; j < static_cast<int>(c.targets.size()); ++j)
+    if (!fr->targets[j].measured) fr->targets[j].reason = "not in the tracks";
+  std::vector<Eigen::Vector2d> ideal;
+  for (const cv::Point2f& p : Undistort(cal, seen)) ideal.emplace_back(p.x, p.y);
+  const RigidFit fit = FitSeat(cal, c.targets, used, ideal, *state);
+  if (!fit.ok) {
+    fr->reason = used.empty() ? "no seat target in the tracks" : "fewer than 2 seat targets in the tracks";
+    return st;
+  }
+  fr->measured = true;
+  fr->x_z_theta = *state = fit.state;
+  fr->suspect = used.size() < std::min<size_t>(3, c.targets.size());
+  if (fr->suspect) fr->reason = "fewer than 3 targets tracked";
+  st.rss = fit.rss;
+  st.dof = fit.dof;
+  st.cov_unit = fit.cov_unit;
+  st.spatial = FitSeatInSpace(cal, c.targets, used, ideal, fit.state, fit.rss);
+  st.m_per_px = cal.cam.ToCamera(Eigen::Vector3d(fit.state.x(), 0, fit.state.y())).z() / cal.cam.fx;
+  if (all_sigma && !used.empty()) st.given_sigma_px = std::sqrt(ss_sigma / used.size());
+  return st;
+}
+
+}  // namespace
+
+DigitiseResult DigitiseTracks(const cases::Case& c, const std::vector<TrackPoint>& tracks,
+                              const std::string& tracks_name, const DigitiseOptions& opt) {
+  const std::string where = (c.dir / "case.yaml").string();
+  if (c.targets.empty()) throw InputError(where + ": targets", "no seat targets");
+  if (!(c.fps > 0)) throw InputError(where + ": film.fps", "must be > 0");
+  if (!c.ignition_frame)
+    throw InputError(where + ": film.ignition_frame", "needed to import tracks (without the film there is no flash to find it)");
+  const TrackTable table = TableOf(c, tracks, tracks_name);
+  DigitiseResult result;
+  DigitiseQa& qa = result.qa;
+  const Calibration cal = CalibrateForTracks(c, table, &qa);
+  std::vector<cases::FrameTimestamp> stamps;
+  if (std::filesystem::exists(c.dir / "timestamps.csv")) stamps = cases::ReadTimestamps(c.dir / "timestamps.csv");
+  const int first = std::min(table.seat.begin()->first, table.survey.empty() ? INT_MAX : table.survey.begin()->first);
+  const int last = std::max(table.seat.rbegin()->first, table.survey.empty() ? -1 : table.survey.rbegin()->first);
+  Eigen::Vector3d state(0, 0, opt.rest_pitch_deg.value_or(0));
+  std::vector<FitStats> stats;
+  for (int frame = first; frame <= last; ++frame) {
+    FrameResult fr;
+    fr.frame = fr.exposure = frame;
+    fr.read = true;
+    fr.targets.resize(c.targets.size());
+    ++qa.frames_read;
+    stats.push_back(FitTrackedFrame(c, cal, table, frame, &state, &fr));
+    result.frames.push_back(fr);
+  }
+  qa.frames_expected = qa.frames_read;
+  // The tool numbered the frames it was given; a drop's step is not told
+  // apart from its tracks' noise, which may be several times the digitiser's.
+  qa.notes.push_back("frame numbers are the tracks' own: dropped frames are not looked for");
+  Finish(c, cal, stamps, stats, false, &result);
+  NoteTrackingLoss(result, &qa);
   return result;
 }
 

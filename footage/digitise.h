@@ -7,15 +7,19 @@
 
 #include <filesystem>
 #include <functional>
+#include <cmath>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "common/input_error.h"
 #include "digitised/digitised_csv.h"
 #include "case/case_file.h"
+#include "footage/tracks_csv.h"
 
 namespace ejectid::footage {
 
@@ -29,8 +33,16 @@ struct DigitiseOptions {
   double outlier_sigma = 5;        // a target this far off the rigid fit is dropped
   double shutter = 0.5;            // assumed exposure, fraction of a frame, for blur templates
   int max_consecutive_read_failures = 8;  // then the film is taken to end
+  // The seat's pitch at rest (the seat definition's phi_es plus the
+  // aircraft's pitch), deg; nullopt: searched over the whole circle.
+  std::optional<double> rest_pitch_deg;
+  double rest_pitch_window_deg = 10;  // searched within this of rest_pitch_deg
+  double rest_pitch_step_deg = 2;     // the search's step
   std::filesystem::path overlay_file;  // film with the detections drawn; empty: none
   std::filesystem::path frames_dir;    // a few PNG frames with detections; empty: none
+  // The first frame with the survey found and where the seat was looked for
+  // at rest, written also when digitising fails there; empty: none.
+  std::filesystem::path first_frame_file;
   int n_snapshots = 4;
 };
 
@@ -57,7 +69,38 @@ struct FrameResult {
   Eigen::Vector2d shake_px = Eigen::Vector2d::Zero();
 };
 
+// A survey target in the first frame.
+struct SurveyTargetQa {
+  std::string name;
+  bool found = false;
+  bool inverted = false;  // quadrant phase found (QuadrantLook::inverted)
+  Eigen::Vector2d guess_px = Eigen::Vector2d::Zero(), px = Eigen::Vector2d::Zero();
+  double search_px = 0, score = 0;
+  double residual_px = NAN, residual_mm = NAN;  // of the calibration; NaN: not used
+  std::string reason;                           // not found: why
+};
+
+// Where the seat was looked for at rest, and what was seen there.
+struct RestTargetQa {
+  std::string name;
+  Eigen::Vector2d predicted_px = Eigen::Vector2d::Zero();
+  double score = 0;
+  bool inverted = false;
+};
+
+// The stage digitising stopped at.
+enum class DigitiseStage { kCalibration, kSeatAtRest, kTracking };
+const char* StageName(DigitiseStage stage);
+
 struct DigitiseQa {
+  std::vector<SurveyTargetQa> survey;  // one per case survey target
+  std::optional<double> rest_pitch_expected_deg;  // from the options; nullopt: none given
+  double rest_pitch_lo_deg = 0, rest_pitch_hi_deg = 0;  // the range searched
+  double rest_pitch_deg = 0;                          // the best found
+  double rest_score = 0;                              // mean target score there
+  std::vector<RestTargetQa> rest_targets;
+  std::optional<DigitiseStage> failed_stage;
+  std::string failure;  // what stopped it, and what to check
   double calib_rms_px = 0, calib_max_px = 0, calib_rms_mm = 0, calib_max_mm = 0;
   int survey_found = 0;
   bool focal_estimated = false;
@@ -84,14 +127,42 @@ struct DigitiseResult {
   std::vector<FrameResult> frames;  // every frame read, in film order
 };
 
+// Digitising stopped at `stage`: the film does not show what the case
+// describes. An InputError (the case or the film is at fault) that keeps
+// what was found up to there, so the QA can still be written.
+class DigitiseFailed : public InputError {
+ public:
+  DigitiseFailed(DigitiseStage stage, const std::string& what)
+      : InputError(StageName(stage), what), stage_(stage) {}
+  DigitiseStage stage() const { return stage_; }
+  // What was found before the stage failed (QA, the first frame's overlay).
+  std::shared_ptr<const DigitiseResult> partial;
+
+ private:
+  DigitiseStage stage_;
+};
+
 // Called after each frame: frames done and the film's announced count (0 if unknown).
 using ProgressCallback = std::function<void(int done, int total)>;
 
 // Throws ejectid::InputError for a film that cannot be opened or read at
-// all, a survey with fewer than 4 targets (or 4 image guesses), a
-// degenerate survey, a survey not found in the first frame, or a seat not
-// found at C0. A film damaged part-way is digitised up to where it can be
+// all, a survey with fewer than 4 targets (or 4 image guesses) or a
+// degenerate survey; DigitiseFailed (with what was found) for a survey not
+// found in the first frame or a seat not found at rest. A film damaged part-way is digitised up to where it can be
 // read, and the rest reported in the QA.
 DigitiseResult Digitise(const cases::Case& c, const DigitiseOptions& opt, const ProgressCallback& progress = {});
+
+// The record from pixel tracks another tool made (footage/tracks_csv.h),
+// through Digitise's calibration, rigid fit and sigmas (the frames numbered
+// as the tracks number them: no drop detection). The
+// survey comes from the tracks (at least 4 of its targets tracked, each at
+// its median pixel, frame-to-frame shifts taken as shake), else from the
+// film's first frame when the case has the film, else from case.yaml's
+// u_px/v_px taken as measured. A sample's sigma uses the tracks' sigma_px
+// where every target of the frame has one, else the fits' residuals.
+// Throws InputError naming `tracks_name` and the line for a target the
+// case does not name, and for a case without film.ignition_frame.
+DigitiseResult DigitiseTracks(const cases::Case& c, const std::vector<TrackPoint>& tracks,
+                              const std::string& tracks_name, const DigitiseOptions& opt);
 
 }  // namespace ejectid::footage

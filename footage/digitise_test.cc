@@ -16,7 +16,9 @@
 #include <nlohmann/json.hpp>
 
 #include "common/input_error.h"
+#include "footage/film_reader.h"
 #include "footage/render.h"
+#include "footage/survey_finder.h"
 
 namespace ejectid::footage {
 namespace {
@@ -417,6 +419,80 @@ TEST_F(DigitiseDamaged, CaseWithAMissingFieldIsAnInputError) {
   EXPECT_THROW(cases::ReadCase(root_ / "case"), InputError);
 }
 
+// Survey guesses far from the targets: the calibration stage fails, and
+// says so with each target's search and the first frame drawn.
+TEST_F(DigitiseDamaged, ASurveyNotFoundFailsAtCalibrationWithItsQa) {
+  for (cases::SurveyTarget& s : c_.survey) *s.u_px += 40;
+  DigitiseOptions opt;
+  opt.first_frame_file = root_ / "first_frame.png";
+  try {
+    Digitise(c_, opt);
+    FAIL() << "digitised with the survey guesses 40 px off";
+  } catch (const DigitiseFailed& e) {
+    EXPECT_EQ(e.stage(), DigitiseStage::kCalibration);
+    EXPECT_EQ(std::string(e.what()).rfind("calibration: only ", 0), 0u) << e.what();
+    ASSERT_TRUE(e.partial);
+    EXPECT_EQ(e.partial->qa.survey.size(), c_.survey.size());
+    EXPECT_NE(e.partial->qa.Summary().find("NOT FOUND within"), std::string::npos) << e.partial->qa.Summary();
+  }
+  EXPECT_TRUE(std::filesystem::exists(opt.first_frame_file));
+}
+
+// Seat targets the film does not show where the case puts them: the seat
+// at rest is not found, and the QA says where it was looked for.
+TEST_F(DigitiseDamaged, ASeatNotAtItsTargetsFailsAtRestSayingWhereItLooked) {
+  for (cases::SeatTarget& t : c_.targets) t.z_es_m -= 0.3;
+  DigitiseOptions opt;
+  opt.rest_pitch_deg = 16;
+  try {
+    Digitise(c_, opt);
+    FAIL() << "found the seat with its targets 0.3 m off";
+  } catch (const DigitiseFailed& e) {
+    EXPECT_EQ(e.stage(), DigitiseStage::kSeatAtRest);
+    EXPECT_EQ(std::string(e.what()).rfind("seat at rest: ", 0), 0u) << e.what();
+    ASSERT_TRUE(e.partial);
+    EXPECT_EQ(e.partial->qa.rest_targets.size(), c_.targets.size());
+    EXPECT_DOUBLE_EQ(e.partial->qa.rest_pitch_lo_deg, 6);
+    EXPECT_EQ(e.partial->qa.survey_found, static_cast<int>(c_.survey.size()));
+  }
+}
+
+// The seat is searched for near the pitch the case gives, in either
+// quadrant phase: inverted targets are found, and the search stays within
+// the window.
+TEST_F(DigitiseDamaged, TheSeatAtRestIsFoundNearTheExpectedPitch) {
+  DigitiseOptions opt;
+  opt.rest_pitch_deg = 20;
+  const DigitiseResult r = Digitise(c_, opt);
+  EXPECT_DOUBLE_EQ(r.qa.rest_pitch_deg, 16);
+  EXPECT_DOUBLE_EQ(r.qa.rest_pitch_lo_deg, 10);
+  for (const RestTargetQa& t : r.qa.rest_targets) EXPECT_FALSE(t.inverted) << t.name;
+  EXPECT_EQ(r.qa.measured, static_cast<int>(r.record.samples.size()));
+  EXPECT_GT(r.qa.measured, 20);
+}
+
+// The survey found without typed-in guesses, from a camera position 2 m
+// off: each target within half a pixel of where the calibration puts it.
+TEST_F(DigitiseDamaged, TheSurveyIsFoundFromARoughCameraPosition) {
+  FilmReader film(c_.dir / c_.film_file);
+  cv::Mat gray;
+  ASSERT_TRUE(film.Next(&gray));
+  const DigitiseResult reference = Digitise(c_, DigitiseOptions{});
+  cases::Case blind = c_;
+  for (cases::SurveyTarget& s : blind.survey) s.u_px.reset(), s.v_px.reset();
+  const FoundSurvey found = FindSurvey(blind, gray, RenderOptions{}.camera.p_WK + Eigen::Vector3d(1.5, -1, 1), 0,
+                                       SurveyFinderOptions{});
+  EXPECT_TRUE(found.not_found.empty());
+  ASSERT_EQ(reference.qa.survey.size(), found.c.survey.size());
+  for (size_t i = 0; i < found.c.survey.size(); ++i) {
+    ASSERT_TRUE(found.c.survey[i].u_px && found.c.survey[i].v_px) << found.c.survey[i].name;
+    const Eigen::Vector2d q(*found.c.survey[i].u_px, *found.c.survey[i].v_px);
+    EXPECT_LT((q - reference.qa.survey[i].px).norm(), 0.5) << found.c.survey[i].name;
+  }
+  // A camera on the survey's own plane cannot see it.
+  EXPECT_THROW(FindSurvey(blind, gray, Eigen::Vector3d(1, 0, 8), 0, SurveyFinderOptions{}), InputError);
+}
+
 TEST_F(DigitiseDamaged, OverlayAndFramesAreWritten) {
   DigitiseOptions opt;
   opt.overlay_file = root_ / "out" / "overlay.avi";
@@ -432,9 +508,8 @@ TEST_F(DigitiseDamaged, OverlayAndFramesAreWritten) {
 }
 
 // A drop next to a frame where a target was lost (smoke, a low match): the
-// step across it is measured on the targets both frames saw. Skipped until
-// 2026-12-18, such a drop went unseen and every later time was a frame late
-// (film suite, seed 201: 2 of the late parachutes' 3 drops).
+// step across it is measured on the targets both frames saw; otherwise such
+// a drop goes unseen and every later time is a frame late.
 TEST(DigitiseDrops, ADropBesideAFrameThatLostATargetIsFound) {
   RenderOptions opt;
   opt.duration_s = 0.6;
