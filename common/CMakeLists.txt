@@ -1,7 +1,7 @@
-add_library(ejectid_common atomic_write.cc progress.cc sha256.cc text.cc)
+add_library(ejectid_common atomic_write.cc progress.cc sha256.cc text.cc yaml_reader.cc)
 target_include_directories(ejectid_common PUBLIC ${CMAKE_SOURCE_DIR})
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
-target_link_libraries(ejectid_common PUBLIC OpenSSL::Crypto)
+target_link_libraries(ejectid_common PUBLIC OpenSSL::Crypto yaml-cpp)
 ejectid_test(sha256_test sha256_test.cc LIBS ejectid_common)
 
 # The tool's version and git commit, for the report's traceability block:
