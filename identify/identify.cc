@@ -537,7 +537,7 @@ run_folder::Candidate CandidateOf(const CandidateScore& c) {
   out.p_value = c.p_value;
   out.distinguishable = c.distinguishable;
   out.own_signature = c.distinguishable_ratio;
-  out.decision = c.decision;
+  out.decision = DecisionName(c.decision);
   out.reason = c.reason;
   if (c.lr >= 0) out.likelihood_ratio = c.lr;  // refitted candidates only
   if (c.left_share >= 0) out.mismatch_left_share = c.left_share;
