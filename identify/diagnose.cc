@@ -7,6 +7,8 @@
 #include <exception>
 #include <functional>
 #include <limits>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <thread>
 #include <utility>
@@ -185,26 +187,32 @@ std::string JoinList(const std::vector<std::string>& items) {
   return list;
 }
 
-// Runs the tasks on up to `n_threads` threads (this one among them), each
-// thread taking the next task not yet started; an exception is rethrown
-// once all have stopped.
-void RunTasks(const std::vector<std::function<void()>>& tasks, int n_threads) {
-  n_threads = std::max(1, std::min(n_threads, static_cast<int>(tasks.size())));
-  std::atomic<std::size_t> next{0};
+// Runs `work` on `n_threads` threads (this one among them); an exception is
+// rethrown once all have stopped.
+void OnThreads(int n_threads, const std::function<void()>& work) {
   std::vector<std::exception_ptr> failed(n_threads);
-  auto work = [&](int t) {
+  auto run = [&](int t) {
     try {
-      for (std::size_t i = next++; i < tasks.size(); i = next++) tasks[i]();
+      work();
     } catch (...) {
       failed[t] = std::current_exception();
     }
   };
   std::vector<std::thread> helpers;
-  for (int t = 1; t < n_threads; ++t) helpers.emplace_back(work, t);
-  work(0);
+  for (int t = 1; t < n_threads; ++t) helpers.emplace_back(run, t);
+  run(0);
   for (std::thread& h : helpers) h.join();
   for (const std::exception_ptr& f : failed)
     if (f) std::rethrow_exception(f);
+}
+
+// Runs the tasks on up to `n_threads` threads, each taking the next task
+// not yet started.
+void RunTasks(const std::vector<std::function<void()>>& tasks, int n_threads) {
+  std::atomic<std::size_t> next{0};
+  OnThreads(std::max(1, std::min(n_threads, static_cast<int>(tasks.size()))), [&] {
+    for (std::size_t i = next++; i < tasks.size(); i = next++) tasks[i]();
+  });
 }
 
 // How many of a round's refits run at once: two where the process may use
@@ -338,8 +346,10 @@ namespace {
 
 // One refit start: a fit from `v`, carried on when it runs out of
 // iterations (a refit stopped short is not a fair test of its effect).
-FitResult RefitFrom(Film& film, const Values& v, const EffectRefit& q) {
-  return CarryOn(film, Fit(film, v, q.free, q.options), q.free, q.options, kCarryOnIterations);
+FitResult RefitFrom(Film& film, const Values& v, const EffectRefit& q, const std::atomic<bool>* cancel) {
+  FitOptions options = q.options;
+  options.cancel = cancel;
+  return CarryOn(film, Fit(film, v, q.free, options), q.free, options, kCarryOnIterations);
 }
 
 // `at` with the model's free parameters (not the effects, nor the localised
@@ -355,48 +365,146 @@ Values AtDefinition(const EffectRefit& q, int n_loads) {
   return v;
 }
 
+// A refit's starts (EffectStarts, then the definition's), two at a time. The
+// starts are taken as one after another: a further start only while the
+// best so far has gained less than enough_of_expected of the expected
+// likelihood ratio, the definition's only when the best of them costs more
+// than enough_cost. A start whose turn is not yet known is begun anyway and
+// cancelled once the starts before it say it is not needed, so the result is
+// that of the starts one after another.
+class RefitStarts {
+ public:
+  RefitStarts(const Film& film, const EffectRefit& q) : film_(film), q_(q) {
+    const int n_loads = static_cast<int>(film.loads.size());
+    for (const std::vector<double>& s : EffectStarts(q.at, q.dirs, n_loads, q.start_band)) {
+      Values v = q.at;
+      for (std::size_t k = 0; k < q.dirs.size(); ++k) v[q.dirs[k]] = s[k];
+      from_.push_back(v);
+      names_.push_back(fmt::format("refit start {}", fmt::join(s, ",")));
+    }
+    n_starts_ = static_cast<int>(from_.size());
+    if (q.definition) {
+      from_.push_back(AtDefinition(q, n_loads));
+      names_.push_back("refit from the definition");
+    }
+    const int n = static_cast<int>(from_.size());
+    fits_.resize(n);
+    running_.assign(n, 0);
+    cancel_ = std::make_unique<std::atomic<bool>[]>(n);
+    for (int i = 0; i < n; ++i) cancel_[i] = false;
+  }
+
+  // The best of the starts taken, by the weighted cost; nullopt when every
+  // one's simulation failed.
+  std::optional<FitResult> Run(int n_threads) {
+    OnThreads(std::max(n_threads, 1), [this] {
+      try {
+        Work();
+      } catch (...) {  // the other thread's fit stops too
+        std::lock_guard<std::mutex> lock(mutex_);
+        for (std::size_t i = 0; i < from_.size(); ++i) cancel_[i] = true;
+        throw;
+      }
+    });
+    const Taken taken = Walk();
+    CHECK(taken.complete);
+    double best_cost = std::numeric_limits<double>::infinity();
+    for (int i : taken.used) {
+      const FitResult& f = *fits_[i];
+      const double c = Cost(f);
+      LOG(INFO) << names_[i] << ": " << f.message << " (" << f.iterations << " iterations), cost " << q_.cost_at
+                << " -> " << c << (i == n_starts_ ? fmt::format(" (best of the other starts {})", best_cost) : "");
+      best_cost = std::min(best_cost, c);
+    }
+    if (taken.best < 0) return std::nullopt;
+    return *fits_[taken.best];
+  }
+
+ private:
+  // The starts as one after another take them, over the fits done so far:
+  // per start 1 (taken), 0 (not taken) or -1 (not yet known); those taken
+  // with a successful simulation (`used`) and the best of them.
+  struct Taken {
+    std::vector<int> wanted, used;
+    int best = -1;
+    bool complete = false;  // every start's turn known and every one taken done
+  };
+  Taken Walk() const {
+    const int n = static_cast<int>(from_.size());
+    Taken t;
+    t.wanted.assign(n, -1);
+    double best_cost = std::numeric_limits<double>::infinity();
+    auto take = [&](int i) {
+      if (!fits_[i]->eval.sim_ok) return;
+      t.used.push_back(i);
+      if (const double c = Cost(*fits_[i]); c < best_cost) best_cost = c, t.best = i;
+    };
+    int i = 0;
+    for (; i < n_starts_; ++i) {
+      if (i > 0 && q_.expected_white_lr > 0 && std::isfinite(best_cost) &&
+          2 * (q_.cost_at - best_cost) >= q_.enough_of_expected * q_.expected_white_lr)
+        break;
+      t.wanted[i] = 1;
+      if (!fits_[i]) return t;
+      take(i);
+    }
+    for (int j = i; j < n_starts_; ++j) t.wanted[j] = 0;
+    if (n > n_starts_) {
+      const bool definition = std::isfinite(best_cost) && best_cost > q_.enough_cost;
+      t.wanted[n_starts_] = definition ? 1 : 0;
+      if (definition) {
+        if (!fits_[n_starts_]) return t;
+        take(n_starts_);
+      }
+    }
+    t.complete = true;
+    return t;
+  }
+
+  // Takes the first start not begun whose turn may come, until none is left.
+  void Work() {
+    for (;;) {
+      int i = -1;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        const Taken t = Walk();
+        if (t.complete) return;
+        for (std::size_t j = 0; j < from_.size() && i < 0; ++j)
+          if (!running_[j] && !fits_[j] && !cancel_[j] && t.wanted[j] != 0) i = static_cast<int>(j);
+        if (i < 0) return;  // the other thread runs what is left; it walks again when done
+        running_[i] = 1;
+      }
+      Film film = film_;
+      FitResult f = RefitFrom(film, from_[i], q_, &cancel_[i]);
+      std::lock_guard<std::mutex> lock(mutex_);
+      running_[i] = 0;
+      if (cancel_[i]) continue;
+      fits_[i] = std::move(f);
+      const Taken t = Walk();
+      for (std::size_t j = 0; j < from_.size(); ++j)
+        if (t.wanted[j] == 0 && running_[j]) cancel_[j] = true;
+    }
+  }
+
+  double Cost(const FitResult& f) const { return WeightedCost(f.eval, q_.weights, film_, false); }
+
+  const Film& film_;
+  const EffectRefit& q_;
+  std::vector<Values> from_;
+  std::vector<std::string> names_;
+  int n_starts_ = 0;  // from_[n_starts_], if there, is the definition's
+  std::mutex mutex_;
+  std::vector<std::optional<FitResult>> fits_;
+  std::vector<char> running_;
+  std::unique_ptr<std::atomic<bool>[]> cancel_;
+};
+
 }  // namespace
 
 FitResult RefitWithEffect(Film& film, const EffectRefit& q) {
-  const int n_loads = static_cast<int>(film.loads.size());
-  FitResult best;
-  double best_cost = std::numeric_limits<double>::infinity();
-  bool first = true;
-  for (const std::vector<double>& s : EffectStarts(q.at, q.dirs, n_loads, q.start_band)) {
-    // The refit from `at` delivered a good part of what the score test
-    // expected: not stuck, so the further starts (each a full fit) are not
-    // needed. Both sides as if the residuals were white: the raw cost
-    // decrease against the score before its coloured-residual correction.
-    if (!first && q.expected_white_lr > 0 && std::isfinite(best_cost) &&
-        2 * (q.cost_at - best_cost) >= q.enough_of_expected * q.expected_white_lr)
-      break;
-    first = false;
-    Values v = q.at;
-    for (std::size_t k = 0; k < q.dirs.size(); ++k) v[q.dirs[k]] = s[k];
-    FitResult f = RefitFrom(film, v, q);
-    if (!f.eval.sim_ok) continue;
-    const double c = WeightedCost(f.eval, q.weights, film, false);
-    LOG(INFO) << "refit start " << fmt::format("{}", fmt::join(s, ",")) << ": " << f.message
-              << " (" << f.iterations << " iterations), cost " << q.cost_at << " -> " << c;
-    if (c < best_cost) {
-      best_cost = c;
-      best = f;
-    }
-  }
-  if (q.definition && std::isfinite(best_cost) && best_cost > q.enough_cost) {
-    FitResult f = RefitFrom(film, AtDefinition(q, n_loads), q);
-    if (f.eval.sim_ok) {
-      const double c = WeightedCost(f.eval, q.weights, film, false);
-      LOG(INFO) << "refit from the definition: " << f.message << " (" << f.iterations << " iterations), cost "
-                << q.cost_at << " -> " << c << " (best of the other starts " << best_cost << ")";
-      if (c < best_cost) {
-        best_cost = c;
-        best = f;
-      }
-    }
-  }
-  if (!std::isfinite(best_cost)) return Fit(film, q.at, q.free, q.options);
-  return best;
+  std::optional<FitResult> best = RefitStarts(film, q).Run(q.threads);
+  if (!best) return Fit(film, q.at, q.free, q.options);
+  return *std::move(best);
 }
 
 std::array<double, 3> PhysicalRms(const Film& film, const Evaluation& e) {
@@ -1103,6 +1211,7 @@ class Diagnoser {
     q.enough_cost = explained_cost;
     q.start_band = o_.start_band;
     q.enough_of_expected = o_.enough_of_expected;
+    q.threads = RefitThreads();
     a.with = RefitWithEffect(film, q);
     a.cost1 = WeightedCost(a.with.eval, r.w, film, false);
     const Uncertainty unc = UncertaintyOf(a.with, q.free, r.w, n_loads_);

@@ -225,9 +225,11 @@ struct EffectRefit {
   double enough_cost = 0;
   double start_band = DiagnosisOptions().start_band;                  // EffectStarts'
   double enough_of_expected = DiagnosisOptions().enough_of_expected;  // see expected_white_lr
+  int threads = 1;  // starts fitted at once (those found not needed are cancelled)
 };
 // The refit from the EffectStarts starts (and the definition's), each
 // carried on when it runs out of iterations; the best by the weighted cost.
+// The result is the same whatever `threads`.
 FitResult RefitWithEffect(Film& film, const EffectRefit& refit);
 
 // `nominal`: a fit of `film` alone (one block of film nuisances).

@@ -212,17 +212,20 @@ class PriorCost : public ceres::CostFunction {
   double base_, scale_, mean_, sd_;
 };
 
-// A progress line per iteration of a solve (FitOptions::progress).
-class ProgressCallback : public ceres::IterationCallback {
+// At each iteration of a solve: its progress line (FitOptions::progress)
+// and whether it is cancelled (FitOptions::cancel).
+class IterationWatch : public ceres::IterationCallback {
  public:
-  explicit ProgressCallback(const std::string& label) : label_(label) {}
+  explicit IterationWatch(const FitOptions& options) : options_(options) {}
+  bool needed() const { return !options_.progress.empty() || options_.cancel; }
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
-    ProgressLine("identify", fmt::format("{}, iteration {}, cost {:.6g}", label_, s.iteration, s.cost));
-    return ceres::SOLVER_CONTINUE;
+    if (!options_.progress.empty())
+      ProgressLine("identify", fmt::format("{}, iteration {}, cost {:.6g}", options_.progress, s.iteration, s.cost));
+    return options_.cancel && options_.cancel->load() ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
   }
 
  private:
-  const std::string label_;
+  const FitOptions& options_;
 };
 
 struct SolveOutcome {
@@ -277,8 +280,8 @@ SolveOutcome SolveOnce(const Films& films, const Values& base, const std::vector
   sopt.parameter_tolerance = 1e-9;
   sopt.num_threads = 1;
   sopt.logging_type = ceres::SILENT;
-  ProgressCallback progress(options.progress);
-  if (!options.progress.empty()) sopt.callbacks.push_back(&progress);
+  IterationWatch watch(options);
+  if (watch.needed()) sopt.callbacks.push_back(&watch);
   ceres::Solver::Summary summary;
   ceres::Solve(sopt, &problem, &summary);
   SolveOutcome out;

@@ -8,6 +8,7 @@
 // residual blocks through a ceres::EvaluationCallback.
 
 #include <array>
+#include <atomic>
 #include <optional>
 #include <string>
 #include <vector>
@@ -168,6 +169,9 @@ struct FitOptions {
   // When not empty, a progress line per iteration ("<progress>, iteration 4,
   // cost 1.23e+03"; common/progress.h).
   std::string progress;
+  // When it points to true, the fit stops at its next iteration (a
+  // speculative fit found not to be needed; its result is not to be used).
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 struct FitResult {
