@@ -95,8 +95,7 @@ void RunDigitise(const DigitiseArgs& a) {
   }
   if (tty) std::cerr << "\n";
   WriteQa(c, r, out);
-  if (r.record.samples.empty())
-    throw CommandFailed(std::string(footage::StageName(footage::DigitiseStage::kTracking)) + ": " + r.qa.failure);
+  if (r.qa.failed_stage) throw CommandFailed(std::string(footage::StageName(*r.qa.failed_stage)) + ": " + r.qa.failure);
   digitised::WriteDigitised(r.record, out / "digitised.csv");
   std::cout << r.qa.Summary();
 }

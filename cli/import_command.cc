@@ -62,12 +62,15 @@ void RunImport(const ImportArgs& a) {
   const cases::Case c = cases::ReadCase(a.case_dir);
   const std::vector<footage::TrackPoint> tracks = ReadTracks(a, c);
   footage::DigitiseOptions opt;
+  // Hand-digitised tracks may be a pixel or two off; beyond this the case's
+  // layout does not fit them.
+  opt.max_noise_px = 3;
   opt.rest_pitch_deg = SeatFromCase(c).values[model::kSeatAngle] + c.flight.pitch_deg;
   const footage::DigitiseResult r = footage::DigitiseTracks(c, tracks, a.tracks, opt);
   const std::filesystem::path out(a.out);
   PrepareOutputDir(out, a.force);
   WriteFileAtomically(out / "qa.txt", r.qa.Summary());
-  if (r.record.samples.empty()) throw CommandFailed("tracking: " + r.qa.failure);
+  if (r.qa.failed_stage) throw CommandFailed(std::string(footage::StageName(*r.qa.failed_stage)) + ": " + r.qa.failure);
   digitised::WriteDigitised(r.record, out / "digitised.csv");
   std::cout << r.qa.Summary();
 }

@@ -956,11 +956,11 @@ std::optional<double> StepOfC(const cases::Case& c, const Calibration& cal, cons
   return (pb->head<2>() - pa->head<2>()).norm();
 }
 
-// Dropped frames: a step of the seat about twice its neighbours'. Below the
-// 8 mm steps where the ratio test alone is safe, a step must also stand 5
-// step noises above its neighbours' (a drop early on the rails, where the
-// seat moves 4-8 mm a frame, shifts every later time by a frame). Each
-// later frame's exposure counter is moved on by the drops before it.
+// Dropped frames: a step of the seat about twice its neighbours', standing
+// 5 step noises above them (without a noise estimate, on steps over 8 mm
+// only); a drop early on the rails, where the seat moves 4-8 mm a frame,
+// shifts every later time by a frame. Each later frame's exposure counter
+// is moved on by the drops before it.
 void FindDroppedFrames(const cases::Case& c, const Calibration& cal, std::vector<FrameResult>* frames, DigitiseQa* qa) {
   const int n = static_cast<int>(frames->size());
   std::vector<int> idx;
@@ -982,7 +982,10 @@ void FindDroppedFrames(const cases::Case& c, const Calibration& cal, std::vector
       if (m != k && steps[m]) around.push_back(*steps[m]);
     if (around.size() < 4) continue;
     const double med = Median(around);
-    const bool clear = med > 0.008 || (step_noise > 0 && med > 0.002 && step - med > 5 * step_noise);
+    // With the noise known, a drop's extra step must stand clear of it
+    // whatever the step's length: a two-target seat far off has C noisy by
+    // a third of a step.
+    const bool clear = step_noise > 0 ? med > 0.002 && step - med > 5 * step_noise : med > 0.008;
     if (clear && step > 1.55 * med && step < 2.6 * med) {
       qa->dropped_after_frames.push_back((*frames)[idx[k]].frame);
       for (int i = idx[k + 1]; i < n; ++i) extra[i] += 1;
@@ -1151,7 +1154,9 @@ double FindSeatAtRest(const cases::Case& c, const Calibration& cal, const cv::Ma
   qa->rest_targets = best_targets;
   inverted->clear();
   for (const RestTargetQa& r : best_targets) inverted->push_back(r.inverted);
-  if (qa->rest_score < opt.min_score) {
+  const int matched = static_cast<int>(std::count_if(best_targets.begin(), best_targets.end(),
+                                                      [&](const RestTargetQa& r) { return r.score >= opt.rest_min_score; }));
+  if (qa->rest_score < opt.min_score || matched < std::min(2, n)) {
     std::string each;
     for (const RestTargetQa& r : best_targets)
       each += fmt::format("{}{} {:.2f} at ({:.0f}, {:.0f}) px", each.empty() ? "" : ", ", r.name, r.score,
@@ -1159,10 +1164,11 @@ double FindSeatAtRest(const cases::Case& c, const Calibration& cal, const cv::Ma
     throw DigitiseFailed(
         DigitiseStage::kSeatAtRest,
         fmt::format("the seat's targets were not found with C at C0 and the pitch in [{:.0f}, {:.0f}] deg "
-                    "(best {:.0f} deg, match scores {}; {:.2f} needed); check the targets' x_es_m/y_es_m/z_es_m "
+                    "(best {:.0f} deg, match scores {}; a mean of {:.2f} and two of {:.2f} needed); check the "
+                    "targets' x_es_m/y_es_m/z_es_m "
                     "and radius_m, the seat's phi_es and flight.pitch_deg, and that the first frame shows the "
                     "seat at rest (first_frame.png)",
-                    lo, qa->rest_pitch_hi_deg, best_th, each, opt.min_score));
+                    lo, qa->rest_pitch_hi_deg, best_th, each, opt.min_score, opt.rest_min_score));
   }
   return best_th;
 }
@@ -1440,7 +1446,16 @@ cv::Mat FirstFrame(FilmReader* film, int max_failures) {
 
 // The tracking stage's outcome in the QA: no frame measured, or the seat
 // lost before the film's end.
-void NoteTrackingLoss(const DigitiseResult& r, DigitiseQa* qa) {
+void NoteTrackingLoss(const DigitiseResult& r, const DigitiseOptions& opt, DigitiseQa* qa) {
+  if (!r.record.samples.empty() && qa->sigma_px > opt.max_noise_px) {
+    qa->failed_stage = DigitiseStage::kTracking;
+    qa->failure = fmt::format(
+        "the targets found do not fit the seat's layout: the rigid fits' residuals pool to {:.2f} px (more than "
+        "{:.1f}); check the targets' x_es_m/y_es_m/z_es_m and radius_m in case.yaml against the seat, and "
+        "first_frame.png",
+        qa->sigma_px, opt.max_noise_px);
+    return;
+  }
   int last_measured = -1, first_measured = -1;
   for (const FrameResult& f : r.frames)
     if (f.measured) {
@@ -1603,7 +1618,7 @@ DigitiseResult Digitise(const cases::Case& c, const DigitiseOptions& opt, const 
   overlay.Close();
   stats.resize(result.frames.size());
   Finish(c, cal, stamps, stats, true, &result);
-  NoteTrackingLoss(result, &qa);
+  NoteTrackingLoss(result, opt, &qa);
   return result;
 }
 
@@ -1765,7 +1780,7 @@ DigitiseResult DigitiseTracks(const cases::Case& c, const std::vector<TrackPoint
   // apart from its tracks' noise, which may be several times the digitiser's.
   qa.notes.push_back("frame numbers are the tracks' own: dropped frames are not looked for");
   Finish(c, cal, stamps, stats, false, &result);
-  NoteTrackingLoss(result, &qa);
+  NoteTrackingLoss(result, opt, &qa);
   return result;
 }
 

@@ -38,6 +38,8 @@ struct DigitiseOptions {
   std::optional<double> rest_pitch_deg;
   double rest_pitch_window_deg = 10;  // searched within this of rest_pitch_deg
   double rest_pitch_step_deg = 2;     // the search's step
+  double rest_min_score = 0.7;  // at rest, at least two targets (or all, if fewer) match this well
+  double max_noise_px = 1.0;    // pooled rigid-fit residual above this: the layout does not fit the film
   std::filesystem::path overlay_file;  // film with the detections drawn; empty: none
   std::filesystem::path frames_dir;    // a few PNG frames with detections; empty: none
   // The first frame with the survey found and where the seat was looked for
