@@ -53,12 +53,30 @@ std::vector<Detection> DetectQuadrants(const cv::Mat& gray, double r, const Surv
     best = best.empty() ? score : cv::max(best, score);
   }
   const int half = static_cast<int>(std::ceil(1.1 * r)) + 1;
+  // Flat patches (sky, plates) correlate with anything once normalised.
+  const cv::Size box(2 * half + 1, 2 * half + 1);
+  cv::Mat1f mean, mean_sq;
+  cv::boxFilter(image, mean, CV_32F, box, cv::Point(-1, -1), true, cv::BORDER_REPLICATE);
+  cv::boxFilter(image.mul(image), mean_sq, CV_32F, box, cv::Point(-1, -1), true, cv::BORDER_REPLICATE);
+  for (int v = 0; v < best.rows; ++v)
+    for (int u = 0; u < best.cols; ++u) {
+      const double m = mean(v + half, u + half), var = mean_sq(v + half, u + half) - m * m;
+      if (!(var >= opt.min_contrast_dn * opt.min_contrast_dn)) best(v, u) = -1;
+    }
   cv::Mat1f peaks;
   cv::dilate(best, peaks, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * half + 1, 2 * half + 1)));
+  // The peak to a fraction of a pixel: a parabola through it and its neighbours.
+  auto vertex = [](double m, double c, double p) {
+    const double d = m - 2 * c + p;
+    return d < 0 ? std::clamp(0.5 * (m - p) / d, -0.5, 0.5) : 0.0;
+  };
   std::vector<Detection> out;
-  for (int v = 0; v < best.rows; ++v)
-    for (int u = 0; u < best.cols; ++u)
-      if (best(v, u) >= opt.min_score && best(v, u) == peaks(v, u)) out.push_back({{u + half, v + half}, best(v, u)});
+  for (int v = 1; v + 1 < best.rows; ++v)
+    for (int u = 1; u + 1 < best.cols; ++u)
+      if (best(v, u) >= opt.min_score && best(v, u) == peaks(v, u))
+        out.push_back({{u + half + vertex(best(v, u - 1), best(v, u), best(v, u + 1)),
+                        v + half + vertex(best(v - 1, u), best(v, u), best(v + 1, u))},
+                       best(v, u)});
   std::sort(out.begin(), out.end(), [](const Detection& a, const Detection& b) { return a.score > b.score; });
   if (static_cast<int>(out.size()) > opt.max_candidates) out.resize(opt.max_candidates);
   return out;
@@ -126,6 +144,7 @@ void SurveyFinderOptions::Check() const {
   if (!(max_rotation_deg > 0 && max_rotation_deg <= 180)) throw InputError("survey options", "max_rotation_deg in (0, 180]");
   if (!(max_scale_ratio >= 1)) throw InputError("survey options", "max_scale_ratio must be >= 1");
   if (max_candidates < 4) throw InputError("survey options", "max_candidates must be >= 4");
+  if (!(min_contrast_dn >= 0)) throw InputError("survey options", "min_contrast_dn must be >= 0");
 }
 
 FoundSurvey FindSurvey(const cases::Case& c, const cv::Mat& gray, const Eigen::Vector3d& p_WK_rough,

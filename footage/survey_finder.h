@@ -24,6 +24,7 @@ struct SurveyFinderOptions {
   double max_rotation_deg = 30;  // of the image against the rough camera's
   double max_scale_ratio = 2;    // of the image against the rough camera's, either way
   int max_candidates = 150;      // the strongest detections kept
+  double min_contrast_dn = 20;   // grey-level sd over a detection's disc: a flat sky's NCC means nothing
   void Check() const;            // throws InputError on a value out of range
 };
 
