@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Compare the oracle with `ejectid simulate` (black box) on the same seat numbers.
 
-  compare.py [--ejectid PATH] [--out DIR] [--variants]
+  compare.py [--ejectid PATH] [--variants]
 
 1. nominal oracle vs ejectid simulate (0-0, k36dm.yaml): x, z, pitch at 0.1 s
    steps to 1.5 s and the rail-exit state;
@@ -150,7 +150,6 @@ def variant_table(ts_fine):
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--ejectid", default="/work/main/build/ejectid")
-    ap.add_argument("--ejectid-csv", help="a trajectory CSV `ejectid simulate` already wrote")
     ap.add_argument("--variants", action="store_true")
     a = ap.parse_args(argv)
     nom, ev = oracle()
