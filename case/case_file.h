@@ -1,5 +1,5 @@
 #pragma once
-// A footage case (../shared/spec/case-format.md, "case.yaml"): what the range
+// A footage case (docs/formats.md, "case.yaml"): what the range
 // knows about a run. Read and written here; no OpenCV. Field names follow
 // the spec exactly.
 

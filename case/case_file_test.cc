@@ -14,7 +14,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The spec's example (shared/spec/case-format.md), with its `dist`
+// The spec's example (docs/formats.md), with its `dist`
 // placeholders replaced by numbers, since `[k1, ...]` only names them.
 constexpr char kSpecExample[] = R"(format: ejectid-case/1
 id: range-2018-03            # free text, used in reports

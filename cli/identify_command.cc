@@ -64,6 +64,7 @@ digitised::Record RecordOf(const cases::Case& c, const std::string& csv,
     return digitised::ReadDigitised(csv);
   }
   footage::DigitiseOptions dopt;
+  dopt.rest_pitch_deg = SeatFromCase(c).values[model::kSeatAngle] + c.flight.pitch_deg;
   dopt.frames_dir = dir / "frames";
   std::filesystem::create_directories(dopt.frames_dir);
   ProgressLine("digitise", "calibrating the camera on the survey of " + c.dir.string());

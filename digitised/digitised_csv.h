@@ -1,5 +1,5 @@
 #pragma once
-// The digitised trajectory CSV (../shared/spec/case-format.md): what
+// The digitised trajectory CSV (docs/formats.md): what
 // `digitise` writes, what `identify` reads, and what a user brings from
 // another motion-analysis tool. Reader and writer live together.
 

@@ -149,7 +149,7 @@ def variant_table(ts_fine):
 
 def main(argv=None):
     ap = argparse.ArgumentParser()
-    ap.add_argument("--ejectid", default="/work/main/build/ejectid")
+    ap.add_argument("--ejectid", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "build", "ejectid"))
     ap.add_argument("--variants", action="store_true")
     a = ap.parse_args(argv)
     nom, ev = oracle()

@@ -17,7 +17,7 @@ import subprocess
 import sys
 import time
 
-EJECTID = "/work/main/build/ejectid"
+EJECTID = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "build", "ejectid")
 # effect ids a diagnosis may add that only stand for a model form (not a
 # physical effect concealed in the run); filled from `ejectid effects` wording
 # (they stand for a declared number or a form being off, not for physics the

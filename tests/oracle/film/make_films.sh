@@ -5,7 +5,7 @@ set -u
 OUT=${1:-/work/films}
 F=$(cd "$(dirname "$0")" && pwd)
 PY=/usr/bin/python3
-EJ=${EJECTID:-/work/main/build/ejectid}
+EJ=${EJECTID:-$F/../../../build/ejectid}
 mkdir -p "$OUT/sim"
 $PY "$F/make_traj.py" "$OUT/sim/traj.csv" --t-end 1.6 --ejectid "$EJ"
 while read -r name style seed frames; do

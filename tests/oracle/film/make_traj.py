@@ -122,7 +122,7 @@ def from_ejectid(exe, t_end):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("out")
-    ap.add_argument("--ejectid", default="/work/main/build/ejectid")
+    ap.add_argument("--ejectid", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "build", "ejectid"))
     ap.add_argument("--t-end", type=float, default=1.6)
     ap.add_argument("--fallback", action="store_true")
     a = ap.parse_args()
