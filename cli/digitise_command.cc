@@ -5,9 +5,7 @@
 // outcome (DIR/frames.csv) and a QA summary (DIR/qa.txt, also printed).
 // When digitising fails, the QA, the first frame and the frames' outcomes
 // are still written, and the error names the stage and what to check.
-#include <unistd.h>
 
-#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -20,6 +18,7 @@
 #include "cli/case_setup.h"
 #include "cli/commands.h"
 #include "common/atomic_write.h"
+#include "common/progress.h"
 #include "digitised/digitised_csv.h"
 #include "footage/digitise.h"
 #include "model/params.h"
@@ -76,24 +75,15 @@ void RunDigitise(const DigitiseArgs& a) {
   opt.first_frame_file = out / "first_frame.png";
   // At rest the seat stands on its rails in the aircraft.
   opt.rest_pitch_deg = SeatFromCase(c).values[model::kSeatAngle] + c.flight.pitch_deg;
-  const bool tty = isatty(fileno(stderr)) != 0;
+  ProgressLine("digitise", "calibrating the camera on the survey of " + c.dir.string());
   footage::DigitiseResult r;
   try {
-    r = footage::Digitise(c, opt, [tty](int done, int total) {
-      if (!tty || (done % 10 != 0 && done != total)) return;
-      constexpr int kWidth = 40;
-      const double f = total > 0 ? std::min(1.0, static_cast<double>(done) / total) : 0.0;
-      const int filled = static_cast<int>(f * kWidth);
-      std::cerr << fmt::format("\rdigitising [{}{}] {}/{}", std::string(filled, '#'),
-                               std::string(kWidth - filled, ' '), done, total)
-                << std::flush;
-    });
+    ProgressCounter frames("digitise", "frames");
+    r = footage::Digitise(c, opt, [&frames](int done, int total) { frames.Update(done, total); });
   } catch (const footage::DigitiseFailed& e) {
-    if (tty) std::cerr << "\n";
     if (e.partial) WriteQa(c, *e.partial, out);
     throw;
   }
-  if (tty) std::cerr << "\n";
   WriteQa(c, r, out);
   if (r.qa.failed_stage) throw CommandFailed(std::string(footage::StageName(*r.qa.failed_stage)) + ": " + r.qa.failure);
   digitised::WriteDigitised(r.record, out / "digitised.csv");

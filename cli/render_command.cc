@@ -21,6 +21,7 @@
 #include "synthetic/truth_effects.h"
 #include "common/atomic_write.h"
 #include "common/input_error.h"
+#include "common/progress.h"
 #include "case/case_file.h"
 #include "footage/render.h"
 #include "model/run.h"
@@ -260,7 +261,9 @@ void RunRender(const RenderArgs& a, const CLI::App& sub) {
     c.seat = "seat.yaml";
   }
   const auto t_sim = std::chrono::steady_clock::now();
+  ProgressLine("render", "filming the run into " + case_dir.string());
   footage::RenderFilm(c, [&track](double t) { return track(t); }, events, opt, case_dir, truth_dir);
+  ProgressLine("render", "film written");
   DeclareTimeBase(truth, case_dir);
 
   WriteFileAtomically(truth_dir / "params.json", TruthJson(truth, a, opt, run.sim).dump(2) + "\n");

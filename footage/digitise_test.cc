@@ -548,9 +548,9 @@ SeatPose RolledZeroZeroPose(double t_s) {
 // roll. What it reports of the rolled seat (the planar reading, which
 // identify models: identify/apparent_pose.h) is still as noisy as the
 // targets' centres, and that is what a sample's sigma must say: here it
-// stays within 2x of its level before the roll. Until session 14 it followed
-// the planar level: x's and z's sigma grew 28x and 51x here, and the
-// pitch's was 3.7 deg, 104x its scatter. That scatter, from second
+// stays within 2x of its level before the roll. Following the planar
+// level instead, x's and z's sigma grow 28x and 51x here, and the
+// pitch's is 3.7 deg, 104x its scatter. That scatter, from second
 // differences over consecutive frames (variance 6 sigma^2), is printed, not
 // held to: it sees only the frame-to-frame part of the noise, not the
 // targets' slowly varying errors (the survey's, the shake's, a rolled
