@@ -119,7 +119,8 @@ TEST(Digitise, BadTimestampsExitTwoNamingFileAndLine) {
   fs::create_directories(c / "frames");
   std::ofstream(c / "frames" / "000000.png") << "not decoded";
   const std::string stamps = (c / "timestamps.csv").string();
-  const std::string cmd = "digitise " + c.string() + " --no-overlay --force --out " + (c / "out").string();
+  // --quiet: no progress lines, so the error is all of stderr.
+  const std::string cmd = "digitise " + c.string() + " --quiet --no-overlay --force --out " + (c / "out").string();
   const struct {
     std::string text, message;
   } cases[] = {
