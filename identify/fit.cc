@@ -85,10 +85,9 @@ bool ResidualsT(const Film& film, const TypedValues<T>& v, std::vector<T>* r,
     e.impulse = true;
     extra.push_back(e);
   }
+  // The default 2 ms RK4 step: within 1 mm / 0.01 deg of a fine reference
+  // (Simulator.EveryCallersStepHoldsTheAccuracyBudget), far below any film's noise.
   model::SimOptions opt;
-  // 2 ms RK4 steps: position error ~1e-7 m on these runs (model tests), far
-  // below any film's noise, at a quarter of the default step's cost.
-  opt.step_s = 2e-3;
   opt.t_end_s = 0.01;
   for (const T& t : times) opt.t_end_s = std::max(opt.t_end_s, model::ValuePart(t) + 0.005);
   model::ParamVector<T> params = v.model;
