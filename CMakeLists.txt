@@ -13,7 +13,7 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 find_program(CCACHE_PROGRAM ccache)
-if(CCACHE_PROGRAM)
+if(CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
 endif()
 
@@ -31,7 +31,7 @@ option(EJECTID_FUZZ "Build libFuzzer targets (clang only)" OFF)
 option(EJECTID_BENCHMARKS "Build Google Benchmark targets" ON)
 # OFF: leave out the test binaries labelled `slow` and the study tools
 # (suites, probes) built on them; the sanitizer build, which runs only the
-# other tests, compiles 61 of the 82 translation units (.ci/run).
+# other tests, compiles 61 of the 82 translation units (scripts/sanitize.sh).
 option(EJECTID_SLOW_TESTS "Build the slow end-to-end tests and the study tools" ON)
 if(EJECTID_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
@@ -64,7 +64,8 @@ set(EJECTID_HOT_EIGEN "EIGEN_STRONG_INLINE=inline __attribute__((always_inline))
 include(GoogleTest)
 
 # ejectid_test(name src... LIBS lib...): one GoogleTest binary registered with ctest.
-# LABELS slow keeps a long test out of the sanitizer run (.ci/run), and out
+# LABELS slow keeps a long test out of the sanitizer run (scripts/sanitize.sh),
+# of the fast suite (scripts/test.sh without --all), and out
 # of the build when EJECTID_SLOW_TESTS is OFF.
 function(ejectid_test name)
   cmake_parse_arguments(ARG "" "" "LIBS;LABELS" ${ARGN})
