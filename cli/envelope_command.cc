@@ -102,8 +102,10 @@ void RunEnvelope(const EnvelopeArgs& a) {
   model::FittedParams fitted;
   if (!a.params.empty()) {
     fitted = model::ReadFittedParams(a.params);
-    if (a.samples > 0 && fitted.cov_names.empty())
-      throw InputError(a.params + ": covariance", "empty; --samples needs one");
+    if (a.samples > 0) {
+      const std::string note = model::BandsNote(fitted, a.params);
+      if (!note.empty()) std::cerr << "ejectid: note: " << note << "\n";
+    }
     p = fitted.values;
     p[model::kWind] = a.wind;
   }

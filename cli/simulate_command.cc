@@ -31,8 +31,6 @@ struct SimulateArgs {
 void WriteBands(const model::SeatDefinition& seat, const model::FittedParams& fitted,
                 const model::ParamVector<double>& mean, const model::Flight& flight,
                 const SimulateArgs& a, const std::filesystem::path& file) {
-  if (fitted.cov_names.empty())
-    throw InputError(a.params_file, "covariance: empty; --samples needs one");
   model::BandOptions opt;
   opt.samples = a.samples;
   opt.seed = a.seed;
@@ -47,6 +45,7 @@ void WriteBands(const model::SeatDefinition& seat, const model::FittedParams& fi
     std::cerr << fmt::format("ejectid: note: {} of {} drawn parameter sets did not simulate\n",
                              bands.failed, bands.drawn);
 }
+
 
 void RunSimulate(const SimulateArgs& a, const CLI::App& sub) {
   model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
@@ -86,6 +85,10 @@ void RunSimulate(const SimulateArgs& a, const CLI::App& sub) {
   if (a.t_end <= 0 || a.t_end > 600) throw InputError("--t-end", "must be in (0, 600] s");
   if (a.dt <= 0 || a.dt > 1) throw InputError("--dt", "must be in (0, 1] s");
   if (a.step <= 0 || a.step > 0.01) throw InputError("--step", "must be in (0, 0.01] s");
+  if (a.samples > 0) {
+    const std::string note = model::BandsNote(fitted, a.params_file);
+    if (!note.empty()) std::cerr << "ejectid: note: " << note << "\n";
+  }
   PrepareOutputDir(a.out, a.force, {"trajectory.csv", "events.csv", "bands.csv", "simulation.html"});
   ProgressLine("simulate", fmt::format("{} from 0 to {} s", seat.name, a.t_end));
   const model::DenseRun run = model::RunDense(seat, p, flight, {}, a.t_end, a.dt, a.step);

@@ -670,21 +670,26 @@ void WriteFurtherFilmFiles(const RunContext& ctx, int k, const std::filesystem::
   model::WriteEventsCsv(run_k.sim, fdir / "events.csv");
 }
 
-// fitted.json: the final fit's model parameters and their covariance (film
-// nuisances stay with the film).
+// fitted.json: the final fit's model parameters and the covariance of those
+// the film determined; the undetermined ones are listed apart, having no
+// sigma (film nuisances stay with the film).
 model::FittedParams FittedOf(const RunContext& ctx) {
   const FitResult& fin = ctx.out.diagnosis.final_fit;
+  const Uncertainty& u = ctx.out.final_uncertainty;
   model::FittedParams fitted;
   fitted.seat = ctx.req.seat.name;
   fitted.values = fin.values.model;
   for (int g : fin.free) fitted.free.push_back(ctx.Info(g).name);
   for (const auto& a : ctx.out.diagnosis.added) fitted.effects.push_back(a.id);
+  auto in_covariance = [&](std::size_t k) { return fin.free[k] < model::kNumParams && u.determined[k]; };
   for (std::size_t i = 0; i < fin.free.size(); ++i) {
-    if (fin.free[i] >= model::kNumParams) continue;
+    if (fin.free[i] < model::kNumParams && !u.determined[i])
+      fitted.undetermined.push_back(ctx.Info(fin.free[i]).name);
+    if (!in_covariance(i)) continue;
     fitted.cov_names.push_back(ctx.Info(fin.free[i]).name);
     std::vector<double> row;
     for (std::size_t j = 0; j < fin.free.size(); ++j)
-      if (fin.free[j] < model::kNumParams) row.push_back(ctx.out.final_uncertainty.cov(i, j));
+      if (in_covariance(j)) row.push_back(u.cov(i, j));
     fitted.covariance.push_back(row);
   }
   return fitted;

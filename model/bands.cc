@@ -1,6 +1,7 @@
 #include "model/bands.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -9,6 +10,7 @@
 #include <stdexcept>
 
 #include "common/atomic_write.h"
+#include "common/input_error.h"
 #include "model/run.h"
 
 namespace ejectid::model {
@@ -58,6 +60,21 @@ Eigen::MatrixXd CovarianceSquareRoot(const Eigen::MatrixXd& cov) {
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(corr);
   return sd.asDiagonal() * eig.eigenvectors() *
          eig.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal();
+}
+
+std::string BandsNote(const FittedParams& fitted, const std::string& file) {
+  const std::string undetermined = fmt::format("{}", fmt::join(fitted.undetermined, ", "));
+  if (fitted.cov_names.empty())
+    throw InputError(file + ": covariance",
+                     fitted.undetermined.empty()
+                         ? "empty; --samples needs one"
+                         : "empty: the film determined none of the free parameters (undetermined: " +
+                               undetermined + "), so --samples has nothing to draw");
+  if (fitted.undetermined.empty()) return "";
+  return fmt::format(
+      "the bands hold {} at the fitted value: undetermined by the film, with no sigma, so the "
+      "bands leave out that uncertainty",
+      undetermined);
 }
 
 Bands DrawBands(const SeatDefinition& seat, const FittedParams& fitted,

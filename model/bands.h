@@ -16,6 +16,7 @@
 #include <array>
 #include <filesystem>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "Eigen/Core"
@@ -67,6 +68,13 @@ struct BandOptions {
 // eigenvalue, which swamps the small ones and tilts the near-null directions
 // (two thrust knots that trade off drawn as if they did not).
 Eigen::MatrixXd CovarianceSquareRoot(const Eigen::MatrixXd& cov);
+
+// Before a run draws bands from `fitted` (read from `file`): throws
+// InputError naming `file`'s covariance when it is empty (and the
+// undetermined parameters, when those are why); returns the note naming the
+// undetermined parameters the draws hold at their fitted values, their
+// uncertainty not in the bands ("" when there are none).
+std::string BandsNote(const FittedParams& fitted, const std::string& file);
 
 // Draws `options.samples` parameter sets: mean + L z (CovarianceSquareRoot
 // of fitted.covariance), z standard normal, each value clamped to its

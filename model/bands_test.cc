@@ -10,7 +10,9 @@
 #include <cmath>
 #include <random>
 #include <stdexcept>
+#include <string>
 
+#include "common/input_error.h"
 #include "model/run.h"
 
 namespace ejectid::model {
@@ -139,6 +141,40 @@ TEST(DrawBands, WidthScalesWithSigmaAndBracketsTheMeanRun) {
   EXPECT_GT(b1.points[kBandZ][t].p95, run.sim.samples[t].p_WC(2));
   EXPECT_EQ(b1.drawn, 40);
   EXPECT_EQ(b1.failed, 0);
+}
+
+TEST(BandsNote, NamesTheUndeterminedParametersAndRefusesNoCovariance) {
+  const BandSetup s;
+  FittedParams f = s.WithSigma(10.0);
+  EXPECT_EQ(BandsNote(f, "fitted.json"), "");
+  f.free = {"T_I_N", "eff_chute_drag"};
+  f.undetermined = {"eff_chute_drag"};
+  EXPECT_NE(BandsNote(f, "fitted.json").find("eff_chute_drag at the fitted value"), std::string::npos);
+  f.cov_names.clear();
+  f.covariance.clear();
+  try {
+    BandsNote(f, "fitted.json");
+    FAIL() << "no covariance, yet bands allowed";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("fitted.json: covariance"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("undetermined: eff_chute_drag"), std::string::npos) << e.what();
+  }
+}
+
+// An undetermined parameter is in no covariance row: every draw holds it
+// at its fitted value.
+TEST(DrawBands, HoldUndeterminedParametersAtTheirValue) {
+  const BandSetup s;
+  FittedParams f = s.WithSigma(1e-3 * s.mean[kTI]);
+  f.free = {"T_I_N", "eff_chute_drag"};
+  f.undetermined = {"eff_chute_drag"};
+  FittedParams g = f;
+  g.undetermined.clear();
+  const Bands with = DrawBands(s.seat, f, s.mean, s.flight, Short(10));
+  const Bands without = DrawBands(s.seat, g, s.mean, s.flight, Short(10));
+  ASSERT_EQ(with.t_s.size(), without.t_s.size());
+  for (std::size_t t = 0; t < with.t_s.size(); ++t)
+    EXPECT_EQ(with.points[kBandZ][t].p95, without.points[kBandZ][t].p95);
 }
 
 TEST(DrawBands, EmptyCovarianceIsRefused) {

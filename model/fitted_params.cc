@@ -1,5 +1,6 @@
 #include "model/fitted_params.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -98,6 +99,16 @@ FittedParams ParseFittedParamsUnchecked(const std::string& text, const std::stri
       if (ParamFromName(n) == kNumParams)
         throw InputError(name + ": covariance.names", "unknown parameter '" + n + "'");
   }
+  f.undetermined = Names(j, name, "undetermined");
+  for (const auto& n : f.undetermined) {
+    if (ParamFromName(n) == kNumParams)
+      throw InputError(name + ": undetermined", "unknown parameter '" + n + "'");
+    if (std::find(f.free.begin(), f.free.end(), n) == f.free.end())
+      throw InputError(name + ": undetermined", "'" + n + "' is not in free");
+    if (std::find(f.cov_names.begin(), f.cov_names.end(), n) != f.cov_names.end())
+      throw InputError(name + ": undetermined",
+                       "'" + n + "' has a covariance row; an undetermined parameter has no sigma");
+  }
   return f;
 }
 
@@ -120,7 +131,10 @@ void WriteFittedParams(const FittedParams& f, const std::filesystem::path& file)
   j["free"] = f.free;
   j["effects"] = f.effects;
   j["covariance"] = {{"names", f.cov_names}, {"matrix", f.covariance}};
-  WriteFileAtomically(file, j.dump(2) + "\n");
+  j["undetermined"] = f.undetermined;
+  const std::string text = j.dump(2) + "\n";
+  ParseFittedParams(text, file.string());  // what simulate --params would refuse is not written
+  WriteFileAtomically(file, text);
 }
 
 }  // namespace ejectid::model

@@ -4,7 +4,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstdio>
 #include <fstream>
+#include <string>
+#include <vector>
 
 #include "common/input_error.h"
 #include "model/seat_definition.h"
@@ -99,6 +102,53 @@ TEST(FittedParams, TruncatedOrNonUtf8FileIsAnInputError) {
   EXPECT_THROW(ParseFittedParams("{\"format\": \"ejectid-fitted/1\", \"parameters\": {\"C_D\": Infinity}}",
                                  "fitted.json"),
                InputError);
+}
+
+// A free parameter the film did not determine is listed apart, with no
+// covariance row: a cut direction's zero variance would read as known exactly.
+TEST(FittedParams, UndeterminedParametersRoundTripOutsideTheCovariance) {
+  nlohmann::json j = Valid();
+  j["free"] = {"T_I_N", "C_D", "eff_chute_drag"};
+  j["undetermined"] = {"eff_chute_drag"};
+  const FittedParams f = ParseFittedParams(j.dump(), "fitted.json");
+  EXPECT_EQ(f.undetermined, std::vector<std::string>{"eff_chute_drag"});
+  const std::string path = testing::TempDir() + "/undetermined.json";
+  WriteFittedParams(f, path);
+  const FittedParams back = ReadFittedParams(path);
+  EXPECT_EQ(back.undetermined, f.undetermined);
+  EXPECT_EQ(back.cov_names, f.cov_names);
+  j.erase("undetermined");
+  EXPECT_TRUE(ParseFittedParams(j.dump(), "fitted.json").undetermined.empty());
+}
+
+TEST(FittedParams, BadUndeterminedListNamesTheKey) {
+  nlohmann::json j = Valid();
+  j["undetermined"] = {"warp_factor"};
+  ExpectRejected(j, "undetermined");
+  j["undetermined"] = {"eff_chute_drag"};  // not free
+  ExpectRejected(j, "undetermined");
+  j["undetermined"] = {"C_D"};  // free, but with a covariance row
+  ExpectRejected(j, "undetermined");
+  j["undetermined"] = "C_D";
+  ExpectRejected(j, "undetermined");
+  j["undetermined"] = {5};
+  ExpectRejected(j, "undetermined");
+}
+
+// The writer refuses what the reader would: a variance beyond the format's
+// range leaves no file behind, rather than one simulate --params refuses.
+TEST(FittedParams, WriterRefusesWhatTheReaderRefuses) {
+  FittedParams f = ParseFittedParams(Valid().dump(), "fitted.json");
+  f.covariance[0][0] = 2.2e12;
+  const std::string path = testing::TempDir() + "/refused.json";
+  std::remove(path.c_str());
+  try {
+    WriteFittedParams(f, path);
+    FAIL() << "wrote a covariance the reader refuses";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("covariance.matrix[0]"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(std::ifstream(path).good());
 }
 
 }  // namespace

@@ -211,6 +211,36 @@ TEST(Identify, BadPriorExitsTwoNamingTheOption) {
                          "--no-diagnose");
 }
 
+// identify on a record that sees neither free parameter (a seat at rest for
+// 80 ms: the catapult's force and the parachutes' drag) lists both as
+// undetermined in fitted.json, with no covariance rows (T_I_N's variance
+// was 2.2e12 N^2, beyond what the reader takes); simulate --params runs from
+// that file, and --samples, with nothing to draw, is refused before any
+// output, naming them.
+TEST(Identify, FittedJsonOfAnUndeterminedFitSimulates) {
+  const fs::path c = CaseFolder("undetermined", ZeroZeroFlight());
+  WriteSmallCsv(c / "rest.csv");
+  std::string err;
+  ASSERT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "rest.csv").string() +
+                           " --free T_I_N,eff_chute_drag --no-diagnose --out " + (c / "out").string(),
+                       &err),
+            0)
+      << err;
+  const nlohmann::json f = nlohmann::json::parse(ReadText(c / "out" / "fitted.json"));
+  EXPECT_EQ(f["undetermined"], nlohmann::json({"T_I_N", "eff_chute_drag"})) << f;
+  EXPECT_TRUE(f["covariance"]["names"].empty()) << f;
+  const std::string params = " --params " + (c / "out" / "fitted.json").string();
+  ASSERT_EQ(RunEjectid("simulate --t-end 0.5" + params + " --out " + (c / "sim").string(), &err), 0) << err;
+  EXPECT_EQ(CountLines(c / "sim" / "trajectory.csv"), 502);
+  EXPECT_EQ(RunEjectid("simulate --t-end 0.5 --samples 5" + params + " --out " + (c / "bands").string(), &err), 2);
+  EXPECT_NE(err.find("fitted.json: covariance: empty: the film determined none of the free parameters "
+                     "(undetermined: T_I_N, eff_chute_drag)"),
+            std::string::npos)
+      << err;
+  EXPECT_FALSE(fs::exists(c / "bands" / "trajectory.csv"));
+  fs::remove_all(c);
+}
+
 }  // namespace
 
 namespace {

@@ -123,9 +123,9 @@ int CountOf(const std::string& text, const std::string& what) {
 }
 
 // A run folder whose fitted.json has a covariance (T_I_N's, from the
-// nominal seat's own first 0.25 s as a record): what `simulate --params`
-// and `envelope --params` read.
-fs::path FittedRun(const std::string& name) {
+// nominal seat's own first 0.25 s as a record, `free` fitted): what
+// `simulate --params` and `envelope --params` read.
+fs::path FittedRun(const std::string& name, const std::string& free = "T_I_N") {
   const fs::path c = CaseFolder(name, ZeroZeroFlight());
   EXPECT_EQ(RunEjectid("simulate --quiet --t-end 0.3 --dt 0.002 --out " + (c / "nominal").string()), 0);
   std::istringstream traj(ReadText(c / "nominal" / "trajectory.csv"));
@@ -141,7 +141,7 @@ fs::path FittedRun(const std::string& name) {
   }
   rec.close();
   EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "nominal.csv").string() +
-                       " --free T_I_N --no-diagnose --quiet --out " + (c / "out").string()), 0);
+                       " --free " + free + " --no-diagnose --quiet --out " + (c / "out").string()), 0);
   return c;
 }
 
@@ -167,6 +167,26 @@ TEST(Simulate, SamplesDrawBandsOnThePage) {
   EXPECT_TRUE(fs::exists(d / "bands.csv"));
   EXPECT_NE(html.find("5–95 % over the parameter draws"), std::string::npos);
   EXPECT_EQ(CountOf(html, "data:image/svg+xml;base64,"), 6);
+  fs::remove_all(c);
+}
+
+// The seat-man separation, seconds after the record's 0.25 s, is free but
+// undetermined: fitted.json lists it apart from T_I_N's covariance, and the
+// bands drawn from that file hold it at its value and say so.
+TEST(Simulate, SamplesHoldAnUndeterminedParameterAndSaySo) {
+  const fs::path c = FittedRun("simundet", "T_I_N,t_sep_s");
+  const nlohmann::json j = nlohmann::json::parse(ReadText(c / "out" / "fitted.json"));
+  EXPECT_EQ(j["undetermined"], nlohmann::json({"t_sep_s"})) << j;
+  EXPECT_EQ(j["covariance"]["names"], nlohmann::json({"T_I_N"})) << j;
+  std::string err;
+  ASSERT_EQ(RunEjectid("simulate --t-end 0.5 --samples 5 --params " + (c / "out" / "fitted.json").string() +
+                           " --out " + (c / "sim").string(), &err),
+            0)
+      << err;
+  EXPECT_NE(err.find("note: the bands hold t_sep_s at the fitted value: undetermined by the film"),
+            std::string::npos)
+      << err;
+  EXPECT_TRUE(fs::exists(c / "sim" / "bands.csv"));
   fs::remove_all(c);
 }
 
