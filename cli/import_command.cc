@@ -2,9 +2,12 @@
 // another tool (footage/tracks_csv.h: a plain `frame,target,u_px,v_px`
 // CSV, or DLTdv8's xypts CSV with --points naming its points) ->
 // DIR/digitised.csv through the digitiser's calibration and rigid fit,
-// with DIR/qa.txt (also printed) and each frame's outcome (DIR/frames.csv).
+// with DIR/qa.txt (also printed): the digitiser's QA, with the dropped
+// frames the tracks' frame numbers or the case's time codes show.
+#include <algorithm>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -29,6 +32,7 @@ struct ImportArgs {
   std::string case_dir, tracks, out, points;
   int camera = 1;
   double image_height = 0;
+  bool frame_counter = false;
   bool force = false;
 };
 
@@ -45,28 +49,61 @@ double ImageHeight(const ImportArgs& a, const cases::Case& c) {
   return gray.rows;
 }
 
-std::vector<footage::TrackPoint> ReadTracks(const ImportArgs& a, const cases::Case& c) {
+struct Tracks {
+  std::vector<footage::TrackPoint> points;
+  std::vector<int> frames;  // those the file holds
+};
+
+Tracks ReadTracks(const ImportArgs& a, const cases::Case& c) {
   const std::string text = footage::ReadTracksFile(a.tracks);
   const bool dltdv = text.find("_cam") != std::string::npos && text.rfind("frame", 0) != 0;
+  Tracks t;
   if (!dltdv) {
     if (!a.points.empty()) throw InputError("--points", "is for DLTdv tracks; " + a.tracks + " is a plain CSV");
-    return footage::ParsePlainTracks(text, a.tracks);
+    t.points = footage::ParsePlainTracks(text, a.tracks);
+    t.frames = footage::FramesOfPlainTracks(t.points);
+    return t;
   }
   if (a.points.empty())
     throw InputError("--points", a.tracks + " is a DLTdv xypts file: name its points, e.g. --points 1=head,2=base");
-  return footage::ParseDltdvTracks(text, a.tracks, footage::ParsePointMap(a.points, "--points"), ImageHeight(a, c),
-                                   a.camera);
+  if (a.frame_counter)
+    throw InputError("--frame-counter", "is for plain CSV tracks; " + a.tracks + " is a DLTdv xypts file, whose "
+                                        "rows are the video's frames");
+  t.points = footage::ParseDltdvTracks(text, a.tracks, footage::ParsePointMap(a.points, "--points"),
+                                       ImageHeight(a, c), a.camera);
+  t.frames = footage::FramesOfDltdvTracks(t.points);
+  return t;
+}
+
+// The drops the tracks' frame numbers or the case's time codes show, in
+// the QA as the digitiser reports its own (the frames missing are absent
+// from the record).
+void NoteDroppedFrames(const cases::Case& c, const Tracks& t, const ImportArgs& a, footage::DigitiseQa* qa) {
+  std::map<int, double> time_codes;
+  const std::filesystem::path stamps = c.dir / "timestamps.csv";
+  if (std::filesystem::exists(stamps))
+    for (const cases::FrameTimestamp& s : cases::ReadTimestamps(stamps)) time_codes[s.frame] = s.t_s;
+  qa->dropped_after_frames = footage::DroppedAfterFrames(t.frames, time_codes, c.fps, a.frame_counter, a.tracks);
+  const std::string kNoDropSearch = "frame numbers are the tracks' own: dropped frames are not looked for";
+  qa->notes.erase(std::remove(qa->notes.begin(), qa->notes.end(), kNoDropSearch), qa->notes.end());
+  qa->notes.push_back(
+      !time_codes.empty() ? "dropped frames: steps of the time codes (timestamps.csv) over a frame interval"
+      : a.frame_counter   ? "dropped frames: gaps in the tracks' frame numbers, the camera's frame counter"
+                          : "dropped frames: not looked for (no timestamps.csv, and the tracks' frame numbers are "
+                            "the film's frame index: a gap in them is frames not tracked; --frame-counter when they "
+                            "count exposures)");
 }
 
 void RunImport(const ImportArgs& a) {
   const cases::Case c = cases::ReadCase(a.case_dir);
-  const std::vector<footage::TrackPoint> tracks = ReadTracks(a, c);
+  const Tracks tracks = ReadTracks(a, c);
   footage::DigitiseOptions opt;
   // Hand-digitised tracks may be a pixel or two off; beyond this the case's
   // layout does not fit them.
   opt.max_noise_px = 3;
   opt.rest_pitch_deg = SeatFromCase(c).values[model::kSeatAngle] + c.flight.pitch_deg;
-  const footage::DigitiseResult r = footage::DigitiseTracks(c, tracks, a.tracks, opt);
+  footage::DigitiseResult r = footage::DigitiseTracks(c, tracks.points, a.tracks, opt);
+  NoteDroppedFrames(c, tracks, a, &r.qa);
   const std::filesystem::path out(a.out);
   PrepareOutputDir(out, a.force);
   WriteFileAtomically(out / "qa.txt", r.qa.Summary());
@@ -89,6 +126,10 @@ void RegisterImport(CLI::App& app) {
   sub->add_option("--camera", args->camera, "DLTdv camera whose columns are read")->check(CLI::PositiveNumber);
   sub->add_option("--image-height", args->image_height, "Image height, px, for DLTdv's Y (default: the film's)")
       ->check(CLI::PositiveNumber);
+  sub->add_flag("--frame-counter", args->frame_counter,
+                "The plain CSV's frame numbers are the camera's frame counter (one per exposure) and every "
+                "frame the film has has a row (the survey tracked through, say): a gap in them is a dropped "
+                "frame (default: they are the film's frame index, a gap is frames not tracked)");
   sub->add_flag("--force", args->force, "Write into a non-empty output folder");
   sub->callback([args] { RunImport(*args); });
 }

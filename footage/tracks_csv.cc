@@ -1,6 +1,8 @@
 #include "footage/tracks_csv.h"
 
+#include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <fstream>
 #include <iterator>
 #include <regex>
@@ -163,6 +165,42 @@ std::map<int, std::string> ParsePointMap(const std::string& text, const std::str
     if (!names.insert(target).second) throw InputError(where, "target '" + target + "' is given twice");
   }
   if (out.empty()) throw InputError(where, "no points given");
+  return out;
+}
+
+std::vector<int> FramesOfPlainTracks(const std::vector<TrackPoint>& tracks) {
+  std::set<int> frames;
+  for (const TrackPoint& p : tracks) frames.insert(p.frame);
+  return {frames.begin(), frames.end()};
+}
+
+std::vector<int> FramesOfDltdvTracks(const std::vector<TrackPoint>& tracks) {
+  std::vector<int> out;
+  if (tracks.empty()) return out;
+  const auto [lo, hi] = std::minmax_element(tracks.begin(), tracks.end(),
+                                            [](const TrackPoint& a, const TrackPoint& b) { return a.frame < b.frame; });
+  for (int f = lo->frame; f <= hi->frame; ++f) out.push_back(f);
+  return out;
+}
+
+std::vector<int> DroppedAfterFrames(const std::vector<int>& frames, const std::map<int, double>& time_codes,
+                                    double fps, bool frame_counter, const std::string& name) {
+  std::vector<int> out;
+  for (size_t k = 1; k < frames.size(); ++k) {
+    const int a = frames[k - 1], b = frames[k];
+    double missing = frame_counter ? static_cast<double>(b) - a - 1 : 0;
+    const auto ta = time_codes.find(a), tb = time_codes.find(b);
+    if (ta != time_codes.end() && tb != time_codes.end()) {
+      // The time codes tell the film's frames: those between with a code are
+      // in the film (not tracked), and whole intervals beyond them were dropped.
+      const double in_film = static_cast<double>(std::distance(std::next(ta), tb));
+      missing = std::max(0.0, std::round((tb->second - ta->second) * fps) - 1 - in_film);
+    }
+    if (!(missing <= kMaxFramesMissing))
+      throw InputError(name, "frames " + std::to_string(a) + " and " + std::to_string(b) + ": more than " +
+                                 std::to_string(kMaxFramesMissing) + " frames missing between them");
+    out.insert(out.end(), static_cast<size_t>(missing), a);
+  }
   return out;
 }
 

@@ -46,6 +46,29 @@ std::vector<TrackPoint> ParseDltdvTracks(const std::string& text, const std::str
 // on a malformed pair, a number < 1 or a point or name given twice.
 std::map<int, std::string> ParsePointMap(const std::string& text, const std::string& where);
 
+// The frames a tracks file holds, sorted, once each: a plain CSV's frame
+// numbers of its rows; DLTdv's every row from the first to the last
+// digitised (a DLTdv row is a frame, digitised or not).
+std::vector<int> FramesOfPlainTracks(const std::vector<TrackPoint>& tracks);
+std::vector<int> FramesOfDltdvTracks(const std::vector<TrackPoint>& tracks);
+
+// Dropped frames of a tracks file, as the digitiser reports them
+// (DigitiseQa::dropped_after_frames: a frame is missing after each entry,
+// an entry repeated for each frame missing there), between each two
+// consecutive `frames` of the file. With the case's time codes `time_codes`
+// (frame -> s) for both, the time codes decide: the whole frame intervals
+// of `fps` in their step (a drop from 1.5 intervals on) less one, less the
+// frames between that have a time code (in the film, only not tracked).
+// Otherwise, when the frame numbers are the camera's frame counter (one
+// number per exposure, `frame_counter`), the numbers the gap skips; when
+// they are the film's frame index, a gap is frames not tracked, no drop.
+// The missing frames are absent from the record, never interpolated.
+// Throws InputError naming `name` and the two frames for a gap of more than
+// kMaxFramesMissing frames.
+inline constexpr long kMaxFramesMissing = 100000;  // 200 s at 500 fps: longer than any ejection film
+std::vector<int> DroppedAfterFrames(const std::vector<int>& frames, const std::map<int, double>& time_codes,
+                                    double fps, bool frame_counter, const std::string& name);
+
 // The file's text; InputError naming it when it cannot be read.
 std::string ReadTracksFile(const std::filesystem::path& file);
 

@@ -2,8 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
 #include <regex>
 #include <string>
+#include <vector>
 
 #include "common/input_error.h"
 
@@ -115,6 +117,53 @@ TEST(PointMap, ParsesAndRefusesMalformedPairs) {
   EXPECT_EQ(error("1=head,1=base"), "--points: point 1 is given twice");
   EXPECT_EQ(error("1=head,2=head"), "--points: target 'head' is given twice");
   EXPECT_EQ(error(""), "--points: no points given");
+}
+
+// A plain CSV's frames are those with a row; a frame no target was seen in
+// is not among them. DLTdv's rows are frames whether digitised or not.
+TEST(TrackFrames, PlainFramesAreTheRowsAndDltdvFramesEveryRow) {
+  const auto plain = ParsePlainTracks("frame,target,u_px,v_px\n4,head,1,2\n4,base,3,4\n7,head,1,2\n5,base,1,1\n",
+                                      "t.csv");
+  EXPECT_EQ(FramesOfPlainTracks(plain), (std::vector<int>{4, 5, 7}));
+  const auto dltdv = ParseDltdvTracks(
+      "pt1_cam1_X,pt1_cam1_Y\nNaN,NaN\n10,20\nNaN,NaN\n11,21\nNaN,NaN\n", "x.csv", {{1, "head"}}, 100);
+  EXPECT_EQ(FramesOfDltdvTracks(dltdv), (std::vector<int>{1, 2, 3}));
+}
+
+// Frame numbers that count exposures: a gap is a drop per number skipped.
+// Frame numbers that index the film: a gap is frames not tracked.
+TEST(DroppedFrames, AGapInACounterIsOneDropPerFrameMissing) {
+  EXPECT_TRUE(DroppedAfterFrames({3, 4, 5, 6}, {}, 500, true, "t.csv").empty());
+  EXPECT_EQ(DroppedAfterFrames({3, 4, 6, 7, 10}, {}, 500, true, "t.csv"), (std::vector<int>{4, 7, 7}));
+  EXPECT_TRUE(DroppedAfterFrames({3, 4, 6, 7, 10}, {}, 500, false, "t.csv").empty());
+  EXPECT_TRUE(DroppedAfterFrames({}, {}, 500, true, "t.csv").empty());
+  EXPECT_TRUE(DroppedAfterFrames({9}, {}, 500, true, "t.csv").empty());
+}
+
+// With time codes the film's own timing decides: a step of two intervals
+// between consecutively numbered frames is a drop; a frame skipped by the
+// tracks but time-coded is in the film, not tracked (not a drop); a step of
+// 1.4 intervals is jitter.
+TEST(DroppedFrames, TimeCodesTellDropsFromFramesNotTracked) {
+  const double dt = 1.0 / 500;
+  const std::map<int, double> codes = {{0, 0}, {1, dt}, {2, 3 * dt}, {3, 4 * dt}, {4, 5 * dt},
+                                       {5, 6.4 * dt}, {7, 8.4 * dt}};
+  for (bool counter : {false, true}) {
+    EXPECT_EQ(DroppedAfterFrames({0, 1, 2, 3}, codes, 500, counter, "t.csv"), (std::vector<int>{1}));
+    EXPECT_TRUE(DroppedAfterFrames({2, 4}, codes, 500, counter, "t.csv").empty()) << "frame 3 is time-coded";
+    EXPECT_TRUE(DroppedAfterFrames({4, 5}, codes, 500, counter, "t.csv").empty()) << "1.4 intervals";
+    // Frame 6 has no time code and the step 5 -> 7 is two intervals: the
+    // numbering's gap is the film's.
+    EXPECT_EQ(DroppedAfterFrames({5, 7}, codes, 500, counter, "t.csv"), (std::vector<int>{5}));
+  }
+}
+
+TEST(DroppedFrames, AnAbsurdGapIsAnInputErrorNamingTheFrames) {
+  const std::string e = ErrorOf([] { DroppedAfterFrames({0, 2000000000}, {}, 500, true, "t.csv"); });
+  EXPECT_NE(e.find("t.csv"), std::string::npos) << e;
+  EXPECT_NE(e.find("frames 0 and 2000000000"), std::string::npos) << e;
+  const std::string t = ErrorOf([] { DroppedAfterFrames({0, 1}, {{0, 0.0}, {1, 1e300}}, 500, false, "t.csv"); });
+  EXPECT_NE(t.find("frames 0 and 1"), std::string::npos) << t;
 }
 
 }  // namespace

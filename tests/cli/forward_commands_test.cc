@@ -5,11 +5,14 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
 #include <map>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -257,6 +260,88 @@ TEST(Digitise, AFrameDroppedEarlyOnTheRailsIsFound) {
   ASSERT_EQ(RunEjectid("digitise " + (d / "case").string() + " --no-overlay --out " + (d / "out").string()), 0);
   const std::string qa = ReadText(d / "out" / "qa.txt");
   EXPECT_NE(qa.find("dropped frames after: 1 23\n"), std::string::npos) << qa;
+  fs::remove_all(d);
+}
+
+// `import` of a tool's tracks (the truth's pixels of a rendered film whose
+// camera dropped the exposure after frame 23, which the tracks number
+// over as the film's frame index) with frame 40's rows left out. As a frame
+// index, the gap is a frame not tracked, and no drop is looked for; as the
+// camera's frame counter (--frame-counter), it is a drop after 39; with the
+// case's time codes the film's timing decides: frame 40 is in the film (not
+// tracked, not a drop) and the step after frame 23 is the drop. Frame 40 is
+// absent from the record every time.
+TEST(Import, DroppedFramesFromTheFrameCounterOrTheTimeCodes) {
+  const fs::path d = TempDir("importdrop");
+  ASSERT_EQ(RunEjectid("render --quiet --out " + d.string() + " --seed 211 --duration 0.2"), 0);
+  ASSERT_NE(ReadText(d / "truth" / "film.json").find("\"after_frame\": 23,"), std::string::npos)
+      << "the render's drops moved";
+  std::istringstream truth(ReadText(d / "truth" / "targets.csv"));
+  std::ofstream tracks(d / "tracks.csv");
+  tracks << "frame,target,u_px,v_px\n";
+  std::string line;
+  std::getline(truth, line);  // frame,target,u_px,v_px,visible_fraction
+  while (std::getline(truth, line))
+    if (std::stoi(line) != 40) tracks << line.substr(0, line.rfind(',')) << "\n";
+  tracks.close();
+  const std::string import = "import " + (d / "case").string() + " --tracks " + (d / "tracks.csv").string() +
+                             " --force --out " + (d / "out").string();
+  // The frames of digitised.csv's samples (its `frame` column).
+  auto sampled_frames = [&] {
+    std::istringstream in(ReadText(d / "out" / "digitised.csv"));
+    std::string row, header;
+    while (std::getline(in, header) && header.rfind('#', 0) == 0) {
+    }
+    std::vector<std::string> columns;
+    std::stringstream hs(header);
+    for (std::string c; std::getline(hs, c, ',');) columns.push_back(c);
+    const auto col = std::find(columns.begin(), columns.end(), "frame") - columns.begin();
+    std::map<int, double> frames;  // frame -> t_s
+    while (std::getline(in, row)) {
+      std::vector<std::string> f;
+      std::stringstream rs(row);
+      for (std::string c; std::getline(rs, c, ',');) f.push_back(c);
+      if (static_cast<std::size_t>(col) < f.size()) frames[std::stoi(f[col])] = std::stod(f[0]);
+    }
+    return frames;
+  };
+  std::string err;
+  ASSERT_EQ(RunEjectid(import, &err), 0) << err;
+  std::string qa = ReadText(d / "out" / "qa.txt");
+  EXPECT_NE(qa.find("dropped frames after: 0\n"), std::string::npos) << qa;
+  EXPECT_NE(qa.find("dropped frames: not looked for"), std::string::npos) << qa;
+  std::map<int, double> frames = sampled_frames();
+  EXPECT_EQ(frames.count(40), 0u) << "a frame not measured is absent";
+  EXPECT_EQ(frames.count(39), 1u);
+  EXPECT_EQ(frames.count(41), 1u);
+
+  ASSERT_EQ(RunEjectid(import + " --frame-counter", &err), 0) << err;
+  qa = ReadText(d / "out" / "qa.txt");
+  EXPECT_NE(qa.find("dropped frames after: 1 39\n"), std::string::npos) << qa;
+  frames = sampled_frames();
+  EXPECT_EQ(frames.count(40), 0u);
+  ASSERT_EQ(frames.count(41), 1u);
+  EXPECT_NEAR(frames[41], (41 - 10.65) / 500, 1e-9) << "the counter's time";
+
+  // The film's time codes: the truth's time of every frame.
+  std::istringstream traj(ReadText(d / "truth" / "trajectory.csv"));
+  std::ofstream stamps(d / "case" / "timestamps.csv");
+  stamps << "frame,t_s\n";
+  std::map<int, double> truth_t;
+  std::getline(traj, line);  // frame,t_s,x_m,...
+  while (std::getline(traj, line)) {
+    const std::size_t a = line.find(','), b = line.find(',', a + 1);
+    stamps << line.substr(0, b) << "\n";
+    truth_t[std::stoi(line)] = std::stod(line.substr(a + 1, b - a - 1));
+  }
+  stamps.close();
+  ASSERT_EQ(RunEjectid(import, &err), 0) << err;
+  qa = ReadText(d / "out" / "qa.txt");
+  EXPECT_NE(qa.find("dropped frames after: 1 23\n"), std::string::npos) << qa;
+  frames = sampled_frames();
+  EXPECT_EQ(frames.count(40), 0u);
+  ASSERT_EQ(frames.count(24), 1u);
+  EXPECT_NEAR(frames[24], truth_t[24], 1e-9) << "the time code's time, a frame after the numbering's";
   fs::remove_all(d);
 }
 
