@@ -79,6 +79,15 @@ struct Column {
     noise.push_back(k * 2.2e-16 * std::max({std::abs(yp), std::abs(ym), 1e-3}) / (2 * h));
     channel.push_back(ch);
   }
+  // Richardson's (4 D(h/2) - D(h)) / 3 of the central differences D at h
+  // (yp, ym) and h/2 (yp2, ym2): their h^2 truncation cancels; round-off
+  // (4 * 2 + 1) / 3 times D(h)'s.
+  void AddExtrapolated(double j, double yp, double ym, double yp2, double ym2, double h, double k, int ch) {
+    jet.push_back(j);
+    fd.push_back((4 * (yp2 - ym2) / h - (yp - ym) / (2 * h)) / 3);
+    noise.push_back(3 * k * 2.2e-16 * std::max({std::abs(yp), std::abs(ym), 1e-3}) / (2 * h));
+    channel.push_back(ch);
+  }
 };
 
 // Worst (|jet - fd| - noise) / max |derivative| of the channel, over the
@@ -129,6 +138,8 @@ struct Case {
   double t_end;
   double roll_impulse = 0;  // eff_roll_impulse_Nms of the case
   std::vector<std::pair<int, double>> set = {};  // other parameters away from nominal
+  double step_s = kStep_s;
+  bool extrapolate = false;  // compare with Richardson's extrapolation of the differences
 };
 
 // Known model defects the checks below show (README, Model): printed with
@@ -154,7 +165,7 @@ double CheckSimulatorGradient(const Case& c, const std::vector<int>& params, boo
   p0[kEffRollImpulse] = c.roll_impulse;
   for (const auto& [i, v] : c.set) p0[i] = v;
   SimOptions opt;
-  opt.step_s = kStep_s;
+  opt.step_s = c.step_s;
   opt.t_end_s = c.t_end;
   const SimResult<double> nominal = Simulate<double>(Def(), p0, c.flight, {}, {}, opt);
   EXPECT_EQ(nominal.status, SimStatus::kOk) << nominal.message;
@@ -183,20 +194,36 @@ double CheckSimulatorGradient(const Case& c, const std::vector<int>& params, boo
       pp[i] += h;
       pm[i] -= h;
       const std::vector<double> yp = run(pp), ym = run(pm);
-      Column col;
+      Column col, plain;
       col.name = std::string(ParamInfos()[i].name);
       bool complete = yp.size() == rows && ym.size() == rows;
+      std::vector<double> yp2, ym2;
+      if (c.extrapolate) {
+        ParamVector<double> pp2 = p0, pm2 = p0;
+        pp2[i] += h / 2;
+        pm2[i] -= h / 2;
+        yp2 = run(pp2);
+        ym2 = run(pm2);
+        complete = complete && yp2.size() == rows && ym2.size() == rows;
+      }
       EXPECT_TRUE(complete) << col.name << ": a perturbed run ended early";
       if (!complete) continue;
       // Round-off of an integrated output: ~100 eps |y| (measured: 1e-15 m
       // on 10 m after 3000 steps).
-      for (std::size_t k = 0; k < rows; ++k)
-        col.Add(yj[k].v[j - start], yp[k], ym[k], h, 100, static_cast<int>(k % kChannels));
-      const double err = WorstRelativeError(col, 1e-12);
+      for (std::size_t k = 0; k < rows; ++k) {
+        const int ch = static_cast<int>(k % kChannels);
+        plain.Add(yj[k].v[j - start], yp[k], ym[k], h, 100, ch);
+        if (c.extrapolate) col.AddExtrapolated(yj[k].v[j - start], yp[k], ym[k], yp2[k], ym2[k], h, 100, ch);
+      }
+      const Column& used = c.extrapolate ? col : plain;
+      const double err = WorstRelativeError(used, 1e-12);
       worst_all = std::max(worst_all, err);
-      const double size = MaxAbs(col.fd);
-      std::printf("[ gradient ] %-8s %-26s step %-9.3g max|d| %-10.3g worst rel. error %.2e%s\n",
-                  c.name.c_str(), col.name.c_str(), h, size, err,
+      const double size = MaxAbs(used.fd);
+      char alone[48] = "";
+      if (c.extrapolate)
+        std::snprintf(alone, sizeof alone, " (central alone %.2e)", WorstRelativeError(plain, 1e-12));
+      std::printf("[ gradient ] %-8s %-26s step %-9.3g max|d| %-10.3g worst rel. error %.2e%s%s\n",
+                  c.name.c_str(), col.name.c_str(), h, size, err, alone,
                   size == 0 ? "  (no effect in this window: checked as 0 = 0)" : "");
       if (expect) {
         EXPECT_LE(err, kRelTol) << c.name << ": d/d " << col.name << KnownIssue(i);
@@ -243,6 +270,41 @@ TEST(SimulatorGradient, EveryParameterWithEffectsSwitchedOn) {
         {kEffThrust2Offset, 0.02}, {kEffMass, 15.0}, {kEffCmX, 0.02}, {kEffHeadrestImpulse, 60.0}, {kEffRailFriction, 0.1}, {kEffRollYaw, 8.0}}},
       AllParams(), true);
   std::printf("[ gradient ] effects on: worst relative error over all parameters %.2e\n", worst);
+}
+
+// At the fit's own step (kDefaultStep_s, 2 ms), over windows that cross the
+// rail exit, the parachutes' release, both burn ends and the headrest
+// jettison: the Jet against differences of the same discrete map. The grid
+// restarts at every event, so an event moved by a parameter moves the grid
+// after it and the map stays smooth; the central differences' own h^2
+// truncation is then what remains (t_hr_s with the headrest impulse on:
+// 4.8e-5, 1.2e-5, 3.0e-6, 7.5e-7 of its largest derivative at steps 2, 1,
+// 0.5, 0.25 x 1e-4 s), so they are extrapolated (Richardson) to h -> 0.
+TEST(SimulatorGradient, EveryParameterAtTheFitsStepZeroZero) {
+  Case c{"0-0 2ms", Flight{}, 3.0, 0.02, 1.48, 1.5, 0.0};
+  c.step_s = kDefaultStep_s;
+  c.extrapolate = true;
+  const double worst = CheckSimulatorGradient(c, AllParams(), true);
+  std::printf("[ gradient ] 0-0 at 2 ms: worst relative error over all parameters %.2e\n", worst);
+}
+
+TEST(SimulatorGradient, EveryParameterAtTheFitsStepLevelFlight100) {
+  Case c{"100 2ms", LevelFlight(Def().aircraft, 100, 0, 0), 3.0, 0.02, 1.48, 1.5, 0.0};
+  c.step_s = kDefaultStep_s;
+  c.extrapolate = true;
+  const double worst = CheckSimulatorGradient(c, AllParams(), true);
+  std::printf("[ gradient ] 100 m/s at 2 ms: worst relative error over all parameters %.2e\n", worst);
+}
+
+TEST(SimulatorGradient, EveryParameterAtTheFitsStepWithEffectsSwitchedOn) {
+  Case c{"eff 2ms", Flight{}, 3.0, 0.02, 1.48, 1.5, 10.0,
+         {{kEffChuteDelay, 0.05}, {kEffChuteDrag, -0.3}, {kEffChuteSpread, 8.0},
+          {kEffThrust2Offset, 0.02}, {kEffMass, 15.0}, {kEffCmX, 0.02}, {kEffHeadrestImpulse, 60.0},
+          {kEffRailFriction, 0.1}, {kEffRollYaw, 8.0}}};
+  c.step_s = kDefaultStep_s;
+  c.extrapolate = true;
+  const double worst = CheckSimulatorGradient(c, AllParams(), true);
+  std::printf("[ gradient ] effects on at 2 ms: worst relative error over all parameters %.2e\n", worst);
 }
 
 // The phase IV parameters and t_sep do nothing before 1.5 s (separation at
