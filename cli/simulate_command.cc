@@ -85,10 +85,8 @@ void RunSimulate(const SimulateArgs& a, const CLI::App& sub) {
   if (a.t_end <= 0 || a.t_end > 600) throw InputError("--t-end", "must be in (0, 600] s");
   if (a.dt <= 0 || a.dt > 1) throw InputError("--dt", "must be in (0, 1] s");
   if (a.step <= 0 || a.step > 0.01) throw InputError("--step", "must be in (0, 0.01] s");
-  if (a.samples > 0) {
-    const std::string note = model::BandsNote(fitted, a.params_file);
-    if (!note.empty()) std::cerr << "ejectid: note: " << note << "\n";
-  }
+  const std::string bands_note = a.samples > 0 ? model::BandsNote(fitted, a.params_file) : "";
+  if (!bands_note.empty()) std::cerr << "ejectid: note: " << bands_note << "\n";
   PrepareOutputDir(a.out, a.force, {"trajectory.csv", "events.csv", "bands.csv", "simulation.html"});
   ProgressLine("simulate", fmt::format("{} from 0 to {} s", seat.name, a.t_end));
   const model::DenseRun run = model::RunDense(seat, p, flight, {}, a.t_end, a.dt, a.step);
@@ -102,7 +100,8 @@ void RunSimulate(const SimulateArgs& a, const CLI::App& sub) {
   }
   reports::SimulationFacts facts{seat.name, a.params_file.empty() ? "nominal (the seat definition's)"
                                                                   : a.params_file,
-                                 flight.speed_mps, flight.altitude_m, flight.bank_deg, p[model::kWind]};
+                                 flight.speed_mps, flight.altitude_m, flight.bank_deg, p[model::kWind],
+                                 bands_note};
   reports::WriteSimulationReport(a.out, facts);
   std::cout << fmt::format("wrote {}/trajectory.csv ({} samples), {}/events.csv and {}/simulation.html\n",
                            a.out, run.sim.samples.size(), a.out, a.out);

@@ -179,15 +179,6 @@ Uncertainty ComputeUncertainty(const Eigen::MatrixXd& J, const Eigen::VectorXd& 
     }
     if (!d.names.empty()) u.undetermined.push_back(d);
   }
-  // A parameter in no near-null direction is still undetermined when its
-  // sigma exceeds its scale: the whole film then hardly sees it (the
-  // singular values are only compared with each other).
-  for (int j = 0; j < p; ++j)
-    if (u.determined[j] && std::sqrt(u.cov(j, j)) > scales[j]) {
-      u.determined[j] = 0;
-      u.undetermined.push_back({{names[j]}, names[j] + " is hardly seen by this film: its sigma "
-                                                       "exceeds its scale"});
-    }
   return u;
 }
 

@@ -20,8 +20,7 @@ struct Uncertainty {
   Eigen::MatrixXd correlation;
   // Per free parameter: 0 when it carries a near-null direction of the
   // scaled Jacobian (singular value under 1e-3 of the largest) and that
-  // direction was cut or its sigma exceeds its scale (1 % of its range),
-  // or when its sigma exceeds its scale whatever direction carries it.
+  // direction was cut or its sigma exceeds its scale (1 % of its range).
   std::vector<char> determined;
   struct Direction {
     std::vector<std::string> names;

@@ -468,8 +468,8 @@ TEST(Covariance, IndependentRecordsEachKeepTheirOwnAutocorrelation) {
 
 TEST(Covariance, APriorDeterminesWhatTheFilmCannot) {
   // Column c has no effect on the data: alone it is undetermined; with a
-  // prior of sd 2e-4, within its scale, it is determined, its sigma the
-  // prior's, and the others keep theirs.
+  // prior of sd 2e-4 it is determined, its sigma the prior's, and the others
+  // keep theirs.
   std::mt19937 rng(5);
   std::normal_distribution<double> n01;
   const int m = 3 * 200, p = 3;
@@ -482,7 +482,7 @@ TEST(Covariance, APriorDeterminesWhatTheFilmCannot) {
   Eigen::VectorXd r(m);
   for (int i = 0; i < m; ++i) r(i) = n01(rng);
   const std::vector<std::string> names = {"a", "b", "c"};
-  const std::vector<double> scales = {1, 1, 1e-3};
+  const std::vector<double> scales = {1, 1, 1e-5};
   const Uncertainty none = ComputeUncertainty(J, r, names, scales);
   EXPECT_EQ(none.determined[2], 0);
   Eigen::MatrixXd prior = Eigen::MatrixXd::Zero(1, p);
@@ -491,34 +491,6 @@ TEST(Covariance, APriorDeterminesWhatTheFilmCannot) {
   EXPECT_EQ(with.determined[2], 1);
   EXPECT_NEAR(std::sqrt(with.cov(2, 2)), 2e-4, 1e-9);
   EXPECT_NEAR(with.cov(0, 0), none.cov(0, 0), 1e-12);
-  // A prior wider than the scale leaves c undetermined: known, but not to
-  // the precision its scale asks.
-  prior(0, 2) = 1 / 2e-2;
-  const Uncertainty wide = ComputeUncertainty(J, r, names, scales, {}, prior);
-  EXPECT_EQ(wide.determined[2], 0);
-  EXPECT_NEAR(std::sqrt(wide.cov(2, 2)), 2e-2, 1e-9);
-}
-
-// The whole film weak: a parameter in the strongest direction (no
-// near-null one) whose sigma exceeds its scale is undetermined, and named.
-TEST(Covariance, ASigmaOverTheScaleIsUndeterminedInAnyDirection) {
-  std::mt19937 rng(9);
-  std::normal_distribution<double> n01;
-  const int m = 3 * 100;
-  Eigen::MatrixXd J(m, 1);
-  Eigen::VectorXd r(m);
-  for (int i = 0; i < m; ++i) {
-    J(i, 0) = 1e-3 * n01(rng);
-    r(i) = n01(rng);
-  }
-  const Uncertainty weak = ComputeUncertainty(J, r, {"a"}, {1.0});
-  EXPECT_GT(std::sqrt(weak.cov(0, 0)), 1.0);
-  EXPECT_EQ(weak.determined[0], 0);
-  ASSERT_EQ(weak.undetermined.size(), 1u);
-  EXPECT_EQ(weak.undetermined[0].names, std::vector<std::string>{"a"});
-  const Uncertainty fine = ComputeUncertainty(J, r, {"a"}, {100.0});
-  EXPECT_EQ(fine.determined[0], 1);
-  EXPECT_TRUE(fine.undetermined.empty());
 }
 
 TEST(Covariance, AWeakDirectionIsUndeterminedOnlyWhereItsSigmaExceedsTheScale) {

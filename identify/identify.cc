@@ -671,8 +671,10 @@ void WriteFurtherFilmFiles(const RunContext& ctx, int k, const std::filesystem::
 }
 
 // fitted.json: the final fit's model parameters and the covariance of those
-// the film determined; the undetermined ones are listed apart, having no
-// sigma (film nuisances stay with the film).
+// the film determined; the undetermined ones (flagged so, or with a sigma
+// over their whole physical range: the record bounds them less than their
+// bounds do) are listed apart, having no sigma to draw from (film nuisances
+// stay with the film).
 model::FittedParams FittedOf(const RunContext& ctx) {
   const FitResult& fin = ctx.out.diagnosis.final_fit;
   const Uncertainty& u = ctx.out.final_uncertainty;
@@ -681,10 +683,14 @@ model::FittedParams FittedOf(const RunContext& ctx) {
   fitted.values = fin.values.model;
   for (int g : fin.free) fitted.free.push_back(ctx.Info(g).name);
   for (const auto& a : ctx.out.diagnosis.added) fitted.effects.push_back(a.id);
-  auto in_covariance = [&](std::size_t k) { return fin.free[k] < model::kNumParams && u.determined[k]; };
+  auto model_param = [&](std::size_t k) { return fin.free[k] < model::kNumParams; };
+  auto determined = [&](std::size_t k) {
+    const GlobalInfo info = ctx.Info(fin.free[k]);
+    return u.determined[k] && std::sqrt(std::max(u.cov(k, k), 0.0)) <= info.upper - info.lower;
+  };
+  auto in_covariance = [&](std::size_t k) { return model_param(k) && determined(k); };
   for (std::size_t i = 0; i < fin.free.size(); ++i) {
-    if (fin.free[i] < model::kNumParams && !u.determined[i])
-      fitted.undetermined.push_back(ctx.Info(fin.free[i]).name);
+    if (model_param(i) && !determined(i)) fitted.undetermined.push_back(ctx.Info(fin.free[i]).name);
     if (!in_covariance(i)) continue;
     fitted.cov_names.push_back(ctx.Info(fin.free[i]).name);
     std::vector<double> row;

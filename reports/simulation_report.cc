@@ -130,8 +130,9 @@ void WriteSimulationReport(const fs::path& dir, const SimulationFacts& f) {
       "<tr><th>Apex of C</th><td>{:.2f} m</td></tr><tr><th>Peak |n_z|</th><td>{:.1f} g</td></tr>"
       "<tr><th>Peak DRI</th><td>{:.1f}</td></tr></table>\n",
       HtmlEscape(f.seat), HtmlEscape(f.params), f.speed_mps, f.bank_deg, f.wind_mps, f.altitude_m,
-      with_bands ? "5–95 % over the parameter draws (bands.csv; parameter uncertainty only)"
-                 : "none (simulate --params fitted.json --samples N draws them)",
+      with_bands ? "5–95 % over the parameter draws (bands.csv; parameter uncertainty only)" +
+                       (f.bands_note.empty() ? "" : "; " + HtmlEscape(f.bands_note))
+                 : std::string("none (simulate --params fitted.json --samples N draws them)"),
       apex, peak_nz, peak_dri);
   h += EventTable(fs::exists(dir / "events.csv") ? run_folder::ReadEventsCsv(dir / "events.csv")
                                                       : std::vector<run_folder::Event>{}) + "</section>\n";

@@ -14,6 +14,7 @@ struct SimulationFacts {
   std::string seat;    // the seat definition's name
   std::string params;  // where the parameters came from ("nominal", a fitted.json)
   double speed_mps = 0, altitude_m = 0, bank_deg = 0, wind_mps = 0;
+  std::string bands_note;  // what the bands leave out (model::BandsNote); empty: nothing
 };
 
 // Reads `dir/trajectory.csv`, `dir/events.csv` and, when present,

@@ -216,8 +216,10 @@ TEST(Identify, BadPriorExitsTwoNamingTheOption) {
 
 // identify on a record that sees neither free parameter (a seat at rest for
 // 80 ms: the catapult's force and the parachutes' drag) lists both as
-// undetermined in fitted.json, with no covariance rows (T_I_N's variance
-// was 2.2e12 N^2, beyond what the reader takes); simulate --params runs from
+// undetermined in fitted.json, with no covariance rows (T_I_N's sigma of
+// 1.5e6 N is over its whole range, and its variance beyond what the reader
+// takes; the drag's direction is cut, a zero variance that would read as
+// known exactly); simulate --params runs from
 // that file, and --samples, with nothing to draw, is refused before any
 // output, naming them.
 TEST(Identify, FittedJsonOfAnUndeterminedFitSimulates) {

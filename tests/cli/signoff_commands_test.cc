@@ -187,6 +187,9 @@ TEST(Simulate, SamplesHoldAnUndeterminedParameterAndSaySo) {
             std::string::npos)
       << err;
   EXPECT_TRUE(fs::exists(c / "sim" / "bands.csv"));
+  EXPECT_NE(ReadText(c / "sim" / "simulation.html").find("the bands hold t_sep_s at the fitted value"),
+            std::string::npos)
+      << "the page says so too";
   fs::remove_all(c);
 }
 
