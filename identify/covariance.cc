@@ -144,6 +144,7 @@ Uncertainty ComputeUncertainty(const Eigen::MatrixXd& J, const Eigen::VectorXd& 
       if (u.cov(i, i) > 0 && u.cov(j, j) > 0)
         u.correlation(i, j) = u.cov(i, j) / std::sqrt(u.cov(i, i) * u.cov(j, j));
   u.determined.assign(p, 1);
+  u.cut.assign(p, 0);
   // Near-null directions: small singular values; name the parameters that
   // carry them. Such a parameter is undetermined when the direction was cut
   // (no sigma) or its sigma is larger than its own scale (1 % of its
@@ -162,6 +163,7 @@ Uncertainty ComputeUncertainty(const Eigen::MatrixXd& J, const Eigen::VectorXd& 
               [](auto a, auto b) { return std::abs(a.first) > std::abs(b.first); });
     bool any_undetermined = false;
     for (auto [coef, j] : parts) {
+      if (cut) u.cut[j] = 1;
       if (cut || std::sqrt(u.cov(j, j)) > scales[j]) {
         u.determined[j] = 0;
         any_undetermined = true;

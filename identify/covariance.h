@@ -22,6 +22,9 @@ struct Uncertainty {
   // scaled Jacobian (singular value under 1e-3 of the largest) and that
   // direction was cut or its sigma exceeds its scale (1 % of its range).
   std::vector<char> determined;
+  // Per free parameter: 1 when it carries a direction the SVD cut (as in
+  // `determined`), along which the covariance holds nothing: no sigma.
+  std::vector<char> cut;
   struct Direction {
     std::vector<std::string> names;
     std::string words;

@@ -485,10 +485,12 @@ TEST(Covariance, APriorDeterminesWhatTheFilmCannot) {
   const std::vector<double> scales = {1, 1, 1e-5};
   const Uncertainty none = ComputeUncertainty(J, r, names, scales);
   EXPECT_EQ(none.determined[2], 0);
+  EXPECT_EQ(none.cut, (std::vector<char>{0, 0, 1})) << "c's direction is cut: no sigma";
   Eigen::MatrixXd prior = Eigen::MatrixXd::Zero(1, p);
   prior(0, 2) = 1 / 2e-4;
   const Uncertainty with = ComputeUncertainty(J, r, names, scales, {}, prior);
   EXPECT_EQ(with.determined[2], 1);
+  EXPECT_EQ(with.cut, (std::vector<char>{0, 0, 0}));
   EXPECT_NEAR(std::sqrt(with.cov(2, 2)), 2e-4, 1e-9);
   EXPECT_NEAR(with.cov(0, 0), none.cov(0, 0), 1e-12);
 }

@@ -670,11 +670,12 @@ void WriteFurtherFilmFiles(const RunContext& ctx, int k, const std::filesystem::
   model::WriteEventsCsv(run_k.sim, fdir / "events.csv");
 }
 
-// fitted.json: the final fit's model parameters and the covariance of those
-// the film determined; the undetermined ones (flagged so, or with a sigma
-// over their whole physical range: the record bounds them less than their
-// bounds do) are listed apart, having no sigma to draw from (film nuisances
-// stay with the film).
+// fitted.json: the final fit's model parameters and their covariance, but
+// for those with no sigma to draw from, listed apart as undetermined: a
+// parameter on a direction the SVD cut, or with a sigma over its whole
+// physical range (the record bounds it less than its bounds do). A weak
+// but finite sigma stays in the covariance (film nuisances stay with the
+// film).
 model::FittedParams FittedOf(const RunContext& ctx) {
   const FitResult& fin = ctx.out.diagnosis.final_fit;
   const Uncertainty& u = ctx.out.final_uncertainty;
@@ -684,13 +685,13 @@ model::FittedParams FittedOf(const RunContext& ctx) {
   for (int g : fin.free) fitted.free.push_back(ctx.Info(g).name);
   for (const auto& a : ctx.out.diagnosis.added) fitted.effects.push_back(a.id);
   auto model_param = [&](std::size_t k) { return fin.free[k] < model::kNumParams; };
-  auto determined = [&](std::size_t k) {
+  auto has_sigma = [&](std::size_t k) {
     const GlobalInfo info = ctx.Info(fin.free[k]);
-    return u.determined[k] && std::sqrt(std::max(u.cov(k, k), 0.0)) <= info.upper - info.lower;
+    return !u.cut[k] && std::sqrt(std::max(u.cov(k, k), 0.0)) <= info.upper - info.lower;
   };
-  auto in_covariance = [&](std::size_t k) { return model_param(k) && determined(k); };
+  auto in_covariance = [&](std::size_t k) { return model_param(k) && has_sigma(k); };
   for (std::size_t i = 0; i < fin.free.size(); ++i) {
-    if (model_param(i) && !determined(i)) fitted.undetermined.push_back(ctx.Info(fin.free[i]).name);
+    if (model_param(i) && !has_sigma(i)) fitted.undetermined.push_back(ctx.Info(fin.free[i]).name);
     if (!in_covariance(i)) continue;
     fitted.cov_names.push_back(ctx.Info(fin.free[i]).name);
     std::vector<double> row;
