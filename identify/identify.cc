@@ -446,7 +446,8 @@ std::vector<run_folder::ParameterEstimate> FreeParametersOf(const RunContext& ct
     p.ci95_lo = p.value - 1.96 * sigma;
     p.ci95_hi = p.value + 1.96 * sigma;
     p.nominal = ctx.nominal_values[g];
-    p.determined = u.determined[k] != 0;
+    // A sigma over the whole range is no measurement, whichever direction carries it.
+    p.determined = u.determined[k] != 0 && sigma <= info.upper - info.lower;
     p.at_bound = BoundOf(p.value, info);
     const int owner = FilmOf(g, ctx.n_films);
     if (ctx.n_films > 1 && owner >= 0) {  // which film's nuisance

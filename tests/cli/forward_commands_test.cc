@@ -234,6 +234,8 @@ TEST(Identify, FittedJsonOfAnUndeterminedFitSimulates) {
   const nlohmann::json f = nlohmann::json::parse(ReadText(c / "out" / "fitted.json"));
   EXPECT_EQ(f["undetermined"], nlohmann::json({"T_I_N", "eff_chute_drag"})) << f;
   EXPECT_TRUE(f["covariance"]["names"].empty()) << f;
+  const nlohmann::json r = nlohmann::json::parse(ReadText(c / "out" / "report.json"));
+  for (const auto& p : r["fit"]["parameters"]) EXPECT_FALSE(p["determined"].get<bool>()) << p;
   const std::string params = " --params " + (c / "out" / "fitted.json").string();
   ASSERT_EQ(RunEjectid("simulate --t-end 0.5" + params + " --out " + (c / "sim").string(), &err), 0) << err;
   EXPECT_EQ(CountLines(c / "sim" / "trajectory.csv"), 502);
