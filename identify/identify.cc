@@ -446,7 +446,8 @@ std::vector<run_folder::ParameterEstimate> FreeParametersOf(const RunContext& ct
     p.ci95_lo = p.value - 1.96 * sigma;
     p.ci95_hi = p.value + 1.96 * sigma;
     p.nominal = ctx.nominal_values[g];
-    p.determined = u.determined[k] != 0;
+    // A sigma over the whole range is no measurement, whichever direction carries it.
+    p.determined = u.determined[k] != 0 && sigma <= info.upper - info.lower;
     p.at_bound = BoundOf(p.value, info);
     const int owner = FilmOf(g, ctx.n_films);
     if (ctx.n_films > 1 && owner >= 0) {  // which film's nuisance
@@ -670,21 +671,33 @@ void WriteFurtherFilmFiles(const RunContext& ctx, int k, const std::filesystem::
   model::WriteEventsCsv(run_k.sim, fdir / "events.csv");
 }
 
-// fitted.json: the final fit's model parameters and their covariance (film
-// nuisances stay with the film).
+// fitted.json: the final fit's model parameters and their covariance, but
+// for those with no sigma to draw from, listed apart as undetermined: a
+// parameter on a direction the SVD cut, or with a sigma over its whole
+// physical range (the record bounds it less than its bounds do). A weak
+// but finite sigma stays in the covariance (film nuisances stay with the
+// film).
 model::FittedParams FittedOf(const RunContext& ctx) {
   const FitResult& fin = ctx.out.diagnosis.final_fit;
+  const Uncertainty& u = ctx.out.final_uncertainty;
   model::FittedParams fitted;
   fitted.seat = ctx.req.seat.name;
   fitted.values = fin.values.model;
   for (int g : fin.free) fitted.free.push_back(ctx.Info(g).name);
   for (const auto& a : ctx.out.diagnosis.added) fitted.effects.push_back(a.id);
+  auto model_param = [&](std::size_t k) { return fin.free[k] < model::kNumParams; };
+  auto has_sigma = [&](std::size_t k) {
+    const GlobalInfo info = ctx.Info(fin.free[k]);
+    return !u.cut[k] && std::sqrt(std::max(u.cov(k, k), 0.0)) <= info.upper - info.lower;
+  };
+  auto in_covariance = [&](std::size_t k) { return model_param(k) && has_sigma(k); };
   for (std::size_t i = 0; i < fin.free.size(); ++i) {
-    if (fin.free[i] >= model::kNumParams) continue;
+    if (model_param(i) && !has_sigma(i)) fitted.undetermined.push_back(ctx.Info(fin.free[i]).name);
+    if (!in_covariance(i)) continue;
     fitted.cov_names.push_back(ctx.Info(fin.free[i]).name);
     std::vector<double> row;
     for (std::size_t j = 0; j < fin.free.size(); ++j)
-      if (fin.free[j] < model::kNumParams) row.push_back(ctx.out.final_uncertainty.cov(i, j));
+      if (in_covariance(j)) row.push_back(u.cov(i, j));
     fitted.covariance.push_back(row);
   }
   return fitted;
