@@ -321,7 +321,7 @@ TEST_F(ReportInChromiumTest, SimulationPlotsDraw) {
   const fs::path sim = dir_ / "simulation";
   const std::vector<reports::EnvelopeCondition> conditions = reports::testing::WriteSyntheticEnvelope(sim);
   fs::copy_file(conditions.front().trajectory_csv, sim / "trajectory.csv");
-  reports::WriteSimulationReport(sim, {"K-36DM", "nominal", 0.0, 30.0, 0.0, 0.0});
+  reports::WriteSimulationReport(sim, {"K-36DM", "nominal", 0.0, 30.0, 0.0, 0.0, ""});
   EXPECT_NE(Read(sim / "simulation.html").find("5–95 % over the parameter draws"), std::string::npos);
   CheckEveryPlotDraws(sim / "simulation.html", 6, 0, "simulation");
 }
