@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
 #include <random>
 
 #include "footage/camera_model.h"
@@ -577,6 +578,61 @@ TEST(CheckPriors, SaysHowFarTheFilmPutsAParameterFromItsPrior) {
   out.nominal.free = {model::kCAScale};
   out.uncertainty.cov = Eigen::MatrixXd::Constant(1, 1, 0.01 * 0.01);
   EXPECT_EQ(CheckPriors(out).size(), 1u);
+}
+
+
+// A free parameter the fit left on a bound is said in the verdict, with the
+// bound and its unit; one inside its range is not.
+TEST(VerdictAtBounds, NamesEachFreeParameterOnABound) {
+  FitResult fit;
+  fit.values.model = model::NominalParams(Seat(), 0.0);
+  fit.free = {model::kDampCD, model::kTI, model::kCAScale, model::kTII0};
+  EXPECT_EQ(VerdictAtBounds(fit, 1), "");
+  fit.values.model[model::kDampCD] = 10.0;
+  fit.values.model[model::kCAScale] = 0.2;
+  fit.values.model[model::kTII0] = 80000.0 - 1e-4;  // within the optimiser's round-off of it
+  EXPECT_EQ(VerdictAtBounds(fit, 1),
+            " C_D at its upper bound 10: the model is compensating for something."
+            " CA_scale at its lower bound 0.2: the model is compensating for something."
+            " T_II_0_N at its upper bound 80000 N: the model is compensating for something.");
+  // Not free: not the fit's doing, not said.
+  fit.free = {model::kTI};
+  EXPECT_EQ(VerdictAtBounds(fit, 1), "");
+}
+
+// The priors a nominal fit carries: the parachutes' shape and filling
+// distance as the nominal model's nuisance priors (means from the seat),
+// a seat value's tolerance (`sd`) on a freed parameter, and --prior over
+// both.
+TEST(NominalPriors, NuisanceSeatToleranceAndCommandLine) {
+  IdentifyRequest req;
+  req.case_id = "priors";
+  req.seat = Seat();
+  req.seat.sd[model::kPilotMass] = 2.0;
+  req.seat.sd[model::kSeatMass] = 3.0;  // not freed: no prior
+  req.flight = ZeroZero();
+  req.declared_wind_mps = 0.0;
+  req.record = RecordOf(ZeroZero(), 0.0, 0.0, 0.5, 7);
+  req.diagnose = false;
+  req.free = DefaultFree(false);
+  req.free.push_back("m_pilot_kg");
+  req.priors.push_back({"chute_fill_m", 25.0, 4.0});
+  const IdentifyOutcome out = Identify(req);
+  auto prior_of = [&](int g) -> std::optional<std::pair<double, double>> {
+    for (const auto& [k, p] : out.nominal.priors)
+      if (k == g) return p;
+    return std::nullopt;
+  };
+  ASSERT_TRUE(prior_of(model::kChuteShape));
+  EXPECT_EQ(*prior_of(model::kChuteShape), std::make_pair(0.0, kChuteShapePriorSd));
+  ASSERT_TRUE(prior_of(model::kPilotMass));
+  EXPECT_EQ(*prior_of(model::kPilotMass), std::make_pair(78.0, 2.0));
+  ASSERT_TRUE(prior_of(model::kChuteFill));
+  EXPECT_EQ(*prior_of(model::kChuteFill), std::make_pair(25.0, 4.0));
+  EXPECT_FALSE(prior_of(model::kSeatMass));
+  int n_fill = 0;
+  for (const auto& q : out.nominal.priors) n_fill += q.first == model::kChuteFill;
+  EXPECT_EQ(n_fill, 1);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "identify/identify.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -80,9 +81,14 @@ std::vector<std::string> DefaultFree(bool wind_unknown) {
   std::vector<std::string> free = {"T_I_N",    "t_I_s",    "T_II_0_N", "T_II_1_N",
                                    "T_II_2_N", "T_II_3_N", "T_II_4_N", "C_D",
                                    "CA_scale", "film_x_offset_m", "film_z_offset_m",
-                                   "film_theta_bias_deg"};
+                                   "film_theta_bias_deg", "chute_shape", "chute_fill_m"};
   if (wind_unknown) free.push_back("wind_mps");
   return free;
+}
+
+std::vector<std::pair<int, std::pair<double, double>>> NuisancePriors(const model::SeatDefinition& seat) {
+  return {{model::kChuteShape, {seat.values[model::kChuteShape], kChuteShapePriorSd}},
+          {model::kChuteFill, {seat.values[model::kChuteFill], kChuteFillPriorSd_m}}};
 }
 
 namespace {
@@ -282,6 +288,17 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
       opt.priors.push_back({g, {p.mean, p.sd}});
     }
   }
+  // A free parameter's prior where --prior gives none: the seat file's
+  // tolerance (value +- sd), else the nominal model's nuisance prior.
+  auto has_prior = [&](int g) {
+    return std::any_of(opt.priors.begin(), opt.priors.end(), [g](const auto& q) { return q.first == g; });
+  };
+  for (int g : free) {
+    if (g >= model::kNumParams || has_prior(g) || !(req.seat.sd[g] > 0)) continue;
+    opt.priors.push_back({g, {req.seat.values[g], req.seat.sd[g]}});
+  }
+  for (const auto& [g, prior] : NuisancePriors(req.seat))
+    if (std::find(free.begin(), free.end(), g) != free.end() && !has_prior(g)) opt.priors.push_back({g, prior});
   std::size_t n_samples = 0;
   for (const Film& f : films) n_samples += f.used.size();
   ProgressLine("identify", fmt::format("nominal fit: {} film(s), {} samples, {} free parameters",
@@ -352,6 +369,7 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
       out.diagnosis.verdict += " The film's own flash disagrees with the declared ignition (" +
                                c.substr(flash.size()) +
                                "); the fitted t_I_s and T_I take up such an offset.";
+  out.diagnosis.verdict += VerdictAtBounds(out.nominal, n_films);
   if (n_films > 1) {
     // The final fit is joint: the nominal one, or refitted with the effects
     // the diagnosis kept (their parameters are model parameters or film 0's
@@ -427,6 +445,24 @@ run_folder::Bound BoundOf(double value, const GlobalInfo& info) {
   if (value >= info.upper - tolerance) return run_folder::Bound::kUpper;
   return run_folder::Bound::kNone;
 }
+
+}  // namespace
+
+std::string VerdictAtBounds(const FitResult& fit, int n_films) {
+  std::string out;
+  for (int g : fit.free) {
+    const GlobalInfo info = InfoOf(g, 0, n_films);
+    const run_folder::Bound b = BoundOf(fit.values[g], info);
+    if (b == run_folder::Bound::kNone) continue;
+    const bool lower = b == run_folder::Bound::kLower;
+    const std::string unit = info.unit.empty() || info.unit == "-" ? "" : " " + info.unit;
+    out += fmt::format(" {} at its {} bound {:g}{}: the model is compensating for something.", info.name,
+                       lower ? "lower" : "upper", lower ? info.lower : info.upper, unit);
+  }
+  return out;
+}
+
+namespace {
 
 // fit.parameters: the nominal fit's free parameters with their sigmas.
 std::vector<run_folder::ParameterEstimate> FreeParametersOf(const RunContext& ctx) {

@@ -66,8 +66,18 @@ struct IdentifyRequest {
   std::optional<run_folder::Trace> trace;
 };
 
-// The default free set of a nominal fit (~12 parameters).
+// The default free set of a nominal fit (~14 parameters).
 std::vector<std::string> DefaultFree(bool wind_unknown);
+
+// Where the paper is silent the nominal model carries nuisance terms with
+// Gaussian priors, applied when they are free and neither --prior nor the
+// seat file's `sd` gives one: the parachutes' fill-curve shape (chute_shape,
+// sd 1 covers the linear, smoothstep and square laws, docs/model.md) and
+// their filling distance (chute_fill_m, an assumption in the seat file).
+inline constexpr double kChuteShapePriorSd = 1.0;
+inline constexpr double kChuteFillPriorSd_m = 10.0;
+// (parameter, (mean, sd)) with the means from the seat definition.
+std::vector<std::pair<int, std::pair<double, double>>> NuisancePriors(const model::SeatDefinition& seat);
 
 struct IdentifyOutcome {
   Film film;                // the first film (what the diagnosis works on)
@@ -94,6 +104,13 @@ struct IdentifyOutcome {
 // effects it keeps are refitted on every film together, which is the final
 // fit. The other films' mismatch under the joint fits is reported per film.
 IdentifyOutcome Identify(const IdentifyRequest& request);
+
+// The verdict's sentences on the free parameters a fit left at a bound of
+// their range (report.json's fit.parameters[].at_bound), one each, e.g.
+// " C_D at its upper bound 10: the model is compensating for something.";
+// empty when none is. A parameter pinned at its bound is the optimiser
+// using it for a misfit its physics does not stand for.
+std::string VerdictAtBounds(const FitResult& fit, int n_films);
 
 // A prior set against what the film says of its parameter: the fitted value
 // and sigma (with the prior), and how far the film alone puts it from the

@@ -8,6 +8,7 @@
 // because C is what the film measures and it stays continuous when mass is
 // burnt or jettisoned (the remaining body keeps its velocity field).
 
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -164,6 +165,55 @@ T SpreadSmoothStep(const T& u, const T& d) {
   if (ValuePart(u) <= 0 || ValuePart(u) >= 1) return f;
   const T f1 = 6.0 * u * (T(1) - u), f2 = T(6) - 12.0 * u;
   return f - 0.5 * d * f1 + d * d / 6.0 * f2 + 0.5 * d * d * d;
+}
+// The fill curve's shape, chute_shape = s: f(u; s) = SmoothStep(u) + C(u; s)
+// on u in [0, 1] (0 before, 1 after), with
+//   C(u; s) = s D(u) + s^2 E(u) + s^3 G(u),  D = -u^2 (1-u)^2,
+//   E = (u + u^2)/2 - SmoothStep(u),  G = (u^2 - u)/2 - D,
+// so that f is the smoothstep at s = 0 (C is then exactly 0), linear in u at
+// s = -1 and u^2 at s = +1; polynomial in s (smooth for the Jets), D gives it
+// a non-zero derivative at s = 0, and f rises monotonically from 0 to 1 for
+// every s in the parameter's bounds [-1.5, 1] (docs/model.md). C as a
+// polynomial in u: a1 u + a2 u^2 + a3 u^3 + a4 u^4.
+template <typename T>
+std::array<T, 4> FillShapeCoefficients(const T& s) {
+  const T s2 = s * s, s3 = s2 * s;
+  return {T(0.5 * s2 - 0.5 * s3), T(-s - 2.5 * s2 + 1.5 * s3), T(2.0 * s + 2.0 * s2 - 2.0 * s3),
+          T(s3 - s)};
+}
+// C(u; s) of the shaped fill. Unlike Clamp01, u exactly at 0 keeps its
+// derivative: C's slope there (a1) is not 0 off the smoothstep, and the air
+// path starts at exactly 0 with the inflation delay's derivative in it.
+template <typename T>
+T FillShapeCorrection(const T& u, const T& s) {
+  const std::array<T, 4> a = FillShapeCoefficients(s);
+  const T c = ValuePart(u) < 0 ? T(0) : ValuePart(u) > 1 ? T(1) : u;
+  return c * (a[0] + c * (a[1] + c * (a[2] + c * a[3])));
+}
+// C's integral from 0 to u (constant beyond 1, where C is 0).
+template <typename T>
+T FillShapeCorrectionIntegral(const T& u, const T& s) {
+  const std::array<T, 4> a = FillShapeCoefficients(s);
+  const T c = Clamp01(u);
+  return c * c * (a[0] / 2.0 + c * (a[1] / 3.0 + c * (a[2] / 4.0 + c * a[3] / 5.0)));
+}
+// The shaped fill curve averaged over [u - d, u] (the spread of
+// SpreadSmoothStep): SpreadSmoothStep plus C averaged the same way, with the
+// same Taylor series below |d| = 1e-4 (exact for the quartic C while the
+// window stays inside [0, 1]). At s = 0 it is SpreadSmoothStep to the bit.
+template <typename T>
+T SpreadShapedFill(const T& u, const T& d, const T& s) {
+  const T base = SpreadSmoothStep(u, d);
+  if (std::abs(ValuePart(d)) >= 1e-4)
+    return base + (FillShapeCorrectionIntegral(u, s) - FillShapeCorrectionIntegral(T(u - d), s)) / d;
+  if (ValuePart(u) <= 0 || ValuePart(u) >= 1) return base + FillShapeCorrection(u, s);
+  const std::array<T, 4> a = FillShapeCoefficients(s);
+  const T c0 = FillShapeCorrection(u, s);
+  const T c1 = a[0] + u * (2.0 * a[1] + u * (3.0 * a[2] + u * 4.0 * a[3]));
+  const T c2 = 2.0 * a[1] + u * (6.0 * a[2] + u * 12.0 * a[3]);
+  const T c3 = 6.0 * a[2] + u * 24.0 * a[3];
+  const T c4 = 24.0 * a[3];
+  return base + (c0 - 0.5 * d * c1 + d * d / 6.0 * c2 - d * d * d / 24.0 * c3 + d * d * d * d / 120.0 * c4);
 }
 // Raised cosine over u in [0, 1] with unit area.
 template <typename T>
@@ -434,7 +484,8 @@ Loads<T> SeatLoads(const SeatDefinition& def, const ParamVector<T>& p, const Run
   // Stabilising parachutes, eqs. 30-33 and 38, each at its own point,
   // inflating over an air path (physics notes: deployment, not a switch).
   if (mode.chutes) {
-    const T fill = SpreadSmoothStep(T(chute_path / p[kChuteFill]), T(p[kEffChuteSpread] / p[kChuteFill]));
+    const T fill = SpreadShapedFill(T(chute_path / p[kChuteFill]), T(p[kEffChuteSpread] / p[kChuteFill]),
+                                    p[kChuteShape]);
     const T drag_area = p[kSp] * p[kCxp] * (T(1) + p[kEffChuteDrag]) * fill;
     const Vec3<T> c0(p[kCmX], T(0), p[kCmZ]);
     for (int side = -1; side <= 1; side += 2) {

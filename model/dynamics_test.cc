@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <vector>
@@ -176,6 +177,49 @@ TEST(Dynamics, SpreadFillIsTheAverageOfTheNominalCurve) {
   EXPECT_LT(SpreadSmoothStep(0.5, 1.25), SmoothStep(0.5));
   EXPECT_LT(SpreadSmoothStep(1.5, 1.25), 1.0);
   EXPECT_NEAR(SpreadSmoothStep(2.3, 1.25), 1.0, 1e-12);
+}
+
+// The fill curve's shape (chute_shape): the smoothstep to the bit at 0, the
+// linear law at -1 and the square law at +1, rising monotonically from 0 to
+// 1 across the parameter's bounds, and spread (chute_spread) as the average
+// of the shaped curve.
+TEST(Dynamics, ShapedFillSpansLinearSmoothstepAndSquare) {
+  auto fill = [](double u, double s) { return SpreadShapedFill(u, 0.0, s); };
+  for (double u : {-0.2, 0.0, 0.05, 0.3, 0.5, 0.97, 1.0, 1.4}) {
+    const double c = std::clamp(u, 0.0, 1.0);
+    EXPECT_EQ(fill(u, 0.0), SmoothStep(u)) << u;
+    for (double d : {-0.4, 0.5e-4, 0.6}) EXPECT_EQ(SpreadShapedFill(u, d, 0.0), SpreadSmoothStep(u, d)) << u;
+    EXPECT_NEAR(fill(u, -1.0), c, 1e-15) << u;
+    EXPECT_NEAR(fill(u, 1.0), c * c, 1e-15) << u;
+  }
+  const ParamInfo& info = ParamInfos()[kChuteShape];
+  for (int k = 0; k <= 50; ++k) {
+    const double s = info.lower + (info.upper - info.lower) * k / 50.0;
+    double prev = 0;
+    for (int i = 0; i <= 2000; ++i) {
+      const double f = fill(i / 2000.0, s);
+      EXPECT_GE(f, prev - 1e-15) << "s " << s << " u " << i / 2000.0;
+      EXPECT_LE(f, 1.0 + 1e-15) << "s " << s;
+      prev = f;
+    }
+    EXPECT_NEAR(prev, 1.0, 1e-15) << s;
+  }
+  // Beyond the upper bound the curve would dip below 0 after the onset: the
+  // bound is where the family stops being a fill curve.
+  EXPECT_LT(fill(0.05, info.upper + 0.3), 0.0);
+  // Later fills for larger s, at the middle of the path.
+  EXPECT_GT(fill(0.3, -1.0), fill(0.3, 0.0));
+  EXPECT_GT(fill(0.3, 0.0), fill(0.3, 1.0));
+  auto average = [](double u, double d, double s) {
+    const int n = 20000;
+    double sum = 0;
+    for (int i = 0; i < n; ++i) sum += SpreadShapedFill(u - d * (i + 0.5) / n, 0.0, s);
+    return sum / n;
+  };
+  for (double s : {-1.3, -0.5, 0.7})
+    for (double u : {-0.2, 0.05, 0.5, 0.97, 1.4})
+      for (double d : {-0.4, -0.99e-4, 0.5e-4, 1.01e-4, 0.6})
+        EXPECT_NEAR(SpreadShapedFill(u, d, s), average(u, d, s), 1e-8) << "s " << s << " u " << u << " d " << d;
 }
 
 // The mass effect: a heavier pilot puts the difference at his own centre of

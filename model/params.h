@@ -48,6 +48,7 @@ namespace ejectid::model {
   X(kChuteZ, "h_p_z_m", "m", -3, 3, "parachute attachment, z (paper's axes, down)")                \
   X(kChuteFill, "chute_fill_m", "m", 0.5, 200, "air path a stabilising parachute needs to inflate")  \
   X(kChuteDelay, "chute_delay_s", "s", 0, 1, "delay from l_p to the start of inflation")           \
+  X(kChuteShape, "chute_shape", "-", -1.5, 1, "shape of the parachutes' fill curve in air path: -1 linear, 0 smoothstep, +1 square (docs/model.md)") \
   X(kDampCD, "C_D", "-", 0, 10, "flat-plate drag coefficient of the pitch damping moment (eq. 37)") \
   X(kTI, "T_I_N", "N", 0, 80000, "first-stage (catapult) force")                                   \
   X(kTIDuration, "t_I_s", "s", 0.02, 0.6, "first-stage burn time; the second stage starts then")     \

@@ -67,20 +67,32 @@ SeatDefinition ParseSeatDefinitionUnchecked(const std::string& yaml_text, const 
     const std::string key(infos[i].name);
     const std::string field = "parameters." + key;
     const YAML::Node entry = params[key];
-    const bool optional = key.rfind("eff_", 0) == 0 || i == kWind;
+    const bool optional = key.rfind("eff_", 0) == 0 || i == kWind || i == kChuteShape;
     if (!entry) {
       if (!optional) r.Fail(field, "missing");
       def.values[i] = 0.0;
-      def.sources[i] = i == kWind ? "flight condition: set from the case"
-                                  : "nominal model: effect absent";
+      def.sources[i] = i == kWind        ? "flight condition: set from the case"
+                       : i == kChuteShape ? "nominal model: the smoothstep fill curve"
+                                          : "nominal model: effect absent";
       continue;
     }
+    if (!entry.IsMap()) r.Fail(field, entry, "expected {value: <number>, source: \"<text>\"}");
+    r.RejectUnknownKeys(entry, field, {"value", "source", "sd"});
     const double v = r.Number(r.Child(entry, "value", field), field + ".value");
     if (v < infos[i].lower || v > infos[i].upper)
       r.Fail(field + ".value", "value " + std::to_string(v) + " " + std::string(infos[i].unit) +
                                    " is outside [" + std::to_string(infos[i].lower) + ", " +
                                    std::to_string(infos[i].upper) + "]");
     def.values[i] = v;
+    if (const YAML::Node sd = Reader::Find(entry, "sd")) {
+      const double t = r.Number(sd, field + ".sd");
+      if (!(t > 0)) r.Fail(field + ".sd", sd, "a tolerance must be > 0, got " + std::to_string(t));
+      if (t > infos[i].upper - infos[i].lower)
+        r.Fail(field + ".sd", sd, "tolerance " + std::to_string(t) + " " + std::string(infos[i].unit) +
+                                      " is wider than the parameter's whole range [" +
+                                      std::to_string(infos[i].lower) + ", " + std::to_string(infos[i].upper) + "]");
+      def.sd[i] = t;
+    }
     def.sources[i] = r.Text(r.Child(entry, "source", field), field + ".source");
     if (def.sources[i].empty()) r.Fail(field + ".source", "must say where the value came from");
   }

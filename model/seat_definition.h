@@ -40,6 +40,10 @@ struct SeatDefinition {
   std::string name;
   ParamVector<double> values{};
   std::array<std::string, kNumParams> sources;
+  // A value's tolerance (`sd` in the file), 0 where none is given: the fit
+  // carries it as a Gaussian prior (value, sd) on the parameter when it
+  // frees it.
+  ParamVector<double> sd{};
   AeroTables aero;
   AircraftModel aircraft;
   std::filesystem::path file;  // empty for a built-in definition

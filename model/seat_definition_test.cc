@@ -159,5 +159,50 @@ TEST(SeatDefinition, InfiniteOrHugeValuesAreNamed) {
                  "parameters.T_I_N.value");
 }
 
+
+// A value with a tolerance: `sd` is read beside value and source; without it
+// the tolerance is 0 (none). chute_shape may be left out (the smoothstep).
+TEST(SeatDefinition, ToleranceIsReadAndOptional) {
+  const SeatDefinition plain = BuiltinSeatDefinition("k36dm");
+  for (int i = 0; i < kNumParams; ++i) EXPECT_EQ(plain.sd[i], 0.0) << ParamInfos()[i].name;
+  EXPECT_EQ(plain.values[kChuteShape], 0.0);
+  const SeatDefinition def = ParseSeatDefinition(
+      std::regex_replace(Builtin(), std::regex("m_pilot_kg: \\{value: 78,"), "m_pilot_kg: {value: 80, sd: 2.5,"),
+      "seat.yaml");
+  EXPECT_DOUBLE_EQ(def.values[kPilotMass], 80.0);
+  EXPECT_DOUBLE_EQ(def.sd[kPilotMass], 2.5);
+  EXPECT_EQ(def.sd[kSeatMass], 0.0);
+  const SeatDefinition shaped = ParseSeatDefinition(
+      std::regex_replace(Builtin(), std::regex("parameters:\n"),
+                         "parameters:\n  chute_shape: {value: -1, sd: 0.5, source: \"assumption: linear fill\"}\n"),
+      "seat.yaml");
+  EXPECT_DOUBLE_EQ(shaped.values[kChuteShape], -1.0);
+  EXPECT_DOUBLE_EQ(shaped.sd[kChuteShape], 0.5);
+}
+
+TEST(SeatDefinition, BadToleranceIsNamedWithItsLine) {
+  auto with = [](const std::string& sd) {
+    return std::regex_replace(Builtin(), std::regex("m_pilot_kg: \\{value: 78,"),
+                              "m_pilot_kg: {value: 78, sd: " + sd + ",");
+  };
+  for (const char* bad : {"0", "-2", ".nan", ".inf", "heavy", "[1, 2]", "1000"}) {
+    try {
+      ParseSeatDefinition(with(bad), "seat.yaml");
+      FAIL() << "accepted sd " << bad;
+    } catch (const InputError& e) {
+      EXPECT_TRUE(std::regex_search(e.what(), std::regex("^seat\\.yaml: parameters\\.m_pilot_kg\\.sd \\(line \\d+\\): ")))
+          << bad << ": " << e.what();
+    }
+  }
+  // A misspelt key is refused, not read as "no tolerance".
+  ExpectRejected(std::regex_replace(Builtin(), std::regex("m_pilot_kg: \\{value: 78,"),
+                                    "m_pilot_kg: {value: 78, tolerance: 2,"),
+                 "tolerance");
+  // An entry that is not a mapping.
+  ExpectRejected(std::regex_replace(Builtin(), std::regex("m_pilot_kg: \\{value: 78, source: \"[^\"]*\"\\}"),
+                                    "m_pilot_kg: 78"),
+                 "parameters.m_pilot_kg");
+}
+
 }  // namespace
 }  // namespace ejectid::model

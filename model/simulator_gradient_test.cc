@@ -245,6 +245,19 @@ TEST(SimulatorGradient, EveryParameterWithEffectsSwitchedOn) {
   std::printf("[ gradient ] effects on: worst relative error over all parameters %.2e\n", worst);
 }
 
+// The parachutes' fill curve away from the smoothstep, in both directions
+// (towards linear with a spread onset at 0-0, towards square at 100 m/s,
+// where the inflation is done within ~0.2 s and crosses u = 1).
+TEST(SimulatorGradient, EveryParameterWithChuteShape) {
+  const double worst = CheckSimulatorGradient(
+      {"shape -0.8", Flight{}, 3.0, 0.02, 1.48, 1.5, 0.0, {{kChuteShape, -0.8}, {kEffChuteSpread, 8.0}}},
+      AllParams(), true);
+  const Flight f = LevelFlight(Def().aircraft, 100, 0, 0);
+  const double worst100 = CheckSimulatorGradient(
+      {"shape 0.6", f, 3.0, 0.02, 1.48, 1.5, 0.0, {{kChuteShape, 0.6}, {kChuteFill, 12.0}}}, AllParams(), true);
+  std::printf("[ gradient ] chute shape: worst relative error over all parameters %.2e, %.2e\n", worst, worst100);
+}
+
 // The phase IV parameters and t_sep do nothing before 1.5 s (separation at
 // 1.6 s), so the 0-1.5 s checks above only see 0 = 0 for them: check them
 // again over 1.7-4 s, in the descent.
