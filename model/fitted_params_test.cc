@@ -43,6 +43,18 @@ TEST(FittedParams, RoundTrips) {
   EXPECT_DOUBLE_EQ(f.covariance[0][1], 0.5);
 }
 
+// A file without chute_shape (written by a model that had no fill-curve
+// shape) reads as the smoothstep it used; a non-number there is refused.
+TEST(FittedParams, ChuteShapeMayBeAbsent) {
+  nlohmann::json j = Valid();
+  j["parameters"]["chute_shape"] = -0.5;
+  EXPECT_DOUBLE_EQ(ParseFittedParams(j.dump(), "fitted.json").values[kChuteShape], -0.5);
+  j["parameters"].erase("chute_shape");
+  EXPECT_EQ(ParseFittedParams(j.dump(), "fitted.json").values[kChuteShape], 0.0);
+  j["parameters"]["chute_shape"] = "square";
+  ExpectRejected(j, "parameters.chute_shape");
+}
+
 TEST(FittedParams, BadInputNamesTheKey) {
   nlohmann::json j = Valid();
   j["parameters"]["warp_factor"] = 9;
