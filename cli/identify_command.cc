@@ -125,6 +125,7 @@ std::string RunIdentifyCommand(const IdentifyArgs& a) {
   req.flight = FlightFromCase(c);
   req.declared_wind_mps = c.flight.wind_mps;
   req.diagnose = a.diagnose;
+  req.free_chute_law = a.free_chute_law;
   req.multistart = a.multistart;
   if (!a.systematic.empty()) {
     const auto& v = a.systematic;
@@ -230,6 +231,10 @@ void RegisterIdentify(CLI::App& app) {
   sub->add_flag("--force", a->force,
                 "replace a previous run in --out: its run-folder files are removed first");
   sub->add_flag("!--no-diagnose", a->diagnose, "fit only; skip the diagnosis");
+  sub->add_flag("--free-chute-law", a->free_chute_law,
+                "add the stabilising parachutes' fill-curve shape and filling distance "
+                "(chute_shape, chute_fill_m) to the default free set, under their nuisance "
+                "priors: for a film whose parachutes may follow another inflation law");
   sub->callback([a] { RunIdentifyCommand(*a); });
 }
 

@@ -614,7 +614,9 @@ TEST(NominalPriors, NuisanceSeatToleranceAndCommandLine) {
   req.declared_wind_mps = 0.0;
   req.record = RecordOf(ZeroZero(), 0.0, 0.0, 0.5, 7);
   req.diagnose = false;
-  req.free = DefaultFree(false);
+  req.free_chute_law = true;
+  EXPECT_EQ(DefaultFree(false).size() + 2, DefaultFree(false, true).size());
+  req.free = DefaultFree(false, true);
   req.free.push_back("m_pilot_kg");
   req.priors.push_back({"chute_fill_m", 25.0, 4.0});
   const IdentifyOutcome out = Identify(req);

@@ -77,11 +77,15 @@ void AppendResiduals(std::vector<run_folder::ResidualRow>& rows, const std::stri
 
 }  // namespace
 
-std::vector<std::string> DefaultFree(bool wind_unknown) {
+std::vector<std::string> DefaultFree(bool wind_unknown, bool chute_law) {
   std::vector<std::string> free = {"T_I_N",    "t_I_s",    "T_II_0_N", "T_II_1_N",
                                    "T_II_2_N", "T_II_3_N", "T_II_4_N", "C_D",
                                    "CA_scale", "film_x_offset_m", "film_z_offset_m",
-                                   "film_theta_bias_deg", "chute_shape", "chute_fill_m"};
+                                   "film_theta_bias_deg"};
+  if (chute_law) {
+    free.push_back("chute_shape");
+    free.push_back("chute_fill_m");
+  }
   if (wind_unknown) free.push_back("wind_mps");
   return free;
 }
@@ -235,7 +239,7 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
   Values start;
   start.model = model::NominalParams(req.seat, req.declared_wind_mps.value_or(0.0));
   start.other_films.assign(n_films - 1, kNominalFilm);
-  std::vector<std::string> names = req.free.empty() ? DefaultFree(!req.declared_wind_mps) : req.free;
+  std::vector<std::string> names = req.free.empty() ? DefaultFree(!req.declared_wind_mps, req.free_chute_law) : req.free;
   std::vector<int> fixed;
   for (const auto& [name, value] : req.fix) {
     const std::vector<int> gs = Resolve(name, n_films);

@@ -45,6 +45,8 @@ struct IdentifyRequest {
   std::optional<double> declared_wind_mps;  // nullopt: unknown, freed
   digitised::Record record;
   std::vector<std::string> free;            // empty: the default set
+  // With the default set: add chute_shape and chute_fill_m to it.
+  bool free_chute_law = false;
   std::vector<std::pair<std::string, double>> fix;  // NAME=VALUE, also removes from free
   // Each on a free parameter (an InputError otherwise); every fit, the
   // diagnosis' refits included, carries them.
@@ -66,16 +68,21 @@ struct IdentifyRequest {
   std::optional<run_folder::Trace> trace;
 };
 
-// The default free set of a nominal fit (~14 parameters).
-std::vector<std::string> DefaultFree(bool wind_unknown);
+// The default free set of a nominal fit (12 parameters, 13 with the wind);
+// with `chute_law` also the parachutes' fill shape and distance
+// (chute_shape, chute_fill_m). Those two are not in it by default: on the
+// own concealed-effects records they take up a 30 mm T_II offset's pitching
+// (ConcealedEffects.ALargeNozzleOffsetIsNamedNotALocalisedLoad then names
+// nothing), docs/accuracy/identify.md.
+std::vector<std::string> DefaultFree(bool wind_unknown, bool chute_law = false);
 
-// Where the paper is silent the nominal model carries nuisance terms with
-// Gaussian priors, applied when they are free and neither --prior nor the
-// seat file's `sd` gives one: the parachutes' fill-curve shape (chute_shape,
+// The parachutes' inflation law is not the paper's: when the fit frees its
+// terms they carry Gaussian nuisance priors, applied when neither --prior
+// nor the seat file's `sd` gives one: the parachutes' fill-curve shape (chute_shape,
 // sd 1 covers the linear, smoothstep and square laws, docs/model.md) and
 // their filling distance (chute_fill_m, an assumption in the seat file).
 inline constexpr double kChuteShapePriorSd = 1.0;
-inline constexpr double kChuteFillPriorSd_m = 10.0;
+inline constexpr double kChuteFillPriorSd_m = 5.0;
 // (parameter, (mean, sd)) with the means from the seat definition.
 std::vector<std::pair<int, std::pair<double, double>>> NuisancePriors(const model::SeatDefinition& seat);
 
