@@ -10,6 +10,7 @@
 #include <initializer_list>
 #include <map>
 #include <string>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -187,6 +188,44 @@ TEST(Identify, AnEffectTheSeatDeclaresIsListedAsFixed) {
   EXPECT_EQ(fixed["eff_T2_offset_m"], -0.03);
   EXPECT_EQ(fixed.count("eff_hr_pitch_impulse_Nms"), 0u);
   EXPECT_EQ(fixed.count("m_pilot_kg"), 1u);
+  fs::remove_all(c);
+}
+
+TEST(Identify, FreeChuteLawAndASeatToleranceAreFittedUnderPriors) {
+  // --free-chute-law adds the parachutes' fill shape and distance to the
+  // default set with their nuisance priors; a seat value's sd is a prior
+  // when --free frees it, and ignored while the parameter is fixed.
+  const fs::path c = CaseFolder("chute_law", ZeroZeroFlight(), "seat.yaml");
+  std::string seat = ReadText(fs::path(EJECTID_SOURCE_DIR) / "model" / "seats" / "k36dm.yaml");
+  const std::string from = "m_pilot_kg: {value: 78,";
+  const std::size_t at = seat.find(from);
+  ASSERT_NE(at, std::string::npos);
+  seat.replace(at, from.size(), "m_pilot_kg: {value: 78, sd: 2,");
+  std::ofstream(c / "seat.yaml") << seat;
+  WriteSmallCsv(c / "rest.csv");
+  auto priors_of = [&](const std::string& options) {
+    std::string err;
+    EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "rest.csv").string() + " " + options +
+                             " --no-diagnose --force --out " + (c / "out").string(),
+                         &err),
+              0)
+        << err;
+    const nlohmann::json r = nlohmann::json::parse(ReadText(c / "out" / "report.json"));
+    std::map<std::string, std::pair<double, double>> priors;
+    for (const auto& p : r["fit"]["priors"])
+      priors[p["name"].get<std::string>()] = {p["mean"].get<double>(), p["sd"].get<double>()};
+    return priors;
+  };
+  auto p = priors_of("--free-chute-law");
+  ASSERT_EQ(p.count("chute_shape"), 1u);
+  EXPECT_EQ(p["chute_shape"], std::make_pair(0.0, 1.0));
+  ASSERT_EQ(p.count("chute_fill_m"), 1u);
+  EXPECT_EQ(p["chute_fill_m"], std::make_pair(20.0, 5.0));
+  EXPECT_EQ(p.count("m_pilot_kg"), 0u);  // not free
+  p = priors_of("--free T_I_N,m_pilot_kg");
+  ASSERT_EQ(p.count("m_pilot_kg"), 1u);
+  EXPECT_EQ(p["m_pilot_kg"], std::make_pair(78.0, 2.0));
+  EXPECT_EQ(p.count("chute_shape"), 0u);
   fs::remove_all(c);
 }
 
