@@ -45,6 +45,8 @@ struct IdentifyRequest {
   std::optional<double> declared_wind_mps;  // nullopt: unknown, freed
   digitised::Record record;
   std::vector<std::string> free;            // empty: the default set
+  // With the default set: add chute_shape and chute_fill_m to it.
+  bool free_chute_law = false;
   std::vector<std::pair<std::string, double>> fix;  // NAME=VALUE, also removes from free
   // Each on a free parameter (an InputError otherwise); every fit, the
   // diagnosis' refits included, carries them.
@@ -66,8 +68,23 @@ struct IdentifyRequest {
   std::optional<run_folder::Trace> trace;
 };
 
-// The default free set of a nominal fit (~12 parameters).
-std::vector<std::string> DefaultFree(bool wind_unknown);
+// The default free set of a nominal fit (12 parameters, 13 with the wind);
+// with `chute_law` also the parachutes' fill shape and distance
+// (chute_shape, chute_fill_m). Those two are not in it by default: on the
+// own concealed-effects records they take up a 30 mm T_II offset's pitching
+// (ConcealedEffects.ALargeNozzleOffsetIsNamedNotALocalisedLoad then names
+// nothing), docs/accuracy/identify.md.
+std::vector<std::string> DefaultFree(bool wind_unknown, bool chute_law = false);
+
+// The parachutes' inflation law is not the paper's: when the fit frees its
+// terms they carry Gaussian nuisance priors, applied when neither --prior
+// nor the seat file's `sd` gives one: the parachutes' fill-curve shape (chute_shape,
+// sd 1 covers the linear, smoothstep and square laws, docs/model.md) and
+// their filling distance (chute_fill_m, an assumption in the seat file).
+inline constexpr double kChuteShapePriorSd = 1.0;
+inline constexpr double kChuteFillPriorSd_m = 5.0;
+// (parameter, (mean, sd)) with the means from the seat definition.
+std::vector<std::pair<int, std::pair<double, double>>> NuisancePriors(const model::SeatDefinition& seat);
 
 struct IdentifyOutcome {
   Film film;                // the first film (what the diagnosis works on)
@@ -94,6 +111,13 @@ struct IdentifyOutcome {
 // effects it keeps are refitted on every film together, which is the final
 // fit. The other films' mismatch under the joint fits is reported per film.
 IdentifyOutcome Identify(const IdentifyRequest& request);
+
+// The verdict's sentences on the free parameters a fit left at a bound of
+// their range (report.json's fit.parameters[].at_bound), one each, e.g.
+// " C_D at its upper bound 10: the model is compensating for something.";
+// empty when none is. A parameter pinned at its bound is the optimiser
+// using it for a misfit its physics does not stand for.
+std::string VerdictAtBounds(const FitResult& fit, int n_films);
 
 // A prior set against what the film says of its parameter: the fitted value
 // and sigma (with the prior), and how far the film alone puts it from the
