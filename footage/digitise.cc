@@ -10,6 +10,7 @@
 
 #include <Eigen/Dense>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <glog/logging.h>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -649,11 +650,107 @@ Calibration CalibrateOnPixels(const cases::Case& c, const std::vector<std::optio
   return cal;
 }
 
-// Weighted rigid fit of the seat: (x, z, theta_deg) of C from the targets
-// seen, by Gauss-Newton on their undistorted image positions.
+// Seat targets of one size share a noise level: a target's centre scatters
+// more as its image shrinks (on the oracle's range-c film the 0.08 m targets,
+// ~2.7 px in radius, scatter three times as far as the 0.17 m ones). Targets
+// whose radii lie within 10 % of the group's smallest form a group; the
+// groups are numbered from the smallest radius up.
+struct SizeGroups {
+  std::vector<int> of_target;  // each case target's group
+  int n = 0;
+};
+SizeGroups SizeGroupsOf(const std::vector<cases::SeatTarget>& targets) {
+  std::vector<int> order(targets.size());
+  for (size_t j = 0; j < order.size(); ++j) order[j] = static_cast<int>(j);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return targets[a].radius_m < targets[b].radius_m; });
+  SizeGroups g;
+  g.of_target.assign(targets.size(), 0);
+  double first = 0;
+  for (int j : order) {
+    if (g.n == 0 || targets[j].radius_m > 1.1 * first) {
+      ++g.n;
+      first = targets[j].radius_m;
+    }
+    g.of_target[j] = g.n - 1;
+  }
+  return g;
+}
+
+// What one least-squares fit's residuals r = M e say about each size group's
+// noise, M = I - J (J'J)^-1 J' the residual maker: rss(g) = r' P_g r, and
+// trace(g, h) = tr(P_g M P_h M), so that E[rss] = trace * (each group's
+// variance) for independent errors of variance sigma_h^2 on group h's
+// coordinates. Summed over frames, trace * var = rss gives the groups'
+// variances without bias (MINQUE for an unweighted fit); with one group
+// trace is the fit's degrees of freedom and var = rss / dof.
+struct NoiseTerms {
+  Eigen::VectorXd rss;
+  Eigen::MatrixXd trace;
+  bool empty() const { return rss.size() == 0; }
+  void Add(const NoiseTerms& o) {
+    if (o.empty()) return;
+    if (empty()) {
+      *this = o;
+      return;
+    }
+    rss += o.rss;
+    trace += o.trace;
+  }
+};
+NoiseTerms NoiseTermsOf(const Eigen::VectorXd& r, const Eigen::MatrixXd& J, const std::vector<int>& used,
+                        const SizeGroups& groups) {
+  const Eigen::Index m = r.size();
+  const Eigen::MatrixXd M =
+      Eigen::MatrixXd::Identity(m, m) - J * (J.transpose() * J).ldlt().solve(J.transpose());
+  NoiseTerms t;
+  t.rss = Eigen::VectorXd::Zero(groups.n);
+  t.trace = Eigen::MatrixXd::Zero(groups.n, groups.n);
+  for (Eigen::Index i = 0; i < m; ++i) {
+    const int gi = groups.of_target[used[i / 2]];
+    t.rss(gi) += r(i) * r(i);
+    for (Eigen::Index k = 0; k < m; ++k) t.trace(gi, groups.of_target[used[k / 2]]) += M(i, k) * M(i, k);
+  }
+  return t;
+}
+
+// Each size group's noise (px) from terms summed over frames; nullopt where
+// they cannot tell the groups' levels apart: fewer than 20 residual degrees
+// of freedom in all, fewer than 10 on a group, or a level not positive.
+std::optional<Eigen::VectorXd> GroupLevels(const NoiseTerms& t) {
+  if (t.empty() || t.trace.sum() < 20) return std::nullopt;
+  for (Eigen::Index g = 0; g < t.rss.size(); ++g)
+    if (t.trace.row(g).sum() < 10) return std::nullopt;
+  const Eigen::VectorXd var = t.trace.fullPivLu().solve(t.rss);
+  if (!var.allFinite() || (var.array() <= 0).any()) return std::nullopt;
+  return var.cwiseSqrt();
+}
+
+// Levels (px) in the ratio of `shape_px` scaled to the terms: the one
+// factor k on the variances with E[sum rss] = k sum trace * shape^2. Where
+// a fit cannot tell the groups' levels apart itself (the fit in space of
+// four targets keeps two of their eight coordinates), the planar fits' ratio
+// of the groups' levels with its own overall level. nullopt under 20
+// residual degrees of freedom. With one group: sqrt(rss / dof).
+std::optional<Eigen::VectorXd> ScaledLevels(const NoiseTerms& t, const Eigen::VectorXd& shape_px) {
+  if (t.empty() || t.trace.sum() < 20) return std::nullopt;
+  const Eigen::VectorXd var = shape_px.array().square();
+  const double expected = (t.trace * var).sum();
+  if (!(expected > 0)) return std::nullopt;
+  return (var * (t.rss.sum() / expected)).cwiseSqrt();
+}
+
+// Rigid fit of the seat: (x, z, theta_deg) of C from the targets seen, by
+// Gauss-Newton on their undistorted image positions, each target weighted
+// alike. Its covariance is kept per size group: cov_group[g] = C J' P_g J C
+// (C = (J'J)^-1) is what group g's noise of 1 px puts on the pose, so with
+// a level sigma_g per group the pose's covariance is sum sigma_g^2
+// cov_group[g] (with one level for all, sigma^2 cov_unit).
 struct RigidFit {
   Eigen::Vector3d state;
   Eigen::Matrix3d cov_unit;  // covariance for unit pixel noise
+  std::vector<Eigen::Matrix3d> cov_group;
+  NoiseTerms noise;          // the residuals by size group
   double rss = 0;            // sum of squared residuals, px^2
   int dof = 0;
   std::vector<double> residual_px;
@@ -696,6 +793,14 @@ RigidFit FitSeat(const Calibration& cal, const std::vector<cases::SeatTarget>& t
   fit.cov_unit = (J.transpose() * J).inverse();
   for (int k = 0; k < n; ++k) fit.residual_px.push_back(r.segment<2>(2 * k).norm());
   fit.ok = fit.state.allFinite() && fit.cov_unit.allFinite();
+  if (!fit.ok) return fit;
+  const SizeGroups groups = SizeGroupsOf(targets);
+  fit.noise = NoiseTermsOf(r, J, used, groups);
+  fit.cov_group.assign(groups.n, Eigen::Matrix3d::Zero());
+  for (int k = 0; k < n; ++k) {
+    const Eigen::Matrix<double, 3, 2> G = fit.cov_unit * J.middleRows<2>(2 * k).transpose();
+    fit.cov_group[groups.of_target[used[k]]] += G * G.transpose();
+  }
   return fit;
 }
 
@@ -709,12 +814,14 @@ RigidFit FitSeat(const Calibration& cal, const std::vector<cases::SeatTarget>& t
 struct SpatialFit {
   double rss = 0;  // px^2
   int dof = 0;
+  NoiseTerms noise;  // the residuals by size group
 };
 SpatialFit FitSeatInSpace(const Calibration& cal, const std::vector<cases::SeatTarget>& targets, const std::vector<int>& used,
                           const std::vector<Eigen::Vector2d>& ideal_px, const Eigen::Vector3d& planar,
-                          double planar_rss) {
+                          const RigidFit& planar_fit) {
   const int n = static_cast<int>(used.size());
   if (n < 4) return {};
+  const double planar_rss = planar_fit.rss;
   std::vector<cv::Point3d> object;
   std::vector<cv::Point2d> image;
   for (int k = 0; k < n; ++k) {
@@ -730,17 +837,26 @@ SpatialFit FitSeatInSpace(const Calibration& cal, const std::vector<cases::SeatT
     for (int j = 0; j < 3; ++j) R(i, j) = R_KS(i, j);
   cv::Vec3d rvec, tvec(p_KC.x(), p_KC.y(), p_KC.z());
   cv::Rodrigues(R, rvec);
-  const SpatialFit planar_level{planar_rss, 2 * n - 3};
+  const SpatialFit planar_level{planar_rss, 2 * n - 3, planar_fit.noise};
   try {
     if (!cv::solvePnP(object, image, cal.K, cv::noArray(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE)) return planar_level;
     std::vector<cv::Point2d> back;
-    cv::projectPoints(object, rvec, tvec, cal.K, cv::noArray(), back);
+    cv::Mat jac;  // 2n x (rvec, tvec, focal, centre, ...)
+    cv::projectPoints(object, rvec, tvec, cal.K, cv::noArray(), back, jac);
     double rss = 0;
-    for (int k = 0; k < n; ++k) rss += std::pow(back[k].x - image[k].x, 2) + std::pow(back[k].y - image[k].y, 2);
+    Eigen::VectorXd r(2 * n);
+    Eigen::MatrixXd J(2 * n, 6);
+    for (int k = 0; k < n; ++k) {
+      r(2 * k) = back[k].x - image[k].x;
+      r(2 * k + 1) = back[k].y - image[k].y;
+      rss += r(2 * k) * r(2 * k) + r(2 * k + 1) * r(2 * k + 1);
+    }
+    for (int i = 0; i < 2 * n; ++i)
+      for (int j = 0; j < 6; ++j) J(i, j) = jac.at<double>(i, j);
     // The planar pose is one the spatial fit can take: more than its rss
     // is an iteration that went astray.
-    if (!std::isfinite(rss) || rss > planar_rss) return planar_level;
-    return {rss, 2 * n - 6};
+    if (!std::isfinite(rss) || rss > planar_rss || !J.allFinite()) return planar_level;
+    return {rss, 2 * n - 6, NoiseTermsOf(r, J, used, SizeGroupsOf(targets))};
   } catch (const cv::Exception&) {
     return planar_level;  // a degenerate target set
   }
@@ -778,6 +894,8 @@ struct FitStats {
   int dof = 0;
   SpatialFit spatial;  // the same targets fitted in space
   Eigen::Matrix3d cov_unit = Eigen::Matrix3d::Zero();
+  std::vector<Eigen::Matrix3d> cov_group;  // RigidFit::cov_group
+  NoiseTerms noise;                        // the planar fit's residuals by size group
   double m_per_px = 0;  // image scale at C
   std::optional<double> given_sigma_px;  // the targets' noise as their tracker stated it
 };
@@ -994,28 +1112,39 @@ void FindDroppedFrames(const cases::Case& c, const Calibration& cal, std::vector
   for (int i = 0; i < n; ++i) (*frames)[i].exposure += extra[i];
 }
 
-// One frame's standard deviations of x, z, theta. The level of the planar
-// fits' residuals nearby flags a frame that fits much worse than its
-// neighbours (*chi2 per dof). The pose's sigma takes the level of the fits
-// in space: on a seat rolled out of the plane the planar level also holds
-// the outline's misfit (up to 70x the targets' noise on the concealed
-// seat-roll film), which the fitter's observation model predicts
-// (identify/apparent_pose.h) and must not count as noise a second time.
-Eigen::Vector3d FrameSigma(const std::vector<FitStats>& stats, int i, const DigitiseQa& qa, double* chi2) {
+// One frame's standard deviations of x, z, theta. The targets' noise is a
+// level per size group (SizeGroupsOf) from the fits within +-40 frames,
+// where they set the groups apart (GroupLevels), else one pooled level.
+// The level of the planar fits' residuals flags a frame that fits much
+// worse than its neighbours (*chi2 per dof). The pose's sigma takes the
+// level of the fits in space: on a seat rolled out of the plane the planar
+// level also holds the outline's misfit (up to 70x the targets' noise on
+// the concealed seat-roll film), which the fitter's observation model
+// predicts (identify/apparent_pose.h) and must not count as noise a second
+// time. `film_px`: the whole film's levels per group, where the window's
+// fits are too few.
+Eigen::Vector3d FrameSigma(const std::vector<FitStats>& stats, int i, const DigitiseQa& qa,
+                           const Eigen::VectorXd& film_px, double* chi2) {
   const int n = static_cast<int>(stats.size());
-  double rss = 0, dof = 0, spatial_rss = 0, spatial_dof = 0;
+  NoiseTerms planar, spatial;
   for (int k = std::max(0, i - 40); k < std::min(n, i + 41); ++k) {
-    rss += stats[k].rss;
-    dof += stats[k].dof;
-    spatial_rss += stats[k].spatial.rss;
-    spatial_dof += stats[k].spatial.dof;
+    planar.Add(stats[k].noise);
+    spatial.Add(stats[k].spatial.noise);
   }
-  const double sigma_px = dof >= 20 ? std::sqrt(rss / dof) : qa.sigma_px;
-  const double noise_px = stats[i].given_sigma_px ? *stats[i].given_sigma_px
-                         : spatial_dof >= 20           ? std::sqrt(spatial_rss / spatial_dof)
-                                                       : sigma_px;
-  *chi2 = stats[i].dof > 0 ? stats[i].rss / (sigma_px * sigma_px) / stats[i].dof : 0;
-  Eigen::Vector3d sd = stats[i].cov_unit.diagonal().cwiseSqrt() * noise_px;
+  const Eigen::Index groups = film_px.size();
+  Eigen::VectorXd planar_px = film_px;
+  if (auto own = GroupLevels(planar)) planar_px = *own;
+  else if (auto scaled = ScaledLevels(planar, film_px)) planar_px = *scaled;
+  Eigen::VectorXd noise_px = planar_px;
+  if (stats[i].given_sigma_px) noise_px = Eigen::VectorXd::Constant(groups, *stats[i].given_sigma_px);
+  else if (auto scaled = ScaledLevels(spatial, planar_px)) noise_px = *scaled;
+  *chi2 = 0;
+  if (stats[i].dof > 0 && !stats[i].noise.empty())
+    *chi2 = (stats[i].noise.rss.array() / planar_px.array().square()).sum() / stats[i].dof;
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (Eigen::Index g = 0; g < groups && g < static_cast<Eigen::Index>(stats[i].cov_group.size()); ++g)
+    cov += noise_px(g) * noise_px(g) * stats[i].cov_group[g];
+  Eigen::Vector3d sd = cov.diagonal().cwiseSqrt();
   // Errors common to all seat targets, which the rigid fit's residuals
   // cannot show: the survey's reference positions and each frame's shake
   // estimate (a median of the survey targets), both about calib_rms_px.
@@ -1081,6 +1210,27 @@ void Finish(const cases::Case& c, const Calibration& cal, const std::vector<case
     dof_all += st.dof;
   }
   qa.sigma_px = dof_all > 0 ? std::sqrt(rss_all / dof_all) : 0.15;
+  // The same per size group, from the fits in space where there are enough.
+  const SizeGroups groups = SizeGroupsOf(c.targets);
+  NoiseTerms planar_all, spatial_all;
+  for (const FitStats& st : stats) {
+    planar_all.Add(st.noise);
+    spatial_all.Add(st.spatial.noise);
+  }
+  const Eigen::VectorXd film_px =
+      GroupLevels(planar_all).value_or(Eigen::VectorXd::Constant(groups.n, qa.sigma_px));
+  const Eigen::VectorXd film_noise_px = ScaledLevels(spatial_all, film_px).value_or(film_px);
+  qa.size_noise.clear();
+  for (int g = 0; g < groups.n; ++g) {
+    SizeNoiseQa q;
+    q.noise_px = film_noise_px(g);
+    for (size_t j = 0; j < c.targets.size(); ++j)
+      if (groups.of_target[j] == g) {
+        q.targets.push_back(c.targets[j].name);
+        q.radius_m = q.radius_m > 0 ? q.radius_m : c.targets[j].radius_m;
+      }
+    qa.size_noise.push_back(q);
+  }
   std::map<int, double> stamp;
   for (const cases::FrameTimestamp& t : stamps) stamp[t.frame] = t.t_s;
   digitised::Record& rec = result->record;
@@ -1102,7 +1252,7 @@ void Finish(const cases::Case& c, const Calibration& cal, const std::vector<case
       continue;
     }
     double chi2 = 0;
-    f.sigma = FrameSigma(stats, i, qa, &chi2);
+    f.sigma = FrameSigma(stats, i, qa, film_px, &chi2);
     if (chi2 > 6 && !f.suspect) {
       f.suspect = true;
       f.reason = fmt::format("poor rigid fit (chi2/dof {:.1f})", chi2);
@@ -1344,7 +1494,9 @@ class Tracker {
     st.rss = fit.rss;
     st.dof = fit.dof;
     st.cov_unit = fit.cov_unit;
-    st.spatial = FitSeatInSpace(cal_, c_.targets, det.used, ideal, fit.state, fit.rss);
+    st.spatial = FitSeatInSpace(cal_, c_.targets, det.used, ideal, fit.state, fit);
+    st.cov_group = fit.cov_group;
+    st.noise = fit.noise;
     st.m_per_px = cal_.cam.ToCamera(Eigen::Vector3d(fit.state.x(), 0, fit.state.y())).z() / cal_.cam.fx;
     for (int j = 0; j < n_; ++j)
       if (amplitude_ref_[j] == 0 && amplitude_rest_[j].size() >= 5) amplitude_ref_[j] = Median(amplitude_rest_[j]);
@@ -1520,6 +1672,10 @@ std::string DigitiseQa::Summary() const {
   s << fmt::format("frames: {} read of {} announced, {} unreadable; {} measured, {} of them suspect\n", frames_read,
                    frames_expected, frames_unreadable, measured, suspect);
   s << fmt::format("target noise (pooled): {:.3f} px\n", sigma_px);
+  if (size_noise.size() > 1)
+    for (const SizeNoiseQa& q : size_noise)
+      s << fmt::format("  targets of radius {:.3f} m ({}): {:.3f} px\n", q.radius_m, fmt::join(q.targets, ", "),
+                       q.noise_px);
   s << "duplicate frames: " << duplicate_frames.size();
   for (int f : duplicate_frames) s << " " << f;
   s << "\ndropped frames after: " << dropped_after_frames.size();
@@ -1741,7 +1897,9 @@ FitStats FitTrackedFrame(const cases::Case& c, const Calibration& cal, const Tra
   st.rss = fit.rss;
   st.dof = fit.dof;
   st.cov_unit = fit.cov_unit;
-  st.spatial = FitSeatInSpace(cal, c.targets, used, ideal, fit.state, fit.rss);
+  st.spatial = FitSeatInSpace(cal, c.targets, used, ideal, fit.state, fit);
+  st.cov_group = fit.cov_group;
+  st.noise = fit.noise;
   st.m_per_px = cal.cam.ToCamera(Eigen::Vector3d(fit.state.x(), 0, fit.state.y())).z() / cal.cam.fx;
   if (all_sigma && !used.empty()) st.given_sigma_px = std::sqrt(ss_sigma / used.size());
   return st;

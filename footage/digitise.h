@@ -94,6 +94,14 @@ struct RestTargetQa {
 enum class DigitiseStage { kCalibration, kSeatAtRest, kTracking };
 const char* StageName(DigitiseStage stage);
 
+// The noise of the seat targets of one size (footage/digitise.cc's
+// SizeGroupsOf: radii within 10 %), over the whole film.
+struct SizeNoiseQa {
+  double radius_m = 0;               // the group's smallest
+  std::vector<std::string> targets;  // the case's names
+  double noise_px = 0;               // per axis
+};
+
 struct DigitiseQa {
   std::vector<SurveyTargetQa> survey;  // one per case survey target
   std::optional<double> rest_pitch_expected_deg;  // from the options; nullopt: none given
@@ -119,6 +127,7 @@ struct DigitiseQa {
   std::vector<int> dropped_after_frames;  // a frame is missing after each of these
   std::map<std::string, int> missing;     // reason -> frames
   double sigma_px = 0;                    // pooled target measurement noise
+  std::vector<SizeNoiseQa> size_noise;    // the noise per target size, the sigmas' levels
   std::vector<std::string> notes;
   std::string Summary() const;
 };
