@@ -1104,7 +1104,22 @@ void FindDroppedFrames(const cases::Case& c, const Calibration& cal, std::vector
     // whatever the step's length: a two-target seat far off has C noisy by
     // a third of a step.
     const bool clear = step_noise > 0 ? med > 0.002 && step - med > 5 * step_noise : med > 0.008;
-    if (clear && step > 1.55 * med && step < 2.6 * med) {
+    if (!clear || step <= 1.55 * med || step >= 2.6 * med) continue;
+    // A drop moves every later frame on by one exposure, so the seat's path
+    // over the two steps before and after the long one, frames k-1 to k+1
+    // and k to k+2, spans three steps each. One frame measured off (a long
+    // step, then a short one) lies in only one of these spans: the other
+    // spans two steps. Each span there is must be nearer three steps.
+    // (On the oracle's 100-frame range-b film at 768 x 960 px, a frame 7 mm
+    // off, 4 step noises, read as a drop and put every later time a frame
+    // late.) Regression test: OracleFilm.ShortRangeBFilmMeetsTheAims.
+    bool spans_three = true;
+    auto consecutive = [&](size_t a) { return (*frames)[idx[a + 1]].exposure - (*frames)[idx[a]].exposure == 1; };
+    if (k >= 1 && consecutive(k - 1))
+      if (auto span = StepOfC(c, cal, (*frames)[idx[k - 1]], (*frames)[idx[k + 1]])) spans_three = spans_three && *span > 2.5 * med;
+    if (k + 2 < idx.size() && consecutive(k + 1))
+      if (auto span = StepOfC(c, cal, (*frames)[idx[k]], (*frames)[idx[k + 2]])) spans_three = spans_three && *span > 2.5 * med;
+    if (spans_three) {
       qa->dropped_after_frames.push_back((*frames)[idx[k]].frame);
       for (int i = idx[k + 1]; i < n; ++i) extra[i] += 1;
     }

@@ -8,3 +8,7 @@ ejectid_test(film_recovery_test film_recovery_test.cc LIBS nlohmann_json::nlohma
 # rail friction against a bench test of the catapult (slow: each rendered,
 # digitised and diagnosed, ~1.5 and ~1 min).
 ejectid_test(concealed_film_test concealed_film_test.cc LIBS nlohmann_json::nlohmann_json LABELS slow)
+# The digitiser on a short, small film from the independent renderer
+# (tests/oracle/film), scored against its truth with the range-b aims
+# (slow: ~25 s of rendering in Python, then digitise).
+ejectid_test(oracle_film_test oracle_film_test.cc LABELS slow)
