@@ -14,6 +14,7 @@ packages=(
   clang libclang-rt-14-dev  # fuzzing (libFuzzer) and the sanitizer build
   chromium                  # headless screenshot of the HTML report in a test
   python3-numpy python3-scipy python3-yaml  # the independent physics oracle (tests/oracle)
+  python3-opencv            # the independent film renderer (tests/oracle/film, OracleFilm test)
 )
 
 # One dpkg query for all: a package counts only when fully installed.
