@@ -152,6 +152,14 @@ struct Located {
   std::string reason;
 };
 
+// Where a second peak near the first does not make a match ambiguous: the
+// prediction picks the first when that lies within `near_px` of it and the
+// second at least 2 near_px farther (its error is too small to have put the
+// target there). 0: any second peak that close is ambiguous.
+struct Resolve {
+  double near_px = 0;
+};
+
 // Template match in a window around `guess`, then the saddle point to
 // sub-pixel with cornerSubPix.
 cv::Mat1f DiscMask(const QuadrantLook& look, int half, double radius_px) {
@@ -221,7 +229,7 @@ int TemplateHalf(const QuadrantLook& look, double radius_px) {
 Located LocateQuadrant(const cv::Mat& gray, const Eigen::Vector2d& guess, double search_px,
                        const QuadrantLook& look, double radius_px, double min_score, double max_ambiguity,
                        const cv::Mat1f* cached_template = nullptr, bool model_refine = false,
-                       const std::vector<Eigen::Vector2d>& others = {}) {
+                       const std::vector<Eigen::Vector2d>& others = {}, Resolve resolve = {}) {
   Located out;
   const int half = TemplateHalf(look, radius_px);
   const int R = static_cast<int>(std::ceil(search_px));
@@ -260,15 +268,22 @@ Located LocateQuadrant(const cv::Mat& gray, const Eigen::Vector2d& guess, double
   cv::Mat1b away(score.size(), 255);
   cv::circle(away, at, static_cast<int>(std::ceil(1.2 * radius_px)) + 1, 0, -1);
   double second = 0;
-  cv::minMaxLoc(score, nullptr, &second, nullptr, nullptr, away);
+  cv::Point second_at;
+  cv::minMaxLoc(score, nullptr, &second, nullptr, &second_at, away);
   out.second = second;
   if (!(best >= min_score)) {
     out.reason = fmt::format("low match score {:.2f} (smoke, flame or blur)", best);
     return out;
   }
   if (second > max_ambiguity * best) {
-    out.reason = fmt::format("ambiguous match ({:.2f} vs {:.2f})", second, best);
-    return out;
+    const Eigen::Vector2d first_px(window.x + at.x + half, window.y + at.y + half);
+    const Eigen::Vector2d second_px(window.x + second_at.x + half, window.y + second_at.y + half);
+    const double d1 = (first_px - guess).norm(), d2 = (second_px - guess).norm();
+    if (!(resolve.near_px > 0 && d1 <= resolve.near_px && d2 >= d1 + 2 * resolve.near_px)) {
+      out.reason = fmt::format("ambiguous match ({:.2f} vs {:.2f}; {:.1f} and {:.1f} px from the prediction)", second,
+                               best, d2, d1);
+      return out;
+    }
   }
   if (at.x == 0 || at.y == 0 || at.x == score.cols - 1 || at.y == score.rows - 1) {
     out.reason = "jump from prediction beyond the search window";
@@ -1429,7 +1444,7 @@ class Tracker {
         if (k != j && (fr->targets[k].predicted_px - d.predicted_px).norm() < 2 * (search + radius_px) + 2)
           others.push_back(fr->targets[k].predicted_px);
       const Located l = LocateQuadrant(gray, d.predicted_px, search, look, radius_px, opt_.min_score,
-                                       opt_.max_ambiguity, nullptr, true, others);
+                                       opt_.max_ambiguity, nullptr, true, others, {opt_.resolve_near_px});
       d.score = l.score;
       if (!l.ok) {
         d.reason = l.reason;

@@ -26,6 +26,12 @@ namespace ejectid::footage {
 struct DigitiseOptions {
   double min_score = 0.55;         // normalised cross-correlation to accept a target
   double max_ambiguity = 0.93;     // second peak / first peak above this: ambiguous
+  // ... unless the first peak lies within this of a seat target's prediction
+  // and the second 2x this farther: the prediction from the last fits is
+  // good to ~0.5 px. A parachute's riser and pack beside the oracle's range-b
+  // head target make a second peak 7 px off within 5 % of the target's, the
+  // target 0.3-0.7 px from its prediction. 0: always ambiguous.
+  double resolve_near_px = 2;
   double reject_contrast = 0.45;   // contrast vs the target's own at rest: below, no measurement
   double suspect_contrast = 0.75;  // below: measured, but the frame is suspect
   double min_search_px = 4;        // search radius around the prediction
