@@ -14,22 +14,15 @@ void RegisterEffects(CLI::App& app) {
   CLI::App* sub = app.add_subcommand(
       "effects", "List the candidate effects (id, physics, parameters) and the fit's parameters");
   sub->callback([] {
-    auto list = [](bool forms) {
-      for (const auto& e : identify::EffectLibrary()) {
-        if (e.form != forms) continue;
-        std::cout << fmt::format("\n{}\n  {}\n  parameters:", e.id, e.physics);
-        for (const auto& p : e.params) {
-          const int g = identify::GlobalFromName(p, 0);
-          std::cout << fmt::format(" {} [{}]", p, identify::InfoOf(g, 0).unit);
-        }
-        std::cout << "\n";
-      }
-    };
     std::cout << "Candidate effects (each is zero, or the declared value, in the nominal model):\n";
-    list(false);
-    std::cout << "\nOpen forms (choices the paper leaves open; the diagnosis tests them as it tests "
-                 "the effects, under the nominal fit's nuisance priors):\n";
-    list(true);
+    for (const auto& e : identify::EffectLibrary()) {
+      std::cout << fmt::format("\n{}\n  {}\n  parameters:", e.id, e.physics);
+      for (const auto& p : e.params) {
+        const int g = identify::GlobalFromName(p, 0);
+        std::cout << fmt::format(" {} [{}]", p, identify::InfoOf(g, 0).unit);
+      }
+      std::cout << "\n";
+    }
     std::cout << "\nParameters (for --free / --fix):\n";
     for (int g = 0; g < identify::NumGlobal(0); ++g) {
       const auto info = identify::InfoOf(g, 0);

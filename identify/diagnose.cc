@@ -1591,26 +1591,17 @@ class Diagnoser {
 
   void VerdictEffects(const std::array<double, 3>& rms0) {
     const std::array<double, 3> rms1 = PhysicalRms(film_, current_.eval);
-    // Physics left out, and open forms the film set (EffectSpec::form), apart.
-    std::string physics, forms;
-    for (const AddedEffect& a : d_.added) {
-      const EffectSpec* spec = FindEffect(a.id);
-      std::string& list = spec && spec->form ? forms : physics;
-      list += (list.empty() ? "" : " and ") + a.id + (a.meaning.empty() ? "" : " (" + a.meaning + ")") +
-              (a.prior_evidence.empty() ? "" : ": " + a.prior_evidence);
-    }
+    std::string ids;
+    for (std::size_t i = 0; i < d_.added.size(); ++i)
+      ids += (i ? " and " : "") + d_.added[i].id + (d_.added[i].meaning.empty() ? "" : " (" + d_.added[i].meaning + ")") +
+             (d_.added[i].prior_evidence.empty() ? "" : ": " + d_.added[i].prior_evidence);
     d_.outcome = Outcome::kEffects;
     bool any_falls = false;  // by 5 % or more, in some channel
     for (int c = 0; c < 3; ++c) any_falls = any_falls || rms1[c] <= 0.95 * rms0[c];
-    const std::string found =
-        physics.empty() ? "The film sets a form of the model that the paper leaves open: " + forms
-        : forms.empty() ? "The film shows physics the nominal model left out: " + physics
-                        : "The film shows physics the nominal model left out: " + physics +
-                              "; and it sets a form of the model that the paper leaves open: " + forms;
     d_.verdict = fmt::format(
-        "{}; with it the residuals {} x {:.1f} cm, z {:.1f} cm, pitch {:.2f} deg RMS ({} {:.1f} cm, "
-        "{:.1f} cm, {:.2f} deg).",
-        found, any_falls ? "fall to" : "are", 100 * rms1[0], 100 * rms1[1], rms1[2], any_falls ? "from" : "without it",
+        "The film shows physics the nominal model left out: {}; with it the residuals {} x "
+        "{:.1f} cm, z {:.1f} cm, pitch {:.2f} deg RMS ({} {:.1f} cm, {:.1f} cm, {:.2f} deg).",
+        ids, any_falls ? "fall to" : "are", 100 * rms1[0], 100 * rms1[1], rms1[2], any_falls ? "from" : "without it",
         100 * rms0[0], 100 * rms0[1], rms0[2]);
     d_.verdict += VerdictNearTies(d_, o_.near_tie);
     // What the effects named leave, when it is still a mismatch: they

@@ -171,20 +171,6 @@ TEST(EffectMeaning, SaysWhatTheFittedValuesMeanForTheSeat) {
       << s;
   s = EffectMeaning("undeclared_wind", {-4.2}, {0.3}, 500);
   EXPECT_NE(s.find("tailwind of 4.2 +- 0.3 m/s"), std::string::npos) << s;
-  // The open form of the parachutes' law reads as a curve, with the family's landmarks.
-  s = EffectMeaning("chute_law", {-1.12, 17.9}, {0.08, 1.3}, 500);
-  EXPECT_NE(s.find("inflated along another curve than the model's: fill shape -1.12 +- 0.08"), std::string::npos)
-      << s;
-  EXPECT_NE(s.find("ahead of a linear growth"), std::string::npos) << s;
-  EXPECT_NE(s.find("over 17.9 +- 1.3 m of air path"), std::string::npos) << s;
-  EXPECT_NE(EffectMeaning("chute_law", {0.9, 19.4}, {0.1, 1.0}, 500).find("close to square"), std::string::npos);
-  // The open forms are marked apart from the physics left out, and free only
-  // parameters the model has.
-  ASSERT_NE(FindEffect("chute_law"), nullptr);
-  EXPECT_TRUE(FindEffect("chute_law")->form);
-  EXPECT_FALSE(FindEffect("headrest_impulse")->form);
-  for (const EffectSpec& e : EffectLibrary())
-    for (const std::string& p : e.params) EXPECT_GE(GlobalFromName(p, 0), 0) << e.id << ": " << p;
   // Every library effect has words; an unknown id or mismatched sizes none.
   for (const EffectSpec& e : EffectLibrary()) {
     const std::vector<double> v(e.params.size(), 0.01), sd(e.params.size(), 0.001);

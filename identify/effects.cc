@@ -54,15 +54,6 @@ const std::vector<EffectSpec>& EffectLibrary() {
       {"time_scale",
        "the camera's time base: a true frame rate other than the declared one",
        {"film_time_scale"}},
-      // Open forms: what the paper leaves to the implementation. Their
-      // parameters carry the nominal fit's nuisance priors when freed
-      // (identify::NuisancePriors).
-      {"chute_law",
-       "the stabilising parachutes' inflation law, which the paper leaves open: their drag area "
-       "against air path along another curve (linear, the model's smoothstep, square, or ahead "
-       "of linear as a fill in time looks in a 0-0 climb) and over another filling distance",
-       {"chute_shape", "chute_fill_m"},
-       true},
   };
   return kLibrary;
 }
@@ -135,16 +126,6 @@ std::string EffectMeaning(const std::string& id, const std::vector<double>& v,
     return fmt::format("the stabilising parachutes' inflation was spread over {} m more of air path "
                        "than the model assumes{}, so their drag built up more gradually",
                        PlusMinus(a, s[0], 0), v[0] >= 0 ? "" : ", beginning that much earlier");
-  if (id == "chute_law") {
-    const char* like = v[0] < -1.05  ? "filling ahead of a linear growth, as a fill in time looks"
-                       : v[0] < -0.5 ? "close to linear in air path"
-                       : v[0] <= 0.5 ? "close to the model's smoothstep"
-                                     : "close to square in air path (area growing as the diameter squared)";
-    return fmt::format("the stabilising parachutes inflated along another curve than the model's: "
-                       "fill shape {} (-1 linear, 0 the model's smoothstep, +1 square; {}) over {} m "
-                       "of air path",
-                       PlusMinus(v[0], s[0], 2), like, PlusMinus(v.size() > 1 ? v[1] : 0.0, s.size() > 1 ? s[1] : 0.0, 1));
-  }
   if (id == "mass")
     return fmt::format("the pilot was {} kg {} than declared", PlusMinus(a, s[0], 1),
                        v[0] >= 0 ? "heavier" : "lighter");

@@ -1,8 +1,7 @@
 #pragma once
 // The library of candidate effects: physics the nominal model leaves out,
 // each nested in the model with parameters that are zero (or the declared
-// value) in today's model, so that freeing them tests for the effect; and
-// beside them the open forms (EffectSpec::form), tested the same way.
+// value) in today's model, so that freeing them tests for the effect.
 
 #include <string>
 #include <vector>
@@ -13,10 +12,6 @@ struct EffectSpec {
   std::string id;        // stable snake_case, as in report.json
   std::string physics;   // what it is, in a sentence
   std::vector<std::string> params;  // global parameter names it frees
-  // An open form of the model (a choice the paper leaves open, such as the
-  // parachutes' fill curve), not physics left out: the verdict says that
-  // the film set the form, and `ejectid effects` lists it apart.
-  bool form = false;
 };
 
 const std::vector<EffectSpec>& EffectLibrary();

@@ -604,15 +604,14 @@ TEST(VerdictAtBounds, NamesEachFreeParameterOnABound) {
 
 // The priors a nominal fit carries: the parachutes' shape and filling
 // distance as the nominal model's nuisance priors (means from the seat),
-// a seat value's tolerance (`sd`), and --prior over both. A prior on a
-// parameter the fit holds is listed (the diagnosis' refits may free it)
-// and applied by no fit that holds it.
+// a seat value's tolerance (`sd`) on a freed parameter, and --prior over
+// both.
 TEST(NominalPriors, NuisanceSeatToleranceAndCommandLine) {
   IdentifyRequest req;
   req.case_id = "priors";
   req.seat = Seat();
   req.seat.sd[model::kPilotMass] = 2.0;
-  req.seat.sd[model::kSeatMass] = 3.0;  // not freed: listed, not applied
+  req.seat.sd[model::kSeatMass] = 3.0;  // not freed: no prior
   req.flight = ZeroZero();
   req.declared_wind_mps = 0.0;
   req.record = RecordOf(ZeroZero(), 0.0, 0.0, 0.5, 7);
@@ -634,11 +633,7 @@ TEST(NominalPriors, NuisanceSeatToleranceAndCommandLine) {
   EXPECT_EQ(*prior_of(model::kPilotMass), std::make_pair(78.0, 2.0));
   ASSERT_TRUE(prior_of(model::kChuteFill));
   EXPECT_EQ(*prior_of(model::kChuteFill), std::make_pair(25.0, 4.0));
-  ASSERT_TRUE(prior_of(model::kSeatMass));
-  EXPECT_EQ(*prior_of(model::kSeatMass), std::make_pair(req.seat.values[model::kSeatMass], 3.0));
-  // Applied: one row each for chute_shape, chute_fill_m and m_pilot_kg, the free ones.
-  EXPECT_EQ(PriorRows(out.nominal).rows(), 3);
-  EXPECT_EQ(PriorResiduals(out.nominal).size(), 3);
+  EXPECT_FALSE(prior_of(model::kSeatMass));
   int n_fill = 0;
   for (const auto& q : out.nominal.priors) n_fill += q.first == model::kChuteFill;
   EXPECT_EQ(n_fill, 1);

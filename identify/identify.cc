@@ -292,20 +292,17 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
       opt.priors.push_back({g, {p.mean, p.sd}});
     }
   }
-  // A parameter's prior where --prior gives none: the seat file's tolerance
-  // (value +- sd), else the nominal model's nuisance prior. Listed whether
-  // free or not: a fit applies a prior only to a parameter it frees, so the
-  // nominal fit is unchanged by those it holds, and the diagnosis' refit of
-  // a candidate (an open form such as chute_law) carries them.
+  // A free parameter's prior where --prior gives none: the seat file's
+  // tolerance (value +- sd), else the nominal model's nuisance prior.
   auto has_prior = [&](int g) {
     return std::any_of(opt.priors.begin(), opt.priors.end(), [g](const auto& q) { return q.first == g; });
   };
-  for (int g = 0; g < model::kNumParams; ++g) {
-    if (has_prior(g) || !(req.seat.sd[g] > 0)) continue;
+  for (int g : free) {
+    if (g >= model::kNumParams || has_prior(g) || !(req.seat.sd[g] > 0)) continue;
     opt.priors.push_back({g, {req.seat.values[g], req.seat.sd[g]}});
   }
   for (const auto& [g, prior] : NuisancePriors(req.seat))
-    if (!has_prior(g)) opt.priors.push_back({g, prior});
+    if (std::find(free.begin(), free.end(), g) != free.end() && !has_prior(g)) opt.priors.push_back({g, prior});
   std::size_t n_samples = 0;
   for (const Film& f : films) n_samples += f.used.size();
   ProgressLine("identify", fmt::format("nominal fit: {} film(s), {} samples, {} free parameters",

@@ -22,7 +22,7 @@ EJECTID = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "
 # physical effect concealed in the run); filled from `ejectid effects` wording
 # (they stand for a declared number or a form being off, not for physics the
 # model lacks): a null record naming only these still "ends in form terms"
-FORM_LIKE = {"chute_law", "chute_spread", "chute_drag", "thrust2_scale", "pitch_moment", "cm_offset"}
+FORM_LIKE = {"chute_spread", "chute_drag", "thrust2_scale", "pitch_moment", "cm_offset"}
 
 
 def run_one(ejectid, rdir, extra, rerun):
