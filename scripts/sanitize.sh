@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Builds build-asan/ with AddressSanitizer + UBSan (-O1 -g1, so stack traces
 # keep file and line) and runs every test not labelled `slow` under them.
-# About 15 minutes on an idle 2-core machine; not part of CI (see .ci/run),
-# run it before merging a change to the digitiser, the parsers or the model.
+# Not part of CI (see .ci/run): the autodiff code compiles slowly under the
+# sanitizers. Run it before merging a change to the digitiser, the parsers or
+# the model.
 # Leaks in third-party libraries we cannot fix go in .ci/lsan.supp, each
 # with the reason; UBSan stops at the first report, failing the test.
 set -euo pipefail
