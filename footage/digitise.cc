@@ -908,7 +908,6 @@ struct FitStats {
   double rss = 0;
   int dof = 0;
   SpatialFit spatial;  // the same targets fitted in space
-  Eigen::Matrix3d cov_unit = Eigen::Matrix3d::Zero();
   std::vector<Eigen::Matrix3d> cov_group;  // RigidFit::cov_group
   NoiseTerms noise;                        // the planar fit's residuals by size group
   double m_per_px = 0;  // image scale at C
@@ -1523,7 +1522,6 @@ class Tracker {
     }
     st.rss = fit.rss;
     st.dof = fit.dof;
-    st.cov_unit = fit.cov_unit;
     st.spatial = FitSeatInSpace(cal_, c_.targets, det.used, ideal, fit.state, fit);
     st.cov_group = fit.cov_group;
     st.noise = fit.noise;
@@ -1926,7 +1924,6 @@ FitStats FitTrackedFrame(const cases::Case& c, const Calibration& cal, const Tra
   if (fr->suspect) fr->reason = "fewer than 3 targets tracked";
   st.rss = fit.rss;
   st.dof = fit.dof;
-  st.cov_unit = fit.cov_unit;
   st.spatial = FitSeatInSpace(cal, c.targets, used, ideal, fit.state, fit);
   st.cov_group = fit.cov_group;
   st.noise = fit.noise;
