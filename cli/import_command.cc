@@ -4,7 +4,6 @@
 // DIR/digitised.csv through the digitiser's calibration and rigid fit,
 // with DIR/qa.txt (also printed): the digitiser's QA, with the dropped
 // frames the tracks' frame numbers or the case's time codes show.
-#include <algorithm>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -84,8 +83,6 @@ void NoteDroppedFrames(const cases::Case& c, const Tracks& t, const ImportArgs& 
   if (std::filesystem::exists(stamps))
     for (const cases::FrameTimestamp& s : cases::ReadTimestamps(stamps)) time_codes[s.frame] = s.t_s;
   qa->dropped_after_frames = footage::DroppedAfterFrames(t.frames, time_codes, c.fps, a.frame_counter, a.tracks);
-  const std::string kNoDropSearch = "frame numbers are the tracks' own: dropped frames are not looked for";
-  qa->notes.erase(std::remove(qa->notes.begin(), qa->notes.end(), kNoDropSearch), qa->notes.end());
   qa->notes.push_back(
       !time_codes.empty() ? "dropped frames: steps of the time codes (timestamps.csv) over a frame interval"
       : a.frame_counter   ? "dropped frames: gaps in the tracks' frame numbers, the camera's frame counter"

@@ -1961,9 +1961,6 @@ DigitiseResult DigitiseTracks(const cases::Case& c, const std::vector<TrackPoint
     result.frames.push_back(fr);
   }
   qa.frames_expected = qa.frames_read;
-  // The tool numbered the frames it was given; a drop's step is not told
-  // apart from its tracks' noise, which may be several times the digitiser's.
-  qa.notes.push_back("frame numbers are the tracks' own: dropped frames are not looked for");
   Finish(c, cal, stamps, stats, false, &result);
   NoteTrackingLoss(result, opt, &qa);
   return result;

@@ -171,7 +171,9 @@ DigitiseResult Digitise(const cases::Case& c, const DigitiseOptions& opt, const 
 
 // The record from pixel tracks another tool made (footage/tracks_csv.h),
 // through Digitise's calibration, rigid fit and sigmas (the frames numbered
-// as the tracks number them: no drop detection). The
+// as the tracks number them; no drop is looked for in the steps, as one is
+// not told apart from tracks' noise: the caller finds and notes the drops,
+// as `ejectid import` does from time codes or a frame counter). The
 // survey comes from the tracks (at least 4 of its targets tracked, each at
 // its median pixel, frame-to-frame shifts taken as shake), else from the
 // film's first frame when the case has the film, else from case.yaml's
