@@ -2,8 +2,8 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include <charconv>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <iterator>
@@ -58,8 +58,8 @@ bool Collinear(const std::vector<SurveyTarget>& survey) {
 
 Case FromYaml(const YAML::Node& root, const std::string& name) {
   const YamlReader r(name);
-  r.RejectUnknownKeys(root, "", {"format", "id", "seat", "film", "camera", "survey", "targets", "flight",
-                                 "atmosphere"});
+  r.RejectUnknownKeys(
+      root, "", {"format", "id", "seat", "film", "camera", "survey", "targets", "flight", "atmosphere"});
   Case c;
   c.format = r.String(root, "", "format");
   if (c.format != kCaseFormat)
@@ -201,8 +201,7 @@ Case ParseCase(const std::string& input, const std::string& name) {
 
 Case ReadCase(const fs::path& dir_or_file) {
   std::error_code ec;
-  const fs::path file =
-      fs::is_directory(dir_or_file, ec) ? dir_or_file / kCaseFileName : dir_or_file;
+  const fs::path file = fs::is_directory(dir_or_file, ec) ? dir_or_file / kCaseFileName : dir_or_file;
   Case c = ParseCase(ReadWholeFile(file), file.string());
   c.dir = file.parent_path();
   return c;
@@ -237,9 +236,8 @@ std::string FormatCase(const Case& c) {
   }
   o << "targets:\n";
   for (const SeatTarget& t : c.targets)
-    o << "  - {name: " << Quote(t.name) << ", x_es_m: " << Num(t.x_es_m)
-      << ", y_es_m: " << Num(t.y_es_m) << ", z_es_m: " << Num(t.z_es_m)
-      << ", radius_m: " << Num(t.radius_m) << "}\n";
+    o << "  - {name: " << Quote(t.name) << ", x_es_m: " << Num(t.x_es_m) << ", y_es_m: " << Num(t.y_es_m)
+      << ", z_es_m: " << Num(t.z_es_m) << ", radius_m: " << Num(t.radius_m) << "}\n";
   o << "flight:\n"
     << "  speed_mps: " << Num(c.flight.speed_mps) << "\n"
     << "  alpha_deg: " << Num(c.flight.alpha_deg) << "\n"
@@ -305,7 +303,8 @@ std::vector<FrameTimestamp> ParseTimestamps(const std::string& input, const std:
       throw InputError(where, "frame: " + frame + " does not follow frame " +
                                   std::to_string(out.back().frame) + "; frames must increase");
     if (!out.empty() && !(ts.t_s > out.back().t_s))
-      throw InputError(where, "t_s: " + fields[1] + " is not after the previous frame's; times must increase");
+      throw InputError(where,
+                       "t_s: " + fields[1] + " is not after the previous frame's; times must increase");
     out.push_back(ts);
   }
   if (out.empty()) throw InputError(name, "no timestamps");

@@ -78,12 +78,12 @@ std::string ErrorOf(const std::string& text) {
 }
 
 // The message names the file, the field, and says what is wrong.
-#define EXPECT_ERROR(text, field_re, what_re)                                     \
-  do {                                                                            \
-    const std::string msg = ErrorOf(text);                                        \
-    EXPECT_TRUE(std::regex_search(msg, std::regex(std::string("^case\\.yaml: ") + \
-                                                  field_re + "( \\(line \\d+\\))?: " + what_re))) \
-        << msg;                                                                   \
+#define EXPECT_ERROR(text, field_re, what_re)                                                           \
+  do {                                                                                                  \
+    const std::string msg = ErrorOf(text);                                                              \
+    EXPECT_TRUE(std::regex_search(                                                                      \
+        msg, std::regex(std::string("^case\\.yaml: ") + field_re + "( \\(line \\d+\\))?: " + what_re))) \
+        << msg;                                                                                         \
   } while (0)
 
 fs::path TempDir(const std::string& name) {
@@ -224,8 +224,9 @@ TEST(CaseFileTest, RejectsWrongTypes) {
                "expected a number, got 'high'");
   EXPECT_ERROR(Edited("  fps: 500.0", "  fps: [500]"), "film\\.fps", "expected a number");
   EXPECT_ERROR(Edited("  file: film.mkv", "  file: {a: 1}"), "film\\.file", "expected text");
-  EXPECT_ERROR(std::regex_replace(std::string(kSpecExample), std::regex("film:\n(  .*\n|\\s+#.*\n)*"), "film: 3\n"),
-               "film", "expected a map of fields");
+  EXPECT_ERROR(
+      std::regex_replace(std::string(kSpecExample), std::regex("film:\n(  .*\n|\\s+#.*\n)*"), "film: 3\n"),
+      "film", "expected a map of fields");
   EXPECT_ERROR(Edited("  dist: [-0.1, 0.01, 0.0, 0.0, 0.0]", "  dist: [-0.1, x, 0.0, 0.0, 0.0]"),
                "camera\\.dist\\[1\\]", "expected a number");
   EXPECT_ERROR(Edited("targets:", "targets: 7\nx:"), "x", "unknown field 'x'");
@@ -272,8 +273,10 @@ TEST(CaseFileTest, RejectsOutOfRange) {
   EXPECT_ERROR(Edited("P2, x_m: 14.0, z_m: 0.0, radius_m: 0.35", "P2, x_m: 14.0, z_m: 0.0, radius_m: -1"),
                "survey\\[1\\]\\.radius_m", "must be > 0");
   EXPECT_ERROR(Edited("  fx: 1450.0", "  fx: 0"), "camera\\.fx", "must be > 0");
-  EXPECT_ERROR(Edited("  altitude_m: 2.6", "  altitude_m: -5"), "flight\\.altitude_m", "must be in \\[0, 30000\\]");
-  EXPECT_ERROR(Edited("  pressure_Pa: 101325.0", "  pressure_Pa: 0"), "atmosphere\\.pressure_Pa", "must be > 0");
+  EXPECT_ERROR(Edited("  altitude_m: 2.6", "  altitude_m: -5"), "flight\\.altitude_m",
+               "must be in \\[0, 30000\\]");
+  EXPECT_ERROR(Edited("  pressure_Pa: 101325.0", "  pressure_Pa: 0"), "atmosphere\\.pressure_Pa",
+               "must be > 0");
   EXPECT_ERROR(Edited("  dist: [-0.1, 0.01, 0.0, 0.0, 0.0]", "  dist: [-0.1, 0.01]"), "camera\\.dist",
                "expected 4, 5, 8, 12 or 14 coefficients");
 }
@@ -366,7 +369,8 @@ TEST(CaseFileTest, TimestampsBadInputNamesFileAndLine) {
   // A truncated last line (no newline, a field or the time cut off).
   EXPECT_EQ(error_of("frame,t_s\n0,0.1\n1,"), f + ":3: t_s: empty, expected a number");
   EXPECT_EQ(error_of("frame,t_s\n0,0.1\n1"), f + ":3: expected 2 fields (frame,t_s), got 1");
-  EXPECT_EQ(error_of("0,0.1\n1,0.2\n2,0.1"), f + ":3: t_s: 0.1 is not after the previous frame's; times must increase");
+  EXPECT_EQ(error_of("0,0.1\n1,0.2\n2,0.1"),
+            f + ":3: t_s: 0.1 is not after the previous frame's; times must increase");
   // Bytes that are not UTF-8 text, NUL and other control bytes.
   EXPECT_EQ(error_of("frame,t_s\n0,0.1\xE9\n"), f + ":2: column 6: not UTF-8 text (invalid byte)");
   EXPECT_EQ(error_of("0,0.1\n1,0.2\xC0\xAF\n"), f + ":2: column 6: not UTF-8 text (invalid byte)");
@@ -377,7 +381,10 @@ TEST(CaseFileTest, TimestampsBadInputNamesFileAndLine) {
 
 TEST(CaseFileTest, TimestampsToleratesWhatSpreadsheetsWrite) {
   // A byte-order mark, a '+' sign, spaces around fields, CRLF, no header.
-  const std::vector<FrameTimestamp> ts = ParseTimestamps("\xEF\xBB\xBF" "0, -0.002\r\n 1 ,+0.0\r\n", "t.csv");
+  const std::vector<FrameTimestamp> ts = ParseTimestamps(
+      "\xEF\xBB\xBF"
+      "0, -0.002\r\n 1 ,+0.0\r\n",
+      "t.csv");
   ASSERT_EQ(ts.size(), 2u);
   EXPECT_EQ(ts[1].frame, 1);
   EXPECT_EQ(ts[0].t_s, -0.002);

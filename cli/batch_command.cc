@@ -13,12 +13,12 @@
 #include <mutex>
 #include <thread>
 
+#include "case/case_file.h"
 #include "cli/commands.h"
 #include "cli/trace.h"
 #include "common/atomic_write.h"
 #include "common/input_error.h"
 #include "common/progress.h"
-#include "case/case_file.h"
 #include "reports/html.h"
 #include "reports/report_style.h"
 #include "run_folder/run_folder.h"
@@ -61,8 +61,9 @@ void RunAll(const BatchArgs& a, std::vector<CaseRun>& runs) {
     for (std::size_t i; (i = next++) < runs.size();) {
       const int status = std::system(IdentifyCommandLine(a, runs[i]).c_str());
       runs[i].exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-      ProgressLine("batch", fmt::format("{} of {} done: {} ({})", ++done, runs.size(), runs[i].c.id,
-                                        runs[i].exit_code == 0 ? "ok" : "failed, see " + runs[i].log.string()));
+      ProgressLine("batch",
+                   fmt::format("{} of {} done: {} ({})", ++done, runs.size(), runs[i].c.id,
+                               runs[i].exit_code == 0 ? "ok" : "failed, see " + runs[i].log.string()));
     }
   };
   std::vector<std::thread> pool;
@@ -78,7 +79,8 @@ struct SummaryRow {
 };
 
 SummaryRow Summarise(const CaseRun& r) {
-  SummaryRow row{r.c.id, r.exit_code == 0 ? "ok" : fmt::format("failed (exit {})", r.exit_code), "", "", "", "", {}};
+  SummaryRow row{
+      r.c.id, r.exit_code == 0 ? "ok" : fmt::format("failed (exit {})", r.exit_code), "", "", "", "", {}};
   if (r.exit_code != 0 || !fs::exists(r.run_dir / "report.json")) return row;
   std::ifstream in(r.run_dir / "report.json");
   const std::string text((std::istreambuf_iterator<char>(in)), {});
@@ -123,12 +125,12 @@ void WriteSummaries(const fs::path& dir, const std::vector<SummaryRow>& rows) {
       "<th>RMS θ (deg)</th><th>Parameters</th><th>Verdict</th></tr>\n",
       rows.size(), reports::kReportCss, rows.size());
   for (const auto& r : rows)
-    h += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"num\">{:.3g}</td>"
-                     "<td class=\"num\">{:.3g}</td><td class=\"num\">{:.3g}</td><td>{}</td><td>{}</td></tr>\n",
-                     reports::HtmlEscape(r.case_id), reports::HtmlEscape(r.status),
-                     reports::HtmlEscape(r.outcome), reports::HtmlEscape(r.effects), RmsOf(r, "x_m"),
-                     RmsOf(r, "z_m"), RmsOf(r, "theta_deg"), reports::HtmlEscape(r.parameters),
-                     reports::HtmlEscape(r.verdict));
+    h += fmt::format(
+        "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"num\">{:.3g}</td>"
+        "<td class=\"num\">{:.3g}</td><td class=\"num\">{:.3g}</td><td>{}</td><td>{}</td></tr>\n",
+        reports::HtmlEscape(r.case_id), reports::HtmlEscape(r.status), reports::HtmlEscape(r.outcome),
+        reports::HtmlEscape(r.effects), RmsOf(r, "x_m"), RmsOf(r, "z_m"), RmsOf(r, "theta_deg"),
+        reports::HtmlEscape(r.parameters), reports::HtmlEscape(r.verdict));
   WriteFileAtomically(dir / "summary.html", h + "</table>\n</body>\n</html>\n");
 }
 
@@ -158,16 +160,18 @@ void RunBatch(const BatchArgs& a) {
   for (const auto& r : runs) failed += r.exit_code != 0;
   std::cout << fmt::format("{}/summary.csv and {}/summary.html: {} cases, {} failed\n", a.out, a.out,
                            runs.size(), failed);
-  if (failed > 0) throw CommandFailed(fmt::format("{} of {} cases failed (their logs in {})", failed, runs.size(), a.out));
+  if (failed > 0)
+    throw CommandFailed(fmt::format("{} of {} cases failed (their logs in {})", failed, runs.size(), a.out));
 }
 
 }  // namespace
 
 void RegisterBatch(CLI::App& app) {
   auto a = std::make_shared<BatchArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "batch", "Digitise, identify and report many case folders, two at a time; summary.csv and "
-               "summary.html");
+  CLI::App* sub =
+      app.add_subcommand("batch",
+                         "Digitise, identify and report many case folders, two at a time; summary.csv and "
+                         "summary.html");
   sub->add_option("CASES", a->cases, "case folders (case.yaml and the film)")->required();
   sub->add_option("--out", a->out, "output folder: a run folder per case id, the summaries")->required();
   sub->add_option("--digitised", a->digitised,

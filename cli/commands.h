@@ -18,7 +18,6 @@
 //   set(EJECTID_STAGE_LIBS ${EJECTID_STAGE_LIBS} ejectid_mystage PARENT_SCOPE)
 
 #include <CLI/CLI.hpp>
-
 #include <stdexcept>
 #include <string>
 

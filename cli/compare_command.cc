@@ -17,9 +17,10 @@ void RegisterCompare(CLI::App& app) {
     bool force = false;
   };
   auto args = std::make_shared<Args>();
-  CLI::App* sub = app.add_subcommand(
-      "compare", "Compare two run folders: parameter differences in sigmas, trajectories and "
-                 "residuals overlaid (HTML)");
+  CLI::App* sub =
+      app.add_subcommand("compare",
+                         "Compare two run folders: parameter differences in sigmas, trajectories and "
+                         "residuals overlaid (HTML)");
   sub->add_option("RUN_A", args->a, "run folder written by `ejectid identify`")
       ->required()
       ->check(CLI::ExistingDirectory);

@@ -6,13 +6,13 @@
 // When digitising fails, the QA, the first frame and the frames' outcomes
 // are still written, and the error names the stage and what to check.
 
+#include <fmt/format.h>
+
 #include <filesystem>
 #include <iostream>
 #include <memory>
 #include <sstream>
 #include <string>
-
-#include <fmt/format.h>
 
 #include "case/case_file.h"
 #include "cli/case_setup.h"
@@ -44,7 +44,8 @@ std::string FramesCsv(const cases::Case& c, const footage::DigitiseResult& r) {
   };
   std::ostringstream o;
   o << "frame,t_s,measured,suspect,n_targets";
-  for (const cases::SeatTarget& t : c.targets) o << "," << clean(t.name) << "_u_px," << clean(t.name) << "_v_px";
+  for (const cases::SeatTarget& t : c.targets)
+    o << "," << clean(t.name) << "_u_px," << clean(t.name) << "_v_px";
   o << ",reason\n";
   for (const footage::FrameResult& f : r.frames) {
     int seen = 0;
@@ -54,8 +55,8 @@ std::string FramesCsv(const cases::Case& c, const footage::DigitiseResult& r) {
       seen += m;
       px += m ? fmt::format(",{:.3f},{:.3f}", f.targets[j].px.x(), f.targets[j].px.y()) : ",,";
     }
-    o << fmt::format("{},{:.6f},{},{},{}{},{}\n", f.frame, f.t_s, f.measured ? 1 : 0, f.suspect ? 1 : 0, seen, px,
-                     clean(f.reason));
+    o << fmt::format("{},{:.6f},{},{},{}{},{}\n", f.frame, f.t_s, f.measured ? 1 : 0, f.suspect ? 1 : 0, seen,
+                     px, clean(f.reason));
   }
   return o.str();
 }
@@ -85,7 +86,8 @@ void RunDigitise(const DigitiseArgs& a) {
     throw;
   }
   WriteQa(c, r, out);
-  if (r.qa.failed_stage) throw CommandFailed(std::string(footage::StageName(*r.qa.failed_stage)) + ": " + r.qa.failure);
+  if (r.qa.failed_stage)
+    throw CommandFailed(std::string(footage::StageName(*r.qa.failed_stage)) + ": " + r.qa.failure);
   digitised::WriteDigitised(r.record, out / "digitised.csv");
   std::cout << r.qa.Summary();
 }

@@ -16,8 +16,8 @@ void AddGlobalFlags(CLI::App& app, GlobalFlags* flags) {
   app.add_flag("-q,--quiet", flags->quiet, "No progress lines on stderr");
 }
 
-int Dispatch(CLI::App& app, int argc, const char* const* argv, const GlobalFlags* flags,
-             std::ostream& out, std::ostream& err) {
+int Dispatch(CLI::App& app, int argc, const char* const* argv, const GlobalFlags* flags, std::ostream& out,
+             std::ostream& err) {
   // Flags are parsed before any subcommand callback runs, so the level is
   // set before a stage logs anything.
   app.parse_complete_callback([flags] {

@@ -3,7 +3,6 @@
 // shares (see commands.h): returns the process exit code.
 
 #include <CLI/CLI.hpp>
-
 #include <iosfwd>
 
 namespace ejectid::cli {
@@ -21,7 +20,7 @@ void AddGlobalFlags(CLI::App& app, GlobalFlags* flags);
 // Parses and runs; prints "ejectid: error: <where>: <what>" to `err` for an
 // InputError and returns 2; 2 for a command-line error; 1 for anything else
 // thrown. Sets glog's level and progress from `*flags` once they are parsed.
-int Dispatch(CLI::App& app, int argc, const char* const* argv, const GlobalFlags* flags,
-             std::ostream& out, std::ostream& err);
+int Dispatch(CLI::App& app, int argc, const char* const* argv, const GlobalFlags* flags, std::ostream& out,
+             std::ostream& err);
 
 }  // namespace ejectid::cli

@@ -1,8 +1,7 @@
 #include "cli/dispatch.h"
 
-#include <gtest/gtest.h>
-
 #include <glog/logging.h>
+#include <gtest/gtest.h>
 
 #include <cstdlib>
 #include <fstream>
@@ -71,7 +70,7 @@ TEST(DispatchTest, OtherExceptionIsAnInternalErrorExitingOne) {
 
 TEST(DispatchTest, ParseErrorsExitTwo) {
   EXPECT_EQ(RunWith({"no_such_command"}).code, kExitBadInput);
-  EXPECT_EQ(RunWith({}).code, kExitBadInput);  // a subcommand is required
+  EXPECT_EQ(RunWith({}).code, kExitBadInput);       // a subcommand is required
   EXPECT_EQ(RunWith({"opt"}).code, kExitBadInput);  // --n is required
   EXPECT_EQ(RunWith({"ok", "--no-such-flag"}).code, kExitBadInput);
 }
@@ -113,9 +112,8 @@ TEST(DispatchTest, ExecutableListsEveryStage) {
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   std::ifstream in("dispatch_test_help.txt");
   const std::string help((std::istreambuf_iterator<char>(in)), {});
-  for (const char* name :
-       {"simulate", "render", "digitise", "identify", "report", "demo", "effects", "envelope",
-        "compare", "batch"})
+  for (const char* name : {"simulate", "render", "digitise", "identify", "report", "demo", "effects",
+                           "envelope", "compare", "batch"})
     EXPECT_NE(help.find(name), std::string::npos) << name << " missing from:\n" << help;
   EXPECT_NE(std::system((std::string(bin) + " no_such_command 2>/dev/null").c_str()), 0);
 }

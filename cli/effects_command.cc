@@ -26,8 +26,7 @@ void RegisterEffects(CLI::App& app) {
     std::cout << "\nParameters (for --free / --fix):\n";
     for (int g = 0; g < identify::NumGlobal(0); ++g) {
       const auto info = identify::InfoOf(g, 0);
-      std::cout << fmt::format("  {:<28} {:<7} [{}, {}]\n", info.name, info.unit, info.lower,
-                               info.upper);
+      std::cout << fmt::format("  {:<28} {:<7} [{}, {}]\n", info.name, info.unit, info.lower, info.upper);
     }
   });
 }

@@ -75,12 +75,14 @@ void WriteConditionBands(const model::SeatDefinition& seat, const model::FittedP
   opt.t_end_s = a.t_end;
   opt.dt_s = 0.01;
   for (std::size_t i = 0; i < conditions.size(); ++i) {
-    ProgressLine("envelope", fmt::format("bands {} of {}: {}", i + 1, conditions.size(), conditions[i].label));
+    ProgressLine("envelope",
+                 fmt::format("bands {} of {}: {}", i + 1, conditions.size(), conditions[i].label));
     const model::Bands bands = model::DrawBands(seat, fitted, p, flights[i], opt);
     if (bands.failed == bands.drawn)
       throw CommandFailed("every drawn parameter set failed to simulate at " + conditions[i].label);
     const std::string name = conditions[i].trajectory_csv.filename().string();
-    conditions[i].bands_csv = conditions[i].trajectory_csv.parent_path() / ("bands_" + name.substr(std::string("trajectory_").size()));
+    conditions[i].bands_csv = conditions[i].trajectory_csv.parent_path() /
+                              ("bands_" + name.substr(std::string("trajectory_").size()));
     model::WriteBandsCsv(bands, conditions[i].bands_csv);
   }
 }
@@ -93,8 +95,8 @@ void RunEnvelope(const EnvelopeArgs& a) {
   for (double b : banks)
     if (b < -180 || b > 180) throw InputError("--banks", fmt::format("{} deg is outside [-180, 180]", b));
   if (a.t_end <= 0 || a.t_end > 120) throw InputError("--t-end", "must be in (0, 120] s");
-  model::SeatDefinition seat = a.seat.empty() ? model::BuiltinSeatDefinition("k36dm")
-                                              : model::ReadSeatDefinition(a.seat);
+  model::SeatDefinition seat =
+      a.seat.empty() ? model::BuiltinSeatDefinition("k36dm") : model::ReadSeatDefinition(a.seat);
   model::ParamVector<double> p = model::NominalParams(seat, a.wind);
   if (a.samples < 0 || a.samples > 2000) throw InputError("--samples", "must be in [0, 2000]");
   if (a.samples > 0 && a.params.empty())
@@ -129,8 +131,7 @@ void RunEnvelope(const EnvelopeArgs& a) {
   auto write = [&](std::size_t i, const model::DenseRun& run) {
     model::WriteTrajectoryCsv(run, conditions[i].trajectory_csv);
   };
-  const std::vector<model::DenseRun> runs =
-      model::SweepFlights(seat, p, flights, a.t_end, 0.01, 2, write);
+  const std::vector<model::DenseRun> runs = model::SweepFlights(seat, p, flights, a.t_end, 0.01, 2, write);
   for (std::size_t i = 0; i < runs.size(); ++i)
     if (runs[i].sim.status != model::SimStatus::kOk)
       throw CommandFailed("simulation failed: " + conditions[i].label + ": " + runs[i].sim.message);
@@ -140,24 +141,25 @@ void RunEnvelope(const EnvelopeArgs& a) {
     for (const auto& c : conditions) {
       const reports::EnvelopeSummary s = reports::SummariseTrajectory(c.trajectory_csv);
       os << fmt::format("{:g},{:g},{:g},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{}\n",
-                        c.speed_mps, c.bank_deg, c.altitude_m, s.apex_z_m, s.apex_t_s,
-                        s.min_safe_height_m, s.fin_min_distance_m, s.fin_min_t_s, s.max_abs_y_m,
-                        s.peak_nz_g, s.peak_dri, c.trajectory_csv.filename().string());
+                        c.speed_mps, c.bank_deg, c.altitude_m, s.apex_z_m, s.apex_t_s, s.min_safe_height_m,
+                        s.fin_min_distance_m, s.fin_min_t_s, s.max_abs_y_m, s.peak_nz_g, s.peak_dri,
+                        c.trajectory_csv.filename().string());
     }
   });
   if (a.samples > 0) WriteConditionBands(seat, fitted, p, flights, a, conditions);
   reports::WriteEnvelopeReport(dir, conditions);
-  std::cout << fmt::format("wrote {} conditions: {}/envelope.csv and {}/envelope.html\n",
-                           conditions.size(), a.out, a.out);
+  std::cout << fmt::format("wrote {} conditions: {}/envelope.csv and {}/envelope.html\n", conditions.size(),
+                           a.out, a.out);
 }
 
 }  // namespace
 
 void RegisterEnvelope(CLI::App& app) {
   auto a = std::make_shared<EnvelopeArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "envelope", "Sweep flight conditions with identified parameters (trajectory, pitch, fin "
-                  "distance, lateral deviation, apex, minimum safe height)");
+  CLI::App* sub =
+      app.add_subcommand("envelope",
+                         "Sweep flight conditions with identified parameters (trajectory, pitch, fin "
+                         "distance, lateral deviation, apex, minimum safe height)");
   sub->add_option("--params", a->params, "fitted.json (default: the seat's nominal values)");
   sub->add_option("--seat", a->seat, "seat definition YAML (default: built-in k36dm)");
   sub->add_option("--speeds", a->speeds, "aircraft speeds, m/s, comma-separated")->capture_default_str();

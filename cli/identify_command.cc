@@ -43,8 +43,7 @@ cases::Case ReadAlsoCase(const std::string& dir, const model::SeatDefinition& se
   const cases::Case c = cases::ReadCase(dir);
   const std::string file = (c.dir / "case.yaml").string();
   const model::SeatDefinition other = SeatFromCase(c);
-  if (other.name != seat.name ||
-      model::NominalParams(other, 0.0) != model::NominalParams(seat, 0.0))
+  if (other.name != seat.name || model::NominalParams(other, 0.0) != model::NominalParams(seat, 0.0))
     throw InputError(file + ": seat", fmt::format("'{}' is not the first case's seat '{}': the "
                                                   "films of a joint fit share one seat",
                                                   other.name, seat.name));
@@ -57,8 +56,8 @@ cases::Case ReadAlsoCase(const std::string& dir, const model::SeatDefinition& se
 
 // The case's digitised record: read from `csv`, or ("-") its film digitised
 // with the frames and the QA summary written into `dir`. *source says which.
-digitised::Record RecordOf(const cases::Case& c, const std::string& csv,
-                           const std::filesystem::path& dir, std::string* source) {
+digitised::Record RecordOf(const cases::Case& c, const std::string& csv, const std::filesystem::path& dir,
+                           std::string* source) {
   if (csv != "-") {
     *source = csv;
     return digitised::ReadDigitised(csv);
@@ -73,8 +72,9 @@ digitised::Record RecordOf(const cases::Case& c, const std::string& csv,
     return footage::Digitise(c, dopt, [&frames](int done, int total) { frames.Update(done, total); });
   }();
   ProgressLine("digitise", fmt::format("calibration {:.2f} px ({:.1f} mm) RMS; {} of {} frames measured, "
-                                       "{} suspect", dr.qa.calib_rms_px, dr.qa.calib_rms_mm,
-                                       dr.qa.measured, dr.qa.frames_expected, dr.qa.suspect));
+                                       "{} suspect",
+                                       dr.qa.calib_rms_px, dr.qa.calib_rms_mm, dr.qa.measured,
+                                       dr.qa.frames_expected, dr.qa.suspect));
   WriteFileAtomically(dir / "digitise_qa.txt", dr.qa.Summary());
   *source = "digitised from " + (c.dir / c.film_file).string();
   return dr.record;
@@ -111,8 +111,8 @@ std::vector<std::pair<std::string, std::filesystem::path>> TraceInputs(
 void RefuseOutputInCase(const std::filesystem::path& out, const cases::Case& c) {
   std::error_code ec;
   if (std::filesystem::exists(out, ec) && std::filesystem::equivalent(out, c.dir, ec))
-    throw InputError("--out", out.string() + " is the case folder " + c.dir.string() +
-                                  "; write the run folder elsewhere");
+    throw InputError(
+        "--out", out.string() + " is the case folder " + c.dir.string() + "; write the run folder elsewhere");
 }
 
 }  // namespace
@@ -131,8 +131,9 @@ std::string RunIdentifyCommand(const IdentifyArgs& a) {
     const auto& v = a.systematic;
     if (v.size() != 4 || !(v[0] >= 0 && v[1] >= 0 && v[2] >= 0 && v[3] > 0) ||
         !(v[0] < 1 && v[1] < 1 && v[2] < 10 && v[3] < 100))
-      throw InputError("--systematic", "expected X_M,Z_M,THETA_DEG,TAU_S: three sds >= 0 (under 1 m, 1 m, "
-                                       "10 deg) and a correlation time > 0 s (under 100 s)");
+      throw InputError("--systematic",
+                       "expected X_M,Z_M,THETA_DEG,TAU_S: three sds >= 0 (under 1 m, 1 m, "
+                       "10 deg) and a correlation time > 0 s (under 100 s)");
     req.systematic_sd = std::array<double, 3>{v[0], v[1], v[2]};
     req.systematic_tau_s = v[3];
   }
@@ -174,7 +175,8 @@ std::string RunIdentifyCommand(const IdentifyArgs& a) {
     if (f.record.samples.empty()) throw InputError(f.source, "no samples");
     req.also.push_back(std::move(f));
   }
-  req.trace = MakeTrace(TraceInputs(c, a.digitised.empty() ? "-" : a.digitised, also_cases, a.also_digitised));
+  req.trace =
+      MakeTrace(TraceInputs(c, a.digitised.empty() ? "-" : a.digitised, also_cases, a.also_digitised));
   const identify::IdentifyOutcome outcome = identify::Identify(req);
   identify::WriteRunFolder(req, outcome, out);
   reports::WriteCalibrationReport(out);
@@ -193,16 +195,16 @@ std::string RunIdentifyCommand(const IdentifyArgs& a) {
 
 void RegisterIdentify(CLI::App& app) {
   auto a = std::make_shared<IdentifyArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "identify", "Fit the seat model to a digitised film, with uncertainty, and diagnose what "
-                  "physics the model left out");
+  CLI::App* sub =
+      app.add_subcommand("identify",
+                         "Fit the seat model to a digitised film, with uncertainty, and diagnose what "
+                         "physics the model left out");
   sub->add_option("case_dir", a->case_dir, "case folder (case.yaml)")->required();
   sub->add_option("--digitised", a->digitised, "digitised CSV (default: digitise the film)");
   sub->add_option("--free", a->free,
                   "comma-separated parameters to fit (default set otherwise); with --also a "
                   "film_* name frees every film's, film_*[k] film k's only");
-  sub->add_option("--fix", a->fix,
-                  "comma-separated NAME=VALUE held fixed (film_* names as for --free)");
+  sub->add_option("--fix", a->fix, "comma-separated NAME=VALUE held fixed (film_* names as for --free)");
   sub->add_option("--prior", a->prior,
                   "comma-separated NAME=MEAN+-SD: what is known of a free parameter from "
                   "elsewhere (a bench test of the catapult, say), a Gaussian prior the fit "

@@ -17,15 +17,15 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "case/case_file.h"
 #include "cli/commands.h"
-#include "synthetic/truth_effects.h"
 #include "common/atomic_write.h"
 #include "common/input_error.h"
 #include "common/progress.h"
-#include "case/case_file.h"
 #include "footage/render.h"
 #include "model/run.h"
 #include "model/simulator.h"
+#include "synthetic/truth_effects.h"
 
 namespace ejectid::cli {
 namespace {
@@ -55,8 +55,7 @@ std::string Num(double v) { return fmt::format("{:.6g}", v); }
 // Uniformly sampled true poses; linear in position, slerp in attitude.
 class PoseTrack {
  public:
-  PoseTrack(double t0, std::vector<model::Sample<double>> samples)
-      : t0_(t0), samples_(std::move(samples)) {
+  PoseTrack(double t0, std::vector<model::Sample<double>> samples) : t0_(t0), samples_(std::move(samples)) {
     for (const auto& s : samples_) q_.emplace_back(Eigen::Quaterniond(s.R_WS).normalized());
   }
   footage::SeatPose operator()(double t) const {
@@ -95,19 +94,21 @@ json TruthJson(const synthetic::Truth& truth, const RenderArgs& a, const footage
   j["parameters"] = params;
   j["parameter_units"] = units;
   const model::Flight& f = truth.flight;
-  j["flight"] = {{"speed_mps", f.speed_mps}, {"alpha_deg", f.alpha_deg}, {"pitch_deg", f.pitch_deg},
-                 {"bank_deg", f.bank_deg},   {"altitude_m", f.altitude_m},
-                 {"temperature_K", f.temperature_K}, {"pressure_Pa", f.pressure_Pa}};
+  j["flight"] = {{"speed_mps", f.speed_mps},    {"alpha_deg", f.alpha_deg},
+                 {"pitch_deg", f.pitch_deg},    {"bank_deg", f.bank_deg},
+                 {"altitude_m", f.altitude_m},  {"temperature_K", f.temperature_K},
+                 {"pressure_Pa", f.pressure_Pa}};
   j["wind"] = {{"true_headwind_mps", truth.p[model::kWind]},
                {"declared_headwind_mps", truth.declared_wind_mps},
                {"true_vertical_wind_mps", truth.p[model::kEffVerticalWind]}};
   const double true_ignition = opt.pre_roll_s * opt.fps;
-  j["time_base"] = {{"true_fps", truth.true_fps},
-                    {"declared_fps", truth.declared_fps},
-                    {"true_ignition_frame", true_ignition},
-                    {"declared_ignition_frame",
-                     a.no_ignition_frame ? json(nullptr) : json(true_ignition + truth.ignition_offset_frames)},
-                    {"ignition_offset_frames", truth.ignition_offset_frames}};
+  j["time_base"] = {
+      {"true_fps", truth.true_fps},
+      {"declared_fps", truth.declared_fps},
+      {"true_ignition_frame", true_ignition},
+      {"declared_ignition_frame",
+       a.no_ignition_frame ? json(nullptr) : json(true_ignition + truth.ignition_offset_frames)},
+      {"ignition_offset_frames", truth.ignition_offset_frames}};
   json effects = json::array();
   for (const synthetic::Truth::Applied& e : truth.applied)
     effects.push_back({{"id", e.id},
@@ -157,24 +158,23 @@ void DeclareTimeBase(const synthetic::Truth& truth, const fs::path& case_dir) {
 void RunRender(const RenderArgs& a, const CLI::App& sub) {
   const auto t_start = std::chrono::steady_clock::now();
   if (!(a.speed >= 0 && a.speed <= 400)) throw InputError("--speed", "must be in [0, 400] m/s");
-  if (!(a.altitude >= 0 && a.altitude <= 15000))
-    throw InputError("--altitude", "must be in [0, 15000] m");
+  if (!(a.altitude >= 0 && a.altitude <= 15000)) throw InputError("--altitude", "must be in [0, 15000] m");
   if (!(a.bank >= -180 && a.bank <= 180)) throw InputError("--bank", "must be in [-180, 180] deg");
   if (!(a.wind >= -40 && a.wind <= 40)) throw InputError("--wind", "must be in [-40, 40] m/s");
   if (!(a.fps >= 50 && a.fps <= 20000)) throw InputError("--fps", "must be in [50, 20000]");
-  const model::SeatDefinition seat = a.seat_file.empty() ? model::BuiltinSeatDefinition("k36dm")
-                                                         : model::ReadSeatDefinition(a.seat_file);
+  const model::SeatDefinition seat =
+      a.seat_file.empty() ? model::BuiltinSeatDefinition("k36dm") : model::ReadSeatDefinition(a.seat_file);
   const model::Flight flight = model::LevelFlight(seat.aircraft, a.speed, a.altitude, a.bank);
   if (model::LevelFlightIsStalled(seat.aircraft, a.speed, a.altitude))
-    std::cerr << fmt::format(
-        "ejectid: note: {} m/s is below level-flight speed; alpha held at {} deg\n", a.speed,
-        seat.aircraft.alpha_max_deg);
+    std::cerr << fmt::format("ejectid: note: {} m/s is below level-flight speed; alpha held at {} deg\n",
+                             a.speed, seat.aircraft.alpha_max_deg);
   const double declared_wind = sub.count("--wind") > 0 ? a.wind : 0.0;
 
   synthetic::Truth truth = synthetic::NominalTruth(seat, flight, declared_wind, a.fps);
   for (const std::string& spec : a.effects) synthetic::ApplyTruthEffectSpec(spec, &truth);
   if (truth.ignition_offset_frames != 0 && a.no_ignition_frame)
-    throw InputError("--effect", "ignition_offset needs an ignition frame in case.yaml; drop --no-ignition-frame");
+    throw InputError("--effect",
+                     "ignition_offset needs an ignition frame in case.yaml; drop --no-ignition-frame");
   const double t_sep = truth.p[model::kSeparationTime];
   if (!(a.duration > 0 && a.duration < t_sep - 0.02))
     throw InputError("--duration", fmt::format("must be in (0, {}) s: the seat's attitude is not "
@@ -204,8 +204,7 @@ void RunRender(const RenderArgs& a, const CLI::App& sub) {
   const model::SimResult<double> pre =
       model::Simulate<double>(seat, truth.p, truth.flight, truth.extra, pre_times, pre_opt);
   const model::DenseRun run = synthetic::RunTruth(truth, t_end, kDt, kDt);
-  if (run.sim.status != model::SimStatus::kOk)
-    throw CommandFailed("simulation failed: " + run.sim.message);
+  if (run.sim.status != model::SimStatus::kOk) throw CommandFailed("simulation failed: " + run.sim.message);
   if (pre.samples.size() != pre_times.size() ||
       run.sim.samples.size() < static_cast<std::size_t>(std::floor(t_end / kDt)))
     throw CommandFailed("the true run ended before the film did");
@@ -223,8 +222,7 @@ void RunRender(const RenderArgs& a, const CLI::App& sub) {
   for (footage::FilmEvent& e : events) {
     if (e.name == "catapult") e.t_s = 0;
     if (e.name == "rocket") e.t_s = event_time(model::kEventStage1Out, truth.p[model::kTIDuration]);
-    if (e.name == "headrest")
-      e.t_s = event_time(model::kEventHeadrest, truth.p[model::kHeadrestTime]);
+    if (e.name == "headrest") e.t_s = event_time(model::kEventHeadrest, truth.p[model::kHeadrestTime]);
   }
 
   // Keep the whole run in view: aim the camera at the middle of what it must
@@ -241,8 +239,8 @@ void RunRender(const RenderArgs& a, const CLI::App& sub) {
     }
     footage::CameraPlacement& cam = opt.camera;
     const double dist = std::abs(cam.p_WK.y());
-    const double fit = std::min(opt.height_px * dist / (1.15 * (z1 - z0)),
-                                opt.width_px * dist / (1.15 * (x1 - x0)));
+    const double fit =
+        std::min(opt.height_px * dist / (1.15 * (z1 - z0)), opt.width_px * dist / (1.15 * (x1 - x0)));
     cam.focal_px = std::max(200.0, std::min(cam.focal_px, fit));
     cam.p_W_look = Eigen::Vector3d(0.5 * (x0 + x1), 0, 0.5 * (z0 + z1));
   }
@@ -262,7 +260,8 @@ void RunRender(const RenderArgs& a, const CLI::App& sub) {
   }
   const auto t_sim = std::chrono::steady_clock::now();
   ProgressLine("render", "filming the run into " + case_dir.string());
-  footage::RenderFilm(c, [&track](double t) { return track(t); }, events, opt, case_dir, truth_dir);
+  footage::RenderFilm(
+      c, [&track](double t) { return track(t); }, events, opt, case_dir, truth_dir);
   ProgressLine("render", "film written");
   DeclareTimeBase(truth, case_dir);
 
@@ -270,33 +269,36 @@ void RunRender(const RenderArgs& a, const CLI::App& sub) {
   model::WriteEventsCsv(run.sim, truth_dir / "events.csv");
   const auto t_done = std::chrono::steady_clock::now();
   std::string applied;
-  for (const auto& e : truth.applied) applied += fmt::format(" {}={}{}", e.id, Num(e.value), e.unit == "-" ? "" : " " + e.unit);
-  std::cout << fmt::format("wrote {} and {} ({:.2f} s of film at {} fps); concealed:{} ({:.1f} s, "
-                           "of which simulation {:.2f} s)\n",
-                           case_dir.string(), truth_dir.string(), a.duration, Num(truth.true_fps),
-                           applied.empty() ? " nothing" : applied,
-                           std::chrono::duration<double>(t_done - t_start).count(),
-                           std::chrono::duration<double>(t_sim - t_start).count());
+  for (const auto& e : truth.applied)
+    applied += fmt::format(" {}={}{}", e.id, Num(e.value), e.unit == "-" ? "" : " " + e.unit);
+  std::cout << fmt::format(
+      "wrote {} and {} ({:.2f} s of film at {} fps); concealed:{} ({:.1f} s, "
+      "of which simulation {:.2f} s)\n",
+      case_dir.string(), truth_dir.string(), a.duration, Num(truth.true_fps),
+      applied.empty() ? " nothing" : applied, std::chrono::duration<double>(t_done - t_start).count(),
+      std::chrono::duration<double>(t_sim - t_start).count());
 }
 
 }  // namespace
 
 void RegisterRender(CLI::App& app) {
   auto args = std::make_shared<RenderArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "render", "Render synthetic film of a simulated run into a case folder, optionally with a "
-                "concealed effect in the true run (DIR/case for the pipeline, DIR/truth for tests)");
+  CLI::App* sub =
+      app.add_subcommand("render",
+                         "Render synthetic film of a simulated run into a case folder, optionally with a "
+                         "concealed effect in the true run (DIR/case for the pipeline, DIR/truth for tests)");
   sub->add_option("--out", args->out, "output folder (gets case/ and truth/)")->required();
   sub->add_option("--speed", args->speed, "aircraft speed, m/s (level flight trim)")->capture_default_str();
   sub->add_option("--altitude", args->altitude, "height of C0 above ground, m (2.6: on the runway)")
       ->capture_default_str();
   sub->add_option("--bank", args->bank, "bank angle, deg (right wing down +)")->capture_default_str();
   sub->add_option("--wind", args->wind, "headwind, m/s: true and declared in case.yaml (0 if not given)");
-  sub->add_option("--seat", args->seat_file, "seat definition YAML (default: built-in k36dm); copied into the case");
+  sub->add_option("--seat", args->seat_file,
+                  "seat definition YAML (default: built-in k36dm); copied into the case");
   std::string effect_help = "concealed effect ID=VALUE (or ID for its default), repeatable; known: ";
   for (const synthetic::TruthEffect& e : synthetic::TruthEffects())
-    effect_help += fmt::format("\n  {} ({} {}; library: {})", e.id, e.default_value, e.unit,
-                               e.expected_library_id);
+    effect_help +=
+        fmt::format("\n  {} ({} {}; library: {})", e.id, e.default_value, e.unit, e.expected_library_id);
   sub->add_option("--effect", args->effects, effect_help);
   sub->add_option("--seed", args->seed, "random seed of the film's noise and faults")->capture_default_str();
   sub->add_option("--duration", args->duration, "film after ignition, s")->capture_default_str();

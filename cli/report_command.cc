@@ -11,8 +11,7 @@
 namespace ejectid::cli {
 
 void RegisterReport(CLI::App& app) {
-  auto* cmd = app.add_subcommand(
-      "report", "Write the human-readable report (report.html) of a run folder");
+  auto* cmd = app.add_subcommand("report", "Write the human-readable report (report.html) of a run folder");
   auto dir = std::make_shared<std::string>();
   cmd->add_option("DIR", *dir,
                   "run folder written by `ejectid identify` (report.json, residuals.csv, "

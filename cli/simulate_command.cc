@@ -29,8 +29,8 @@ struct SimulateArgs {
 // over `n` parameter sets drawn from the fitted covariance: parameter
 // uncertainty only (model/bands.h).
 void WriteBands(const model::SeatDefinition& seat, const model::FittedParams& fitted,
-                const model::ParamVector<double>& mean, const model::Flight& flight,
-                const SimulateArgs& a, const std::filesystem::path& file) {
+                const model::ParamVector<double>& mean, const model::Flight& flight, const SimulateArgs& a,
+                const std::filesystem::path& file) {
   model::BandOptions opt;
   opt.samples = a.samples;
   opt.seed = a.seed;
@@ -38,14 +38,12 @@ void WriteBands(const model::SeatDefinition& seat, const model::FittedParams& fi
   opt.dt_s = a.dt;
   opt.step_s = a.step;
   const model::Bands bands = model::DrawBands(seat, fitted, mean, flight, opt);
-  if (bands.failed == bands.drawn)
-    throw CommandFailed("every drawn parameter set failed to simulate");
+  if (bands.failed == bands.drawn) throw CommandFailed("every drawn parameter set failed to simulate");
   model::WriteBandsCsv(bands, file);
   if (bands.failed > 0)
-    std::cerr << fmt::format("ejectid: note: {} of {} drawn parameter sets did not simulate\n",
-                             bands.failed, bands.drawn);
+    std::cerr << fmt::format("ejectid: note: {} of {} drawn parameter sets did not simulate\n", bands.failed,
+                             bands.drawn);
 }
-
 
 void RunSimulate(const SimulateArgs& a, const CLI::App& sub) {
   model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
@@ -61,9 +59,8 @@ void RunSimulate(const SimulateArgs& a, const CLI::App& sub) {
   if (a.case_file.empty()) {
     flight = model::LevelFlight(seat.aircraft, a.speed, a.altitude, a.bank);
     if (model::LevelFlightIsStalled(seat.aircraft, a.speed, a.altitude))
-      std::cerr << fmt::format(
-          "ejectid: note: {} m/s is below level-flight speed; alpha held at {} deg\n", a.speed,
-          seat.aircraft.alpha_max_deg);
+      std::cerr << fmt::format("ejectid: note: {} m/s is below level-flight speed; alpha held at {} deg\n",
+                               a.speed, seat.aircraft.alpha_max_deg);
   }
   model::ParamVector<double> p = model::NominalParams(seat, wind);
   model::FittedParams fitted;
@@ -77,8 +74,9 @@ void RunSimulate(const SimulateArgs& a, const CLI::App& sub) {
                        fmt::format("fitted for '{}', but this run's seat is '{}' ({}); give the "
                                    "seat it was fitted for with --seat or --case",
                                    fitted.seat, seat.name,
-                                   !a.seat_file.empty() ? "--seat " + a.seat_file
-                                   : !a.case_file.empty() ? "the case's" : "the built-in default"));
+                                   !a.seat_file.empty()   ? "--seat " + a.seat_file
+                                   : !a.case_file.empty() ? "the case's"
+                                                          : "the built-in default"));
     p = fitted.values;
     if (sub.count("--wind") > 0) p[model::kWind] = wind;
   }
@@ -90,18 +88,18 @@ void RunSimulate(const SimulateArgs& a, const CLI::App& sub) {
   PrepareOutputDir(a.out, a.force, {"trajectory.csv", "events.csv", "bands.csv", "simulation.html"});
   ProgressLine("simulate", fmt::format("{} from 0 to {} s", seat.name, a.t_end));
   const model::DenseRun run = model::RunDense(seat, p, flight, {}, a.t_end, a.dt, a.step);
-  if (run.sim.status != model::SimStatus::kOk)
-    throw CommandFailed("simulation failed: " + run.sim.message);
+  if (run.sim.status != model::SimStatus::kOk) throw CommandFailed("simulation failed: " + run.sim.message);
   model::WriteTrajectoryCsv(run, std::filesystem::path(a.out) / "trajectory.csv");
   model::WriteEventsCsv(run.sim, std::filesystem::path(a.out) / "events.csv");
   if (a.samples > 0) {
     ProgressLine("simulate", fmt::format("bands: {} parameter sets drawn from {}", a.samples, a.params_file));
     WriteBands(seat, fitted, p, flight, a, std::filesystem::path(a.out) / "bands.csv");
   }
-  reports::SimulationFacts facts{seat.name, a.params_file.empty() ? "nominal (the seat definition's)"
-                                                                  : a.params_file,
-                                 flight.speed_mps, flight.altitude_m, flight.bank_deg, p[model::kWind],
-                                 bands_note};
+  reports::SimulationFacts facts{
+      seat.name,        a.params_file.empty() ? "nominal (the seat definition's)" : a.params_file,
+      flight.speed_mps, flight.altitude_m,
+      flight.bank_deg,  p[model::kWind],
+      bands_note};
   reports::WriteSimulationReport(a.out, facts);
   std::cout << fmt::format("wrote {}/trajectory.csv ({} samples), {}/events.csv and {}/simulation.html\n",
                            a.out, run.sim.samples.size(), a.out, a.out);

@@ -11,10 +11,8 @@
 namespace ejectid {
 namespace fs = std::filesystem;
 
-void WriteFileAtomically(const fs::path& path,
-                         const std::function<void(std::ostream&)>& write) {
-  const fs::path tmp =
-      path.string() + ".tmp-" + std::to_string(static_cast<long>(getpid()));
+void WriteFileAtomically(const fs::path& path, const std::function<void(std::ostream&)>& write) {
+  const fs::path tmp = path.string() + ".tmp-" + std::to_string(static_cast<long>(getpid()));
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw std::runtime_error(path.string() + ": cannot open for writing");
@@ -47,8 +45,7 @@ void WriteFileAtomically(const fs::path& path, const std::string& contents) {
 void PrepareOutputDir(const fs::path& dir, bool force) {
   std::error_code ec;
   if (fs::exists(dir, ec)) {
-    if (!fs::is_directory(dir, ec))
-      throw InputError(dir.string(), "exists and is not a folder");
+    if (!fs::is_directory(dir, ec)) throw InputError(dir.string(), "exists and is not a folder");
     if (!force && !fs::is_empty(dir, ec))
       throw InputError(dir.string(),
                        "already holds a previous run's outputs; pass --force to "
@@ -66,7 +63,8 @@ void PrepareOutputDir(const fs::path& dir, bool force, const std::vector<fs::pat
       throw std::logic_error("an output name must lie inside its folder: " + name.string());
     std::error_code ec;
     fs::remove_all(dir / name, ec);
-    if (ec) throw InputError((dir / name).string(), "cannot remove the earlier run's output: " + ec.message());
+    if (ec)
+      throw InputError((dir / name).string(), "cannot remove the earlier run's output: " + ec.message());
   }
 }
 

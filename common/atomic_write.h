@@ -13,10 +13,8 @@ namespace ejectid {
 // Writes `path` by calling `write` on a stream to `path.tmp-<pid>`, then
 // renames it over `path`. Throws std::runtime_error (naming the file) when
 // the stream fails; the temporary is removed.
-void WriteFileAtomically(const std::filesystem::path& path,
-                         const std::function<void(std::ostream&)>& write);
-void WriteFileAtomically(const std::filesystem::path& path,
-                         const std::string& contents);
+void WriteFileAtomically(const std::filesystem::path& path, const std::function<void(std::ostream&)>& write);
+void WriteFileAtomically(const std::filesystem::path& path, const std::string& contents);
 
 // Prepares an output folder: creates it, or, if it already holds files,
 // refuses (InputError naming it) unless `force` is set.

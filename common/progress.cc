@@ -44,8 +44,7 @@ void ProgressLine(const std::string& stage, const std::string& what) {
   if (!g_enabled) return;
   const std::lock_guard<std::mutex> lock(g_mutex);
   ClearBarLocked();
-  std::fprintf(stderr, "ejectid: [%7.1f s] %s: %s\n", ProgressElapsedSeconds(), stage.c_str(),
-               what.c_str());
+  std::fprintf(stderr, "ejectid: [%7.1f s] %s: %s\n", ProgressElapsedSeconds(), stage.c_str(), what.c_str());
   std::fflush(stderr);
 }
 

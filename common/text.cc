@@ -68,8 +68,7 @@ void RejectControlBytes(const std::string& line, const std::string& where) {
   }
 }
 
-double ParseFiniteNumber(const std::string& field, const std::string& column,
-                         const std::string& where) {
+double ParseFiniteNumber(const std::string& field, const std::string& column, const std::string& where) {
   if (field.empty()) throw InputError(where, column + ": empty, expected a number");
   const char* begin = field.data();
   const char* end = field.data() + field.size();

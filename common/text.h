@@ -28,7 +28,6 @@ inline constexpr double kMaxInputMagnitude = 1e9;
 // A whole field read as a double (a leading '+' allowed), finite and with
 // |value| <= kMaxInputMagnitude; otherwise throws InputError(where,
 // "<column>: ...") saying which of these it is not.
-double ParseFiniteNumber(const std::string& field, const std::string& column,
-                         const std::string& where);
+double ParseFiniteNumber(const std::string& field, const std::string& column, const std::string& where);
 
 }  // namespace ejectid

@@ -95,8 +95,8 @@ double YamlReader::Number(const YAML::Node& node, const std::string& path) const
   // YAML 1.2 core schema spellings of the special values: rejected by name
   // rather than let through as NaN or inf.
   static const std::set<std::string> kSpecial = {
-      ".nan", ".NaN", ".NAN", ".inf", ".Inf", ".INF", "+.inf", "+.Inf", "+.INF",
-      "-.inf", "-.Inf", "-.INF", "nan", "NaN", "inf", "-inf", "+inf", "Infinity", "-Infinity"};
+      ".nan",  ".NaN",  ".NAN", ".inf", ".Inf", ".INF", "+.inf", "+.Inf",    "+.INF",    "-.inf",
+      "-.Inf", "-.INF", "nan",  "NaN",  "inf",  "-inf", "+inf",  "Infinity", "-Infinity"};
   if (kSpecial.count(text)) Fail(path, node, "'" + text + "' is not a finite number");
   const char* begin = text.data();
   const char* end = text.data() + text.size();
@@ -104,7 +104,8 @@ double YamlReader::Number(const YAML::Node& node, const std::string& path) const
   double value = 0;
   const auto [ptr, ec] = std::from_chars(begin, end, value);
   if (ec == std::errc::result_out_of_range) Fail(path, node, "'" + text + "' is out of range");
-  if (ec != std::errc() || ptr != end || begin == end) Fail(path, node, "expected a number, got '" + text + "'");
+  if (ec != std::errc() || ptr != end || begin == end)
+    Fail(path, node, "expected a number, got '" + text + "'");
   if (!std::isfinite(value)) Fail(path, node, "'" + text + "' is not a finite number");
   if (std::abs(value) > kMaxInputMagnitude) Fail(path, node, text + " is implausibly large (|value| > 1e9)");
   return value;
@@ -127,7 +128,8 @@ std::optional<double> YamlReader::OptionalNumber(const YAML::Node& parent, const
 double YamlReader::Positive(const YAML::Node& parent, const std::string& parent_path,
                             const std::string& key) const {
   const double v = Number(parent, parent_path, key);
-  if (!(v > 0)) Fail(Join(parent_path, key), Find(parent, key), "must be > 0, got " + Find(parent, key).Scalar());
+  if (!(v > 0))
+    Fail(Join(parent_path, key), Find(parent, key), "must be > 0, got " + Find(parent, key).Scalar());
   return v;
 }
 
@@ -145,7 +147,8 @@ double YamlReader::InRange(const YAML::Node& parent, const std::string& parent_p
 std::vector<double> YamlReader::Numbers(const YAML::Node& node, const std::string& path) const {
   if (!node.IsSequence()) Fail(path, node, "expected a list of numbers");
   std::vector<double> out;
-  for (std::size_t i = 0; i < node.size(); ++i) out.push_back(Number(node[i], path + "[" + std::to_string(i) + "]"));
+  for (std::size_t i = 0; i < node.size(); ++i)
+    out.push_back(Number(node[i], path + "[" + std::to_string(i) + "]"));
   return out;
 }
 

@@ -4,12 +4,12 @@
 // its line; numbers finite and below kMaxInputMagnitude (YAML's .nan and
 // .inf refused by name); keys a map should not hold refused by name.
 
+#include <yaml-cpp/yaml.h>
+
 #include <initializer_list>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <yaml-cpp/yaml.h>
 
 namespace ejectid {
 

@@ -24,12 +24,9 @@ constexpr char kPosePrefix[] = "pose:";
 // The spec's columns, in the order the writer puts them.
 enum Column { kT, kX, kZ, kTheta, kSigmaX, kSigmaZ, kSigmaTheta, kStatus, kNumColumns };
 constexpr const char* kColumnNames[kNumColumns] = {
-    "t_s",       "x_m",       "z_m",             "theta_deg",
-    "sigma_x_m", "sigma_z_m", "sigma_theta_deg", "status"};
+    "t_s", "x_m", "z_m", "theta_deg", "sigma_x_m", "sigma_z_m", "sigma_theta_deg", "status"};
 
-std::string Where(const std::string& name, int line) {
-  return name + ":" + std::to_string(line);
-}
+std::string Where(const std::string& name, int line) { return name + ":" + std::to_string(line); }
 
 std::string Trim(const std::string& s) {
   const size_t b = s.find_first_not_of(" \t");
@@ -67,8 +64,7 @@ std::vector<std::string> SplitFields(const std::string& line, const std::string&
     } else if (!was_quoted) {
       field += c;
     } else if (c != ' ' && c != '\t') {
-      throw InputError(where, "text after a closing quote in field " +
-                                  std::to_string(fields.size() + 1));
+      throw InputError(where, "text after a closing quote in field " + std::to_string(fields.size() + 1));
     }
   }
   if (quoted) throw InputError(where, "unterminated quote");
@@ -150,7 +146,8 @@ std::string FormatPose(const PoseSource& pose) {
   for (double v : pose.R_KW) s += " " + Shortest(v);
   s += "; focal " + Shortest(pose.fx_px) + " " + Shortest(pose.fy_px);
   for (const PoseTarget& t : pose.targets)
-    s += "; target " + t.name + " " + Shortest(t.p_S[0]) + " " + Shortest(t.p_S[1]) + " " + Shortest(t.p_S[2]);
+    s +=
+        "; target " + t.name + " " + Shortest(t.p_S[0]) + " " + Shortest(t.p_S[1]) + " " + Shortest(t.p_S[2]);
   return s;
 }
 
@@ -166,8 +163,7 @@ std::uint32_t ParsePoseTargets(const std::string& field, const PoseSource& pose,
     if (k == pose.targets.size())
       throw InputError(where, std::string(kPoseTargetsColumn) + ": '" + name +
                                   "' is not a target of the '# pose:' comment");
-    if (mask & (1u << k))
-      throw InputError(where, std::string(kPoseTargetsColumn) + ": '" + name + "' twice");
+    if (mask & (1u << k)) throw InputError(where, std::string(kPoseTargetsColumn) + ": '" + name + "' twice");
     mask |= 1u << k;
     ++n;
   }
@@ -206,8 +202,7 @@ std::string PoseProblem(const PoseSource& pose) {
 
 Record ParseDigitised(const std::string& input, const std::string& name) {
   const std::string text = CheckedText(input, name);
-  if (Trim(text).find_first_not_of("\r\n") == std::string::npos)
-    throw InputError(name, "empty file");
+  if (Trim(text).find_first_not_of("\r\n") == std::string::npos) throw InputError(name, "empty file");
 
   Record record;
   std::vector<std::string> header;
@@ -232,8 +227,8 @@ Record ParseDigitised(const std::string& input, const std::string& name) {
       if (content.rfind(kFormatTag, 0) == 0) {
         const std::string version = content.substr(sizeof(kFormatTag) - 1);
         if (version != kFormatVersion)
-          throw InputError(where, "unsupported format version '" + content +
-                                      "' (this reader knows ejectid-digitised/1)");
+          throw InputError(
+              where, "unsupported format version '" + content + "' (this reader knows ejectid-digitised/1)");
       } else if (content.rfind(kCasePrefix, 0) == 0) {
         record.case_id = Trim(content.substr(sizeof(kCasePrefix) - 1));
       } else if (content.rfind(kPosePrefix, 0) == 0) {
@@ -261,18 +256,15 @@ Record ParseDigitised(const std::string& input, const std::string& name) {
       // status may be left out by other tools: every sample is then "ok".
       for (int c = 0; c < kStatus; ++c)
         if (index[c] < 0)
-          throw InputError(where, std::string("header: missing required column '") +
-                                      kColumnNames[c] + "'");
+          throw InputError(where, std::string("header: missing required column '") + kColumnNames[c] + "'");
       continue;
     }
     if (fields.size() != header.size())
       throw InputError(where, "expected " + std::to_string(header.size()) +
-                                  " fields (as in the header), got " +
-                                  std::to_string(fields.size()));
+                                  " fields (as in the header), got " + std::to_string(fields.size()));
     Sample s;
-    double* const numbers[kStatus] = {&s.t_s,       &s.x_m,       &s.z_m,
-                                      &s.theta_deg, &s.sigma_x_m, &s.sigma_z_m,
-                                      &s.sigma_theta_deg};
+    double* const numbers[kStatus] = {
+        &s.t_s, &s.x_m, &s.z_m, &s.theta_deg, &s.sigma_x_m, &s.sigma_z_m, &s.sigma_theta_deg};
     for (int c = 0; c < kStatus; ++c)
       *numbers[c] = ParseFiniteNumber(fields[index[c]], kColumnNames[c], where);
     for (int c = kSigmaX; c <= kSigmaTheta; ++c)
@@ -286,15 +278,12 @@ Record ParseDigitised(const std::string& input, const std::string& name) {
       } else if (status == "suspect") {
         s.status = SampleStatus::kSuspect;
       } else {
-        throw InputError(where, "status: unknown value '" + status +
-                                    "' (expected ok or suspect)");
+        throw InputError(where, "status: unknown value '" + status + "' (expected ok or suspect)");
       }
     }
     if (!record.samples.empty() && !(s.t_s > record.samples.back().t_s))
-      throw InputError(where, "t_s: " + fields[index[kT]] +
-                                  " is not after the previous sample's t_s (line " +
-                                  std::to_string(previous_t_line) +
-                                  "); times must strictly increase");
+      throw InputError(where, "t_s: " + fields[index[kT]] + " is not after the previous sample's t_s (line " +
+                                  std::to_string(previous_t_line) + "); times must strictly increase");
     previous_t_line = line_no;
     for (size_t i = 0; i < header.size(); ++i) {
       bool known = false;
@@ -315,8 +304,7 @@ Record ParseDigitised(const std::string& input, const std::string& name) {
 
 Record ReadDigitised(const std::filesystem::path& file) {
   std::error_code ec;
-  if (!std::filesystem::exists(file, ec))
-    throw InputError(file.string(), "no such file");
+  if (!std::filesystem::exists(file, ec)) throw InputError(file.string(), "no such file");
   if (std::filesystem::is_directory(file, ec))
     throw InputError(file.string(), "is a folder, expected a digitised CSV file");
   std::ifstream in(file, std::ios::binary);
@@ -370,8 +358,8 @@ std::string FormatDigitised(const Record& record) {
   for (const Sample& s : record.samples) {
     // Positions to a micrometre and angles to 1e-5 deg are far below any
     // film's resolution; sigmas keep every digit so that none rounds to 0.
-    out << (t_collides ? Shortest(s.t_s) : Fixed(s.t_s, 6)) << ',' << Fixed(s.x_m, 6) << ',' << Fixed(s.z_m, 6) << ','
-        << Fixed(s.theta_deg, 5) << ',' << Shortest(s.sigma_x_m) << ','
+    out << (t_collides ? Shortest(s.t_s) : Fixed(s.t_s, 6)) << ',' << Fixed(s.x_m, 6) << ','
+        << Fixed(s.z_m, 6) << ',' << Fixed(s.theta_deg, 5) << ',' << Shortest(s.sigma_x_m) << ','
         << Shortest(s.sigma_z_m) << ',' << Shortest(s.sigma_theta_deg) << ','
         << (s.status == SampleStatus::kOk ? "ok" : "suspect");
     for (const std::string& key : extras) {

@@ -51,7 +51,7 @@ struct PoseTarget {
   std::array<double, 3> p_S{0, 0, 0};  // seat axes, origin C, m
 };
 struct PoseSource {
-  std::array<double, 3> camera_W{0, 0, 0};  // the camera's centre, world, m
+  std::array<double, 3> camera_W{0, 0, 0};                // the camera's centre, world, m
   std::array<double, 9> R_KW{1, 0, 0, 0, 1, 0, 0, 0, 1};  // world -> camera axes, by rows
   double fx_px = 1000, fy_px = 1000;
   std::vector<PoseTarget> targets;  // 2..32, names unique
@@ -66,10 +66,10 @@ inline constexpr char kPoseTargetsColumn[] = "pose_targets";
 std::string PoseProblem(const PoseSource& pose);
 
 struct Record {
-  std::string case_id;          // from a "# case: ..." comment, if any
+  std::string case_id;                // from a "# case: ..." comment, if any
   std::vector<std::string> comments;  // other comment lines, without "# "
   std::optional<PoseSource> pose;     // from a "# pose: ..." comment
-  std::vector<Sample> samples;  // strictly increasing t_s
+  std::vector<Sample> samples;        // strictly increasing t_s
 };
 
 // Throws ejectid::InputError naming file:line and the column on: a missing

@@ -13,8 +13,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr char kHeader[] =
-    "t_s,x_m,z_m,theta_deg,sigma_x_m,sigma_z_m,sigma_theta_deg,status\n";
+constexpr char kHeader[] = "t_s,x_m,z_m,theta_deg,sigma_x_m,sigma_z_m,sigma_theta_deg,status\n";
 
 // The spec's own example.
 constexpr char kSpecExample[] =
@@ -25,9 +24,10 @@ constexpr char kSpecExample[] =
     "0.002,0.0000,0.0007,16.00,0.010,0.010,0.30,ok\n";
 
 fs::path TempDir() {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("ejectid_digitised_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-                        "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  const fs::path dir =
+      fs::temp_directory_path() /
+      ("ejectid_digitised_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
+       ::testing::UnitTest::GetInstance()->current_test_info()->name());
   fs::create_directories(dir);
   return dir;
 }
@@ -87,8 +87,8 @@ TEST(DigitisedCsvTest, ToleratesCrlfBomReorderedColumnsAndQuotes) {
 }
 
 TEST(DigitisedCsvTest, StatusColumnMayBeLeftOut) {
-  const Record r = ParseDigitised(
-      "t_s,x_m,z_m,theta_deg,sigma_x_m,sigma_z_m,sigma_theta_deg\n0,0,0,0,1,1,1\n", "a.csv");
+  const Record r =
+      ParseDigitised("t_s,x_m,z_m,theta_deg,sigma_x_m,sigma_z_m,sigma_theta_deg\n0,0,0,0,1,1,1\n", "a.csv");
   EXPECT_EQ(r.samples.at(0).status, SampleStatus::kOk);
 }
 
@@ -146,7 +146,7 @@ TEST(DigitisedCsvTest, CloseTimesStillReadBackIncreasing) {
   const Record r = ParseDigitised(std::string(kHeader) +
                                       "-1e-81,0,0,0,1,1,1,ok\n0,0,0,0,1,1,1,ok\n"
                                       "0.0000001,0,0,0,1,1,1,ok\n",
-                                      "close.csv");
+                                  "close.csv");
   const Record back = ParseDigitised(FormatDigitised(r), "rewritten.csv");
   ASSERT_EQ(back.samples.size(), 3u);
   EXPECT_EQ(back.samples[0].t_s, -1e-81);
@@ -169,8 +169,7 @@ TEST(DigitisedCsvTest, RejectsEmptyFile) {
 }
 
 TEST(DigitisedCsvTest, RejectsNoSamples) {
-  EXPECT_NE(ErrorOf(std::string("# case: x\n") + kHeader).find("run.csv: no samples"),
-            std::string::npos);
+  EXPECT_NE(ErrorOf(std::string("# case: x\n") + kHeader).find("run.csv: no samples"), std::string::npos);
   EXPECT_NE(ErrorOf("# only a comment\n").find("run.csv: no header"), std::string::npos);
 }
 
@@ -211,7 +210,8 @@ TEST(DigitisedCsvTest, RejectsHugeValues) {
 TEST(DigitisedCsvTest, RejectsNonPositiveSigma) {
   EXPECT_NE(ErrorOf(std::string(kHeader) + "0,0,0,0,1,0,1,ok\n").find("run.csv:2: sigma_z_m: 0 must be > 0"),
             std::string::npos);
-  EXPECT_NE(ErrorOf(std::string(kHeader) + "0,0,0,0,1,1,-0.3,ok\n").find("run.csv:2: sigma_theta_deg: -0.3 must be > 0"),
+  EXPECT_NE(ErrorOf(std::string(kHeader) + "0,0,0,0,1,1,-0.3,ok\n")
+                .find("run.csv:2: sigma_theta_deg: -0.3 must be > 0"),
             std::string::npos);
 }
 
@@ -223,7 +223,8 @@ TEST(DigitisedCsvTest, RejectsUnknownStatus) {
 TEST(DigitisedCsvTest, RejectsTimesNotIncreasing) {
   const std::string equal = ErrorOf(std::string(kHeader) + "0.1,0,0,0,1,1,1,ok\n0.1,0,0,0,1,1,1,ok\n");
   EXPECT_NE(equal.find("run.csv:3: t_s: 0.1 is not after the previous sample's t_s (line 2)"),
-            std::string::npos) << equal;
+            std::string::npos)
+      << equal;
   const std::string back = ErrorOf(std::string(kHeader) + "0.2,0,0,0,1,1,1,ok\n# c\n0.1,0,0,0,1,1,1,ok\n");
   EXPECT_NE(back.find("run.csv:4: t_s"), std::string::npos) << back;
 }
@@ -303,9 +304,10 @@ TEST(DigitisedCsvTest, PoseSourceAndItsTargetsRoundTrip) {
   EXPECT_EQ(back.samples[1].pose_targets, 5u);
   EXPECT_EQ(back.samples[2].pose_targets, 7u);  // written out: all three
   // Without a pose comment, a pose_targets column is just another column.
-  const Record other = ParseDigitised("t_s,x_m,z_m,theta_deg,sigma_x_m,sigma_z_m,sigma_theta_deg,pose_targets\n"
-                                          "0,0,0,16,0.01,0.01,0.3,a+b\n",
-                                      "other.csv");
+  const Record other = ParseDigitised(
+      "t_s,x_m,z_m,theta_deg,sigma_x_m,sigma_z_m,sigma_theta_deg,pose_targets\n"
+      "0,0,0,16,0.01,0.01,0.3,a+b\n",
+      "other.csv");
   EXPECT_FALSE(other.pose);
   EXPECT_EQ(other.samples[0].extra.at("pose_targets"), "a+b");
 }
@@ -327,8 +329,9 @@ TEST(DigitisedCsvTest, RejectsAMalformedPoseNamingLineAndWhat) {
             "run.csv:1: pose: focal: must be > 0 px");
   EXPECT_EQ(ErrorOf(with_pose(cam + "target head 0 0.3")),
             "run.csv:1: pose: expected 'target NAME X Y Z' (m, seat axes), got 'target head 0 0.3'");
-  EXPECT_NE(ErrorOf(with_pose(cam + "target head 0 x 1; target base 0 0.3 0")).find("run.csv:1: pose: target head"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf(with_pose(cam + "target head 0 x 1; target base 0 0.3 0")).find("run.csv:1: pose: target head"),
+      std::string::npos);
   EXPECT_NE(ErrorOf(with_pose("camera 1 nan 8; axes -1 0 0 0 0 -1 0 -1 0; focal 1 1; " + two))
                 .find("run.csv:1: pose: camera"),
             std::string::npos);
@@ -339,7 +342,8 @@ TEST(DigitisedCsvTest, RejectsAMalformedPoseNamingLineAndWhat) {
   EXPECT_EQ(ErrorOf(with_pose(cam + "target he+ad 0 0.3 1; target base 0 0.3 0")),
             "run.csv:1: pose: target name 'he+ad' may not contain '+'");
   EXPECT_EQ(ErrorOf(with_pose("camera 1 0.35 8; axes -1 0 0 0 0 -1 0 -1 0; focal 1 1; " + two)),
-            "run.csv:1: pose: target 'head' lies within 0.1 m of the camera's plane y (its ray cannot be followed)");
+            "run.csv:1: pose: target 'head' lies within 0.1 m of the camera's plane y (its ray cannot be "
+            "followed)");
   EXPECT_EQ(ErrorOf(std::string(kHeader) + "# pose: " + cam + two + "\n" + row),
             "run.csv:2: pose: the '# pose:' comment must come before the header row");
   EXPECT_EQ(ErrorOf(std::string(kPoseComment) + kPoseComment + kHeader + row),
@@ -359,7 +363,8 @@ TEST(DigitisedCsvTest, PoseProblemIsTheReadersRule) {
   EXPECT_EQ(PoseProblem(in_plane),
             "target 'base' lies within 0.1 m of the camera's plane y (its ray cannot be followed)");
   PoseSource many = pose;
-  while (many.targets.size() < 33) many.targets.push_back({"t" + std::to_string(many.targets.size()), {0, 0.3, 0}});
+  while (many.targets.size() < 33)
+    many.targets.push_back({"t" + std::to_string(many.targets.size()), {0, 0.3, 0}});
   EXPECT_EQ(PoseProblem(many), "33 targets; a rigid fit in the plane needs 2 to 32");
   PoseSource skew = pose;
   skew.R_KW[1] = 0.01;

@@ -3,10 +3,9 @@
 // pinhole with radial/tangential distortion (k1 k2 p1 p2 k3), pose R_KW,
 // p_WK. Camera frame K: x right, y down, z along the optical axis.
 
-#include <vector>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <vector>
 
 namespace ejectid::footage {
 

@@ -1,31 +1,30 @@
 #include "footage/digitise.h"
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <glog/logging.h>
+
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cctype>
 #include <climits>
 #include <cmath>
 #include <numeric>
-#include <optional>
-#include <sstream>
-
-#include <Eigen/Dense>
-#include <fmt/format.h>
-#include <fmt/ranges.h>
-#include <glog/logging.h>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
+#include <optional>
+#include <sstream>
 
 #include "common/input_error.h"
+#include "common/units.h"
 #include "footage/camera_model.h"
 #include "footage/film_reader.h"
 #include "footage/seat_drawing.h"
-#include "common/units.h"
 
 namespace ejectid::footage {
 namespace {
-
 
 // How a quadrant target appears: image offset = A * (a, b) / radius for a
 // point (a, b) of the target's plane.
@@ -47,8 +46,9 @@ struct QuadrantLook {
 // the seat's rotation and scale, never the image, so it cannot drift. With
 // d_du / d_dv, also its exact derivatives with respect to `offset` (the
 // model fit's Jacobian, in the same pass).
-cv::Mat1f MakeTemplate(const QuadrantLook& look, int half, const Eigen::Vector2d& offset = Eigen::Vector2d::Zero(),
-                       cv::Mat1f* d_du = nullptr, cv::Mat1f* d_dv = nullptr) {
+cv::Mat1f MakeTemplate(const QuadrantLook& look, int half,
+                       const Eigen::Vector2d& offset = Eigen::Vector2d::Zero(), cv::Mat1f* d_du = nullptr,
+                       cv::Mat1f* d_dv = nullptr) {
   const int n = 2 * half + 1;
   cv::Mat1f t(n, n);
   const bool derivs = d_du && d_dv;
@@ -164,8 +164,8 @@ struct Resolve {
 // sub-pixel with cornerSubPix.
 cv::Mat1f DiscMask(const QuadrantLook& look, int half, double radius_px) {
   cv::Mat1f mask = cv::Mat1f::zeros(2 * half + 1, 2 * half + 1);
-  cv::circle(mask, cv::Point(half, half), static_cast<int>(std::lround(1.1 * radius_px + look.motion_px.norm() / 2)),
-             1.0, -1);
+  cv::circle(mask, cv::Point(half, half),
+             static_cast<int>(std::lround(1.1 * radius_px + look.motion_px.norm() / 2)), 1.0, -1);
   return mask;
 }
 
@@ -173,8 +173,8 @@ cv::Mat1f DiscMask(const QuadrantLook& look, int half, double radius_px) {
 // position of the blurred template) to the image on the disc: Gauss-Newton
 // from the saddle point. Uses every pixel of the disc, so it neither
 // pixel-locks nor follows noise the way a 3-point peak fit does.
-bool RefineOnModel(const cv::Mat& gray, const QuadrantLook& look, int half, double radius_px, Eigen::Vector2d* px,
-                   double* gain) {
+bool RefineOnModel(const cv::Mat& gray, const QuadrantLook& look, int half, double radius_px,
+                   Eigen::Vector2d* px, double* gain) {
   const cv::Mat1f mask = DiscMask(look, half, radius_px);
   Eigen::Vector2d c = *px;
   for (int it = 0; it < 6; ++it) {
@@ -280,8 +280,8 @@ Located LocateQuadrant(const cv::Mat& gray, const Eigen::Vector2d& guess, double
     const Eigen::Vector2d second_px(window.x + second_at.x + half, window.y + second_at.y + half);
     const double d1 = (first_px - guess).norm(), d2 = (second_px - guess).norm();
     if (!(resolve.near_px > 0 && d1 <= resolve.near_px && d2 >= d1 + 2 * resolve.near_px)) {
-      out.reason = fmt::format("ambiguous match ({:.2f} vs {:.2f}; {:.1f} and {:.1f} px from the prediction)", second,
-                               best, d2, d1);
+      out.reason = fmt::format("ambiguous match ({:.2f} vs {:.2f}; {:.1f} and {:.1f} px from the prediction)",
+                               second, best, d2, d1);
       return out;
     }
   }
@@ -328,12 +328,14 @@ Located LocateQuadrant(const cv::Mat& gray, const Eigen::Vector2d& guess, double
 
 // LocateQuadrant in the look's phase and in the other; *look keeps the
 // phase that was found (or, neither found, scored higher).
-Located LocateInEitherPhase(const cv::Mat& gray, const Eigen::Vector2d& guess, double search_px, QuadrantLook* look,
-                            double radius_px, double min_score, double max_ambiguity) {
-  const Located as_given = LocateQuadrant(gray, guess, search_px, *look, radius_px, min_score, max_ambiguity, nullptr, true);
+Located LocateInEitherPhase(const cv::Mat& gray, const Eigen::Vector2d& guess, double search_px,
+                            QuadrantLook* look, double radius_px, double min_score, double max_ambiguity) {
+  const Located as_given =
+      LocateQuadrant(gray, guess, search_px, *look, radius_px, min_score, max_ambiguity, nullptr, true);
   QuadrantLook other = *look;
   other.inverted = !look->inverted;
-  const Located flipped = LocateQuadrant(gray, guess, search_px, other, radius_px, min_score, max_ambiguity, nullptr, true);
+  const Located flipped =
+      LocateQuadrant(gray, guess, search_px, other, radius_px, min_score, max_ambiguity, nullptr, true);
   const bool take_flipped = flipped.ok != as_given.ok ? flipped.ok : flipped.score > as_given.score;
   if (!take_flipped) return as_given;
   *look = other;
@@ -378,7 +380,8 @@ bool FocalFromHomography(const cv::Mat& H, double cx, double cy, double* f) {
   const Eigen::Vector3d h1 = G.col(0), h2 = G.col(1);
   // a * w + b = 0 with w = 1 / f^2.
   const double a1 = h1.x() * h2.x() + h1.y() * h2.y(), b1 = h1.z() * h2.z();
-  const double a2 = h1.head<2>().squaredNorm() - h2.head<2>().squaredNorm(), b2 = h1.z() * h1.z() - h2.z() * h2.z();
+  const double a2 = h1.head<2>().squaredNorm() - h2.head<2>().squaredNorm(),
+               b2 = h1.z() * h1.z() - h2.z() * h2.z();
   const double w = -(a1 * b1 + a2 * b2) / (a1 * a1 + a2 * a2);
   if (!(w > 0)) return false;
   *f = 1 / std::sqrt(w);
@@ -388,7 +391,8 @@ bool FocalFromHomography(const cv::Mat& H, double cx, double cy, double* f) {
 // The homography from the survey's world coordinates to the image guesses
 // typed into case.yaml; throws InputError on a survey that cannot give one.
 cv::Mat GuessHomography(const cases::Case& c, const std::string& where) {
-  if (c.survey.size() < 4) throw InputError(where + ": survey", fmt::format("{} targets; at least 4 are needed", c.survey.size()));
+  if (c.survey.size() < 4)
+    throw InputError(where + ": survey", fmt::format("{} targets; at least 4 are needed", c.survey.size()));
   std::vector<cv::Point2f> world_guess, px_guess;
   for (const cases::SurveyTarget& s : c.survey)
     if (s.u_px && s.v_px) {
@@ -406,7 +410,8 @@ cv::Mat GuessHomography(const cases::Case& c, const std::string& where) {
   if (cv::contourArea(hull_w) < 1e-3 * span_w * span_w || cv::contourArea(hull_p) < 25)
     throw InputError(where + ": survey", "degenerate survey: the targets are (nearly) collinear");
   const cv::Mat H_guess = cv::findHomography(world_guess, px_guess, 0);
-  if (H_guess.empty()) throw InputError(where + ": survey", "degenerate survey: no homography from the guesses");
+  if (H_guess.empty())
+    throw InputError(where + ": survey", "degenerate survey: no homography from the guesses");
   return H_guess;
 }
 
@@ -476,7 +481,8 @@ cv::Matx33d Intrinsics(const cases::Case& c, const cv::Mat& H, const cv::Size& i
   qa->focal_estimated = true;
   if (!FocalFromHomography(H, cx0, cy0, &f) || f < 0.2 * image.width || f > 50 * image.width) {
     f = 1.2 * std::max(image.width, image.height);
-    qa->notes.push_back("focal length not determined by the survey (camera square to the plane?); assumed 1.2 x frame size");
+    qa->notes.push_back(
+        "focal length not determined by the survey (camera square to the plane?); assumed 1.2 x frame size");
   }
   return cv::Matx33d(f, 0, cx0, 0, f, cy0, 0, 0, 1);
 }
@@ -659,8 +665,9 @@ Calibration CalibrateOnPixels(const cases::Case& c, const std::vector<std::optio
   }
   qa->survey_found = static_cast<int>(pts.world.size());
   if (pts.world.size() < 4)
-    throw DigitiseFailed(DigitiseStage::kCalibration,
-                         fmt::format("only {} survey targets have pixels; at least 4 are needed", pts.world.size()));
+    throw DigitiseFailed(
+        DigitiseStage::kCalibration,
+        fmt::format("only {} survey targets have pixels; at least 4 are needed", pts.world.size()));
   CameraFromSurvey(c, image, nullptr, &pts, &cal, qa);
   return cal;
 }
@@ -765,15 +772,16 @@ struct RigidFit {
   Eigen::Vector3d state;
   Eigen::Matrix3d cov_unit;  // covariance for unit pixel noise
   std::vector<Eigen::Matrix3d> cov_group;
-  NoiseTerms noise;          // the residuals by size group
-  double rss = 0;            // sum of squared residuals, px^2
+  NoiseTerms noise;  // the residuals by size group
+  double rss = 0;    // sum of squared residuals, px^2
   int dof = 0;
   std::vector<double> residual_px;
   bool ok = false;
 };
 
-RigidFit FitSeat(const Calibration& cal, const std::vector<cases::SeatTarget>& targets, const std::vector<int>& used,
-                 const std::vector<Eigen::Vector2d>& ideal_px, const Eigen::Vector3d& start) {
+RigidFit FitSeat(const Calibration& cal, const std::vector<cases::SeatTarget>& targets,
+                 const std::vector<int>& used, const std::vector<Eigen::Vector2d>& ideal_px,
+                 const Eigen::Vector3d& start) {
   RigidFit fit;
   fit.state = start;
   const int n = static_cast<int>(used.size());
@@ -784,7 +792,8 @@ RigidFit FitSeat(const Calibration& cal, const std::vector<cases::SeatTarget>& t
     const Eigen::Vector3d p_WC(s.x(), 0, s.y());
     for (int k = 0; k < n; ++k) {
       const cases::SeatTarget& t = targets[used[k]];
-      const Eigen::Vector2d p = cal.cam.ProjectIdeal(p_WC + R_WS * Eigen::Vector3d(t.x_es_m, t.y_es_m, t.z_es_m));
+      const Eigen::Vector2d p =
+          cal.cam.ProjectIdeal(p_WC + R_WS * Eigen::Vector3d(t.x_es_m, t.y_es_m, t.z_es_m));
       r.segment<2>(2 * k) = p - ideal_px[k];
     }
     return r;
@@ -831,9 +840,9 @@ struct SpatialFit {
   int dof = 0;
   NoiseTerms noise;  // the residuals by size group
 };
-SpatialFit FitSeatInSpace(const Calibration& cal, const std::vector<cases::SeatTarget>& targets, const std::vector<int>& used,
-                          const std::vector<Eigen::Vector2d>& ideal_px, const Eigen::Vector3d& planar,
-                          const RigidFit& planar_fit) {
+SpatialFit FitSeatInSpace(const Calibration& cal, const std::vector<cases::SeatTarget>& targets,
+                          const std::vector<int>& used, const std::vector<Eigen::Vector2d>& ideal_px,
+                          const Eigen::Vector3d& planar, const RigidFit& planar_fit) {
   const int n = static_cast<int>(used.size());
   if (n < 4) return {};
   const double planar_rss = planar_fit.rss;
@@ -854,7 +863,8 @@ SpatialFit FitSeatInSpace(const Calibration& cal, const std::vector<cases::SeatT
   cv::Rodrigues(R, rvec);
   const SpatialFit planar_level{planar_rss, 2 * n - 3, planar_fit.noise};
   try {
-    if (!cv::solvePnP(object, image, cal.K, cv::noArray(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE)) return planar_level;
+    if (!cv::solvePnP(object, image, cal.K, cv::noArray(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE))
+      return planar_level;
     std::vector<cv::Point2d> back;
     cv::Mat jac;  // 2n x (rvec, tvec, focal, centre, ...)
     cv::projectPoints(object, rvec, tvec, cal.K, cv::noArray(), back, jac);
@@ -895,7 +905,8 @@ QuadrantLook SeatTargetLook(const Calibration& cal, const cases::SeatTarget& t, 
 }
 
 Eigen::Vector2d SeatTargetPx(const Calibration& cal, const cases::SeatTarget& t, const Eigen::Vector3d& s) {
-  return cal.cam.Project(Eigen::Vector3d(s.x(), 0, s.y()) + SeatRotation(s.z()) * Eigen::Vector3d(t.x_es_m, t.y_es_m, t.z_es_m));
+  return cal.cam.Project(Eigen::Vector3d(s.x(), 0, s.y()) +
+                         SeatRotation(s.z()) * Eigen::Vector3d(t.x_es_m, t.y_es_m, t.z_es_m));
 }
 
 double Median(std::vector<double> v) {
@@ -907,11 +918,11 @@ double Median(std::vector<double> v) {
 struct FitStats {
   double rss = 0;
   int dof = 0;
-  SpatialFit spatial;  // the same targets fitted in space
+  SpatialFit spatial;                      // the same targets fitted in space
   std::vector<Eigen::Matrix3d> cov_group;  // RigidFit::cov_group
   NoiseTerms noise;                        // the planar fit's residuals by size group
-  double m_per_px = 0;  // image scale at C
-  std::optional<double> given_sigma_px;  // the targets' noise as their tracker stated it
+  double m_per_px = 0;                     // image scale at C
+  std::optional<double> given_sigma_px;    // the targets' noise as their tracker stated it
 };
 
 void DrawOverlay(cv::Mat& canvas, const FrameResult& fr, const Calibration& cal, const cases::Case& c) {
@@ -940,9 +951,12 @@ void DrawOverlay(cv::Mat& canvas, const FrameResult& fr, const Calibration& cal,
     cv::circle(canvas, px({0, 0, 0}), 3, cv::Scalar(255, 0, 255), 1);
   }
   std::string label = fmt::format("frame {}", fr.frame);
-  if (fr.duplicate) label += "  DUPLICATE";
-  else if (!fr.measured) label += "  NOT MEASURED: " + fr.reason;
-  else if (fr.suspect) label += "  suspect: " + fr.reason;
+  if (fr.duplicate)
+    label += "  DUPLICATE";
+  else if (!fr.measured)
+    label += "  NOT MEASURED: " + fr.reason;
+  else if (fr.suspect)
+    label += "  suspect: " + fr.reason;
   cv::putText(canvas, label, cv::Point(10, 24), cv::FONT_HERSHEY_SIMPLEX, 0.6,
               fr.measured && !fr.suspect ? green : red, 2);
 }
@@ -958,7 +972,8 @@ std::string ReasonKind(const std::string& reason) {
       continue;
     }
     out += 'N';
-    while (i + 1 < reason.size() && (std::isdigit(static_cast<unsigned char>(reason[i + 1])) || reason[i + 1] == '.'))
+    while (i + 1 < reason.size() &&
+           (std::isdigit(static_cast<unsigned char>(reason[i + 1])) || reason[i + 1] == '.'))
       ++i;
   }
   while (!out.empty() && (out.back() == ' ' || out.back() == '.' || out.back() == ',' || out.back() == ':'))
@@ -968,8 +983,8 @@ std::string ReasonKind(const std::string& reason) {
 
 // The pose of a measured frame refitted to the targets in `subset` alone,
 // from the pixels the pass measured them at.
-std::optional<Eigen::Vector3d> PoseOnTargets(const Calibration& cal, const cases::Case& c, const FrameResult& f,
-                                             const std::vector<int>& subset) {
+std::optional<Eigen::Vector3d> PoseOnTargets(const Calibration& cal, const cases::Case& c,
+                                             const FrameResult& f, const std::vector<int>& subset) {
   std::vector<cv::Point2f> seen;
   for (int j : subset)
     seen.emplace_back(static_cast<float>(f.targets[j].px.x() - f.shake_px.x()),
@@ -1074,7 +1089,8 @@ double StepNoise(const std::vector<FrameResult>& frames, const std::vector<int>&
 // later time. Frames that saw different targets are both refitted to those
 // they share (at least two). Regression test:
 // DigitiseDrops.ADropBesideAFrameThatLostATargetIsFound.
-std::optional<double> StepOfC(const cases::Case& c, const Calibration& cal, const FrameResult& a, const FrameResult& b) {
+std::optional<double> StepOfC(const cases::Case& c, const Calibration& cal, const FrameResult& a,
+                              const FrameResult& b) {
   std::vector<int> common;
   bool same = true;
   for (size_t j = 0; j < a.targets.size() && j < b.targets.size(); ++j) {
@@ -1083,7 +1099,8 @@ std::optional<double> StepOfC(const cases::Case& c, const Calibration& cal, cons
   }
   if (same) return (b.x_z_theta.head<2>() - a.x_z_theta.head<2>()).norm();
   if (common.size() < 2) return std::nullopt;
-  const std::optional<Eigen::Vector3d> pa = PoseOnTargets(cal, c, a, common), pb = PoseOnTargets(cal, c, b, common);
+  const std::optional<Eigen::Vector3d> pa = PoseOnTargets(cal, c, a, common),
+                                       pb = PoseOnTargets(cal, c, b, common);
   if (!pa || !pb) return std::nullopt;
   return (pb->head<2>() - pa->head<2>()).norm();
 }
@@ -1093,7 +1110,8 @@ std::optional<double> StepOfC(const cases::Case& c, const Calibration& cal, cons
 // only); a drop early on the rails, where the seat moves 4-8 mm a frame,
 // shifts every later time by a frame. Each later frame's exposure counter
 // is moved on by the drops before it.
-void FindDroppedFrames(const cases::Case& c, const Calibration& cal, std::vector<FrameResult>* frames, DigitiseQa* qa) {
+void FindDroppedFrames(const cases::Case& c, const Calibration& cal, std::vector<FrameResult>* frames,
+                       DigitiseQa* qa) {
   const int n = static_cast<int>(frames->size());
   std::vector<int> idx;
   for (int i = 0; i < n; ++i)
@@ -1128,11 +1146,15 @@ void FindDroppedFrames(const cases::Case& c, const Calibration& cal, std::vector
     // off, 4 step noises, read as a drop and put every later time a frame
     // late.) Regression test: OracleFilm.ShortRangeBFilmMeetsTheAims.
     bool spans_three = true;
-    auto consecutive = [&](size_t a) { return (*frames)[idx[a + 1]].exposure - (*frames)[idx[a]].exposure == 1; };
+    auto consecutive = [&](size_t a) {
+      return (*frames)[idx[a + 1]].exposure - (*frames)[idx[a]].exposure == 1;
+    };
     if (k >= 1 && consecutive(k - 1))
-      if (auto span = StepOfC(c, cal, (*frames)[idx[k - 1]], (*frames)[idx[k + 1]])) spans_three = spans_three && *span > 2.5 * med;
+      if (auto span = StepOfC(c, cal, (*frames)[idx[k - 1]], (*frames)[idx[k + 1]]))
+        spans_three = spans_three && *span > 2.5 * med;
     if (k + 2 < idx.size() && consecutive(k + 1))
-      if (auto span = StepOfC(c, cal, (*frames)[idx[k]], (*frames)[idx[k + 2]])) spans_three = spans_three && *span > 2.5 * med;
+      if (auto span = StepOfC(c, cal, (*frames)[idx[k]], (*frames)[idx[k + 2]]))
+        spans_three = spans_three && *span > 2.5 * med;
     if (spans_three) {
       qa->dropped_after_frames.push_back((*frames)[idx[k]].frame);
       for (int i = idx[k + 1]; i < n; ++i) extra[i] += 1;
@@ -1162,11 +1184,15 @@ Eigen::Vector3d FrameSigma(const std::vector<FitStats>& stats, int i, const Digi
   }
   const Eigen::Index groups = film_px.size();
   Eigen::VectorXd planar_px = film_px;
-  if (auto own = GroupLevels(planar)) planar_px = *own;
-  else if (auto scaled = ScaledLevels(planar, film_px)) planar_px = *scaled;
+  if (auto own = GroupLevels(planar))
+    planar_px = *own;
+  else if (auto scaled = ScaledLevels(planar, film_px))
+    planar_px = *scaled;
   Eigen::VectorXd noise_px = planar_px;
-  if (stats[i].given_sigma_px) noise_px = Eigen::VectorXd::Constant(groups, *stats[i].given_sigma_px);
-  else if (auto scaled = ScaledLevels(spatial, planar_px)) noise_px = *scaled;
+  if (stats[i].given_sigma_px)
+    noise_px = Eigen::VectorXd::Constant(groups, *stats[i].given_sigma_px);
+  else if (auto scaled = ScaledLevels(spatial, planar_px))
+    noise_px = *scaled;
   *chi2 = 0;
   if (stats[i].dof > 0 && !stats[i].noise.empty())
     *chi2 = (stats[i].noise.rss.array() / planar_px.array().square()).sum() / stats[i].dof;
@@ -1185,8 +1211,8 @@ Eigen::Vector3d FrameSigma(const std::vector<FitStats>& stats, int i, const Digi
 
 // Each frame's time: its time code, or its exposure from ignition; false
 // (the frame counted as missing) where the time codes leave it out.
-bool FrameTime(const cases::Case& c, const std::map<int, double>& stamp, double ignition_frame, FrameResult* f,
-               DigitiseQa* qa) {
+bool FrameTime(const cases::Case& c, const std::map<int, double>& stamp, double ignition_frame,
+               FrameResult* f, DigitiseQa* qa) {
   if (stamp.empty()) {
     f->t_s = (f->exposure - ignition_frame) / c.fps;
     return true;
@@ -1302,8 +1328,8 @@ void Finish(const cases::Case& c, const Calibration& cal, const std::vector<case
 // the pitch searched near the expected one (over the whole circle without
 // one), each target in whichever quadrant phase scores higher. Returns the
 // pitch found and sets each target's phase.
-double FindSeatAtRest(const cases::Case& c, const Calibration& cal, const cv::Mat& gray, const DigitiseOptions& opt,
-                      std::vector<bool>* inverted, DigitiseQa* qa) {
+double FindSeatAtRest(const cases::Case& c, const Calibration& cal, const cv::Mat& gray,
+                      const DigitiseOptions& opt, std::vector<bool>* inverted, DigitiseQa* qa) {
   const int n = static_cast<int>(c.targets.size());
   qa->rest_pitch_expected_deg = opt.rest_pitch_deg;
   const double lo = opt.rest_pitch_deg ? *opt.rest_pitch_deg - opt.rest_pitch_window_deg : -180;
@@ -1320,7 +1346,8 @@ double FindSeatAtRest(const cases::Case& c, const Calibration& cal, const cv::Ma
       RestTargetQa r{t.name, SeatTargetPx(cal, t, s), -2, false};
       for (const bool inv : {false, true}) {
         const QuadrantLook look = SeatTargetLook(cal, t, s, Eigen::Vector3d::Zero(), 0, inv);
-        const Located l = LocateQuadrant(gray, r.predicted_px, 3, look, std::sqrt(std::abs(look.A.determinant())), -1, 2);
+        const Located l =
+            LocateQuadrant(gray, r.predicted_px, 3, look, std::sqrt(std::abs(look.A.determinant())), -1, 2);
         if (l.score > r.score) r.score = l.score, r.inverted = inv;
       }
       sum += r.score;
@@ -1333,8 +1360,9 @@ double FindSeatAtRest(const cases::Case& c, const Calibration& cal, const cv::Ma
   qa->rest_targets = best_targets;
   inverted->clear();
   for (const RestTargetQa& r : best_targets) inverted->push_back(r.inverted);
-  const int matched = static_cast<int>(std::count_if(best_targets.begin(), best_targets.end(),
-                                                      [&](const RestTargetQa& r) { return r.score >= opt.rest_min_score; }));
+  const int matched =
+      static_cast<int>(std::count_if(best_targets.begin(), best_targets.end(),
+                                     [&](const RestTargetQa& r) { return r.score >= opt.rest_min_score; }));
   if (qa->rest_score < opt.min_score || matched < std::min(2, n)) {
     std::string each;
     for (const RestTargetQa& r : best_targets)
@@ -1342,12 +1370,13 @@ double FindSeatAtRest(const cases::Case& c, const Calibration& cal, const cv::Ma
                           r.predicted_px.x(), r.predicted_px.y());
     throw DigitiseFailed(
         DigitiseStage::kSeatAtRest,
-        fmt::format("the seat's targets were not found with C at C0 and the pitch in [{:.0f}, {:.0f}] deg "
-                    "(best {:.0f} deg, match scores {}; a mean of {:.2f} and two of {:.2f} needed); check the "
-                    "targets' x_es_m/y_es_m/z_es_m "
-                    "and radius_m, the seat's phi_es and flight.pitch_deg, and that the first frame shows the "
-                    "seat at rest (first_frame.png)",
-                    lo, qa->rest_pitch_hi_deg, best_th, each, opt.min_score, opt.rest_min_score));
+        fmt::format(
+            "the seat's targets were not found with C at C0 and the pitch in [{:.0f}, {:.0f}] deg "
+            "(best {:.0f} deg, match scores {}; a mean of {:.2f} and two of {:.2f} needed); check the "
+            "targets' x_es_m/y_es_m/z_es_m "
+            "and radius_m, the seat's phi_es and flight.pitch_deg, and that the first frame shows the "
+            "seat at rest (first_frame.png)",
+            lo, qa->rest_pitch_hi_deg, best_th, each, opt.min_score, opt.rest_min_score));
   }
   return best_th;
 }
@@ -1359,8 +1388,14 @@ class Tracker {
  public:
   Tracker(const cases::Case& c, const Calibration& cal, const DigitiseOptions& opt, double rest_pitch_deg,
           std::vector<bool> inverted)
-      : c_(c), cal_(cal), opt_(opt), n_(static_cast<int>(c.targets.size())), inverted_(std::move(inverted)),
-        state_(0, 0, rest_pitch_deg), amplitude_ref_(n_, 0), amplitude_rest_(n_) {}
+      : c_(c),
+        cal_(cal),
+        opt_(opt),
+        n_(static_cast<int>(c.targets.size())),
+        inverted_(std::move(inverted)),
+        state_(0, 0, rest_pitch_deg),
+        amplitude_ref_(n_, 0),
+        amplitude_rest_(n_) {}
 
   // Measures frame `fr` (read, not a duplicate) in `gray`; its fit's statistics.
   FitStats Track(const cv::Mat& gray, FrameResult* fr) {
@@ -1379,9 +1414,9 @@ class Tracker {
     double err_px = 0.5;  // expected error of the prediction
   };
   struct Detections {
-    std::vector<int> used;            // targets measured
-    std::vector<cv::Point2f> seen;    // their pixels, shake removed
-    std::vector<bool> low_contrast;   // per target
+    std::vector<int> used;           // targets measured
+    std::vector<cv::Point2f> seen;   // their pixels, shake removed
+    std::vector<bool> low_contrast;  // per target
   };
 
   // The survey targets' common shift from their reference.
@@ -1389,8 +1424,9 @@ class Tracker {
     std::vector<double> du, dv;
     for (size_t k = 0; k < c_.survey.size(); ++k) {
       if (!cal_.survey_found[k]) continue;
-      const Located l = LocateQuadrant(gray, cal_.survey_px[k], 3, cal_.survey_look[k], cal_.survey_radius_px[k],
-                                       opt_.min_score, opt_.max_ambiguity, &cal_.survey_template[k], true);
+      const Located l =
+          LocateQuadrant(gray, cal_.survey_px[k], 3, cal_.survey_look[k], cal_.survey_radius_px[k],
+                         opt_.min_score, opt_.max_ambiguity, &cal_.survey_template[k], true);
       if (!l.ok) continue;
       du.push_back(l.px.x() - cal_.survey_px[k].x());
       dv.push_back(l.px.y() - cal_.survey_px[k].y());
@@ -1428,14 +1464,16 @@ class Tracker {
     Detections det;
     det.low_contrast.assign(n_, false);
     const double speed_px = (SeatTargetPx(cal_, c_.targets[0], pred.state + pred.velocity) -
-                             SeatTargetPx(cal_, c_.targets[0], pred.state)).norm();
+                             SeatTargetPx(cal_, c_.targets[0], pred.state))
+                                .norm();
     const double search =
         std::clamp(opt_.min_search_px + 3 * pred.err_px + speed_px, opt_.min_search_px, opt_.max_search_px);
     for (int j = 0; j < n_; ++j)
       fr->targets[j].predicted_px = SeatTargetPx(cal_, c_.targets[j], pred.state) + fr->shake_px;
     for (int j = 0; j < n_; ++j) {
       TargetDetection& d = fr->targets[j];
-      const QuadrantLook look = SeatTargetLook(cal_, c_.targets[j], pred.state, pred.velocity, opt_.shutter, inverted_[j]);
+      const QuadrantLook look =
+          SeatTargetLook(cal_, c_.targets[j], pred.state, pred.velocity, opt_.shutter, inverted_[j]);
       const double radius_px = std::sqrt(std::abs(look.A.determinant()));
       d.search_px = search;
       std::vector<Eigen::Vector2d> others;
@@ -1512,7 +1550,8 @@ class Tracker {
       if (!fr->targets[j].measured || det.low_contrast[j]) {
         fr->suspect = true;
         if (fr->reason.empty())
-          fr->reason = c_.targets[j].name + ": " + (fr->targets[j].reason.empty() ? "not measured" : fr->targets[j].reason);
+          fr->reason = c_.targets[j].name + ": " +
+                       (fr->targets[j].reason.empty() ? "not measured" : fr->targets[j].reason);
       }
     }
     // Two targets fix the pose but cannot show one of them is off.
@@ -1527,7 +1566,8 @@ class Tracker {
     st.noise = fit.noise;
     st.m_per_px = cal_.cam.ToCamera(Eigen::Vector3d(fit.state.x(), 0, fit.state.y())).z() / cal_.cam.fx;
     for (int j = 0; j < n_; ++j)
-      if (amplitude_ref_[j] == 0 && amplitude_rest_[j].size() >= 5) amplitude_ref_[j] = Median(amplitude_rest_[j]);
+      if (amplitude_ref_[j] == 0 && amplitude_rest_[j].size() >= 5)
+        amplitude_ref_[j] = Median(amplitude_rest_[j]);
     return st;
   }
 
@@ -1535,8 +1575,8 @@ class Tracker {
   const Calibration& cal_;
   const DigitiseOptions& opt_;
   const int n_;
-  const std::vector<bool> inverted_;  // each target's quadrant phase
-  Eigen::Vector3d state_;             // the last fit, or the prediction
+  const std::vector<bool> inverted_;   // each target's quadrant phase
+  Eigen::Vector3d state_;              // the last fit, or the prediction
   std::vector<double> amplitude_ref_;  // each target's contrast at rest; 0: not yet known
   std::vector<std::vector<double>> amplitude_rest_;
   std::vector<std::pair<int, Eigen::Vector3d>> history_;  // (exposure, fitted state)
@@ -1555,22 +1595,27 @@ void WriteFirstFrame(const cv::Mat& gray, const DigitiseQa& qa, const std::files
     const cv::Point2d g(s.guess_px.x(), s.guess_px.y());
     if (s.found) {
       cv::drawMarker(canvas, cv::Point2d(s.px.x(), s.px.y()), green, cv::MARKER_CROSS, 15, 1);
-      const std::string label = std::isnan(s.residual_px) ? s.name : fmt::format("{} {:.2f} px", s.name, s.residual_px);
-      cv::putText(canvas, label, cv::Point2d(s.px.x() + 10, s.px.y() - 10), cv::FONT_HERSHEY_PLAIN, 1.0, green);
+      const std::string label =
+          std::isnan(s.residual_px) ? s.name : fmt::format("{} {:.2f} px", s.name, s.residual_px);
+      cv::putText(canvas, label, cv::Point2d(s.px.x() + 10, s.px.y() - 10), cv::FONT_HERSHEY_PLAIN, 1.0,
+                  green);
     } else {
-      cv::rectangle(canvas, g - cv::Point2d(s.search_px, s.search_px), g + cv::Point2d(s.search_px, s.search_px), red, 1);
-      cv::putText(canvas, s.name + " not found", cv::Point2d(g.x + s.search_px + 3, g.y), cv::FONT_HERSHEY_PLAIN, 1.0, red);
+      cv::rectangle(canvas, g - cv::Point2d(s.search_px, s.search_px),
+                    g + cv::Point2d(s.search_px, s.search_px), red, 1);
+      cv::putText(canvas, s.name + " not found", cv::Point2d(g.x + s.search_px + 3, g.y),
+                  cv::FONT_HERSHEY_PLAIN, 1.0, red);
     }
   }
   for (const RestTargetQa& r : qa.rest_targets) {
     cv::circle(canvas, cv::Point2d(r.predicted_px.x(), r.predicted_px.y()), 6, yellow, 1);
-    cv::putText(canvas, fmt::format("{} {:.2f}", r.name, r.score), cv::Point2d(r.predicted_px.x() + 8, r.predicted_px.y()),
-                cv::FONT_HERSHEY_PLAIN, 0.9, yellow);
+    cv::putText(canvas, fmt::format("{} {:.2f}", r.name, r.score),
+                cv::Point2d(r.predicted_px.x() + 8, r.predicted_px.y()), cv::FONT_HERSHEY_PLAIN, 0.9, yellow);
   }
   std::string label = fmt::format("first frame: {} survey targets found", qa.survey_found);
   if (!qa.rest_targets.empty()) label += fmt::format(", seat at rest: pitch {:.0f} deg", qa.rest_pitch_deg);
   if (qa.failed_stage) label += std::string(" - FAILED: ") + StageName(*qa.failed_stage);
-  cv::putText(canvas, label, cv::Point(10, 24), cv::FONT_HERSHEY_SIMPLEX, 0.6, qa.failed_stage ? red : green, 2);
+  cv::putText(canvas, label, cv::Point(10, 24), cv::FONT_HERSHEY_SIMPLEX, 0.6, qa.failed_stage ? red : green,
+              2);
   cv::imwrite(file.string(), canvas);
 }
 
@@ -1578,7 +1623,8 @@ void WriteFirstFrame(const cv::Mat& gray, const DigitiseQa& qa, const std::files
 class OverlayWriter {
  public:
   OverlayWriter(const DigitiseOptions& opt, int frames_expected, double fps)
-      : opt_(opt), fps_(fps),
+      : opt_(opt),
+        fps_(fps),
         snapshot_every_(frames_expected > 0 ? std::max(1, frames_expected / opt.n_snapshots) : 100) {
     tmp_ = opt.overlay_file;
     tmp_.replace_filename("tmp-" + opt.overlay_file.filename().string());
@@ -1591,8 +1637,8 @@ class OverlayWriter {
     DrawOverlay(canvas, fr, cal, c);
     if (!opt_.overlay_file.empty()) {
       if (!video_.isOpened()) {
-        video_.open(tmp_.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), std::min(fps_, 60.0),
-                    canvas.size(), true);
+        video_.open(tmp_.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
+                    std::min(fps_, 60.0), canvas.size(), true);
         if (!video_.isOpened()) throw std::runtime_error("cannot write " + opt_.overlay_file.string());
       }
       video_.write(canvas);
@@ -1603,7 +1649,8 @@ class OverlayWriter {
   // The overlay film whole, or not there.
   void Close() {
     video_.release();
-    if (!opt_.overlay_file.empty() && std::filesystem::exists(tmp_)) std::filesystem::rename(tmp_, opt_.overlay_file);
+    if (!opt_.overlay_file.empty() && std::filesystem::exists(tmp_))
+      std::filesystem::rename(tmp_, opt_.overlay_file);
   }
 
  private:
@@ -1630,7 +1677,8 @@ void NoteTrackingLoss(const DigitiseResult& r, const DigitiseOptions& opt, Digit
   if (!r.record.samples.empty() && qa->sigma_px > opt.max_noise_px) {
     qa->failed_stage = DigitiseStage::kTracking;
     qa->failure = fmt::format(
-        "the targets found do not fit the seat's layout: the rigid fits' residuals pool to {:.2f} px (more than "
+        "the targets found do not fit the seat's layout: the rigid fits' residuals pool to {:.2f} px (more "
+        "than "
         "{:.1f}); check the targets' x_es_m/y_es_m/z_es_m and radius_m in case.yaml against the seat, and "
         "first_frame.png",
         qa->sigma_px, opt.max_noise_px);
@@ -1646,10 +1694,12 @@ void NoteTrackingLoss(const DigitiseResult& r, const DigitiseOptions& opt, Digit
   for (const FrameResult& f : r.frames)
     if (f.read && !f.duplicate && !f.measured && f.frame > last_measured) why[ReasonKind(f.reason)]++;
   if (why.empty()) return;
-  const auto top = std::max_element(why.begin(), why.end(), [](auto& a, auto& b) { return a.second < b.second; });
-  const int lost = static_cast<int>(std::count_if(r.frames.begin(), r.frames.end(), [&](const FrameResult& f) {
-    return f.read && !f.duplicate && f.frame > last_measured;
-  }));
+  const auto top =
+      std::max_element(why.begin(), why.end(), [](auto& a, auto& b) { return a.second < b.second; });
+  const int lost =
+      static_cast<int>(std::count_if(r.frames.begin(), r.frames.end(), [&](const FrameResult& f) {
+        return f.read && !f.duplicate && f.frame > last_measured;
+      }));
   if (r.record.samples.empty()) {
     qa->failed_stage = DigitiseStage::kTracking;
     qa->failure = fmt::format(
@@ -1657,9 +1707,10 @@ void NoteTrackingLoss(const DigitiseResult& r, const DigitiseOptions& opt, Digit
         "first_frame.png: the seat's targets at rest, their radius_m and the search they were given",
         top->first, top->second);
   } else if (lost >= 10) {
-    qa->notes.push_back(fmt::format("seat lost after frame {}: {} frames to the film's end not measured (most often: "
-                                    "'{}'); frames.csv gives each frame's reason",
-                                    last_measured, lost, top->first));
+    qa->notes.push_back(
+        fmt::format("seat lost after frame {}: {} frames to the film's end not measured (most often: "
+                    "'{}'); frames.csv gives each frame's reason",
+                    last_measured, lost, top->first));
   }
 }
 
@@ -1667,9 +1718,12 @@ void NoteTrackingLoss(const DigitiseResult& r, const DigitiseOptions& opt, Digit
 
 const char* StageName(DigitiseStage stage) {
   switch (stage) {
-    case DigitiseStage::kCalibration: return "calibration";
-    case DigitiseStage::kSeatAtRest: return "seat at rest";
-    case DigitiseStage::kTracking: return "tracking";
+    case DigitiseStage::kCalibration:
+      return "calibration";
+    case DigitiseStage::kSeatAtRest:
+      return "seat at rest";
+    case DigitiseStage::kTracking:
+      return "tracking";
   }
   return "digitising";
 }
@@ -1677,33 +1731,39 @@ const char* StageName(DigitiseStage stage) {
 std::string DigitiseQa::Summary() const {
   std::ostringstream s;
   if (failed_stage) s << "FAILED at " << StageName(*failed_stage) << ": " << failure << "\n";
-  s << fmt::format("calibration: {} survey targets, residual RMS {:.3f} px (max {:.3f}), {:.1f} mm (max {:.1f})\n",
-                   survey_found, calib_rms_px, calib_max_px, calib_rms_mm, calib_max_mm);
+  s << fmt::format(
+      "calibration: {} survey targets, residual RMS {:.3f} px (max {:.3f}), {:.1f} mm (max {:.1f})\n",
+      survey_found, calib_rms_px, calib_max_px, calib_rms_mm, calib_max_mm);
   for (const SurveyTargetQa& t : survey) {
     if (t.found)
-      s << fmt::format("  {}: at ({:.2f}, {:.2f}) px, score {:.2f}, residual {:.3f} px, {:.1f} mm{}\n", t.name, t.px.x(),
-                       t.px.y(), t.score, t.residual_px, t.residual_mm, t.inverted ? ", other quadrant phase" : "");
+      s << fmt::format("  {}: at ({:.2f}, {:.2f}) px, score {:.2f}, residual {:.3f} px, {:.1f} mm{}\n",
+                       t.name, t.px.x(), t.px.y(), t.score, t.residual_px, t.residual_mm,
+                       t.inverted ? ", other quadrant phase" : "");
     else
-      s << fmt::format("  {}: NOT FOUND within {:.0f} px of ({:.1f}, {:.1f}): {}\n", t.name, t.search_px, t.guess_px.x(),
-                       t.guess_px.y(), t.reason);
+      s << fmt::format("  {}: NOT FOUND within {:.0f} px of ({:.1f}, {:.1f}): {}\n", t.name, t.search_px,
+                       t.guess_px.x(), t.guess_px.y(), t.reason);
   }
-  s << fmt::format("focal length: {:.1f} px ({})\n", focal_px, focal_estimated ? "estimated from the survey" : "from case.yaml");
+  s << fmt::format("focal length: {:.1f} px ({})\n", focal_px,
+                   focal_estimated ? "estimated from the survey" : "from case.yaml");
   if (!rest_targets.empty()) {
-    s << fmt::format("seat at rest: C at C0, pitch {:.1f} deg (searched {:.1f} to {:.1f}{}), mean score {:.2f}\n",
-                     rest_pitch_deg, rest_pitch_lo_deg, rest_pitch_hi_deg,
-                     rest_pitch_expected_deg ? fmt::format(" around {:.1f}", *rest_pitch_expected_deg) : "", rest_score);
+    s << fmt::format(
+        "seat at rest: C at C0, pitch {:.1f} deg (searched {:.1f} to {:.1f}{}), mean score {:.2f}\n",
+        rest_pitch_deg, rest_pitch_lo_deg, rest_pitch_hi_deg,
+        rest_pitch_expected_deg ? fmt::format(" around {:.1f}", *rest_pitch_expected_deg) : "", rest_score);
     for (const RestTargetQa& t : rest_targets)
-      s << fmt::format("  {}: looked for at ({:.1f}, {:.1f}) px, score {:.2f}{}\n", t.name, t.predicted_px.x(),
-                       t.predicted_px.y(), t.score, t.inverted ? ", other quadrant phase" : "");
+      s << fmt::format("  {}: looked for at ({:.1f}, {:.1f}) px, score {:.2f}{}\n", t.name,
+                       t.predicted_px.x(), t.predicted_px.y(), t.score,
+                       t.inverted ? ", other quadrant phase" : "");
   }
-  s << fmt::format("ignition frame: {:.2f} ({})\n", ignition_frame, ignition_from_flash ? "found from the flash" : "from case.yaml");
-  s << fmt::format("frames: {} read of {} announced, {} unreadable; {} measured, {} of them suspect\n", frames_read,
-                   frames_expected, frames_unreadable, measured, suspect);
+  s << fmt::format("ignition frame: {:.2f} ({})\n", ignition_frame,
+                   ignition_from_flash ? "found from the flash" : "from case.yaml");
+  s << fmt::format("frames: {} read of {} announced, {} unreadable; {} measured, {} of them suspect\n",
+                   frames_read, frames_expected, frames_unreadable, measured, suspect);
   s << fmt::format("target noise (pooled): {:.3f} px\n", sigma_px);
   if (size_noise.size() > 1)
     for (const SizeNoiseQa& q : size_noise)
-      s << fmt::format("  targets of radius {:.3f} m ({}): {:.3f} px\n", q.radius_m, fmt::join(q.targets, ", "),
-                       q.noise_px);
+      s << fmt::format("  targets of radius {:.3f} m ({}): {:.3f} px\n", q.radius_m,
+                       fmt::join(q.targets, ", "), q.noise_px);
   s << "duplicate frames: " << duplicate_frames.size();
   for (int f : duplicate_frames) s << " " << f;
   s << "\ndropped frames after: " << dropped_after_frames.size();
@@ -1737,7 +1797,8 @@ DigitiseResult Digitise(const cases::Case& c, const DigitiseOptions& opt, const 
   FilmReader film(c.dir / c.film_file);
   qa.frames_expected = film.AnnouncedFrames();
   std::vector<cases::FrameTimestamp> stamps;
-  if (std::filesystem::exists(c.dir / "timestamps.csv")) stamps = cases::ReadTimestamps(c.dir / "timestamps.csv");
+  if (std::filesystem::exists(c.dir / "timestamps.csv"))
+    stamps = cases::ReadTimestamps(c.dir / "timestamps.csv");
 
   cv::Mat gray = FirstFrame(&film, opt.max_consecutive_read_failures);
   Calibration cal;
@@ -1768,7 +1829,8 @@ DigitiseResult Digitise(const cases::Case& c, const DigitiseOptions& opt, const 
         result.frames.push_back(fr);
         stats.resize(result.frames.size());
         if (++failures > opt.max_consecutive_read_failures) {
-          qa.notes.push_back(fmt::format("film unreadable from frame {} on: taken as its end", fr.frame - failures + 1));
+          qa.notes.push_back(
+              fmt::format("film unreadable from frame {} on: taken as its end", fr.frame - failures + 1));
           break;
         }
         continue;
@@ -1785,7 +1847,8 @@ DigitiseResult Digitise(const cases::Case& c, const DigitiseOptions& opt, const 
     fr.brightness = cv::mean(gray(cv::Rect(0, 0, gray.cols, gray.rows / 2 * 2)))[0];
     FitStats st;
     // A repeat, byte for byte: a real sensor never gives this.
-    if (!prev_gray.empty() && prev_gray.size() == gray.size() && cv::norm(gray, prev_gray, cv::NORM_INF) == 0) {
+    if (!prev_gray.empty() && prev_gray.size() == gray.size() &&
+        cv::norm(gray, prev_gray, cv::NORM_INF) == 0) {
       fr.duplicate = true;
       fr.reason = "duplicate of the previous frame";
       ++dup_count;
@@ -1828,8 +1891,9 @@ TrackTable TableOf(const cases::Case& c, const std::vector<TrackPoint>& tracks, 
       std::string known;
       for (const auto& [n, j] : seat) known += (known.empty() ? "" : ", ") + n;
       for (const auto& [n, k] : survey) known += ", " + n;
-      throw InputError(name + ":" + std::to_string(p.line),
-                       "target '" + p.target + "' is not in case.yaml (its targets and survey: " + known + ")");
+      throw InputError(
+          name + ":" + std::to_string(p.line),
+          "target '" + p.target + "' is not in case.yaml (its targets and survey: " + known + ")");
     }
   }
   if (t.seat.empty()) throw InputError(name, "no seat target is tracked in any frame");
@@ -1854,7 +1918,8 @@ std::vector<std::optional<Eigen::Vector2d>> SurveyMedians(const cases::Case& c, 
 // the case's image guesses, in that order.
 Calibration CalibrateForTracks(const cases::Case& c, const TrackTable& t, DigitiseQa* qa) {
   std::vector<std::optional<Eigen::Vector2d>> px = SurveyMedians(c, t);
-  const int tracked = static_cast<int>(std::count_if(px.begin(), px.end(), [](auto& p) { return p.has_value(); }));
+  const int tracked =
+      static_cast<int>(std::count_if(px.begin(), px.end(), [](auto& p) { return p.has_value(); }));
   const std::filesystem::path film = c.dir / c.film_file;
   const bool have_film = std::filesystem::is_regular_file(film) || std::filesystem::is_directory(film);
   cv::Mat gray;
@@ -1865,19 +1930,24 @@ Calibration CalibrateForTracks(const cases::Case& c, const TrackTable& t, Digiti
   if (tracked < 2)
     qa->notes.push_back("fewer than 2 survey targets tracked: camera shake, if any, is left in the pose");
   if (tracked < 4 && have_film) {
-    qa->notes.push_back(fmt::format("{} survey targets tracked: the survey is found in the film's first frame", tracked));
+    qa->notes.push_back(
+        fmt::format("{} survey targets tracked: the survey is found in the film's first frame", tracked));
     return Calibrate(c, gray, qa);
   }
   if (!have_film && !c.camera)
-    throw InputError((c.dir / "case.yaml").string() + ": camera",
-                     "needed to import tracks when the case folder has no film (its size and the principal point)");
-  const cv::Size image = have_film ? gray.size() : cv::Size(static_cast<int>(2 * c.camera->cx + 1),
-                                                              static_cast<int>(2 * c.camera->cy + 1));
+    throw InputError(
+        (c.dir / "case.yaml").string() + ": camera",
+        "needed to import tracks when the case folder has no film (its size and the principal point)");
+  const cv::Size image =
+      have_film ? gray.size()
+                : cv::Size(static_cast<int>(2 * c.camera->cx + 1), static_cast<int>(2 * c.camera->cy + 1));
   if (tracked < 4) {
-    qa->notes.push_back(fmt::format("{} survey targets tracked: case.yaml's u_px/v_px are taken as measured", tracked));
+    qa->notes.push_back(
+        fmt::format("{} survey targets tracked: case.yaml's u_px/v_px are taken as measured", tracked));
     for (size_t k = 0; k < c.survey.size(); ++k)
-      px[k] = c.survey[k].u_px && c.survey[k].v_px ? std::optional<Eigen::Vector2d>({*c.survey[k].u_px, *c.survey[k].v_px})
-                                                   : std::nullopt;
+      px[k] = c.survey[k].u_px && c.survey[k].v_px
+                  ? std::optional<Eigen::Vector2d>({*c.survey[k].u_px, *c.survey[k].v_px})
+                  : std::nullopt;
   }
   return CalibrateOnPixels(c, px, image, qa);
 }
@@ -1905,7 +1975,8 @@ FitStats FitTrackedFrame(const cases::Case& c, const Calibration& cal, const Tra
       d.measured = true;
       d.px = {p->u_px, p->v_px};
       used.push_back(j);
-      seen.emplace_back(static_cast<float>(p->u_px - fr->shake_px.x()), static_cast<float>(p->v_px - fr->shake_px.y()));
+      seen.emplace_back(static_cast<float>(p->u_px - fr->shake_px.x()),
+                        static_cast<float>(p->v_px - fr->shake_px.y()));
       all_sigma = all_sigma && p->sigma_px.has_value();
       ss_sigma += p->sigma_px.value_or(0) * p->sigma_px.value_or(0);
     }
@@ -1940,15 +2011,19 @@ DigitiseResult DigitiseTracks(const cases::Case& c, const std::vector<TrackPoint
   if (c.targets.empty()) throw InputError(where + ": targets", "no seat targets");
   if (!(c.fps > 0)) throw InputError(where + ": film.fps", "must be > 0");
   if (!c.ignition_frame)
-    throw InputError(where + ": film.ignition_frame", "needed to import tracks (without the film there is no flash to find it)");
+    throw InputError(where + ": film.ignition_frame",
+                     "needed to import tracks (without the film there is no flash to find it)");
   const TrackTable table = TableOf(c, tracks, tracks_name);
   DigitiseResult result;
   DigitiseQa& qa = result.qa;
   const Calibration cal = CalibrateForTracks(c, table, &qa);
   std::vector<cases::FrameTimestamp> stamps;
-  if (std::filesystem::exists(c.dir / "timestamps.csv")) stamps = cases::ReadTimestamps(c.dir / "timestamps.csv");
-  const int first = std::min(table.seat.begin()->first, table.survey.empty() ? INT_MAX : table.survey.begin()->first);
-  const int last = std::max(table.seat.rbegin()->first, table.survey.empty() ? -1 : table.survey.rbegin()->first);
+  if (std::filesystem::exists(c.dir / "timestamps.csv"))
+    stamps = cases::ReadTimestamps(c.dir / "timestamps.csv");
+  const int first =
+      std::min(table.seat.begin()->first, table.survey.empty() ? INT_MAX : table.survey.begin()->first);
+  const int last =
+      std::max(table.seat.rbegin()->first, table.survey.empty() ? -1 : table.survey.rbegin()->first);
   Eigen::Vector3d state(0, 0, opt.rest_pitch_deg.value_or(0));
   std::vector<FitStats> stats;
   for (int frame = first; frame <= last; ++frame) {

@@ -5,27 +5,26 @@
 // standard deviation per frame. A target under smoke or flame gives no
 // measurement and a reason, never its last value.
 
+#include <Eigen/Core>
+#include <cmath>
 #include <filesystem>
 #include <functional>
-#include <cmath>
 #include <map>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
-
+#include "case/case_file.h"
 #include "common/input_error.h"
 #include "digitised/digitised_csv.h"
-#include "case/case_file.h"
 #include "footage/tracks_csv.h"
 
 namespace ejectid::footage {
 
 struct DigitiseOptions {
-  double min_score = 0.55;         // normalised cross-correlation to accept a target
-  double max_ambiguity = 0.93;     // second peak / first peak above this: ambiguous
+  double min_score = 0.55;      // normalised cross-correlation to accept a target
+  double max_ambiguity = 0.93;  // second peak / first peak above this: ambiguous
   // ... unless the first peak lies within this of a seat target's prediction
   // and the second 2x this farther: the prediction from the last fits is
   // good to ~0.5 px. A parachute's riser and pack beside the oracle's range-b
@@ -36,16 +35,16 @@ struct DigitiseOptions {
   double suspect_contrast = 0.75;  // below: measured, but the frame is suspect
   double min_search_px = 4;        // search radius around the prediction
   double max_search_px = 16;
-  double outlier_sigma = 5;        // a target this far off the rigid fit is dropped
-  double shutter = 0.5;            // assumed exposure, fraction of a frame, for blur templates
+  double outlier_sigma = 5;               // a target this far off the rigid fit is dropped
+  double shutter = 0.5;                   // assumed exposure, fraction of a frame, for blur templates
   int max_consecutive_read_failures = 8;  // then the film is taken to end
   // The seat's pitch at rest (the seat definition's phi_es plus the
   // aircraft's pitch), deg; nullopt: searched over the whole circle.
   std::optional<double> rest_pitch_deg;
   double rest_pitch_window_deg = 10;  // searched within this of rest_pitch_deg
   double rest_pitch_step_deg = 2;     // the search's step
-  double rest_min_score = 0.7;  // at rest, at least two targets (or all, if fewer) match this well
-  double max_noise_px = 1.0;    // pooled rigid-fit residual above this: the layout does not fit the film
+  double rest_min_score = 0.7;        // at rest, at least two targets (or all, if fewer) match this well
+  double max_noise_px = 1.0;  // pooled rigid-fit residual above this: the layout does not fit the film
   std::filesystem::path overlay_file;  // film with the detections drawn; empty: none
   std::filesystem::path frames_dir;    // a few PNG frames with detections; empty: none
   // The first frame with the survey found and where the seat was looked for
@@ -69,8 +68,8 @@ struct FrameResult {
   int exposure = 0;  // frame counter corrected for duplicates and drops
   double t_s = 0;
   bool read = false, duplicate = false, measured = false, suspect = false;
-  std::string reason;  // not measured or suspect: why
-  std::vector<TargetDetection> targets;  // one per case target
+  std::string reason;                                   // not measured or suspect: why
+  std::vector<TargetDetection> targets;                 // one per case target
   Eigen::Vector3d x_z_theta = Eigen::Vector3d::Zero();  // m, m, deg
   Eigen::Vector3d sigma = Eigen::Vector3d::Zero();
   double brightness = 0;
@@ -109,11 +108,11 @@ struct SizeNoiseQa {
 };
 
 struct DigitiseQa {
-  std::vector<SurveyTargetQa> survey;  // one per case survey target
-  std::optional<double> rest_pitch_expected_deg;  // from the options; nullopt: none given
+  std::vector<SurveyTargetQa> survey;                   // one per case survey target
+  std::optional<double> rest_pitch_expected_deg;        // from the options; nullopt: none given
   double rest_pitch_lo_deg = 0, rest_pitch_hi_deg = 0;  // the range searched
-  double rest_pitch_deg = 0;                          // the best found
-  double rest_score = 0;                              // mean target score there
+  double rest_pitch_deg = 0;                            // the best found
+  double rest_score = 0;                                // mean target score there
   std::vector<RestTargetQa> rest_targets;
   std::optional<DigitiseStage> failed_stage;
   std::string failure;  // what stopped it, and what to check
@@ -165,9 +164,10 @@ using ProgressCallback = std::function<void(int done, int total)>;
 // Throws ejectid::InputError for a film that cannot be opened or read at
 // all, a survey with fewer than 4 targets (or 4 image guesses) or a
 // degenerate survey; DigitiseFailed (with what was found) for a survey not
-// found in the first frame or a seat not found at rest. A film damaged part-way is digitised up to where it can be
-// read, and the rest reported in the QA.
-DigitiseResult Digitise(const cases::Case& c, const DigitiseOptions& opt, const ProgressCallback& progress = {});
+// found in the first frame or a seat not found at rest. A film damaged part-way is digitised up to where it
+// can be read, and the rest reported in the QA.
+DigitiseResult Digitise(const cases::Case& c, const DigitiseOptions& opt,
+                        const ProgressCallback& progress = {});
 
 // The record from pixel tracks another tool made (footage/tracks_csv.h),
 // through Digitise's calibration, rigid fit and sigmas (the frames numbered

@@ -1,10 +1,10 @@
 // Frames digitised per second at the render's frame size, one core, and
 // the ratio to decoding the same film alone, timed in the same run:
 //   build/footage/digitise_benchmark --benchmark_min_time=1
+#include <benchmark/benchmark.h>
+
 #include <chrono>
 #include <filesystem>
-
-#include <benchmark/benchmark.h>
 #include <opencv2/core.hpp>
 
 #include "footage/digitise.h"
@@ -23,7 +23,8 @@ const cases::Case& BenchmarkCase() {
     opt.duration_s = 0.3;
     cases::FlightCondition flight;
     flight.altitude_m = 2.6;
-    RenderFilm(DefaultCase(flight, opt), AnalyticZeroZeroPose, DefaultEvents(), opt, root / "case", root / "truth");
+    RenderFilm(DefaultCase(flight, opt), AnalyticZeroZeroPose, DefaultEvents(), opt, root / "case",
+               root / "truth");
     return cases::ReadCase(root / "case");
   }();
   return c;

@@ -1,19 +1,18 @@
 #include "footage/digitise.h"
 
-#include <algorithm>
-#include <array>
-#include <cmath>
-#include <iostream>
-#include <fstream>
-#include <functional>
-#include <map>
-#include <sstream>
-
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <Eigen/Geometry>
-#include <gtest/gtest.h>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <iostream>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "common/input_error.h"
 #include "footage/film_reader.h"
@@ -121,8 +120,8 @@ TEST(DigitiseClean, TargetCentresWithinATenthOfAPixel) {
   const Rendered r = RenderAndDigitise("clean", opt);
   const std::vector<double> err = CentreErrors(r);
   ASSERT_GT(err.size(), 400u);
-  std::cout << "clean film: centre error " << Rms(err) << " px RMS (" << err.size() << " centres), calibration "
-            << r.result.qa.calib_rms_px << " px RMS\n";
+  std::cout << "clean film: centre error " << Rms(err) << " px RMS (" << err.size()
+            << " centres), calibration " << r.result.qa.calib_rms_px << " px RMS\n";
   EXPECT_LE(Rms(err), 0.10);
   EXPECT_LT(r.result.qa.calib_rms_px, 0.1);
 }
@@ -171,8 +170,8 @@ void CheckPositionAndPitchOfC() {
   ASSERT_GT(ex.size(), 500u);
   std::vector<double> pos;
   for (size_t i = 0; i < ex.size(); ++i) pos.push_back(std::hypot(ex[i], ez[i]));
-  std::cout << "C: " << 1e3 * Rms(pos) << " mm RMS (x " << 1e3 * Rms(ex) << ", z " << 1e3 * Rms(ez) << "), pitch "
-            << Rms(eth) << " deg RMS over " << ex.size() << " ok samples\n";
+  std::cout << "C: " << 1e3 * Rms(pos) << " mm RMS (x " << 1e3 * Rms(ex) << ", z " << 1e3 * Rms(ez)
+            << "), pitch " << Rms(eth) << " deg RMS over " << ex.size() << " ok samples\n";
   EXPECT_LE(Rms(pos), 0.01);
   EXPECT_LE(Rms(eth), 0.3);
 }
@@ -244,7 +243,8 @@ void CheckHeavySmokeLeftOutOrSuspect() {
   int heavy = 0;
   for (const auto& [frame, truth] : r_->truth.frames) {
     bool smoky = false;
-    for (const cases::SeatTarget& t : r_->c.targets) smoky = smoky || r_->truth.targets.at({frame, t.name}).visible < 0.5;
+    for (const cases::SeatTarget& t : r_->c.targets)
+      smoky = smoky || r_->truth.targets.at({frame, t.name}).visible < 0.5;
     if (!smoky) continue;
     ++heavy;
     auto it = by_frame.find(frame);
@@ -352,7 +352,8 @@ class DigitiseDamaged : public ::testing::Test {
     opt.duration_s = 0.06;
     cases::FlightCondition flight;
     flight.altitude_m = 2.6;
-    RenderFilm(DefaultCase(flight, opt), AnalyticZeroZeroPose, DefaultEvents(), opt, root_ / "case", root_ / "truth");
+    RenderFilm(DefaultCase(flight, opt), AnalyticZeroZeroPose, DefaultEvents(), opt, root_ / "case",
+               root_ / "truth");
     c_ = cases::ReadCase(root_ / "case");
   }
   void TearDown() override { std::filesystem::remove_all(root_); }
@@ -480,8 +481,8 @@ TEST_F(DigitiseDamaged, TheSurveyIsFoundFromARoughCameraPosition) {
   const DigitiseResult reference = Digitise(c_, DigitiseOptions{});
   cases::Case blind = c_;
   for (cases::SurveyTarget& s : blind.survey) s.u_px.reset(), s.v_px.reset();
-  const FoundSurvey found = FindSurvey(blind, gray, RenderOptions{}.camera.p_WK + Eigen::Vector3d(1.5, -1, 1), 0,
-                                       SurveyFinderOptions{});
+  const FoundSurvey found = FindSurvey(blind, gray, RenderOptions{}.camera.p_WK + Eigen::Vector3d(1.5, -1, 1),
+                                       0, SurveyFinderOptions{});
   EXPECT_TRUE(found.not_found.empty());
   ASSERT_EQ(reference.qa.survey.size(), found.c.survey.size());
   for (size_t i = 0; i < found.c.survey.size(); ++i) {
@@ -502,7 +503,8 @@ TEST_F(DigitiseDamaged, OverlayAndFramesAreWritten) {
   const DigitiseResult r = Digitise(c_, opt, [&calls](int, int) { ++calls; });
   EXPECT_GT(std::filesystem::file_size(opt.overlay_file), 1000u);
   int pngs = 0;
-  for (const auto& e : std::filesystem::directory_iterator(opt.frames_dir)) pngs += e.path().extension() == ".png";
+  for (const auto& e : std::filesystem::directory_iterator(opt.frames_dir))
+    pngs += e.path().extension() == ".png";
   EXPECT_GE(pngs, 3);
   EXPECT_EQ(calls, r.qa.frames_read);
 }

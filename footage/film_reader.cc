@@ -1,7 +1,6 @@
 #include "footage/film_reader.h"
 
 #include <algorithm>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -28,7 +27,8 @@ FilmReader::FilmReader(const std::filesystem::path& film) : path_(film) {
   } catch (const cv::Exception& e) {
     throw InputError(film.string(), std::string("cannot open the film: ") + e.what());
   }
-  if (!capture_.isOpened()) throw InputError(film.string(), "cannot open the film (not a video OpenCV's FFmpeg backend reads)");
+  if (!capture_.isOpened())
+    throw InputError(film.string(), "cannot open the film (not a video OpenCV's FFmpeg backend reads)");
   const double n = capture_.get(cv::CAP_PROP_FRAME_COUNT);
   announced_ = n > 0 && n < 1e8 ? static_cast<int>(n) : 0;
 }

@@ -4,11 +4,10 @@
 // or a folder of numbered PNG/JPEG frames.
 
 #include <filesystem>
-#include <string>
-#include <vector>
-
 #include <opencv2/core.hpp>
 #include <opencv2/videoio.hpp>
+#include <string>
+#include <vector>
 
 namespace ejectid::footage {
 

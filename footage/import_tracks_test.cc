@@ -1,5 +1,7 @@
 // `import`'s pose from pixel tracks against the digitiser's on one film:
 // tracks made from the film's true target pixels plus noise.
+#include <fmt/format.h>
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -9,9 +11,6 @@
 #include <map>
 #include <random>
 #include <sstream>
-
-#include <fmt/format.h>
-#include <gtest/gtest.h>
 
 #include "footage/digitise.h"
 #include "footage/render.h"
@@ -25,7 +24,7 @@ namespace fs = std::filesystem;
 struct Film {
   fs::path root;
   cases::Case c;
-  std::string targets_csv;  // truth: frame,target,u_px,v_px,visible_fraction
+  std::string targets_csv;               // truth: frame,target,u_px,v_px,visible_fraction
   std::map<int, Eigen::Vector3d> truth;  // frame -> x, z, theta
 };
 
@@ -43,7 +42,8 @@ const Film& RenderedFilm() {
     opt.shake_px = 0;
     cases::FlightCondition flight;
     flight.altitude_m = 2.6;
-    RenderFilm(DefaultCase(flight, opt), AnalyticZeroZeroPose, DefaultEvents(), opt, f.root / "case", f.root / "truth");
+    RenderFilm(DefaultCase(flight, opt), AnalyticZeroZeroPose, DefaultEvents(), opt, f.root / "case",
+               f.root / "truth");
     f.c = cases::ReadCase(f.root / "case");
     std::ifstream in(f.root / "truth" / "targets.csv");
     std::stringstream ss;
@@ -55,7 +55,8 @@ const Film& RenderedFilm() {
     while (std::getline(traj, line)) {
       int frame = 0;
       double t = 0, x = 0, z = 0, th = 0;
-      if (std::sscanf(line.c_str(), "%d,%lf,%lf,%lf,%lf", &frame, &t, &x, &z, &th) == 5) f.truth[frame] = {x, z, th};
+      if (std::sscanf(line.c_str(), "%d,%lf,%lf,%lf,%lf", &frame, &t, &x, &z, &th) == 5)
+        f.truth[frame] = {x, z, th};
     }
     return f;
   }();
@@ -76,8 +77,10 @@ std::vector<TrackPoint> NoisyTracks(const Film& f, bool with_survey, double nois
     char name[64];
     int frame = 0;
     double u = 0, v = 0, vis = 0;
-    if (std::sscanf(line.c_str(), "%d,%63[^,],%lf,%lf,%lf", &frame, name, &u, &v, &vis) != 5 || vis < 0.98) continue;
-    const bool seat = std::any_of(f.c.targets.begin(), f.c.targets.end(), [&](auto& t) { return t.name == name; });
+    if (std::sscanf(line.c_str(), "%d,%63[^,],%lf,%lf,%lf", &frame, name, &u, &v, &vis) != 5 || vis < 0.98)
+      continue;
+    const bool seat =
+        std::any_of(f.c.targets.begin(), f.c.targets.end(), [&](auto& t) { return t.name == name; });
     if (!seat && !with_survey) continue;
     out << fmt::format("{},{},{:.4f},{:.4f}\n", frame, name, u + n(rng), v + n(rng));
   }
@@ -154,7 +157,8 @@ TEST(ImportTracksBadInput, ATargetTheCaseDoesNotNameIsRefusedWithItsLine) {
     DigitiseTracks(f.c, tracks, "tracks.csv", DigitiseOptions{});
     FAIL() << "accepted an unknown target";
   } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()).rfind("tracks.csv:3: target 'helmet' is not in case.yaml", 0), 0u) << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind("tracks.csv:3: target 'helmet' is not in case.yaml", 0), 0u)
+        << e.what();
   }
   cases::Case no_ignition = f.c;
   no_ignition.ignition_frame.reset();

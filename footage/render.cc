@@ -1,32 +1,31 @@
 #include "footage/render.h"
 
+#include <fmt/format.h>
+#include <glog/logging.h>
+
 #include <algorithm>
 #include <cmath>
 #include <condition_variable>
 #include <deque>
 #include <fstream>
 #include <mutex>
-#include <random>
-#include <sstream>
-#include <thread>
-
-#include <fmt/format.h>
-#include <glog/logging.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
+#include <random>
+#include <sstream>
+#include <thread>
 
 #include "common/atomic_write.h"
 #include "common/input_error.h"
+#include "common/units.h"
 #include "footage/camera_model.h"
 #include "footage/seat_drawing.h"
-#include "common/units.h"
 
 namespace ejectid::footage {
 namespace {
-
 
 // Taps (for cv::sepFilter2D) that move an image by `shift` px along one
 // axis: Lanczos-4 interpolation, exact for content the lens has blurred.
@@ -199,8 +198,8 @@ struct Renderer {
       const int r = static_cast<int>((q - p).norm() * 1.5) + 4;
       boards.emplace_back(static_cast<int>(p.x()) - r, static_cast<int>(p.y()) - r, 2 * r, 2 * r);
       const Eigen::Vector2d g = cam.Project({t.x_m, 0, -c.flight.altitude_m});
-      boards.emplace_back(static_cast<int>(g.x()) - 4, static_cast<int>(std::min(p.y(), g.y())),
-                          8, static_cast<int>(std::abs(g.y() - p.y())) + 2);
+      boards.emplace_back(static_cast<int>(g.x()) - 4, static_cast<int>(std::min(p.y(), g.y())), 8,
+                          static_cast<int>(std::abs(g.y() - p.y())) + 2);
     }
     for (int v = 0; v < h; ++v) {
       for (int u = 0; u < w; ++u) {
@@ -325,7 +324,8 @@ struct Renderer {
   }
 
   // Smoke optical depth at a pixel, at time t.
-  double SmokeDepth(double u, double v, double t_s, const std::vector<std::pair<Eigen::Vector2d, double>>& disc,
+  double SmokeDepth(double u, double v, double t_s,
+                    const std::vector<std::pair<Eigen::Vector2d, double>>& disc,
                     const std::vector<double>& dens, const std::vector<double>& offs) const {
     double tau = 0;
     for (size_t i = 0; i < disc.size(); ++i) {
@@ -350,8 +350,7 @@ struct Renderer {
       const double age = t_s - p.t_born;
       if (age <= 0) continue;
       const double decay = std::exp(-age / 0.12);  // the puff slows in the air
-      const Eigen::Vector3d p_W =
-          p.p_W0 + p.v_W0 * 0.12 * (1 - decay) + Eigen::Vector3d(0.6, 0, 0.8) * age;
+      const Eigen::Vector3d p_W = p.p_W0 + p.v_W0 * 0.12 * (1 - decay) + Eigen::Vector3d(0.6, 0, 0.8) * age;
       const double radius = p.radius0 + 2.2 * std::sqrt(age);
       const double density = p.density * std::pow(p.radius0 / radius, 2.0) * std::exp(-age / 1.5);
       if (density < 0.02) continue;
@@ -428,8 +427,8 @@ struct Renderer {
         const Eigen::Vector3d v_seat = (q.p_WC - p.p_WC) / 1e-3;
         SmokePuff puff;
         puff.t_born = t;
-        puff.p_W0 = p.p_WC + p.R_WS * e.p_S_source +
-                    Eigen::Vector3d(0.15 * g(rng), 0.15 * g(rng), 0.15 * g(rng));
+        puff.p_W0 =
+            p.p_WC + p.R_WS * e.p_S_source + Eigen::Vector3d(0.15 * g(rng), 0.15 * g(rng), 0.15 * g(rng));
         const Eigen::Vector3d exhaust = p.R_WS * e.flame_dir_S * (e.flame_length_m > 0 ? 25.0 : 6.0);
         puff.v_W0 = 0.5 * v_seat + exhaust + Eigen::Vector3d(3 * g(rng), 0.5 * g(rng), 3 * g(rng));
         puff.radius0 = e.smoke_radius_m * (0.7 + 0.3 * std::abs(g(rng)));
@@ -452,7 +451,8 @@ class SensorNoise {
     cvrng.fill(pool_, cv::RNG::NORMAL, 0.0, 1.0);
     for (int i = 0; i < 1024; ++i) {
       const double signal = i * 0.5;
-      sigma_[i] = static_cast<float>(std::sqrt(o.read_noise_dn * o.read_noise_dn + o.shot_noise_gain * signal));
+      sigma_[i] =
+          static_cast<float>(std::sqrt(o.read_noise_dn * o.read_noise_dn + o.shot_noise_gain * signal));
     }
   }
   void AddTo(const cv::Mat1f& img, cv::Mat1b& out, std::mt19937& rng) const {
@@ -485,7 +485,9 @@ double Wrap180(double a) {
 }
 
 void CheckOptions(const RenderOptions& o) {
-  auto bad = [](const char* field, const std::string& why) { throw InputError(std::string("render options: ") + field, why); };
+  auto bad = [](const char* field, const std::string& why) {
+    throw InputError(std::string("render options: ") + field, why);
+  };
   if (o.width_px < 64 || o.height_px < 64 || o.width_px > 8192 || o.height_px > 8192)
     bad("frame size", "out of 64..8192 px");
   if (!(o.fps > 0 && o.fps <= 1e5)) bad("fps", "must be in (0, 1e5]");
@@ -652,7 +654,8 @@ void SetUpCamera(const RenderOptions& opt, Renderer* r) {
   r->cam.R_KW = LookAt(opt.camera.p_WK, opt.camera.p_W_look);
   r->map.Build(r->cam, opt.width_px, opt.height_px);
   r->BuildBackground();
-  if (opt.optics_blur_px > 0) cv::GaussianBlur(r->background, r->background, cv::Size(0, 0), opt.optics_blur_px);
+  if (opt.optics_blur_px > 0)
+    cv::GaussianBlur(r->background, r->background, cv::Size(0, 0), opt.optics_blur_px);
 }
 
 // What the range writes in case.yaml: survey image guesses a few px off,
@@ -664,7 +667,10 @@ void DeclareCase(const RenderOptions& opt, const PinholeCamera& cam, std::mt1993
     s.u_px = std::round((px.x() + opt.survey_guess_px * gauss(rng)) * 10) / 10;
     s.v_px = std::round((px.y() + opt.survey_guess_px * gauss(rng)) * 10) / 10;
   }
-  if (opt.write_ignition_frame) c->ignition_frame = opt.pre_roll_s * opt.fps; else c->ignition_frame.reset();
+  if (opt.write_ignition_frame)
+    c->ignition_frame = opt.pre_roll_s * opt.fps;
+  else
+    c->ignition_frame.reset();
   if (opt.write_intrinsics) {
     cases::CameraIntrinsics k;
     k.fx = cam.fx;
@@ -688,7 +694,8 @@ std::vector<SeatPose> ExposurePoses(const std::function<SeatPose(double t_s)>& p
     double motion = 0;
     for (const cases::SeatTarget& t : c.targets) {
       const Eigen::Vector3d p_S(t.x_es_m, t.y_es_m, t.z_es_m);
-      motion = std::max(motion, (cam.Project(a.p_WC + a.R_WS * p_S) - cam.Project(b.p_WC + b.R_WS * p_S)).norm());
+      motion =
+          std::max(motion, (cam.Project(a.p_WC + a.R_WS * p_S) - cam.Project(b.p_WC + b.R_WS * p_S)).norm());
     }
     n_t = std::clamp(static_cast<int>(std::ceil(motion / 0.25)), 1, 16);
   }
@@ -725,8 +732,8 @@ cv::Mat1b ExposeFrame(const RenderOptions& opt, Renderer& r, const std::vector<S
   r.DrawSmoke(img, t_mid, *flash);
   if (*flash > 1e-4) img = img * (1 + 0.6 * *flash) + 255.0 * *flash;
   if (opt.shake_px > 0) {
-    cv::sepFilter2D(img, shaken_img, CV_32F, ShiftKernel(shake.x()), ShiftKernel(shake.y()), cv::Point(-1, -1), 0,
-                    cv::BORDER_REPLICATE);
+    cv::sepFilter2D(img, shaken_img, CV_32F, ShiftKernel(shake.x()), ShiftKernel(shake.y()),
+                    cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
     std::swap(img, shaken_img);
   }
   if (opt.read_noise_dn > 0 || opt.shot_noise_gain > 0) {
@@ -754,7 +761,8 @@ std::vector<std::string> TargetTruthRows(const RenderOptions& opt, const Rendere
     const Eigen::Vector2d px = r.cam.Project(p_W) + offset;
     const double r_px = t.radius_m * r.cam.fx / p_K.z();
     double vis = r.Transmission(px, r_px, t_mid);
-    if (px.x() < r_px || px.y() < r_px || px.x() > opt.width_px - 1 - r_px || px.y() > opt.height_px - 1 - r_px)
+    if (px.x() < r_px || px.y() < r_px || px.x() > opt.width_px - 1 - r_px ||
+        px.y() > opt.height_px - 1 - r_px)
       vis = 0;
     // The flash's glare hides a target as smoke does.
     vis *= std::max(0.0, 1 - 2.5 * flash);
@@ -762,16 +770,18 @@ std::vector<std::string> TargetTruthRows(const RenderOptions& opt, const Rendere
   }
   for (const cases::SurveyTarget& s : c.survey) {
     const Eigen::Vector2d px = r.cam.Project({s.x_m, 0, s.z_m}) + offset;
-    const double vis = r.Transmission(px, s.radius_m * r.cam.fx / r.cam.ToCamera({s.x_m, 0, s.z_m}).z(), t_mid) *
-                       std::max(0.0, 1 - 2.5 * flash);
+    const double vis =
+        r.Transmission(px, s.radius_m * r.cam.fx / r.cam.ToCamera({s.x_m, 0, s.z_m}).z(), t_mid) *
+        std::max(0.0, 1 - 2.5 * flash);
     rows.push_back(fmt::format(",{},{:.4f},{:.4f},{:.3f}\n", s.name, px.x(), px.y(), vis));
   }
   return rows;
 }
 
 // film.json: what the renderer did (options, frame faults, events, camera).
-nlohmann::json FilmJson(const RenderOptions& opt, const std::vector<FilmEvent>& events, const PinholeCamera& cam,
-                        int frames, int n_exposures, const nlohmann::json& duplicated, const nlohmann::json& dropped) {
+nlohmann::json FilmJson(const RenderOptions& opt, const std::vector<FilmEvent>& events,
+                        const PinholeCamera& cam, int frames, int n_exposures,
+                        const nlohmann::json& duplicated, const nlohmann::json& dropped) {
   nlohmann::json film;
   film["seed"] = opt.seed;
   film["fps"] = opt.fps;
@@ -791,8 +801,12 @@ nlohmann::json FilmJson(const RenderOptions& opt, const std::vector<FilmEvent>& 
   film["shake_px"] = opt.shake_px;
   nlohmann::json smoke = nlohmann::json::array();
   for (const FilmEvent& e : events)
-    smoke.push_back({{"name", e.name}, {"t_s", e.t_s}, {"burn_s", e.burn_s}, {"flash", e.flash},
-                     {"smoke", e.smoke}, {"flame_length_m", e.flame_length_m}});
+    smoke.push_back({{"name", e.name},
+                     {"t_s", e.t_s},
+                     {"burn_s", e.burn_s},
+                     {"flash", e.flash},
+                     {"smoke", e.smoke},
+                     {"flame_length_m", e.flame_length_m}});
   film["events"] = smoke;
   nlohmann::json camera;
   camera["fx"] = cam.fx;

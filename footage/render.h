@@ -7,13 +7,12 @@
 // Deterministic for a seed. Knows nothing of the simulator: the seat's
 // motion comes in as a function of time.
 
+#include <Eigen/Core>
 #include <filesystem>
 #include <functional>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "case/case_file.h"
 
@@ -31,34 +30,34 @@ struct SeatPose {
 // A charge firing: a flash, a flame attached to the seat while it burns,
 // and a smoke source that keeps puffing while it burns.
 struct FilmEvent {
-  std::string name;           // "catapult", "rocket", "headrest"
-  double t_s = 0;             // ignition time
-  double burn_s = 0.05;       // how long flame and smoke are produced
-  double flash = 0.6;         // added brightness at the peak, fraction of white
-  Eigen::Vector3d p_S_source = Eigen::Vector3d::Zero();  // on the seat, seat axes
-  double smoke = 1.0;         // smoke density scale (0: none)
-  double smoke_radius_m = 0.5;  // puff radius when it leaves the source
-  double flame_length_m = 0.0;  // 0: no visible flame
+  std::string name;                                         // "catapult", "rocket", "headrest"
+  double t_s = 0;                                           // ignition time
+  double burn_s = 0.05;                                     // how long flame and smoke are produced
+  double flash = 0.6;                                       // added brightness at the peak, fraction of white
+  Eigen::Vector3d p_S_source = Eigen::Vector3d::Zero();     // on the seat, seat axes
+  double smoke = 1.0;                                       // smoke density scale (0: none)
+  double smoke_radius_m = 0.5;                              // puff radius when it leaves the source
+  double flame_length_m = 0.0;                              // 0: no visible flame
   Eigen::Vector3d flame_dir_S = -Eigen::Vector3d::UnitZ();  // seat axes
 };
 
 // Where the camera stands and what it looks at (world W).
 struct CameraPlacement {
-  Eigen::Vector3d p_WK{1.0, 30.0, 8.0};       // on a tower; m
-  Eigen::Vector3d p_W_look{1.5, 0.0, 14.2};   // on the image centre, m
-  double focal_px = 1060;                     // fx = fy
+  Eigen::Vector3d p_WK{1.0, 30.0, 8.0};            // on a tower; m
+  Eigen::Vector3d p_W_look{1.5, 0.0, 14.2};        // on the image centre, m
+  double focal_px = 1060;                          // fx = fy
   Eigen::Vector2d principal_offset_px{3.0, -2.0};  // from the image centre
-  std::vector<double> dist;  // k1 k2 p1 p2 k3; empty: an ideal lens
+  std::vector<double> dist;                        // k1 k2 p1 p2 k3; empty: an ideal lens
 };
 
 struct RenderOptions {
   unsigned seed = 1;
-  int width_px = 1024;            // portrait: a 30 m climb stays in view
+  int width_px = 1024;  // portrait: a 30 m climb stays in view
   int height_px = 1280;
   double fps = 500;
-  double duration_s = 1.5;        // from ignition
-  double pre_roll_s = 0.0213;     // film before ignition
-  double shutter = 0.5;           // exposure as a fraction of the frame time
+  double duration_s = 1.5;     // from ignition
+  double pre_roll_s = 0.0213;  // film before ignition
+  double shutter = 0.5;        // exposure as a fraction of the frame time
   bool motion_blur = true;
   double optics_blur_px = 0.6;    // Gaussian sigma of the lens PSF
   double read_noise_dn = 1.5;     // sensor noise, 8-bit digital numbers
@@ -68,10 +67,10 @@ struct RenderOptions {
   double shake_corr_frames = 20;  // correlation time of the shake
   double duplicate_rate = 0.004;  // per frame after ignition
   double drop_rate = 0.004;
-  bool write_timestamps = false;  // timestamps.csv in the case
+  bool write_timestamps = false;     // timestamps.csv in the case
   bool write_ignition_frame = true;  // else the digitiser must find the flash
-  bool write_intrinsics = true;   // camera: block in case.yaml
-  double survey_guess_px = 3.0;   // error of the u_px/v_px guesses
+  bool write_intrinsics = true;      // camera: block in case.yaml
+  double survey_guess_px = 3.0;      // error of the u_px/v_px guesses
   CameraPlacement camera;
 };
 
@@ -100,8 +99,7 @@ SeatPose AnalyticZeroZeroPose(double t_s);
 // `opt` is out of range, std::runtime_error if the film cannot be written.
 void RenderFilm(const cases::Case& c, const std::function<SeatPose(double t_s)>& pose_at,
                 const std::vector<FilmEvent>& events, const RenderOptions& opt,
-                const std::filesystem::path& case_dir,
-                const std::filesystem::path& truth_dir);
+                const std::filesystem::path& case_dir, const std::filesystem::path& truth_dir);
 
 // Pitch of a seat attitude (spec: angle from world +x to x_es in the x-z
 // plane), in deg, wrapped to (-180, 180]; callers unwrap over time.

@@ -1,14 +1,13 @@
 #include "footage/render.h"
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <fstream>
-#include <sstream>
-
 #include <Eigen/LU>
-#include <gtest/gtest.h>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/videoio.hpp>
+#include <sstream>
 
 #include "common/input_error.h"
 
@@ -23,12 +22,13 @@ std::string Slurp(const std::filesystem::path& p) {
 }
 
 std::filesystem::path Render(const std::string& name, const RenderOptions& opt) {
-  const auto root =
-      std::filesystem::temp_directory_path() / ("ejectid_render_test_" + name + "_" + std::to_string(getpid()));
+  const auto root = std::filesystem::temp_directory_path() /
+                    ("ejectid_render_test_" + name + "_" + std::to_string(getpid()));
   std::filesystem::remove_all(root);
   cases::FlightCondition flight;
   flight.altitude_m = 2.6;
-  RenderFilm(DefaultCase(flight, opt), AnalyticZeroZeroPose, DefaultEvents(), opt, root / "case", root / "truth");
+  RenderFilm(DefaultCase(flight, opt), AnalyticZeroZeroPose, DefaultEvents(), opt, root / "case",
+             root / "truth");
   return root;
 }
 
@@ -87,7 +87,8 @@ TEST(Render, TheSeatClimbsAndPitchesDown) {
   EXPECT_NEAR(PitchDeg(rest.R_WS), 16.0, 1e-9);
   EXPECT_GT(end.p_WC.z(), 25.0);
   EXPECT_LT(end.p_WC.z(), 40.0);
-  const double rate = (PitchDeg(AnalyticZeroZeroPose(0.6).R_WS) - PitchDeg(AnalyticZeroZeroPose(0.5).R_WS)) / 0.1;
+  const double rate =
+      (PitchDeg(AnalyticZeroZeroPose(0.6).R_WS) - PitchDeg(AnalyticZeroZeroPose(0.5).R_WS)) / 0.1;
   EXPECT_NEAR(rate, -150.0, 5.0);
   EXPECT_NEAR(end.R_WS.determinant(), 1.0, 1e-12);
 }

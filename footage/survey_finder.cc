@@ -1,11 +1,11 @@
 #include "footage/survey_finder.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <complex>
 #include <limits>
-
-#include <fmt/format.h>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -104,8 +104,8 @@ int Assign(const std::vector<Eigen::Vector2d>& predicted, const std::vector<Dete
 // The similarity of the image (rotation, scale, shift) that puts the most
 // predictions on detections, from every pair of far-apart predictions and
 // pair of detections.
-std::vector<int> MatchBySimilarity(const std::vector<Eigen::Vector2d>& predicted, const std::vector<Detection>& det,
-                                   const SurveyFinderOptions& opt) {
+std::vector<int> MatchBySimilarity(const std::vector<Eigen::Vector2d>& predicted,
+                                   const std::vector<Detection>& det, const SurveyFinderOptions& opt) {
   using C = std::complex<double>;
   auto cx = [](const Eigen::Vector2d& p) { return C(p.x(), p.y()); };
   std::vector<std::pair<double, std::pair<int, int>>> pairs;
@@ -126,10 +126,13 @@ std::vector<int> MatchBySimilarity(const std::vector<Eigen::Vector2d>& predicted
             std::abs(std::arg(z)) > opt.max_rotation_deg * kDegToRad)
           continue;
         const C qa = cx(det[a].px);
-        const int n = Assign(predicted, det, [&](const Eigen::Vector2d& p) {
-          const C q = z * (cx(p) - pi) + qa;
-          return Eigen::Vector2d(q.real(), q.imag());
-        }, opt.tolerance_px, &match);
+        const int n = Assign(
+            predicted, det,
+            [&](const Eigen::Vector2d& p) {
+              const C q = z * (cx(p) - pi) + qa;
+              return Eigen::Vector2d(q.real(), q.imag());
+            },
+            opt.tolerance_px, &match);
         if (n > best_n) best_n = n, best_match = match;
       }
   }
@@ -141,7 +144,8 @@ std::vector<int> MatchBySimilarity(const std::vector<Eigen::Vector2d>& predicted
 void SurveyFinderOptions::Check() const {
   if (!(min_score > 0 && min_score < 1)) throw InputError("survey options", "min_score must be in (0, 1)");
   if (!(tolerance_px > 0)) throw InputError("survey options", "tolerance_px must be > 0");
-  if (!(max_rotation_deg > 0 && max_rotation_deg <= 180)) throw InputError("survey options", "max_rotation_deg in (0, 180]");
+  if (!(max_rotation_deg > 0 && max_rotation_deg <= 180))
+    throw InputError("survey options", "max_rotation_deg in (0, 180]");
   if (!(max_scale_ratio >= 1)) throw InputError("survey options", "max_scale_ratio must be >= 1");
   if (max_candidates < 4) throw InputError("survey options", "max_candidates must be >= 4");
   if (!(min_contrast_dn >= 0)) throw InputError("survey options", "min_contrast_dn must be >= 0");
@@ -150,7 +154,8 @@ void SurveyFinderOptions::Check() const {
 FoundSurvey FindSurvey(const cases::Case& c, const cv::Mat& gray, const Eigen::Vector3d& p_WK_rough,
                        double focal_px, const SurveyFinderOptions& opt) {
   opt.Check();
-  if (std::abs(p_WK_rough.y()) < 1) throw InputError("--camera-at", "y must be off the survey's plane y = 0 (the camera stands at +y)");
+  if (std::abs(p_WK_rough.y()) < 1)
+    throw InputError("--camera-at", "y must be off the survey's plane y = 0 (the camera stands at +y)");
   PinholeCamera cam;
   cam.fx = cam.fy = c.camera ? c.camera->fx : focal_px;
   cam.cx = c.camera ? c.camera->cx : (gray.cols - 1) / 2.0;
@@ -181,9 +186,10 @@ FoundSurvey FindSurvey(const cases::Case& c, const cv::Mat& gray, const Eigen::V
       px.emplace_back(static_cast<float>(det[match[i]].px.x()), static_cast<float>(det[match[i]].px.y()));
     }
   if (world.size() < 4)
-    throw InputError("survey", fmt::format("only {} of {} survey targets matched ({} quadrant targets detected in the "
-                                           "first frame); check --camera-at (m, world frame) and the focal length",
-                                           world.size(), c.survey.size(), det.size()));
+    throw InputError("survey",
+                     fmt::format("only {} of {} survey targets matched ({} quadrant targets detected in the "
+                                 "first frame); check --camera-at (m, world frame) and the focal length",
+                                 world.size(), c.survey.size(), det.size()));
   const cv::Mat H = cv::findHomography(world, px, 0);
   if (H.empty()) throw InputError("survey", "the matched targets give no homography (collinear?)");
   std::vector<Eigen::Vector2d> plane;
@@ -209,7 +215,8 @@ FoundSurvey FindSurvey(const cases::Case& c, const cv::Mat& gray, const Eigen::V
     ss += (q - through_h(plane[i])).squaredNorm();
     ++n;
   }
-  if (n < 4) throw InputError("survey", fmt::format("only {} survey targets matched the plane's homography", n));
+  if (n < 4)
+    throw InputError("survey", fmt::format("only {} survey targets matched the plane's homography", n));
   found.rms_px = std::sqrt(ss / n);
   return found;
 }

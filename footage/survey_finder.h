@@ -7,12 +7,11 @@
 // similarity of the image that puts most predicted targets on detections,
 // then the plane's homography through the matched ones.
 
+#include <Eigen/Core>
 #include <filesystem>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <opencv2/core.hpp>
 
 #include "case/case_file.h"
 
@@ -29,7 +28,7 @@ struct SurveyFinderOptions {
 };
 
 struct FoundSurvey {
-  cases::Case c;                      // the case with u_px/v_px of the targets found
+  cases::Case c;                       // the case with u_px/v_px of the targets found
   std::vector<std::string> not_found;  // survey targets with no detection
   int detections = 0;                  // quadrant targets detected in the frame
   double rms_px = 0;                   // of the matched detections about the homography

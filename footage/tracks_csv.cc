@@ -62,16 +62,18 @@ std::vector<TrackPoint> ParsePlainTracks(const std::string& input, const std::st
   const std::vector<std::string> header = Fields(lines[0].second);
   const std::string where0 = name + ":" + std::to_string(lines[0].first);
   const bool with_sigma = header.size() == 5 && header[4] == "sigma_px";
-  if (!(header.size() == 4 || with_sigma) || header[0] != "frame" || header[1] != "target" || header[2] != "u_px" ||
-      header[3] != "v_px")
-    throw InputError(where0, "header: expected 'frame,target,u_px,v_px[,sigma_px]', got '" + Trim(lines[0].second) + "'");
+  if (!(header.size() == 4 || with_sigma) || header[0] != "frame" || header[1] != "target" ||
+      header[2] != "u_px" || header[3] != "v_px")
+    throw InputError(
+        where0, "header: expected 'frame,target,u_px,v_px[,sigma_px]', got '" + Trim(lines[0].second) + "'");
   std::vector<TrackPoint> out;
   std::set<std::pair<int, std::string>> seen;
   for (size_t k = 1; k < lines.size(); ++k) {
     const std::string where = name + ":" + std::to_string(lines[k].first);
     const std::vector<std::string> f = Fields(lines[k].second);
     if (f.size() != header.size())
-      throw InputError(where, "expected " + std::to_string(header.size()) + " fields, got " + std::to_string(f.size()));
+      throw InputError(
+          where, "expected " + std::to_string(header.size()) + " fields, got " + std::to_string(f.size()));
     TrackPoint p;
     p.line = lines[k].first;
     p.frame = WholeNumber(f[0], "frame", where);
@@ -130,13 +132,15 @@ std::vector<TrackPoint> ParseDltdvTracks(const std::string& input, const std::st
     const std::string where = name + ":" + std::to_string(lines[k].first);
     const std::vector<std::string> f = Fields(lines[k].second);
     if (f.size() != header.size())
-      throw InputError(where, "expected " + std::to_string(header.size()) + " fields, got " + std::to_string(f.size()));
+      throw InputError(
+          where, "expected " + std::to_string(header.size()) + " fields, got " + std::to_string(f.size()));
     for (const auto& [point, c] : columns) {
       const std::string &x = f[c.first], &y = f[c.second];
       if (IsNan(x) && IsNan(y)) continue;
       if (IsNan(x) || IsNan(y))
-        throw InputError(where, header[IsNan(x) ? c.first : c.second] + ": NaN beside a number; a point is digitised "
-                                                                      "in both coordinates or in neither");
+        throw InputError(where, header[IsNan(x) ? c.first : c.second] +
+                                    ": NaN beside a number; a point is digitised "
+                                    "in both coordinates or in neither");
       TrackPoint p;
       p.line = lines[k].first;
       p.frame = static_cast<int>(k - 1);
@@ -177,8 +181,9 @@ std::vector<int> FramesOfPlainTracks(const std::vector<TrackPoint>& tracks) {
 std::vector<int> FramesOfDltdvTracks(const std::vector<TrackPoint>& tracks) {
   std::vector<int> out;
   if (tracks.empty()) return out;
-  const auto [lo, hi] = std::minmax_element(tracks.begin(), tracks.end(),
-                                            [](const TrackPoint& a, const TrackPoint& b) { return a.frame < b.frame; });
+  const auto [lo, hi] =
+      std::minmax_element(tracks.begin(), tracks.end(),
+                          [](const TrackPoint& a, const TrackPoint& b) { return a.frame < b.frame; });
   for (int f = lo->frame; f <= hi->frame; ++f) out.push_back(f);
   return out;
 }

@@ -53,9 +53,8 @@ bool NearlyZero(const J& x) {
 // tumble past +-180 deg): the start of the iterations, and the answer for a
 // seat in the plane.
 template <typename T>
-PlanarPose<T> ApparentPose(const digitised::PoseSource& pose, std::uint32_t mask,
-                           const model::Vec3<T>& p_WC, const model::Mat3<T>& R_WS,
-                           const T& theta_near_rad) {
+PlanarPose<T> ApparentPose(const digitised::PoseSource& pose, std::uint32_t mask, const model::Vec3<T>& p_WC,
+                           const model::Mat3<T>& R_WS, const T& theta_near_rad) {
   using std::atan2;
   using std::cos;
   using std::sin;
@@ -63,8 +62,8 @@ PlanarPose<T> ApparentPose(const digitised::PoseSource& pose, std::uint32_t mask
   // every derivative: nothing lateral is free) is seen as it is; the fit's
   // nominal model and most candidates skip the iterations (which double the
   // cost of a Jacobian, fit_benchmark). What is skipped is ~1e-13 m.
-  if (NearlyZero(p_WC(1)) && NearlyZero(R_WS(0, 1)) && NearlyZero(R_WS(1, 0)) &&
-      NearlyZero(R_WS(1, 2)) && NearlyZero(R_WS(2, 1)))
+  if (NearlyZero(p_WC(1)) && NearlyZero(R_WS(0, 1)) && NearlyZero(R_WS(1, 0)) && NearlyZero(R_WS(1, 2)) &&
+      NearlyZero(R_WS(2, 1)))
     return {p_WC(0), p_WC(2), theta_near_rad};
   const Eigen::Vector3d O(pose.camera_W[0], pose.camera_W[1], pose.camera_W[2]);
   const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R_KW(pose.R_KW.data());
@@ -101,7 +100,7 @@ PlanarPose<T> ApparentPose(const digitised::PoseSource& pose, std::uint32_t mask
           T(0), pose.fy_px / u(2), -pose.fy_px * u(1) / (u(2) * u(2));
       Eigen::Matrix<T, 3, 3> dw;
       dw << T(1), T(0), -s * b[k].x() - c * b[k].z(),  //
-          T(0), T(0), T(0),                             //
+          T(0), T(0), T(0),                            //
           T(0), T(1), c * b[k].x() - s * b[k].z();
       const Eigen::Matrix<T, 2, 3> J = D * (R_KW.cast<T>() * dw);
       JtJ += J.transpose() * J;

@@ -65,8 +65,7 @@ double ColouredVarianceFactor(const Eigen::VectorXd& a, const Eigen::VectorXd& r
 }
 
 Uncertainty ComputeUncertainty(const Eigen::MatrixXd& J, const Eigen::VectorXd& r,
-                               const std::vector<std::string>& names,
-                               const std::vector<double>& scales,
+                               const std::vector<std::string>& names, const std::vector<double>& scales,
                                const std::vector<int>& segments, const Eigen::MatrixXd& prior_rows,
                                const CorrelatedError* systematic) {
   const int p = static_cast<int>(J.cols());
@@ -112,8 +111,8 @@ Uncertainty ComputeUncertainty(const Eigen::MatrixXd& J, const Eigen::VectorXd& 
         Eigen::MatrixXd KJb = Eigen::MatrixXd::Zero(n, p);
         for (int i = 0; i < n; ++i)
           for (int j = 0; j < n; ++j) {
-            const double k = std::exp(-std::abs(systematic->t_s[rows[i]] - systematic->t_s[rows[j]]) /
-                                      systematic->tau_s);
+            const double k =
+                std::exp(-std::abs(systematic->t_s[rows[i]] - systematic->t_s[rows[j]]) / systematic->tau_s);
             if (k > 1e-6) KJb.row(i) += k * Jb.row(j);
           }
         meat += Jb.transpose() * KJb;
@@ -125,8 +124,8 @@ Uncertainty ComputeUncertainty(const Eigen::MatrixXd& J, const Eigen::VectorXd& 
     }
   }
   Eigen::MatrixXd cov_c = cov_s * meat * cov_s;
-  const Eigen::VectorXd sd = scales.empty() ? Eigen::VectorXd() :
-      Eigen::Map<const Eigen::VectorXd>(scales.data(), p);
+  const Eigen::VectorXd sd =
+      scales.empty() ? Eigen::VectorXd() : Eigen::Map<const Eigen::VectorXd>(scales.data(), p);
   u.cov_raw = sd.asDiagonal() * cov_s * sd.asDiagonal();
   u.cov = sd.asDiagonal() * cov_c * sd.asDiagonal();
   // Never report a corrected sigma below the white-noise one.
@@ -175,9 +174,9 @@ Uncertainty ComputeUncertainty(const Eigen::MatrixXd& J, const Eigen::VectorXd& 
       d.words = d.names[0] + " has almost no effect on this film";
     } else if (!d.names.empty()) {
       const bool same_sign = parts[0].first * parts[1].first > 0;
-      d.words = fmt::format("{} and {} trade off: {} leaves the film almost unchanged",
-                            d.names[0], d.names[1],
-                            same_sign ? "raising both together" : "raising one while lowering the other");
+      d.words =
+          fmt::format("{} and {} trade off: {} leaves the film almost unchanged", d.names[0], d.names[1],
+                      same_sign ? "raising both together" : "raising one while lowering the other");
     }
     if (!d.names.empty()) u.undetermined.push_back(d);
   }

@@ -15,8 +15,8 @@
 namespace ejectid::identify {
 
 struct Uncertainty {
-  Eigen::MatrixXd cov_raw;        // Cramer-Rao, white-noise assumption
-  Eigen::MatrixXd cov;            // corrected for autocorrelated residuals
+  Eigen::MatrixXd cov_raw;  // Cramer-Rao, white-noise assumption
+  Eigen::MatrixXd cov;      // corrected for autocorrelated residuals
   Eigen::MatrixXd correlation;
   // Per free parameter: 0 when it carries a near-null direction of the
   // scaled Jacobian (singular value under 1e-3 of the largest) and that
@@ -30,7 +30,7 @@ struct Uncertainty {
     std::string words;
   };
   std::vector<Direction> undetermined;  // those holding an undetermined parameter
-  double condition = 0;           // sigma_max / sigma_min of the scaled Jacobian
+  double condition = 0;                 // sigma_max / sigma_min of the scaled Jacobian
 };
 
 // A slowly varying error of the record that the residuals cannot show (the
@@ -53,10 +53,8 @@ struct CorrelatedError {
 // `systematic`: its covariance is added to the meat (a consider term: the
 // estimates do not change, their spread does).
 Uncertainty ComputeUncertainty(const Eigen::MatrixXd& J, const Eigen::VectorXd& r,
-                               const std::vector<std::string>& names,
-                               const std::vector<double>& scales,
-                               const std::vector<int>& segments = {},
-                               const Eigen::MatrixXd& prior_rows = {},
+                               const std::vector<std::string>& names, const std::vector<double>& scales,
+                               const std::vector<int>& segments = {}, const Eigen::MatrixXd& prior_rows = {},
                                const CorrelatedError* systematic = nullptr);
 
 // Residual autocorrelation per channel, lags 0..max_lag (normalised r(0)=1).

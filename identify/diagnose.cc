@@ -26,7 +26,7 @@
 namespace ejectid::identify {
 namespace {
 
-using Events = std::vector<std::pair<std::string, double>>;
+using Events = model::EventTimes;
 
 const char* kChannels[3] = {"x_m", "z_m", "theta_deg"};
 const char* kChannelWords[3] = {"horizontal position", "height", "pitch"};
@@ -86,10 +86,11 @@ struct PriorOff {
 };
 PriorOff WorstPrior(const FitResult& f) {
   PriorOff worst;
-  for (const auto& [g, prior] : f.priors) {
+  for (const Prior& prior : f.priors) {
+    const int g = prior.global;
     if (std::find(f.free.begin(), f.free.end(), g) == f.free.end()) continue;
-    const double z = (f.values[g] - prior.first) / prior.second;
-    if (std::abs(z) > std::abs(worst.z)) worst = {g, prior.first, prior.second, z};
+    const double z = (f.values[g] - prior.mean) / prior.sd;
+    if (std::abs(z) > std::abs(worst.z)) worst = {g, prior.mean, prior.sd, z};
   }
   return worst;
 }
@@ -246,22 +247,32 @@ bool DiagnosisOptions::Check() const {
 
 const char* OutcomeName(Outcome o) {
   switch (o) {
-    case Outcome::kAdequate: return "adequate";
-    case Outcome::kEffects: return "effects";
-    case Outcome::kFallback: return "fallback";
-    case Outcome::kUnexplained: return "unexplained";
+    case Outcome::kAdequate:
+      return "adequate";
+    case Outcome::kEffects:
+      return "effects";
+    case Outcome::kFallback:
+      return "fallback";
+    case Outcome::kUnexplained:
+      return "unexplained";
   }
   return "adequate";
 }
 
 const char* DecisionName(Decision d) {
   switch (d) {
-    case Decision::kCandidate: return "candidate";
-    case Decision::kNotTried: return "not tried";
-    case Decision::kIndistinguishable: return "indistinguishable";
-    case Decision::kNotSignificant: return "not significant";
-    case Decision::kRejected: return "rejected";
-    case Decision::kAdded: return "added";
+    case Decision::kCandidate:
+      return "candidate";
+    case Decision::kNotTried:
+      return "not tried";
+    case Decision::kIndistinguishable:
+      return "indistinguishable";
+    case Decision::kNotSignificant:
+      return "not significant";
+    case Decision::kRejected:
+      return "rejected";
+    case Decision::kAdded:
+      return "added";
   }
   return "candidate";
 }
@@ -282,9 +293,10 @@ std::string VerdictNearTies(const Diagnosis& d, double near_tie) {
     for (const CandidateScore& c : d.candidates) {
       if (c.id == a.id || c.refit_round != a.round || c.decision != Decision::kRejected) continue;
       if (c.lr > a.lr)
-        out += fmt::format(" {} fits the film better than {} (likelihood ratio {:.0f} against "
-                           "{:.0f}) but is not kept: {}.",
-                           c.id, a.id, c.lr, a.lr, c.reason);
+        out += fmt::format(
+            " {} fits the film better than {} (likelihood ratio {:.0f} against "
+            "{:.0f}) but is not kept: {}.",
+            c.id, a.id, c.lr, a.lr, c.reason);
       else if (c.lr >= near_tie * a.lr)
         close.push_back(fmt::format("{} (likelihood ratio {:.0f} against {:.0f})", c.id, c.lr, a.lr));
     }
@@ -318,12 +330,14 @@ std::string VerdictNotTestable(const Diagnosis& d) {
   for (const CandidateScore& c : d.candidates)
     if (c.decision == Decision::kIndistinguishable) ids.push_back(c.id);
   if (ids.empty()) return "";
-  return fmt::format(" Not testable on this film, their signature being the free parameters' "
-                     "(had one acted, the fitted values would have taken it): {}.", JoinList(ids));
+  return fmt::format(
+      " Not testable on this film, their signature being the free parameters' "
+      "(had one acted, the fitted values would have taken it): {}.",
+      JoinList(ids));
 }
 
-std::vector<std::vector<double>> EffectStarts(const Values& at, const std::vector<int>& dirs,
-                                              int n_loads, double start_band) {
+std::vector<std::vector<double>> EffectStarts(const Values& at, const std::vector<int>& dirs, int n_loads,
+                                              double start_band) {
   std::vector<std::vector<double>> starts;
   std::vector<double> here;
   for (int g : dirs) here.push_back(at[g]);
@@ -412,8 +426,9 @@ class RefitStarts {
     for (int i : taken.used) {
       const FitResult& f = *fits_[i];
       const double c = Cost(f);
-      LOG(INFO) << names_[i] << ": " << f.message << " (" << f.iterations << " iterations), cost " << q_.cost_at
-                << " -> " << c << (i == n_starts_ ? fmt::format(" (best of the other starts {})", best_cost) : "");
+      LOG(INFO) << names_[i] << ": " << f.message << " (" << f.iterations << " iterations), cost "
+                << q_.cost_at << " -> " << c
+                << (i == n_starts_ ? fmt::format(" (best of the other starts {})", best_cost) : "");
       best_cost = std::min(best_cost, c);
     }
     if (taken.best < 0) return std::nullopt;
@@ -581,8 +596,14 @@ class LocalisedLoad {
  public:
   LocalisedLoad(const Film& film, const FitResult& current, const FitOptions& refit_options,
                 const Events& events, double severity_before, const DiagnosisOptions& o)
-      : current_(current), refit_options_(refit_options), events_(events), severity_before_(severity_before),
-        o_(o), film_(film), w_(current.weights), r_(Weighted(current)) {
+      : current_(current),
+        refit_options_(refit_options),
+        events_(events),
+        severity_before_(severity_before),
+        o_(o),
+        film_(film),
+        w_(current.weights),
+        r_(Weighted(current)) {
     film_.holdout.clear();
   }
 
@@ -645,12 +666,15 @@ class LocalisedLoad {
       const double left = a_ > 0 ? ScoreOf(a_ - 1, b_) : -1;
       const double right = b_ + 1 < n_grid ? ScoreOf(a_, b_ + 1) : -1;
       if (std::max(left, right) - s < ChiSquareCritical(3)) break;
-      if (left >= right) --a_;
-      else ++b_;
+      if (left >= right)
+        --a_;
+      else
+        ++b_;
       s = std::max(left, right);
     }
-    LOG(INFO) << "fallback: a load at " << grid_[a_].t_start_s << "-" << grid_[b_].t_start_s + grid_[b_].duration_s
-              << " s scores " << s << " (" << Pulses() << " pulses)";
+    LOG(INFO) << "fallback: a load at " << grid_[a_].t_start_s << "-"
+              << grid_[b_].t_start_s + grid_[b_].duration_s << " s scores " << s << " (" << Pulses()
+              << " pulses)";
   }
 
   // The cluster's amplitudes fitted with the free parameters from two
@@ -666,7 +690,7 @@ class LocalisedLoad {
     options_.max_iterations = o_.fallback_iterations;
     for (int i = 0; i < 3 * nl; ++i) {
       free_.push_back(LoadGlobal(i));
-      options_.priors.push_back({LoadGlobal(i), {0.0, PriorSd(i)}});
+      options_.priors.push_back({LoadGlobal(i), 0.0, PriorSd(i)});
     }
     Eigen::MatrixXd A(J_.rows(), J_.cols() + 3 * nl);
     A << J_, S_.middleCols(3 * a_, 3 * nl);
@@ -679,8 +703,8 @@ class LocalisedLoad {
     }
     for (int i = 0; i < 3 * nl; ++i) v_gn.loads[i] = step(static_cast<int>(current_.free.size()) + i);
     fit_ = Fit(film_, values_, free_, options_);
-    LOG(INFO) << "fallback fit from zero: " << fit_.message << " (" << fit_.iterations << " iterations), cost "
-              << Cost(fit_, film_);
+    LOG(INFO) << "fallback fit from zero: " << fit_.message << " (" << fit_.iterations
+              << " iterations), cost " << Cost(fit_, film_);
     if (FitResult fb_gn = Fit(film_, v_gn, free_, options_);
         fb_gn.eval.sim_ok && (!fit_.eval.sim_ok || Cost(fb_gn, film_) < Cost(fit_, film_))) {
       LOG(INFO) << "fallback fit from the Gauss-Newton step: " << fb_gn.message << " (" << fb_gn.iterations
@@ -717,7 +741,8 @@ class LocalisedLoad {
     const int nl = Pulses();
     const double cost0 = Cost(current_, film_);
     const double cost1 = Cost(fit_, film_);
-    const double inflate = std::max(1.0, ColouredVarianceFactor(Weighted(current_) - Weighted(fit_), Weighted(current_)));
+    const double inflate =
+        std::max(1.0, ColouredVarianceFactor(Weighted(current_) - Weighted(fit_), Weighted(current_)));
     lr_ = 2.0 * (cost0 - cost1) / inflate;
     dbic_ = -lr_ + 3.0 * nl * std::log(std::max(3.0 * n_used / inflate, 2.0));
     const double left =
@@ -775,8 +800,8 @@ class LocalisedLoad {
   static std::string Words(const LoadComponent& lc) {
     const double v = std::abs(lc.value);
     if (lc.unit == "N m s")
-      return fmt::format("a {} angular impulse of {:.3g} +- {:.2g} N m s", lc.value > 0 ? "nose-up" : "nose-down", v,
-                         lc.sigma);
+      return fmt::format("a {} angular impulse of {:.3g} +- {:.2g} N m s",
+                         lc.value > 0 ? "nose-up" : "nose-down", v, lc.sigma);
     if (lc.axis == "force along x_es")
       return fmt::format("{:.3g} +- {:.2g} N s {}", v, lc.sigma,
                          lc.value > 0 ? "forward (along +x_es)" : "aft (along -x_es)");
@@ -810,19 +835,21 @@ class LocalisedLoad {
         f->t_centre_s, f->t_start_s, f->t_end_s, near.empty() ? "" : ", near " + near, list, lr_, dbic_);
   }
 
-  double Cost(const FitResult& fit, const Film& film) const { return WeightedCost(fit.eval, w_, film, false); }
+  double Cost(const FitResult& fit, const Film& film) const {
+    return WeightedCost(fit.eval, w_, film, false);
+  }
 
   const FitResult& current_;
   const FitOptions& refit_options_;
   const Events& events_;
   const double severity_before_;
   const DiagnosisOptions& o_;
-  Film film_;  // the film with the grid's (then the cluster's) loads, no held-out spans
+  Film film_;                    // the film with the grid's (then the cluster's) loads, no held-out spans
   const Eigen::VectorXd w_, r_;  // the current fit's weights and weighted residuals
   std::vector<LocalLoad> grid_;
-  Values values_;  // the current fit's, the loads' amplitudes at zero
+  Values values_;               // the current fit's, the loads' amplitudes at zero
   Eigen::MatrixXd J_, S_, St_;  // weighted: the free parameters', the pulses', the pulses' own
-  int a_ = 0, b_ = 0;  // the cluster: pulses a_..b_ of the grid
+  int a_ = 0, b_ = 0;           // the cluster: pulses a_..b_ of the grid
   std::vector<int> free_;
   FitOptions options_;  // the cluster's fit
   FitResult fit_;
@@ -840,9 +867,16 @@ class Diagnoser {
  public:
   Diagnoser(Film& film, const FitResult& nominal, const FitOptions& options, const Events& events,
             const Values* definition, const DiagnosisOptions& o)
-      : film_(film), nominal_(nominal), events_(events), definition_(definition), o_(o),
-        n_loads_(static_cast<int>(film.loads.size())), n_used_(static_cast<int>(film.used.size())),
-        fps_(RecordFps(film)), current_(nominal), refit_options_(options) {
+      : film_(film),
+        nominal_(nominal),
+        events_(events),
+        definition_(definition),
+        o_(o),
+        n_loads_(static_cast<int>(film.loads.size())),
+        n_used_(static_cast<int>(film.used.size())),
+        fps_(RecordFps(film)),
+        current_(nominal),
+        refit_options_(options) {
     refit_options_.reestimate_noise = false;  // keep the noise the nominal fit found
     refit_options_.multistart = 0;
     refit_options_.max_iterations = o.refit_iterations;
@@ -888,18 +922,18 @@ class Diagnoser {
   // One round: the fit it starts from, and what its refits found.
   struct Round {
     int index = 0;
-    Eigen::VectorXd w;   // the current fit's weights
-    Eigen::VectorXd z0;  // its priors' whitened residuals
-    double cost0 = 0;    // its weighted cost over the samples fitted
-    std::vector<CandidateScore> scores;  // the refit candidates first, best score first
-    std::vector<MismatchWindow> mismatch;  // the current fit's
+    Eigen::VectorXd w;                            // the current fit's weights
+    Eigen::VectorXd z0;                           // its priors' whitened residuals
+    double cost0 = 0;                             // its weighted cost over the samples fitted
+    std::vector<CandidateScore> scores;           // the refit candidates first, best score first
+    std::vector<MismatchWindow> mismatch;         // the current fit's
     const MismatchWindow* long_window = nullptr;  // LongMismatch of it
     const MismatchWindow* remaining = nullptr;    // after the first round: RemainingMismatch of it
-    double severity = 0;  // MismatchSeverity of it
-    PriorOff prior_off;   // the prior from elsewhere the current fit sits furthest from
+    double severity = 0;                          // MismatchSeverity of it
+    PriorOff prior_off;  // the prior from elsewhere the current fit sits furthest from
     bool prior_conflict = false;
     int refitted = 0;
-    double top_score = 0;   // the score of the round's first refit
+    double top_score = 0;           // the score of the round's first refit
     std::optional<double> ho_base;  // held-out cost without the round's candidates (fitted once, when needed)
     CandidateScore* best_cs = nullptr;  // the effect kept so far
     AddedEffect best_added;
@@ -926,7 +960,9 @@ class Diagnoser {
       return cs_.left_share;
     }
     // Samples in the longest window left, when located; 0 otherwise.
-    double LongestSamples() const { return windows_ ? WindowSamples(LongestWindow(*windows_), d_.fps_) : 0.0; }
+    double LongestSamples() const {
+      return windows_ ? WindowSamples(LongestWindow(*windows_), d_.fps_) : 0.0;
+    }
     bool located() const { return windows_.has_value(); }
 
    private:
@@ -973,9 +1009,10 @@ class Diagnoser {
     ScoreCandidates(&r);
     LookAtTheFit(&r);
     const std::vector<Planned> plan = PlanRefits(&r);
-    ProgressLine("identify", fmt::format("diagnosis round {}: {} candidates scored in {:.1f} s ({}), {} to refit",
-                                         index, r.scores.size(), SecondsSince(t0),
-                                         SimulationsWords(SimulationsSoFar() - sims0), plan.size()));
+    ProgressLine("identify",
+                 fmt::format("diagnosis round {}: {} candidates scored in {:.1f} s ({}), {} to refit", index,
+                             r.scores.size(), SecondsSince(t0), SimulationsWords(SimulationsSoFar() - sims0),
+                             plan.size()));
     t0 = std::chrono::steady_clock::now();
     sims0 = SimulationsSoFar();
     std::vector<Refitted> refits = RefitAll(&r, plan);
@@ -1064,7 +1101,8 @@ class Diagnoser {
       }
       Eigen::MatrixXd S = Eigen::MatrixXd::Zero(J.rows(), dirs.size());  // no prior of its own
       for (std::size_t k = 0; k < dirs.size(); ++k)
-        S.col(k).head(n_data) = sens.J.col(std::find(all_dirs.begin(), all_dirs.end(), dirs[k]) - all_dirs.begin());
+        S.col(k).head(n_data) =
+            sens.J.col(std::find(all_dirs.begin(), all_dirs.end(), dirs[k]) - all_dirs.begin());
       for (int i = 0; i < n_data; ++i) S.row(i) *= r->w(i);
       ScoreTest(J, qr, S, res, n_data, &cs);
       r->scores.push_back(cs);
@@ -1113,7 +1151,8 @@ class Diagnoser {
           100 * cs->distinguishable_ratio);
     } else if (cs->p_value > o_.max_p) {
       cs->decision = Decision::kNotSignificant;
-      cs->reason = fmt::format("score {:.1f}, p = {:.2g}: the residuals do not ask for it", cs->score, cs->p_value);
+      cs->reason =
+          fmt::format("score {:.1f}, p = {:.2g}: the residuals do not ask for it", cs->score, cs->p_value);
     } else {
       cs->decision = Decision::kCandidate;
     }
@@ -1131,10 +1170,11 @@ class Diagnoser {
     if (r->index > 0)
       LOG(INFO) << "round " << r->index << ": "
                 << (r->long_window
-                        ? fmt::format("the longest window left, in {}, {:.0f} samples at {:.1f} times the noise, {}",
-                                      r->long_window->channel, WindowSamples(r->long_window, fps_),
-                                      r->long_window->rms_std,
-                                      r->remaining ? "is a mismatch that remains" : "is as films the model fits show")
+                        ? fmt::format(
+                              "the longest window left, in {}, {:.0f} samples at {:.1f} times the noise, {}",
+                              r->long_window->channel, WindowSamples(r->long_window, fps_),
+                              r->long_window->rms_std,
+                              r->remaining ? "is a mismatch that remains" : "is as films the model fits show")
                         : std::string("no long window left"));
     r->prior_off = WorstPrior(current_);
     r->prior_conflict = std::abs(r->prior_off.z) >= o_.prior_conflict_sd;
@@ -1242,8 +1282,11 @@ class Diagnoser {
     if (!a->with.eval.sim_ok || a->min_z >= o_.min_sigma || dirs->size() <= 1) return held;
     std::vector<int> fewer = {(*dirs)[0]};
     for (std::size_t k = 1; k < dirs->size(); ++k)
-      if (a->z[k] >= o_.min_sigma) fewer.push_back((*dirs)[k]);
-      else held.push_back(fmt::format("{} (only {:.1f} sigma from zero)", InfoOf((*dirs)[k], n_loads_).name, a->z[k]));
+      if (a->z[k] >= o_.min_sigma)
+        fewer.push_back((*dirs)[k]);
+      else
+        held.push_back(
+            fmt::format("{} (only {:.1f} sigma from zero)", InfoOf((*dirs)[k], n_loads_).name, a->z[k]));
     if (fewer.size() < dirs->size()) {
       Assessed b = Refit(film, r, cs, fewer, starts);
       if (b.with.eval.sim_ok) {
@@ -1275,18 +1318,21 @@ class Diagnoser {
       failed.reason = HeldOut(r, cs, a.with, free, &ho_cost);
       if (!failed.reason.empty()) failed.rejection = Rejection::kHeldOut;
     } else if (failed.reason.empty()) {
-      failed = {Rejection::kOutranked, fmt::format("another candidate explains more (likelihood ratio {:.0f} vs {:.0f})",
-                                                   a.lr, r->best_lr)};
+      failed = {Rejection::kOutranked,
+                fmt::format("another candidate explains more (likelihood ratio {:.0f} vs {:.0f})", a.lr,
+                            r->best_lr)};
     }
     const double longest_samples = left.LongestSamples();
     LOG(INFO) << "round " << r->index << " refit " << cs.id << ": likelihood ratio " << a.lr << ", "
-              << (left.located() ? fmt::format("{:.0f} % of the mismatch left, the longest window {:.0f} samples",
-                                               100 * cs.left_share, longest_samples)
-                                 : std::string("mismatch left not located"))
+              << (left.located()
+                      ? fmt::format("{:.0f} % of the mismatch left, the longest window {:.0f} samples",
+                                    100 * cs.left_share, longest_samples)
+                      : std::string("mismatch left not located"))
               << "; " << (failed.reason.empty() ? "passes" : failed.reason);
-    ProgressLine("identify", fmt::format("refit {} (score {:.1f}): likelihood ratio {:.1f}, {}; {:.1f} s, {}", cs.id,
-                                         cs.score, a.lr, failed.reason.empty() ? "passes" : failed.reason,
-                                         refit.seconds, SimulationsWords(refit.sims)));
+    ProgressLine("identify",
+                 fmt::format("refit {} (score {:.1f}): likelihood ratio {:.1f}, {}; {:.1f} s, {}", cs.id,
+                             cs.score, a.lr, failed.reason.empty() ? "passes" : failed.reason, refit.seconds,
+                             SimulationsWords(refit.sims)));
     if (!failed.reason.empty()) {
       cs.decision = Decision::kRejected;
       cs.rejection = failed.rejection;
@@ -1335,22 +1381,26 @@ class Diagnoser {
   }
 
   // Why a mostly confounded candidate is rejected for the long window `w` it leaves.
-  static std::string LongWindowWords(const CandidateScore& cs, const MismatchWindow& w, const char* verb, double lr) {
-    return fmt::format("only {:.0f} % of its signature is its own on this film and with it a mismatch in "
-                       "{} {} from {:.2f} to {:.2f} s (likelihood ratio {:.0f})",
-                       100 * cs.distinguishable_ratio, kChannelWords[ChannelIndex(w.channel)], verb, w.t_start_s,
-                       w.t_end_s, lr);
+  static std::string LongWindowWords(const CandidateScore& cs, const MismatchWindow& w, const char* verb,
+                                     double lr) {
+    return fmt::format(
+        "only {:.0f} % of its signature is its own on this film and with it a mismatch in "
+        "{} {} from {:.2f} to {:.2f} s (likelihood ratio {:.0f})",
+        100 * cs.distinguishable_ratio, kChannelWords[ChannelIndex(w.channel)], verb, w.t_start_s, w.t_end_s,
+        lr);
   }
 
   // Refitted for the prior the film contradicts, it must resolve that and
   // leave no long mismatch (ConcealedEffects.RailFrictionIsNamedAgainstABenchTestOfTheCatapult).
-  Failed JudgePriorDriven(const Round& r, const CandidateScore& cs, const Assessed& a, MismatchLeft* left) const {
+  Failed JudgePriorDriven(const Round& r, const CandidateScore& cs, const Assessed& a,
+                          MismatchLeft* left) const {
     if (std::abs(r.prior_off.ZAt(a.with)) >= o_.prior_agreed_sd)
-      return {Rejection::kPriorNotResolved,
-              fmt::format("only {:.0f} % of its signature is its own on this film and with it the fit is still "
-                          "{:.1f} sd from the prior on {} (without it {:.1f})",
-                          100 * cs.distinguishable_ratio, r.prior_off.ZAt(a.with),
-                          InfoOf(r.prior_off.global, n_loads_).name, r.prior_off.z)};
+      return {
+          Rejection::kPriorNotResolved,
+          fmt::format("only {:.0f} % of its signature is its own on this film and with it the fit is still "
+                      "{:.1f} sd from the prior on {} (without it {:.1f})",
+                      100 * cs.distinguishable_ratio, r.prior_off.ZAt(a.with),
+                      InfoOf(r.prior_off.global, n_loads_).name, r.prior_off.z)};
     if (const MismatchWindow* longest = LongMismatch(left->Windows(), fps_, o_))
       return {Rejection::kPriorLongMismatch, LongWindowWords(cs, *longest, "appears", a.lr)};
     return {};
@@ -1365,7 +1415,8 @@ class Diagnoser {
   // does not show. After a first effect, what that effect's own form leaves
   // is not the later candidate's to take away: the half every effect must
   // take is the test (ConcealedEffects.MostlyConfoundedEffectsAreNamedWhenTheyTakeTheMismatch).
-  Failed JudgeConfounded(const Round& r, const CandidateScore& cs, const Assessed& a, MismatchLeft* left) const {
+  Failed JudgeConfounded(const Round& r, const CandidateScore& cs, const Assessed& a,
+                         MismatchLeft* left) const {
     const MismatchWindow* long_left = LongMismatch(left->Windows(), fps_, o_);
     const bool only_short_left = r.long_window && !long_left;
     if (r.index == 0 && left->Share() > o_.confounded_left_share && !only_short_left)
@@ -1391,7 +1442,8 @@ class Diagnoser {
     LOG(INFO) << cs.id << ": held-out cost " << ho_with << " with, " << *r->ho_base << " without";
     *ho_cost = ho_with;
     if (ho_with >= *r->ho_base + (prior_evidence ? o_.prior_heldout_slack : 0.0))
-      return prior_evidence ? "it predicts the held-out spans worse" : "it does not predict the held-out spans better";
+      return prior_evidence ? "it predicts the held-out spans worse"
+                            : "it does not predict the held-out spans better";
     return "";
   }
 
@@ -1428,8 +1480,9 @@ class Diagnoser {
   }
 
   // The effect kept, in numbers and words.
-  AddedEffect Explain(const Round& r, const CandidateScore& cs, const std::vector<int>& dirs, const Assessed& a,
-                      const std::vector<std::string>& held, const std::string& because) const {
+  AddedEffect Explain(const Round& r, const CandidateScore& cs, const std::vector<int>& dirs,
+                      const Assessed& a, const std::vector<std::string>& held,
+                      const std::string& because) const {
     const EffectSpec* spec = FindEffect(cs.id);
     AddedEffect ae;
     ae.id = cs.id;
@@ -1458,23 +1511,24 @@ class Diagnoser {
       spec_sigs.push_back(it == dirs.end() ? 0.0 : a.sigs[it - dirs.begin()]);
     }
     ae.meaning = EffectMeaning(cs.id, spec_vals, spec_sigs, fps_);
-    if (!held.empty()) params_words += "; held at zero, which this film cannot tell it from: " + JoinList(held);
+    if (!held.empty())
+      params_words += "; held at zero, which this film cannot tell it from: " + JoinList(held);
     // "Falls" only where it does (by 5 % or more): where the evidence is a
     // prior's, the residuals may barely move.
     const bool falls = ae.rms_after[worst] <= 0.95 * before[worst];
-    const std::string change =
-        falls ? fmt::format("falls from {:.3g} to {:.3g} {} RMS", before[worst], ae.rms_after[worst],
-                            kChannelUnits[worst])
-              : fmt::format("stays at {:.3g} {} RMS ({:.3g} without it)", ae.rms_after[worst], kChannelUnits[worst],
-                            before[worst]);
-    ae.explanation = fmt::format("{}: {}; {}with it the {} residual {} (likelihood ratio {:.0f}, BIC {:+.0f}).",
-                                 spec->physics, params_words, ae.meaning.empty() ? "" : ae.meaning + "; ",
-                                 kChannelWords[worst], change, a.lr, a.dbic);
+    const std::string change = falls ? fmt::format("falls from {:.3g} to {:.3g} {} RMS", before[worst],
+                                                   ae.rms_after[worst], kChannelUnits[worst])
+                                     : fmt::format("stays at {:.3g} {} RMS ({:.3g} without it)",
+                                                   ae.rms_after[worst], kChannelUnits[worst], before[worst]);
+    ae.explanation =
+        fmt::format("{}: {}; {}with it the {} residual {} (likelihood ratio {:.0f}, BIC {:+.0f}).",
+                    spec->physics, params_words, ae.meaning.empty() ? "" : ae.meaning + "; ",
+                    kChannelWords[worst], change, a.lr, a.dbic);
     if (PriorDriven(r, cs))
-      ae.prior_evidence = fmt::format("without it the fit puts {} {:.1f} sd from its prior from elsewhere, "
-                                      "with it {:.1f} sd",
-                                      InfoOf(r.prior_off.global, n_loads_).name, r.prior_off.z,
-                                      r.prior_off.ZAt(a.with));
+      ae.prior_evidence = fmt::format(
+          "without it the fit puts {} {:.1f} sd from its prior from elsewhere, "
+          "with it {:.1f} sd",
+          InfoOf(r.prior_off.global, n_loads_).name, r.prior_off.z, r.prior_off.ZAt(a.with));
     if (!cs.distinguishable)
       ae.explanation += fmt::format(
           " Only {:.0f} % of its signature is its own on this film (the rest the free "
@@ -1504,7 +1558,8 @@ class Diagnoser {
     Rival& rival = *r->rival;
     const bool rival_long = rival.longest > o_.long_mismatch_samples;
     const bool kept_long = r->best_longest > o_.long_mismatch_samples;
-    if (!(rival.a.lr > r->best_lr && rival.cs->left_share < r->best_cs->left_share && (!rival_long || kept_long)))
+    if (!(rival.a.lr > r->best_lr && rival.cs->left_share < r->best_cs->left_share &&
+          (!rival_long || kept_long)))
       return;
     const std::string named = r->best_cs->id;
     const double named_lr = r->best_lr, named_left = r->best_cs->left_share, named_longest = r->best_longest;
@@ -1537,7 +1592,8 @@ class Diagnoser {
       d_.added.push_back(r->best_added);
       current_ = r->best_added.fit;
     }
-    if (r->index == 0) d_.candidates = r->scores;
+    if (r->index == 0)
+      d_.candidates = r->scores;
     else
       for (const auto& s : r->scores)
         for (auto& c : d_.candidates)
@@ -1552,7 +1608,8 @@ class Diagnoser {
   // then says so instead of describing a generic load.
   void TryFallback() {
     if (d_.added.empty() && !d_.mismatch.empty())
-      d_.fallback = LocalisedLoad(film_, current_, refit_options_, events_, MismatchSeverity(d_.mismatch), o_).Run();
+      d_.fallback =
+          LocalisedLoad(film_, current_, refit_options_, events_, MismatchSeverity(d_.mismatch), o_).Run();
     if (!d_.fallback.used) return;
     for (const CandidateScore& c : d_.candidates)
       if (c.left_share >= 0 && c.left_share < d_.fallback.left_share) {
@@ -1576,15 +1633,16 @@ class Diagnoser {
     } else if (const MismatchWindow* longest = LongMismatch(d_.mismatch, fps_, o_)) {
       VerdictUnexplained(rms0, *longest);
     } else {
-      d_.verdict = d_.mismatch.empty()
-                       ? fmt::format("The model is adequate: the nominal fit leaves residuals the "
-                                     "film's noise explains (x {:.1f} cm, z {:.1f} cm, pitch {:.2f} "
-                                     "deg RMS).",
-                                     100 * rms0[0], 100 * rms0[1], rms0[2])
-                       : std::string("The model is adequate within the noise after all: the windows "
-                                     "flagged are short and no candidate effect or localised load "
-                                     "explains them.") +
-                             VerdictRefittedNotKept(d_);
+      d_.verdict = d_.mismatch.empty() ? fmt::format(
+                                             "The model is adequate: the nominal fit leaves residuals the "
+                                             "film's noise explains (x {:.1f} cm, z {:.1f} cm, pitch {:.2f} "
+                                             "deg RMS).",
+                                             100 * rms0[0], 100 * rms0[1], rms0[2])
+                                       : std::string(
+                                             "The model is adequate within the noise after all: the windows "
+                                             "flagged are short and no candidate effect or localised load "
+                                             "explains them.") +
+                                             VerdictRefittedNotKept(d_);
       d_.verdict += VerdictNotTestable(d_);
     }
   }
@@ -1593,7 +1651,8 @@ class Diagnoser {
     const std::array<double, 3> rms1 = PhysicalRms(film_, current_.eval);
     std::string ids;
     for (std::size_t i = 0; i < d_.added.size(); ++i)
-      ids += (i ? " and " : "") + d_.added[i].id + (d_.added[i].meaning.empty() ? "" : " (" + d_.added[i].meaning + ")") +
+      ids += (i ? " and " : "") + d_.added[i].id +
+             (d_.added[i].meaning.empty() ? "" : " (" + d_.added[i].meaning + ")") +
              (d_.added[i].prior_evidence.empty() ? "" : ": " + d_.added[i].prior_evidence);
     d_.outcome = Outcome::kEffects;
     bool any_falls = false;  // by 5 % or more, in some channel
@@ -1601,8 +1660,8 @@ class Diagnoser {
     d_.verdict = fmt::format(
         "The film shows physics the nominal model left out: {}; with it the residuals {} x "
         "{:.1f} cm, z {:.1f} cm, pitch {:.2f} deg RMS ({} {:.1f} cm, {:.1f} cm, {:.2f} deg).",
-        ids, any_falls ? "fall to" : "are", 100 * rms1[0], 100 * rms1[1], rms1[2], any_falls ? "from" : "without it",
-        100 * rms0[0], 100 * rms0[1], rms0[2]);
+        ids, any_falls ? "fall to" : "are", 100 * rms1[0], 100 * rms1[1], rms1[2],
+        any_falls ? "from" : "without it", 100 * rms0[0], 100 * rms0[1], rms0[2]);
     d_.verdict += VerdictNearTies(d_, o_.near_tie);
     // What the effects named leave, when it is still a mismatch: they
     // describe the film better, not fully.
@@ -1611,7 +1670,8 @@ class Diagnoser {
       d_.verdict += fmt::format(
           " A mismatch remains in {} from {:.2f} to {:.2f} s at {:.1f} times the noise: the film's physics "
           "is near this form, not exactly it.",
-          kChannelWords[ChannelIndex(longest->channel)], longest->t_start_s, longest->t_end_s, longest->rms_std);
+          kChannelWords[ChannelIndex(longest->channel)], longest->t_start_s, longest->t_end_s,
+          longest->rms_std);
   }
 
   // Not the noise's short windows: the model does not fit, and the reader
@@ -1639,8 +1699,8 @@ class Diagnoser {
   const DiagnosisOptions& o_;
   const int n_loads_, n_used_;
   const double fps_;
-  FitResult current_;          // the fit with the effects added so far
-  FitOptions refit_options_;   // of the refits: the nominal fit's noise kept, one start
+  FitResult current_;               // the fit with the effects added so far
+  FitOptions refit_options_;        // of the refits: the nominal fit's noise kept, one start
   std::vector<std::string> tried_;  // candidates refitted in an earlier round
   Diagnosis d_;
 };

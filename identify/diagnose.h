@@ -24,41 +24,42 @@ namespace ejectid::identify {
 // evidence for each); the defaults are the rules as documented.
 struct DiagnosisOptions {
   // Locating the mismatch.
-  int window_samples = 25;           // samples per mismatch window
-  int long_mismatch_samples = 100;   // a window longer than this (samples) is not a null film's
-  double remaining_rms = 2.0;        // a long window at this standardised RMS or more is a mismatch that remains
-  int holdout_block_samples = 20;    // the held-out spans: blocks of this many samples ...
-  int holdout_every = 5;             // ... one block in this many
+  int window_samples = 25;          // samples per mismatch window
+  int long_mismatch_samples = 100;  // a window longer than this (samples) is not a null film's
+  double remaining_rms = 2.0;  // a long window at this standardised RMS or more is a mismatch that remains
+  int holdout_block_samples = 20;  // the held-out spans: blocks of this many samples ...
+  int holdout_every = 5;           // ... one block in this many
   // Scoring and gating the candidates.
-  double max_p = 1e-3;               // p-value a candidate's score must be below to be refitted
-  double beyond_doubt_p = 1e-6;      // p-value of a score beyond doubt (~5 sigma): refitted without a window
-  double own_signature = 0.1;        // own signature |S~|/|S| above which a candidate is distinguishable
-  double min_own = 1e-3;             // own signature below which a candidate is indistinguishable ...
-  double prior_own_share = 0.1;      // ... unless this share of its own lies in the priors' rows
-  double prior_conflict_sd = 3.0;    // a fit this many sd from a prior from elsewhere contradicts it
-  double prior_agreed_sd = 2.0;      // a prior-driven effect must bring the fit within this many sd of it
-  int max_effects = 3;               // rounds of the diagnosis, each adding at most one effect
-  int max_refits_per_round = 3;      // candidates refitted per round, best score first
+  double max_p = 1e-3;             // p-value a candidate's score must be below to be refitted
+  double beyond_doubt_p = 1e-6;    // p-value of a score beyond doubt (~5 sigma): refitted without a window
+  double own_signature = 0.1;      // own signature |S~|/|S| above which a candidate is distinguishable
+  double min_own = 1e-3;           // own signature below which a candidate is indistinguishable ...
+  double prior_own_share = 0.1;    // ... unless this share of its own lies in the priors' rows
+  double prior_conflict_sd = 3.0;  // a fit this many sd from a prior from elsewhere contradicts it
+  double prior_agreed_sd = 2.0;    // a prior-driven effect must bring the fit within this many sd of it
+  int max_effects = 3;             // rounds of the diagnosis, each adding at most one effect
+  int max_refits_per_round = 3;    // candidates refitted per round, best score first
   // Refitting a candidate.
   int refit_iterations = 80;         // a refit's iterations before it is carried on (kCarryOnIterations)
   double start_band = 30;            // further refit starts at +- this many parameter scales (InfoOf)
   double enough_of_expected = 0.25;  // share of the score a refit must gain as LR to skip the further starts
-  double rival_score = 0.5;          // a later candidate scoring this share of the round's first gets them too
-  double explained_share = 0.9;      // share of the misfit beyond the noise a refit "explaining" it takes
+  double rival_score = 0.5;      // a later candidate scoring this share of the round's first gets them too
+  double explained_share = 0.9;  // share of the misfit beyond the noise a refit "explaining" it takes
   // Assessing a refit.
-  double min_misfit_share = 0.25;    // share of the misfit beyond the noise an effect or load must take
-  double min_sigma = 2.0;            // |value| / sigma an effect's parameters must reach (else held at 0)
-  double named_left_share = 0.5;     // share of the mismatch an effect may leave
+  double min_misfit_share = 0.25;      // share of the misfit beyond the noise an effect or load must take
+  double min_sigma = 2.0;              // |value| / sigma an effect's parameters must reach (else held at 0)
+  double named_left_share = 0.5;       // share of the mismatch an effect may leave
   double confounded_left_share = 0.1;  // share a mostly confounded effect or the fallback's load may leave
-  double prior_heldout_slack = 0.5;  // held-out cost a prior-driven effect may lose (one parameter's chance gain)
-  double near_tie = 0.8;             // share of the kept effect's LR that names a rejected one as a near tie
+  double prior_heldout_slack =
+      0.5;                // held-out cost a prior-driven effect may lose (one parameter's chance gain)
+  double near_tie = 0.8;  // share of the kept effect's LR that names a rejected one as a near tie
   // The fallback's localised load.
-  double pulse_step_s = 0.02;        // spacing of the pulses, s (each two steps wide)
-  int max_pulses = 30;               // pulses in the longest load described
-  double seen_after_s = 0.1;         // a pulse ends at least this long before the record does, s
-  double pulse_prior_force_Ns = 60;  // prior sd of a pulse's force amplitudes, N s
+  double pulse_step_s = 0.02;          // spacing of the pulses, s (each two steps wide)
+  int max_pulses = 30;                 // pulses in the longest load described
+  double seen_after_s = 0.1;           // a pulse ends at least this long before the record does, s
+  double pulse_prior_force_Ns = 60;    // prior sd of a pulse's force amplitudes, N s
   double pulse_prior_moment_Nms = 30;  // prior sd of a pulse's moment amplitude, N m s
-  int fallback_iterations = 200;     // iterations of the load's fit
+  int fallback_iterations = 200;       // iterations of the load's fit
 
   // True when every threshold is in its range (shares in (0, 1], counts > 0, ...).
   bool Check() const;
@@ -84,18 +85,18 @@ void to_json(nlohmann::json& j, Decision d);  // as its name
 // Which test a refitted candidate failed (kNone: it passed them all or was not refitted).
 enum class Rejection {
   kNone,
-  kSimulationFailed,      // the refit's simulation failed
-  kLikelihoodRatio,       // its likelihood ratio is below the critical value
-  kBic,                   // BIC does not improve
-  kMisfitShare,           // it takes too small a share of the misfit beyond the noise
-  kSigma,                 // a parameter is within min_sigma of zero
-  kNamedLeftShare,        // it does not take away half of the mismatch
-  kPriorNotResolved,      // prior-driven, and the fit is still far from that prior
-  kPriorLongMismatch,     // prior-driven, and a long mismatch appears with it
-  kConfoundedLeftShare,   // mostly confounded, and it leaves too much of the mismatch
+  kSimulationFailed,        // the refit's simulation failed
+  kLikelihoodRatio,         // its likelihood ratio is below the critical value
+  kBic,                     // BIC does not improve
+  kMisfitShare,             // it takes too small a share of the misfit beyond the noise
+  kSigma,                   // a parameter is within min_sigma of zero
+  kNamedLeftShare,          // it does not take away half of the mismatch
+  kPriorNotResolved,        // prior-driven, and the fit is still far from that prior
+  kPriorLongMismatch,       // prior-driven, and a long mismatch appears with it
+  kConfoundedLeftShare,     // mostly confounded, and it leaves too much of the mismatch
   kConfoundedLongMismatch,  // mostly confounded, and a long mismatch remains with it
-  kHeldOut,               // it does not predict the held-out spans better
-  kOutranked,             // another candidate of its round explains more
+  kHeldOut,                 // it does not predict the held-out spans better
+  kOutranked,               // another candidate of its round explains more
 };
 
 struct CandidateScore {
@@ -108,8 +109,8 @@ struct CandidateScore {
   bool distinguishable = false;
   Decision decision = Decision::kCandidate;
   Rejection rejection = Rejection::kNone;  // when decision is kRejected after a refit
-  std::string reason;  // the decision in words
-  double lr = -1;  // the refit's likelihood ratio (coloured-residual corrected); -1: not refitted
+  std::string reason;                      // the decision in words
+  double lr = -1;        // the refit's likelihood ratio (coloured-residual corrected); -1: not refitted
   int refit_round = -1;  // the round of that refit
   // The share of the mismatch before the refit that it left (MismatchSeverity);
   // -1: not measured.
@@ -132,7 +133,7 @@ struct AddedEffect {
 
 // One component of the fallback's load, summed over its pulses.
 struct LoadComponent {
-  std::string axis;  // "force along x_es", "force along z_es", "pitch moment about y_es"
+  std::string axis;             // "force along x_es", "force along z_es", "pitch moment about y_es"
   double value = 0, sigma = 0;  // N s or N m s (nose up +)
   std::string unit;
 };
@@ -178,7 +179,7 @@ std::array<double, 3> PhysicalRms(const Film& film, const Evaluation& e);
 
 // Windows of the residuals that the noise does not explain.
 std::vector<MismatchWindow> LocateMismatch(const Film& film, const FitResult& fit,
-                                           const std::vector<std::pair<std::string, double>>& events,
+                                           const model::EventTimes& events,
                                            const DiagnosisOptions& options = {});
 
 // Sentences the verdict appends. VerdictNearTies: for each kept effect, the
@@ -197,17 +198,16 @@ std::string VerdictNotTestable(const Diagnosis& d);
 // dropped. The effects' nominal value can sit where the cost has a kink or
 // a shallow local minimum (a parachute delay of exactly 0), from which a
 // refit started there does not move (tests/diagnosis/refit_starts_test.cc).
-std::vector<std::vector<double>> EffectStarts(const Values& at, const std::vector<int>& dirs,
-                                              int n_loads,
+std::vector<std::vector<double>> EffectStarts(const Values& at, const std::vector<int>& dirs, int n_loads,
                                               double start_band = DiagnosisOptions().start_band);
 
 // One candidate's refit (RefitWithEffect).
 struct EffectRefit {
-  Values at;                  // where the refit starts: the fit without the effect
-  std::vector<int> free;      // the parameters fitted, `dirs` among them
-  std::vector<int> dirs;      // the effect's parameters (global indices)
-  FitOptions options;         // of each fit
-  Eigen::VectorXd weights;    // per residual, for the weighted cost the starts are ranked by
+  Values at;                // where the refit starts: the fit without the effect
+  std::vector<int> free;    // the parameters fitted, `dirs` among them
+  std::vector<int> dirs;    // the effect's parameters (global indices)
+  FitOptions options;       // of each fit
+  Eigen::VectorXd weights;  // per residual, for the weighted cost the starts are ranked by
   // The candidate's score as if the residuals were white: with it > 0 the
   // further starts are tried only when the refit from `at` gained less than
   // `enough_of_expected` of it as a likelihood ratio over `cost_at` (the
@@ -237,7 +237,7 @@ FitResult RefitWithEffect(Film& film, const EffectRefit& refit);
 // refits of a candidate that the refit from the fitted values leaves
 // unexplained (EffectRefit::definition); nullptr: none.
 Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& options,
-                   const std::vector<std::pair<std::string, double>>& events,
+                   const model::EventTimes& events,
                    const Values* definition = nullptr, const DiagnosisOptions& diagnosis = {});
 
 }  // namespace ejectid::identify

@@ -3,9 +3,10 @@
 // clipped to its bounds, duplicates dropped. (That a refit from them escapes
 // a start where the effect is stuck is tests/diagnosis/refit_starts_test.cc.)
 
+#include "identify/diagnose.h"
+
 #include <gtest/gtest.h>
 
-#include "identify/diagnose.h"
 #include "identify/effects.h"
 #include "model/params.h"
 #include "model/seat_definition.h"
@@ -132,8 +133,8 @@ TEST(Verdict, AnAdequateVerdictNamesWhatTheFilmCouldNotTest) {
 TEST(MismatchSeverity, LengthTimesTheExcessMeanSquare) {
   EXPECT_EQ(MismatchSeverity({}), 0.0);
   std::vector<MismatchWindow> w(2);
-  w[0] = {"x_m", 0.0, 0.5, 1, 3.0};    // 0.5 s x (9 - 1)
-  w[1] = {"z_m", 1.0, 1.1, 3, 0.9};    // below the noise: nothing
+  w[0] = {"x_m", 0.0, 0.5, 1, 3.0};  // 0.5 s x (9 - 1)
+  w[1] = {"z_m", 1.0, 1.1, 3, 0.9};  // below the noise: nothing
   EXPECT_NEAR(MismatchSeverity(w), 4.0, 1e-12);
 }
 
@@ -164,7 +165,9 @@ TEST(EffectMeaning, SaysWhatTheFittedValuesMeanForTheSeat) {
   EXPECT_EQ(s.find("its back"), std::string::npos) << s;
   // A spread of either sign is a more gradual inflation; a negative one starts earlier.
   s = EffectMeaning("chute_spread", {21.4}, {0.8}, 500);
-  EXPECT_NE(s.find("spread over 21.4 +- 0.8 m more of air path than the model assumes, so"), std::string::npos) << s;
+  EXPECT_NE(s.find("spread over 21.4 +- 0.8 m more of air path than the model assumes, so"),
+            std::string::npos)
+      << s;
   s = EffectMeaning("chute_spread", {-5.0}, {0.8}, 500);
   EXPECT_NE(s.find("5.0 +- 0.8 m more of air path than the model assumes, beginning that much earlier"),
             std::string::npos)

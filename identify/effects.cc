@@ -11,7 +11,8 @@ const std::vector<EffectSpec>& EffectLibrary() {
   static const std::vector<EffectSpec> kLibrary = {
       {"headrest_impulse",
        "the headrest charge's reaction: an angular impulse about the seat's lateral axis and a "
-       "linear impulse along its back when the headrest is jettisoned (the paper's own finding: the real seat stopped rotating then)",
+       "linear impulse along its back when the headrest is jettisoned (the paper's own finding: the real "
+       "seat stopped rotating then)",
        {"eff_hr_pitch_impulse_Nms", "eff_hr_force_impulse_Ns"}},
       {"roll_impulse",
        "rotation out of the plane started at rail exit (seen in the paper's 0-0 film): an angular "
@@ -24,14 +25,16 @@ const std::vector<EffectSpec>& EffectLibrary() {
        "the second-stage thrust's line of action missing the centre of mass, pitching the seat "
        "while it burns",
        {"eff_T2_offset_m"}},
-      {"thrust2_scale", "the whole second-stage thrust profile stronger or weaker than declared",
+      {"thrust2_scale",
+       "the whole second-stage thrust profile stronger or weaker than declared",
        {"eff_T2_scale"}},
-      {"rail_friction", "friction of the rollers on the rails taking part of the catapult force",
+      {"rail_friction",
+       "friction of the rollers on the rails taking part of the catapult force",
        {"eff_rail_friction"}},
-      {"chute_delay", "the stabilising parachutes deploying later than the model assumes",
+      {"chute_delay",
+       "the stabilising parachutes deploying later than the model assumes",
        {"eff_chute_delay_s"}},
-      {"chute_drag", "the stabilising parachutes dragging more or less than declared",
-       {"eff_chute_drag"}},
+      {"chute_drag", "the stabilising parachutes dragging more or less than declared", {"eff_chute_drag"}},
       {"chute_spread",
        "the stabilising parachutes inflating more gradually than declared (a longer bridle or "
        "tighter reefing, one canopy filling after the other): their fill curve spread over a "
@@ -42,7 +45,8 @@ const std::vector<EffectSpec>& EffectLibrary() {
        "mass, so the centre of mass and the inertia move with the mass",
        {"eff_mass_kg"}},
       {"cm_offset", "the centre of mass forward or aft of the declared position", {"eff_cm_x_m"}},
-      {"pitch_moment", "a steady pitching moment in free flight (aerodynamic C_m bias)",
+      {"pitch_moment",
+       "a steady pitching moment in free flight (aerodynamic C_m bias)",
        {"eff_pitch_moment_Nm"}},
       // The camera's time base, as two effects: a clock that runs true but
       // was started off (the declared ignition frame wrong) and one that
@@ -76,8 +80,8 @@ std::string PlusMinus(double v, double s, int decimals) {
 
 }  // namespace
 
-std::string EffectMeaning(const std::string& id, const std::vector<double>& v,
-                          const std::vector<double>& s, double record_fps) {
+std::string EffectMeaning(const std::string& id, const std::vector<double>& v, const std::vector<double>& s,
+                          double record_fps) {
   if (v.empty() || v.size() != s.size()) return "";
   const double a = std::abs(v[0]);
   // A further parameter held at zero (0 +- 0: the film could not tell it from zero) is left out.
@@ -92,15 +96,17 @@ std::string EffectMeaning(const std::string& id, const std::vector<double>& v,
         v[0] >= 0 ? "nose-up" : "nose-down", PlusMinus(a, s[0], 0), PlusMinus(std::abs(v[1]), s[1], 0),
         v[1] >= 0 ? "up" : "down");
   if (id == "roll_impulse" && held1)
-    return fmt::format("at rail exit the seat was given {} N m s about its longitudinal axis ({}), "
-                       "so it rolled out of the film's plane",
-                       PlusMinus(a, s[0], 1), v[0] >= 0 ? "right side down" : "left side down");
+    return fmt::format(
+        "at rail exit the seat was given {} N m s about its longitudinal axis ({}), "
+        "so it rolled out of the film's plane",
+        PlusMinus(a, s[0], 1), v[0] >= 0 ? "right side down" : "left side down");
   if (id == "roll_impulse")
-    return fmt::format("at rail exit the seat was given {} N m s about its longitudinal axis ({}) "
-                       "and {} N m s about its back (nose to the pilot's {}), so it turned out of "
-                       "the film's plane",
-                       PlusMinus(a, s[0], 1), v[0] >= 0 ? "right side down" : "left side down",
-                       PlusMinus(std::abs(v[1]), s[1], 1), v[1] >= 0 ? "left" : "right");
+    return fmt::format(
+        "at rail exit the seat was given {} N m s about its longitudinal axis ({}) "
+        "and {} N m s about its back (nose to the pilot's {}), so it turned out of "
+        "the film's plane",
+        PlusMinus(a, s[0], 1), v[0] >= 0 ? "right side down" : "left side down",
+        PlusMinus(std::abs(v[1]), s[1], 1), v[1] >= 0 ? "left" : "right");
   if (id == "undeclared_wind")
     return fmt::format("a steady {} of {} m/s acted, where the case declared none or another",
                        v[0] >= 0 ? "headwind" : "tailwind", PlusMinus(a, s[0], 1));
@@ -108,9 +114,10 @@ std::string EffectMeaning(const std::string& id, const std::vector<double>& v,
     return fmt::format("a steady {} of {} m/s acted", v[0] >= 0 ? "updraft" : "downdraft",
                        PlusMinus(a, s[0], 1));
   if (id == "thrust2_offset")
-    return fmt::format("the rocket's line of thrust passes {} mm {} of the centre of mass, so it "
-                       "pitches the seat while it burns",
-                       PlusMinus(1e3 * a, 1e3 * s[0], 1), v[0] >= 0 ? "forward" : "aft");
+    return fmt::format(
+        "the rocket's line of thrust passes {} mm {} of the centre of mass, so it "
+        "pitches the seat while it burns",
+        PlusMinus(1e3 * a, 1e3 * s[0], 1), v[0] >= 0 ? "forward" : "aft");
   if (id == "rail_friction")
     return fmt::format("roller friction on the rails took {} % of the catapult force",
                        PlusMinus(100 * v[0], 100 * s[0], 1));
@@ -123,9 +130,10 @@ std::string EffectMeaning(const std::string& id, const std::vector<double>& v,
   // The fill curve averaged over [u - d, u]: either sign spreads it over |d|
   // more; d > 0 keeps its start, d < 0 keeps its end (an earlier start).
   if (id == "chute_spread")
-    return fmt::format("the stabilising parachutes' inflation was spread over {} m more of air path "
-                       "than the model assumes{}, so their drag built up more gradually",
-                       PlusMinus(a, s[0], 0), v[0] >= 0 ? "" : ", beginning that much earlier");
+    return fmt::format(
+        "the stabilising parachutes' inflation was spread over {} m more of air path "
+        "than the model assumes{}, so their drag built up more gradually",
+        PlusMinus(a, s[0], 0), v[0] >= 0 ? "" : ", beginning that much earlier");
   if (id == "mass")
     return fmt::format("the pilot was {} kg {} than declared", PlusMinus(a, s[0], 1),
                        v[0] >= 0 ? "heavier" : "lighter");
@@ -141,19 +149,18 @@ std::string EffectMeaning(const std::string& id, const std::vector<double>& v,
   // t_model = time_scale * t_film + time_offset (identify/fit.h).
   if (id == "time_offset") {
     std::string frames;
-    if (record_fps > 0)
-      frames = fmt::format(" ({:.2f} frames at {:.4g} fps)", a * record_fps, record_fps);
-    return fmt::format("the seat was fired {} ms{} {} the time the declared ignition frame gives: "
-                       "the film's time base is off by that much",
-                       PlusMinus(1e3 * a, 1e3 * s[0], 2), frames, v[0] >= 0 ? "before" : "after");
+    if (record_fps > 0) frames = fmt::format(" ({:.2f} frames at {:.4g} fps)", a * record_fps, record_fps);
+    return fmt::format(
+        "the seat was fired {} ms{} {} the time the declared ignition frame gives: "
+        "the film's time base is off by that much",
+        PlusMinus(1e3 * a, 1e3 * s[0], 2), frames, v[0] >= 0 ? "before" : "after");
   }
   if (id == "time_scale" && v[0] > 0) {
     if (record_fps <= 0)
       return fmt::format("the camera's clock ran at {} times the rate its time stamps assume",
                          PlusMinus(1 / v[0], s[0] / (v[0] * v[0]), 5));
     return fmt::format("the camera ran at {} fps, not the {:.4g} fps its time stamps assume",
-                       PlusMinus(record_fps / v[0], record_fps * s[0] / (v[0] * v[0]), 2),
-                       record_fps);
+                       PlusMinus(record_fps / v[0], record_fps * s[0] / (v[0] * v[0]), 2), record_fps);
   }
   return "";
 }

@@ -9,8 +9,8 @@
 namespace ejectid::identify {
 
 struct EffectSpec {
-  std::string id;        // stable snake_case, as in report.json
-  std::string physics;   // what it is, in a sentence
+  std::string id;                   // stable snake_case, as in report.json
+  std::string physics;              // what it is, in a sentence
   std::vector<std::string> params;  // global parameter names it frees
 };
 

@@ -1,5 +1,7 @@
 #include "identify/fit.h"
 
+#include <sched.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -9,28 +11,25 @@
 #include <random>
 #include <thread>
 
-#include <sched.h>
-
 #include "ceres/ceres.h"
 #include "common/progress.h"
+#include "common/units.h"
 #include "fmt/format.h"
 #include "glog/logging.h"
 #include "identify/apparent_pose.h"
 #include "identify/jet.h"
 #include "model/simulator.h"
-#include "common/units.h"
 
 namespace ejectid::identify {
 namespace {
 
 constexpr double kFailedResidual = 100.0;  // per channel, when the run fails
 
-std::atomic<long> g_runs{0}, g_jet_passes{0};  // SimulationsSoFar()
+std::atomic<long> g_runs{0}, g_jet_passes{0};    // SimulationsSoFar()
 thread_local long t_runs = 0, t_jet_passes = 0;  // SimulationsOnThisThread()
 
-const char* kFilmNames[kNumFilmParams] = {"film_time_offset_s", "film_time_scale",
-                                          "film_x_offset_m",    "film_z_offset_m",
-                                          "film_theta_bias_deg", "film_frame_tilt_rad",
+const char* kFilmNames[kNumFilmParams] = {"film_time_offset_s", "film_time_scale",     "film_x_offset_m",
+                                          "film_z_offset_m",    "film_theta_bias_deg", "film_frame_tilt_rad",
                                           "film_z_scale"};
 const char* kFilmUnits[kNumFilmParams] = {"s", "-", "m", "m", "deg", "rad", "-"};
 
@@ -54,10 +53,9 @@ TypedValues<T> Seed(const Values& v, const std::vector<int>& dirs) {
     for (std::size_t k = 0; k < dirs.size(); ++k) {
       const int g = dirs[k];
       const int gf = g - model::kNumParams;
-      T* slot = g < model::kNumParams ? &out.model[g]
-                : gf < n_films * kNumFilmParams
-                    ? &out.films[gf / kNumFilmParams][gf % kNumFilmParams]
-                    : &out.loads[gf - n_films * kNumFilmParams];
+      T* slot = g < model::kNumParams           ? &out.model[g]
+                : gf < n_films * kNumFilmParams ? &out.films[gf / kNumFilmParams][gf % kNumFilmParams]
+                                                : &out.loads[gf - n_films * kNumFilmParams];
       slot->v[k] = 1.0;
     }
   }
@@ -66,14 +64,13 @@ TypedValues<T> Seed(const Values& v, const std::vector<int>& dirs) {
 
 // Simulates the film's samples in T; fills whitened residuals.
 template <typename T>
-bool ResidualsT(const Film& film, const TypedValues<T>& v, std::vector<T>* r,
-                std::vector<double>* simulated, std::string* message) {
+bool ResidualsT(const Film& film, const TypedValues<T>& v, std::vector<T>* r, std::vector<double>* simulated,
+                std::string* message) {
   const auto& samples = film.record.samples;
   const std::array<T, kNumFilmParams>& nuis = v.films[film.index];
   std::vector<T> times;
   times.reserve(film.used.size());
-  for (int idx : film.used)
-    times.push_back(nuis[kFilmTimeScale] * samples[idx].t_s + nuis[kFilmTimeOffset]);
+  for (int idx : film.used) times.push_back(nuis[kFilmTimeScale] * samples[idx].t_s + nuis[kFilmTimeOffset]);
   std::vector<model::ExtraLoad<T>> extra;
   for (std::size_t i = 0; i < film.loads.size(); ++i) {
     model::ExtraLoad<T> e;
@@ -104,7 +101,8 @@ bool ResidualsT(const Film& film, const TypedValues<T>& v, std::vector<T>* r,
     // What the record measured: C and the pitch, or, when its digitiser says
     // so, what a rigid fit in the plane sees of the 3-D attitude.
     PlanarPose<T> seen{s.p_WC(0), s.p_WC(2), s.theta_rad};
-    if (film.record.pose) seen = ApparentPose<T>(*film.record.pose, m.pose_targets, s.p_WC, s.R_WS, s.theta_rad);
+    if (film.record.pose)
+      seen = ApparentPose<T>(*film.record.pose, m.pose_targets, s.p_WC, s.R_WS, s.theta_rad);
     const T x = seen.x_m + nuis[kFilmXOffset] + nuis[kFilmFrameTilt] * seen.z_m;
     const T z = seen.z_m * (1.0 + nuis[kFilmZScale]) + nuis[kFilmZOffset];
     const T th = seen.theta_rad / kDegToRad + nuis[kFilmThetaBias];
@@ -138,15 +136,13 @@ Evaluation EvaluateFilms(const std::vector<FilmPtr>& films, const Values& values
 // Shares one simulation (per film) between all per-sample residual blocks.
 class SharedSimulation : public ceres::EvaluationCallback {
  public:
-  SharedSimulation(const Films& films, const Values& base, const std::vector<int>& free,
-                   const double* u)
+  SharedSimulation(const Films& films, const Values& base, const std::vector<int>& free, const double* u)
       : films_(films), base_(base), free_(free), u_(u) {}
 
   void PrepareForEvaluation(bool evaluate_jacobians, bool /*new_point*/) override {
     eval_ = EvaluateFilms(films_, ValuesAt(u_), evaluate_jacobians ? free_ : std::vector<int>{});
     if (evaluate_jacobians)
-      for (int k = 0; k < static_cast<int>(free_.size()); ++k)
-        eval_.J.col(k) *= Info(free_[k]).scale;
+      for (int k = 0; k < static_cast<int>(free_.size()); ++k) eval_.J.col(k) *= Info(free_[k]).scale;
   }
 
   Values ValuesAt(const double* u) const {
@@ -172,8 +168,7 @@ class SampleCost : public ceres::CostFunction {
     set_num_residuals(3);
     mutable_parameter_block_sizes()->push_back(n_free);
   }
-  bool Evaluate(double const* const* /*params*/, double* residuals,
-                double** jacobians) const override {
+  bool Evaluate(double const* const* /*params*/, double* residuals, double** jacobians) const override {
     const Evaluation& e = shared_.eval();
     for (int c = 0; c < 3; ++c) residuals[c] = e.r(3 * row_ + c);
     if (jacobians && jacobians[0]) {
@@ -219,7 +214,8 @@ class IterationWatch : public ceres::IterationCallback {
   bool needed() const { return !options_.progress.empty() || options_.cancel; }
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
     if (!options_.progress.empty())
-      ProgressLine("identify", fmt::format("{}, iteration {}, cost {:.6g}", options_.progress, s.iteration, s.cost));
+      ProgressLine("identify",
+                   fmt::format("{}, iteration {}, cost {:.6g}", options_.progress, s.iteration, s.cost));
     return options_.cancel && options_.cancel->load() ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
   }
 
@@ -254,17 +250,17 @@ SolveOutcome SolveOnce(const Films& films, const Values& base, const std::vector
   for (const Film* film : films) {
     for (int row = 0; row < static_cast<int>(film->used.size()); ++row) {
       if (HeldOut(*film, options, row)) continue;
-      problem.AddResidualBlock(new SampleCost(shared, offset + row, n),
-                               new ceres::HuberLoss(options.huber), u.data());
+      problem.AddResidualBlock(new SampleCost(shared, offset + row, n), new ceres::HuberLoss(options.huber),
+                               u.data());
     }
     offset += static_cast<int>(film->used.size());
   }
-  for (const auto& [g, prior] : options.priors) {
+  for (const Prior& prior : options.priors) {
+    const int g = prior.global;
     const auto it = std::find(free.begin(), free.end(), g);
     if (it == free.end()) continue;
     const int k = static_cast<int>(it - free.begin());
-    auto* cost = new PriorCost(k, n, base[g], InfoOf(g, n_loads, n_films).scale, prior.first,
-                               prior.second);
+    auto* cost = new PriorCost(k, n, base[g], InfoOf(g, n_loads, n_films).scale, prior.mean, prior.sd);
     problem.AddResidualBlock(cost, nullptr, u.data());
   }
   for (int k = 0; k < n; ++k) {
@@ -391,8 +387,8 @@ Evaluation EvaluateFilms(const std::vector<FilmPtr>& films, const Values& values
     e.film_rows.push_back(e.film_rows.back() + static_cast<int>(parts.back().r.size()));
     if (!parts.back().sim_ok && e.sim_ok) {
       e.sim_ok = false;
-      e.sim_message = "film " + std::to_string(film->index) + " (" + film->case_id +
-                      "): " + parts.back().sim_message;
+      e.sim_message =
+          "film " + std::to_string(film->index) + " (" + film->case_id + "): " + parts.back().sim_message;
     }
   }
   const int m = e.film_rows.back();
@@ -430,11 +426,13 @@ FitResult FitFilms(const Films& films, const Values& start, const std::vector<in
   // The frame's tilt and z scale always carry their priors when free.
   FitOptions options = options_in;
   for (int f = 0; f < n_films; ++f)
-    for (const auto& [p, sd] : {std::pair{kFilmFrameTilt, kFrameTiltPriorSd}, std::pair{kFilmZScale, kZScalePriorSd}}) {
+    for (const auto& [p, sd] :
+         {std::pair{kFilmFrameTilt, kFrameTiltPriorSd}, std::pair{kFilmZScale, kZScalePriorSd}}) {
       const int g = FilmIndex(p, f);
       const bool has = std::any_of(options.priors.begin(), options.priors.end(),
-                                   [g](const auto& pr) { return pr.first == g; });
-      if (!has && std::find(free.begin(), free.end(), g) != free.end()) options.priors.push_back({g, {0.0, sd}});
+                                   [g](const Prior& pr) { return pr.global == g; });
+      if (!has && std::find(free.begin(), free.end(), g) != free.end())
+        options.priors.push_back({g, 0.0, sd});
     }
   result.priors = options.priors;
   auto scale_of = [&](int g) { return InfoOf(g, n_loads, n_films).scale; };
@@ -526,9 +524,7 @@ FitResult FitFilms(const Films& films, const Values& start, const std::vector<in
 }  // namespace
 
 int FilmIndex(FilmParam p, int film) { return model::kNumParams + film * kNumFilmParams + p; }
-int NumGlobal(int n_loads, int n_films) {
-  return model::kNumParams + n_films * kNumFilmParams + 3 * n_loads;
-}
+int NumGlobal(int n_loads, int n_films) { return model::kNumParams + n_films * kNumFilmParams + 3 * n_loads; }
 int FilmOf(int g, int n_films) {
   const int gf = g - model::kNumParams;
   return gf >= 0 && gf < n_films * kNumFilmParams ? gf / kNumFilmParams : -1;
@@ -550,7 +546,8 @@ GlobalInfo InfoOf(int g, int n_loads, int n_films) {
   if (g < n_films * kNumFilmParams) {
     const int f = g / kNumFilmParams;
     g %= kNumFilmParams;
-    static const double lo[] = {-0.05, 0.9, -1, -1, -5, -0.01, -0.01}, hi[] = {0.05, 1.1, 1, 1, 5, 0.01, 0.01};
+    static const double lo[] = {-0.05, 0.9, -1, -1, -5, -0.01, -0.01},
+                        hi[] = {0.05, 1.1, 1, 1, 5, 0.01, 0.01};
     static const double sc[] = {1e-3, 1e-3, 0.01, 0.01, 0.1, 1e-5, 1e-5};
     info.name = kFilmNames[g];
     if (n_films > 1) info.name += "[" + std::to_string(f) + "]";
@@ -609,8 +606,7 @@ Evaluation Evaluate(const Film& film, const Values& values, const std::vector<in
   return EvaluateOne(film, values, dirs);
 }
 
-Evaluation Evaluate(const std::vector<Film>& films, const Values& values,
-                    const std::vector<int>& dirs) {
+Evaluation Evaluate(const std::vector<Film>& films, const Values& values, const std::vector<int>& dirs) {
   std::vector<const Film*> ptrs;
   for (const Film& f : films) ptrs.push_back(&f);
   return EvaluateFilms(ptrs, values, dirs);
@@ -624,9 +620,9 @@ bool DigitisedByEjectid(const digitised::Record& record) {
 
 Eigen::MatrixXd PriorRows(const FitResult& fit) {
   std::vector<std::pair<int, double>> rows;
-  for (const auto& [g, prior] : fit.priors) {
-    const auto it = std::find(fit.free.begin(), fit.free.end(), g);
-    if (it != fit.free.end()) rows.push_back({static_cast<int>(it - fit.free.begin()), prior.second});
+  for (const Prior& prior : fit.priors) {
+    const auto it = std::find(fit.free.begin(), fit.free.end(), prior.global);
+    if (it != fit.free.end()) rows.push_back({static_cast<int>(it - fit.free.begin()), prior.sd});
   }
   Eigen::MatrixXd P = Eigen::MatrixXd::Zero(static_cast<int>(rows.size()), static_cast<int>(fit.free.size()));
   for (std::size_t i = 0; i < rows.size(); ++i) P(static_cast<int>(i), rows[i].first) = 1.0 / rows[i].second;
@@ -635,14 +631,13 @@ Eigen::MatrixXd PriorRows(const FitResult& fit) {
 
 Eigen::VectorXd PriorResiduals(const FitResult& fit) {
   std::vector<double> z;
-  for (const auto& [g, prior] : fit.priors)
-    if (std::find(fit.free.begin(), fit.free.end(), g) != fit.free.end())
-      z.push_back((fit.values[g] - prior.first) / prior.second);
+  for (const Prior& prior : fit.priors)
+    if (std::find(fit.free.begin(), fit.free.end(), prior.global) != fit.free.end())
+      z.push_back((fit.values[prior.global] - prior.mean) / prior.sd);
   return Eigen::Map<const Eigen::VectorXd>(z.data(), static_cast<Eigen::Index>(z.size()));
 }
 
-FitResult Fit(Film& film, const Values& start, const std::vector<int>& free,
-              const FitOptions& options) {
+FitResult Fit(Film& film, const Values& start, const std::vector<int>& free, const FitOptions& options) {
   return FitFilms({&film}, start, free, options);
 }
 
@@ -656,7 +651,8 @@ FitResult Fit(std::vector<Film>& films, const Values& start, const std::vector<i
 namespace {
 FitResult CarryOnFilms(const Films& films, const FitResult& stopped, const std::vector<int>& free,
                        const FitOptions& options, int more_iterations) {
-  if (stopped.converged || !stopped.eval.sim_ok || stopped.iterations < options.max_iterations) return stopped;
+  if (stopped.converged || !stopped.eval.sim_ok || stopped.iterations < options.max_iterations)
+    return stopped;
   FitOptions more = options;
   more.multistart = 0;
   more.reestimate_noise = false;

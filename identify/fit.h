@@ -81,7 +81,7 @@ struct Values {
   model::ParamVector<double> model{};
   FilmNuisances film = kNominalFilm;       // film 0
   std::vector<FilmNuisances> other_films;  // films 1, 2, ... of a joint fit
-  std::vector<double> loads;  // 3 per LocalLoad
+  std::vector<double> loads;               // 3 per LocalLoad
   int n_films() const { return 1 + static_cast<int>(other_films.size()); }
   const FilmNuisances& film_at(int k) const { return k == 0 ? film : other_films[k - 1]; }
   FilmNuisances& film_at(int k) { return k == 0 ? film : other_films[k - 1]; }
@@ -99,10 +99,10 @@ struct Film {
   // (which is the first film's); nullopt: the model's wind_mps.
   std::optional<double> wind_mps;
   digitised::Record record;
-  std::vector<int> used;  // indices of record.samples entering the fit
+  std::vector<int> used;                             // indices of record.samples entering the fit
   std::array<double, 3> noise_scale{1.0, 1.0, 1.0};  // x, z, theta
-  std::vector<LocalLoad> loads;  // only in a single-film fit
-  std::vector<char> holdout;  // per used sample: 1 = left out of the fit
+  std::vector<LocalLoad> loads;                      // only in a single-film fit
+  std::vector<char> holdout;                         // per used sample: 1 = left out of the fit
   // A slowly varying error of the record (x m, z m, theta deg; exponential
   // correlation over systematic_tau_s) that the fit's residuals cannot show,
   // because the model follows it: counted in the covariance only
@@ -144,28 +144,37 @@ struct Evaluation {
   std::string sim_message;
 };
 Evaluation Evaluate(const Film& film, const Values& values, const std::vector<int>& dirs);
-Evaluation Evaluate(const std::vector<Film>& films, const Values& values,
-                    const std::vector<int>& dirs);
+Evaluation Evaluate(const std::vector<Film>& films, const Values& values, const std::vector<int>& dirs);
 
 // The simulations this process has run for fits and evaluations: one
 // double run per film and evaluation, and the Jet passes of its Jacobians.
 // Counted from every thread; a stage's spend is the difference of two reads.
 struct SimulationCount {
   long runs = 0, jet_passes = 0;
-  SimulationCount operator-(const SimulationCount& o) const { return {runs - o.runs, jet_passes - o.jet_passes}; }
+  SimulationCount operator-(const SimulationCount& o) const {
+    return {runs - o.runs, jet_passes - o.jet_passes};
+  }
 };
 SimulationCount SimulationsSoFar();
 // The same, of the evaluations this thread asked for (a task's own spend).
 SimulationCount SimulationsOnThisThread();
 
+// A Gaussian prior on one parameter: a residual (value - mean) / sd the fit
+// carries beside the samples'.
+struct Prior {
+  int global = 0;  // the parameter (InfoOf's numbering)
+  double mean = 0;
+  double sd = 1;  // in the parameter's natural unit, > 0
+};
+
 struct FitOptions {
   int max_iterations = 40;
   double huber = 3.0;  // on a sample's whitened norm
   bool reestimate_noise = true;
-  int multistart = 0;  // extra starts (Latin hypercube) beyond the nominal
+  int multistart = 0;        // extra starts (Latin hypercube) beyond the nominal
   bool use_holdout = false;  // leave out samples marked in film.holdout
-  // Gaussian priors (a residual each, reported as such): global -> (mean, sd).
-  std::vector<std::pair<int, std::pair<double, double>>> priors;
+  // Gaussian priors (a residual each, reported as such).
+  std::vector<Prior> priors;
   // When not empty, a progress line per iteration ("<progress>, iteration 4,
   // cost 1.23e+03"; common/progress.h).
   std::string progress;
@@ -179,16 +188,15 @@ struct FitResult {
   std::vector<int> free;
   bool converged = false;
   std::string message;
-  double cost = 0;       // 1/2 sum of squared whitened residuals (no loss)
+  double cost = 0;  // 1/2 sum of squared whitened residuals (no loss)
   int iterations = 0;
   int starts = 1, starts_agreed = 1;
-  Evaluation eval;       // at the solution, with J over `free`
-  Eigen::VectorXd weights;  // per residual: sqrt of the Huber weight
-  std::array<double, 3> noise_scale{1, 1, 1};  // film 0's
+  Evaluation eval;                                  // at the solution, with J over `free`
+  Eigen::VectorXd weights;                          // per residual: sqrt of the Huber weight
+  std::array<double, 3> noise_scale{1, 1, 1};       // film 0's
   std::vector<std::array<double, 3>> noise_scales;  // per film
-  // The Gaussian priors the fit applied (the options' and the frame's own):
-  // global -> (mean, sd).
-  std::vector<std::pair<int, std::pair<double, double>>> priors;
+  // The Gaussian priors the fit applied (the options' and the frame's own).
+  std::vector<Prior> priors;
 };
 
 // The priors on free parameters as whitened rows over `free` (one row each:
@@ -198,8 +206,7 @@ Eigen::MatrixXd PriorRows(const FitResult& fit);
 Eigen::VectorXd PriorResiduals(const FitResult& fit);
 
 // One film; updates film.noise_scale when the options re-estimate it.
-FitResult Fit(Film& film, const Values& start, const std::vector<int>& free,
-              const FitOptions& options);
+FitResult Fit(Film& film, const Values& start, const std::vector<int>& free, const FitOptions& options);
 // Several films together (films[k].index == k, start.n_films() == films.size()):
 // the model parameters shared, each film's nuisances its own, the noise
 // re-estimated per film and channel. With one film, the same as above.

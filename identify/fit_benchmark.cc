@@ -76,9 +76,9 @@ model::Flight ZeroZero() {
   return f;
 }
 
-const char* kFree[] = {"T_I_N",    "t_I_s", "T_II_0_N", "T_II_1_N",        "T_II_2_N",
-                       "T_II_3_N", "T_II_4_N", "C_D",   "CA_scale",        "film_x_offset_m",
-                       "film_z_offset_m", "film_theta_bias_deg"};
+const char* kFree[] = {"T_I_N",    "t_I_s",           "T_II_0_N",        "T_II_1_N",
+                       "T_II_2_N", "T_II_3_N",        "T_II_4_N",        "C_D",
+                       "CA_scale", "film_x_offset_m", "film_z_offset_m", "film_theta_bias_deg"};
 
 std::vector<int> FreeSet(int n_films) {
   std::vector<int> free;
@@ -175,11 +175,14 @@ const Film& OneFilmWithPose() {
     Film f = OneFilm();
     digitised::PoseSource pose;
     pose.camera_W = {1.0, 30.0, 8.0};
-    pose.R_KW = {-0.9998611400396, -0.016664352333993337, 0.0, 0.003372244330285982, -0.20233465981715887,
-                 -0.9793106317225662, 0.01631957741145043, -0.9791746446870258, 0.2023627599019853};
+    pose.R_KW = {-0.9998611400396,     -0.016664352333993337, 0.0,
+                 0.003372244330285982, -0.20233465981715887,  -0.9793106317225662,
+                 0.01631957741145043,  -0.9791746446870258,   0.2023627599019853};
     pose.fx_px = pose.fy_px = 1060;
-    pose.targets = {{"base_front", {0.40, 0.30, 0.07}}, {"base_rear", {-0.04, 0.30, 0.07}},
-                    {"back", {-0.03, 0.30, 0.62}}, {"head", {-0.03, 0.30, 1.15}}};
+    pose.targets = {{"base_front", {0.40, 0.30, 0.07}},
+                    {"base_rear", {-0.04, 0.30, 0.07}},
+                    {"back", {-0.03, 0.30, 0.62}},
+                    {"head", {-0.03, 0.30, 1.15}}};
     f.record.pose = pose;
     return f;
   }();
@@ -226,8 +229,7 @@ void BM_JacobianCentral(benchmark::State& state) {
   const Eigen::MatrixXd ad = Evaluate(OneFilm(), v, free).J, cd = CentralJacobian(v, free, &r);
   double worst = 0;
   for (int k = 0; k < ad.cols(); ++k)
-    worst = std::max(worst, (ad.col(k) - cd.col(k)).cwiseAbs().maxCoeff() /
-                                ad.col(k).cwiseAbs().maxCoeff());
+    worst = std::max(worst, (ad.col(k) - cd.col(k)).cwiseAbs().maxCoeff() / ad.col(k).cwiseAbs().maxCoeff());
   state.counters["max_rel_diff_vs_autodiff"] = worst;
 }
 BENCHMARK(BM_JacobianCentral)->Unit(benchmark::kMillisecond);
@@ -261,27 +263,29 @@ int main(int argc, char** argv) {
   ejectid::TimesReporter t;
   benchmark::RunSpecifiedBenchmarks(&t);
   if (t.Has("BM_Fit12") && t.Has("BM_Fit12OneCore"))
-    std::printf("fit of 12 parameters to one 1.5 s film at 500 fps: %.2f s wall on %d cores, "
-                "%.2f s on one (%.2fx)\n",
-                t.Wall("BM_Fit12"), ejectid::identify::JacobianThreads(), t.Wall("BM_Fit12OneCore"),
-                t.Wall("BM_Fit12OneCore") / t.Wall("BM_Fit12"));
+    std::printf(
+        "fit of 12 parameters to one 1.5 s film at 500 fps: %.2f s wall on %d cores, "
+        "%.2f s on one (%.2fx)\n",
+        t.Wall("BM_Fit12"), ejectid::identify::JacobianThreads(), t.Wall("BM_Fit12OneCore"),
+        t.Wall("BM_Fit12OneCore") / t.Wall("BM_Fit12"));
   if (t.Has("BM_FitTwoFilms"))
     std::printf("joint fit of two such films (15 parameters): %.2f s wall\n", t.Wall("BM_FitTwoFilms"));
   if (t.Has("BM_Residuals") && t.Has("BM_JacobianAutodiff") && t.Has("BM_JacobianCentral") &&
       t.Has("BM_JacobianAutodiffOneCore")) {
     const double r = t.Wall("BM_Residuals"), ad = t.Wall("BM_JacobianAutodiff"),
                  ad1 = t.Wall("BM_JacobianAutodiffOneCore"), cd = t.Wall("BM_JacobianCentral");
-    std::printf("residuals: %.2f ms; with the Jacobian in 12 parameters: autodiff %.1f ms "
-                "(%.1f residual runs; one core %.1f ms, %.1f runs), central differences %.1f ms "
-                "(%.1f); central / autodiff = %.2f (one core %.2f)\n",
-                r * 1e3, ad * 1e3, ad / r, ad1 * 1e3, ad1 / r, cd * 1e3, cd / r, cd / ad, cd / ad1);
-    if (t.Has("BM_Fit12"))
-      std::printf("one fit costs %.0f autodiff Jacobians\n", t.Wall("BM_Fit12") / ad);
+    std::printf(
+        "residuals: %.2f ms; with the Jacobian in 12 parameters: autodiff %.1f ms "
+        "(%.1f residual runs; one core %.1f ms, %.1f runs), central differences %.1f ms "
+        "(%.1f); central / autodiff = %.2f (one core %.2f)\n",
+        r * 1e3, ad * 1e3, ad / r, ad1 * 1e3, ad1 / r, cd * 1e3, cd / r, cd / ad, cd / ad1);
+    if (t.Has("BM_Fit12")) std::printf("one fit costs %.0f autodiff Jacobians\n", t.Wall("BM_Fit12") / ad);
     if (t.Has("BM_JacobianAutodiffSeenByTheDigitiser"))
-      std::printf("the same Jacobian through the observation model (the record's # pose:, four "
-                  "targets): %.1f ms, %.2fx\n",
-                  t.Wall("BM_JacobianAutodiffSeenByTheDigitiser") * 1e3,
-                  t.Wall("BM_JacobianAutodiffSeenByTheDigitiser") / ad);
+      std::printf(
+          "the same Jacobian through the observation model (the record's # pose:, four "
+          "targets): %.1f ms, %.2fx\n",
+          t.Wall("BM_JacobianAutodiffSeenByTheDigitiser") * 1e3,
+          t.Wall("BM_JacobianAutodiffSeenByTheDigitiser") / ad);
     if (t.Has("BM_JacobianAutodiffRolledSeenByTheDigitiser"))
       std::printf("and with the roll impulse free too (13 parameters, the iterations run): %.1f ms, %.2fx\n",
                   t.Wall("BM_JacobianAutodiffRolledSeenByTheDigitiser") * 1e3,

@@ -3,6 +3,8 @@
 // each film at its own flight condition and headwind, its autodiff Jacobian
 // against central differences, and the covariance's independent records.
 
+#include "identify/fit.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -12,7 +14,6 @@
 #include "footage/camera_model.h"
 #include "identify/apparent_pose.h"
 #include "identify/covariance.h"
-#include "identify/fit.h"
 #include "identify/identify.h"
 #include "identify/jet.h"
 #include "model/simulator.h"
@@ -28,8 +29,8 @@ const model::SeatDefinition& Seat() {
 // A digitised record of the nominal run at `flight` with headwind `wind`:
 // 500 fps from -0.02 s to `duration`, film times = model times - `offset`
 // (so film_time_offset_s = offset recovers the model's), Gaussian noise.
-digitised::Record RecordOf(const model::Flight& flight, double wind, double offset,
-                           double duration, unsigned seed) {
+digitised::Record RecordOf(const model::Flight& flight, double wind, double offset, double duration,
+                           unsigned seed) {
   std::vector<double> t;
   for (int i = -10; i / 500.0 <= duration; ++i) t.push_back(i / 500.0);
   model::SimOptions opt;
@@ -138,8 +139,8 @@ TEST(FitLayout, OneBlockOfNuisancesPerFilm) {
 TEST(JointEvaluation, IsEachFilmsOwnStacked) {
   const std::vector<Film> films = TwoFilms(0.4);
   const Values v = TwoFilmValues();
-  const std::vector<int> dirs = {model::kTI, FilmIndex(kFilmTimeOffset, 0),
-                                 FilmIndex(kFilmXOffset, 1), FilmIndex(kFilmTimeOffset, 1)};
+  const std::vector<int> dirs = {model::kTI, FilmIndex(kFilmTimeOffset, 0), FilmIndex(kFilmXOffset, 1),
+                                 FilmIndex(kFilmTimeOffset, 1)};
   const Evaluation joint = Evaluate(films, v, dirs);
   ASSERT_TRUE(joint.sim_ok) << joint.sim_message;
   const Evaluation e0 = Evaluate(films[0], v, dirs), e1 = Evaluate(films[1], v, dirs);
@@ -177,11 +178,16 @@ TEST(JointEvaluation, IsEachFilmsOwnStacked) {
 TEST(JointEvaluation, JacobianMatchesCentralDifferences) {
   const std::vector<Film> films = TwoFilms(0.5);
   const Values v = TwoFilmValues();
-  const std::vector<int> dirs = {model::kTI,        model::kTIDuration,
-                                 model::kCAScale,   FilmIndex(kFilmTimeOffset, 0),
-                                 FilmIndex(kFilmThetaBias, 0), FilmIndex(kFilmTimeOffset, 1),
-                                 FilmIndex(kFilmTimeScale, 1), FilmIndex(kFilmZOffset, 1),
-                                 FilmIndex(kFilmFrameTilt, 0), FilmIndex(kFilmZScale, 1)};
+  const std::vector<int> dirs = {model::kTI,
+                                 model::kTIDuration,
+                                 model::kCAScale,
+                                 FilmIndex(kFilmTimeOffset, 0),
+                                 FilmIndex(kFilmThetaBias, 0),
+                                 FilmIndex(kFilmTimeOffset, 1),
+                                 FilmIndex(kFilmTimeScale, 1),
+                                 FilmIndex(kFilmZOffset, 1),
+                                 FilmIndex(kFilmFrameTilt, 0),
+                                 FilmIndex(kFilmZScale, 1)};
   ExpectJacobianMatchesCentralDifferences(films, v, dirs);
 }
 
@@ -205,7 +211,8 @@ TEST(FallbackLoads, JacobianMatchesCentralDifferencesAcrossEvents) {
 digitised::PoseSource FourTargets() {
   digitised::PoseSource pose;
   pose.camera_W = {1.0, 30.0, 8.0};
-  const Eigen::Matrix3d R_KW = footage::LookAt(Eigen::Vector3d(1.0, 30.0, 8.0), Eigen::Vector3d(1.5, 0.0, 14.2));
+  const Eigen::Matrix3d R_KW =
+      footage::LookAt(Eigen::Vector3d(1.0, 30.0, 8.0), Eigen::Vector3d(1.5, 0.0, 14.2));
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) pose.R_KW[3 * i + j] = R_KW(i, j);
   pose.fx_px = pose.fy_px = 1060;
@@ -288,8 +295,8 @@ TEST(ApparentPose, IsTheModelsOwnForASeatThatOnlyPitches) {
 TEST(ApparentPose, ARolledSeatIsSeenWhereTheDigitisersFitPutsIt) {
   const digitised::PoseSource pose = FourTargets();
   double worst_m = 0, worst_deg = 0, least_shift_m = 1e9;
-  for (const Eigen::Vector3d& p_WC : {Eigen::Vector3d(0.3, 0.0, 2.0), Eigen::Vector3d(-2.0, 0.4, 24.0),
-                                      Eigen::Vector3d(4.0, -0.3, 12.0)})
+  for (const Eigen::Vector3d& p_WC :
+       {Eigen::Vector3d(0.3, 0.0, 2.0), Eigen::Vector3d(-2.0, 0.4, 24.0), Eigen::Vector3d(4.0, -0.3, 12.0)})
     for (double roll : {-8.0, 6.0, 15.0})
       for (std::uint32_t mask : {0u, 0b1101u}) {
         const Eigen::Matrix3d R = Attitude(-30, roll, 0.3 * roll);
@@ -343,12 +350,18 @@ TEST(ApparentPose, JacobianMatchesCentralDifferencesAcrossEvents) {
 TEST(JointEvaluation, JacobianIsTheSameOnOneCoreAndOnSeveral) {
   const std::vector<Film> films = TwoFilms(0.5);
   const Values v = TwoFilmValues();
-  const std::vector<int> dirs = {model::kTI,        model::kTIDuration,
-                                 model::kCAScale,   model::kDampCD,
-                                 FilmIndex(kFilmTimeOffset, 0), FilmIndex(kFilmThetaBias, 0),
-                                 FilmIndex(kFilmXOffset, 0), FilmIndex(kFilmZOffset, 0),
-                                 FilmIndex(kFilmFrameTilt, 0), FilmIndex(kFilmZScale, 0),
-                                 FilmIndex(kFilmTimeOffset, 1), FilmIndex(kFilmZOffset, 1)};
+  const std::vector<int> dirs = {model::kTI,
+                                 model::kTIDuration,
+                                 model::kCAScale,
+                                 model::kDampCD,
+                                 FilmIndex(kFilmTimeOffset, 0),
+                                 FilmIndex(kFilmThetaBias, 0),
+                                 FilmIndex(kFilmXOffset, 0),
+                                 FilmIndex(kFilmZOffset, 0),
+                                 FilmIndex(kFilmFrameTilt, 0),
+                                 FilmIndex(kFilmZScale, 0),
+                                 FilmIndex(kFilmTimeOffset, 1),
+                                 FilmIndex(kFilmZOffset, 1)};
   const int threads = JacobianThreads();
   SetJacobianThreads(1);
   const Evaluation one = Evaluate(films, v, dirs);
@@ -366,8 +379,7 @@ TEST(JointFit, RecoversEachFilmsTimeOffsetOnShortRecords) {
   Values start;
   start.model = model::NominalParams(Seat(), 0.0);
   start.other_films.assign(1, kNominalFilm);
-  const std::vector<int> free = {model::kTI, FilmIndex(kFilmTimeOffset, 0),
-                                 FilmIndex(kFilmTimeOffset, 1)};
+  const std::vector<int> free = {model::kTI, FilmIndex(kFilmTimeOffset, 0), FilmIndex(kFilmTimeOffset, 1)};
   FitOptions opt;
   const FitResult fit = Fit(films, start, free, opt);
   ASSERT_TRUE(fit.eval.sim_ok);
@@ -384,8 +396,8 @@ TEST(JointFit, RecoversEachFilmsTimeOffsetOnShortRecords) {
   const double truth[] = {start.model[model::kTI], 0.004, -0.006};
   for (int k = 0; k < 3; ++k) {
     const double sigma = std::sqrt(u.cov(k, k));
-    std::printf("[ joint ] %-22s %.6g +- %.2g (truth %.6g)\n", names[k].c_str(),
-                fit.values[free[k]], sigma, truth[k]);
+    std::printf("[ joint ] %-22s %.6g +- %.2g (truth %.6g)\n", names[k].c_str(), fit.values[free[k]], sigma,
+                truth[k]);
     EXPECT_LE(std::abs(fit.values[free[k]] - truth[k]), 3 * sigma) << names[k];
     EXPECT_LT(sigma, k == 0 ? 0.005 * truth[0] : 2e-4) << names[k];  // a fraction of a frame
   }
@@ -410,8 +422,12 @@ TEST(CarryOn, AFitOutOfIterationsIsFinishedWithTheNoiseItFound) {
   // T_I, t_I and the knots trade off.
   start.model[model::kTI] *= 1.3;
   start.model[model::kTIDuration] *= 0.7;
-  std::vector<int> free = {model::kTI, model::kTIDuration, model::kDampCD, model::kCAScale,
-                           FilmIndex(kFilmXOffset, 0), FilmIndex(kFilmZOffset, 0),
+  std::vector<int> free = {model::kTI,
+                           model::kTIDuration,
+                           model::kDampCD,
+                           model::kCAScale,
+                           FilmIndex(kFilmXOffset, 0),
+                           FilmIndex(kFilmZOffset, 0),
                            FilmIndex(kFilmThetaBias, 0)};
   for (int k = 0; k < 5; ++k) {
     start.model[model::kTII0 + k] *= k % 2 ? 0.6 : 1.4;
@@ -420,12 +436,14 @@ TEST(CarryOn, AFitOutOfIterationsIsFinishedWithTheNoiseItFound) {
   FitOptions opt;
   opt.max_iterations = 3;
   const FitResult stopped = Fit(films, start, free, opt);
-  std::printf("[ carry on ] stopped: %s, %d iterations, cost %.6g\n", stopped.message.c_str(), stopped.iterations, stopped.cost);
+  std::printf("[ carry on ] stopped: %s, %d iterations, cost %.6g\n", stopped.message.c_str(),
+              stopped.iterations, stopped.cost);
   ASSERT_TRUE(stopped.eval.sim_ok);
   ASSERT_FALSE(stopped.converged);
   ASSERT_GE(stopped.iterations, opt.max_iterations);  // summed over its noise passes
   const FitResult done = CarryOn(films, stopped, free, opt, 200);
-  std::printf("[ carry on ] done: %s, %d iterations, cost %.6g\n", done.message.c_str(), done.iterations, done.cost);
+  std::printf("[ carry on ] done: %s, %d iterations, cost %.6g\n", done.message.c_str(), done.iterations,
+              done.cost);
   EXPECT_TRUE(done.converged) << done.message;
   EXPECT_LT(done.cost, stopped.cost);
   EXPECT_GT(done.iterations, stopped.iterations);
@@ -568,7 +586,7 @@ TEST(CheckPriors, SaysHowFarTheFilmPutsAParameterFromItsPrior) {
   out.nominal.free = {model::kTI, model::kCAScale};
   out.nominal.values.model[model::kTI] = 3 / std::sqrt(2.0);
   out.nominal.values.model[model::kCAScale] = 1.0;
-  out.nominal.priors = {{model::kTI, {0.0, 1.0}}, {model::kCAScale, {1.0, 0.05}}};
+  out.nominal.priors = {{model::kTI, 0.0, 1.0}, {model::kCAScale, 1.0, 0.05}};
   out.uncertainty.cov = Eigen::Vector2d(0.5, 0.01 * 0.01).asDiagonal();
   const std::vector<PriorCheck> c = CheckPriors(out);
   ASSERT_EQ(c.size(), 2u);
@@ -581,7 +599,6 @@ TEST(CheckPriors, SaysHowFarTheFilmPutsAParameterFromItsPrior) {
   out.uncertainty.cov = Eigen::MatrixXd::Constant(1, 1, 0.01 * 0.01);
   EXPECT_EQ(CheckPriors(out).size(), 1u);
 }
-
 
 // A free parameter the fit left on a bound is said in the verdict, with the
 // bound and its unit; one inside its range is not.
@@ -623,8 +640,8 @@ TEST(NominalPriors, NuisanceSeatToleranceAndCommandLine) {
   req.priors.push_back({"chute_fill_m", 25.0, 4.0});
   const IdentifyOutcome out = Identify(req);
   auto prior_of = [&](int g) -> std::optional<std::pair<double, double>> {
-    for (const auto& [k, p] : out.nominal.priors)
-      if (k == g) return p;
+    for (const Prior& p : out.nominal.priors)
+      if (p.global == g) return std::make_pair(p.mean, p.sd);
     return std::nullopt;
   };
   ASSERT_TRUE(prior_of(model::kChuteShape));
@@ -635,7 +652,7 @@ TEST(NominalPriors, NuisanceSeatToleranceAndCommandLine) {
   EXPECT_EQ(*prior_of(model::kChuteFill), std::make_pair(25.0, 4.0));
   EXPECT_FALSE(prior_of(model::kSeatMass));
   int n_fill = 0;
-  for (const auto& q : out.nominal.priors) n_fill += q.first == model::kChuteFill;
+  for (const Prior& q : out.nominal.priors) n_fill += q.global == model::kChuteFill;
   EXPECT_EQ(n_fill, 1);
 }
 

@@ -1,11 +1,11 @@
 #include "identify/identify.h"
 
+#include <fmt/format.h>
+#include <glog/logging.h>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
-
-#include <fmt/format.h>
-#include <glog/logging.h>
 
 #include "common/atomic_write.h"
 #include "common/input_error.h"
@@ -23,13 +23,11 @@ const char* kChannels[3] = {"x_m", "z_m", "theta_deg"};
 const char* kPhaseNames[4] = {"I (rails)", "II (rotation on the lower rollers)", "III (free flight)",
                               "IV (descent)"};
 
-std::vector<std::pair<std::string, double>> EventsOf(const model::SeatDefinition& seat,
+model::EventTimes EventsOf(const model::SeatDefinition& seat,
                                                      const model::ParamVector<double>& p,
                                                      const model::Flight& flight, double t_end) {
   const model::DenseRun run = model::RunDense(seat, p, flight, {}, t_end, 0.01);
-  std::vector<std::pair<std::string, double>> out;
-  for (const auto& e : run.sim.events) out.push_back({e.name, e.t_s});
-  return out;
+  return run.sim.events;
 }
 
 run_folder::ChannelValues RmsValues(const std::array<double, 3>& rms) {
@@ -53,16 +51,18 @@ std::array<double, 3> JointRms(const std::vector<Film>& films, const FitResult& 
 }
 
 // One row per sample and channel of `film` under `fit`, labelled `label`.
-void AppendResiduals(std::vector<run_folder::ResidualRow>& rows, const std::string& label,
-                     const Film& film, const FitResult& fit,
-                     const std::vector<std::pair<std::string, double>>& events) {
+void AppendResiduals(std::vector<run_folder::ResidualRow>& rows, const std::string& label, const Film& film,
+                     const FitResult& fit, const model::EventTimes& events) {
   auto phase_at = [&](double t) {
     auto at = [&](const char* n) {
       for (const auto& [name, te] : events)
         if (name == n) return te;
       return 1e9;
     };
-    return t < at("upper_rollers_leave") ? 1 : t < at("rail_exit") ? 2 : t < at("seat_man_separation") ? 3 : 4;
+    return t < at("upper_rollers_leave")   ? 1
+           : t < at("rail_exit")           ? 2
+           : t < at("seat_man_separation") ? 3
+                                           : 4;
   };
   for (std::size_t k = 0; k < film.used.size(); ++k) {
     const auto& m = film.record.samples[film.used[k]];
@@ -78,10 +78,9 @@ void AppendResiduals(std::vector<run_folder::ResidualRow>& rows, const std::stri
 }  // namespace
 
 std::vector<std::string> DefaultFree(bool wind_unknown, bool chute_law) {
-  std::vector<std::string> free = {"T_I_N",    "t_I_s",    "T_II_0_N", "T_II_1_N",
-                                   "T_II_2_N", "T_II_3_N", "T_II_4_N", "C_D",
-                                   "CA_scale", "film_x_offset_m", "film_z_offset_m",
-                                   "film_theta_bias_deg"};
+  std::vector<std::string> free = {"T_I_N",    "t_I_s",           "T_II_0_N",        "T_II_1_N",
+                                   "T_II_2_N", "T_II_3_N",        "T_II_4_N",        "C_D",
+                                   "CA_scale", "film_x_offset_m", "film_z_offset_m", "film_theta_bias_deg"};
   if (chute_law) {
     free.push_back("chute_shape");
     free.push_back("chute_fill_m");
@@ -90,9 +89,9 @@ std::vector<std::string> DefaultFree(bool wind_unknown, bool chute_law) {
   return free;
 }
 
-std::vector<std::pair<int, std::pair<double, double>>> NuisancePriors(const model::SeatDefinition& seat) {
-  return {{model::kChuteShape, {seat.values[model::kChuteShape], kChuteShapePriorSd}},
-          {model::kChuteFill, {seat.values[model::kChuteFill], kChuteFillPriorSd_m}}};
+std::vector<Prior> NuisancePriors(const model::SeatDefinition& seat) {
+  return {{model::kChuteShape, seat.values[model::kChuteShape], kChuteShapePriorSd},
+          {model::kChuteFill, seat.values[model::kChuteFill], kChuteFillPriorSd_m}};
 }
 
 namespace {
@@ -151,8 +150,8 @@ Uncertainty UncertaintyOf(const FitResult& fit, const std::vector<Film>& films) 
   Eigen::MatrixXd Jw = fit.eval.J;
   for (int i = 0; i < Jw.rows(); ++i) Jw.row(i) *= fit.weights(i);
   const std::optional<CorrelatedError> sys = SystematicOf(films, fit);
-  return ComputeUncertainty(Jw, fit.eval.r.cwiseProduct(fit.weights), names, scales,
-                            fit.eval.film_rows, PriorRows(fit), sys ? &*sys : nullptr);
+  return ComputeUncertainty(Jw, fit.eval.r.cwiseProduct(fit.weights), names, scales, fit.eval.film_rows,
+                            PriorRows(fit), sys ? &*sys : nullptr);
 }
 
 }  // namespace
@@ -179,7 +178,8 @@ std::vector<PriorCheck> CheckPriors(const IdentifyOutcome& out) {
   std::vector<PriorCheck> checks;
   const FitResult& nom = out.nominal;
   const int n_films = std::max(nom.values.n_films(), 1);
-  for (const auto& [g, prior] : nom.priors) {
+  for (const Prior& prior : nom.priors) {
+    const int g = prior.global;
     const auto it = std::find(nom.free.begin(), nom.free.end(), g);
     if (it == nom.free.end()) continue;
     const int k = static_cast<int>(it - nom.free.begin());
@@ -187,8 +187,8 @@ std::vector<PriorCheck> CheckPriors(const IdentifyOutcome& out) {
     PriorCheck c;
     c.name = info.name;
     c.unit = info.unit;
-    c.mean = prior.first;
-    c.sd = prior.second;
+    c.mean = prior.mean;
+    c.sd = prior.sd;
     c.value = nom.values[g];
     c.sigma = k < out.uncertainty.cov.rows() ? std::sqrt(std::max(out.uncertainty.cov(k, k), 0.0)) : 0.0;
     // Posterior precision = the film's + the prior's (one parameter, Gaussian).
@@ -231,7 +231,7 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
   // Each film's slowly varying digitiser error: as the request states it, or
   // ejectid's own digitiser's for a record it wrote, or none.
   for (Film& film : films) {
-    film.systematic_sd = req.systematic_sd ? *req.systematic_sd
+    film.systematic_sd = req.systematic_sd                 ? *req.systematic_sd
                          : DigitisedByEjectid(film.record) ? kEjectidDigitiserSystematicSd
                                                            : std::array<double, 3>{0.0, 0.0, 0.0};
     film.systematic_tau_s = req.systematic_tau_s;
@@ -239,7 +239,8 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
   Values start;
   start.model = model::NominalParams(req.seat, req.declared_wind_mps.value_or(0.0));
   start.other_films.assign(n_films - 1, kNominalFilm);
-  std::vector<std::string> names = req.free.empty() ? DefaultFree(!req.declared_wind_mps, req.free_chute_law) : req.free;
+  std::vector<std::string> names =
+      req.free.empty() ? DefaultFree(!req.declared_wind_mps, req.free_chute_law) : req.free;
   std::vector<int> fixed;
   for (const auto& [name, value] : req.fix) {
     const std::vector<int> gs = Resolve(name, n_films);
@@ -247,8 +248,8 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
     for (int g : gs) {
       const GlobalInfo info = InfoOf(g, 0, n_films);
       if (!(value >= info.lower && value <= info.upper))
-        throw InputError("--fix", fmt::format("{} = {} is outside [{}, {}] {}", name, value,
-                                              info.lower, info.upper, info.unit));
+        throw InputError("--fix", fmt::format("{} = {} is outside [{}, {}] {}", name, value, info.lower,
+                                              info.upper, info.unit));
       start[g] = value;
       fixed.push_back(g);
     }
@@ -283,38 +284,40 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
       const GlobalInfo info = InfoOf(g, 0, n_films);
       if (std::find(free.begin(), free.end(), g) == free.end())
         throw InputError("--prior", fmt::format("{} is not free in this fit (add it to --free, or "
-                                                "leave it out of --fix)", info.name));
+                                                "leave it out of --fix)",
+                                                info.name));
       if (!(p.mean >= info.lower && p.mean <= info.upper))
         throw InputError("--prior", fmt::format("{}: mean {} is outside [{}, {}] {}", p.name, p.mean,
                                                 info.lower, info.upper, info.unit));
       if (!(p.sd > 0) || !std::isfinite(p.sd))
         throw InputError("--prior", fmt::format("{}: sd {} is not a positive number", p.name, p.sd));
-      opt.priors.push_back({g, {p.mean, p.sd}});
+      opt.priors.push_back({g, p.mean, p.sd});
     }
   }
   // A free parameter's prior where --prior gives none: the seat file's
   // tolerance (value +- sd), else the nominal model's nuisance prior.
   auto has_prior = [&](int g) {
-    return std::any_of(opt.priors.begin(), opt.priors.end(), [g](const auto& q) { return q.first == g; });
+    return std::any_of(opt.priors.begin(), opt.priors.end(), [g](const Prior& q) { return q.global == g; });
   };
   for (int g : free) {
     if (g >= model::kNumParams || has_prior(g) || !(req.seat.sd[g] > 0)) continue;
-    opt.priors.push_back({g, {req.seat.values[g], req.seat.sd[g]}});
+    opt.priors.push_back({g, req.seat.values[g], req.seat.sd[g]});
   }
-  for (const auto& [g, prior] : NuisancePriors(req.seat))
-    if (std::find(free.begin(), free.end(), g) != free.end() && !has_prior(g)) opt.priors.push_back({g, prior});
+  for (const Prior& prior : NuisancePriors(req.seat))
+    if (std::find(free.begin(), free.end(), prior.global) != free.end() && !has_prior(prior.global))
+      opt.priors.push_back(prior);
   std::size_t n_samples = 0;
   for (const Film& f : films) n_samples += f.used.size();
-  ProgressLine("identify", fmt::format("nominal fit: {} film(s), {} samples, {} free parameters",
-                                       n_films, n_samples, free.size()));
+  ProgressLine("identify", fmt::format("nominal fit: {} film(s), {} samples, {} free parameters", n_films,
+                                       n_samples, free.size()));
   out.nominal = Fit(films, start, free, opt);
   // The first fit ended badly (not merely out of iterations on a model that
   // misses physics, which the diagnosis is for): try a Latin hypercube.
   if (!out.nominal.converged && req.multistart == 0 &&
       (!out.nominal.eval.sim_ok || out.nominal.iterations < opt.max_iterations)) {
     opt.multistart = 6;
-    ProgressLine("identify", "the nominal fit ended badly (" + out.nominal.message +
-                                 "): trying again from 6 starts");
+    ProgressLine("identify",
+                 "the nominal fit ended badly (" + out.nominal.message + "): trying again from 6 starts");
     FitResult again = Fit(films, start, free, opt);
     if (again.cost < out.nominal.cost) out.nominal = again;
   }
@@ -371,8 +374,7 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
   for (const std::string& c : out.film.record.comments)
     if (c.rfind(flash, 0) == 0)
       out.diagnosis.verdict += " The film's own flash disagrees with the declared ignition (" +
-                               c.substr(flash.size()) +
-                               "); the fitted t_I_s and T_I take up such an offset.";
+                               c.substr(flash.size()) + "); the fitted t_I_s and T_I take up such an offset.";
   out.diagnosis.verdict += VerdictAtBounds(out.nominal, n_films);
   if (n_films > 1) {
     // The final fit is joint: the nominal one, or refitted with the effects
@@ -650,8 +652,8 @@ run_folder::FilmSummary FilmSummaryOf(const RunContext& ctx, int k) {
   s.n_obs = static_cast<int>(3 * f.used.size());
   s.rms = RmsValues(PhysicalRms(f, FilmSlice(nom, k).eval));
   s.rms_final = RmsValues(PhysicalRms(f, FilmSlice(ctx.out.diagnosis.final_fit, k).eval));
-  s.noise_scale = RmsValues(k < static_cast<int>(nom.noise_scales.size()) ? nom.noise_scales[k]
-                                                                          : nom.noise_scale);
+  s.noise_scale =
+      RmsValues(k < static_cast<int>(nom.noise_scales.size()) ? nom.noise_scales[k] : nom.noise_scale);
   for (int g : nom.free)
     if (FilmOf(g, ctx.n_films) == k) s.nuisances.push_back(ctx.Info(g).name);
   // What the record's x, z, theta are, so what the model was compared with.

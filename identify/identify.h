@@ -28,6 +28,12 @@ struct AlsoFilm {
   digitised::Record record;
 };
 
+// A parameter held at a value (`--fix NAME=VALUE`).
+struct FixSpec {
+  std::string name;
+  double value = 0;
+};
+
 // What is known of a free parameter from elsewhere: a Gaussian prior.
 struct PriorSpec {
   std::string name;
@@ -44,10 +50,10 @@ struct IdentifyRequest {
   model::Flight flight;
   std::optional<double> declared_wind_mps;  // nullopt: unknown, freed
   digitised::Record record;
-  std::vector<std::string> free;            // empty: the default set
+  std::vector<std::string> free;  // empty: the default set
   // With the default set: add chute_shape and chute_fill_m to it.
   bool free_chute_law = false;
-  std::vector<std::pair<std::string, double>> fix;  // NAME=VALUE, also removes from free
+  std::vector<FixSpec> fix;  // also removes from free
   // Each on a free parameter (an InputError otherwise); every fit, the
   // diagnosis' refits included, carries them.
   std::vector<PriorSpec> priors;
@@ -84,7 +90,7 @@ std::vector<std::string> DefaultFree(bool wind_unknown, bool chute_law = false);
 inline constexpr double kChuteShapePriorSd = 1.0;
 inline constexpr double kChuteFillPriorSd_m = 5.0;
 // (parameter, (mean, sd)) with the means from the seat definition.
-std::vector<std::pair<int, std::pair<double, double>>> NuisancePriors(const model::SeatDefinition& seat);
+std::vector<Prior> NuisancePriors(const model::SeatDefinition& seat);
 
 struct IdentifyOutcome {
   Film film;                // the first film (what the diagnosis works on)
@@ -94,12 +100,12 @@ struct IdentifyOutcome {
   // the joint solution (empty free set with one film).
   FitResult first_alone;
   std::vector<std::vector<MismatchWindow>> film_mismatch;  // per film, of the joint nominal fit
-  Uncertainty uncertainty;  // of the nominal fit
+  Uncertainty uncertainty;                                 // of the nominal fit
   Uncertainty final_uncertainty;
   Diagnosis diagnosis;  // final_fit: joint over `films`
   bool diagnosed = false;
-  std::vector<std::pair<std::string, double>> events;  // of the final fit, first film
-  std::vector<std::vector<std::pair<std::string, double>>> film_events;  // per film
+  model::EventTimes events;                    // of the final fit, first film
+  std::vector<model::EventTimes> film_events;  // per film
 };
 
 // Throws InputError naming the option for an unknown --free/--fix/--prior name (or a

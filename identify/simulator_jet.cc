@@ -5,6 +5,5 @@
 namespace ejectid::model {
 template SimResult<identify::FitJet> Simulate<identify::FitJet>(
     const SeatDefinition&, const ParamVector<identify::FitJet>&, const Flight&,
-    const std::vector<ExtraLoad<identify::FitJet>>&, const std::vector<identify::FitJet>&,
-    const SimOptions&);
+    const std::vector<ExtraLoad<identify::FitJet>>&, const std::vector<identify::FitJet>&, const SimOptions&);
 }  // namespace ejectid::model

@@ -34,8 +34,7 @@ double Percentile(const std::vector<double>& sorted, double f) {
 
 std::optional<BandPoint> Bands::At(int quantity, double t) const {
   if (t_s.size() < 2 || t < t_s.front() || t > t_s.back()) return std::nullopt;
-  std::size_t i =
-      static_cast<std::size_t>(std::upper_bound(t_s.begin(), t_s.end(), t) - t_s.begin());
+  std::size_t i = static_cast<std::size_t>(std::upper_bound(t_s.begin(), t_s.end(), t) - t_s.begin());
   i = std::clamp<std::size_t>(i, 1, t_s.size() - 1);
   const BandPoint& a = points[quantity][i - 1];
   const BandPoint& b = points[quantity][i];
@@ -58,8 +57,7 @@ Eigen::MatrixXd CovarianceSquareRoot(const Eigen::MatrixXd& cov) {
     for (int j = 0; j < k; ++j)
       if (i != j && sd(i) > 0 && sd(j) > 0) corr(i, j) = cov(i, j) / (sd(i) * sd(j));
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(corr);
-  return sd.asDiagonal() * eig.eigenvectors() *
-         eig.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal();
+  return sd.asDiagonal() * eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal();
 }
 
 std::string BandsNote(const FittedParams& fitted, const std::string& file) {
@@ -77,8 +75,8 @@ std::string BandsNote(const FittedParams& fitted, const std::string& file) {
       undetermined);
 }
 
-Bands DrawBands(const SeatDefinition& seat, const FittedParams& fitted,
-                const ParamVector<double>& mean, const Flight& flight, const BandOptions& o) {
+Bands DrawBands(const SeatDefinition& seat, const FittedParams& fitted, const ParamVector<double>& mean,
+                const Flight& flight, const BandOptions& o) {
   const int k = static_cast<int>(fitted.cov_names.size());
   if (k == 0) throw std::invalid_argument("DrawBands: empty covariance");
   Eigen::MatrixXd cov(k, k);
@@ -110,8 +108,7 @@ Bands DrawBands(const SeatDefinition& seat, const FittedParams& fitted,
       for (const auto& s : run.sim.samples) bands.t_s.push_back(s.t_s);
       for (auto& q : values) q.resize(bands.t_s.size());
     }
-    const std::size_t n =
-        std::min(bands.t_s.size(), run.sim.samples.size());  // a draw may land earlier
+    const std::size_t n = std::min(bands.t_s.size(), run.sim.samples.size());  // a draw may land earlier
     for (std::size_t t = 0; t < n; ++t) {
       const auto& s = run.sim.samples[t];
       if (s.phase == Phase::kDescent) continue;  // the seat's quantities only
@@ -143,8 +140,8 @@ void WriteBandsCsv(const Bands& bands, const std::filesystem::path& file) {
       for (std::size_t t = 0; t < bands.t_s.size(); ++t) {
         const BandPoint& b = bands.points[q][t];
         if (b.draws < 3) continue;
-        os << fmt::format("{:.4f},{},{:.6g},{:.6g},{:.6g}\n", bands.t_s[t], BandQuantityName(q),
-                          b.p05, b.p50, b.p95);
+        os << fmt::format("{:.4f},{},{:.6g},{:.6g},{:.6g}\n", bands.t_s[t], BandQuantityName(q), b.p05, b.p50,
+                          b.p95);
       }
   });
 }

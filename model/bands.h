@@ -28,15 +28,7 @@
 
 namespace ejectid::model {
 
-enum BandQuantity : int {
-  kBandX,
-  kBandZ,
-  kBandTheta,
-  kBandNx,
-  kBandNz,
-  kBandFin,
-  kNumBandQuantities
-};
+enum BandQuantity : int { kBandX, kBandZ, kBandTheta, kBandNx, kBandNz, kBandFin, kNumBandQuantities };
 // The names in bands.csv: x_m, z_m, theta_deg, nx_g, nz_g, fin_distance_m.
 const char* BandQuantityName(int quantity);
 
@@ -80,8 +72,8 @@ std::string BandsNote(const FittedParams& fitted, const std::string& file);
 // of fitted.covariance), z standard normal, each value clamped to its
 // parameter's bounds; the rest of `mean` unchanged. Seat quantities only: samples in the descent
 // phase are left out. Throws std::invalid_argument when the covariance is empty.
-Bands DrawBands(const SeatDefinition& seat, const FittedParams& fitted,
-                const ParamVector<double>& mean, const Flight& flight, const BandOptions& options);
+Bands DrawBands(const SeatDefinition& seat, const FittedParams& fitted, const ParamVector<double>& mean,
+                const Flight& flight, const BandOptions& options);
 
 // The percentile `f` (0..1) of sorted values by the Weibull plotting
 // position f (n + 1), linear between order statistics and clamped to the

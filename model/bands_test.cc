@@ -78,12 +78,10 @@ TEST(CovarianceSquareRoot, KeepsNearNullDirectionsAcrossUnits) {
   EXPECT_NEAR((L.transpose() * w).squaredNorm() / var, 1.0, 1e-6);
   const Eigen::MatrixXd LLt = L * L.transpose();
   for (int i = 0; i < k; ++i)
-    for (int j = 0; j < k; ++j)
-      EXPECT_NEAR(LLt(i, j), C(i, j), 1e-12 * sd(i) * sd(j)) << i << "," << j;
+    for (int j = 0; j < k; ++j) EXPECT_NEAR(LLt(i, j), C(i, j), 1e-12 * sd(i) * sd(j)) << i << "," << j;
   // The same square root taken in the physical units, for contrast.
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> raw(C);
-  const Eigen::MatrixXd Lraw =
-      raw.eigenvectors() * raw.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal();
+  const Eigen::MatrixXd Lraw = raw.eigenvectors() * raw.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal();
   EXPECT_GT(std::abs((Lraw.transpose() * w).squaredNorm() / var - 1.0), 0.5);
 }
 

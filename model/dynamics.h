@@ -51,9 +51,9 @@ using State = Eigen::Matrix<T, kStateSize, 1>;
 // the diagnosis' localised fallback are built from these.
 template <typename T>
 struct ExtraLoad {
-  Vec3<T> point_C = Vec3<T>::Zero();   // application point, seat axes from C
-  Vec3<T> force = Vec3<T>::Zero();     // N (or N s if impulse), seat axes
-  Vec3<T> moment = Vec3<T>::Zero();    // N m (or N m s), seat axes
+  Vec3<T> point_C = Vec3<T>::Zero();  // application point, seat axes from C
+  Vec3<T> force = Vec3<T>::Zero();    // N (or N s if impulse), seat axes
+  Vec3<T> moment = Vec3<T>::Zero();   // N m (or N m s), seat axes
   T t_start_s = T(0);
   T duration_s = T(0.02);
   bool impulse = true;  // force/moment are impulses spread over the pulse
@@ -64,8 +64,8 @@ struct ExtraLoad {
 // step must not see the next regime).
 struct Mode {
   Phase phase = Phase::kRails;
-  bool stage1 = true;       // catapult burning
-  bool stage2 = false;      // rocket burning
+  bool stage1 = true;   // catapult burning
+  bool stage2 = false;  // rocket burning
   bool stage2_done = false;
   bool headrest_gone = false;
   bool chutes = false;      // stabilising parachutes inflating / inflated
@@ -107,9 +107,8 @@ Mat3<T> QuaternionToRotation(const T& w, const T& x, const T& y, const T& z) {
   const T wx = w * x, wy = w * y, wz = w * z, xy = x * y, xz = x * z, yz = y * z;
   const T s = T(1) / (ww + xx + yy + zz), s2 = 2.0 * s;
   Mat3<T> r;
-  r << (ww + xx - yy - zz) * s, (xy - wz) * s2, (xz + wy) * s2,
-      (xy + wz) * s2, (ww - xx + yy - zz) * s, (yz - wx) * s2,
-      (xz - wy) * s2, (yz + wx) * s2, (ww - xx - yy + zz) * s;
+  r << (ww + xx - yy - zz) * s, (xy - wz) * s2, (xz + wy) * s2, (xy + wz) * s2, (ww - xx + yy - zz) * s,
+      (yz - wx) * s2, (xz - wy) * s2, (yz + wx) * s2, (ww - xx - yy + zz) * s;
   return r;
 }
 template <typename T>
@@ -178,8 +177,7 @@ T SpreadSmoothStep(const T& u, const T& d) {
 template <typename T>
 std::array<T, 4> FillShapeCoefficients(const T& s) {
   const T s2 = s * s, s3 = s2 * s;
-  return {T(0.5 * s2 - 0.5 * s3), T(-s - 2.5 * s2 + 1.5 * s3), T(2.0 * s + 2.0 * s2 - 2.0 * s3),
-          T(s3 - s)};
+  return {T(0.5 * s2 - 0.5 * s3), T(-s - 2.5 * s2 + 1.5 * s3), T(2.0 * s + 2.0 * s2 - 2.0 * s3), T(s3 - s)};
 }
 // C(u; s) of the shaped fill. Unlike Clamp01, u exactly at 0 keeps its
 // derivative: C's slope there (a1) is not 0 off the smoothstep, and the air
@@ -248,7 +246,8 @@ class MassModel {
  public:
   MassModel() = default;
   explicit MassModel(const ParamVector<T>& p)
-      : t_I_(p[kTIDuration]), t_II_(p[kTIIDuration]),
+      : t_I_(p[kTIDuration]),
+        t_II_(p[kTIIDuration]),
         stage1_(PointMass(p[kStage1Mass], p[kStage1X], p[kStage1Z])),
         stage2_(PointMass(p[kStage2Mass], p[kStage2X], p[kStage2Z])),
         headrest_(PointMass(p[kHeadrestMass], p[kHeadrestX], p[kHeadrestZ])) {
@@ -286,8 +285,8 @@ class MassModel {
     out.c_S = Vec3<T>(cx, T(0), cz);
     // About G: J = I_C - m S(c), S(c) = |c|^2 I - c c^T.
     const T xz = b.i_xz + b.mass * cx * cz;
-    out.J_S << b.i_xx - b.mass * cz * cz, T(0), xz, T(0), b.i_yy - b.mass * (cx * cx + cz * cz),
-        T(0), xz, T(0), b.i_zz - b.mass * cx * cx;
+    out.J_S << b.i_xx - b.mass * cz * cz, T(0), xz, T(0), b.i_yy - b.mass * (cx * cx + cz * cz), T(0), xz,
+        T(0), b.i_zz - b.mass * cx * cx;
     return out;
   }
 
@@ -344,12 +343,12 @@ MassProperties<T> MassAt(const ParamVector<T>& p, const Mode& mode, const T& t) 
 // model, in T.
 template <typename T>
 struct RunFrame {
-  Vec3<T> v_ap_W;   // aircraft (and C0) velocity
-  Mat3<T> R_WA;     // aircraft axes in W
-  Mat3<T> R_WS0;    // seat axes at launch
-  Vec3<T> e_rail_W; // rail direction (z_es at launch)
-  Vec3<T> n_W;      // rotation axis of phase II (y_es at launch)
-  Vec3<T> wind_W;   // air velocity
+  Vec3<T> v_ap_W;         // aircraft (and C0) velocity
+  Mat3<T> R_WA;           // aircraft axes in W
+  Mat3<T> R_WS0;          // seat axes at launch
+  Vec3<T> e_rail_W;       // rail direction (z_es at launch)
+  Vec3<T> n_W;            // rotation axis of phase II (y_es at launch)
+  Vec3<T> wind_W;         // air velocity
   Vec3<T> thrust2_dir_S;  // T_II's direction, eq. 34: at phi_II to the seat back
   T hr_pulse_start, roll_pulse_start;
   MassModel<T> mass;
@@ -381,7 +380,6 @@ struct Loads {
   }
   void AddCouple(const Vec3<T>& m_S) { moment_G_S += m_S; }
 };
-
 
 // Outputs alongside a derivative: for loads and checks.
 template <typename T>
@@ -435,9 +433,8 @@ SeatKinematics<T> SeatKinematicsAt(const RunFrame<T>& frame, const Mode& mode, c
 // kinematics and the air velocity of G in seat axes.
 template <typename T>
 Loads<T> SeatLoads(const SeatDefinition& def, const ParamVector<T>& p, const RunFrame<T>& frame,
-                   const Flight& flight, const std::vector<ExtraLoad<T>>& extra, const Mode& mode,
-                   const T& t, const SeatKinematics<T>& k, const Vec3<T>& v_air_S,
-                   const T& chute_path) {
+                   const Flight& flight, const std::vector<ExtraLoad<T>>& extra, const Mode& mode, const T& t,
+                   const SeatKinematics<T>& k, const Vec3<T>& v_air_S, const T& chute_path) {
   using std::abs;
   using std::atan2;
   using std::sqrt;
@@ -523,9 +520,9 @@ Loads<T> SeatLoads(const SeatDefinition& def, const ParamVector<T>& p, const Run
 // dx/dt in phases I-III.
 template <typename T>
 EJECTID_FLATTEN State<T> SeatDerivative(const SeatDefinition& def, const ParamVector<T>& p,
-                        const RunFrame<T>& frame, const Flight& flight,
-                        const std::vector<ExtraLoad<T>>& extra, const Mode& mode, const T& t,
-                        const State<T>& x, DerivativeOutputs<T>* out = nullptr) {
+                                        const RunFrame<T>& frame, const Flight& flight,
+                                        const std::vector<ExtraLoad<T>>& extra, const Mode& mode, const T& t,
+                                        const State<T>& x, DerivativeOutputs<T>* out = nullptr) {
   const Vec3<T> g_W(T(0), T(0), T(-kG0));
   const SeatKinematics<T> k = SeatKinematicsAt(frame, mode, t, x);
   const MassProperties<T>& mp = k.mass;
@@ -542,8 +539,8 @@ EJECTID_FLATTEN State<T> SeatDerivative(const SeatDefinition& def, const ParamVe
   if (mode.phase == Phase::kFree) {
     // eq. 22 for G, eq. 23 about G; C follows rigidly.
     a_G = force_W / mp.mass + g_W;
-    const Vec3<T> dw_S = PlaneInertiaSolve(
-        mp.J_S, Vec3<T>(loads.moment_G_S - w_S.cross(PlaneInertiaTimes(mp.J_S, w_S))));
+    const Vec3<T> dw_S =
+        PlaneInertiaSolve(mp.J_S, Vec3<T>(loads.moment_G_S - w_S.cross(PlaneInertiaTimes(mp.J_S, w_S))));
     const Vec3<T> a_GC_S = dw_S.cross(mp.c_S) + w_S.cross(w_S.cross(mp.c_S));  // a_G - a_C
     dx.template segment<3>(0) = v_WC;
     dx.template segment<3>(3) = a_G - R_WS * a_GC_S;
@@ -608,8 +605,8 @@ EJECTID_FLATTEN State<T> SeatDerivative(const SeatDefinition& def, const ParamVe
 // trajectory only: no canopy oscillation, no pilot attitude.
 template <typename T>
 EJECTID_FLATTEN State<T> DescentDerivative(const ParamVector<T>& p, const RunFrame<T>& frame,
-                           const Flight& flight, const State<T>& x,
-                           DerivativeOutputs<T>* out = nullptr) {
+                                           const Flight& flight, const State<T>& x,
+                                           DerivativeOutputs<T>* out = nullptr) {
   using std::sqrt;
   const Vec3<T> g_W(T(0), T(0), T(-kG0));
   const T m = p[kPilotMass] + p[kContainerMass] + p[kEffMass];

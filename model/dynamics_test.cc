@@ -40,8 +40,8 @@ TEST(Dynamics, LockedRotationIsPhaseOne) {
       const double t = stage1 ? 0.08 : 0.2;
       const State<double> d1 = SeatDerivative<double>(Def(), p, frame, flight, {}, rails, t, x);
       const State<double> d2 = SeatDerivative<double>(Def(), p, frame, flight, {}, rot, t, x);
-      std::printf("[ locked   ] v %3.0f stage %d: s'' %.9g (rails) %.9g (rotation), eps'' %.3g\n",
-                  speed, stage1 ? 1 : 2, d1(1), d2(1), d2(3));
+      std::printf("[ locked   ] v %3.0f stage %d: s'' %.9g (rails) %.9g (rotation), eps'' %.3g\n", speed,
+                  stage1 ? 1 : 2, d1(1), d2(1), d2(3));
       EXPECT_NEAR(d2(1), d1(1), 1e-6 * std::abs(d1(1)));
       EXPECT_NEAR(d2(0), d1(0), 1e-12);
       EXPECT_NEAR(d2(3), 0.0, 1e-5);
@@ -82,13 +82,15 @@ struct EnergyMomentum {
   Vec3<double> h_W;  // angular momentum about G, world axes
 };
 
-EnergyMomentum Invariants(const ParamVector<double>& p, const RunFrame<double>& frame,
-                          const Mode& mode, const State<double>& x) {
+EnergyMomentum Invariants(const ParamVector<double>& p, const RunFrame<double>& frame, const Mode& mode,
+                          const State<double>& x) {
   DerivativeOutputs<double> out;
   SeatDerivative<double>(Def(), p, frame, Vacuum(), {}, mode, 0.5, x, &out);
   Vec3<double> w_S;
-  if (mode.phase == Phase::kFree) w_S = x.segment<3>(10);
-  else w_S = Vec3<double>(0, x(3), 0);
+  if (mode.phase == Phase::kFree)
+    w_S = x.segment<3>(10);
+  else
+    w_S = Vec3<double>(0, x(3), 0);
   const Vec3<double> v_G = out.v_WC + (out.R_WS * w_S).cross(out.R_WS * out.mass.c_S);
   EnergyMomentum e;
   e.kinetic = 0.5 * out.mass.mass * v_G.squaredNorm() + 0.5 * w_S.dot(out.mass.J_S * w_S);
@@ -117,9 +119,10 @@ TEST(Dynamics, PhaseTwoConservesEnergy) {
     x = Rk4(f, x, 0.05 * k, 0.05 * (k + 1), 500);  // h = 0.1 ms
     drift = std::max(drift, std::abs(Invariants(p, frame, mode, x).energy - e0));
   }
-  std::printf("[ energy   ] phase II over 0.5 s (eps reaches %.3f rad, s %.3f m): initial kinetic "
-              "energy %.3f J, max |E - E0| %.3g J (%.2g of it)\n",
-              x(2), x(0), kinetic0, drift, drift / kinetic0);
+  std::printf(
+      "[ energy   ] phase II over 0.5 s (eps reaches %.3f rad, s %.3f m): initial kinetic "
+      "energy %.3f J, max |E - E0| %.3g J (%.2g of it)\n",
+      x(2), x(0), kinetic0, drift, drift / kinetic0);
   EXPECT_GT(std::abs(x(2)), 0.1);  // it really rotated
   EXPECT_LT(drift, 1e-7 * std::abs(kinetic0));
 }
@@ -140,8 +143,9 @@ TEST(Dynamics, FreeFlightConservesEnergyAndAngularMomentum) {
   x.segment<4>(6) = q.normalized();
   x.segment<3>(10) << 2.0, -3.0, 4.0;
   const EnergyMomentum i0 = Invariants(p, frame, mode, x);
-  const double scale = 0.5 * Vec3<double>(x.segment<3>(10)).dot(
-                                 MassAt<double>(p, mode, 0.5).J_S * Vec3<double>(x.segment<3>(10)));
+  const double scale =
+      0.5 *
+      Vec3<double>(x.segment<3>(10)).dot(MassAt<double>(p, mode, 0.5).J_S * Vec3<double>(x.segment<3>(10)));
   double de = 0, dh = 0;
   for (int k = 0; k < 20; ++k) {
     x = Rk4(f, x, 0.1 * k, 0.1 * (k + 1), 1000);  // h = 0.1 ms, 2 s
@@ -149,9 +153,10 @@ TEST(Dynamics, FreeFlightConservesEnergyAndAngularMomentum) {
     de = std::max(de, std::abs(i.energy - i0.energy));
     dh = std::max(dh, (i.h_W - i0.h_W).norm());
   }
-  std::printf("[ energy   ] free flight over 2 s: rotational energy %.3f J, max |E - E0| %.3g J, "
-              "|H0| %.3f N m s, max |H - H0| %.3g N m s\n",
-              scale, de, i0.h_W.norm(), dh);
+  std::printf(
+      "[ energy   ] free flight over 2 s: rotational energy %.3f J, max |E - E0| %.3g J, "
+      "|H0| %.3f N m s, max |H - H0| %.3g N m s\n",
+      scale, de, i0.h_W.norm(), dh);
   EXPECT_LT(de, 1e-8 * scale);
   EXPECT_LT(dh, 1e-8 * i0.h_W.norm());
 }
@@ -219,7 +224,8 @@ TEST(Dynamics, ShapedFillSpansLinearSmoothstepAndSquare) {
   for (double s : {-1.3, -0.5, 0.7})
     for (double u : {-0.2, 0.05, 0.5, 0.97, 1.4})
       for (double d : {-0.4, -0.99e-4, 0.5e-4, 1.01e-4, 0.6})
-        EXPECT_NEAR(SpreadShapedFill(u, d, s), average(u, d, s), 1e-8) << "s " << s << " u " << u << " d " << d;
+        EXPECT_NEAR(SpreadShapedFill(u, d, s), average(u, d, s), 1e-8)
+            << "s " << s << " u " << u << " d " << d;
 }
 
 // The mass effect: a heavier pilot puts the difference at his own centre of
@@ -261,8 +267,8 @@ TEST(Dynamics, LevelFlightTrim) {
       stall_speed = v;
     } else {
       EXPECT_LT(f.alpha_deg, previous) << v;
-      const double lift = 0.5 * AirDensity(Flight{}, 0.0) * v * v * a.wing_area_m2 *
-                          a.cl_alpha_per_rad * (f.alpha_deg - a.alpha_zero_lift_deg) * kDegToRad;
+      const double lift = 0.5 * AirDensity(Flight{}, 0.0) * v * v * a.wing_area_m2 * a.cl_alpha_per_rad *
+                          (f.alpha_deg - a.alpha_zero_lift_deg) * kDegToRad;
       EXPECT_NEAR(lift, a.mass_kg * kG0, 1e-6 * a.mass_kg * kG0) << v;
     }
     previous = f.alpha_deg;
@@ -271,8 +277,8 @@ TEST(Dynamics, LevelFlightTrim) {
                                  (AirDensity(Flight{}, 0.0) * a.wing_area_m2 * a.cl_alpha_per_rad *
                                   (a.alpha_max_deg - a.alpha_zero_lift_deg) * kDegToRad));
   std::printf("[ trim     ] alpha %.2f deg at 100 m/s, %.2f at 200 m/s; held at %.0f deg below %.1f m/s\n",
-              LevelFlight(a, 100, 0, 0).alpha_deg, LevelFlight(a, 200, 0, 0).alpha_deg,
-              a.alpha_max_deg, v_min);
+              LevelFlight(a, 100, 0, 0).alpha_deg, LevelFlight(a, 200, 0, 0).alpha_deg, a.alpha_max_deg,
+              v_min);
   EXPECT_GT(v_min, stall_speed);
   EXPECT_LT(v_min, stall_speed + 10);
   EXPECT_NEAR(v_min, 75, 5);  // the README's figure
@@ -291,8 +297,9 @@ TEST(Dynamics, DriStaticGain) {
   const std::vector<double> d1 = DynamicResponseIndex(t, one);
   double peak = 0;
   for (double d : d10) peak = std::max(peak, d);
-  std::printf("[ dri      ] 10 g step: DRI %.4f at 2 s (peak %.2f, overshoot of zeta 0.224); 1 g for 1 s: %.4f\n",
-              d10.back(), peak, d1[1000]);
+  std::printf(
+      "[ dri      ] 10 g step: DRI %.4f at 2 s (peak %.2f, overshoot of zeta 0.224); 1 g for 1 s: %.4f\n",
+      d10.back(), peak, d1[1000]);
   EXPECT_NEAR(d10.back(), 10.0, 1e-3);
   EXPECT_NEAR(d1[1000], 1.0, 1e-3);
   // Underdamped: the step overshoots by exp(-pi zeta / sqrt(1 - zeta^2)) = 48 %.

@@ -53,14 +53,8 @@ void RunEnvelope(benchmark::State& state, int threads) {
 void BM_EnvelopeOneThread(benchmark::State& state) { RunEnvelope(state, 1); }
 void BM_EnvelopeTwoThreads(benchmark::State& state) { RunEnvelope(state, 2); }
 // Wall time (the point of two threads) and the whole process's CPU time.
-BENCHMARK(BM_EnvelopeOneThread)
-    ->UseRealTime()
-    ->MeasureProcessCPUTime()
-    ->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_EnvelopeTwoThreads)
-    ->UseRealTime()
-    ->MeasureProcessCPUTime()
-    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EnvelopeOneThread)->UseRealTime()->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EnvelopeTwoThreads)->UseRealTime()->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace ejectid::model
@@ -75,8 +69,8 @@ int main(int argc, char** argv) {
     std::printf(
         "16-condition envelope: one thread %.0f ms wall (%.0f ms CPU), two threads %.0f ms "
         "wall (%.0f ms CPU); one / two = %.2f (wall)\n",
-        w1 * 1e3, t.Cpu("BM_EnvelopeOneThread") * 1e3, w2 * 1e3,
-        t.Cpu("BM_EnvelopeTwoThreads") * 1e3, w1 / w2);
+        w1 * 1e3, t.Cpu("BM_EnvelopeOneThread") * 1e3, w2 * 1e3, t.Cpu("BM_EnvelopeTwoThreads") * 1e3,
+        w1 / w2);
   }
   std::ifstream load("/proc/loadavg");
   std::string l1;

@@ -3,9 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <sstream>
-
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "common/atomic_write.h"
 #include "common/input_error.h"
@@ -21,8 +20,7 @@ double Finite(const nlohmann::json& v, const std::string& name, const std::strin
   return d;
 }
 
-std::vector<std::string> Names(const nlohmann::json& j, const std::string& name,
-                               const std::string& key) {
+std::vector<std::string> Names(const nlohmann::json& j, const std::string& name, const std::string& key) {
   std::vector<std::string> out;
   if (!j.contains(key)) return out;
   if (!j[key].is_array()) throw InputError(name + ": " + key, "expected a list of names");

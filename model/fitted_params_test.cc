@@ -2,10 +2,9 @@
 
 #include <gtest/gtest.h>
 
-#include <nlohmann/json.hpp>
-
 #include <cstdio>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -93,8 +92,7 @@ TEST(FittedParams, NotJsonOrMissingFileIsAnInputError) {
   EXPECT_THROW(ParseFittedParams("", "fitted.json"), InputError);
   EXPECT_THROW(ParseFittedParams("[1, 2]", "fitted.json"), InputError);
   // Found by fuzzing: a number too large for a double is an overflow, not a parse error.
-  EXPECT_THROW(ParseFittedParams("{\"format\": -0.00017731e30835833788}", "fitted.json"),
-               InputError);
+  EXPECT_THROW(ParseFittedParams("{\"format\": -0.00017731e30835833788}", "fitted.json"), InputError);
   EXPECT_THROW(ReadFittedParams("/nonexistent/fitted.json"), InputError);
 }
 

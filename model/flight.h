@@ -18,10 +18,10 @@ inline constexpr double kDegToRad = M_PI / 180.0;
 
 struct Flight {
   double speed_mps = 0;
-  double alpha_deg = 0;  // aircraft angle of attack
-  double pitch_deg = 0;  // aircraft pitch
-  double bank_deg = 0;   // positive right wing down
-  double altitude_m = 0; // height of C0 above the ground
+  double alpha_deg = 0;           // aircraft angle of attack
+  double pitch_deg = 0;           // aircraft pitch
+  double bank_deg = 0;            // positive right wing down
+  double altitude_m = 0;          // height of C0 above the ground
   double temperature_K = 288.15;  // at the ground
   double pressure_Pa = 101325.0;  // at the ground
 };
@@ -31,8 +31,7 @@ struct Flight {
 // possible (the aircraft then sinks; documented in the README), pitch =
 // alpha (no climb). The bank does not change the trim: per the paper's
 // scenario the aircraft keeps its straight line.
-Flight LevelFlight(const AircraftModel& aircraft, double speed_mps, double altitude_m,
-                   double bank_deg);
+Flight LevelFlight(const AircraftModel& aircraft, double speed_mps, double altitude_m, double bank_deg);
 
 // True when LevelFlight had to hold alpha at alpha_max.
 bool LevelFlightIsStalled(const AircraftModel& aircraft, double speed_mps, double altitude_m);

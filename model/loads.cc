@@ -6,8 +6,7 @@
 
 namespace ejectid::model {
 
-std::vector<double> DynamicResponseIndex(const std::vector<double>& t_s,
-                                         const std::vector<double>& nz_g) {
+std::vector<double> DynamicResponseIndex(const std::vector<double>& t_s, const std::vector<double>& nz_g) {
   constexpr double kOmega = 52.9, kZeta = 0.224;
   std::vector<double> dri(t_s.size(), 0.0);
   double d = 0, v = 0;  // compression (m) and its rate

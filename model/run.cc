@@ -1,7 +1,8 @@
 #include "model/run.h"
 
-#include <cmath>
 #include <fmt/format.h>
+
+#include <cmath>
 
 #include "common/atomic_write.h"
 #include "model/loads.h"
@@ -9,8 +10,7 @@
 namespace ejectid::model {
 
 DenseRun RunDense(const SeatDefinition& def, const ParamVector<double>& p, const Flight& flight,
-                  const std::vector<ExtraLoad<double>>& extra, double t_end_s, double dt_s,
-                  double step_s) {
+                  const std::vector<ExtraLoad<double>>& extra, double t_end_s, double dt_s, double step_s) {
   std::vector<double> times;
   const int n = static_cast<int>(std::floor(t_end_s / dt_s + 1e-9));
   for (int i = 0; i <= n; ++i) times.push_back(i * dt_s);
@@ -44,16 +44,16 @@ void WriteTrajectoryCsv(const DenseRun& run, const std::filesystem::path& file) 
            "fin_distance_m,dri\n";
     for (std::size_t i = 0; i < run.sim.samples.size(); ++i) {
       const Sample<double>& s = run.sim.samples[i];
-      out << fmt::format("{:.4f},{},{:.5f},{:.5f},{:.5f},", s.t_s, static_cast<int>(s.phase),
-                         s.p_WC(0), s.p_WC(1), s.p_WC(2));
+      out << fmt::format("{:.4f},{},{:.5f},{:.5f},{:.5f},", s.t_s, static_cast<int>(s.phase), s.p_WC(0),
+                         s.p_WC(1), s.p_WC(2));
       if (s.phase == Phase::kDescent) {
         out << ",,,";
       } else {
         const EulerDeg e = EulerFromRotation(s.R_WS);
         out << fmt::format("{:.4f},{:.4f},{:.4f},", s.theta_rad * 180.0 / M_PI, e.phi, e.psi);
       }
-      out << fmt::format("{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f}\n", s.v_WG(0), s.v_WG(2),
-                         s.nx_g, s.nz_g, s.fin_distance_m, run.dri[i]);
+      out << fmt::format("{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f}\n", s.v_WG(0), s.v_WG(2), s.nx_g, s.nz_g,
+                         s.fin_distance_m, run.dri[i]);
     }
   });
 }

@@ -5,9 +5,9 @@
 #include <sstream>
 
 #include "common/input_error.h"
+#include "common/units.h"
 #include "common/yaml_reader.h"
 #include "model/k36dm_yaml.h"  // generated: kK36dmYaml
-#include "common/units.h"
 
 namespace ejectid::model {
 namespace {
@@ -22,8 +22,8 @@ UniformTable ReadTable(const Reader& r, const YAML::Node& aero, const std::strin
   if (step <= 0) r.Fail("aero." + grid_key + ".step", "must be > 0");
   std::vector<double> v = r.Numbers(r.Child(aero, key, "aero"), "aero." + key);
   if (static_cast<int>(v.size()) != expected)
-    r.Fail("aero." + key, "expected " + std::to_string(expected) + " values on the " +
-                              grid_key + " grid, got " + std::to_string(v.size()));
+    r.Fail("aero." + key, "expected " + std::to_string(expected) + " values on the " + grid_key +
+                              " grid, got " + std::to_string(v.size()));
   return UniformTable(start * kDegToRad, step * kDegToRad, std::move(v), periodic);
 }
 
@@ -71,7 +71,7 @@ SeatDefinition ParseSeatDefinitionUnchecked(const std::string& yaml_text, const 
     if (!entry) {
       if (!optional) r.Fail(field, "missing");
       def.values[i] = 0.0;
-      def.sources[i] = i == kWind        ? "flight condition: set from the case"
+      def.sources[i] = i == kWind         ? "flight condition: set from the case"
                        : i == kChuteShape ? "nominal model: the smoothstep fill curve"
                                           : "nominal model: effect absent";
       continue;
@@ -88,9 +88,10 @@ SeatDefinition ParseSeatDefinitionUnchecked(const std::string& yaml_text, const 
       const double t = r.Number(sd, field + ".sd");
       if (!(t > 0)) r.Fail(field + ".sd", sd, "a tolerance must be > 0, got " + std::to_string(t));
       if (t > infos[i].upper - infos[i].lower)
-        r.Fail(field + ".sd", sd, "tolerance " + std::to_string(t) + " " + std::string(infos[i].unit) +
-                                      " is wider than the parameter's whole range [" +
-                                      std::to_string(infos[i].lower) + ", " + std::to_string(infos[i].upper) + "]");
+        r.Fail(field + ".sd", sd,
+               "tolerance " + std::to_string(t) + " " + std::string(infos[i].unit) +
+                   " is wider than the parameter's whole range [" + std::to_string(infos[i].lower) + ", " +
+                   std::to_string(infos[i].upper) + "]");
       def.sd[i] = t;
     }
     def.sources[i] = r.Text(r.Child(entry, "source", field), field + ".source");
@@ -100,8 +101,8 @@ SeatDefinition ParseSeatDefinitionUnchecked(const std::string& yaml_text, const 
     r.Fail("parameters.l1_m.value", "must be less than rail_length_m");
   if (def.values[kLp] > def.values[kRailLength])
     r.Fail("parameters.l_p_m.value", "must not exceed rail_length_m");
-  const double removable = def.values[kStage1Mass] + def.values[kStage2Mass] +
-                           def.values[kHeadrestMass] + def.values[kContainerMass];
+  const double removable = def.values[kStage1Mass] + def.values[kStage2Mass] + def.values[kHeadrestMass] +
+                           def.values[kContainerMass];
   if (removable >= def.values[kSeatMass])
     r.Fail("parameters.m_seat_kg.value", "must exceed the charges, headrest and container together");
 
@@ -130,7 +131,8 @@ SeatDefinition ParseSeatDefinitionUnchecked(const std::string& yaml_text, const 
   a.mass_kg = r.Number(r.Child(ac, "mass_kg", "aircraft"), "aircraft.mass_kg");
   a.wing_area_m2 = r.Number(r.Child(ac, "wing_area_m2", "aircraft"), "aircraft.wing_area_m2");
   a.cl_alpha_per_rad = r.Number(r.Child(ac, "cl_alpha_per_rad", "aircraft"), "aircraft.cl_alpha_per_rad");
-  a.alpha_zero_lift_deg = r.Number(r.Child(ac, "alpha_zero_lift_deg", "aircraft"), "aircraft.alpha_zero_lift_deg");
+  a.alpha_zero_lift_deg =
+      r.Number(r.Child(ac, "alpha_zero_lift_deg", "aircraft"), "aircraft.alpha_zero_lift_deg");
   a.alpha_max_deg = r.Number(r.Child(ac, "alpha_max_deg", "aircraft"), "aircraft.alpha_max_deg");
   if (a.mass_kg <= 0) r.Fail("aircraft.mass_kg", "must be > 0");
   if (a.wing_area_m2 <= 0) r.Fail("aircraft.wing_area_m2", "must be > 0");

@@ -17,7 +17,7 @@ namespace ejectid::model {
 // z down): C_A, C_N, C_m against the angle of attack over the whole circle,
 // C_y, C_l, C_n against sideslip over [-90, 90] deg (held beyond).
 struct AeroTables {
-  UniformTable ca, cn, cm;  // of alpha, rad, periodic
+  UniformTable ca, cn, cm;      // of alpha, rad, periodic
   UniformTable cy, cl, cn_yaw;  // of beta, rad, clamped
   std::string source;
 };

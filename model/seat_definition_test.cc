@@ -52,57 +52,56 @@ TEST(SeatDefinition, MissingFieldIsNamed) {
 }
 
 TEST(SeatDefinition, NegativeMassIsNamed) {
-  const std::string yaml = std::regex_replace(Builtin(), std::regex("m_pilot_kg: \\{value: 78"),
-                                              "m_pilot_kg: {value: -78");
+  const std::string yaml =
+      std::regex_replace(Builtin(), std::regex("m_pilot_kg: \\{value: 78"), "m_pilot_kg: {value: -78");
   ExpectRejected(yaml, "parameters.m_pilot_kg.value");
 }
 
 // Where the pilot sits is what the `mass` effect puts a difference in his
 // mass at: a seat definition must say it, within bounds.
 TEST(SeatDefinition, PilotPositionIsRequiredAndBounded) {
-  ExpectRejected(std::regex_replace(Builtin(), std::regex("  z_pilot_m: .*\n"), ""),
-                 "parameters.z_pilot_m");
-  ExpectRejected(std::regex_replace(Builtin(), std::regex("k_pilot_m: \\{value: 0.30"),
-                                    "k_pilot_m: {value: -0.3"),
-                 "parameters.k_pilot_m.value");
+  ExpectRejected(std::regex_replace(Builtin(), std::regex("  z_pilot_m: .*\n"), ""), "parameters.z_pilot_m");
+  ExpectRejected(
+      std::regex_replace(Builtin(), std::regex("k_pilot_m: \\{value: 0.30"), "k_pilot_m: {value: -0.3"),
+      "parameters.k_pilot_m.value");
 }
 
 TEST(SeatDefinition, NanInATableIsNamed) {
-  const std::string yaml =
-      std::regex_replace(Builtin(), std::regex("C_A: \\[-0.8000"), "C_A: [.nan");
+  const std::string yaml = std::regex_replace(Builtin(), std::regex("C_A: \\[-0.8000"), "C_A: [.nan");
   ExpectRejected(yaml, "aero.C_A[0]");
 }
 
 TEST(SeatDefinition, ErrorsGiveTheLine) {
   // The same reader as case.yaml's: the field, then its line.
-  const std::string yaml = std::regex_replace(Builtin(), std::regex("T_I_N: \\{value: 27000"),
-                                              "T_I_N: {value: .inf");
+  const std::string yaml =
+      std::regex_replace(Builtin(), std::regex("T_I_N: \\{value: 27000"), "T_I_N: {value: .inf");
   try {
     ParseSeatDefinition(yaml, "seat.yaml");
     FAIL() << "accepted an infinite catapult force";
   } catch (const InputError& e) {
-    EXPECT_TRUE(std::regex_search(e.what(), std::regex("^seat\\.yaml: parameters\\.T_I_N\\.value \\(line \\d+\\): "
-                                                       "'\\.inf' is not a finite number")))
+    EXPECT_TRUE(
+        std::regex_search(e.what(), std::regex("^seat\\.yaml: parameters\\.T_I_N\\.value \\(line \\d+\\): "
+                                               "'\\.inf' is not a finite number")))
         << e.what();
   }
   try {
     ParseSeatDefinition(std::regex_replace(Builtin(), std::regex("  C_D:"), "  C_DD:"), "seat.yaml");
     FAIL() << "accepted an unknown parameter";
   } catch (const InputError& e) {
-    EXPECT_TRUE(std::regex_search(e.what(), std::regex("parameters\\.C_DD \\(line \\d+\\): unknown parameter")))
+    EXPECT_TRUE(
+        std::regex_search(e.what(), std::regex("parameters\\.C_DD \\(line \\d+\\): unknown parameter")))
         << e.what();
   }
 }
 
 TEST(SeatDefinition, TextInANumberIsNamed) {
-  const std::string yaml = std::regex_replace(Builtin(), std::regex("T_I_N: \\{value: 27000"),
-                                              "T_I_N: {value: strong");
+  const std::string yaml =
+      std::regex_replace(Builtin(), std::regex("T_I_N: \\{value: 27000"), "T_I_N: {value: strong");
   ExpectRejected(yaml, "parameters.T_I_N.value");
 }
 
 TEST(SeatDefinition, ShortTableIsNamed) {
-  const std::string yaml =
-      std::regex_replace(Builtin(), std::regex("C_N: \\[-0.0000, "), "C_N: [");
+  const std::string yaml = std::regex_replace(Builtin(), std::regex("C_N: \\[-0.0000, "), "C_N: [");
   ExpectRejected(yaml, "aero.C_N");
 }
 
@@ -114,8 +113,8 @@ TEST(SeatDefinition, UnknownParameterIsNamed) {
 
 TEST(SeatDefinition, MappingAsAKeyIsAnInputError) {
   // Found by fuzzing: yaml-cpp threw from as<std::string>() on a complex key.
-  const std::string yaml = std::regex_replace(
-      Builtin(), std::regex("parameters:\n"), "parameters:\n  ? {a: 1}: {value: 1, source: x}\n");
+  const std::string yaml = std::regex_replace(Builtin(), std::regex("parameters:\n"),
+                                              "parameters:\n  ? {a: 1}: {value: 1, source: x}\n");
   EXPECT_THROW(ParseSeatDefinition(yaml, "seat.yaml"), InputError);
 }
 
@@ -148,17 +147,13 @@ TEST(SeatDefinition, NonUtf8IsNamedByLineAndColumn) {
 }
 
 TEST(SeatDefinition, InfiniteOrHugeValuesAreNamed) {
-  ExpectRejected(std::regex_replace(Builtin(), std::regex("T_I_N: \\{value: 27000"),
-                                    "T_I_N: {value: .inf"),
+  ExpectRejected(std::regex_replace(Builtin(), std::regex("T_I_N: \\{value: 27000"), "T_I_N: {value: .inf"),
                  "parameters.T_I_N.value");
-  ExpectRejected(std::regex_replace(Builtin(), std::regex("T_I_N: \\{value: 27000"),
-                                    "T_I_N: {value: 1e300"),
+  ExpectRejected(std::regex_replace(Builtin(), std::regex("T_I_N: \\{value: 27000"), "T_I_N: {value: 1e300"),
                  "parameters.T_I_N.value");
-  ExpectRejected(std::regex_replace(Builtin(), std::regex("T_I_N: \\{value: 27000"),
-                                    "T_I_N: {value: [1, 2]"),
+  ExpectRejected(std::regex_replace(Builtin(), std::regex("T_I_N: \\{value: 27000"), "T_I_N: {value: [1, 2]"),
                  "parameters.T_I_N.value");
 }
-
 
 // A value with a tolerance: `sd` is read beside value and source; without it
 // the tolerance is 0 (none). chute_shape may be left out (the smoothstep).
@@ -166,15 +161,17 @@ TEST(SeatDefinition, ToleranceIsReadAndOptional) {
   const SeatDefinition plain = BuiltinSeatDefinition("k36dm");
   for (int i = 0; i < kNumParams; ++i) EXPECT_EQ(plain.sd[i], 0.0) << ParamInfos()[i].name;
   EXPECT_EQ(plain.values[kChuteShape], 0.0);
-  const SeatDefinition def = ParseSeatDefinition(
-      std::regex_replace(Builtin(), std::regex("m_pilot_kg: \\{value: 78,"), "m_pilot_kg: {value: 80, sd: 2.5,"),
-      "seat.yaml");
+  const SeatDefinition def =
+      ParseSeatDefinition(std::regex_replace(Builtin(), std::regex("m_pilot_kg: \\{value: 78,"),
+                                             "m_pilot_kg: {value: 80, sd: 2.5,"),
+                          "seat.yaml");
   EXPECT_DOUBLE_EQ(def.values[kPilotMass], 80.0);
   EXPECT_DOUBLE_EQ(def.sd[kPilotMass], 2.5);
   EXPECT_EQ(def.sd[kSeatMass], 0.0);
   const SeatDefinition shaped = ParseSeatDefinition(
-      std::regex_replace(Builtin(), std::regex("parameters:\n"),
-                         "parameters:\n  chute_shape: {value: -1, sd: 0.5, source: \"assumption: linear fill\"}\n"),
+      std::regex_replace(
+          Builtin(), std::regex("parameters:\n"),
+          "parameters:\n  chute_shape: {value: -1, sd: 0.5, source: \"assumption: linear fill\"}\n"),
       "seat.yaml");
   EXPECT_DOUBLE_EQ(shaped.values[kChuteShape], -1.0);
   EXPECT_DOUBLE_EQ(shaped.sd[kChuteShape], 0.5);
@@ -190,7 +187,8 @@ TEST(SeatDefinition, BadToleranceIsNamedWithItsLine) {
       ParseSeatDefinition(with(bad), "seat.yaml");
       FAIL() << "accepted sd " << bad;
     } catch (const InputError& e) {
-      EXPECT_TRUE(std::regex_search(e.what(), std::regex("^seat\\.yaml: parameters\\.m_pilot_kg\\.sd \\(line \\d+\\): ")))
+      EXPECT_TRUE(std::regex_search(
+          e.what(), std::regex("^seat\\.yaml: parameters\\.m_pilot_kg\\.sd \\(line \\d+\\): ")))
           << bad << ": " << e.what();
     }
   }

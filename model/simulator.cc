@@ -8,8 +8,8 @@ ParamVector<double> NominalParams(const SeatDefinition& def, double wind_mps) {
   return p;
 }
 
-template SimResult<double> Simulate<double>(const SeatDefinition&, const ParamVector<double>&,
-                                            const Flight&, const std::vector<ExtraLoad<double>>&,
-                                            const std::vector<double>&, const SimOptions&);
+template SimResult<double> Simulate<double>(const SeatDefinition&, const ParamVector<double>&, const Flight&,
+                                            const std::vector<ExtraLoad<double>>&, const std::vector<double>&,
+                                            const SimOptions&);
 
 }  // namespace ejectid::model

@@ -23,19 +23,19 @@ inline constexpr double kDefaultStep_s = 2e-3;
 
 struct SimOptions {
   double step_s = kDefaultStep_s;  // RK4 step, s
-  double t_end_s = 2.0;   // the run stops here at the latest
-  bool stop_at_ground = true;  // in phase IV, when the pilot lands
-  bool loads = false;     // fill n_x, n_z, fin distance at samples
+  double t_end_s = 2.0;            // the run stops here at the latest
+  bool stop_at_ground = true;      // in phase IV, when the pilot lands
+  bool loads = false;              // fill n_x, n_z, fin distance at samples
 };
 
 template <typename T>
 struct Sample {
   T t_s;
   Phase phase;
-  Vec3<T> p_WC;     // point C (phase IV: the pilot)
+  Vec3<T> p_WC;  // point C (phase IV: the pilot)
   Mat3<T> R_WS;
-  T theta_rad;      // spec's pitch, not wrapped
-  Vec3<T> v_WG;     // centre of mass velocity
+  T theta_rad;   // spec's pitch, not wrapped
+  Vec3<T> v_WG;  // centre of mass velocity
   Vec3<T> p_WG;
   T nx_g = T(0), nz_g = T(0);  // specific force along x_es, z_es, in g
   T fin_distance_m = T(0);
@@ -46,6 +46,8 @@ struct Event {
   std::string name;
   T t_s;
 };
+// A run's events in the order they happened.
+using EventTimes = std::vector<Event<double>>;
 
 enum class SimStatus { kOk, kDiverged, kStuckOnRails };
 

@@ -16,24 +16,23 @@
 #include <string>
 #include <vector>
 
-#include "common/benchmark_times.h"
 #include "ceres/jet.h"
+#include "common/benchmark_times.h"
 #include "model/simulator_impl.h"
 
 namespace ejectid::model {
 
 using Jet12 = ceres::Jet<double, 12>;
-template SimResult<Jet12> Simulate<Jet12>(const SeatDefinition&, const ParamVector<Jet12>&,
-                                          const Flight&, const std::vector<ExtraLoad<Jet12>>&,
-                                          const std::vector<Jet12>&, const SimOptions&);
+template SimResult<Jet12> Simulate<Jet12>(const SeatDefinition&, const ParamVector<Jet12>&, const Flight&,
+                                          const std::vector<ExtraLoad<Jet12>>&, const std::vector<Jet12>&,
+                                          const SimOptions&);
 
 namespace {
 
 constexpr int kSamples = 750;  // every 2 ms over 0-1.5 s
 constexpr int kChannels = 3;   // x, z of C and theta
-const std::array<Param, 12> kFree = {kTI,      kTIDuration, kTII1,    kNozzleAngle,
-                                     kCmX,     kCmZ,        kIy,      kL1,
-                                     kCAScale, kCmScale,    kChuteFill, kPilotMass};
+const std::array<Param, 12> kFree = {kTI, kTIDuration, kTII1,    kNozzleAngle, kCmX,       kCmZ,
+                                     kIy, kL1,         kCAScale, kCmScale,     kChuteFill, kPilotMass};
 
 const SeatDefinition& Def() {
   static const SeatDefinition def = BuiltinSeatDefinition("k36dm");
@@ -123,18 +122,20 @@ int main(int argc, char** argv) {
   benchmark::RunSpecifiedBenchmarks(&t);
   using ejectid::model::kDefaultStep_s;
   if (t.Has("BM_Simulate00"))
-    std::printf("0-0 simulation to 1.5 s (double, h = %.1f ms): %.3f ms CPU, %.0f per CPU second "
-                "(aim: <= 1 ms)\n",
-                kDefaultStep_s * 1e3, t.Cpu("BM_Simulate00") * 1e3, 1.0 / t.Cpu("BM_Simulate00"));
+    std::printf(
+        "0-0 simulation to 1.5 s (double, h = %.1f ms): %.3f ms CPU, %.0f per CPU second "
+        "(aim: <= 1 ms)\n",
+        kDefaultStep_s * 1e3, t.Cpu("BM_Simulate00") * 1e3, 1.0 / t.Cpu("BM_Simulate00"));
   if (t.Has("BM_Simulate00") && t.Has("BM_Simulate00Step05ms"))
     std::printf("  the same at h = 0.5 ms: %.3f ms CPU (%.1fx the default step's)\n",
                 t.Cpu("BM_Simulate00Step05ms") * 1e3,
                 t.Cpu("BM_Simulate00Step05ms") / t.Cpu("BM_Simulate00"));
   if (t.Has("BM_JacobianAutodiff") && t.Has("BM_JacobianCentral")) {
     const double ad = t.Cpu("BM_JacobianAutodiff"), cd = t.Cpu("BM_JacobianCentral");
-    std::printf("Jacobian 750 x 3 outputs by 12 parameters (CPU): autodiff %.1f ms, central "
-                "differences %.1f ms; autodiff / central = %.2f (aim: <= 0.35)\n",
-                ad * 1e3, cd * 1e3, ad / cd);
+    std::printf(
+        "Jacobian 750 x 3 outputs by 12 parameters (CPU): autodiff %.1f ms, central "
+        "differences %.1f ms; autodiff / central = %.2f (aim: <= 0.35)\n",
+        ad * 1e3, cd * 1e3, ad / cd);
     if (t.Has("BM_Simulate00"))
       std::printf("  in simulations: autodiff %.1f, central differences %.1f (24 runs)\n",
                   ad / t.Cpu("BM_Simulate00"), cd / t.Cpu("BM_Simulate00"));

@@ -19,8 +19,7 @@ namespace ejectid::model {
 
 using J = ceres::Jet<double, 8>;
 template SimResult<J> Simulate<J>(const SeatDefinition&, const ParamVector<J>&, const Flight&,
-                                  const std::vector<ExtraLoad<J>>&, const std::vector<J>&,
-                                  const SimOptions&);
+                                  const std::vector<ExtraLoad<J>>&, const std::vector<J>&, const SimOptions&);
 
 namespace {
 
@@ -136,7 +135,7 @@ struct Case {
   double wind;
   double t0, t1;
   double t_end;
-  double roll_impulse = 0;  // eff_roll_impulse_Nms of the case
+  double roll_impulse = 0;                       // eff_roll_impulse_Nms of the case
   std::vector<std::pair<int, double>> set = {};  // other parameters away from nominal
   double step_s = kStep_s;
   bool extrapolate = false;  // compare with Richardson's extrapolation of the differences
@@ -242,7 +241,8 @@ std::vector<int> AllParams() {
 // Every parameter, over 0-1.5 s, in the 0-0 case (3 m/s headwind) and in
 // level flight at 100 m/s, where the air loads dominate.
 TEST(SimulatorGradient, EveryParameterZeroZero) {
-  const double worst = CheckSimulatorGradient({"0-0", Flight{}, 3.0, 0.02, 1.48, 1.5, 0.0}, AllParams(), true);
+  const double worst =
+      CheckSimulatorGradient({"0-0", Flight{}, 3.0, 0.02, 1.48, 1.5, 0.0}, AllParams(), true);
   std::printf("[ gradient ] 0-0: worst relative error over all parameters %.2e\n", worst);
 }
 
@@ -264,11 +264,23 @@ TEST(SimulatorGradient, EveryParameterThreeD) {
 // sizes it finds (a later parachute inflation is then a time event of its
 // own, a T_II line of action off the centre of mass, a heavier pilot...).
 TEST(SimulatorGradient, EveryParameterWithEffectsSwitchedOn) {
-  const double worst = CheckSimulatorGradient(
-      {"effects", Flight{}, 3.0, 0.02, 1.48, 1.5, 10.0,
-       {{kEffChuteDelay, 0.05}, {kEffChuteDrag, -0.3}, {kEffChuteSpread, 8.0},
-        {kEffThrust2Offset, 0.02}, {kEffMass, 15.0}, {kEffCmX, 0.02}, {kEffHeadrestImpulse, 60.0}, {kEffRailFriction, 0.1}, {kEffRollYaw, 8.0}}},
-      AllParams(), true);
+  const double worst = CheckSimulatorGradient({"effects",
+                                               Flight{},
+                                               3.0,
+                                               0.02,
+                                               1.48,
+                                               1.5,
+                                               10.0,
+                                               {{kEffChuteDelay, 0.05},
+                                                {kEffChuteDrag, -0.3},
+                                                {kEffChuteSpread, 8.0},
+                                                {kEffThrust2Offset, 0.02},
+                                                {kEffMass, 15.0},
+                                                {kEffCmX, 0.02},
+                                                {kEffHeadrestImpulse, 60.0},
+                                                {kEffRailFriction, 0.1},
+                                                {kEffRollYaw, 8.0}}},
+                                              AllParams(), true);
   std::printf("[ gradient ] effects on: worst relative error over all parameters %.2e\n", worst);
 }
 
@@ -297,10 +309,22 @@ TEST(SimulatorGradient, EveryParameterAtTheFitsStepLevelFlight100) {
 }
 
 TEST(SimulatorGradient, EveryParameterAtTheFitsStepWithEffectsSwitchedOn) {
-  Case c{"eff 2ms", Flight{}, 3.0, 0.02, 1.48, 1.5, 10.0,
-         {{kEffChuteDelay, 0.05}, {kEffChuteDrag, -0.3}, {kEffChuteSpread, 8.0},
-          {kEffThrust2Offset, 0.02}, {kEffMass, 15.0}, {kEffCmX, 0.02}, {kEffHeadrestImpulse, 60.0},
-          {kEffRailFriction, 0.1}, {kEffRollYaw, 8.0}}};
+  Case c{"eff 2ms",
+         Flight{},
+         3.0,
+         0.02,
+         1.48,
+         1.5,
+         10.0,
+         {{kEffChuteDelay, 0.05},
+          {kEffChuteDrag, -0.3},
+          {kEffChuteSpread, 8.0},
+          {kEffThrust2Offset, 0.02},
+          {kEffMass, 15.0},
+          {kEffCmX, 0.02},
+          {kEffHeadrestImpulse, 60.0},
+          {kEffRailFriction, 0.1},
+          {kEffRollYaw, 8.0}}};
   c.step_s = kDefaultStep_s;
   c.extrapolate = true;
   const double worst = CheckSimulatorGradient(c, AllParams(), true);
@@ -316,8 +340,10 @@ TEST(SimulatorGradient, EveryParameterWithChuteShape) {
       AllParams(), true);
   const Flight f = LevelFlight(Def().aircraft, 100, 0, 0);
   const double worst100 = CheckSimulatorGradient(
-      {"shape 0.6", f, 3.0, 0.02, 1.48, 1.5, 0.0, {{kChuteShape, 0.6}, {kChuteFill, 12.0}}}, AllParams(), true);
-  std::printf("[ gradient ] chute shape: worst relative error over all parameters %.2e, %.2e\n", worst, worst100);
+      {"shape 0.6", f, 3.0, 0.02, 1.48, 1.5, 0.0, {{kChuteShape, 0.6}, {kChuteFill, 12.0}}}, AllParams(),
+      true);
+  std::printf("[ gradient ] chute shape: worst relative error over all parameters %.2e, %.2e\n", worst,
+              worst100);
 }
 
 // The phase IV parameters and t_sep do nothing before 1.5 s (separation at
@@ -325,10 +351,9 @@ TEST(SimulatorGradient, EveryParameterWithChuteShape) {
 // again over 1.7-4 s, in the descent.
 TEST(SimulatorGradient, DescentParameters) {
   const Flight f = LevelFlight(Def().aircraft, 100, 0, 0);
-  CheckSimulatorGradient({"descent", f, 3.0, 1.7, 4.0, 4.0, 0.0},
-                         {kSeparationTime, kMainCdS, kPilotCdS, kMainFill, kPilotMass,
-                          kContainerMass, kEffMass, kWind},
-                         true);
+  CheckSimulatorGradient(
+      {"descent", f, 3.0, 1.7, 4.0, 4.0, 0.0},
+      {kSeparationTime, kMainCdS, kPilotCdS, kMainFill, kPilotMass, kContainerMass, kEffMass, kWind}, true);
 }
 
 // ExtraLoad: force and moment amplitudes (and the pulse's timing) of a
@@ -337,7 +362,7 @@ TEST(SimulatorGradient, ExtraLoadAmplitudes) {
   const ParamVector<double> p = NominalParams(Def(), 3.0);
   const Flight flight = LevelFlight(Def().aircraft, 100, 0, 0);
   const double v0[8] = {50, 20, -30, 5, -10, 3, 0.45, 0.05};
-  const char* names[8] = {"force_x", "force_y", "force_z", "moment_x",
+  const char* names[8] = {"force_x",  "force_y",  "force_z",   "moment_x",
                           "moment_y", "moment_z", "t_start_s", "duration_s"};
   auto make = [&](const double* v) {
     ExtraLoad<double> e;
@@ -360,8 +385,7 @@ TEST(SimulatorGradient, ExtraLoadAmplitudes) {
   ej.moment = Vec3<J>(J(v0[3], 3), J(v0[4], 4), J(v0[5], 5));
   ej.t_start_s = J(v0[6], 6);
   ej.duration_s = J(v0[7], 7);
-  const std::vector<J> yj =
-      Outputs(Simulate<J>(Def(), CastParams<J>(p), flight, {ej}, jt, opt));
+  const std::vector<J> yj = Outputs(Simulate<J>(Def(), CastParams<J>(p), flight, {ej}, jt, opt));
   for (int j = 0; j < 8; ++j) {
     const double h = j < 6 ? 1e-3 : 1e-6;
     double vp[8], vm[8];
@@ -390,7 +414,8 @@ TEST(SimulatorGradient, UniformTable) {
     const char* name;
     const UniformTable* table;
     double lo, hi;
-  } tables[] = {{"C_A", &Def().aero.ca, -4.0, 4.0}, {"C_m", &Def().aero.cm, -4.0, 4.0},
+  } tables[] = {{"C_A", &Def().aero.ca, -4.0, 4.0},
+                {"C_m", &Def().aero.cm, -4.0, 4.0},
                 {"C_y", &Def().aero.cy, -1.55, 1.55}};
   for (const auto& t : tables) {
     double worst = 0, scale = 0;
@@ -403,8 +428,7 @@ TEST(SimulatorGradient, UniformTable) {
       scale = std::max(scale, std::abs(fd.back()));
     }
     for (std::size_t k = 0; k < jet.size(); ++k) worst = std::max(worst, std::abs(jet[k] - fd[k]));
-    std::printf("[ gradient ] table %-4s max|d| %.3g worst rel. error %.2e\n", t.name, scale,
-                worst / scale);
+    std::printf("[ gradient ] table %-4s max|d| %.3g worst rel. error %.2e\n", t.name, scale, worst / scale);
     EXPECT_LE(worst, 1e-6 * scale) << t.name;
   }
   // A Jet's value is the double table's value.
@@ -516,8 +540,8 @@ TEST(SimulatorGradient, MassAtAndSeatDerivative) {
         EXPECT_LE(err, 1e-6) << c.name << ": d/d " << ParamInfos()[i].name;
       }
     }
-    std::printf("[ gradient ] SeatDerivative/MassAt, %-20s worst rel. error %.2e (%s)\n",
-                c.name.c_str(), worst, worst_name.c_str());
+    std::printf("[ gradient ] SeatDerivative/MassAt, %-20s worst rel. error %.2e (%s)\n", c.name.c_str(),
+                worst, worst_name.c_str());
   }
 }
 

@@ -13,8 +13,15 @@ namespace ejectid::model {
 namespace internal {
 
 enum class TimeEventKind {
-  kStage1Out, kStage2Out, kHeadrest, kHeadrestPulseEnd, kSeparation,
-  kChuteInflation, kRollPulseEnd, kExtraOn, kExtraOff,
+  kStage1Out,
+  kStage2Out,
+  kHeadrest,
+  kHeadrestPulseEnd,
+  kSeparation,
+  kChuteInflation,
+  kRollPulseEnd,
+  kExtraOn,
+  kExtraOff,
   kKnot  // a kink of the T_II profile: steps end there, nothing switches
 };
 
@@ -32,10 +39,9 @@ RunFrame<T> MakeFrame(const ParamVector<T>& p, const Flight& flight) {
   using std::sin;
   RunFrame<T> f;
   const double gamma = (flight.pitch_deg - flight.alpha_deg) * kDegToRad;
-  f.v_ap_W = Vec3<T>(T(flight.speed_mps * std::cos(gamma)), T(0),
-                     T(flight.speed_mps * std::sin(gamma)));
-  f.R_WA = RotationPitchUp<T>(T(flight.pitch_deg * kDegToRad)) *
-           RotationBank<T>(T(flight.bank_deg * kDegToRad));
+  f.v_ap_W = Vec3<T>(T(flight.speed_mps * std::cos(gamma)), T(0), T(flight.speed_mps * std::sin(gamma)));
+  f.R_WA =
+      RotationPitchUp<T>(T(flight.pitch_deg * kDegToRad)) * RotationBank<T>(T(flight.bank_deg * kDegToRad));
   // eq. 6: the seat's pitch at rest is the aircraft's plus phi_es.
   f.R_WS0 = f.R_WA * RotationPitchUp<T>(p[kSeatAngle] * kDegToRad);
   f.e_rail_W = f.R_WS0.col(2);
@@ -93,8 +99,7 @@ enum class StateEvent { kNone, kUpperRollers, kChutes, kRailExit, kGround };
 // The time events known at ignition; those at or before t = 0 count as done
 // (the initial mode holds them).
 template <typename T>
-std::vector<TimeEvent<T>> InitialTimeEvents(const ParamVector<T>& p,
-                                            const std::vector<ExtraLoad<T>>& extra) {
+std::vector<TimeEvent<T>> InitialTimeEvents(const ParamVector<T>& p, const std::vector<ExtraLoad<T>>& extra) {
   std::vector<TimeEvent<T>> events;
   events.push_back({p[kTIDuration], TimeEventKind::kStage1Out});
   events.push_back({p[kTIDuration] + p[kTIIDuration], TimeEventKind::kStage2Out});
@@ -120,8 +125,14 @@ class Simulation {
   Simulation(const SeatDefinition& def, const ParamVector<T>& p, const Flight& flight,
              const std::vector<ExtraLoad<T>>& extra, const std::vector<T>& sample_times,
              const SimOptions& options)
-      : def_(def), p_(p), flight_(flight), extra_(extra), sample_times_(sample_times),
-        options_(options), frame_(MakeFrame(p, flight)), time_events_(InitialTimeEvents(p, extra)),
+      : def_(def),
+        p_(p),
+        flight_(flight),
+        extra_(extra),
+        sample_times_(sample_times),
+        options_(options),
+        frame_(MakeFrame(p, flight)),
+        time_events_(InitialTimeEvents(p, extra)),
         R_last_(frame_.R_WS0) {
     result_.samples.reserve(sample_times.size());
     mode_.extra.assign(extra.size(), 0);
@@ -166,9 +177,8 @@ class Simulation {
       Fail(SimStatus::kStuckOnRails, "the seat never left the rails (catapult burnt out)");
       return StepOutcome::kFailed;
     }
-    if (hit == StateEvent::kGround ||
-        (mode_.phase == Phase::kDescent && options_.stop_at_ground &&
-         flight_.altitude_m + ValuePart(x_(2)) <= 0)) {
+    if (hit == StateEvent::kGround || (mode_.phase == Phase::kDescent && options_.stop_at_ground &&
+                                       flight_.altitude_m + ValuePart(x_(2)) <= 0)) {
       Record(kEventGround, t_);
       return StepOutcome::kLanded;
     }
@@ -214,10 +224,14 @@ class Simulation {
   // The witness g(x), which rises through 0 at the event, and dg/dt.
   T Witness(StateEvent ev, const State<T>& x) const {
     switch (ev) {
-      case StateEvent::kUpperRollers: return x(0) - p_[kL1];
-      case StateEvent::kChutes: return x(0) - p_[kLp];
-      case StateEvent::kGround: return -(flight_.altitude_m + x(2));
-      default: return x(0) - p_[kRailLength];
+      case StateEvent::kUpperRollers:
+        return x(0) - p_[kL1];
+      case StateEvent::kChutes:
+        return x(0) - p_[kLp];
+      case StateEvent::kGround:
+        return -(flight_.altitude_m + x(2));
+      default:
+        return x(0) - p_[kRailLength];
     }
   }
   T WitnessRate(StateEvent ev, const State<T>& x) const {
@@ -247,8 +261,7 @@ class Simulation {
       if (g0 < 0 && g1 >= 0) {
         const double frac = g0 / (g0 - g1);
         // Coinciding crossings: rail exit handles the others with it.
-        if (frac < *fraction - 1e-9 ||
-            (std::abs(frac - *fraction) <= 1e-9 && ev == StateEvent::kRailExit)) {
+        if (frac < *fraction - 1e-9 || (std::abs(frac - *fraction) <= 1e-9 && ev == StateEvent::kRailExit)) {
           *fraction = frac;
           hit = ev;
         }
@@ -376,12 +389,23 @@ class Simulation {
         frame_.hr_pulse_start = e.t;
         Record(kEventHeadrest, e.t);
         break;
-      case TimeEventKind::kHeadrestPulseEnd: mode_.hr_pulse = false; break;
-      case TimeEventKind::kRollPulseEnd: mode_.roll_pulse = false; break;
-      case TimeEventKind::kChuteInflation: mode_.chutes = true; break;
-      case TimeEventKind::kExtraOn: mode_.extra[e.index] = 1; break;
-      case TimeEventKind::kExtraOff: mode_.extra[e.index] = 0; break;
-      case TimeEventKind::kKnot: break;
+      case TimeEventKind::kHeadrestPulseEnd:
+        mode_.hr_pulse = false;
+        break;
+      case TimeEventKind::kRollPulseEnd:
+        mode_.roll_pulse = false;
+        break;
+      case TimeEventKind::kChuteInflation:
+        mode_.chutes = true;
+        break;
+      case TimeEventKind::kExtraOn:
+        mode_.extra[e.index] = 1;
+        break;
+      case TimeEventKind::kExtraOff:
+        mode_.extra[e.index] = 0;
+        break;
+      case TimeEventKind::kKnot:
+        break;
       case TimeEventKind::kSeparation:
         if (mode_.phase == Phase::kFree) HandOverToDescent(e.t);  // still on the rails: ignored
         break;
@@ -407,9 +431,9 @@ class Simulation {
       const double ts = ValuePart(sample_times_[next_sample_]);
       if (ts > ValuePart(t1) || (ts == ValuePart(t1) && !last)) break;
       const T th = ValuePart(h) > 0 ? (sample_times_[next_sample_] - t_) / h : T(0);
-      result_.samples.push_back(MakeSample(sample_times_[next_sample_],
-                                          IsConstant(h) ? DenseRk4(x_, step, ValuePart(h), th)
-                                                        : DenseRk4(x_, step, h, th)));
+      result_.samples.push_back(
+          MakeSample(sample_times_[next_sample_],
+                     IsConstant(h) ? DenseRk4(x_, step, ValuePart(h), th) : DenseRk4(x_, step, h, th)));
       ++next_sample_;
     }
   }

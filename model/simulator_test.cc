@@ -55,12 +55,12 @@ TEST(Simulator, ReproducesThePapersZeroZeroCase) {
 // 200 m/s (paper, section 4.3): measured with RunDense to the ground.
 
 struct FlightFigures {
-  double apex_m = -1e9;         // highest point of C (pilot in phase IV)
-  double range_m = 0;           // x at landing
-  double min_pitch_deg = 1e9;   // most face-down theta, phases I-III
+  double apex_m = -1e9;        // highest point of C (pilot in phase IV)
+  double range_m = 0;          // x at landing
+  double min_pitch_deg = 1e9;  // most face-down theta, phases I-III
   double max_pitch_deg = -1e9;
   double fin_m = 1e9, fin_t_s = 0;  // nearest approach of G to a fin tip
-  double lateral_m = 0;         // largest |y|
+  double lateral_m = 0;             // largest |y|
   bool landed = false;
 };
 
@@ -86,15 +86,15 @@ FlightFigures FlyLevel(double speed, double altitude, double bank, double wind) 
   const SeatDefinition def = BuiltinSeatDefinition("k36dm");
   const Flight flight = LevelFlight(def.aircraft, speed, altitude, bank);
   // To the ground: 25 s from 0 m, 60 s from 100 m (the canopy sinks at ~6 m/s).
-  const DenseRun run =
-      RunDense(def, NominalParams(def, wind), flight, {}, altitude > 0 ? 60.0 : 25.0, 1e-3);
+  const DenseRun run = RunDense(def, NominalParams(def, wind), flight, {}, altitude > 0 ? 60.0 : 25.0, 1e-3);
   EXPECT_EQ(run.sim.status, SimStatus::kOk) << run.sim.message;
   const FlightFigures f = Measure(run);
   EXPECT_TRUE(f.landed) << "speed " << speed << " bank " << bank;
-  std::printf("[ paper    ] v %5.0f m/s  h %4.0f m  bank %3.0f deg  wind %.0f: apex %6.1f m  range %7.1f m"
-              "  pitch [%6.1f, %6.1f] deg  fin %5.2f m at %.3f s  lateral %6.1f m\n",
-              speed, altitude, bank, wind, f.apex_m, f.range_m, f.min_pitch_deg,
-              f.max_pitch_deg, f.fin_m, f.fin_t_s, f.lateral_m);
+  std::printf(
+      "[ paper    ] v %5.0f m/s  h %4.0f m  bank %3.0f deg  wind %.0f: apex %6.1f m  range %7.1f m"
+      "  pitch [%6.1f, %6.1f] deg  fin %5.2f m at %.3f s  lateral %6.1f m\n",
+      speed, altitude, bank, wind, f.apex_m, f.range_m, f.min_pitch_deg, f.max_pitch_deg, f.fin_m, f.fin_t_s,
+      f.lateral_m);
   return f;
 }
 
@@ -195,8 +195,7 @@ Xzt EndState(const Flight& flight, double wind, double h, double t_end, bool den
   opt.step_s = h;
   opt.t_end_s = dense ? t_end + 0.05 : t_end;
   const double ts = dense ? t_end + 1.3e-4 : t_end;
-  const SimResult<double> r =
-      Simulate<double>(def, NominalParams(def, wind), flight, {}, {ts}, opt);
+  const SimResult<double> r = Simulate<double>(def, NominalParams(def, wind), flight, {}, {ts}, opt);
   EXPECT_EQ(r.samples.size(), 1u);
   const auto& s = r.samples.at(0);
   return {s.p_WC(0), s.p_WC(2), s.theta_rad};
@@ -208,8 +207,8 @@ double ObservedOrder(const Flight& flight, double wind, bool dense, std::vector<
   const Xzt ref = EndState(flight, wind, steps.back() / 2, t, dense);
   for (double h : steps) {
     const Xzt y = EndState(flight, wind, h, t, dense);
-    errors->push_back(std::max({std::abs(y.x - ref.x), std::abs(y.z - ref.z),
-                                std::abs(y.theta - ref.theta)}));
+    errors->push_back(
+        std::max({std::abs(y.x - ref.x), std::abs(y.z - ref.z), std::abs(y.theta - ref.theta)}));
   }
   // Against a reference at h/2 of the finest, e(h) = C h^p (1 - 2^-p ...):
   // the order from the two coarsest-but-one pairs is least polluted.
@@ -223,11 +222,12 @@ TEST(Simulator, Rk4ConvergesAtThirdOrderOrBetter) {
   for (bool dense : {false, true}) {
     for (double speed : {0.0, 200.0}) {
       std::vector<double> e;
-      const double order = ObservedOrder(
-          LevelFlight(BuiltinSeatDefinition("k36dm").aircraft, speed, 0, 0), 3.0 * (speed > 0), dense, &e);
-      std::printf("[ order    ] v %3.0f m/s, %s: errors at t = 1.4 s for h = 2, 1, 0.5, 0.25 ms:"
-                  " %.3g %.3g %.3g %.3g; observed order %.2f\n",
-                  speed, dense ? "dense output" : "step end  ", e[0], e[1], e[2], e[3], order);
+      const double order = ObservedOrder(LevelFlight(BuiltinSeatDefinition("k36dm").aircraft, speed, 0, 0),
+                                         3.0 * (speed > 0), dense, &e);
+      std::printf(
+          "[ order    ] v %3.0f m/s, %s: errors at t = 1.4 s for h = 2, 1, 0.5, 0.25 ms:"
+          " %.3g %.3g %.3g %.3g; observed order %.2f\n",
+          speed, dense ? "dense output" : "step end  ", e[0], e[1], e[2], e[3], order);
       EXPECT_GE(order, 2.8) << (dense ? "dense" : "step end") << " at " << speed << " m/s";
     }
   }
@@ -281,7 +281,11 @@ std::vector<BudgetCase> BudgetCases() {
   for (double bank : {0.0, 90.0})
     for (double speed : {0.0, 200.0})
       cases.push_back({"envelope " + std::to_string(int(speed)) + " m/s, bank " + std::to_string(int(bank)),
-                       p0, LevelFlight(def.aircraft, speed, 100.0, bank), {}, 20.0, 1e-2,
+                       p0,
+                       LevelFlight(def.aircraft, speed, 100.0, bank),
+                       {},
+                       20.0,
+                       1e-2,
                        {kDefaultStep_s}});
   return cases;
 }
@@ -342,7 +346,6 @@ TEST(Simulator, ParachutesReleasedAtRailExitStillInflate) {
   EXPECT_LT((at[0] - at[1]).norm(), 0.01);
 }
 
-
 // Loads switched exactly at the rail exit (a friction that ends there, a
 // blow that starts there): the step that ends on the rail exit, found by
 // Newton, may pass the switching time by a hair; the switch must still
@@ -385,11 +388,15 @@ TEST(Simulator, LoadsSwitchedAtTheRailExitAreAppliedAtEveryStep) {
     shorter.duration_s -= 1e-3;
     const SimResult<double> ref = Simulate<double>(def, p, flight, {shorter}, times, o);
     const double deg = 180.0 / M_PI;
-    std::printf("[ step %.3g ms ] pitch at 1.2 s: %.2f deg with the blow, %.2f without, %.2f with the friction 1 ms shorter\n",
-                1e3 * step, with.samples.back().theta_rad * deg, off.samples.back().theta_rad * deg,
-                ref.samples.back().theta_rad * deg);
-    EXPECT_GT(std::abs(with.samples.back().theta_rad - off.samples.back().theta_rad) * deg, 5.0) << "step " << step;
-    EXPECT_LT(std::abs(off.samples.back().theta_rad - ref.samples.back().theta_rad) * deg, 2.0) << "step " << step;
+    std::printf(
+        "[ step %.3g ms ] pitch at 1.2 s: %.2f deg with the blow, %.2f without, %.2f with the friction 1 ms "
+        "shorter\n",
+        1e3 * step, with.samples.back().theta_rad * deg, off.samples.back().theta_rad * deg,
+        ref.samples.back().theta_rad * deg);
+    EXPECT_GT(std::abs(with.samples.back().theta_rad - off.samples.back().theta_rad) * deg, 5.0)
+        << "step " << step;
+    EXPECT_LT(std::abs(off.samples.back().theta_rad - ref.samples.back().theta_rad) * deg, 2.0)
+        << "step " << step;
   }
 }
 

@@ -18,9 +18,9 @@ namespace ejectid::model {
 // run ends (distinct i may be handled at the same time). Returns the runs in
 // the order of `flights`; the first exception thrown by `done` is rethrown
 // after every worker has stopped.
-std::vector<DenseRun> SweepFlights(
-    const SeatDefinition& seat, const ParamVector<double>& p, const std::vector<Flight>& flights,
-    double t_end_s, double dt_s, int threads,
-    const std::function<void(std::size_t, const DenseRun&)>& done = {});
+std::vector<DenseRun> SweepFlights(const SeatDefinition& seat, const ParamVector<double>& p,
+                                   const std::vector<Flight>& flights, double t_end_s, double dt_s,
+                                   int threads,
+                                   const std::function<void(std::size_t, const DenseRun&)>& done = {});
 
 }  // namespace ejectid::model

@@ -8,19 +8,22 @@
 #include <stdexcept>
 #include <vector>
 
-
 namespace ejectid::model {
 
 // The value of a scalar: itself for double, the `a` part of a ceres::Jet
 // (model/ does not include Ceres; identify/ instantiates it for its Jet).
 inline double ValuePart(double x) { return x; }
 template <typename J>
-double ValuePart(const J& x) { return x.a; }
+double ValuePart(const J& x) {
+  return x.a;
+}
 // Whether x carries no derivative: a double always, a Jet whose dual part
 // is zero.
 inline bool IsConstant(double) { return true; }
 template <typename J>
-bool IsConstant(const J& x) { return x.v.isZero(0.0); }
+bool IsConstant(const J& x) {
+  return x.v.isZero(0.0);
+}
 
 class UniformTable {
  public:

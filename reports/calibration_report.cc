@@ -1,5 +1,7 @@
 #include "reports/calibration_report.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -9,16 +11,14 @@
 #include <set>
 #include <sstream>
 
-#include <fmt/format.h>
-
 #include "common/atomic_write.h"
-#include "common/progress.h"
 #include "common/input_error.h"
+#include "common/progress.h"
+#include "common/units.h"
+#include "model/params.h"
 #include "reports/gnuplot.h"
 #include "reports/html.h"
 #include "reports/report_style.h"
-#include "common/units.h"
-#include "model/params.h"
 
 namespace ejectid::reports {
 namespace fs = std::filesystem;
@@ -77,9 +77,9 @@ std::vector<std::pair<double, double>> ModelCurve(
       curve.emplace_back((*trajectory)[i].t_s, ChannelValue((*trajectory)[i], channel));
     curve.emplace_back(trajectory->back().t_s, ChannelValue(trajectory->back(), channel));
     // Blank attitude (NaN) is not plotted.
-    curve.erase(std::remove_if(curve.begin(), curve.end(),
-                               [](const auto& p) { return !std::isfinite(p.second); }),
-                curve.end());
+    curve.erase(
+        std::remove_if(curve.begin(), curve.end(), [](const auto& p) { return !std::isfinite(p.second); }),
+        curve.end());
     return curve;
   }
   for (const auto& r : run.residuals)
@@ -153,7 +153,8 @@ std::string FitLabel(const std::string& fit) {
   if (fit == "nominal") return "nominal model, fitted (before any effect was added)";
   if (fit == "final") return "final model (all effects kept)";
   if (fit.rfind("after_", 0) == 0) return "after adding " + fit.substr(6);
-  if (fit == "with_fallback_load") return "with the localised load the diagnosis fitted (no library effect kept)";
+  if (fit == "with_fallback_load")
+    return "with the localised load the diagnosis fitted (no library effect kept)";
   return fit;
 }
 
@@ -180,9 +181,9 @@ std::string Header(const run_folder::RunFolder& run) {
   const run_folder::RunReport& r = run.report;
   std::string h;
   h += fmt::format("<header>\n<h1>Calibration report: {}</h1>\n", HtmlEscape(r.case_id));
-  h += fmt::format("<p class=\"verdict\" id=\"verdict\">{}</p>\n",
-                   r.verdict.empty() ? "Verdict: not available (no diagnosis in report.json)."
-                                     : HtmlEscape(r.verdict));
+  h += fmt::format(
+      "<p class=\"verdict\" id=\"verdict\">{}</p>\n",
+      r.verdict.empty() ? "Verdict: not available (no diagnosis in report.json)." : HtmlEscape(r.verdict));
   h += "<table class=\"facts\">\n";
   h += fmt::format("<tr><th>Case</th><td>{}</td></tr>\n", HtmlEscape(r.case_id));
   h += fmt::format("<tr><th>Seat</th><td>{}</td></tr>\n",
@@ -192,8 +193,8 @@ std::string Header(const run_folder::RunFolder& run) {
     h += fmt::format(
         "<tr><th>Flight condition</th><td>speed {} m/s, angle of attack {}°, pitch {}°, "
         "bank {}°, C0 at {} m above ground, headwind {}</td></tr>\n",
-        Num(f.speed_mps), Num(f.alpha_deg), Num(f.pitch_deg), Num(f.bank_deg),
-        Num(f.altitude_m), f.wind_mps ? Num(*f.wind_mps) + " m/s" : "not measured");
+        Num(f.speed_mps), Num(f.alpha_deg), Num(f.pitch_deg), Num(f.bank_deg), Num(f.altitude_m),
+        f.wind_mps ? Num(*f.wind_mps) + " m/s" : "not measured");
   } else {
     h += "<tr><th>Flight condition</th><td class=\"na\">not available</td></tr>\n";
   }
@@ -209,13 +210,13 @@ std::string Header(const run_folder::RunFolder& run) {
                                  : fmt::format("{} parameters (values in <a href=\"#parameters\">"
                                                "section 4</a>): {}",
                                                fixed.size(), fmt::join(fixed, ", ")));
-  std::string fit_status = r.converged ? (*r.converged ? "converged" : "<b>did not converge</b>")
-                                       : "convergence not recorded";
+  std::string fit_status =
+      r.converged ? (*r.converged ? "converged" : "<b>did not converge</b>") : "convergence not recorded";
   if (r.n_obs) fit_status += fmt::format(", {} observations", *r.n_obs);
   if (r.multistart_starts)
-    fit_status += fmt::format(", {} of {} starts agreed",
-                              r.multistart_agreed ? std::to_string(*r.multistart_agreed) : "?",
-                              *r.multistart_starts);
+    fit_status +=
+        fmt::format(", {} of {} starts agreed",
+                    r.multistart_agreed ? std::to_string(*r.multistart_agreed) : "?", *r.multistart_starts);
   if (!r.fit_message.empty()) fit_status += " — " + HtmlEscape(r.fit_message);
   h += fmt::format("<tr><th>Fit</th><td>{}</td></tr>\n", fit_status);
   h += fmt::format("<tr><th>Run folder</th><td><code>{}</code></td></tr>\n",
@@ -229,8 +230,7 @@ std::string EventTable(const run_folder::RunFolder& run) {
   if (run.events.empty()) return h + Na("Event timeline");
   h += "<table class=\"events\"><tr><th>Event</th><th>t (s)</th></tr>\n";
   for (const auto& e : run.events)
-    h += fmt::format("<tr><td>{}</td><td class=\"num\">{:.4f}</td></tr>\n",
-                     HtmlEscape(e.event), e.t_s);
+    h += fmt::format("<tr><td>{}</td><td class=\"num\">{:.4f}</td></tr>\n", HtmlEscape(e.event), e.t_s);
   return h + "</table>\n";
 }
 
@@ -238,9 +238,7 @@ std::string FilmPlot(const run_folder::RunFolder& run, const std::string& channe
   std::string ok, suspect;
   for (const auto& d : run.digitised) {
     const double v = channel == "x_m" ? d.x_m : channel == "z_m" ? d.z_m : d.theta_deg;
-    const double s = channel == "x_m"   ? d.sigma_x_m
-                     : channel == "z_m" ? d.sigma_z_m
-                                        : d.sigma_theta_deg;
+    const double s = channel == "x_m" ? d.sigma_x_m : channel == "z_m" ? d.sigma_z_m : d.sigma_theta_deg;
     (d.suspect ? suspect : ok) += fmt::format("{:.9g} {:.9g} {:.9g}\n", d.t_s, v, s);
   }
   std::vector<PlotData> data{{"ok.dat", ok}};
@@ -265,8 +263,7 @@ std::string FilmPlot(const run_folder::RunFolder& run, const std::string& channe
   }
   if (!final_curve.empty()) {
     data.push_back({"final.dat", CurveData(final_curve)});
-    plots.push_back(
-        "'final.dat' using 1:2 with lines lw 2.2 lc rgb '#1b7837' title 'final model'");
+    plots.push_back("'final.dat' using 1:2 with lines lw 2.2 lc rgb '#1b7837' title 'final model'");
   }
   std::string gp = fmt::format(
       "set xrange [{:.9g}:{:.9g}]\nset xlabel 't (s)'\nset ylabel {}\nset grid lc rgb "
@@ -277,11 +274,11 @@ std::string FilmPlot(const run_folder::RunFolder& run, const std::string& channe
   gp += fmt::format("plot {}\n", fmt::join(plots, ", \\\n  "));
   const std::string name = channel == "x_m" ? "x" : channel == "z_m" ? "z" : "pitch";
   return PlotFigure("film_" + name,
-                fmt::format("{}(t) of point C: digitised film (error bars ±1σ) over the fitted "
-                            "nominal model and the final model; shaded: mismatch windows of "
-                            "the nominal fit; dotted lines: events.",
-                            name),
-                gp, data, {1100, 470});
+                    fmt::format("{}(t) of point C: digitised film (error bars ±1σ) over the fitted "
+                                "nominal model and the final model; shaded: mismatch windows of "
+                                "the nominal fit; dotted lines: events.",
+                                name),
+                    gp, data, {1100, 470});
 }
 
 struct Box {
@@ -290,8 +287,8 @@ struct Box {
     x0 = std::min(x0, x), x1 = std::max(x1, x), z0 = std::min(z0, z), z1 = std::max(z1, z);
   }
   std::string Ranges(double pad) const {
-    return fmt::format("set xrange [{:.6g}:{:.6g}]\nset yrange [{:.6g}:{:.6g}]\n", x0 - pad,
-                       x1 + pad, z0 - pad, z1 + pad);
+    return fmt::format("set xrange [{:.6g}:{:.6g}]\nset yrange [{:.6g}:{:.6g}]\n", x0 - pad, x1 + pad,
+                       z0 - pad, z1 + pad);
   }
 };
 
@@ -311,8 +308,7 @@ std::string TrajectoryPlot(const run_folder::RunFolder& run) {
   }
   std::vector<PlotData> data{{"film.dat", film}};
   std::vector<std::string> plots, zoom_plots;
-  const std::string film_plot =
-      "'film.dat' using 1:2 with points pt 7 ps 0.3 lc rgb '#303030' title 'film'";
+  const std::string film_plot = "'film.dat' using 1:2 with points pt 7 ps 0.3 lc rgb '#303030' title 'film'";
   std::string caption = "Trajectory z(x) of point C";
   const bool outlines = traj && !traj->empty();
   if (outlines) {
@@ -330,8 +326,8 @@ std::string TrajectoryPlot(const run_folder::RunFolder& run) {
       const double back_z = r.z_m + kSeatBackLength_m * std::cos(th);
       const double base_x = r.x_m + kSeatBaseLength_m * std::cos(th);
       const double base_z = r.z_m + kSeatBaseLength_m * std::sin(th);
-      outline += fmt::format("{:.6g} {:.6g}\n{:.6g} {:.6g}\n{:.6g} {:.6g}\n\n", back_x, back_z,
-                             r.x_m, r.z_m, base_x, base_z);
+      outline += fmt::format("{:.6g} {:.6g}\n{:.6g} {:.6g}\n{:.6g} {:.6g}\n\n", back_x, back_z, r.x_m, r.z_m,
+                             base_x, base_z);
       const std::string label = fmt::format("{:.6g} {:.6g} \"{:.1f} s\"\n", back_x, back_z, r.t_s);
       if (count % 5 == 0) labels += label;
       if (r.t_s <= t_start + kZoom_s + 1e-9) {
@@ -354,8 +350,8 @@ std::string TrajectoryPlot(const run_folder::RunFolder& run) {
         "'outline.dat' using 1:2 with lines lw 2 lc rgb '#1b7837' title 'seat back and base, "
         "every {:.1f} s'",
         kOutlineInterval_s);
-    const std::string c_path = fmt::format(
-        "'path.dat' using 1:2 with lines lw 1 lc rgb '#1b7837' dt 2 title 'C, {}'", which);
+    const std::string c_path =
+        fmt::format("'path.dat' using 1:2 with lines lw 1 lc rgb '#1b7837' dt 2 title 'C, {}'", which);
     plots = {seat, c_path,
              "'labels.dat' using 1:2:3 with labels offset char 0,0.8 font ',10' tc rgb "
              "'#1b7837' notitle"};
@@ -368,8 +364,9 @@ std::string TrajectoryPlot(const run_folder::RunFolder& run) {
         "brown: the ground, where in view.",
         kSeatBackLength_m, kSeatBaseLength_m, kOutlineInterval_s, which);
   } else {
-    caption += " from the film only (dots; no model trajectory in the run folder); brown: the "
-               "ground, where in view.";
+    caption +=
+        " from the film only (dots; no model trajectory in the run folder); brown: the "
+        "ground, where in view.";
   }
   plots.push_back(film_plot);
   zoom_plots.push_back(film_plot);
@@ -379,8 +376,8 @@ std::string TrajectoryPlot(const run_folder::RunFolder& run) {
     for (const auto& d : run.digitised) x0 = std::min(x0, d.x_m), x1 = std::max(x1, d.x_m);
     const double pad = 0.2 * (x1 - x0) + 1.0;
     const double ground_z = -run.report.flight->altitude_m;
-    data.push_back({"ground.dat", fmt::format("{:.6g} {:.6g}\n{:.6g} {:.6g}\n", x0 - pad, ground_z,
-                                              x1 + pad, ground_z)});
+    data.push_back({"ground.dat",
+                    fmt::format("{:.6g} {:.6g}\n{:.6g} {:.6g}\n", x0 - pad, ground_z, x1 + pad, ground_z)});
     plots.push_back("'ground.dat' using 1:2 with lines lw 3 lc rgb '#8c510a' title 'ground'");
     zoom_plots.push_back("'ground.dat' using 1:2 with lines lw 3 lc rgb '#8c510a' notitle");
     zoom.Add(zoom.x0, ground_z);
@@ -389,8 +386,7 @@ std::string TrajectoryPlot(const run_folder::RunFolder& run) {
       "set size ratio -1\nset clip two\nset xlabel 'x (m), world, + forward'\n"
       "set ylabel 'z (m), up'\n"
       "set grid lc rgb '#e0e0e0'\nunset key\n";
-  const bool zoom_helps =
-      outlines && traj->back().t_s - traj->front().t_s > 2 * kZoom_s;
+  const bool zoom_helps = outlines && traj->back().t_s - traj->front().t_s > 2 * kZoom_s;
   if (!zoom_helps) {
     gp += fmt::format("set offsets graph 0.05, graph 0.05, graph 0.05, graph 0.02\nplot {}\n",
                       fmt::join(plots, ", \\\n  "));
@@ -401,9 +397,8 @@ std::string TrajectoryPlot(const run_folder::RunFolder& run) {
       "set multiplot layout 1,2\nset title 'whole film'\n"
       "set offsets graph 0.05, graph 0.05, graph 0.05, graph 0.02\nplot {}\n"
       "set offsets 0, 0, 0, 0\nunset key\nset title {}\n{}plot {}\nunset multiplot\n",
-      fmt::join(plots, ", \\\n  "),
-      GnuplotQuote(fmt::format("first {:.1f} s, enlarged", kZoom_s)), zoom.Ranges(0.5),
-      fmt::join(zoom_plots, ", \\\n  "));
+      fmt::join(plots, ", \\\n  "), GnuplotQuote(fmt::format("first {:.1f} s, enlarged", kZoom_s)),
+      zoom.Ranges(0.5), fmt::join(zoom_plots, ", \\\n  "));
   return PlotFigure("trajectory_zx", caption, gp, data, {1100, 820});
 }
 
@@ -442,8 +437,7 @@ std::string ResidualPlot(const run_folder::RunFolder& run, const std::string& fi
       "set multiplot layout 3,1 title {} font ',14'\nset xrange [{:.9g}:{:.9g}]\n"
       "set grid lc rgb '#e0e0e0'\nset xzeroaxis lt 1 lc rgb '#909090'\n"
       "set lmargin 12\nset rmargin 3\n",
-      GnuplotQuote("Standardised residuals (residual/σ): " + FitLabel(fit)), range.t0,
-      range.t1);
+      GnuplotQuote("Standardised residuals (residual/σ): " + FitLabel(fit)), range.t0, range.t1);
   for (size_t c = 0; c < 3; ++c) {
     const std::string channel = kChannels[c];
     std::string points;
@@ -454,28 +448,29 @@ std::string ResidualPlot(const run_folder::RunFolder& run, const std::string& fi
     gp += "unset object\nunset arrow\nunset label\n";
     gp += MismatchShading(run.report.mismatch, channel);
     gp += EventMarkers(run.events, range, c == 0);
-    gp += "set arrow from graph 0, first 2 to graph 1, first 2 nohead dt 2 lc rgb '#b2182b' back\n"
-          "set arrow from graph 0, first -2 to graph 1, first -2 nohead dt 2 lc rgb '#b2182b' "
-          "back\n";
+    gp +=
+        "set arrow from graph 0, first 2 to graph 1, first 2 nohead dt 2 lc rgb '#b2182b' back\n"
+        "set arrow from graph 0, first -2 to graph 1, first -2 nohead dt 2 lc rgb '#b2182b' "
+        "back\n";
     gp += fmt::format("set ylabel {}\n", GnuplotQuote(ChannelLabel(channel) + " /σ"));
     gp += c == 2 ? "set xlabel 't (s)'\n" : "unset xlabel\n";
     if (points.empty()) {
       // An empty panel still keeps the three channels aligned; say why.
-      gp += "set label 'no residuals for this channel' at graph 0.5, graph 0.5 center\n"
-            "set yrange [-3:3]\nplot NaN notitle\nset autoscale y\n";
+      gp +=
+          "set label 'no residuals for this channel' at graph 0.5, graph 0.5 center\n"
+          "set yrange [-3:3]\nplot NaN notitle\nset autoscale y\n";
     } else {
       data.push_back({file, points});
-      gp += fmt::format("plot '{}' using 1:2 with points pt 7 ps 0.35 lc rgb '#2166ac' notitle\n",
-                        file);
+      gp += fmt::format("plot '{}' using 1:2 with points pt 7 ps 0.35 lc rgb '#2166ac' notitle\n", file);
     }
   }
   gp += "unset multiplot\n";
   const std::string id = "residuals_" + fit;
   return PlotFigure(id,
-                fmt::format("Standardised residuals per channel, {}; dashed: ±2σ; shaded: "
-                            "mismatch windows of the nominal fit; dotted lines: events.",
-                            FitLabel(fit)),
-                gp, data, {1100, 760});
+                    fmt::format("Standardised residuals per channel, {}; dashed: ±2σ; shaded: "
+                                "mismatch windows of the nominal fit; dotted lines: events.",
+                                FitLabel(fit)),
+                    gp, data, {1100, 760});
 }
 
 std::string RmsTable(const run_folder::RunFolder& run, const std::vector<std::string>& fits) {
@@ -500,11 +495,12 @@ std::string RmsTable(const run_folder::RunFolder& run, const std::vector<std::st
     h += fmt::format(
         "<tr><td class=\"text\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
         "<td>{}</td><td>{}</td></tr>\n",
-        HtmlEscape(FitLabel(fit)), rms(sum, 0), rms(sum, 1), rms(sum, 2), rms(sum_std, 0),
-        rms(sum_std, 1), rms(sum_std, 2), n[0] + n[1] + n[2]);
+        HtmlEscape(FitLabel(fit)), rms(sum, 0), rms(sum, 1), rms(sum, 2), rms(sum_std, 0), rms(sum_std, 1),
+        rms(sum_std, 2), n[0] + n[1] + n[2]);
   }
-  return h + "</table>\n<p class=\"note\">Computed from residuals.csv. RMS/σ near 1 means the "
-             "model explains the film down to its measurement noise.</p>\n";
+  return h +
+         "</table>\n<p class=\"note\">Computed from residuals.csv. RMS/σ near 1 means the "
+         "model explains the film down to its measurement noise.</p>\n";
 }
 
 std::string MismatchTable(const run_folder::RunFolder& run) {
@@ -517,8 +513,7 @@ std::string MismatchTable(const run_folder::RunFolder& run) {
     h += fmt::format(
         "<tr><td>{}</td><td class=\"num\">{:.3f}</td><td class=\"num\">{:.3f}</td><td>{}</td>"
         "<td>{}</td></tr>\n",
-        HtmlEscape(w.channel), w.t_start_s, w.t_end_s, HtmlEscape(w.phase),
-        HtmlEscape(w.reason));
+        HtmlEscape(w.channel), w.t_start_s, w.t_end_s, HtmlEscape(w.phase), HtmlEscape(w.reason));
   return h + "</table>\n";
 }
 
@@ -530,11 +525,10 @@ std::string ParameterRow(const run_folder::ParameterEstimate& p) {
     if (*p.nominal != 0) change += fmt::format(" ({:+.1f} %)", 100.0 * d / std::abs(*p.nominal));
     if (p.sigma && *p.sigma > 0) change += fmt::format(", {:+.1f}σ", d / *p.sigma);
   }
-  const std::string ci = p.ci95_lo && p.ci95_hi
-                             ? fmt::format("[{}, {}]", Num(*p.ci95_lo), Num(*p.ci95_hi))
-                             : std::string("–");
+  const std::string ci =
+      p.ci95_lo && p.ci95_hi ? fmt::format("[{}, {}]", Num(*p.ci95_lo), Num(*p.ci95_hi)) : std::string("–");
   const bool determined = p.determined.value_or(true);
-  const char* bound = !p.at_bound ? "–"
+  const char* bound = !p.at_bound                                ? "–"
                       : *p.at_bound == run_folder::Bound::kLower ? "<b>at its lower bound</b>"
                       : *p.at_bound == run_folder::Bound::kUpper ? "<b>at its upper bound</b>"
                                                                  : "inside";
@@ -542,8 +536,8 @@ std::string ParameterRow(const run_folder::ParameterEstimate& p) {
       "<tr class=\"{}\"><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>"
       "<td class=\"num\">{}</td><td class=\"num\">{}</td><td>{}</td><td class=\"num\">{}</td>"
       "<td class=\"num\">{}</td><td>{}</td><td>{}</td></tr>\n",
-      determined ? "determined" : "undetermined", HtmlEscape(p.name), Num(p.value, 5),
-      Num(p.sigma, 3), Num(p.sigma_raw, 3), ci, HtmlEscape(p.unit), Num(p.nominal, 5), change,
+      determined ? "determined" : "undetermined", HtmlEscape(p.name), Num(p.value, 5), Num(p.sigma, 3),
+      Num(p.sigma_raw, 3), ci, HtmlEscape(p.unit), Num(p.nominal, 5), change,
       determined ? "yes" : "<b>no</b>", bound);
 }
 
@@ -558,9 +552,8 @@ std::string CorrelationPlot(const run_folder::Correlation& corr) {
   std::string matrix, tics;
   for (size_t i = 0; i < n; ++i) {
     for (size_t k = 0; k < n; ++k)
-      matrix += std::isfinite(corr.matrix[i][k])
-                    ? fmt::format("{}{:.4f}", k ? " " : "", corr.matrix[i][k])
-                    : std::string(k ? " NaN" : "NaN");
+      matrix += std::isfinite(corr.matrix[i][k]) ? fmt::format("{}{:.4f}", k ? " " : "", corr.matrix[i][k])
+                                                 : std::string(k ? " NaN" : "NaN");
     matrix += "\n";
     tics += fmt::format("{}{} {}", i ? ", " : "", GnuplotQuote(corr.names[i]), i);
   }
@@ -575,9 +568,9 @@ std::string CorrelationPlot(const run_folder::Correlation& corr) {
       n, tics, cell_font);
   const int side = static_cast<int>(std::clamp<size_t>(300 + 45 * n, 520, 900));
   return PlotFigure("correlation",
-                "Correlation matrix of the fitted parameters (red: positive, blue: negative); "
-                "|r| near 1 means the film cannot tell those parameters apart.",
-                gp, {{"corr.dat", matrix}}, {side + 300, side});
+                    "Correlation matrix of the fitted parameters (red: positive, blue: negative); "
+                    "|r| near 1 means the film cannot tell those parameters apart.",
+                    gp, {{"corr.dat", matrix}}, {side + 300, side});
 }
 
 // A fitted or fixed parameter's value and sigma (0 when fixed); nullopt
@@ -637,9 +630,10 @@ std::string ParametersSection(const run_folder::RunFolder& run) {
     for (const auto& p : r.parameters)
       if (!p.determined.value_or(true)) names.push_back(HtmlEscape(p.name));
     h += names.empty() ? "<p>Every fitted parameter was determined by the film.</p>\n"
-                       : fmt::format("<p>Not determined: {} (no near-null direction "
-                                     "recorded).</p>\n",
-                                     fmt::join(names, ", "));
+                       : fmt::format(
+                             "<p>Not determined: {} (no near-null direction "
+                             "recorded).</p>\n",
+                             fmt::join(names, ", "));
   } else {
     h += "<ul class=\"undetermined\">\n";
     for (const auto& u : r.undetermined) {
@@ -652,7 +646,7 @@ std::string ParametersSection(const run_folder::RunFolder& run) {
   }
   h += "<h3>Correlations</h3>\n";
   h += r.correlation && !r.correlation->names.empty() ? CorrelationPlot(*r.correlation)
-                                                       : Na("Correlation matrix");
+                                                      : Na("Correlation matrix");
   h += "<h3>Thrust as fitted</h3>\n" + ThrustPlot(run);
   h += "<h3>Fixed parameters</h3>\n";
   if (r.fixed.empty()) {
@@ -660,8 +654,8 @@ std::string ParametersSection(const run_folder::RunFolder& run) {
   } else {
     h += "<table><tr><th>Parameter</th><th>Value</th><th>Unit</th></tr>\n";
     for (const auto& p : r.fixed)
-      h += fmt::format("<tr><td>{}</td><td class=\"num\">{}</td><td>{}</td></tr>\n",
-                       HtmlEscape(p.name), Num(p.value, 6), HtmlEscape(p.unit));
+      h += fmt::format("<tr><td>{}</td><td class=\"num\">{}</td><td>{}</td></tr>\n", HtmlEscape(p.name),
+                       Num(p.value, 6), HtmlEscape(p.unit));
     h += "</table>\n";
   }
   return h + "</section>\n";
@@ -672,8 +666,8 @@ std::string ChannelCells(const run_folder::ChannelValues& v, int significant = 3
     const auto it = v.find(c);
     return it == v.end() ? std::string("–") : Num(it->second, significant);
   };
-  return fmt::format("<td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>",
-                     at("x_m"), at("z_m"), at("theta_deg"));
+  return fmt::format("<td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>", at("x_m"),
+                     at("z_m"), at("theta_deg"));
 }
 
 // What the fit assumed beyond the film: priors (and how far the fit sits
@@ -690,10 +684,10 @@ std::string AssumptionsSection(const run_folder::RunFolder& run) {
     h += "<table class=\"num\"><tr><th>Parameter</th><th>Prior</th><th>Fitted (with it)</th>"
          "<th>Film alone from the prior</th></tr>\n";
     for (const auto& c : *r.priors)
-      h += fmt::format("<tr><td class=\"text\">{}</td><td>{} ± {} {}</td><td>{} ± {}</td><td>{}{:.1f} σ</td></tr>\n",
-                       HtmlEscape(c.name), Num(c.mean, 6), Num(c.sd, 3), HtmlEscape(c.unit),
-                       Num(c.value, 6), Num(c.sigma, 3), c.conflict_sigma >= 3 ? "<b>conflict</b> " : "",
-                       c.conflict_sigma);
+      h += fmt::format(
+          "<tr><td class=\"text\">{}</td><td>{} ± {} {}</td><td>{} ± {}</td><td>{}{:.1f} σ</td></tr>\n",
+          HtmlEscape(c.name), Num(c.mean, 6), Num(c.sd, 3), HtmlEscape(c.unit), Num(c.value, 6),
+          Num(c.sigma, 3), c.conflict_sigma >= 3 ? "<b>conflict</b> " : "", c.conflict_sigma);
     h += "</table>\n<p class=\"note\">Film alone from the prior: the film's own estimate against "
          "the prior's mean, in their combined σ; 3 σ or more says something the film sees acts "
          "against the prior.</p>\n";
@@ -701,13 +695,15 @@ std::string AssumptionsSection(const run_folder::RunFolder& run) {
   h += "<h3>Measurement error</h3>\n<table class=\"num\"><tr><th></th><th>x (m)</th><th>z (m)</th>"
        "<th>θ (deg)</th><th>τ (s)</th></tr>\n";
   if (const auto& s = r.systematic_error)
-    h += fmt::format("<tr><td class=\"text\">Systematic error (slowly varying, counted in σ)</td>"
-                     "<td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
-                     Num(s->x_m, 3), Num(s->z_m, 3), Num(s->theta_deg, 3), Num(s->tau_s, 3));
+    h += fmt::format(
+        "<tr><td class=\"text\">Systematic error (slowly varying, counted in σ)</td>"
+        "<td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+        Num(s->x_m, 3), Num(s->z_m, 3), Num(s->theta_deg, 3), Num(s->tau_s, 3));
   else
     h += "<tr><td class=\"text\">Systematic error</td><td colspan=\"4\">not available</td></tr>\n";
   h += "<tr><td class=\"text\">Noise scale found (× the record's σ)</td>" +
-       (r.noise_scale.empty() ? std::string("<td colspan=\"3\">not available</td>") : ChannelCells(r.noise_scale)) +
+       (r.noise_scale.empty() ? std::string("<td colspan=\"3\">not available</td>")
+                              : ChannelCells(r.noise_scale)) +
        "<td></td></tr>\n</table>\n";
   std::vector<std::string> bound;
   for (const auto& p : r.parameters)
@@ -717,11 +713,12 @@ std::string AssumptionsSection(const run_folder::RunFolder& run) {
   h += "<h3>Parameters at their bounds</h3>\n";
   const bool said = std::any_of(r.parameters.begin(), r.parameters.end(),
                                 [](const auto& p) { return p.at_bound.has_value(); });
-  h += !said ? Na("Bounds (report.json: fit.parameters[].at_bound)")
+  h += !said           ? Na("Bounds (report.json: fit.parameters[].at_bound)")
        : bound.empty() ? "<p>None: every fitted value lies inside its bounds.</p>\n"
-                       : fmt::format("<p>Stopped at a bound, so the film pointed further than the "
-                                     "model allows and its σ understates the doubt: {}.</p>\n",
-                                     fmt::join(bound, ", "));
+                       : fmt::format(
+                             "<p>Stopped at a bound, so the film pointed further than the "
+                             "model allows and its σ understates the doubt: {}.</p>\n",
+                             fmt::join(bound, ", "));
   return h + "</section>\n";
 }
 
@@ -730,18 +727,20 @@ std::string AssumptionsSection(const run_folder::RunFolder& run) {
 std::string FilmsSection(const run_folder::RunFolder& run) {
   const auto& films = run.report.films;
   if (films.size() < 2) return "";
-  std::string h = "<section id=\"films\">\n<h2>Every film of the joint fit</h2>\n"
-                  "<table class=\"num\"><tr><th>Film</th><th>Case</th><th>Speed (m/s)</th>"
-                  "<th>Samples</th><th colspan=\"3\">RMS nominal: x (m), z (m), θ (deg)</th>"
-                  "<th colspan=\"3\">RMS final: x (m), z (m), θ (deg)</th><th>Mismatch windows</th>"
-                  "<th>Own nuisances</th></tr>\n";
+  std::string h =
+      "<section id=\"films\">\n<h2>Every film of the joint fit</h2>\n"
+      "<table class=\"num\"><tr><th>Film</th><th>Case</th><th>Speed (m/s)</th>"
+      "<th>Samples</th><th colspan=\"3\">RMS nominal: x (m), z (m), θ (deg)</th>"
+      "<th colspan=\"3\">RMS final: x (m), z (m), θ (deg)</th><th>Mismatch windows</th>"
+      "<th>Own nuisances</th></tr>\n";
   for (const auto& f : films)
-    h += fmt::format("<tr><td>{}</td><td class=\"text\">{}</td><td>{}</td><td>{}</td>{}{}<td>{}</td>"
-                     "<td class=\"text\">{}</td></tr>\n",
-                     f.index, HtmlEscape(f.case_id), f.flight ? Num(f.flight->speed_mps, 4) : "–",
-                     f.n_obs ? std::to_string(*f.n_obs / 3) : "–", ChannelCells(f.rms),
-                     ChannelCells(f.rms_final), f.mismatch ? std::to_string(f.mismatch->size()) : "–",
-                     HtmlEscape(fmt::format("{}", fmt::join(f.nuisances, ", "))));
+    h += fmt::format(
+        "<tr><td>{}</td><td class=\"text\">{}</td><td>{}</td><td>{}</td>{}{}<td>{}</td>"
+        "<td class=\"text\">{}</td></tr>\n",
+        f.index, HtmlEscape(f.case_id), f.flight ? Num(f.flight->speed_mps, 4) : "–",
+        f.n_obs ? std::to_string(*f.n_obs / 3) : "–", ChannelCells(f.rms), ChannelCells(f.rms_final),
+        f.mismatch ? std::to_string(f.mismatch->size()) : "–",
+        HtmlEscape(fmt::format("{}", fmt::join(f.nuisances, ", "))));
   h += "</table>\n";
   if (!run.report.diagnosis_scope.empty())
     h += "<p class=\"note\">The diagnosis: " + HtmlEscape(run.report.diagnosis_scope) + "</p>\n";
@@ -755,25 +754,28 @@ std::string FilmQaSection(const run_folder::RunFolder& run) {
   std::string h = "<section id=\"qa\">\n<h2>Film measurement (digitiser QA)</h2>\n";
   if (!run.qa) {
     const std::string source = run.report.films.empty() ? "" : run.report.films.front().digitised;
-    return h + Na("Digitiser QA (digitise_qa.txt: the record was given" +
-                  (source.empty() ? std::string(")") : ", " + source + ")")) +
+    return h +
+           Na("Digitiser QA (digitise_qa.txt: the record was given" +
+              (source.empty() ? std::string(")") : ", " + source + ")")) +
            "</section>\n";
   }
   const run_folder::FilmQa& q = *run.qa;
   auto opt = [](const std::optional<int>& v) { return v ? std::to_string(*v) : std::string("–"); };
   h += "<table class=\"facts\">\n";
-  h += fmt::format("<tr><th>Calibration</th><td>{} survey targets; residual RMS {} px (max {}), "
-                   "{} mm (max {})</td></tr>\n",
-                   opt(q.survey_targets), Num(q.calib_rms_px, 3), Num(q.calib_max_px, 3),
-                   Num(q.calib_rms_mm, 3), Num(q.calib_max_mm, 3));
+  h += fmt::format(
+      "<tr><th>Calibration</th><td>{} survey targets; residual RMS {} px (max {}), "
+      "{} mm (max {})</td></tr>\n",
+      opt(q.survey_targets), Num(q.calib_rms_px, 3), Num(q.calib_max_px, 3), Num(q.calib_rms_mm, 3),
+      Num(q.calib_max_mm, 3));
   h += fmt::format("<tr><th>Ignition</th><td>frame {}</td></tr>\n",
                    q.ignition.empty() ? "–" : HtmlEscape(q.ignition));
-  h += fmt::format("<tr><th>Frames</th><td>{} read of {} announced, {} unreadable; {} measured, "
-                   "{} of them suspect</td></tr>\n",
-                   opt(q.frames_read), opt(q.frames_announced), opt(q.frames_unreadable),
-                   opt(q.measured), opt(q.suspect));
+  h += fmt::format(
+      "<tr><th>Frames</th><td>{} read of {} announced, {} unreadable; {} measured, "
+      "{} of them suspect</td></tr>\n",
+      opt(q.frames_read), opt(q.frames_announced), opt(q.frames_unreadable), opt(q.measured), opt(q.suspect));
   h += fmt::format("<tr><th>Dropped frames</th><td>{}</td></tr>\n",
-                   q.dropped_after_frames.empty() ? std::string("none")
+                   q.dropped_after_frames.empty()
+                       ? std::string("none")
                        : fmt::format("after frame {}", fmt::join(q.dropped_after_frames, ", ")));
   h += fmt::format("<tr><th>Duplicated frames</th><td>{}</td></tr>\n",
                    q.duplicate_frames.empty() ? std::string("none")
@@ -808,11 +810,12 @@ std::string RailExitState(const run_folder::RunFolder& run) {
   const auto& b = traj[i + 1];
   const double speed = std::hypot(traj[i].vx_mps, traj[i].vz_mps);
   const double rate = (b.theta_deg - a.theta_deg) / (b.t_s - a.t_s);
-  return h + fmt::format("<table class=\"facts\"><tr><th>Time</th><td>{:.4f} s</td></tr>"
-                         "<tr><th>Speed of C</th><td>{:.2f} m/s</td></tr>"
-                         "<tr><th>Pitch rate</th><td>{:.1f} deg/s</td></tr>"
-                         "<tr><th>Pitch</th><td>{:.2f} deg</td></tr></table>\n",
-                         exit->t_s, speed, rate, traj[i].theta_deg);
+  return h + fmt::format(
+                 "<table class=\"facts\"><tr><th>Time</th><td>{:.4f} s</td></tr>"
+                 "<tr><th>Speed of C</th><td>{:.2f} m/s</td></tr>"
+                 "<tr><th>Pitch rate</th><td>{:.1f} deg/s</td></tr>"
+                 "<tr><th>Pitch</th><td>{:.2f} deg</td></tr></table>\n",
+                 exit->t_s, speed, rate, traj[i].theta_deg);
 }
 
 // What the report traces to: the tool and commit that made the run, its
@@ -821,11 +824,11 @@ std::string TraceSection(const run_folder::RunFolder& run) {
   std::string h = "<section id=\"trace\">\n<h2>Traceability</h2>\n";
   if (!run.report.trace) return h + Na("Traceability (report.json: trace)") + "</section>\n";
   const run_folder::Trace& t = *run.report.trace;
-  h += fmt::format("<table class=\"facts\"><tr><th>Tool</th><td>{}</td></tr><tr><th>Commit</th>"
-                   "<td><code>{}</code></td></tr><tr><th>Command line</th><td><code>{}</code></td></tr>"
-                   "<tr><th>Run made</th><td>{}</td></tr></table>\n",
-                   HtmlEscape(t.tool), HtmlEscape(t.commit), HtmlEscape(t.command_line),
-                   HtmlEscape(t.date_utc));
+  h += fmt::format(
+      "<table class=\"facts\"><tr><th>Tool</th><td>{}</td></tr><tr><th>Commit</th>"
+      "<td><code>{}</code></td></tr><tr><th>Command line</th><td><code>{}</code></td></tr>"
+      "<tr><th>Run made</th><td>{}</td></tr></table>\n",
+      HtmlEscape(t.tool), HtmlEscape(t.commit), HtmlEscape(t.command_line), HtmlEscape(t.date_utc));
   h += "<table><tr><th>Input</th><th>Path</th><th>SHA-256</th></tr>\n";
   for (const auto& i : t.inputs)
     h += fmt::format("<tr><td>{}</td><td>{}</td><td><code>{}</code></td></tr>\n", HtmlEscape(i.role),
@@ -835,9 +838,12 @@ std::string TraceSection(const run_folder::RunFolder& run) {
 
 std::string DecisionBadge(const std::string& decision) {
   std::string cls = "other";
-  if (decision == "added") cls = "added";
-  else if (decision == "rejected") cls = "rejected";
-  else if (decision == "not significant" || decision == "indistinguishable") cls = "neutral";
+  if (decision == "added")
+    cls = "added";
+  else if (decision == "rejected")
+    cls = "rejected";
+  else if (decision == "not significant" || decision == "indistinguishable")
+    cls = "neutral";
   return fmt::format("<span class=\"badge {}\">{}</span>", cls,
                      decision.empty() ? "–" : HtmlEscape(decision));
 }
@@ -855,8 +861,8 @@ std::string EffectsSection(const run_folder::RunFolder& run) {
           "<tr><td><code>{}</code></td><td>{}</td><td class=\"num\">{}</td><td "
           "class=\"num\">{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
           HtmlEscape(c.id), HtmlEscape(c.physics), Num(c.score), Num(c.p_value, 2),
-          c.distinguishable ? (*c.distinguishable ? "yes" : "no") : "–",
-          DecisionBadge(c.decision), HtmlEscape(c.reason));
+          c.distinguishable ? (*c.distinguishable ? "yes" : "no") : "–", DecisionBadge(c.decision),
+          HtmlEscape(c.reason));
     h += "</table>\n";
   }
   h += "<h3>Effects added to the model</h3>\n";
@@ -868,8 +874,8 @@ std::string EffectsSection(const run_folder::RunFolder& run) {
     h += "<p>None: the nominal model was kept.</p>\n";
   } else {
     for (const auto& e : r.effects_added) {
-      h += fmt::format("<div class=\"effect\"><h4><code>{}</code></h4>\n<p>{}</p>\n",
-                       HtmlEscape(e.id), HtmlEscape(e.explanation));
+      h += fmt::format("<div class=\"effect\"><h4><code>{}</code></h4>\n<p>{}</p>\n", HtmlEscape(e.id),
+                       HtmlEscape(e.explanation));
       std::vector<std::string> rms;
       for (const auto& [channel, v] : e.rms_after)
         rms.push_back(fmt::format("{} {}", HtmlEscape(channel), Num(v, 3)));
@@ -890,14 +896,14 @@ std::string EffectsSection(const run_folder::RunFolder& run) {
         "<h3>Unexplained remainder</h3>\n<p class=\"fallback\">No effect in the library "
         "explained all of the mismatch; the tool fitted a generic correction instead: {} "
         "(axis {}, {} to {} s, size {} {}).</p>\n",
-        HtmlEscape(f.description), f.axis.empty() ? "–" : HtmlEscape(f.axis),
-        Num(f.t_start_s), Num(f.t_end_s), Num(f.size), HtmlEscape(f.unit));
+        HtmlEscape(f.description), f.axis.empty() ? "–" : HtmlEscape(f.axis), Num(f.t_start_s),
+        Num(f.t_end_s), Num(f.size), HtmlEscape(f.unit));
   }
   return h + "</section>\n";
 }
 
-std::string LoadPlot(const std::vector<run_folder::TrajectoryRow>& traj, const std::vector<run_folder::Event>& events,
-                     TimeRange range, bool dri) {
+std::string LoadPlot(const std::vector<run_folder::TrajectoryRow>& traj,
+                     const std::vector<run_folder::Event>& events, TimeRange range, bool dri) {
   std::string curve;
   double lo = 0, hi = kShortDurationLimitHigh_g;
   const size_t step = std::max<size_t>(1, traj.size() / kMaxCurvePoints);
@@ -915,29 +921,32 @@ std::string LoadPlot(const std::vector<run_folder::TrajectoryRow>& traj, const s
       "fs solid 0.45 noborder behind\n"
       "set label 'short-duration limit {}–{} g' at graph 0.99, first {} right "
       "font ',11' tc rgb '#a50f15' front\n",
-      range.t0, range.t1, lo - 0.05 * (hi - lo), hi + 0.08 * (hi - lo),
-      kShortDurationLimitLow_g, kShortDurationLimitHigh_g, kShortDurationLimitLow_g,
-      kShortDurationLimitHigh_g, 0.5 * (kShortDurationLimitLow_g + kShortDurationLimitHigh_g));
+      range.t0, range.t1, lo - 0.05 * (hi - lo), hi + 0.08 * (hi - lo), kShortDurationLimitLow_g,
+      kShortDurationLimitHigh_g, kShortDurationLimitLow_g, kShortDurationLimitHigh_g,
+      0.5 * (kShortDurationLimitLow_g + kShortDurationLimitHigh_g));
   gp += EventMarkers(events, range, true);
   if (dri) {
-    gp += "set ylabel 'DRI'\nplot 'loads.dat' using 1:2 with lines lw 2 lc rgb '#6a3d9a' "
-          "title 'Dynamic Response Index'\n";
+    gp +=
+        "set ylabel 'DRI'\nplot 'loads.dat' using 1:2 with lines lw 2 lc rgb '#6a3d9a' "
+        "title 'Dynamic Response Index'\n";
     return PlotFigure("loads_dri",
-                  "Dynamic Response Index against time (final model); shaded: the 15–20 g "
-                  "short-duration limit band.",
-                  gp, {{"loads.dat", curve}}, {1100, 440});
+                      "Dynamic Response Index against time (final model); shaded: the 15–20 g "
+                      "short-duration limit band.",
+                      gp, {{"loads.dat", curve}}, {1100, 440});
   }
-  gp += "set ylabel 'load factor (g)'\nplot 'loads.dat' using 1:2 with lines lw 2 lc rgb "
-        "'#e08214' title 'n_x (along the seat base)', 'loads.dat' using 1:3 with lines lw 2 "
-        "lc rgb '#2166ac' title 'n_z (along the spine)'\n";
+  gp +=
+      "set ylabel 'load factor (g)'\nplot 'loads.dat' using 1:2 with lines lw 2 lc rgb "
+      "'#e08214' title 'n_x (along the seat base)', 'loads.dat' using 1:3 with lines lw 2 "
+      "lc rgb '#2166ac' title 'n_z (along the spine)'\n";
   return PlotFigure("loads_n",
-                "Load factors n_x and n_z against time (final model); shaded: the 15–20 g "
-                "short-duration limit band.",
-                gp, {{"loads.dat", curve}}, {1100, 440});
+                    "Load factors n_x and n_z against time (final model); shaded: the 15–20 g "
+                    "short-duration limit band.",
+                    gp, {{"loads.dat", curve}}, {1100, 440});
 }
 
-std::string FinPlot(const std::vector<run_folder::TrajectoryRow>& traj, const std::vector<run_folder::Event>& events,
-                    TimeRange range, const std::optional<run_folder::Loads>& loads) {
+std::string FinPlot(const std::vector<run_folder::TrajectoryRow>& traj,
+                    const std::vector<run_folder::Event>& events, TimeRange range,
+                    const std::optional<run_folder::Loads>& loads) {
   std::string curve;
   const size_t step = std::max<size_t>(1, traj.size() / kMaxCurvePoints);
   size_t min_i = 0;
@@ -945,8 +954,8 @@ std::string FinPlot(const std::vector<run_folder::TrajectoryRow>& traj, const st
     if (traj[i].fin_distance_m < traj[min_i].fin_distance_m) min_i = i;
   for (size_t i = 0; i < traj.size(); i += step)
     curve += fmt::format("{:.9g} {:.9g}\n", traj[i].t_s, traj[i].fin_distance_m);
-  const double d_min = loads && loads->fin_min_distance_m ? *loads->fin_min_distance_m
-                                                          : traj[min_i].fin_distance_m;
+  const double d_min =
+      loads && loads->fin_min_distance_m ? *loads->fin_min_distance_m : traj[min_i].fin_distance_m;
   const double t_min = loads && loads->fin_min_t_s ? *loads->fin_min_t_s : traj[min_i].t_s;
   std::string gp = fmt::format(
       "set xrange [{:.9g}:{:.9g}]\nset xlabel 't (s)'\nset ylabel 'distance to the fin (m)'\n"
@@ -958,10 +967,10 @@ std::string FinPlot(const std::vector<run_folder::TrajectoryRow>& traj, const st
       "'min.dat' using 1:2 with points pt 7 ps 1.6 lc rgb '#b2182b' title {}\n",
       GnuplotQuote(fmt::format("nearest approach {:.2f} m at {:.3f} s", d_min, t_min)));
   return PlotFigure("fin_distance",
-                "Distance from the seat to the aircraft's fin against time (final model), "
-                "with the nearest approach marked.",
-                gp, {{"fin.dat", curve}, {"min.dat", fmt::format("{:.9g} {:.9g}\n", t_min, d_min)}},
-                {1100, 440});
+                    "Distance from the seat to the aircraft's fin against time (final model), "
+                    "with the nearest approach marked.",
+                    gp, {{"fin.dat", curve}, {"min.dat", fmt::format("{:.9g} {:.9g}\n", t_min, d_min)}},
+                    {1100, 440});
 }
 
 std::string LoadsSection(const run_folder::RunFolder& run) {
@@ -972,14 +981,14 @@ std::string LoadsSection(const run_folder::RunFolder& run) {
         "<table class=\"facts\"><tr><th>Peak n_z</th><td>{} g</td></tr><tr><th>Peak "
         "n_x</th><td>{} g</td></tr><tr><th>Dynamic Response Index</th><td>{}</td></tr>"
         "<tr><th>Nearest approach to the fin</th><td>{} m at {} s</td></tr></table>\n",
-        Num(l->peak_nz_g, 3), Num(l->peak_nx_g, 3), Num(l->dri, 3),
-        Num(l->fin_min_distance_m, 3), Num(l->fin_min_t_s, 3));
+        Num(l->peak_nz_g, 3), Num(l->peak_nx_g, 3), Num(l->dri, 3), Num(l->fin_min_distance_m, 3),
+        Num(l->fin_min_t_s, 3));
   } else {
     h += Na("Load summary (report.json: loads)");
   }
   const auto& traj = run.trajectory_final;
-  if (!traj || traj->empty()) return h + Na("Load and fin-distance plots (trajectory_final.csv)") +
-                                     "</section>\n";
+  if (!traj || traj->empty())
+    return h + Na("Load and fin-distance plots (trajectory_final.csv)") + "</section>\n";
   const TimeRange range = ModelTimeRange(*traj);
   h += LoadPlot(*traj, run.events, range, false);
   h += LoadPlot(*traj, run.events, range, true);
@@ -1048,8 +1057,7 @@ std::string RenderCalibrationReport(const run_folder::RunFolder& run) {
       "<div>Date: <span class=\"line\"></span></div></div>\n<p class=\"note\">Generated by "
       "ejectid report on {} from report.json ({}), residuals.csv, digitised.csv{}{}.</p>\n"
       "</footer>\n</body>\n</html>\n",
-      GeneratedAt(), HtmlEscape(run.report.format),
-      run.trajectory_nominal ? ", trajectory_nominal.csv" : "",
+      GeneratedAt(), HtmlEscape(run.report.format), run.trajectory_nominal ? ", trajectory_nominal.csv" : "",
       run.trajectory_final ? ", trajectory_final.csv" : "");
   return h;
 }

@@ -1,15 +1,14 @@
 #include "reports/calibration_report.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <fstream>
 #include <algorithm>
+#include <fstream>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
-
-#include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
 #include "common/input_error.h"
 #include "reports/testing/synthetic_run.h"
@@ -67,8 +66,7 @@ std::set<std::string> Captures(const std::string& html, const std::string& attri
 }
 
 std::string Base64Decode(const std::string& in) {
-  static const std::string kAlphabet =
-      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  static const std::string kAlphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   std::string out;
   unsigned buffer = 0;
   int bits = 0;
@@ -94,13 +92,21 @@ TEST_F(CalibrationReportTest, FullRunHasEverySectionAndPlot) {
   EXPECT_NE(html.find("synthetic-ground-01"), std::string::npos);
   EXPECT_NE(html.find("K-36DM"), std::string::npos);
   EXPECT_NE(html.find("headwind not measured"), std::string::npos);
-  for (const char* section : {"run", "qa", "film", "residuals", "parameters", "assumptions", "films",
-                              "effects", "loads", "trace"})
+  for (const char* section :
+       {"run", "qa", "film", "residuals", "parameters", "assumptions", "films", "effects", "loads", "trace"})
     EXPECT_NE(html.find(fmt::format("<section id=\"{}\">", section)), std::string::npos) << section;
-  const std::set<std::string> expected_plots = {
-      "film_x", "film_z", "film_pitch", "trajectory_zx", "residuals_nominal",
-      "residuals_after_headrest_impulse", "residuals_final", "correlation", "thrust", "loads_n",
-      "loads_dri", "fin_distance"};
+  const std::set<std::string> expected_plots = {"film_x",
+                                                "film_z",
+                                                "film_pitch",
+                                                "trajectory_zx",
+                                                "residuals_nominal",
+                                                "residuals_after_headrest_impulse",
+                                                "residuals_final",
+                                                "correlation",
+                                                "thrust",
+                                                "loads_n",
+                                                "loads_dri",
+                                                "fin_distance"};
   EXPECT_EQ(Captures(html, "data-plot"), expected_plots);
   EXPECT_EQ(Captures(html, "data-frame").size(), 3u);
   EXPECT_EQ(html.find("Plot not drawn"), std::string::npos);
@@ -130,8 +136,8 @@ TEST_F(CalibrationReportTest, FullRunHasEverySectionAndPlot) {
   for (const char* text :
        {"T_I_N", "CdS_m2", "[2.687e+04, 2.809e+04]", "+330 (+1.2 %), +1.1σ", "Iy_kgm2</b>, <b>Cm_q",
         "the film fixes only their ratio", "m_seat_kg", "7 of 8 starts agreed", "drogue_early",
-        "badge rejected", "indistinguishable", "a constant extra lift", "headrest_impulse_Nms",
-        "rail_exit", "Nearest approach to the fin"})
+        "badge rejected", "indistinguishable", "a constant extra lift", "headrest_impulse_Nms", "rail_exit",
+        "Nearest approach to the fin"})
     EXPECT_NE(html.find(text), std::string::npos) << text;
   // report.json's determined: false is shown as such.
   EXPECT_NE(html.find("<tr class=\"undetermined\"><td>Iy_kgm2</td>"), std::string::npos);
@@ -143,9 +149,9 @@ TEST_F(CalibrationReportTest, FullRunHasEverySectionAndPlot) {
        {"residual RMS 0.412 px (max 0.731), 3.1 mm (max 5.6)", "318 measured, 6 of them suspect",
         "after frame 23", "seat hidden by smoke: 3", "frame 10.02 (found from the flash)",
         "the flash puts ignition 0.4 frames after", "26000 ± 500 N", "<b>conflict</b> 3.4 σ",
-        "Noise scale found", "<td class=\"num\">1.3</td>", "<b>Cm_q</b> (upper)",
-        "at its upper bound", "synthetic-ground-02", "film_x_offset_m[1]", "Speed of C",
-        "Pitch rate", "0123456789ab", "ejectid identify case --out run",
+        "Noise scale found", "<td class=\"num\">1.3</td>", "<b>Cm_q</b> (upper)", "at its upper bound",
+        "synthetic-ground-02", "film_x_offset_m[1]", "Speed of C", "Pitch rate", "0123456789ab",
+        "ejectid identify case --out run",
         "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"})
     EXPECT_NE(html.find(text), std::string::npos) << text;
 
@@ -176,8 +182,8 @@ TEST_F(CalibrationReportTest, RunWithOptionalPartsMissingStillBuilds) {
     EXPECT_NE(html.find(text), std::string::npos) << text;
   // The film and residuals are still plotted, the model from residuals.csv.
   const std::set<std::string> plots = Captures(html, "data-plot");
-  for (const char* plot : {"film_x", "film_z", "film_pitch", "trajectory_zx", "residuals_nominal",
-                           "residuals_final"})
+  for (const char* plot :
+       {"film_x", "film_z", "film_pitch", "trajectory_zx", "residuals_nominal", "residuals_final"})
     EXPECT_TRUE(plots.count(plot)) << plot;
   EXPECT_FALSE(plots.count("loads_n"));
   EXPECT_FALSE(plots.count("correlation"));

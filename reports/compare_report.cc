@@ -1,10 +1,10 @@
 #include "reports/compare_report.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
-
-#include <fmt/format.h>
 
 #include "common/atomic_write.h"
 #include "reports/gnuplot.h"
@@ -31,8 +31,9 @@ std::string Num(double v, int significant = 4) {
 std::string ParameterTable(const run_folder::RunReport& a, const run_folder::RunReport& b) {
   std::map<std::string, const run_folder::ParameterEstimate*> in_b;
   for (const auto& p : b.parameters) in_b[p.name] = &p;
-  std::string h = "<table class=\"num\"><tr><th>Parameter</th><th>Unit</th><th>A</th><th>σ A</th>"
-                  "<th>B</th><th>σ B</th><th>B − A</th><th>In combined σ</th></tr>\n";
+  std::string h =
+      "<table class=\"num\"><tr><th>Parameter</th><th>Unit</th><th>A</th><th>σ A</th>"
+      "<th>B</th><th>σ B</th><th>B − A</th><th>In combined σ</th></tr>\n";
   std::vector<std::string> only_a;
   for (const auto& pa : a.parameters) {
     const auto it = in_b.find(pa.name);
@@ -44,26 +45,29 @@ std::string ParameterTable(const run_folder::RunReport& a, const run_folder::Run
     const double sa = pa.sigma.value_or(NAN), sb = pb.sigma.value_or(NAN);
     const double d = pb.value - pa.value, s = std::hypot(sa, sb);
     const double in_sigma = s > 0 ? d / s : NAN;
-    h += fmt::format("<tr{}><td class=\"text\">{}</td><td class=\"text\">{}</td><td>{}</td><td>{}</td>"
-                     "<td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
-                     std::abs(in_sigma) >= 3 ? " class=\"undetermined\"" : "", HtmlEscape(pa.name),
-                     HtmlEscape(pa.unit), Num(pa.value, 6), Num(sa, 3), Num(pb.value, 6), Num(sb, 3),
-                     Num(d, 3), std::isfinite(in_sigma) ? fmt::format("{:+.1f} σ", in_sigma) : "–");
+    h += fmt::format(
+        "<tr{}><td class=\"text\">{}</td><td class=\"text\">{}</td><td>{}</td><td>{}</td>"
+        "<td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+        std::abs(in_sigma) >= 3 ? " class=\"undetermined\"" : "", HtmlEscape(pa.name), HtmlEscape(pa.unit),
+        Num(pa.value, 6), Num(sa, 3), Num(pb.value, 6), Num(sb, 3), Num(d, 3),
+        std::isfinite(in_sigma) ? fmt::format("{:+.1f} σ", in_sigma) : "–");
     in_b.erase(it);
   }
   h += "</table>\n";
   std::vector<std::string> only_b;
   for (const auto& [name, p] : in_b) only_b.push_back(name);
   if (!only_a.empty() || !only_b.empty())
-    h += fmt::format("<p class=\"note\">Fitted in A only: {}. Fitted in B only: {}. Rows of 3 σ or "
-                     "more are shaded.</p>\n",
-                     only_a.empty() ? "none" : HtmlEscape(fmt::format("{}", fmt::join(only_a, ", "))),
-                     only_b.empty() ? "none" : HtmlEscape(fmt::format("{}", fmt::join(only_b, ", "))));
+    h += fmt::format(
+        "<p class=\"note\">Fitted in A only: {}. Fitted in B only: {}. Rows of 3 σ or "
+        "more are shaded.</p>\n",
+        only_a.empty() ? "none" : HtmlEscape(fmt::format("{}", fmt::join(only_a, ", "))),
+        only_b.empty() ? "none" : HtmlEscape(fmt::format("{}", fmt::join(only_b, ", "))));
   return h;
 }
 
 std::string Curve(const std::vector<run_folder::TrajectoryRow>& traj,
-                  double (*x)(const run_folder::TrajectoryRow&), double (*y)(const run_folder::TrajectoryRow&)) {
+                  double (*x)(const run_folder::TrajectoryRow&),
+                  double (*y)(const run_folder::TrajectoryRow&)) {
   std::string d;
   const size_t step = std::max<size_t>(1, traj.size() / kMaxCurvePoints);
   for (size_t k = 0; k < traj.size(); k += step)
@@ -77,7 +81,8 @@ std::string OverlayPlot(const std::string& id, const std::string& caption, const
   const std::string gp = fmt::format(
       "set xlabel {}\nset ylabel {}\n{}set grid lc rgb '#e0e0e0'\n"
       "set key outside top horizontal center box lc rgb '#c0c0c0'\n"
-      "plot 'a.dat' using 1:2 with {} lc rgb '{}' title 'A', 'b.dat' using 1:2 with {} lc rgb '{}' title 'B'\n",
+      "plot 'a.dat' using 1:2 with {} lc rgb '{}' title 'A', 'b.dat' using 1:2 with {} lc rgb '{}' title "
+      "'B'\n",
       GnuplotQuote(xlabel), GnuplotQuote(ylabel), extra, style, kColourA, style, kColourB);
   return PlotFigure(id, caption, gp, {{"a.dat", data_a}, {"b.dat", data_b}}, {1100, 440});
 }
@@ -85,7 +90,9 @@ std::string OverlayPlot(const std::string& id, const std::string& caption, const
 std::string TrajectoriesSection(const run_folder::RunFolder& a, const run_folder::RunFolder& b) {
   std::string h = "<section id=\"trajectories\">\n<h2>Final trajectories</h2>\n";
   if (!a.trajectory_final || !b.trajectory_final)
-    return h + "<p class=\"na\">Final trajectories (trajectory_final.csv of both runs): not available.</p>\n</section>\n";
+    return h +
+           "<p class=\"na\">Final trajectories (trajectory_final.csv of both runs): not "
+           "available.</p>\n</section>\n";
   const auto& ta = *a.trajectory_final;
   const auto& tb = *b.trajectory_final;
   using Row = run_folder::TrajectoryRow;

@@ -1,10 +1,10 @@
 #include "reports/envelope_report.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
-
-#include <fmt/format.h>
 
 #include "common/atomic_write.h"
 #include "common/input_error.h"
@@ -56,9 +56,8 @@ std::string Style(size_t i) {
 
 // One curve per condition of `column(row)` against `abscissa(row)`.
 template <typename X, typename Y>
-std::string SweepPlot(const std::vector<Loaded>& runs, const std::string& id,
-                      const std::string& caption, const std::string& xlabel,
-                      const std::string& ylabel, X abscissa, Y column) {
+std::string SweepPlot(const std::vector<Loaded>& runs, const std::string& id, const std::string& caption,
+                      const std::string& xlabel, const std::string& ylabel, X abscissa, Y column) {
   std::vector<PlotData> data;
   std::vector<std::string> plots;
   for (size_t i = 0; i < runs.size(); ++i) {
@@ -80,9 +79,8 @@ std::string SweepPlot(const std::vector<Loaded>& runs, const std::string& id,
 }
 
 // A summary value against speed, one line per bank angle.
-std::string SpeedPlot(const std::vector<Loaded>& runs, const std::string& id,
-                      const std::string& caption, const std::string& ylabel,
-                      double EnvelopeSummary::*value) {
+std::string SpeedPlot(const std::vector<Loaded>& runs, const std::string& id, const std::string& caption,
+                      const std::string& ylabel, double EnvelopeSummary::*value) {
   std::map<double, std::vector<std::pair<double, double>>> by_bank;
   for (const auto& r : runs)
     by_bank[r.condition.bank_deg].emplace_back(r.condition.speed_mps, r.summary.*value);
@@ -95,8 +93,8 @@ std::string SpeedPlot(const std::vector<Loaded>& runs, const std::string& id,
     for (const auto& [speed, v] : points) d += fmt::format("{:.9g} {:.9g}\n", speed, v);
     const std::string file = fmt::format("b{}.dat", i);
     data.push_back({file, d});
-    plots.push_back(fmt::format("'{}' using 1:2 with linespoints pt 7 ps 1.2 {} title {}", file,
-                                Style(i), GnuplotQuote(fmt::format("bank {:g}°", bank))));
+    plots.push_back(fmt::format("'{}' using 1:2 with linespoints pt 7 ps 1.2 {} title {}", file, Style(i),
+                                GnuplotQuote(fmt::format("bank {:g}°", bank))));
     ++i;
   }
   const std::string gp = fmt::format(
@@ -114,8 +112,7 @@ std::string BandsSection(const fs::path& file) {
   std::vector<std::string> order;
   for (const auto& r : rows) {
     if (!by_quantity.count(r.quantity)) order.push_back(r.quantity);
-    by_quantity[r.quantity] +=
-        fmt::format("{:.9g} {:.9g} {:.9g} {:.9g}\n", r.t_s, r.p05, r.p50, r.p95);
+    by_quantity[r.quantity] += fmt::format("{:.9g} {:.9g} {:.9g} {:.9g}\n", r.t_s, r.p05, r.p50, r.p95);
   }
   if (order.empty()) return h + "<p class=\"na\">bands.csv has no rows: not available.</p>\n</section>\n";
   for (const auto& q : order) {
@@ -125,9 +122,9 @@ std::string BandsSection(const fs::path& file) {
         "plot 'band.dat' using 1:2:4 with filledcurves fc rgb '#9ecae1' fs solid 0.6 noborder "
         "title '5–95 %', 'band.dat' using 1:3 with lines lw 2 lc rgb '#08519c' title 'median'\n",
         GnuplotQuote(q));
-    h += PlotFigure("band_" + q,
-                    fmt::format("{} against time over the sweep: median and the 5–95 % band.", q),
-                    gp, {{"band.dat", by_quantity[q]}}, {1100, 420});
+    h +=
+        PlotFigure("band_" + q, fmt::format("{} against time over the sweep: median and the 5–95 % band.", q),
+                   gp, {{"band.dat", by_quantity[q]}}, {1100, 420});
   }
   return h + "</section>\n";
 }
@@ -142,13 +139,15 @@ std::string ConditionBandsPlot(const std::vector<Loaded>& runs, const std::strin
     if (runs[i].condition.bands_csv.empty()) continue;
     std::string d;
     for (const auto& r : run_folder::ReadBandsCsv(runs[i].condition.bands_csv))
-      if (r.quantity == quantity) d += fmt::format("{:.9g} {:.9g} {:.9g} {:.9g}\n", r.t_s, r.p05, r.p50, r.p95);
+      if (r.quantity == quantity)
+        d += fmt::format("{:.9g} {:.9g} {:.9g} {:.9g}\n", r.t_s, r.p05, r.p50, r.p95);
     const std::string file = fmt::format("band{}.dat", i);
     data.push_back({file, d});
     const char* colour = kColours[i % std::size(kColours)];
-    plots.push_back(fmt::format("'{}' using 1:2:4 with filledcurves fc rgb '{}' fs transparent solid "
-                                "0.25 noborder notitle",
-                                file, colour));
+    plots.push_back(
+        fmt::format("'{}' using 1:2:4 with filledcurves fc rgb '{}' fs transparent solid "
+                    "0.25 noborder notitle",
+                    file, colour));
     plots.push_back(fmt::format("'{}' using 1:3 with lines {} title {}", file, Style(i),
                                 GnuplotQuote(runs[i].condition.label)));
   }
@@ -196,10 +195,9 @@ void WriteEnvelopeReport(const fs::path& dir, const std::vector<EnvelopeConditio
         "<tr><td class=\"text\">{}</td><td>{:.0f}</td><td>{:.0f}</td><td>{:.1f}</td>"
         "<td>{:.1f}</td><td>{:.1f}</td><td>{:.1f}</td><td>{:.2f} at {:.2f} s</td><td>{:.2f}</td>"
         "<td>{:.1f}</td><td>{:.1f}</td><td>{}</td></tr>\n",
-        HtmlEscape(r.condition.label), r.condition.speed_mps, r.condition.bank_deg,
-        r.condition.altitude_m, s.apex_z_m, s.lowest_z_m, s.min_safe_height_m,
-        s.fin_min_distance_m, s.fin_min_t_s, s.max_abs_y_m, s.peak_nz_g, s.peak_dri,
-        clear ? "yes" : "<b>no</b>");
+        HtmlEscape(r.condition.label), r.condition.speed_mps, r.condition.bank_deg, r.condition.altitude_m,
+        s.apex_z_m, s.lowest_z_m, s.min_safe_height_m, s.fin_min_distance_m, s.fin_min_t_s, s.max_abs_y_m,
+        s.peak_nz_g, s.peak_dri, clear ? "yes" : "<b>no</b>");
   }
   h += "</table>\n<p class=\"note\">Minimum safe height: the height above the ground C0 must "
        "have at ignition for point C to stay above the ground over the simulated time.</p>\n"
@@ -207,8 +205,8 @@ void WriteEnvelopeReport(const fs::path& dir, const std::vector<EnvelopeConditio
 
   h += "<section id=\"trajectories\">\n<h2>Trajectories</h2>\n";
   h += SweepPlot(
-      runs, "envelope_zx", "Trajectory z(x) of point C for each flight condition.",
-      "x (m), world, + forward", "z (m), up", [](const run_folder::TrajectoryRow& r) { return r.x_m; },
+      runs, "envelope_zx", "Trajectory z(x) of point C for each flight condition.", "x (m), world, + forward",
+      "z (m), up", [](const run_folder::TrajectoryRow& r) { return r.x_m; },
       [](const run_folder::TrajectoryRow& r) { return r.z_m; });
   h += SweepPlot(
       runs, "envelope_pitch", "Seat pitch θ against time for each flight condition.", "t (s)",
@@ -219,14 +217,13 @@ void WriteEnvelopeReport(const fs::path& dir, const std::vector<EnvelopeConditio
       "distance to the fin (m)", [](const run_folder::TrajectoryRow& r) { return r.t_s; },
       [](const run_folder::TrajectoryRow& r) { return r.fin_distance_m; });
   h += SweepPlot(
-      runs, "envelope_lateral", "Lateral deviation y of point C against time (+ to the left).",
-      "t (s)", "y (m)", [](const run_folder::TrajectoryRow& r) { return r.t_s; },
+      runs, "envelope_lateral", "Lateral deviation y of point C against time (+ to the left).", "t (s)",
+      "y (m)", [](const run_folder::TrajectoryRow& r) { return r.t_s; },
       [](const run_folder::TrajectoryRow& r) { return r.y_m; });
   h += "</section>\n<section id=\"heights\">\n<h2>Apex and minimum safe height</h2>\n";
-  h += SpeedPlot(runs, "envelope_apex", "Apex height of point C against speed, per bank angle.",
-                 "apex z (m)", &EnvelopeSummary::apex_z_m);
-  h += SpeedPlot(runs, "envelope_min_safe_height",
-                 "Minimum safe height against speed, per bank angle.",
+  h += SpeedPlot(runs, "envelope_apex", "Apex height of point C against speed, per bank angle.", "apex z (m)",
+                 &EnvelopeSummary::apex_z_m);
+  h += SpeedPlot(runs, "envelope_min_safe_height", "Minimum safe height against speed, per bank angle.",
                  "minimum safe height (m)", &EnvelopeSummary::min_safe_height_m);
   h += "</section>\n";
   if (std::any_of(runs.begin(), runs.end(), [](const Loaded& l) { return !l.condition.bands_csv.empty(); })) {

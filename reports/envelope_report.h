@@ -26,13 +26,13 @@ struct EnvelopeCondition {
 
 // What the report derives from one condition's trajectory.
 struct EnvelopeSummary {
-  double apex_z_m = 0;      // highest z of C
+  double apex_z_m = 0;  // highest z of C
   double apex_t_s = 0;
-  double lowest_z_m = 0;    // lowest z of C over the run
+  double lowest_z_m = 0;         // lowest z of C over the run
   double min_safe_height_m = 0;  // height above ground C0 needs so C never goes below it
   double fin_min_distance_m = 0;
   double fin_min_t_s = 0;
-  double max_abs_y_m = 0;   // lateral deviation
+  double max_abs_y_m = 0;  // lateral deviation
   double peak_nz_g = 0, peak_dri = 0;
 };
 EnvelopeSummary SummariseTrajectory(const std::filesystem::path& trajectory_csv);
@@ -42,7 +42,6 @@ EnvelopeSummary SummariseTrajectory(const std::filesystem::path& trajectory_csv)
 // `dir/bands.csv` exists (`t_s,quantity,p05,p50,p95`). Throws InputError
 // naming the file and line of a malformed CSV, or when `conditions` is
 // empty.
-void WriteEnvelopeReport(const std::filesystem::path& dir,
-                         const std::vector<EnvelopeCondition>& conditions);
+void WriteEnvelopeReport(const std::filesystem::path& dir, const std::vector<EnvelopeCondition>& conditions);
 
 }  // namespace ejectid::reports

@@ -55,12 +55,12 @@ TEST_F(EnvelopeReportTest, SweepHasEveryPlotAndTheInvertedSeatNeedsHeight) {
   WriteEnvelopeReport(dir_, conditions);
   const std::string html = Read(dir_ / "envelope.html");
   std::set<std::string> plots;
-  for (size_t at = html.find("data-plot=\""); at != std::string::npos;
-       at = html.find("data-plot=\"", at + 1))
+  for (size_t at = html.find("data-plot=\""); at != std::string::npos; at = html.find("data-plot=\"", at + 1))
     plots.insert(html.substr(at + 11, html.find('"', at + 11) - at - 11));
   const std::set<std::string> expected = {
-      "envelope_zx", "envelope_pitch", "envelope_fin", "envelope_lateral", "envelope_apex",
-      "envelope_min_safe_height", "band_x_rel_aircraft_m", "band_z_m", "band_theta_deg"};
+      "envelope_zx",           "envelope_pitch", "envelope_fin",
+      "envelope_lateral",      "envelope_apex",  "envelope_min_safe_height",
+      "band_x_rel_aircraft_m", "band_z_m",       "band_theta_deg"};
   EXPECT_EQ(plots, expected);
   EXPECT_EQ(html.find("Plot not drawn"), std::string::npos);
   for (const auto& c : conditions) EXPECT_NE(html.find(c.label), std::string::npos) << c.label;

@@ -1,6 +1,8 @@
 #include "reports/gnuplot.h"
 
 #include <fcntl.h>
+#include <fmt/format.h>
+#include <glog/logging.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -8,9 +10,6 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-
-#include <fmt/format.h>
-#include <glog/logging.h>
 
 #include "reports/html.h"
 
@@ -78,15 +77,17 @@ int RunGnuplot(const fs::path& dir) {
 std::string GnuplotQuote(const std::string& text) {
   std::string out = "'";
   for (char c : text) {
-    if (c == '\'') out += "''";
-    else if (c == '\n') out += ' ';
-    else out += c;
+    if (c == '\'')
+      out += "''";
+    else if (c == '\n')
+      out += ' ';
+    else
+      out += c;
   }
   return out + "'";
 }
 
-std::string RenderSvg(const std::string& script, const std::vector<PlotData>& data,
-                      PlotSize size) {
+std::string RenderSvg(const std::string& script, const std::vector<PlotData>& data, PlotSize size) {
   TempDir dir;
   for (const auto& d : data) {
     std::ofstream f(dir.path() / d.name, std::ios::binary);
@@ -108,8 +109,7 @@ std::string RenderSvg(const std::string& script, const std::vector<PlotData>& da
   if (rc == 127) throw PlotError("gnuplot not found (install gnuplot-nox or set EJECTID_GNUPLOT)");
   if (rc != 0) throw PlotError(fmt::format("gnuplot failed (exit {}): {}", rc, log));
   std::string svg = ReadFile(dir.path() / "plot.svg");
-  if (svg.find("<svg") == std::string::npos)
-    throw PlotError(fmt::format("gnuplot wrote no SVG: {}", log));
+  if (svg.find("<svg") == std::string::npos) throw PlotError(fmt::format("gnuplot wrote no SVG: {}", log));
   return svg;
 }
 
@@ -117,7 +117,7 @@ std::string RenderSvg(const std::string& script, const std::vector<PlotData>& da
 // page's ids and styles, and drawn without any network), or a visible note
 // when gnuplot could not draw it.
 std::string PlotFigure(const std::string& id, const std::string& caption, const std::string& script,
-                   const std::vector<PlotData>& data, PlotSize size) {
+                       const std::vector<PlotData>& data, PlotSize size) {
   try {
     const std::string svg = RenderSvg(script, data, size);
     return fmt::format(

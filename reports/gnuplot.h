@@ -30,16 +30,14 @@ class PlotError : public std::runtime_error {
 // white background, no enhanced text so that names like T_I_N print as
 // written). The gnuplot binary is $EJECTID_GNUPLOT, else `gnuplot` on PATH.
 // Throws PlotError with gnuplot's messages when it fails or writes nothing.
-std::string RenderSvg(const std::string& script, const std::vector<PlotData>& data,
-                      PlotSize size);
+std::string RenderSvg(const std::string& script, const std::vector<PlotData>& data, PlotSize size);
 
 // One plot as an HTML <figure>: an <img data-plot="id"> holding the SVG as
 // a data: URI (isolated from the page's ids and styles, drawn without any
 // network), or a visible note naming the failure when gnuplot could not
 // draw it, so that the rest of a report still stands.
-std::string PlotFigure(const std::string& id, const std::string& caption,
-                       const std::string& script, const std::vector<PlotData>& data,
-                       PlotSize size);
+std::string PlotFigure(const std::string& id, const std::string& caption, const std::string& script,
+                       const std::vector<PlotData>& data, PlotSize size);
 
 // A gnuplot single-quoted string literal ('' escapes a quote).
 std::string GnuplotQuote(const std::string& text);

@@ -7,9 +7,8 @@ namespace ejectid::reports {
 namespace {
 
 TEST(RenderSvgTest, DrawsDataFromItsFiles) {
-  const std::string svg =
-      RenderSvg("plot 'd.dat' using 1:2 with lines title 'T_I_N'", {{"d.dat", "0 0\n1 1\n2 4\n"}},
-                {400, 300});
+  const std::string svg = RenderSvg("plot 'd.dat' using 1:2 with lines title 'T_I_N'",
+                                    {{"d.dat", "0 0\n1 1\n2 4\n"}}, {400, 300});
   EXPECT_NE(svg.find("<svg"), std::string::npos);
   EXPECT_NE(svg.find("width=\"400\""), std::string::npos);
   EXPECT_NE(svg.find("<path"), std::string::npos);

@@ -1,10 +1,10 @@
 #include "reports/simulation_report.h"
 
-#include <algorithm>
-#include <map>
-#include <cmath>
-
 #include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
 
 #include "common/atomic_write.h"
 #include "common/input_error.h"
@@ -57,15 +57,16 @@ std::string TimePlot(const std::vector<run_folder::TrajectoryRow>& traj, const B
       for (const auto& r : b->second) d += fmt::format("{:.9g} {:.9g} {:.9g}\n", r.t_s, r.p05, r.p95);
       const std::string file = fmt::format("band{}.dat", i);
       data.push_back({file, d});
-      plots.push_back(fmt::format("'{}' using 1:2:3 with filledcurves fc rgb '{}' fs transparent "
-                                  "solid 0.25 noborder title {}",
-                                  file, colours[i % 3], GnuplotQuote(c.title + ": 5–95 % band")));
+      plots.push_back(
+          fmt::format("'{}' using 1:2:3 with filledcurves fc rgb '{}' fs transparent "
+                      "solid 0.25 noborder title {}",
+                      file, colours[i % 3], GnuplotQuote(c.title + ": 5–95 % band")));
     }
     const std::string file = fmt::format("c{}.dat", i);
-    data.push_back({file, CurveData(traj, [](const run_folder::TrajectoryRow& r) { return r.t_s; },
-                                    c.value)});
-    plots.push_back(fmt::format("'{}' using 1:2 with lines lw 2 lc rgb '{}' title {}", file,
-                                colours[i % 3], GnuplotQuote(c.title)));
+    data.push_back({file, CurveData(
+                              traj, [](const run_folder::TrajectoryRow& r) { return r.t_s; }, c.value)});
+    plots.push_back(fmt::format("'{}' using 1:2 with lines lw 2 lc rgb '{}' title {}", file, colours[i % 3],
+                                GnuplotQuote(c.title)));
   }
   const std::string gp = fmt::format(
       "set xlabel 't (s)'\nset ylabel {}\nset grid lc rgb '#e0e0e0'\n"
@@ -75,9 +76,9 @@ std::string TimePlot(const std::vector<run_folder::TrajectoryRow>& traj, const B
 }
 
 std::string TrajectoryPlot(const std::vector<run_folder::TrajectoryRow>& traj, const Bands& bands) {
-  std::vector<PlotData> data = {
-      {"zx.dat", CurveData(traj, [](const run_folder::TrajectoryRow& r) { return r.x_m; },
-                           [](const run_folder::TrajectoryRow& r) { return r.z_m; })}};
+  std::vector<PlotData> data = {{"zx.dat", CurveData(
+                                               traj, [](const run_folder::TrajectoryRow& r) { return r.x_m; },
+                                               [](const run_folder::TrajectoryRow& r) { return r.z_m; })}};
   std::string plot = "'zx.dat' using 1:2 with lines lw 2 lc rgb '#08519c' title 'point C'";
   const auto bx = bands.find("x_m"), bz = bands.find("z_m");
   if (bx != bands.end() && bz != bands.end() && bx->second.size() == bz->second.size()) {
@@ -125,7 +126,8 @@ void WriteSimulationReport(const fs::path& dir, const SimulationFacts& f) {
   h += fmt::format(
       "<section id=\"conditions\">\n<h2>Conditions</h2>\n<table class=\"facts\">"
       "<tr><th>Seat</th><td>{}</td></tr><tr><th>Parameters</th><td>{}</td></tr>"
-      "<tr><th>Flight</th><td>{:.1f} m/s, bank {:.0f}°, headwind {:.1f} m/s, C0 {:.1f} m above the ground</td></tr>"
+      "<tr><th>Flight</th><td>{:.1f} m/s, bank {:.0f}°, headwind {:.1f} m/s, C0 {:.1f} m above the "
+      "ground</td></tr>"
       "<tr><th>Bands</th><td>{}</td></tr>"
       "<tr><th>Apex of C</th><td>{:.2f} m</td></tr><tr><th>Peak |n_z|</th><td>{:.1f} g</td></tr>"
       "<tr><th>Peak DRI</th><td>{:.1f}</td></tr></table>\n",
@@ -135,7 +137,8 @@ void WriteSimulationReport(const fs::path& dir, const SimulationFacts& f) {
                  : std::string("none (simulate --params fitted.json --samples N draws them)"),
       apex, peak_nz, peak_dri);
   h += EventTable(fs::exists(dir / "events.csv") ? run_folder::ReadEventsCsv(dir / "events.csv")
-                                                      : std::vector<run_folder::Event>{}) + "</section>\n";
+                                                 : std::vector<run_folder::Event>{}) +
+       "</section>\n";
   h += "<section id=\"trajectory\">\n<h2>Trajectory</h2>\n" + TrajectoryPlot(traj, bands);
   h += TimePlot(traj, bands, "sim_x", "x of point C against time.", "x (m)",
                 {{"x", [](const run_folder::TrajectoryRow& r) { return r.x_m; }, "x_m"}});

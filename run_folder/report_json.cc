@@ -1,8 +1,8 @@
 // report.json: RunReport to and from JSON. nlohmann::json keeps keys in
 // sorted order, so the text depends on the values alone.
-#include <cmath>
-
 #include <fmt/format.h>
+
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "common/atomic_write.h"
@@ -32,8 +32,9 @@ json ParameterJson(const ParameterEstimate& p) {
     j["film_case"] = p.film_case;
   }
   if (p.at_bound)
-    j["at_bound"] = *p.at_bound == Bound::kLower ? json("lower")
-                    : *p.at_bound == Bound::kUpper ? json("upper") : json();
+    j["at_bound"] = *p.at_bound == Bound::kLower   ? json("lower")
+                    : *p.at_bound == Bound::kUpper ? json("upper")
+                                                   : json();
   return j;
 }
 
@@ -46,8 +47,11 @@ json ParametersJson(const std::vector<ParameterEstimate>& params) {
 json MismatchJson(const std::vector<MismatchWindow>& windows) {
   json out = json::array();
   for (const MismatchWindow& m : windows)
-    out.push_back({{"channel", m.channel}, {"t_start_s", m.t_start_s}, {"t_end_s", m.t_end_s},
-                   {"phase", m.phase}, {"reason", m.reason}});
+    out.push_back({{"channel", m.channel},
+                   {"t_start_s", m.t_start_s},
+                   {"t_end_s", m.t_end_s},
+                   {"phase", m.phase},
+                   {"reason", m.reason}});
   return out;
 }
 
@@ -81,8 +85,13 @@ json FitJson(const RunReport& r) {
   if (r.priors) {
     json priors = json::array();
     for (const PriorCheck& c : *r.priors)
-      priors.push_back({{"name", c.name}, {"mean", c.mean}, {"sd", c.sd}, {"unit", c.unit},
-                        {"value", c.value}, {"sigma", c.sigma}, {"conflict_sigma", c.conflict_sigma}});
+      priors.push_back({{"name", c.name},
+                        {"mean", c.mean},
+                        {"sd", c.sd},
+                        {"unit", c.unit},
+                        {"value", c.value},
+                        {"sigma", c.sigma},
+                        {"conflict_sigma", c.conflict_sigma}});
     fit["priors"] = priors;
   }
   if (r.correlation)
@@ -115,8 +124,11 @@ json DiagnosisJson(const RunReport& r) {
   if (!r.diagnosis_scope.empty()) diag["scope"] = r.diagnosis_scope;
   json added = json::array();
   for (const EffectAdded& a : r.effects_added) {
-    json e = {{"id", a.id}, {"explanation", a.explanation}, {"meaning", a.meaning},
-              {"parameters", ParametersJson(a.parameters)}, {"rms_after", ChannelJson(a.rms_after)}};
+    json e = {{"id", a.id},
+              {"explanation", a.explanation},
+              {"meaning", a.meaning},
+              {"parameters", ParametersJson(a.parameters)},
+              {"rms_after", ChannelJson(a.rms_after)}};
     if (a.delta_bic) e["delta_bic"] = *a.delta_bic;
     if (a.likelihood_ratio) e["likelihood_ratio"] = *a.likelihood_ratio;
     if (!a.prior_evidence.empty()) e["prior_evidence"] = a.prior_evidence;
@@ -202,8 +214,7 @@ class JsonReader {
   double Number(const json& j, const char* key, const std::string& path) const {
     return Number(Required(j, key, path), Join(path, key));
   }
-  std::optional<double> OptNumber(const json& j, const char* key,
-                                  const std::string& path) const {
+  std::optional<double> OptNumber(const json& j, const char* key, const std::string& path) const {
     const json* v = Optional(j, key);
     if (!v) return std::nullopt;
     return Number(*v, Join(path, key));
@@ -261,9 +272,7 @@ class JsonReader {
   static std::string Join(const std::string& path, const char* key) {
     return path.empty() ? std::string(key) : path + "." + key;
   }
-  static std::string Index(const std::string& path, size_t i) {
-    return fmt::format("{}[{}]", path, i);
-  }
+  static std::string Index(const std::string& path, size_t i) { return fmt::format("{}[{}]", path, i); }
 
  private:
   std::string file_;
@@ -301,19 +310,21 @@ ParameterEstimate ReadParameter(const JsonReader& r, const json& p, const std::s
   e.film_case = r.OptString(p, "film_case", path);
   if (const auto it = p.find("at_bound"); it != p.end()) {
     const std::string b = it->is_null() ? "" : r.OptString(p, "at_bound", path);
-    if (b == "lower") e.at_bound = Bound::kLower;
-    else if (b == "upper") e.at_bound = Bound::kUpper;
-    else if (b.empty()) e.at_bound = Bound::kNone;
-    else r.Fail(JsonReader::Join(path, "at_bound"), "expected \"lower\", \"upper\" or null, got '" + b + "'");
+    if (b == "lower")
+      e.at_bound = Bound::kLower;
+    else if (b == "upper")
+      e.at_bound = Bound::kUpper;
+    else if (b.empty())
+      e.at_bound = Bound::kNone;
+    else
+      r.Fail(JsonReader::Join(path, "at_bound"), "expected \"lower\", \"upper\" or null, got '" + b + "'");
   }
   return e;
 }
 
-std::vector<ParameterEstimate> ReadParameters(const JsonReader& r, const json& a,
-                                              const std::string& path) {
+std::vector<ParameterEstimate> ReadParameters(const JsonReader& r, const json& a, const std::string& path) {
   std::vector<ParameterEstimate> out;
-  for (size_t i = 0; i < a.size(); ++i)
-    out.push_back(ReadParameter(r, a[i], JsonReader::Index(path, i)));
+  for (size_t i = 0; i < a.size(); ++i) out.push_back(ReadParameter(r, a[i], JsonReader::Index(path, i)));
   return out;
 }
 
@@ -376,8 +387,8 @@ void ReadFitSection(const JsonReader& r, const json& fit, RunReport& out) {
       const std::string p = JsonReader::Index("fit.priors", i);
       const json& c = priors[i];
       out.priors->push_back({r.String(c, "name", p), r.Number(c, "mean", p), r.Number(c, "sd", p),
-                             r.OptString(c, "unit", p), r.Number(c, "value", p),
-                             r.Number(c, "sigma", p), r.Number(c, "conflict_sigma", p)});
+                             r.OptString(c, "unit", p), r.Number(c, "value", p), r.Number(c, "sigma", p),
+                             r.Number(c, "conflict_sigma", p)});
     }
   }
   if (const json* c = r.Optional(fit, "correlation")) out.correlation = ReadCorrelation(r, *c);
@@ -494,7 +505,8 @@ FilmSummary ReadFilm(const JsonReader& r, const json& f, const std::string& p) {
   }
   film.case_dir = r.OptString(f, "case_dir", p);
   film.digitised = r.OptString(f, "digitised", p);
-  if (r.Optional(f, "mismatch")) film.mismatch = ReadMismatch(r, r.OptArray(f, "mismatch", p), p + ".mismatch");
+  if (r.Optional(f, "mismatch"))
+    film.mismatch = ReadMismatch(r, r.OptArray(f, "mismatch", p), p + ".mismatch");
   film.files = r.OptString(f, "files", p);
   return film;
 }
@@ -528,8 +540,11 @@ std::string FormatRunReport(const RunReport& r) {
     json inputs = json::array();
     for (const TraceInput& i : t->inputs)
       inputs.push_back({{"role", i.role}, {"path", i.path}, {"sha256", i.sha256}});
-    report["trace"] = {{"tool", t->tool}, {"commit", t->commit}, {"command_line", t->command_line},
-                       {"date_utc", t->date_utc}, {"inputs", inputs}};
+    report["trace"] = {{"tool", t->tool},
+                       {"commit", t->commit},
+                       {"command_line", t->command_line},
+                       {"date_utc", t->date_utc},
+                       {"inputs", inputs}};
   }
   if (!r.films.empty()) {
     json films = json::array();

@@ -1,5 +1,9 @@
 // The run folder's CSVs and the folder as a whole (report.json's text is
 // report_json.cc's).
+#include "run_folder/run_folder.h"
+
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -7,12 +11,9 @@
 #include <fstream>
 #include <sstream>
 
-#include <fmt/format.h>
-
 #include "common/atomic_write.h"
 #include "common/input_error.h"
 #include "digitised/digitised_csv.h"
-#include "run_folder/run_folder.h"
 
 namespace ejectid::run_folder {
 namespace fs = std::filesystem;
@@ -31,8 +32,7 @@ std::string ReadWholeFile(const fs::path& file) {
 // beginning with '#' skipped. No quoting: none of the run's CSVs need it.
 class CsvTable {
  public:
-  CsvTable(const fs::path& file, const std::vector<std::string>& required)
-      : name_(file.string()) {
+  CsvTable(const fs::path& file, const std::vector<std::string>& required) : name_(file.string()) {
     std::istringstream in(ReadWholeFile(file));
     std::string line;
     int line_no = 0;
@@ -45,8 +45,7 @@ class CsvTable {
         for (size_t i = 0; i < header_.size(); ++i) column_[header_[i]] = i;
         for (const auto& c : required)
           if (!column_.count(c))
-            throw InputError(fmt::format("{}:{}", name_, line_no),
-                             fmt::format("missing column '{}'", c));
+            throw InputError(fmt::format("{}:{}", name_, line_no), fmt::format("missing column '{}'", c));
         continue;
       }
       auto fields = Split(line);
@@ -60,9 +59,7 @@ class CsvTable {
   }
 
   size_t size() const { return rows_.size(); }
-  const std::string& Text(size_t row, const std::string& col) const {
-    return rows_[row][column_.at(col)];
-  }
+  const std::string& Text(size_t row, const std::string& col) const { return rows_[row][column_.at(col)]; }
   double Number(size_t row, const std::string& col) const {
     const std::string& s = Text(row, col);
     char* end = nullptr;
@@ -104,14 +101,13 @@ void WriteResidualsCsv(const std::vector<ResidualRow>& rows, const fs::path& fil
   WriteFileAtomically(file, [&](std::ostream& os) {
     os << "fit,t_s,channel,measured,simulated,residual,standardised,phase\n";
     for (const ResidualRow& r : rows)
-      os << fmt::format("{},{:.6f},{},{:.6f},{:.6f},{:.6f},{:.4f},{}\n", r.fit, r.t_s, r.channel,
-                        r.measured, r.simulated, r.residual, r.standardised, r.phase);
+      os << fmt::format("{},{:.6f},{},{:.6f},{:.6f},{:.6f},{:.4f},{}\n", r.fit, r.t_s, r.channel, r.measured,
+                        r.simulated, r.residual, r.standardised, r.phase);
   });
 }
 
 std::vector<ResidualRow> ReadResidualsCsv(const fs::path& file) {
-  CsvTable t(file, {"fit", "t_s", "channel", "measured", "simulated", "residual",
-                    "standardised", "phase"});
+  CsvTable t(file, {"fit", "t_s", "channel", "measured", "simulated", "residual", "standardised", "phase"});
   std::vector<ResidualRow> rows;
   for (size_t i = 0; i < t.size(); ++i) {
     ResidualRow r;
@@ -131,8 +127,8 @@ std::vector<ResidualRow> ReadResidualsCsv(const fs::path& file) {
 }
 
 std::vector<TrajectoryRow> ReadTrajectoryCsv(const fs::path& file) {
-  CsvTable t(file, {"t_s", "phase", "x_m", "y_m", "z_m", "theta_deg", "phi_deg", "psi_deg",
-                    "vx_mps", "vz_mps", "nx_g", "nz_g", "fin_distance_m", "dri"});
+  CsvTable t(file, {"t_s", "phase", "x_m", "y_m", "z_m", "theta_deg", "phi_deg", "psi_deg", "vx_mps",
+                    "vz_mps", "nx_g", "nz_g", "fin_distance_m", "dri"});
   std::vector<TrajectoryRow> rows;
   for (size_t i = 0; i < t.size(); ++i) {
     TrajectoryRow r;
@@ -175,12 +171,11 @@ std::vector<DigitisedRow> ReadDigitisedRows(const fs::path& file) {
   if (!fs::exists(file)) throw InputError(file.string(), "missing");
   std::vector<DigitisedRow> rows;
   for (const auto& s : digitised::ReadDigitised(file).samples)
-    rows.push_back({s.t_s, s.x_m, s.z_m, s.theta_deg, s.sigma_x_m, s.sigma_z_m,
-                    s.sigma_theta_deg, s.status == digitised::SampleStatus::kSuspect});
+    rows.push_back({s.t_s, s.x_m, s.z_m, s.theta_deg, s.sigma_x_m, s.sigma_z_m, s.sigma_theta_deg,
+                    s.status == digitised::SampleStatus::kSuspect});
   if (rows.empty()) throw InputError(file.string(), "no samples");
   return rows;
 }
-
 
 }  // namespace
 
@@ -214,13 +209,15 @@ FilmQa ParseFilmQa(const std::string& text) {
     qa.lines.push_back(line);
     int a = 0, b = 0, c = 0, d = 0, e = 0;
     double x = 0, y = 0, u = 0, v = 0;
-    if (std::sscanf(line.c_str(), "calibration: %d survey targets, residual RMS %lf px (max %lf), %lf mm (max %lf)",
-                    &a, &x, &y, &u, &v) == 5) {
+    if (std::sscanf(line.c_str(),
+                    "calibration: %d survey targets, residual RMS %lf px (max %lf), %lf mm (max %lf)", &a, &x,
+                    &y, &u, &v) == 5) {
       qa.survey_targets = a;
       qa.calib_rms_px = x, qa.calib_max_px = y, qa.calib_rms_mm = u, qa.calib_max_mm = v;
     } else if (line.rfind("ignition frame: ", 0) == 0) {
       qa.ignition = line.substr(16);
-    } else if (std::sscanf(line.c_str(), "frames: %d read of %d announced, %d unreadable; %d measured, %d of them suspect",
+    } else if (std::sscanf(line.c_str(),
+                           "frames: %d read of %d announced, %d unreadable; %d measured, %d of them suspect",
                            &a, &b, &c, &d, &e) == 5) {
       qa.frames_read = a, qa.frames_announced = b, qa.frames_unreadable = c, qa.measured = d, qa.suspect = e;
     } else if (std::sscanf(line.c_str(), "target noise (pooled): %lf px", &x) == 1) {
@@ -246,9 +243,17 @@ FilmQa ParseFilmQa(const std::string& text) {
 }
 
 std::vector<fs::path> RunFolderOutputs() {
-  return {"report.json",   "report.html",          "fitted.json",          "residuals.csv",
-          "digitised.csv", "trajectory_nominal.csv", "trajectory_final.csv", "events.csv",
-          "digitise_qa.txt", "frames",             "films"};
+  return {"report.json",
+          "report.html",
+          "fitted.json",
+          "residuals.csv",
+          "digitised.csv",
+          "trajectory_nominal.csv",
+          "trajectory_final.csv",
+          "events.csv",
+          "digitise_qa.txt",
+          "frames",
+          "films"};
 }
 
 RunFolder ReadRunFolder(const fs::path& dir) {
@@ -269,8 +274,7 @@ RunFolder ReadRunFolder(const fs::path& dir) {
   std::error_code ec;
   if (fs::is_directory(dir / "frames", ec)) {
     for (const auto& entry : fs::directory_iterator(dir / "frames", ec))
-      if (entry.is_regular_file() && entry.path().extension() == ".png")
-        run.frames.push_back(entry.path());
+      if (entry.is_regular_file() && entry.path().extension() == ".png") run.frames.push_back(entry.path());
     std::sort(run.frames.begin(), run.frames.end());
   }
   return run;

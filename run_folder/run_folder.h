@@ -241,7 +241,7 @@ struct RunFolder {
   std::vector<DigitisedRow> digitised;
   std::optional<std::vector<TrajectoryRow>> trajectory_nominal;
   std::optional<std::vector<TrajectoryRow>> trajectory_final;
-  std::vector<Event> events;  // events.csv, else report.json's events[]
+  std::vector<Event> events;                  // events.csv, else report.json's events[]
   std::vector<std::filesystem::path> frames;  // frames/*.png, sorted
   std::optional<FilmQa> qa;                   // digitise_qa.txt, when the film was digitised
 };

@@ -69,8 +69,8 @@ TEST_F(RunFolderTest, EveryFieldOfAJointRunSurvivesTheRoundTrip) {
   f.n_obs = 300;
   f.rms = {{"x_m", 0.01}};
   f.nuisances = {"film_x_offset_m[1]"};
-  f.observation = Observation{"rigid fit in the plane to seat targets", std::vector<double>{1, -30, 2},
-                              {"head", "back"}};
+  f.observation =
+      Observation{"rigid fit in the plane to seat targets", std::vector<double>{1, -30, 2}, {"head", "back"}};
   f.mismatch = std::vector<MismatchWindow>{{"z_m", 0.1, 0.2, "I (rails)", "why"}};
   f.files = "films/1";
   r.films = {f};
@@ -107,7 +107,8 @@ TEST(RunReportParse, BadFieldsOfAFilmAreNamed) {
   }
   try {
     ParseRunReport(R"({"format": "ejectid-report/1", "case": "c", "fit": {"parameters": [],
-                    "priors": [{"name": "T_I_N", "mean": "big"}]}})", "r.json");
+                    "priors": [{"name": "T_I_N", "mean": "big"}]}})",
+                   "r.json");
     FAIL() << "a prior's mean as text was read";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("fit.priors[0].mean"), std::string::npos) << e.what();
@@ -117,14 +118,16 @@ TEST(RunReportParse, BadFieldsOfAFilmAreNamed) {
 TEST(RunReportParse, AnUnknownBoundIsNamed) {
   try {
     ParseRunReport(R"({"format": "ejectid-report/1", "case": "c", "fit": {"parameters": [
-                    {"name": "T_I_N", "value": 1, "at_bound": "sideways"}]}})", "r.json");
+                    {"name": "T_I_N", "value": 1, "at_bound": "sideways"}]}})",
+                   "r.json");
     FAIL() << "an unknown bound was read";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("fit.parameters[0].at_bound"), std::string::npos) << e.what();
   }
   const RunReport r = ParseRunReport(R"({"format": "ejectid-report/1", "case": "c", "fit": {"parameters": [
       {"name": "a", "value": 1, "at_bound": null}, {"name": "b", "value": 1, "at_bound": "upper"},
-      {"name": "c", "value": 1}]}})", "r.json");
+      {"name": "c", "value": 1}]}})",
+                                     "r.json");
   EXPECT_EQ(r.parameters[0].at_bound, Bound::kNone);
   EXPECT_EQ(r.parameters[1].at_bound, Bound::kUpper);
   EXPECT_FALSE(r.parameters[2].at_bound) << "not said";

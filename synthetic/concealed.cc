@@ -1,9 +1,9 @@
 #include "synthetic/concealed.h"
 
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
-#include <cmath>
 #include <random>
 #include <set>
 
@@ -44,7 +44,7 @@ digitised::Record SyntheticRecord(const synthetic::Truth& truth, unsigned seed, 
 }
 
 synthetic::Truth OffNominalTruth(const model::SeatDefinition& seat, const model::Flight& flight,
-                           double wind_mps) {
+                                 double wind_mps) {
   synthetic::Truth truth = synthetic::NominalTruth(seat, flight, wind_mps, 500.0);
   truth.p[model::kTI] *= 0.96;
   for (int k = model::kTII0; k <= model::kTII5; ++k) truth.p[k] *= 1.05;
@@ -63,8 +63,8 @@ identify::IdentifyRequest DeclaredRequest(const std::string& case_id, const mode
   return req;
 }
 
-ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigned seed,
-                              const Noise& noise, const std::function<void(digitised::Record*)>& distort,
+ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigned seed, const Noise& noise,
+                              const std::function<void(digitised::Record*)>& distort,
                               const std::vector<identify::PriorSpec>& priors) {
   const auto t0 = std::chrono::steady_clock::now();
   static const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
@@ -76,8 +76,8 @@ ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigne
   out.truth_id = truth_id;
   out.expected = effect ? effect->expected_library_id : "?";
   if (effect && truth_id != "none") synthetic::ApplyTruthEffect(*effect, value, &truth);
-  identify::IdentifyRequest req = DeclaredRequest("concealed-" + truth_id, seat, flight,
-                                                  truth.declared_wind_mps, SyntheticRecord(truth, seed, noise));
+  identify::IdentifyRequest req = DeclaredRequest(
+      "concealed-" + truth_id, seat, flight, truth.declared_wind_mps, SyntheticRecord(truth, seed, noise));
   if (distort) distort(&req.record);
   req.priors = priors;
   const identify::IdentifyOutcome o = identify::Identify(req);
@@ -90,7 +90,8 @@ ConcealedOutcome RunConcealed(const std::string& truth_id, double value, unsigne
   // beside the right one counts as wrong.
   std::set<std::string> named;
   for (const auto& a : o.diagnosis.added) named.insert(a.id);
-  if (o.diagnosis.fallback.used) named.insert(synthetic::FallbackLabel({truth_id}, o.diagnosis.fallback.t_centre_s));
+  if (o.diagnosis.fallback.used)
+    named.insert(synthetic::FallbackLabel({truth_id}, o.diagnosis.fallback.t_centre_s));
   if (o.diagnosis.outcome == identify::Outcome::kUnexplained) named.insert("unexplained");
   out.named = synthetic::JoinEffectIds(named);
   out.rms_nominal = identify::PhysicalRms(o.film, o.nominal.eval);

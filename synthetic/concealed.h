@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "synthetic/truth_effects.h"
 #include "digitised/digitised_csv.h"
 #include "identify/identify.h"
+#include "synthetic/truth_effects.h"
 
 namespace ejectid::synthetic {
 
@@ -28,7 +28,7 @@ digitised::Record SyntheticRecord(const synthetic::Truth& truth, unsigned seed, 
 // weaker and the whole rocket profile 5 % stronger than `seat` says, the
 // declared wind as the true one, 500 fps.
 synthetic::Truth OffNominalTruth(const model::SeatDefinition& seat, const model::Flight& flight,
-                           double wind_mps = 0.0);
+                                 double wind_mps = 0.0);
 
 // What identify is given for a synthetic record: the seat, the flight and the
 // wind the case declares, and the record; nothing of the truth.

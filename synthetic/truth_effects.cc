@@ -12,9 +12,9 @@
 namespace ejectid::synthetic {
 namespace {
 
+using Eigen::Vector3d;
 using model::ExtraLoad;
 using model::Vec3;
-using Eigen::Vector3d;
 
 // Loads that start at ignition are switched on by a time event, which the
 // integrator only sees strictly after t = 0.
@@ -28,16 +28,15 @@ void SetParam(Truth* t, model::Param k, double v, std::vector<std::string>* d) {
   t->p[k] = v;
 }
 
-void AddLoad(Truth* t, const ExtraLoad<double>& e, const std::string& what,
-             std::vector<std::string>* d) {
+void AddLoad(Truth* t, const ExtraLoad<double>& e, const std::string& what, std::vector<std::string>* d) {
   t->extra.push_back(e);
   d->push_back(fmt::format(
       "{}: {} at ({}, {}, {}) m from C (seat axes), force ({}, {}, {}) {}, moment ({}, {}, {}) {}, "
       "from {} s for {} s",
-      what, e.impulse ? "raised-cosine pulse" : "constant load", Num(e.point_C.x()),
-      Num(e.point_C.y()), Num(e.point_C.z()), Num(e.force.x()), Num(e.force.y()), Num(e.force.z()),
-      e.impulse ? "N s" : "N", Num(e.moment.x()), Num(e.moment.y()), Num(e.moment.z()),
-      e.impulse ? "N m s" : "N m", Num(e.t_start_s), Num(e.duration_s)));
+      what, e.impulse ? "raised-cosine pulse" : "constant load", Num(e.point_C.x()), Num(e.point_C.y()),
+      Num(e.point_C.z()), Num(e.force.x()), Num(e.force.y()), Num(e.force.z()), e.impulse ? "N s" : "N",
+      Num(e.moment.x()), Num(e.moment.y()), Num(e.moment.z()), e.impulse ? "N m s" : "N m", Num(e.t_start_s),
+      Num(e.duration_s)));
 }
 
 double RailExit(const Truth& t) {
@@ -171,9 +170,8 @@ void ApplyHeavyPilot(double dm_kg, Truth* t, std::vector<std::string>* d) {
   const double m1 = m0 + dm_kg;
   const Vector3d c1 = (m0 * c0 + dm_kg * rp) / m1;
   const Eigen::Matrix3d own = (dm_kg / 78.0) * Eigen::Vector3d(7.0, 8.0, 3.0).asDiagonal().toDenseMatrix();
-  const Eigen::Matrix3d j1 =
-      j0 + m0 * PointInertia<double>(Vec3<double>(c0 - c1)) +
-      dm_kg * PointInertia<double>(Vec3<double>(rp - c1)) + own;
+  const Eigen::Matrix3d j1 = j0 + m0 * PointInertia<double>(Vec3<double>(c0 - c1)) +
+                             dm_kg * PointInertia<double>(Vec3<double>(rp - c1)) + own;
   SetParam(t, model::kPilotMass, p[model::kPilotMass] + dm_kg, d);
   SetParam(t, model::kCmX, c1.x(), d);
   SetParam(t, model::kCmZ, c1.z(), d);
@@ -187,8 +185,8 @@ void ApplyHeavyPilot(double dm_kg, Truth* t, std::vector<std::string>* d) {
 }
 
 void ApplyFrameRate(double fps, Truth* t, std::vector<std::string>* d) {
-  d->push_back(fmt::format("camera frame rate {} fps, case.yaml declares {} fps", Num(fps),
-                           Num(t->declared_fps)));
+  d->push_back(
+      fmt::format("camera frame rate {} fps, case.yaml declares {} fps", Num(fps), Num(t->declared_fps)));
   t->true_fps = fps;
 }
 
@@ -246,11 +244,11 @@ std::vector<TruthEffect> MakeTable() {
                "inertia by the pilot's own per-axis inertia",
                "mass", ApplyHeavyPilot});
   v.push_back({"frame_rate", 497, 100, 5000, "fps",
-               "the camera ran at this frame rate while case.yaml declares the nominal one",
-               "time_scale", ApplyFrameRate});
+               "the camera ran at this frame rate while case.yaml declares the nominal one", "time_scale",
+               ApplyFrameRate});
   v.push_back({"ignition_offset", 1.5, -20, 20, "frames",
-               "case.yaml's ignition frame is this many frames after the true ignition",
-               "time_offset", ApplyIgnitionOffset});
+               "case.yaml's ignition frame is this many frames after the true ignition", "time_offset",
+               ApplyIgnitionOffset});
   v.push_back({"canopy_strike", 60, 0, 1000, "N s",
                "at 0.31 s the top of the headrest is struck (canopy debris): a 25 ms blow aft and "
                "down that slows the seat and pitches it nose up; no library effect has it",
@@ -291,8 +289,8 @@ std::string KnownTruthEffectIds() {
   return s;
 }
 
-Truth NominalTruth(const model::SeatDefinition& seat, const model::Flight& flight,
-                   double declared_wind_mps, double fps) {
+Truth NominalTruth(const model::SeatDefinition& seat, const model::Flight& flight, double declared_wind_mps,
+                   double fps) {
   Truth t;
   t.seat = &seat;
   t.p = model::NominalParams(seat, declared_wind_mps);
@@ -305,8 +303,7 @@ Truth NominalTruth(const model::SeatDefinition& seat, const model::Flight& fligh
 void ApplyTruthEffect(const TruthEffect& effect, double value, Truth* truth) {
   if (!std::isfinite(value) || value < effect.min_value || value > effect.max_value)
     throw InputError("--effect", fmt::format("{}={}: out of range [{}, {}] {}", effect.id, Num(value),
-                                             Num(effect.min_value), Num(effect.max_value),
-                                             effect.unit));
+                                             Num(effect.min_value), Num(effect.max_value), effect.unit));
   Truth::Applied a;
   a.id = effect.id;
   a.unit = effect.unit;

@@ -26,10 +26,10 @@ struct Truth {
   model::ParamVector<double> p{};  // true parameters (p[kWind]: the true headwind)
   model::Flight flight;
   std::vector<model::ExtraLoad<double>> extra;  // true loads the model has no term for
-  double declared_wind_mps = 0;  // what case.yaml says
-  double true_fps = 500;         // the camera's real frame rate
-  double declared_fps = 500;     // what case.yaml says
-  double ignition_offset_frames = 0;  // declared ignition frame minus the true one
+  double declared_wind_mps = 0;                 // what case.yaml says
+  double true_fps = 500;                        // the camera's real frame rate
+  double declared_fps = 500;                    // what case.yaml says
+  double ignition_offset_frames = 0;            // declared ignition frame minus the true one
 
   struct Applied {
     std::string id, unit, description, expected_library_id;
@@ -72,8 +72,8 @@ std::string KnownTruthEffectIds();
 
 // The truth of a nominal run: the seat's default parameters, the flight, the
 // declared wind as the true one, the declared frame rate as the true one.
-Truth NominalTruth(const model::SeatDefinition& seat, const model::Flight& flight,
-                   double declared_wind_mps, double fps);
+Truth NominalTruth(const model::SeatDefinition& seat, const model::Flight& flight, double declared_wind_mps,
+                   double fps);
 
 // Parses "ID=VALUE" or "ID" (the default value), checks the value against
 // the effect's range and applies it to `truth`, recording it in

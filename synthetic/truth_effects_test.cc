@@ -47,9 +47,7 @@ double Interp(const Track& k, const std::vector<double>& v, double t) {
 struct Change {
   double dx = 0, dz = 0, dtheta = 0;  // largest |difference|
   double t_dx = 0, t_dz = 0, t_dtheta = 0;
-  double Visibility() const {
-    return std::max({dx / kNoisePos, dz / kNoisePos, dtheta / kNoiseTheta});
-  }
+  double Visibility() const { return std::max({dx / kNoisePos, dz / kNoisePos, dtheta / kNoiseTheta}); }
 };
 
 void Update(double d, double t, double* best, double* t_best) {
@@ -130,17 +128,19 @@ TEST_F(TruthEffectsTest, HeadrestChargeAtItsDefaultStopsTheRotation) {
   const double omega = -rate_before * M_PI / 180.0;  // nose down +
   const double arm = mp.c_S.x() - 0.0;
   const double j_stop = mp.J_S(1, 1) * omega / arm;
-  fmt::print("0-0: pitch rate at t_hr {:.1f} deg/s; after the headrest leaves I_y' {:.2f} kg m^2, "
-             "x_G' {:.4f} m, z_G' {:.4f} m: J to stop = {:.0f} N s\n",
-             rate_before, mp.J_S(1, 1), mp.c_S.x(), mp.c_S.z(), j_stop);
+  fmt::print(
+      "0-0: pitch rate at t_hr {:.1f} deg/s; after the headrest leaves I_y' {:.2f} kg m^2, "
+      "x_G' {:.4f} m, z_G' {:.4f} m: J to stop = {:.0f} N s\n",
+      rate_before, mp.J_S(1, 1), mp.c_S.x(), mp.c_S.z(), j_stop);
   Truth t = NominalTruth(seat_, flight_, 0.0, 500.0);
   ApplyTruthEffectSpec("headrest_charge", &t);
   const Track k = ToTrack(RunTruth(t, kDuration, kDt));
   const double rate_after = PitchRate(k, t_hr + 0.03);
   const double rate_after_nominal = PitchRate(nominal_, t_hr + 0.03);
-  fmt::print("pitch rate 30 ms after t_hr: {:.1f} deg/s with the charge, {:.1f} without; "
-             "z at 1.5 s {:.3f} vs {:.3f} m\n",
-             rate_after, rate_after_nominal, k.z.back(), nominal_.z.back());
+  fmt::print(
+      "pitch rate 30 ms after t_hr: {:.1f} deg/s with the charge, {:.1f} without; "
+      "z at 1.5 s {:.3f} vs {:.3f} m\n",
+      rate_after, rate_after_nominal, k.z.back(), nominal_.z.back());
   EXPECT_LT(rate_before, -150.0);  // nose-down rotation at 0-0
   EXPECT_LT(std::abs(rate_after), 0.15 * std::abs(rate_before));
   EXPECT_NEAR(FindTruthEffect("headrest_charge")->default_value, j_stop, 0.1 * j_stop);
@@ -159,8 +159,8 @@ TEST_F(TruthEffectsTest, SeatRollRollsTheSeat) {
     return (d(2, 1) - d(1, 2)) / 2 / kDt * 180 / M_PI;
   };
   const double p_after = roll_rate(run, t_exit + 0.03);
-  fmt::print("seat_roll: rail exit {:.4f} s; roll rate 30 ms later {:.1f} deg/s (nominal {:.1f})\n",
-             t_exit, p_after, roll_rate(nominal, t_exit + 0.03));
+  fmt::print("seat_roll: rail exit {:.4f} s; roll rate 30 ms later {:.1f} deg/s (nominal {:.1f})\n", t_exit,
+             p_after, roll_rate(nominal, t_exit + 0.03));
   EXPECT_LT(p_after, -30.0);  // left wing down
   EXPECT_NEAR(roll_rate(nominal, t_exit + 0.03), 0.0, 1e-6);
 }

@@ -9,11 +9,11 @@
 #include <cstdlib>
 #include <string>
 
-#include "synthetic/truth_effects.h"
 #include "digitised/digitised_csv.h"
 #include "identify/apparent_pose.h"
 #include "model/seat_definition.h"
 #include "model/simulator.h"
+#include "synthetic/truth_effects.h"
 
 int main(int argc, char** argv) {
   using namespace ejectid;
@@ -25,7 +25,8 @@ int main(int argc, char** argv) {
   model::Flight flight;
   flight.altitude_m = 2.6;
   synthetic::Truth truth = synthetic::NominalTruth(seat, flight, 0.0, 500.0);
-  if (std::string(argv[1]) != "none") synthetic::ApplyTruthEffect(*synthetic::FindTruthEffect(argv[1]), std::atof(argv[2]), &truth);
+  if (std::string(argv[1]) != "none")
+    synthetic::ApplyTruthEffect(*synthetic::FindTruthEffect(argv[1]), std::atof(argv[2]), &truth);
   const digitised::Record rec = digitised::ReadDigitised(argv[3]);
   if (!rec.pose) {
     std::fprintf(stderr, "%s: no '# pose:' comment\n", argv[3]);
@@ -44,7 +45,8 @@ int main(int argc, char** argv) {
       if (t[k] < w0 || t[k] >= w0 + 0.2) continue;
       const auto& s = sim.samples[k];
       const auto& m = rec.samples[k];
-      const auto seen = identify::ApparentPose<double>(*rec.pose, m.pose_targets, s.p_WC, s.R_WS, s.theta_rad);
+      const auto seen =
+          identify::ApparentPose<double>(*rec.pose, m.pose_targets, s.p_WC, s.R_WS, s.theta_rad);
       const double own[3] = {s.p_WC(0), s.p_WC(2), s.theta_rad * 180 / M_PI};
       const double app[3] = {seen.x_m, seen.z_m, seen.theta_rad * 180 / M_PI};
       const double meas[3] = {m.x_m, m.z_m, m.theta_deg};
@@ -58,8 +60,9 @@ int main(int argc, char** argv) {
     }
     if (!n) continue;
     auto r = [&](double v, double scale) { return std::sqrt(v / n) * scale; };
-    std::printf("%5.1f-%4.1f %4d   | %12.2f %5.2f %7.3f | %10.2f %5.2f %7.3f | %7.1f %6.0f\n", w0, w0 + 0.2, n,
-                r(a[0], 1e3), r(a[1], 1e3), r(a[2], 1), r(b[0], 1e3), r(b[1], 1e3), r(b[2], 1), roll, y * 1e3);
+    std::printf("%5.1f-%4.1f %4d   | %12.2f %5.2f %7.3f | %10.2f %5.2f %7.3f | %7.1f %6.0f\n", w0, w0 + 0.2,
+                n, r(a[0], 1e3), r(a[1], 1e3), r(a[2], 1), r(b[0], 1e3), r(b[1], 1e3), r(b[2], 1), roll,
+                y * 1e3);
   }
   return 0;
 }

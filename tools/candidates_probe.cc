@@ -35,10 +35,10 @@ int main(int argc, char** argv) {
                                                              synthetic::SyntheticRecord(truth, seed, {}));
   const identify::IdentifyOutcome o = identify::Identify(req);
   const identify::Diagnosis& d = o.diagnosis;
-  printf("mismatch windows %zu severity %.3f\n", d.mismatch.size(),
-         identify::MismatchSeverity(d.mismatch));
+  printf("mismatch windows %zu severity %.3f\n", d.mismatch.size(), identify::MismatchSeverity(d.mismatch));
   for (const auto& c : d.candidates)
     printf("%-17s score %9.1f own %5.1f%% lr %8.1f round %d  %s: %s\n", c.id.c_str(), c.score,
-           100 * c.distinguishable_ratio, c.lr, c.refit_round, identify::DecisionName(c.decision), c.reason.c_str());
+           100 * c.distinguishable_ratio, c.lr, c.refit_round, identify::DecisionName(c.decision),
+           c.reason.c_str());
   printf("%s\n", d.verdict.c_str());
 }

@@ -15,7 +15,9 @@ int main(int argc, char** argv) {
   const int null_seeds = argc > 2 ? std::atoi(argv[2]) : 10;
   const int first = argc > 3 ? std::atoi(argv[3]) : 101;
   tools::SuiteTally tally;
-  std::printf("| truth | seed | expected | named | s | pitch RMS before -> after (deg) |\n|---|---|---|---|---|---|\n");
+  std::printf(
+      "| truth | seed | expected | named | s | pitch RMS before -> after (deg) "
+      "|\n|---|---|---|---|---|---|\n");
   for (const auto& e : synthetic::TruthEffects()) {
     const int n = e.id == "none" ? null_seeds : seeds;
     for (int s = 1; s <= n; ++s) {

@@ -44,7 +44,7 @@ int main(int argc, char** argv) {
   for (const auto& [name, h] : hits)
     std::printf("| %s | %d | %d | %.2f |\n", name.c_str(), h.first, h.second,
                 std::sqrt(sum_z2[name] / h.second));
-  std::printf("\nall determined model parameters: %d of %d intervals cover the truth (%.1f %%)\n",
-              covered, total, 100.0 * covered / std::max(total, 1));
+  std::printf("\nall determined model parameters: %d of %d intervals cover the truth (%.1f %%)\n", covered,
+              total, 100.0 * covered / std::max(total, 1));
   return 0;
 }

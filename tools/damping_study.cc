@@ -95,7 +95,9 @@ int main(int argc, char** argv) {
   const int seeds = std::atoi(argv[1]);
   const std::array<double, 3> slow = identify::kEjectidDigitiserSystematicSd;
   const double tau = identify::kEjectidDigitiserSystematicTauS;
-  std::printf("| scenario | peak pitch rate, rad/s | C_D mean | rms error | mean sigma | rms z | within 15 %% | determined |\n");
+  std::printf(
+      "| scenario | peak pitch rate, rad/s | C_D mean | rms error | mean sigma | rms z | within 15 %% | "
+      "determined |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
   for (int a = 2; a < argc; ++a) {
     Scenario sc = MakeScenario(argv[a]);
@@ -122,7 +124,8 @@ int main(int argc, char** argv) {
       req.diagnose = false;
       const identify::IdentifyOutcome o = identify::Identify(req);
       if (s == 1 && std::getenv("DAMPING_STUDY_VERBOSE")) {
-        for (const auto& d : o.uncertainty.undetermined) std::fprintf(stderr, "  %s: %s\n", argv[a], d.words.c_str());
+        for (const auto& d : o.uncertainty.undetermined)
+          std::fprintf(stderr, "  %s: %s\n", argv[a], d.words.c_str());
         for (std::size_t k = 0; k < o.nominal.free.size(); ++k)
           std::fprintf(stderr, "  %s %g +- %g\n", identify::InfoOf(o.nominal.free[k], 0).name.c_str(),
                        o.nominal.values[o.nominal.free[k]], std::sqrt(o.uncertainty.cov(k, k)));

@@ -15,12 +15,11 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "synthetic/truth_effects.h"
 #include "tools/suite_tally.h"
@@ -46,7 +45,8 @@ struct Case {
 int main(int argc, char** argv) {
   using ejectid::synthetic::TruthEffects;
   if (argc < 2) {
-    std::fprintf(stderr, "usage: film_suite OUT_DIR [SEEDS_PER_EFFECT] [NULL_SEEDS] [FIRST_SEED] [EFFECT,...]\n");
+    std::fprintf(stderr,
+                 "usage: film_suite OUT_DIR [SEEDS_PER_EFFECT] [NULL_SEEDS] [FIRST_SEED] [EFFECT,...]\n");
     return 2;
   }
   const fs::path root = argv[1];
@@ -97,9 +97,11 @@ int main(int argc, char** argv) {
       const auto t0 = std::chrono::steady_clock::now();
       std::string named;
       std::string verdict;
-      if (Run("render --out '" + (dir / "film").string() + "' --seed " + std::to_string(seed) + effect_args, log) != 0) {
+      if (Run("render --out '" + (dir / "film").string() + "' --seed " + std::to_string(seed) + effect_args,
+              log) != 0) {
         named = "render failed";
-      } else if (Run("identify '" + (dir / "film" / "case").string() + "' --out '" + (dir / "run").string() + "'",
+      } else if (Run("identify '" + (dir / "film" / "case").string() + "' --out '" + (dir / "run").string() +
+                         "'",
                      log) != 0) {
         named = "identify failed";
       } else {
@@ -107,7 +109,8 @@ int main(int argc, char** argv) {
         const nlohmann::json r = nlohmann::json::parse(in);
         const nlohmann::json& d = r.at("diagnosis");
         std::set<std::string> got;
-        for (const auto& a : d.value("effects_added", nlohmann::json::array())) got.insert(a.at("id").get<std::string>());
+        for (const auto& a : d.value("effects_added", nlohmann::json::array()))
+          got.insert(a.at("id").get<std::string>());
         if (d.contains("fallback") && !d["fallback"].is_null())
           got.insert(ejectid::synthetic::FallbackLabel(c.truth_ids, d["fallback"].value("t_centre_s", -1.0)));
         if (d.value("outcome", "") == "unexplained") got.insert("unexplained");
@@ -117,8 +120,8 @@ int main(int argc, char** argv) {
       const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const std::string exp = ejectid::synthetic::JoinEffectIds(c.expected);
       tally.Add(exp, named, c.truth_ids.empty());
-      std::printf("| %s | %d | %s | %s | %.0f | %s |\n", truth.c_str(), seed, exp.c_str(), named.c_str(), secs,
-                  verdict.c_str());
+      std::printf("| %s | %d | %s | %s | %.0f | %s |\n", truth.c_str(), seed, exp.c_str(), named.c_str(),
+                  secs, verdict.c_str());
       std::fflush(stdout);
     }
   }

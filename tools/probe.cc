@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <string>
 #include <vector>
+
 #include "identify/diagnose.h"
 #include "synthetic/concealed.h"
 using namespace ejectid;
@@ -25,7 +26,8 @@ int main(int argc, char** argv) {
   identify::Film film = o.film;
   const identify::FitResult& nom = o.nominal;
   const int g = identify::GlobalFromName(pname, 0);
-  printf("nominal cost %.2f n %zu  %s nominal value %.5g\n", nom.cost, film.used.size(), pname.c_str(), nom.values[g]);
+  printf("nominal cost %.2f n %zu  %s nominal value %.5g\n", nom.cost, film.used.size(), pname.c_str(),
+         nom.values[g]);
   identify::FitOptions opt;
   opt.reestimate_noise = false;
   opt.max_iterations = 80;

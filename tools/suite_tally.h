@@ -30,8 +30,9 @@ class SuiteTally {
       for (const auto& [named, count] : row) std::printf(" %s x%d", named.c_str(), count);
       std::printf("\n");
     }
-    std::printf("\nright effect named: %d of %d concealed cases (%.0f %%); false alarms: %d of %d null cases\n",
-                right_, concealed_, concealed_ ? 100.0 * right_ / concealed_ : 0.0, false_alarms_, nulls_);
+    std::printf(
+        "\nright effect named: %d of %d concealed cases (%.0f %%); false alarms: %d of %d null cases\n",
+        right_, concealed_, concealed_ ? 100.0 * right_ / concealed_ : 0.0, false_alarms_, nulls_);
   }
 
  private:

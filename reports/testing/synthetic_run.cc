@@ -1,5 +1,7 @@
 #include "reports/testing/synthetic_run.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -7,8 +9,6 @@
 #include <map>
 #include <random>
 #include <stdexcept>
-
-#include <fmt/format.h>
 
 #include "common/units.h"
 #include "run_folder/run_folder.h"
@@ -100,15 +100,15 @@ std::string TrajectoryCsv(const std::vector<Point>& points) {
   for (size_t i = 0; i < points.size(); ++i) {
     const Point& p = points[i];
     const Point& q = points[std::min(i + 1, points.size() - 1)];
-    s += fmt::format("{:.3f},{},{:.5f},0,{:.5f},{:.4f},0,0,{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f}\n",
-                     p.t, p.phase, p.x, p.z, p.theta, (q.x - p.x) / kDt_s, (q.z - p.z) / kDt_s,
-                     p.nx, p.nz, p.fin, p.dri);
+    s += fmt::format("{:.3f},{},{:.5f},0,{:.5f},{:.4f},0,0,{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f}\n", p.t,
+                     p.phase, p.x, p.z, p.theta, (q.x - p.x) / kDt_s, (q.z - p.z) / kDt_s, p.nx, p.nz, p.fin,
+                     p.dri);
   }
   return s;
 }
 
 run_folder::ParameterEstimate Param(const std::string& name, double value, double sigma,
-                                   const std::string& unit, double nominal, bool determined = true) {
+                                    const std::string& unit, double nominal, bool determined = true) {
   run_folder::ParameterEstimate p;
   p.name = name;
   p.value = value;
@@ -144,8 +144,7 @@ void FillFitAndDiagnosis(run_folder::RunReport& r, int n_obs) {
   r.converged = true;
   r.n_obs = n_obs;
   r.rms = {{"x_m", 0.021}, {"z_m", 0.034}, {"theta_deg", 1.9}};
-  r.parameters = {Param("T_I_N", 27480.0, 310.0, "N", 27150.0),
-                  Param("T_II_N", 19850.0, 420.0, "N", 20400.0),
+  r.parameters = {Param("T_I_N", 27480.0, 310.0, "N", 27150.0), Param("T_II_N", 19850.0, 420.0, "N", 20400.0),
                   Param("CdS_m2", 0.412, 0.021, "m2", 0.45),
                   Param("Iy_kgm2", 21.0, 9.5, "kg m2", 18.5, false),
                   Param("Cm_q", -4.1, 2.2, "1/rad", -3.0, false)};
@@ -171,7 +170,9 @@ void FillFitAndDiagnosis(run_folder::RunReport& r, int n_obs) {
   r.priors = std::vector<run_folder::PriorCheck>{{"T_I_N", 26000.0, 500.0, "N", 27480.0, 310.0, 3.4}};
   for (auto& p : r.parameters) p.at_bound = run_folder::Bound::kNone;
   r.parameters.back().at_bound = run_folder::Bound::kUpper;  // Cm_q stopped at its bound
-  r.trace = run_folder::Trace{"ejectid 0.1", "0123456789ab", "ejectid identify case --out run",
+  r.trace = run_folder::Trace{"ejectid 0.1",
+                              "0123456789ab",
+                              "ejectid identify case --out run",
                               "2026-01-01T00:00:00Z",
                               {{"case.yaml (synthetic-ground-01)", "case/case.yaml",
                                 "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"}}};
@@ -202,15 +203,14 @@ void FillFitAndDiagnosis(run_folder::RunReport& r, int n_obs) {
   headrest.rms_after = {{"x_m", 0.014}, {"z_m", 0.016}, {"theta_deg", 0.36}};
   headrest.delta_bic = -850.0;
   r.effects_added = {headrest};
-  r.candidates = {
-      Candidate("headrest_impulse", "pitch impulse at headrest release", -850.0, 1e-12, true,
-                "added", "explains the pitch window; ΔBIC −850"),
-      Candidate("drogue_early", "drogue chute opens before schedule", -12.0, 0.21, true,
-                "not significant", "improvement within noise"),
-      Candidate("cg_shift", "centre of mass further forward", -610.0, 1e-6, false,
-                "indistinguishable", "same pitch signature as headrest_impulse over this film"),
-      Candidate("rocket_misalignment", "rocket thrust line tilted", 35.0, 0.9, true, "rejected",
-                "makes x worse during the burn")};
+  r.candidates = {Candidate("headrest_impulse", "pitch impulse at headrest release", -850.0, 1e-12, true,
+                            "added", "explains the pitch window; ΔBIC −850"),
+                  Candidate("drogue_early", "drogue chute opens before schedule", -12.0, 0.21, true,
+                            "not significant", "improvement within noise"),
+                  Candidate("cg_shift", "centre of mass further forward", -610.0, 1e-6, false,
+                            "indistinguishable", "same pitch signature as headrest_impulse over this film"),
+                  Candidate("rocket_misalignment", "rocket thrust line tilted", 35.0, 0.9, true, "rejected",
+                            "makes x worse during the burn")};
   run_folder::Fallback fallback;
   fallback.description = "a constant extra lift after drogue deploy";
   fallback.axis = "z";
@@ -349,8 +349,14 @@ void WriteSyntheticRun(const fs::path& dir, const SyntheticRunOptions& options) 
   std::vector<Sample> film;
   for (size_t i = 0; i < truth.size(); i += 5) {
     const Point& p = truth[i];
-    Sample s{i, 0, 0, 0, 0.012 + 0.0015 * std::abs(p.z), 0.012 + 0.0015 * std::abs(p.z),
-             0.35, p.t > 0.2 && p.t < 0.23};
+    Sample s{i,
+             0,
+             0,
+             0,
+             0.012 + 0.0015 * std::abs(p.z),
+             0.012 + 0.0015 * std::abs(p.z),
+             0.35,
+             p.t > 0.2 && p.t < 0.23};
     s.x = p.x + s.sx * unit_normal(rng);
     s.z = p.z + s.sz * unit_normal(rng);
     s.theta = p.theta + s.stheta * unit_normal(rng);
@@ -360,9 +366,8 @@ void WriteSyntheticRun(const fs::path& dir, const SyntheticRunOptions& options) 
       "# ejectid-digitised/1\n# case: synthetic-ground-01\n"
       "t_s,x_m,z_m,theta_deg,sigma_x_m,sigma_z_m,sigma_theta_deg,status\n";
   for (const auto& s : film)
-    digitised += fmt::format("{:.3f},{:.4f},{:.4f},{:.3f},{:.4f},{:.4f},{:.3f},{}\n",
-                             truth[s.i].t, s.x, s.z, s.theta, s.sx, s.sz, s.stheta,
-                             s.suspect ? "suspect" : "ok");
+    digitised += fmt::format("{:.3f},{:.4f},{:.4f},{:.3f},{:.4f},{:.4f},{:.3f},{}\n", truth[s.i].t, s.x, s.z,
+                             s.theta, s.sx, s.sz, s.stheta, s.suspect ? "suspect" : "ok");
   WriteText(dir / "digitised.csv", digitised);
 
   std::vector<run_folder::ResidualRow> residuals;
@@ -392,14 +397,17 @@ void WriteSyntheticRun(const fs::path& dir, const SyntheticRunOptions& options) 
     return;
   }
   FillFitAndDiagnosis(report, static_cast<int>(film.size() * 3));
-  const std::vector<std::pair<std::string, double>> events = {
-      {"catapult_ignition", 0.0}, {"rail_exit", kRailExit_s},       {"rocket_ignition", 0.175},
-      {"stabiliser_deploy", 0.35}, {"rocket_burnout", kRocketBurnout_s},
-      {"headrest_release", kHeadrestOnset_s}, {"drogue_deploy", 1.05}};
+  const std::vector<run_folder::Event> events = {{"catapult_ignition", 0.0},
+                                                              {"rail_exit", kRailExit_s},
+                                                              {"rocket_ignition", 0.175},
+                                                              {"stabiliser_deploy", 0.35},
+                                                              {"rocket_burnout", kRocketBurnout_s},
+                                                              {"headrest_release", kHeadrestOnset_s},
+                                                              {"drogue_deploy", 1.05}};
   std::string events_csv = "event,t_s\n";
-  for (const auto& [name, t] : events) {
-    report.events.push_back({name, t});
-    events_csv += fmt::format("{},{:.4f}\n", name, t);
+  for (const run_folder::Event& e : events) {
+    report.events.push_back(e);
+    events_csv += fmt::format("{},{:.4f}\n", e.event, e.t_s);
   }
   WriteText(dir / "events.csv", events_csv);
   double peak_nz = 0, peak_nx = 0, peak_dri = 0, fin_min = 1e9, fin_t = 0;
@@ -454,10 +462,10 @@ std::vector<EnvelopeCondition> WriteSyntheticEnvelope(const fs::path& dir) {
         const double nz = std::sqrt(ax * ax + ay * ay + (az + kG) * (az + kG)) / kG;
         // The fin sits 7.5 m aft and 1.8 m up in the aircraft, which flies on at `speed`.
         const double fin = std::hypot(x - speed * t + 7.5, y, z - 1.8);
-        csv += fmt::format("{:.3f},{},{:.4f},{:.4f},{:.4f},{:.3f},{:.1f},0,{:.3f},{:.3f},0,{:.3f},"
-                           "{:.3f},{:.3f}\n",
-                           t, t < 0.2 ? "rocket" : "ballistic", x, y, z, theta, bank, vx, vz, nz,
-                           fin, nz * 0.9);
+        csv += fmt::format(
+            "{:.3f},{},{:.4f},{:.4f},{:.4f},{:.3f},{:.1f},0,{:.3f},{:.3f},0,{:.3f},"
+            "{:.3f},{:.3f}\n",
+            t, t < 0.2 ? "rocket" : "ballistic", x, y, z, theta, bank, vx, vz, nz, fin, nz * 0.9);
         if (i % 20 == 0) bands[i].push_back({x - speed * t, z, theta});
         theta -= (20.0 + 0.1 * speed) * kDt_s;
         vx += ax * kDt_s, vy += ay * kDt_s, vz += az * kDt_s;
@@ -480,8 +488,8 @@ std::vector<EnvelopeCondition> WriteSyntheticEnvelope(const fs::path& dir) {
       for (const auto& s : values) v.push_back(s[q]);
       std::sort(v.begin(), v.end());
       auto pct = [&](double p) { return v[static_cast<size_t>(std::lround(p * (v.size() - 1)))]; };
-      csv += fmt::format("{:.3f},{},{:.4f},{:.4f},{:.4f}\n", step * kDt_s, names[q], pct(0.05),
-                         pct(0.5), pct(0.95));
+      csv += fmt::format("{:.3f},{},{:.4f},{:.4f},{:.4f}\n", step * kDt_s, names[q], pct(0.05), pct(0.5),
+                         pct(0.95));
     }
   WriteText(dir / "bands.csv", csv);
   return conditions;

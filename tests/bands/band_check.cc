@@ -65,8 +65,7 @@ Series ReadTruth(const std::string& file) {
   if (!in) throw InputError(file, "cannot open");
   std::string line;
   std::getline(in, line);
-  if (line != "frame,t_s,x_m,z_m,theta_deg")
-    throw InputError(file, "unexpected header '" + line + "'");
+  if (line != "frame,t_s,x_m,z_m,theta_deg") throw InputError(file, "unexpected header '" + line + "'");
   Series s;
   double prev = -1e9;
   while (std::getline(in, line)) {
@@ -148,19 +147,17 @@ int main(int argc, char** argv) {
     for (int c = 0; c < 3; ++c) {
       const testing::Count a = testing::CountInside(bands, quantity[c], in_span.t, in_span.v[c]);
       const testing::Count b = testing::CountInside(bands, quantity[c], beyond.t, beyond.v[c]);
-      const std::vector<double> u =
-          testing::Standardised(bands, quantity[c], in_span.t, in_span.v[c]);
+      const std::vector<double> u = testing::Standardised(bands, quantity[c], in_span.t, in_span.v[c]);
       std::vector<double> au;
       for (double x : u) au.push_back(std::abs(x));
       std::sort(au.begin(), au.end());
       const double median_u = au.empty() ? NAN : au[au.size() / 2];
       const testing::Count p = testing::CountInside(bands, quantity[c], film.t, film.v[c]);
-      const testing::Count q = testing::CountInsidePredictive(bands, quantity[c], film.t, film.v[c],
-                                                              sigma[c], 0.0);
-      std::printf(
-          "| %s | %d/%d (%.1f %%) | %d/%d (%.1f %%) | %.2f | %d/%d (%.1f %%) | %d/%d (%.1f %%) |\n",
-          name[c], a.inside, a.total, 100 * a.Fraction(), b.inside, b.total, 100 * b.Fraction(),
-          median_u, p.inside, p.total, 100 * p.Fraction(), q.inside, q.total, 100 * q.Fraction());
+      const testing::Count q =
+          testing::CountInsidePredictive(bands, quantity[c], film.t, film.v[c], sigma[c], 0.0);
+      std::printf("| %s | %d/%d (%.1f %%) | %d/%d (%.1f %%) | %.2f | %d/%d (%.1f %%) | %d/%d (%.1f %%) |\n",
+                  name[c], a.inside, a.total, 100 * a.Fraction(), b.inside, b.total, 100 * b.Fraction(),
+                  median_u, p.inside, p.total, 100 * p.Fraction(), q.inside, q.total, 100 * q.Fraction());
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "band_check: %s\n", e.what());

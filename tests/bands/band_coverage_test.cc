@@ -34,8 +34,8 @@
 #include "identify/fit.h"
 #include "model/bands.h"
 #include "model/fitted_params.h"
-#include "tests/bands/coverage.h"
 #include "synthetic/concealed.h"
+#include "tests/bands/coverage.h"
 
 namespace ejectid::testing {
 namespace {
@@ -106,8 +106,8 @@ SeedOutcome RunSeed(unsigned seed) {
       "bands", seat, flight, 0.0, synthetic::SyntheticRecord(truth, 3000 + seed, synthetic::Noise{}));
   req.diagnose = false;
   const identify::IdentifyOutcome o = identify::Identify(req);
-  const fs::path dir = fs::temp_directory_path() /
-                       ("ejectid_bands_" + std::to_string(getpid()) + "_" + std::to_string(seed));
+  const fs::path dir =
+      fs::temp_directory_path() / ("ejectid_bands_" + std::to_string(getpid()) + "_" + std::to_string(seed));
   fs::create_directories(dir);
   identify::WriteRunFolder(req, o, dir);
   const model::FittedParams fitted = model::ReadFittedParams(dir / "fitted.json");
@@ -143,8 +143,8 @@ SeedOutcome RunSeed(unsigned seed) {
     // frame tilt and z scale: measured x = x + dx + tilt z, z = z (1 + s) + dz).
     const identify::FilmNuisances& f = o.nominal.values.film;
     const double z_model = (m.z_m - f[identify::kFilmZOffset]) / (1 + f[identify::kFilmZScale]);
-    const double meas[3] = {m.x_m - f[identify::kFilmXOffset] - f[identify::kFilmFrameTilt] * z_model, z_model,
-                            m.theta_deg - f[identify::kFilmThetaBias]};
+    const double meas[3] = {m.x_m - f[identify::kFilmXOffset] - f[identify::kFilmFrameTilt] * z_model,
+                            z_model, m.theta_deg - f[identify::kFilmThetaBias]};
     const double sig[3] = {m.sigma_x_m, m.sigma_z_m, m.sigma_theta_deg};
     for (int c = 0; c < 3; ++c) {
       ms[c].push_back(meas[c]);
@@ -173,14 +173,12 @@ TEST(BandCoverage, ParameterBandsHoldTheTruthAndPredictiveBandsTheSamples) {
     const SeedOutcome o = RunSeed(s);
     std::printf("[ seed %2d ] truth in band at the check times:", s);
     for (int c = 0; c < 3; ++c)
-      std::printf(" %s %d/%d", kChannel[c], o.truth_at_checks[c].inside,
-                  o.truth_at_checks[c].total);
+      std::printf(" %s %d/%d", kChannel[c], o.truth_at_checks[c].inside, o.truth_at_checks[c].total);
     std::printf("; at every time:");
     for (int c = 0; c < 3; ++c) std::printf(" %s %.2f", kChannel[c], o.truth_all[c].Fraction());
     std::printf("; samples in parameter / predictive band:");
     for (int c = 0; c < 3; ++c)
-      std::printf(" %s %.2f/%.3f", kChannel[c], o.samples_param[c].Fraction(),
-                  o.samples_pred[c].Fraction());
+      std::printf(" %s %.2f/%.3f", kChannel[c], o.samples_param[c].Fraction(), o.samples_pred[c].Fraction());
     std::printf("\n");
     for (int c = 0; c < 3; ++c) {
       ASSERT_EQ(o.truth_at_checks[c].total, 3) << "no band at a check time";
@@ -195,9 +193,9 @@ TEST(BandCoverage, ParameterBandsHoldTheTruthAndPredictiveBandsTheSamples) {
   std::printf(
       "[ truth ] in the 5-95 %% band at %.1f, %.1f, %.1f s: %d of %d (%.1f %%; range for "
       "one trial a seed: %.0f-%.0f %%); at every time: x %.1f %%, z %.1f %%, pitch %.1f %%\n",
-      kCheckTimes[0], kCheckTimes[1], kCheckTimes[2], checks.inside, checks.total,
-      100 * checks.Fraction(), 100.0 * lo / kSeeds, 100.0 * hi / kSeeds, 100 * all[0].Fraction(),
-      100 * all[1].Fraction(), 100 * all[2].Fraction());
+      kCheckTimes[0], kCheckTimes[1], kCheckTimes[2], checks.inside, checks.total, 100 * checks.Fraction(),
+      100.0 * lo / kSeeds, 100.0 * hi / kSeeds, 100 * all[0].Fraction(), 100 * all[1].Fraction(),
+      100 * all[2].Fraction());
   EXPECT_GE(checks.Fraction(), double(lo) / kSeeds);
   EXPECT_LE(checks.Fraction(), double(hi) / kSeeds);
   for (int c = 0; c < 3; ++c) {
@@ -209,8 +207,8 @@ TEST(BandCoverage, ParameterBandsHoldTheTruthAndPredictiveBandsTheSamples) {
     std::printf(
         "[ samples ] %s: in the parameter band %.1f %%, in the predictive band %d of %d "
         "(%.2f %%; binomial range %.2f-%.2f %%)\n",
-        kChannel[c], 100 * param[c].Fraction(), pred[c].inside, pred[c].total,
-        100 * pred[c].Fraction(), 100.0 * plo / pred[c].total, 100.0 * phi / pred[c].total);
+        kChannel[c], 100 * param[c].Fraction(), pred[c].inside, pred[c].total, 100 * pred[c].Fraction(),
+        100.0 * plo / pred[c].total, 100.0 * phi / pred[c].total);
     // Parameter-only: the noise (5 mm, 0.3 deg) is far wider than the band.
     EXPECT_LT(param[c].Fraction(), 0.5) << kChannel[c];
     EXPECT_GE(pred[c].inside, plo) << kChannel[c];

@@ -21,8 +21,7 @@ Count CountInside(const model::Bands& bands, int quantity, const std::vector<dou
 }
 
 Count CountInsidePredictive(const model::Bands& bands, int quantity, const std::vector<double>& t,
-                            const std::vector<double>& v, const std::vector<double>& sigma,
-                            double offset) {
+                            const std::vector<double>& v, const std::vector<double>& sigma, double offset) {
   Count c;
   for (std::size_t i = 0; i < t.size(); ++i) {
     const auto b = bands.At(quantity, t[i]);
@@ -34,8 +33,8 @@ Count CountInsidePredictive(const model::Bands& bands, int quantity, const std::
   return c;
 }
 
-std::vector<double> Standardised(const model::Bands& bands, int quantity,
-                                 const std::vector<double>& t, const std::vector<double>& v) {
+std::vector<double> Standardised(const model::Bands& bands, int quantity, const std::vector<double>& t,
+                                 const std::vector<double>& v) {
   std::vector<double> u;
   for (std::size_t i = 0; i < t.size(); ++i) {
     const auto b = bands.At(quantity, t[i]);

@@ -30,14 +30,13 @@ Count CountInside(const model::Bands& bands, int quantity, const std::vector<dou
 // half-widths in quadrature: p50 + offset +- sqrt(((p95 - p05) / 2)^2 +
 // (1.645 sigma)^2). Exact for a Gaussian parameter band.
 Count CountInsidePredictive(const model::Bands& bands, int quantity, const std::vector<double>& t,
-                            const std::vector<double>& v, const std::vector<double>& sigma,
-                            double offset);
+                            const std::vector<double>& v, const std::vector<double>& sigma, double offset);
 
 // The true value's error from the band's median in units of the band's
 // implied standard deviation, (p95 - p05) / (2 * 1.645): ~N(0, 1) at any
 // one instant when the band is honest. Same points as CountInside, less
 // those where the band has no width (at ignition every draw agrees).
-std::vector<double> Standardised(const model::Bands& bands, int quantity,
-                                 const std::vector<double>& t, const std::vector<double>& v);
+std::vector<double> Standardised(const model::Bands& bands, int quantity, const std::vector<double>& t,
+                                 const std::vector<double>& v);
 
 }  // namespace ejectid::testing

@@ -60,13 +60,12 @@ std::map<std::string, double> WidthsAt(const fs::path& bands, double t) {
 TEST(SimulateBands, WritesOrderedBandsThatWidenWithTheCovariance) {
   const fs::path d = TempDir("widen");
   const std::string common = " --samples 20 --t-end 0.6 --dt 0.01 --out ";
-  ASSERT_EQ(RunEjectid("simulate --params " + WriteFitted(d, 100.0).string() + common +
-                       (d / "narrow").string()),
-            0);
+  ASSERT_EQ(
+      RunEjectid("simulate --params " + WriteFitted(d, 100.0).string() + common + (d / "narrow").string()),
+      0);
   fs::remove(d / "fitted.json");
-  ASSERT_EQ(RunEjectid("simulate --params " + WriteFitted(d, 400.0).string() + common +
-                       (d / "wide").string()),
-            0);
+  ASSERT_EQ(
+      RunEjectid("simulate --params " + WriteFitted(d, 400.0).string() + common + (d / "wide").string()), 0);
   const auto narrow = WidthsAt(d / "narrow" / "bands.csv", 0.5);
   const auto wide = WidthsAt(d / "wide" / "bands.csv", 0.5);
   for (const char* q : {"x_m", "z_m", "theta_deg", "nx_g", "nz_g", "fin_distance_m"}) {

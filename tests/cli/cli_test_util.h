@@ -18,10 +18,9 @@ namespace ejectid::testing {
 inline int RunEjectid(const std::string& args, std::string* err = nullptr) {
   namespace fs = std::filesystem;
   const char* bin = std::getenv("EJECTID_BIN");
-  const fs::path err_file =
-      fs::temp_directory_path() / ("ejectid_cli_stderr_" + std::to_string(getpid()));
-  const std::string cmd = std::string(bin ? bin : "ejectid") + " " + args + " >/dev/null 2>" +
-                          err_file.string();
+  const fs::path err_file = fs::temp_directory_path() / ("ejectid_cli_stderr_" + std::to_string(getpid()));
+  const std::string cmd =
+      std::string(bin ? bin : "ejectid") + " " + args + " >/dev/null 2>" + err_file.string();
   const int status = std::system(cmd.c_str());
   if (err) {
     std::ifstream in(err_file);
@@ -35,7 +34,8 @@ inline int RunEjectid(const std::string& args, std::string* err = nullptr) {
 
 inline std::string ZeroZeroFlight(const std::string& wind = "0.0") {
   return "{speed_mps: 0.0, alpha_deg: 0.0, pitch_deg: 0.0, bank_deg: 0.0, altitude_m: 2.6, "
-         "wind_mps: " + wind + "}";
+         "wind_mps: " +
+         wind + "}";
 }
 
 // The whole of a text file ("" when it cannot be read).
@@ -51,8 +51,7 @@ inline std::string ReadText(const std::filesystem::path& file) {
 inline std::filesystem::path CaseFolder(const std::string& name, const std::string& flight,
                                         const std::string& seat = "k36dm") {
   namespace fs = std::filesystem;
-  const fs::path d =
-      fs::temp_directory_path() / ("ejectid_cli_" + name + "_" + std::to_string(getpid()));
+  const fs::path d = fs::temp_directory_path() / ("ejectid_cli_" + name + "_" + std::to_string(getpid()));
   fs::remove_all(d);
   fs::create_directories(d);
   std::ofstream(d / "case.yaml") << "format: ejectid-case/1\nid: " << name << "\nseat: " << seat << R"(

@@ -2,7 +2,6 @@
 // executable (EJECTID_BIN): outputs written, bad input refused with exit 2.
 
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <algorithm>
@@ -10,12 +9,11 @@
 #include <fstream>
 #include <initializer_list>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "tests/cli/cli_test_util.h"
 
@@ -98,13 +96,16 @@ TEST(Identify, BadDigitisedInputExitsTwo) {
   const fs::path out = c / "out";
   WriteCsv(c / "text.csv", "0.000,0.0,0.0,sixteen,0.01,0.01,0.3,ok\n");
   EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "text.csv").string() +
-                       " --force --out " + out.string()), 2);
+                       " --force --out " + out.string()),
+            2);
   WriteCsv(c / "order.csv", "0.002,0,0,16,0.01,0.01,0.3,ok\n0.001,0,0,16,0.01,0.01,0.3,ok\n");
   EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "order.csv").string() +
-                       " --force --out " + out.string()), 2);
+                       " --force --out " + out.string()),
+            2);
   WriteCsv(c / "empty.csv", "");
   EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "empty.csv").string() +
-                       " --force --out " + out.string()), 2);
+                       " --force --out " + out.string()),
+            2);
   EXPECT_FALSE(fs::exists(out / "report.json"));
   fs::remove_all(c);
 }
@@ -124,7 +125,8 @@ TEST(Digitise, BadTimestampsExitTwoNamingFileAndLine) {
   std::ofstream(c / "frames" / "000000.png") << "not decoded";
   const std::string stamps = (c / "timestamps.csv").string();
   // --quiet: no progress lines, so the error is all of stderr.
-  const std::string cmd = "digitise " + c.string() + " --quiet --no-overlay --force --out " + (c / "out").string();
+  const std::string cmd =
+      "digitise " + c.string() + " --quiet --no-overlay --force --out " + (c / "out").string();
   const struct {
     std::string text, message;
   } cases[] = {
@@ -156,8 +158,8 @@ void ExpectEachValueRefused(const std::string& case_name, const std::string& opt
   WriteCsv(c / "ok.csv", rows);
   for (const char* bad : values) {
     std::string err;
-    EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "ok.csv").string() + " " + extra + " " +
-                             option + " " + bad + " --force --out " + (c / "out").string(),
+    EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "ok.csv").string() + " " + extra +
+                             " " + option + " " + bad + " --force --out " + (c / "out").string(),
                          &err),
               2)
         << option << " " << bad;
@@ -208,8 +210,8 @@ TEST(Identify, FreeChuteLawAndASeatToleranceAreFittedUnderPriors) {
   WriteSmallCsv(c / "rest.csv");
   auto priors_of = [&](const std::string& options) {
     std::string err;
-    EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "rest.csv").string() + " " + options +
-                             " --no-diagnose --force --out " + (c / "out").string(),
+    EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "rest.csv").string() + " " +
+                             options + " --no-diagnose --force --out " + (c / "out").string(),
                          &err),
               0)
         << err;
@@ -239,18 +241,18 @@ TEST(Identify, UnknownFreeParameterExitsTwo) {
 
 TEST(Identify, BadSystematicErrorExitsTwoNamingTheOption) {
   ExpectEachValueRefused("idsys", "--systematic",
-                         {"0.001,0.001,0.02", "-0.001,0.001,0.02,0.1", "0.001,0.001,0.02,0", "0.001,x,0.02,0.1",
-                          "nan,0.001,0.02,0.1", "5,0.001,0.02,0.1"});
+                         {"0.001,0.001,0.02", "-0.001,0.001,0.02,0.1", "0.001,0.001,0.02,0",
+                          "0.001,x,0.02,0.1", "nan,0.001,0.02,0.1", "5,0.001,0.02,0.1"});
 }
 
 // --prior NAME=MEAN+-SD: a malformed one, an unknown name, a parameter not
 // free, a mean out of its bounds or an sd that is not positive.
 TEST(Identify, BadPriorExitsTwoNamingTheOption) {
-  ExpectEachValueRefused("idprior", "--prior",
-                         {"T_I_N", "T_I_N=27000", "T_I_N=abc+-5", "T_I_N=27000+-0", "T_I_N=27000+--5",
-                          "T_I_N=27000+-5x", "T_I_N=27000+-nan", "warp_factor=1+-1", "T_I_N=-5+-1",
-                          "eff_rail_friction=0+-0.1"},
-                         "--no-diagnose");
+  ExpectEachValueRefused(
+      "idprior", "--prior",
+      {"T_I_N", "T_I_N=27000", "T_I_N=abc+-5", "T_I_N=27000+-0", "T_I_N=27000+--5", "T_I_N=27000+-5x",
+       "T_I_N=27000+-nan", "warp_factor=1+-1", "T_I_N=-5+-1", "eff_rail_friction=0+-0.1"},
+      "--no-diagnose");
 }
 
 // identify on a record that sees neither free parameter (a seat at rest for
@@ -278,7 +280,8 @@ TEST(Identify, FittedJsonOfAnUndeterminedFitSimulates) {
   const std::string params = " --params " + (c / "out" / "fitted.json").string();
   ASSERT_EQ(RunEjectid("simulate --t-end 0.5" + params + " --out " + (c / "sim").string(), &err), 0) << err;
   EXPECT_EQ(CountLines(c / "sim" / "trajectory.csv"), 502);
-  EXPECT_EQ(RunEjectid("simulate --t-end 0.5 --samples 5" + params + " --out " + (c / "bands").string(), &err), 2);
+  EXPECT_EQ(
+      RunEjectid("simulate --t-end 0.5 --samples 5" + params + " --out " + (c / "bands").string(), &err), 2);
   EXPECT_NE(err.find("fitted.json: covariance: empty: the film determined none of the free parameters "
                      "(undetermined: T_I_N, eff_chute_drag)"),
             std::string::npos)
@@ -300,7 +303,8 @@ TEST(Digitise, AFrameDroppedEarlyOnTheRailsIsFound) {
   ASSERT_EQ(RunEjectid("render --out " + d.string() + " --seed 211 --duration 0.2"), 0);
   const std::string truth = ReadText(d / "truth" / "film.json");
   ASSERT_NE(truth.find("\"after_frame\": 23,"), std::string::npos) << "the render's drops moved";
-  ASSERT_EQ(RunEjectid("digitise " + (d / "case").string() + " --no-overlay --out " + (d / "out").string()), 0);
+  ASSERT_EQ(RunEjectid("digitise " + (d / "case").string() + " --no-overlay --out " + (d / "out").string()),
+            0);
   const std::string qa = ReadText(d / "out" / "qa.txt");
   EXPECT_NE(qa.find("dropped frames after: 1 23\n"), std::string::npos) << qa;
   fs::remove_all(d);

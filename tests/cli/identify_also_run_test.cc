@@ -11,11 +11,10 @@
 #include <fstream>
 #include <iomanip>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "tests/cli/cli_test_util.h"
 
@@ -33,12 +32,11 @@ std::vector<std::string> Split(const std::string& line) {
 
 // `simulate --case` of the case, sampled every 2 ms, as a digitised CSV with
 // x, z 5 mm and pitch 0.3 deg of noise; film time = model time - offset.
-void DigitisedFromSimulation(const fs::path& case_dir, double offset_s, unsigned seed,
-                             const fs::path& csv) {
+void DigitisedFromSimulation(const fs::path& case_dir, double offset_s, unsigned seed, const fs::path& csv) {
   const fs::path sim = case_dir / "sim";
-  ASSERT_EQ(RunEjectid("simulate --case " + case_dir.string() + " --t-end 1.5 --dt 0.002 --out " +
-                       sim.string()),
-            0);
+  ASSERT_EQ(
+      RunEjectid("simulate --case " + case_dir.string() + " --t-end 1.5 --dt 0.002 --out " + sim.string()),
+      0);
   std::ifstream in(sim / "trajectory.csv");
   std::string line;
   std::getline(in, line);
@@ -54,9 +52,8 @@ void DigitisedFromSimulation(const fs::path& case_dir, double offset_s, unsigned
   while (std::getline(in, line)) {
     const auto f = Split(line);
     out << std::setprecision(10) << std::stod(f[col["t_s"]]) - offset_s << ","
-        << std::stod(f[col["x_m"]]) + 0.005 * n01(rng) << ","
-        << std::stod(f[col["z_m"]]) + 0.005 * n01(rng) << ","
-        << std::stod(f[col["theta_deg"]]) + 0.3 * n01(rng) << ",0.005,0.005,0.3,ok\n";
+        << std::stod(f[col["x_m"]]) + 0.005 * n01(rng) << "," << std::stod(f[col["z_m"]]) + 0.005 * n01(rng)
+        << "," << std::stod(f[col["theta_deg"]]) + 0.3 * n01(rng) << ",0.005,0.005,0.3,ok\n";
     ++rows;
   }
   ASSERT_GT(rows, 700);
@@ -64,20 +61,20 @@ void DigitisedFromSimulation(const fs::path& case_dir, double offset_s, unsigned
 
 TEST(IdentifyAlsoRun, JointRunFolderHoldsEveryFilm) {
   const fs::path a = CaseFolder("joint_a", ZeroZeroFlight());
-  const fs::path b = CaseFolder(
-      "joint_b",
-      "{speed_mps: 100.0, alpha_deg: 10.0, pitch_deg: 10.0, bank_deg: 0.0, altitude_m: 200.0, "
-      "wind_mps: 3.0}");
+  const fs::path b =
+      CaseFolder("joint_b",
+                 "{speed_mps: 100.0, alpha_deg: 10.0, pitch_deg: 10.0, bank_deg: 0.0, altitude_m: 200.0, "
+                 "wind_mps: 3.0}");
   DigitisedFromSimulation(a, 0.0, 1, a / "run.csv");
   DigitisedFromSimulation(b, 0.004, 2, b / "run.csv");
   const fs::path out = a / "out";
   std::string err;
-  ASSERT_EQ(RunEjectid("identify " + a.string() + " --digitised " + (a / "run.csv").string() +
-                           " --also " + b.string() + " --also-digitised " +
-                           (b / "run.csv").string() +
+  ASSERT_EQ(RunEjectid("identify " + a.string() + " --digitised " + (a / "run.csv").string() + " --also " +
+                           b.string() + " --also-digitised " + (b / "run.csv").string() +
                            " --free T_I_N,t_I_s,T_II_0_N,T_II_1_N,T_II_2_N,T_II_3_N,T_II_4_N,C_D,"
                            "CA_scale,film_x_offset_m,film_z_offset_m,film_theta_bias_deg,"
-                           "film_time_offset_s[1] --no-diagnose --out " + out.string(),
+                           "film_time_offset_s[1] --no-diagnose --out " +
+                           out.string(),
                        &err),
             0)
       << err;
@@ -99,8 +96,8 @@ TEST(IdentifyAlsoRun, JointRunFolderHoldsEveryFilm) {
   EXPECT_TRUE(fs::exists(out / "films" / "1" / "residuals.csv"));
   EXPECT_TRUE(fs::exists(out / "films" / "1" / "trajectory_final.csv"));
   // The identified seat runs forward at the second case's condition.
-  EXPECT_EQ(RunEjectid("simulate --params " + (out / "fitted.json").string() + " --case " +
-                       b.string() + " --t-end 1 --out " + (b / "forward").string()),
+  EXPECT_EQ(RunEjectid("simulate --params " + (out / "fitted.json").string() + " --case " + b.string() +
+                       " --t-end 1 --out " + (b / "forward").string()),
             0);
   fs::remove_all(a);
   fs::remove_all(b);

@@ -20,8 +20,8 @@ TEST(IdentifyAlso, BadDirectoryExitsTwoNamingIt) {
   const fs::path out = c / "out";
   const std::string missing = (c / "no_such_case").string();
   std::string err;
-  EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "ok.csv").string() +
-                           " --also " + missing + " --out " + out.string(),
+  EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "ok.csv").string() + " --also " +
+                           missing + " --out " + out.string(),
                        &err),
             2);
   EXPECT_NE(err.find(missing), std::string::npos) << err;
@@ -32,8 +32,8 @@ TEST(IdentifyAlso, BadDirectoryExitsTwoNamingIt) {
   const fs::path empty = c / "empty";
   fs::create_directories(empty);
   for (const std::string& bad : {missing, empty.string()}) {
-    EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "ok.csv").string() +
-                             " --also " + c.string() + " --also " + bad + " --out " + out.string(),
+    EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "ok.csv").string() + " --also " +
+                             c.string() + " --also " + bad + " --out " + out.string(),
                          &err),
               2);
     EXPECT_NE(err.find(bad), std::string::npos) << err;
@@ -48,16 +48,15 @@ TEST(IdentifyAlso, UnknownWindOrMismatchedCsvCountExitsTwo) {
   const fs::path other = CaseFolder("also_wind_other", ZeroZeroFlight(/*wind=*/"null"));
   const fs::path out = c / "out";
   std::string err;
-  EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "ok.csv").string() +
-                           " --also " + other.string() + " --out " + out.string(),
+  EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "ok.csv").string() + " --also " +
+                           other.string() + " --out " + out.string(),
                        &err),
             2);
   EXPECT_NE(err.find((other / "case.yaml").string()), std::string::npos) << err;
   EXPECT_NE(err.find("flight.wind_mps"), std::string::npos) << err;
-  EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "ok.csv").string() +
-                           " --also " + c.string() + " --also " + c.string() +
-                           " --also-digitised " + (c / "ok.csv").string() + " --out " +
-                           out.string(),
+  EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "ok.csv").string() + " --also " +
+                           c.string() + " --also " + c.string() + " --also-digitised " +
+                           (c / "ok.csv").string() + " --out " + out.string(),
                        &err),
             2);
   EXPECT_NE(err.find("--also-digitised"), std::string::npos) << err;

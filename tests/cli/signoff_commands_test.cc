@@ -4,18 +4,16 @@
 // bounds and trace, batch and compare.
 
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "tests/cli/cli_test_util.h"
 
@@ -95,7 +93,9 @@ TEST(Force, TheCaseFolderIsNeverTheOutput) {
   WriteSmallCsv(c / "rest.csv");
   std::string err;
   EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "rest.csv").string() +
-                           " --quiet --force --out " + c.string(), &err), 2);
+                           " --quiet --force --out " + c.string(),
+                       &err),
+            2);
   EXPECT_NE(err.find("is the case folder"), std::string::npos) << err;
   EXPECT_TRUE(fs::exists(c / "case.yaml"));
   fs::remove_all(c);
@@ -137,11 +137,13 @@ fs::path FittedRun(const std::string& name, const std::string& free = "T_I_N") {
     std::vector<std::string> f;
     std::stringstream fields(line);
     for (std::string field; std::getline(fields, field, ',');) f.push_back(field);
-    if (std::stod(f[0]) <= 0.25) rec << f[0] << "," << f[2] << "," << f[4] << "," << f[5] << ",0.005,0.005,0.3,ok\n";
+    if (std::stod(f[0]) <= 0.25)
+      rec << f[0] << "," << f[2] << "," << f[4] << "," << f[5] << ",0.005,0.005,0.3,ok\n";
   }
   rec.close();
   EXPECT_EQ(RunEjectid("identify " + c.string() + " --digitised " + (c / "nominal.csv").string() +
-                       " --free " + free + " --no-diagnose --quiet --out " + (c / "out").string()), 0);
+                       " --free " + free + " --no-diagnose --quiet --out " + (c / "out").string()),
+            0);
   return c;
 }
 
@@ -162,7 +164,8 @@ TEST(Simulate, SamplesDrawBandsOnThePage) {
   const fs::path c = FittedRun("simbands");
   const fs::path d = c / "sim";
   ASSERT_EQ(RunEjectid("simulate --quiet --t-end 1 --samples 12 --params " +
-                       (c / "out" / "fitted.json").string() + " --out " + d.string()), 0);
+                       (c / "out" / "fitted.json").string() + " --out " + d.string()),
+            0);
   const std::string html = ReadText(d / "simulation.html");
   EXPECT_TRUE(fs::exists(d / "bands.csv"));
   EXPECT_NE(html.find("5–95 % over the parameter draws"), std::string::npos);
@@ -180,7 +183,8 @@ TEST(Simulate, SamplesHoldAnUndeterminedParameterAndSaySo) {
   EXPECT_EQ(j["covariance"]["names"], nlohmann::json({"T_I_N"})) << j;
   std::string err;
   ASSERT_EQ(RunEjectid("simulate --t-end 0.5 --samples 5 --params " + (c / "out" / "fitted.json").string() +
-                           " --out " + (c / "sim").string(), &err),
+                           " --out " + (c / "sim").string(),
+                       &err),
             0)
       << err;
   EXPECT_NE(err.find("note: the bands hold t_sep_s at the fitted value: undetermined by the film"),
@@ -202,8 +206,9 @@ TEST(Simulate, ParamsOfAnotherSeatAreRefusedNamingBoth) {
   other["seat"] = "ACES-II";
   std::ofstream(c / "other.json") << other.dump(2);
   std::string err;
-  EXPECT_EQ(RunEjectid("simulate --params " + (c / "other.json").string() + " --out " +
-                           (c / "sim").string(), &err), 2);
+  EXPECT_EQ(
+      RunEjectid("simulate --params " + (c / "other.json").string() + " --out " + (c / "sim").string(), &err),
+      2);
   EXPECT_NE(err.find("'ACES-II'"), std::string::npos) << err;
   EXPECT_NE(err.find("'" + seat + "'"), std::string::npos) << err;
   EXPECT_FALSE(fs::exists(c / "sim" / "trajectory.csv"));
@@ -218,11 +223,13 @@ TEST(Envelope, SamplesDrawEachConditionsBands) {
   const fs::path c = FittedRun("envbands");
   const fs::path d = c / "env";
   ASSERT_EQ(RunEjectid("envelope --quiet --speeds 0,100 --banks 0 --t-end 2 --samples 8 --params " +
-                       (c / "out" / "fitted.json").string() + " --out " + d.string()), 0);
+                       (c / "out" / "fitted.json").string() + " --out " + d.string()),
+            0);
   EXPECT_TRUE(fs::exists(d / "bands_v0_bank0.csv"));
   EXPECT_TRUE(fs::exists(d / "bands_v100_bank0.csv"));
   const std::string html = ReadText(d / "envelope.html");
-  for (const char* id : {"condition_bands_z_m", "condition_bands_theta_deg", "condition_bands_fin_distance_m"})
+  for (const char* id :
+       {"condition_bands_z_m", "condition_bands_theta_deg", "condition_bands_fin_distance_m"})
     EXPECT_EQ(CountOf(html, std::string("data-plot=\"") + id + "\""), 1) << id;
   EXPECT_EQ(html.find("Plot not drawn"), std::string::npos);
   EXPECT_EQ(RunEjectid("envelope --quiet --samples 8 --out " + (c / "env2").string()), 2) << "needs --params";
@@ -243,8 +250,13 @@ TEST(Batch, RunsEveryCaseAndSummarisesThem) {
   const fs::path out = a.parent_path() / ("ejectid_cli_batch_out_" + std::to_string(getpid()));
   fs::remove_all(out);
   std::string err;
-  ASSERT_EQ(RunEjectid("batch " + a.string() + " " + b.string() + " --digitised rest.csv --free T_I_N "
-                       "--no-diagnose --out " + out.string(), &err), 0) << err;
+  ASSERT_EQ(RunEjectid("batch " + a.string() + " " + b.string() +
+                           " --digitised rest.csv --free T_I_N "
+                           "--no-diagnose --out " +
+                           out.string(),
+                       &err),
+            0)
+      << err;
   EXPECT_TRUE(fs::exists(out / "batch_a" / "report.html"));
   EXPECT_TRUE(fs::exists(out / "batch_b" / "report.json"));
   const std::string csv = ReadText(out / "summary.csv");
@@ -258,16 +270,19 @@ TEST(Batch, RunsEveryCaseAndSummarisesThem) {
   // The two runs compared: a row for T_I_N in sigmas, trajectories and residuals overlaid.
   const fs::path page = out / "compare.html";
   ASSERT_EQ(RunEjectid("compare " + (out / "batch_a").string() + " " + (out / "batch_b").string() +
-                       " --out " + page.string()), 0);
+                       " --out " + page.string()),
+            0);
   const std::string html = ReadText(page);
   EXPECT_NE(html.find("<td class=\"text\">T_I_N</td>"), std::string::npos);
   EXPECT_NE(html.find("+0.0 σ"), std::string::npos) << "the same record fitted twice";
-  for (const char* id : {"compare_zx", "compare_pitch", "compare_residuals_x_m",
-                         "compare_residuals_z_m", "compare_residuals_theta_deg"})
+  for (const char* id : {"compare_zx", "compare_pitch", "compare_residuals_x_m", "compare_residuals_z_m",
+                         "compare_residuals_theta_deg"})
     EXPECT_EQ(CountOf(html, std::string("data-plot=\"") + id + "\""), 1) << id;
   EXPECT_EQ(html.find("Plot not drawn"), std::string::npos);
   EXPECT_EQ(RunEjectid("compare " + (out / "batch_a").string() + " " + (out / "batch_b").string() +
-                       " --out " + page.string()), 2) << "an existing page needs --force";
+                       " --out " + page.string()),
+            2)
+      << "an existing page needs --force";
   fs::remove_all(out);
   fs::remove_all(a);
   fs::remove_all(b);

@@ -2,7 +2,6 @@
 // is `concealed_suite`, docs/accuracy/diagnosis.md).
 
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <cmath>
@@ -90,15 +89,16 @@ TEST(ConcealedEffects, AnUnlistedBlowIsLocatedAndDescribedByTheFallback) {
 // fallback's load is short: the verdict must say the film disagrees with
 // the model and nothing explains it, not "adequate".
 TEST(ConcealedEffects, AMismatchNothingExplainsIsReportedAsUnexplained) {
-  const synthetic::ConcealedOutcome o = synthetic::RunConcealed("none", 0.0, 7, synthetic::Noise{}, [](digitised::Record* rec) {
-    for (digitised::Sample& s : rec->samples) {
-      const double a = 1.0 * M_PI / 180 * std::sin(2 * M_PI * 3.0 * s.t_s);
-      const double x = s.x_m, z = s.z_m;
-      s.x_m = std::cos(a) * x - std::sin(a) * z;
-      s.z_m = std::sin(a) * x + std::cos(a) * z;
-      s.theta_deg += a * 180 / M_PI;
-    }
-  });
+  const synthetic::ConcealedOutcome o =
+      synthetic::RunConcealed("none", 0.0, 7, synthetic::Noise{}, [](digitised::Record* rec) {
+        for (digitised::Sample& s : rec->samples) {
+          const double a = 1.0 * M_PI / 180 * std::sin(2 * M_PI * 3.0 * s.t_s);
+          const double x = s.x_m, z = s.z_m;
+          s.x_m = std::cos(a) * x - std::sin(a) * z;
+          s.z_m = std::sin(a) * x + std::cos(a) * z;
+          s.theta_deg += a * 180 / M_PI;
+        }
+      });
   EXPECT_EQ(o.named, "unexplained") << o.verdict;
   EXPECT_NE(o.verdict.find("disagrees with the model beyond its noise"), std::string::npos) << o.verdict;
   EXPECT_EQ(o.verdict.find("adequate"), std::string::npos) << o.verdict;
@@ -109,16 +109,14 @@ TEST(ConcealedEffects, AMismatchNothingExplainsIsReportedAsUnexplained) {
 // (at most 10 % of it left). Seed 501 of the suite, where the rule before
 // ("no mismatch window left at all") named chute_drag and "adequate".
 TEST(ConcealedEffects, MostlyConfoundedEffectsAreNamedWhenTheyTakeTheMismatch) {
-  for (const auto& [truth, expected] :
-       std::vector<std::pair<std::string, std::string>>{{"late_chutes", "chute_spread"},
-                                                        {"heavy_pilot", "mass"}}) {
+  for (const auto& [truth, expected] : std::vector<std::pair<std::string, std::string>>{
+           {"late_chutes", "chute_spread"}, {"heavy_pilot", "mass"}}) {
     const synthetic::TruthEffect* e = synthetic::FindTruthEffect(truth);
     ASSERT_NE(e, nullptr) << truth;
     const synthetic::ConcealedOutcome o = synthetic::RunConcealed(truth, e->default_value, 501);
     EXPECT_EQ(o.named, expected) << truth << ": " << o.verdict;
   }
 }
-
 
 // The camera's time base, as two effects since one effect with both
 // parameters failed "> 2 sigma from zero" on whichever a single cause left
@@ -131,8 +129,7 @@ TEST(ConcealedEffects, TimeBaseErrorsAreNamedWithWhatTheyMean) {
   EXPECT_NE(rate.verdict.find("the camera ran at 49"), std::string::npos) << rate.verdict;
   const synthetic::ConcealedOutcome offset = synthetic::RunConcealed("ignition_offset", 1.5, 501);
   EXPECT_EQ(offset.named, "time_offset") << offset.verdict;
-  EXPECT_NE(offset.verdict.find("before the time the declared ignition frame gives"),
-            std::string::npos)
+  EXPECT_NE(offset.verdict.find("before the time the declared ignition frame gives"), std::string::npos)
       << offset.verdict;
 }
 
@@ -143,13 +140,15 @@ TEST(ConcealedEffects, TimeBaseErrorsAreNamedWithWhatTheyMean) {
 // its evidence; a null record with the same prior stays adequate.
 TEST(ConcealedEffects, RailFrictionIsNamedAgainstABenchTestOfTheCatapult) {
   const std::vector<identify::PriorSpec> bench = {{"T_I_N", 27000, 270}};
-  const synthetic::ConcealedOutcome with = synthetic::RunConcealed("rail_friction", 1200, 561, synthetic::Noise{}, {}, bench);
+  const synthetic::ConcealedOutcome with =
+      synthetic::RunConcealed("rail_friction", 1200, 561, synthetic::Noise{}, {}, bench);
   EXPECT_EQ(with.named, "rail_friction") << with.verdict;
   EXPECT_NE(with.verdict.find("from its prior"), std::string::npos) << with.verdict;
   const synthetic::ConcealedOutcome without = synthetic::RunConcealed("rail_friction", 1200, 561);
   EXPECT_EQ(without.named, "none") << without.verdict;
   EXPECT_NE(without.verdict.find("Not testable"), std::string::npos) << without.verdict;
-  const synthetic::ConcealedOutcome null = synthetic::RunConcealed("none", 0.0, 561, synthetic::Noise{}, {}, bench);
+  const synthetic::ConcealedOutcome null =
+      synthetic::RunConcealed("none", 0.0, 561, synthetic::Noise{}, {}, bench);
   EXPECT_EQ(null.named, "none") << null.verdict;
 }
 

@@ -4,15 +4,13 @@
 // and each film's own offset, and knows T_I better than either film alone.
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-
-#include <unistd.h>
-
 #include <nlohmann/json.hpp>
 
 #include "common/input_error.h"
@@ -80,8 +78,7 @@ Estimate EstimateOf(const identify::IdentifyOutcome& o, const std::string& name)
   const int g = identify::GlobalFromName(name, 0, n_films);
   for (std::size_t k = 0; k < o.nominal.free.size(); ++k)
     if (o.nominal.free[k] == g)
-      return {o.nominal.values[g], std::sqrt(o.uncertainty.cov(k, k)),
-              o.uncertainty.determined[k] != 0};
+      return {o.nominal.values[g], std::sqrt(o.uncertainty.cov(k, k)), o.uncertainty.determined[k] != 0};
   ADD_FAILURE() << name << " is not free";
   return {NAN, NAN, false};
 }
@@ -127,8 +124,7 @@ TEST_F(JointFit, RecoversTheSharedCatapultAndEachFilmsTimeOffset) {
     const Estimate e = EstimateOf(o, name);
     EXPECT_LE(std::abs(e.value - truth), 2.5 * e.sigma)
         << name << " = " << e.value << " +- " << e.sigma << ", truth " << truth;
-    std::printf("[ joint ] %s %.6f +- %.6f s (truth %.6f)\n", name.c_str(), e.value, e.sigma,
-                truth);
+    std::printf("[ joint ] %s %.6f +- %.6f s (truth %.6f)\n", name.c_str(), e.value, e.sigma, truth);
   }
   // Every determined free model parameter within 2.5 sigma of the truth.
   const model::ParamVector<double> p_true = TruthAt(ZeroZero(), 0, 0).p;
@@ -137,8 +133,8 @@ TEST_F(JointFit, RecoversTheSharedCatapultAndEachFilmsTimeOffset) {
     if (g >= model::kNumParams || !o.uncertainty.determined[k]) continue;
     const double s = std::sqrt(o.uncertainty.cov(k, k));
     EXPECT_LE(std::abs(o.nominal.values[g] - p_true[g]), 2.5 * s)
-        << identify::InfoOf(g, 0).name << " = " << o.nominal.values[g] << " +- " << s
-        << ", truth " << p_true[g];
+        << identify::InfoOf(g, 0).name << " = " << o.nominal.values[g] << " +- " << s << ", truth "
+        << p_true[g];
   }
 }
 
@@ -147,8 +143,8 @@ TEST_F(JointFit, KnowsTheCatapultBetterThanEitherFilmAlone) {
   const identify::IdentifyOutcome slow = identify::Identify(RequestFor(*slow_, {}));
   const identify::IdentifyOutcome fast = identify::Identify(RequestFor(*fast_, {}));
   const Estimate a = EstimateOf(slow, "T_I_N"), b = EstimateOf(fast, "T_I_N");
-  std::printf("[ joint ] sigma T_I: joint %.1f N, 0-0 alone %.1f N, 150 m/s alone %.1f N\n",
-              joint.sigma, a.sigma, b.sigma);
+  std::printf("[ joint ] sigma T_I: joint %.1f N, 0-0 alone %.1f N, 150 m/s alone %.1f N\n", joint.sigma,
+              a.sigma, b.sigma);
   EXPECT_LT(joint.sigma, a.sigma);
   EXPECT_LT(joint.sigma, b.sigma);
 }
@@ -204,14 +200,15 @@ TEST(JointDiagnosis, EffectNamedOnTheFirstFilmIsRefittedOnBoth) {
   // The second film, never diagnosed, is fitted better with the effect.
   const auto before = identify::PhysicalRms(o.films[1], identify::FilmSlice(o.nominal, 1).eval);
   const auto after = identify::PhysicalRms(o.films[1], identify::FilmSlice(fin, 1).eval);
-  std::printf("[ joint ] second film's pitch RMS: nominal %.3f deg, with the effect %.3f deg\n",
-              before[2], after[2]);
+  std::printf("[ joint ] second film's pitch RMS: nominal %.3f deg, with the effect %.3f deg\n", before[2],
+              after[2]);
   EXPECT_LT(after[2], 0.8 * before[2]);
   EXPECT_LT(after[2], 1.5 * 0.3);
 }
 
 TEST(JointFitInput, AnAlsoFilmMustDeclareItsWind) {
-  Film a{"a", ZeroZero(), 0.0, 0.0, synthetic::SyntheticRecord(TruthAt(ZeroZero(), 0.0, 0.0), 1, synthetic::Noise{}, 0.3)};
+  Film a{"a", ZeroZero(), 0.0, 0.0,
+         synthetic::SyntheticRecord(TruthAt(ZeroZero(), 0.0, 0.0), 1, synthetic::Noise{}, 0.3)};
   identify::IdentifyRequest req = RequestFor(a, {&a});
   req.also[0].declared_wind_mps.reset();
   EXPECT_THROW(identify::Identify(req), InputError);

@@ -26,8 +26,7 @@ synthetic::Truth ZeroZeroOffNominal(const model::SeatDefinition& seat) {
   return synthetic::OffNominalTruth(seat, flight);
 }
 
-identify::IdentifyRequest RequestFor(const model::SeatDefinition& seat,
-                                     const digitised::Record& rec) {
+identify::IdentifyRequest RequestFor(const model::SeatDefinition& seat, const digitised::Record& rec) {
   identify::IdentifyRequest req;
   req.case_id = "recovery";
   req.seat = seat;
@@ -65,10 +64,10 @@ TEST(IdentifyRecovery, RecoversThrustsFromANoisyRecord) {
   const double ti = ValueOf(o, "T_I_N");
   EXPECT_NEAR(ti / truth.p[model::kTI], 1.0, 0.02) << "T_I " << ti;
   const double j = Thrust2Impulse(o.nominal.values.model), j_true = Thrust2Impulse(truth.p);
-  std::printf("[ recovery ] T_I %.1f N (truth %.1f, %+.2f %%), T_II impulse %.1f N s (truth %.1f, "
-              "%+.2f %%)\n",
-              ti, truth.p[model::kTI], 100 * (ti / truth.p[model::kTI] - 1), j, j_true,
-              100 * (j / j_true - 1));
+  std::printf(
+      "[ recovery ] T_I %.1f N (truth %.1f, %+.2f %%), T_II impulse %.1f N s (truth %.1f, "
+      "%+.2f %%)\n",
+      ti, truth.p[model::kTI], 100 * (ti / truth.p[model::kTI] - 1), j, j_true, 100 * (j / j_true - 1));
   EXPECT_NEAR(j / j_true, 1.0, 0.03) << "T_II impulse " << j << " N s, truth " << j_true;
   // Every determined free model parameter within 2.5 sigma of the truth.
   for (std::size_t k = 0; k < o.nominal.free.size(); ++k) {
@@ -76,8 +75,8 @@ TEST(IdentifyRecovery, RecoversThrustsFromANoisyRecord) {
     if (g >= model::kNumParams || !o.uncertainty.determined[k]) continue;
     const double s = std::sqrt(o.uncertainty.cov(k, k));
     EXPECT_LE(std::abs(o.nominal.values[g] - truth.p[g]), 2.5 * s)
-        << identify::InfoOf(g, 0).name << " = " << o.nominal.values[g] << " +- " << s
-        << ", truth " << truth.p[g];
+        << identify::InfoOf(g, 0).name << " = " << o.nominal.values[g] << " +- " << s << ", truth "
+        << truth.p[g];
   }
 }
 
@@ -104,7 +103,8 @@ TEST(IdentifyRecovery, WildSamplesLeaveTheEstimatesWithinTheirSigma) {
 TEST(IdentifyRecovery, UnknownFreeOrFixNamesAreInputErrors) {
   const model::SeatDefinition seat = model::BuiltinSeatDefinition("k36dm");
   const synthetic::Truth truth = ZeroZeroOffNominal(seat);
-  identify::IdentifyRequest req = RequestFor(seat, synthetic::SyntheticRecord(truth, 13, synthetic::Noise{}, 0.3));
+  identify::IdentifyRequest req =
+      RequestFor(seat, synthetic::SyntheticRecord(truth, 13, synthetic::Noise{}, 0.3));
   req.free = {"T_I_N", "warp_factor"};
   EXPECT_THROW(identify::Identify(req), InputError);
   req.free = {};

@@ -24,10 +24,9 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "tests/cli/cli_test_util.h"
 
@@ -41,7 +40,8 @@ TEST(LateChutesFilm, TheBestFittingSpreadFillIsNamedAlone) {
   const fs::path dir = fs::temp_directory_path() / ("ejectid_late_chutes_" + std::to_string(getpid()));
   fs::remove_all(dir);
   ASSERT_EQ(RunEjectid("render --seed 201 --effect late_chutes --out " + (dir / "film").string()), 0);
-  ASSERT_EQ(RunEjectid("identify " + (dir / "film" / "case").string() + " --out " + (dir / "run").string()), 0);
+  ASSERT_EQ(RunEjectid("identify " + (dir / "film" / "case").string() + " --out " + (dir / "run").string()),
+            0);
   std::ifstream in(dir / "run" / "report.json");
   const nlohmann::json d = nlohmann::json::parse(in).at("diagnosis");
   std::cout << d.at("verdict").get<std::string>() << "\n";

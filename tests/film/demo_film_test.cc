@@ -52,7 +52,9 @@ class DemoFilm : public ::testing::Test {
     dir_ = new fs::path(fs::temp_directory_path() / ("ejectid_demo_film_" + std::to_string(getpid())));
     fs::remove_all(*dir_);
     ASSERT_EQ(RunEjectid("render --effect headrest_charge --seed 3 --out " + (*dir_ / "film").string()), 0);
-    ASSERT_EQ(RunEjectid("digitise " + (*dir_ / "film" / "case").string() + " --out " + (*dir_ / "dig").string()), 0);
+    ASSERT_EQ(
+        RunEjectid("digitise " + (*dir_ / "film" / "case").string() + " --out " + (*dir_ / "dig").string()),
+        0);
   }
   static void TearDownTestSuite() {
     fs::remove_all(*dir_);
@@ -93,8 +95,8 @@ TEST_F(DemoFilm, TracksTheSeatThroughItsWholeRotation) {
   // the record must follow it there, not stop where the targets crowd.
   EXPECT_LT(most_face_down, -180.0);
   ASSERT_GT(n_ok, 300);
-  EXPECT_LE(std::sqrt(ss_pos / n_ok), 0.01);   // m, C
-  EXPECT_LE(std::sqrt(ss_th / n_ok), 0.5);     // deg; smaller targets than the report's film
+  EXPECT_LE(std::sqrt(ss_pos / n_ok), 0.01);  // m, C
+  EXPECT_LE(std::sqrt(ss_th / n_ok), 0.5);    // deg; smaller targets than the report's film
   EXPECT_NEAR(std::sqrt(ss_norm / n_norm), 1.0, 0.3);
   EXPECT_LT(beyond4, 0.01 * rec.samples.size());
   std::cout << "samples " << rec.samples.size() << " of " << truth.size() << " frames, ok " << n_ok

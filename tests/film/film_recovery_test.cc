@@ -16,10 +16,9 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "tests/cli/cli_test_util.h"
 
@@ -31,11 +30,18 @@ using ejectid::testing::ReadText;
 using ejectid::testing::RunEjectid;
 
 // The off-nominal seat the film is rendered with.
-const std::map<std::string, double> kTruth = {
-    {"T_I_N", 25920},     {"T_II_0_N", 31500}, {"T_II_1_N", 34650}, {"T_II_2_N", 25200},
-    {"T_II_3_N", 6300},   {"T_II_4_N", 2100},  {"C_D", 2.2},        {"t_I_s", 0.15},
-    {"CA_scale", 1.0},    {"film_x_offset_m", 0.0}, {"film_z_offset_m", 0.0},
-    {"film_theta_bias_deg", 0.0}};
+const std::map<std::string, double> kTruth = {{"T_I_N", 25920},
+                                              {"T_II_0_N", 31500},
+                                              {"T_II_1_N", 34650},
+                                              {"T_II_2_N", 25200},
+                                              {"T_II_3_N", 6300},
+                                              {"T_II_4_N", 2100},
+                                              {"C_D", 2.2},
+                                              {"t_I_s", 0.15},
+                                              {"CA_scale", 1.0},
+                                              {"film_x_offset_m", 0.0},
+                                              {"film_z_offset_m", 0.0},
+                                              {"film_theta_bias_deg", 0.0}};
 
 // T_II impulse of the profile (trapezoid over the knots; T_II_5 = 0 and the
 // burn time as declared), N s.
@@ -61,7 +67,8 @@ struct Recovered {
 // 2.5 sigma of the truth.
 Recovered RecoverFromFilm(const std::string& label, const std::string& declared_lines) {
   Recovered out;
-  const fs::path dir = fs::temp_directory_path() / ("ejectid_film_recovery_" + label + "_" + std::to_string(getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("ejectid_film_recovery_" + label + "_" + std::to_string(getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::string nominal = ReadText(fs::path(EJECTID_SOURCE_DIR) / "model" / "seats" / "k36dm.yaml");
@@ -83,7 +90,8 @@ Recovered RecoverFromFilm(const std::string& label, const std::string& declared_
     return out;
   }
   // The case declares the nominal seat: the fit must find the difference.
-  std::ofstream(dir / "film" / "case" / "seat.yaml") << std::regex_replace(nominal, after_cd, "$1" + declared_lines);
+  std::ofstream(dir / "film" / "case" / "seat.yaml")
+      << std::regex_replace(nominal, after_cd, "$1" + declared_lines);
   if (RunEjectid("identify " + (dir / "film" / "case").string() + " --no-diagnose --out " +
                  (dir / "run").string()) != 0) {
     ADD_FAILURE() << label << ": ejectid identify failed";
@@ -138,7 +146,8 @@ TEST(FilmRecovery, OffNominalSeatRecoveredFromItsRenderedFilm) {
 // 2.7 times larger. C_D must then be determined and within 15 %.
 TEST(FilmRecovery, TumblingSeatGivesTheDampingWithin15Percent) {
   const Recovered r = RecoverFromFilm(
-      "tumbling", "\n  eff_T2_offset_m: {value: -0.03, source: \"weighed: the rocket 30 mm aft of the centre of mass\"}");
+      "tumbling",
+      "\n  eff_T2_offset_m: {value: -0.03, source: \"weighed: the rocket 30 mm aft of the centre of mass\"}");
   ASSERT_TRUE(r.determined.count("C_D"));
   EXPECT_TRUE(r.determined.at("C_D"));
   EXPECT_NEAR(r.value.at("C_D"), 2.2, 0.15 * 2.2);

@@ -17,8 +17,8 @@
 #include <unistd.h>
 
 #include <cstdlib>
-#include <iostream>
 #include <filesystem>
+#include <iostream>
 #include <string>
 
 #include "tests/cli/cli_test_util.h"
@@ -50,23 +50,28 @@ TEST(OracleFilm, ShortRangeBFilmMeetsTheAims) {
   const char* bin = std::getenv("EJECTID_BIN");
   ASSERT_NE(bin, nullptr);
   // The trajectory from ejectid simulate (black box), as make_films.sh makes it.
-  ASSERT_EQ(RunLogged(std::string(kPython) + " " + (oracle / "make_traj.py").string() + " " + (dir / "traj.csv").string() +
-                    " --t-end 1.6 --ejectid " + bin,
-                log),
+  ASSERT_EQ(RunLogged(std::string(kPython) + " " + (oracle / "make_traj.py").string() + " " +
+                          (dir / "traj.csv").string() + " --t-end 1.6 --ejectid " + bin,
+                      log),
             0)
       << ReadText(log);
-  ASSERT_EQ(RunLogged(std::string(kPython) + " " + (oracle / "render_film.py").string() + " " + (dir / "traj.csv").string() +
-                    " " + (dir / "case").string() + " --style range-b --seed 12 --frames 100 --set 'size=[768,960]'",
-                log),
+  ASSERT_EQ(RunLogged(std::string(kPython) + " " + (oracle / "render_film.py").string() + " " +
+                          (dir / "traj.csv").string() + " " + (dir / "case").string() +
+                          " --style range-b --seed 12 --frames 100 --set 'size=[768,960]'",
+                      log),
             0)
       << ReadText(log);
   std::string err;
-  ASSERT_EQ(RunEjectid("digitise " + (dir / "case").string() + " --out " + (dir / "dig").string() + " --quiet", &err), 0)
+  ASSERT_EQ(
+      RunEjectid("digitise " + (dir / "case").string() + " --out " + (dir / "dig").string() + " --quiet",
+                 &err),
+      0)
       << err;
   const fs::path score = dir / "score.txt";
   const int rc = RunLogged(std::string(kPython) + " " + (oracle / "score_digitised.py").string() + " " +
-                         (dir / "truth").string() + " " + (dir / "dig" / "digitised.csv").string() + " --aims range-b",
-                     score);
+                               (dir / "truth").string() + " " + (dir / "dig" / "digitised.csv").string() +
+                               " --aims range-b",
+                           score);
   const std::string scored = ReadText(score);
   std::cout << scored;
   // The score must have been made, not merely not have failed.

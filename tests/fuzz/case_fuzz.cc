@@ -8,8 +8,8 @@
 #include <cstdlib>
 #include <string>
 
-#include "common/input_error.h"
 #include "case/case_file.h"
+#include "common/input_error.h"
 #include "tests/fuzz/fuzz_check.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

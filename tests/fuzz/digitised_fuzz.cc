@@ -25,8 +25,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   Check(!r.samples.empty(), "a parsed record has samples");
   for (size_t i = 0; i < r.samples.size(); ++i) {
     const Sample& s = r.samples[i];
-    Check(std::isfinite(s.t_s) && std::isfinite(s.x_m) && std::isfinite(s.z_m) &&
-              std::isfinite(s.theta_deg),
+    Check(std::isfinite(s.t_s) && std::isfinite(s.x_m) && std::isfinite(s.z_m) && std::isfinite(s.theta_deg),
           "values are finite");
     Check(s.sigma_x_m > 0 && s.sigma_z_m > 0 && s.sigma_theta_deg > 0, "sigmas are > 0");
     Check(i == 0 || s.t_s > r.samples[i - 1].t_s, "times strictly increase");
@@ -34,7 +33,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (r.pose) {
     Check(r.pose->targets.size() >= 2 && r.pose->targets.size() <= 32, "a pose has 2 to 32 targets");
     for (const Sample& s : r.samples) {
-      Check((static_cast<std::uint64_t>(s.pose_targets) >> r.pose->targets.size()) == 0, "pose targets are the pose's own");
+      Check((static_cast<std::uint64_t>(s.pose_targets) >> r.pose->targets.size()) == 0,
+            "pose targets are the pose's own");
       Check(s.pose_targets == 0 || __builtin_popcount(s.pose_targets) >= 2, "a pose is fitted to 2 or more");
     }
   } else {

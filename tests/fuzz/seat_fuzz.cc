@@ -16,8 +16,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const SeatDefinition d = ParseSeatDefinition(text, "fuzz.yaml");
     const auto& infos = ParamInfos();
     for (int i = 0; i < kNumParams; ++i)
-      if (!std::isfinite(d.values[i]) || d.values[i] < infos[i].lower ||
-          d.values[i] > infos[i].upper)
+      if (!std::isfinite(d.values[i]) || d.values[i] < infos[i].lower || d.values[i] > infos[i].upper)
         std::abort();
   } catch (const ejectid::InputError&) {
   }

@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
+#include "case/case_file.h"
 #include "common/input_error.h"
 #include "common/text.h"
-#include "case/case_file.h"
 #include "tests/fuzz/fuzz_check.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

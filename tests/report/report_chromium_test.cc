@@ -6,6 +6,7 @@
 //
 // Set EJECTID_KEEP_SCREENSHOTS=<folder> to keep the screenshot and report.
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <stdlib.h>
 #include <unistd.h>
@@ -14,10 +15,8 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <sstream>
-
-#include <fmt/format.h>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "reports/calibration_report.h"
 #include "reports/envelope_report.h"
@@ -63,14 +62,12 @@ struct Image {
 uint32_t Be32(const std::string& s, size_t at) {
   return static_cast<uint32_t>(static_cast<uint8_t>(s[at])) << 24 |
          static_cast<uint32_t>(static_cast<uint8_t>(s[at + 1])) << 16 |
-         static_cast<uint32_t>(static_cast<uint8_t>(s[at + 2])) << 8 |
-         static_cast<uint8_t>(s[at + 3]);
+         static_cast<uint32_t>(static_cast<uint8_t>(s[at + 2])) << 8 | static_cast<uint8_t>(s[at + 3]);
 }
 
 // Chromium's screenshots: 8-bit RGB or RGBA, not interlaced.
 Image DecodePng(const std::string& png) {
-  if (png.size() < 8 || png.compare(0, 8, "\x89PNG\r\n\x1a\n") != 0)
-    throw std::runtime_error("not a PNG");
+  if (png.size() < 8 || png.compare(0, 8, "\x89PNG\r\n\x1a\n") != 0) throw std::runtime_error("not a PNG");
   Image img;
   int channels = 0;
   std::string idat;
@@ -93,8 +90,8 @@ Image DecodePng(const std::string& png) {
   const size_t stride = static_cast<size_t>(img.width) * channels;
   std::vector<uint8_t> raw((stride + 1) * img.height);
   uLongf raw_size = raw.size();
-  if (uncompress(raw.data(), &raw_size, reinterpret_cast<const Bytef*>(idat.data()),
-                 idat.size()) != Z_OK || raw_size != raw.size())
+  if (uncompress(raw.data(), &raw_size, reinterpret_cast<const Bytef*>(idat.data()), idat.size()) != Z_OK ||
+      raw_size != raw.size())
     throw std::runtime_error("PNG data does not inflate");
   std::vector<uint8_t> pixels(stride * img.height);
   for (int v = 0; v < img.height; ++v) {
@@ -108,16 +105,25 @@ Image DecodePng(const std::string& png) {
       const int c = up && i >= static_cast<size_t>(channels) ? up[i - channels] : 0;
       int predictor = 0;
       switch (filter) {
-        case 0: predictor = 0; break;
-        case 1: predictor = a; break;
-        case 2: predictor = b; break;
-        case 3: predictor = (a + b) / 2; break;
+        case 0:
+          predictor = 0;
+          break;
+        case 1:
+          predictor = a;
+          break;
+        case 2:
+          predictor = b;
+          break;
+        case 3:
+          predictor = (a + b) / 2;
+          break;
         case 4: {
           const int p = a + b - c, pa = std::abs(p - a), pb = std::abs(p - b), pc = std::abs(p - c);
           predictor = pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
           break;
         }
-        default: throw std::runtime_error("bad PNG filter");
+        default:
+          throw std::runtime_error("bad PNG filter");
       }
       out[i] = static_cast<uint8_t>(in[i] + predictor);
     }
@@ -162,13 +168,11 @@ class ReportInChromiumTest : public ::testing::Test {
     for (size_t n; (n = fread(buf, 1, sizeof buf, pipe)) > 0;) out.append(buf, n);
     const int status = pclose(pipe);
     if (status != 0)
-      throw std::runtime_error(fmt::format("chromium failed ({}): {}", status,
-                                           Read(dir_ / "chromium.log")));
+      throw std::runtime_error(fmt::format("chromium failed ({}): {}", status, Read(dir_ / "chromium.log")));
     return out;
   }
 
-  void CheckEveryPlotDraws(const fs::path& page, int min_plots, size_t frames,
-                           const std::string& keep_as);
+  void CheckEveryPlotDraws(const fs::path& page, int min_plots, size_t frames, const std::string& keep_as);
 
   std::string chromium_;
   fs::path dir_;
@@ -200,24 +204,22 @@ window.addEventListener('load', () => {
 
 // Renders `page` and checks that each of its plots and frames is
 // laid out at a readable size, decoded, and has visibly drawn.
-void ReportInChromiumTest::CheckEveryPlotDraws(const fs::path& page, int min_plots,
-                                               size_t frames, const std::string& keep_as) {
+void ReportInChromiumTest::CheckEveryPlotDraws(const fs::path& page, int min_plots, size_t frames,
+                                               const std::string& keep_as) {
   const std::string html = Read(page);
   std::ofstream(dir_ / "probe.html", std::ios::binary) << ProbeLayout(html);
 
   const std::string dom = RunChromium(dir_ / "probe.html", "--dump-dom", 2000);
   const std::string open_tag = "<pre id=\"probe\" style=\"display: none;\">";
   const size_t begin = dom.find(open_tag);
-  ASSERT_NE(begin, std::string::npos) << "the probe did not run; chromium printed:\n"
-                                      << dom.substr(0, 2000);
+  ASSERT_NE(begin, std::string::npos) << "the probe did not run; chromium printed:\n" << dom.substr(0, 2000);
   const size_t end = dom.find("</pre>", begin);
   const json layout = json::parse(dom.substr(begin + open_tag.size(), end - begin - open_tag.size()));
   const int height = layout.at("height").get<int>();
   ASSERT_GT(height, 2000);
 
   int plots_in_html = 0;
-  for (size_t at = html.find("data-plot=\""); at != std::string::npos;
-       at = html.find("data-plot=\"", at + 1))
+  for (size_t at = html.find("data-plot=\""); at != std::string::npos; at = html.find("data-plot=\"", at + 1))
     ++plots_in_html;
   ASSERT_GE(plots_in_html, min_plots);
   ASSERT_EQ(layout.at("items").size(), static_cast<size_t>(plots_in_html) + frames)
@@ -231,8 +233,7 @@ void ReportInChromiumTest::CheckEveryPlotDraws(const fs::path& page, int min_plo
   if (const char* keep = std::getenv("EJECTID_KEEP_SCREENSHOTS"); keep && *keep) {
     fs::create_directories(keep);
     fs::copy_file(shot, fs::path(keep) / (keep_as + ".png"), fs::copy_options::overwrite_existing);
-    fs::copy_file(page, fs::path(keep) / (keep_as + ".html"),
-                  fs::copy_options::overwrite_existing);
+    fs::copy_file(page, fs::path(keep) / (keep_as + ".html"), fs::copy_options::overwrite_existing);
   }
 
   for (const json& item : layout.at("items")) {
@@ -242,10 +243,10 @@ void ReportInChromiumTest::CheckEveryPlotDraws(const fs::path& page, int min_plo
     // Inset by a few pixels so the image's own border does not count.
     const int x0 = static_cast<int>(std::ceil(item.at("x").get<double>())) + 3;
     const int y0 = static_cast<int>(std::ceil(item.at("y").get<double>())) + 3;
-    const int x1 = std::min(img.width, static_cast<int>(item.at("x").get<double>() +
-                                                        item.at("w").get<double>()) - 3);
-    const int y1 = std::min(img.height, static_cast<int>(item.at("y").get<double>() +
-                                                         item.at("h").get<double>()) - 3);
+    const int x1 =
+        std::min(img.width, static_cast<int>(item.at("x").get<double>() + item.at("w").get<double>()) - 3);
+    const int y1 =
+        std::min(img.height, static_cast<int>(item.at("y").get<double>() + item.at("h").get<double>()) - 3);
     ASSERT_GT(x1 - x0, 200) << id << " is too narrow to read";
     ASSERT_GT(y1 - y0, 150) << id << " is too short to read";
     double sum = 0, sum2 = 0;
@@ -284,13 +285,12 @@ TEST_F(ReportInChromiumTest, PrintsOnA4) {
   reports::testing::WriteSyntheticRun(run);
   reports::WriteCalibrationReport(run);
   const fs::path pdf = dir_ / "report.pdf";
-  RunChromium(run / "report.html",
-              fmt::format("--no-pdf-header-footer --print-to-pdf='{}'", pdf.string()), 1000);
+  RunChromium(run / "report.html", fmt::format("--no-pdf-header-footer --print-to-pdf='{}'", pdf.string()),
+              1000);
   const std::string bytes = Read(pdf);
   ASSERT_EQ(bytes.compare(0, 5, "%PDF-"), 0) << "no PDF written";
   int pages = 0, a4_pages = 0;
-  for (size_t at = bytes.find("/Type /Page"); at != std::string::npos;
-       at = bytes.find("/Type /Page", at + 1))
+  for (size_t at = bytes.find("/Type /Page"); at != std::string::npos; at = bytes.find("/Type /Page", at + 1))
     pages += bytes.compare(at, 12, "/Type /Pages") != 0;
   for (size_t at = bytes.find("/MediaBox [0 0 59"); at != std::string::npos;
        at = bytes.find("/MediaBox [0 0 59", at + 1))
