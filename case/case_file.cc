@@ -56,6 +56,91 @@ bool Collinear(const std::vector<SurveyTarget>& survey) {
   return off <= kCollinearTolerance * best;
 }
 
+// camera: the intrinsics and OpenCV's distortion coefficients.
+CameraIntrinsics CameraOf(const YamlReader& r, const YAML::Node& cam) {
+  r.RejectUnknownKeys(cam, "camera", {"fx", "fy", "cx", "cy", "dist"});
+  CameraIntrinsics k;
+  k.fx = r.Positive(cam, "camera", "fx");
+  k.fy = r.Positive(cam, "camera", "fy");
+  k.cx = r.Number(cam, "camera", "cx");
+  k.cy = r.Number(cam, "camera", "cy");
+  const YAML::Node dist = YamlReader::Find(cam, "dist");
+  if (!dist.IsDefined() || dist.IsNull()) return k;
+  if (!dist.IsSequence()) r.Fail("camera.dist", dist, "expected a list of numbers");
+  for (size_t i = 0; i < dist.size(); ++i)
+    k.dist.push_back(r.Number(dist[i], "camera.dist[" + std::to_string(i) + "]"));
+  // The lengths OpenCV's distortion models accept.
+  static const std::set<size_t> kLengths = {4, 5, 8, 12, 14};
+  if (!kLengths.count(k.dist.size()))
+    r.Fail("camera.dist", dist,
+           "expected 4, 5, 8, 12 or 14 coefficients (k1 k2 p1 p2 [k3...]), got " +
+               std::to_string(k.dist.size()));
+  return k;
+}
+
+// survey: at least 4 named targets, not on one line.
+std::vector<SurveyTarget> SurveyOf(const YamlReader& r, const YAML::Node& survey) {
+  std::vector<SurveyTarget> out;
+  std::set<std::string> names;
+  for (size_t i = 0; i < survey.size(); ++i) {
+    const std::string path = "survey[" + std::to_string(i) + "]";
+    if (!survey[i].IsMap()) r.Fail(path, survey[i], "expected a map of fields");
+    r.RejectUnknownKeys(survey[i], path, {"name", "x_m", "z_m", "radius_m", "u_px", "v_px"});
+    SurveyTarget t;
+    t.name = r.String(survey[i], path, "name");
+    if (!names.insert(t.name).second)
+      r.Fail(path + ".name", survey[i], "duplicate survey target name '" + t.name + "'");
+    t.x_m = r.Number(survey[i], path, "x_m");
+    t.z_m = r.Number(survey[i], path, "z_m");
+    t.radius_m = r.Positive(survey[i], path, "radius_m");
+    t.u_px = r.OptionalNumber(survey[i], path, "u_px");
+    t.v_px = r.OptionalNumber(survey[i], path, "v_px");
+    out.push_back(t);
+  }
+  if (out.size() < 4)
+    r.Fail("survey", survey,
+           "needs at least 4 targets to calibrate the camera, got " + std::to_string(out.size()));
+  if (Collinear(out)) r.Fail("survey", survey, "targets lie on one line; they must span the plane y = 0");
+  return out;
+}
+
+// targets: at least one named seat target.
+std::vector<SeatTarget> TargetsOf(const YamlReader& r, const YAML::Node& targets) {
+  std::vector<SeatTarget> out;
+  std::set<std::string> names;
+  for (size_t i = 0; i < targets.size(); ++i) {
+    const std::string path = "targets[" + std::to_string(i) + "]";
+    if (!targets[i].IsMap()) r.Fail(path, targets[i], "expected a map of fields");
+    r.RejectUnknownKeys(targets[i], path, {"name", "x_es_m", "y_es_m", "z_es_m", "radius_m"});
+    SeatTarget t;
+    t.name = r.String(targets[i], path, "name");
+    if (!names.insert(t.name).second)
+      r.Fail(path + ".name", targets[i], "duplicate seat target name '" + t.name + "'");
+    t.x_es_m = r.Number(targets[i], path, "x_es_m");
+    t.y_es_m = r.Number(targets[i], path, "y_es_m");
+    t.z_es_m = r.Number(targets[i], path, "z_es_m");
+    t.radius_m = r.Positive(targets[i], path, "radius_m");
+    out.push_back(t);
+  }
+  if (out.empty()) r.Fail("targets", targets, "needs at least one seat target");
+  return out;
+}
+
+// flight: the aircraft's condition at ejection.
+FlightCondition FlightOf(const YamlReader& r, const YAML::Node& flight) {
+  r.RejectUnknownKeys(flight, "flight",
+                      {"speed_mps", "alpha_deg", "pitch_deg", "bank_deg", "altitude_m", "wind_mps"});
+  FlightCondition f;
+  // A seat leaves an aircraft below Mach 3 or so; angles are plain degrees.
+  f.speed_mps = r.InRange(flight, "flight", "speed_mps", 0, 1000);
+  f.alpha_deg = r.InRange(flight, "flight", "alpha_deg", -180, 180);
+  f.pitch_deg = r.InRange(flight, "flight", "pitch_deg", -180, 180);
+  f.bank_deg = r.InRange(flight, "flight", "bank_deg", -180, 180);
+  f.altitude_m = r.InRange(flight, "flight", "altitude_m", 0, 30000);
+  f.wind_mps = r.OptionalNumber(flight, "flight", "wind_mps");
+  return f;
+}
+
 Case FromYaml(const YAML::Node& root, const std::string& name) {
   const YamlReader r(name);
   r.RejectUnknownKeys(
@@ -74,80 +159,10 @@ Case FromYaml(const YAML::Node& root, const std::string& name) {
   c.fps = r.Positive(film, "film", "fps");
   c.ignition_frame = r.OptionalNumber(film, "film", "ignition_frame");
 
-  if (const YAML::Node cam = r.Map(root, "", "camera", false); cam.IsDefined()) {
-    r.RejectUnknownKeys(cam, "camera", {"fx", "fy", "cx", "cy", "dist"});
-    CameraIntrinsics k;
-    k.fx = r.Positive(cam, "camera", "fx");
-    k.fy = r.Positive(cam, "camera", "fy");
-    k.cx = r.Number(cam, "camera", "cx");
-    k.cy = r.Number(cam, "camera", "cy");
-    const YAML::Node dist = YamlReader::Find(cam, "dist");
-    if (dist.IsDefined() && !dist.IsNull()) {
-      if (!dist.IsSequence()) r.Fail("camera.dist", dist, "expected a list of numbers");
-      for (size_t i = 0; i < dist.size(); ++i)
-        k.dist.push_back(r.Number(dist[i], "camera.dist[" + std::to_string(i) + "]"));
-      // The lengths OpenCV's distortion models accept.
-      static const std::set<size_t> kLengths = {4, 5, 8, 12, 14};
-      if (!kLengths.count(k.dist.size()))
-        r.Fail("camera.dist", dist,
-               "expected 4, 5, 8, 12 or 14 coefficients (k1 k2 p1 p2 [k3...]), got " +
-                   std::to_string(k.dist.size()));
-    }
-    c.camera = k;
-  }
-
-  const YAML::Node survey = r.Sequence(root, "", "survey");
-  std::set<std::string> names;
-  for (size_t i = 0; i < survey.size(); ++i) {
-    const std::string path = "survey[" + std::to_string(i) + "]";
-    if (!survey[i].IsMap()) r.Fail(path, survey[i], "expected a map of fields");
-    r.RejectUnknownKeys(survey[i], path, {"name", "x_m", "z_m", "radius_m", "u_px", "v_px"});
-    SurveyTarget t;
-    t.name = r.String(survey[i], path, "name");
-    if (!names.insert(t.name).second)
-      r.Fail(path + ".name", survey[i], "duplicate survey target name '" + t.name + "'");
-    t.x_m = r.Number(survey[i], path, "x_m");
-    t.z_m = r.Number(survey[i], path, "z_m");
-    t.radius_m = r.Positive(survey[i], path, "radius_m");
-    t.u_px = r.OptionalNumber(survey[i], path, "u_px");
-    t.v_px = r.OptionalNumber(survey[i], path, "v_px");
-    c.survey.push_back(t);
-  }
-  if (c.survey.size() < 4)
-    r.Fail("survey", survey,
-           "needs at least 4 targets to calibrate the camera, got " + std::to_string(c.survey.size()));
-  if (Collinear(c.survey))
-    r.Fail("survey", survey, "targets lie on one line; they must span the plane y = 0");
-
-  const YAML::Node targets = r.Sequence(root, "", "targets");
-  names.clear();
-  for (size_t i = 0; i < targets.size(); ++i) {
-    const std::string path = "targets[" + std::to_string(i) + "]";
-    if (!targets[i].IsMap()) r.Fail(path, targets[i], "expected a map of fields");
-    r.RejectUnknownKeys(targets[i], path, {"name", "x_es_m", "y_es_m", "z_es_m", "radius_m"});
-    SeatTarget t;
-    t.name = r.String(targets[i], path, "name");
-    if (!names.insert(t.name).second)
-      r.Fail(path + ".name", targets[i], "duplicate seat target name '" + t.name + "'");
-    t.x_es_m = r.Number(targets[i], path, "x_es_m");
-    t.y_es_m = r.Number(targets[i], path, "y_es_m");
-    t.z_es_m = r.Number(targets[i], path, "z_es_m");
-    t.radius_m = r.Positive(targets[i], path, "radius_m");
-    c.targets.push_back(t);
-  }
-  if (c.targets.empty()) r.Fail("targets", targets, "needs at least one seat target");
-
-  const YAML::Node flight = r.Map(root, "", "flight", true);
-  r.RejectUnknownKeys(flight, "flight",
-                      {"speed_mps", "alpha_deg", "pitch_deg", "bank_deg", "altitude_m", "wind_mps"});
-  // A seat leaves an aircraft below Mach 3 or so; angles are plain degrees.
-  c.flight.speed_mps = r.InRange(flight, "flight", "speed_mps", 0, 1000);
-  c.flight.alpha_deg = r.InRange(flight, "flight", "alpha_deg", -180, 180);
-  c.flight.pitch_deg = r.InRange(flight, "flight", "pitch_deg", -180, 180);
-  c.flight.bank_deg = r.InRange(flight, "flight", "bank_deg", -180, 180);
-  c.flight.altitude_m = r.InRange(flight, "flight", "altitude_m", 0, 30000);
-  c.flight.wind_mps = r.OptionalNumber(flight, "flight", "wind_mps");
-
+  if (const YAML::Node cam = r.Map(root, "", "camera", false); cam.IsDefined()) c.camera = CameraOf(r, cam);
+  c.survey = SurveyOf(r, r.Sequence(root, "", "survey"));
+  c.targets = TargetsOf(r, r.Sequence(root, "", "targets"));
+  c.flight = FlightOf(r, r.Map(root, "", "flight", true));
   if (const YAML::Node atm = r.Map(root, "", "atmosphere", false); atm.IsDefined()) {
     r.RejectUnknownKeys(atm, "atmosphere", {"temperature_K", "pressure_Pa"});
     Atmosphere a;

@@ -16,6 +16,7 @@
 #include "model/run.h"
 #include "model/sweep.h"
 #include "reports/envelope_report.h"
+#include "run_folder/run_folder.h"
 
 namespace ejectid::cli {
 namespace {
@@ -129,7 +130,7 @@ void RunEnvelope(const EnvelopeArgs& a) {
   for (const auto& c : conditions)
     flights.push_back(model::LevelFlight(seat.aircraft, c.speed_mps, c.altitude_m, c.bank_deg));
   auto write = [&](std::size_t i, const model::DenseRun& run) {
-    model::WriteTrajectoryCsv(run, conditions[i].trajectory_csv);
+    run_folder::WriteTrajectoryCsv(run, conditions[i].trajectory_csv);
   };
   const std::vector<model::DenseRun> runs = model::SweepFlights(seat, p, flights, a.t_end, 0.01, 2, write);
   for (std::size_t i = 0; i < runs.size(); ++i)

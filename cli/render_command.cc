@@ -25,6 +25,7 @@
 #include "footage/render.h"
 #include "model/run.h"
 #include "model/simulator.h"
+#include "run_folder/run_folder.h"
 #include "synthetic/truth_effects.h"
 
 namespace ejectid::cli {
@@ -266,7 +267,7 @@ void RunRender(const RenderArgs& a, const CLI::App& sub) {
   DeclareTimeBase(truth, case_dir);
 
   WriteFileAtomically(truth_dir / "params.json", TruthJson(truth, a, opt, run.sim).dump(2) + "\n");
-  model::WriteEventsCsv(run.sim, truth_dir / "events.csv");
+  run_folder::WriteEventsCsv(run.sim, truth_dir / "events.csv");
   const auto t_done = std::chrono::steady_clock::now();
   std::string applied;
   for (const auto& e : truth.applied)

@@ -13,6 +13,7 @@
 #include "model/fitted_params.h"
 #include "model/run.h"
 #include "reports/simulation_report.h"
+#include "run_folder/run_folder.h"
 
 namespace ejectid::cli {
 namespace {
@@ -89,8 +90,8 @@ void RunSimulate(const SimulateArgs& a, const CLI::App& sub) {
   ProgressLine("simulate", fmt::format("{} from 0 to {} s", seat.name, a.t_end));
   const model::DenseRun run = model::RunDense(seat, p, flight, {}, a.t_end, a.dt, a.step);
   if (run.sim.status != model::SimStatus::kOk) throw CommandFailed("simulation failed: " + run.sim.message);
-  model::WriteTrajectoryCsv(run, std::filesystem::path(a.out) / "trajectory.csv");
-  model::WriteEventsCsv(run.sim, std::filesystem::path(a.out) / "events.csv");
+  run_folder::WriteTrajectoryCsv(run, std::filesystem::path(a.out) / "trajectory.csv");
+  run_folder::WriteEventsCsv(run.sim, std::filesystem::path(a.out) / "events.csv");
   if (a.samples > 0) {
     ProgressLine("simulate", fmt::format("bands: {} parameter sets drawn from {}", a.samples, a.params_file));
     WriteBands(seat, fitted, p, flight, a, std::filesystem::path(a.out) / "bands.csv");

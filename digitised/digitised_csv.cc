@@ -200,6 +200,94 @@ std::string PoseProblem(const PoseSource& pose) {
   return "";
 }
 
+namespace {
+
+// A '#' line: the format tag (checked), the case id, the pose, or a comment kept.
+void ParseCommentLine(const std::string& trimmed, bool after_header, const std::string& where,
+                      Record& record) {
+  std::string body = trimmed.substr(1);
+  if (!body.empty() && body[0] == ' ') body.erase(0, 1);
+  const std::string content = Trim(body);
+  if (content.rfind(kFormatTag, 0) == 0) {
+    const std::string version = content.substr(sizeof(kFormatTag) - 1);
+    if (version != kFormatVersion)
+      throw InputError(
+          where, "unsupported format version '" + content + "' (this reader knows ejectid-digitised/1)");
+  } else if (content.rfind(kCasePrefix, 0) == 0) {
+    record.case_id = Trim(content.substr(sizeof(kCasePrefix) - 1));
+  } else if (content.rfind(kPosePrefix, 0) == 0) {
+    if (after_header) throw InputError(where, "pose: the '# pose:' comment must come before the header row");
+    if (record.pose) throw InputError(where, "pose: a second '# pose:' comment");
+    record.pose = ParsePose(content.substr(sizeof(kPosePrefix) - 1), where);
+  } else {
+    record.comments.push_back(body);
+  }
+}
+
+// The header row: names unique and not empty, the required columns present;
+// `index` gets each known column's position (-1: absent).
+void ParseHeader(const std::vector<std::string>& header, const std::string& where,
+                 int (&index)[kNumColumns]) {
+  std::set<std::string> seen;
+  for (size_t i = 0; i < header.size(); ++i) {
+    if (header[i].empty())
+      throw InputError(where, "header: column " + std::to_string(i + 1) + " has no name");
+    if (!seen.insert(header[i]).second)
+      throw InputError(where, "header: column '" + header[i] + "' appears twice");
+    for (int c = 0; c < kNumColumns; ++c)
+      if (header[i] == kColumnNames[c]) index[c] = static_cast<int>(i);
+  }
+  // status may be left out by other tools: every sample is then "ok".
+  for (int c = 0; c < kStatus; ++c)
+    if (index[c] < 0)
+      throw InputError(where, std::string("header: missing required column '") + kColumnNames[c] + "'");
+}
+
+// One data row's sample: finite numbers, positive sigmas, a known status,
+// a time after the previous sample's (read from `previous_t_line`), and its
+// extra columns (the pose's targets parsed, empty fields left out).
+Sample ParseRow(const std::vector<std::string>& fields, const std::vector<std::string>& header,
+                const int (&index)[kNumColumns], const Record& record, int previous_t_line,
+                const std::string& where) {
+  if (fields.size() != header.size())
+    throw InputError(where, "expected " + std::to_string(header.size()) + " fields (as in the header), got " +
+                                std::to_string(fields.size()));
+  Sample s;
+  double* const numbers[kStatus] = {
+      &s.t_s, &s.x_m, &s.z_m, &s.theta_deg, &s.sigma_x_m, &s.sigma_z_m, &s.sigma_theta_deg};
+  for (int c = 0; c < kStatus; ++c) *numbers[c] = ParseFiniteNumber(fields[index[c]], kColumnNames[c], where);
+  for (int c = kSigmaX; c <= kSigmaTheta; ++c)
+    if (*numbers[c] <= 0)
+      throw InputError(where, std::string(kColumnNames[c]) + ": " + fields[index[c]] +
+                                  " must be > 0 (a standard deviation)");
+  if (index[kStatus] >= 0) {
+    const std::string& status = fields[index[kStatus]];
+    if (status == "ok") {
+      s.status = SampleStatus::kOk;
+    } else if (status == "suspect") {
+      s.status = SampleStatus::kSuspect;
+    } else {
+      throw InputError(where, "status: unknown value '" + status + "' (expected ok or suspect)");
+    }
+  }
+  if (!record.samples.empty() && !(s.t_s > record.samples.back().t_s))
+    throw InputError(where, "t_s: " + fields[index[kT]] + " is not after the previous sample's t_s (line " +
+                                std::to_string(previous_t_line) + "); times must strictly increase");
+  for (size_t i = 0; i < header.size(); ++i) {
+    bool known = false;
+    for (int c = 0; c < kNumColumns; ++c) known = known || index[c] == static_cast<int>(i);
+    // An empty extra field is the writer's "no value": keep it out.
+    if (known || fields[i].empty()) continue;
+    if (record.pose && header[i] == kPoseTargetsColumn)
+      s.pose_targets = ParsePoseTargets(fields[i], *record.pose, where);
+    else
+      s.extra[header[i]] = fields[i];
+  }
+  return s;
+}
+
+}  // namespace
+
 Record ParseDigitised(const std::string& input, const std::string& name) {
   const std::string text = CheckedText(input, name);
   if (Trim(text).find_first_not_of("\r\n") == std::string::npos) throw InputError(name, "empty file");
@@ -221,81 +309,17 @@ Record ParseDigitised(const std::string& input, const std::string& name) {
     const std::string trimmed = Trim(line);
     if (trimmed.empty()) continue;
     if (trimmed[0] == '#') {
-      std::string body = trimmed.substr(1);
-      if (!body.empty() && body[0] == ' ') body.erase(0, 1);
-      const std::string content = Trim(body);
-      if (content.rfind(kFormatTag, 0) == 0) {
-        const std::string version = content.substr(sizeof(kFormatTag) - 1);
-        if (version != kFormatVersion)
-          throw InputError(
-              where, "unsupported format version '" + content + "' (this reader knows ejectid-digitised/1)");
-      } else if (content.rfind(kCasePrefix, 0) == 0) {
-        record.case_id = Trim(content.substr(sizeof(kCasePrefix) - 1));
-      } else if (content.rfind(kPosePrefix, 0) == 0) {
-        if (!header.empty())
-          throw InputError(where, "pose: the '# pose:' comment must come before the header row");
-        if (record.pose) throw InputError(where, "pose: a second '# pose:' comment");
-        record.pose = ParsePose(content.substr(sizeof(kPosePrefix) - 1), where);
-      } else {
-        record.comments.push_back(body);
-      }
+      ParseCommentLine(trimmed, !header.empty(), where, record);
       continue;
     }
     std::vector<std::string> fields = SplitFields(line, where);
     if (header.empty()) {
       header = fields;
-      std::set<std::string> seen;
-      for (size_t i = 0; i < header.size(); ++i) {
-        if (header[i].empty())
-          throw InputError(where, "header: column " + std::to_string(i + 1) + " has no name");
-        if (!seen.insert(header[i]).second)
-          throw InputError(where, "header: column '" + header[i] + "' appears twice");
-        for (int c = 0; c < kNumColumns; ++c)
-          if (header[i] == kColumnNames[c]) index[c] = static_cast<int>(i);
-      }
-      // status may be left out by other tools: every sample is then "ok".
-      for (int c = 0; c < kStatus; ++c)
-        if (index[c] < 0)
-          throw InputError(where, std::string("header: missing required column '") + kColumnNames[c] + "'");
+      ParseHeader(header, where, index);
       continue;
     }
-    if (fields.size() != header.size())
-      throw InputError(where, "expected " + std::to_string(header.size()) +
-                                  " fields (as in the header), got " + std::to_string(fields.size()));
-    Sample s;
-    double* const numbers[kStatus] = {
-        &s.t_s, &s.x_m, &s.z_m, &s.theta_deg, &s.sigma_x_m, &s.sigma_z_m, &s.sigma_theta_deg};
-    for (int c = 0; c < kStatus; ++c)
-      *numbers[c] = ParseFiniteNumber(fields[index[c]], kColumnNames[c], where);
-    for (int c = kSigmaX; c <= kSigmaTheta; ++c)
-      if (*numbers[c] <= 0)
-        throw InputError(where, std::string(kColumnNames[c]) + ": " + fields[index[c]] +
-                                    " must be > 0 (a standard deviation)");
-    if (index[kStatus] >= 0) {
-      const std::string& status = fields[index[kStatus]];
-      if (status == "ok") {
-        s.status = SampleStatus::kOk;
-      } else if (status == "suspect") {
-        s.status = SampleStatus::kSuspect;
-      } else {
-        throw InputError(where, "status: unknown value '" + status + "' (expected ok or suspect)");
-      }
-    }
-    if (!record.samples.empty() && !(s.t_s > record.samples.back().t_s))
-      throw InputError(where, "t_s: " + fields[index[kT]] + " is not after the previous sample's t_s (line " +
-                                  std::to_string(previous_t_line) + "); times must strictly increase");
+    record.samples.push_back(ParseRow(fields, header, index, record, previous_t_line, where));
     previous_t_line = line_no;
-    for (size_t i = 0; i < header.size(); ++i) {
-      bool known = false;
-      for (int c = 0; c < kNumColumns; ++c) known = known || index[c] == static_cast<int>(i);
-      // An empty extra field is the writer's "no value": keep it out.
-      if (known || fields[i].empty()) continue;
-      if (record.pose && header[i] == kPoseTargetsColumn)
-        s.pose_targets = ParsePoseTargets(fields[i], *record.pose, where);
-      else
-        s.extra[header[i]] = fields[i];
-    }
-    record.samples.push_back(std::move(s));
   }
   if (header.empty()) throw InputError(name, "no header row (only comments)");
   if (record.samples.empty()) throw InputError(name, "no samples (a header but no rows)");

@@ -42,34 +42,61 @@ struct QuadrantLook {
   std::optional<Eigen::Matrix3d> image_to_plane;
 };
 
-// A synthetic template of the target as the camera should see it: follows
-// the seat's rotation and scale, never the image, so it cannot drift. With
-// d_du / d_dv, also its exact derivatives with respect to `offset` (the
-// model fit's Jacobian, in the same pass).
-cv::Mat1f MakeTemplate(const QuadrantLook& look, int half,
-                       const Eigen::Vector2d& offset = Eigen::Vector2d::Zero(), cv::Mat1f* d_du = nullptr,
-                       cv::Mat1f* d_dv = nullptr) {
-  const int n = 2 * half + 1;
-  cv::Mat1f t(n, n);
-  const bool derivs = d_du && d_dv;
-  if (derivs) {
-    d_du->create(n, n);
-    d_dv->create(n, n);
+// The template's shading: each sub-sample is a box of side 1/kSub px, shaded
+// by how much of it lies on each side of the cross and of the rim
+// (distances in px from the plane's gradients). Point samples would quantise
+// every edge to 1/kSub px, so the template would move in steps as its offset
+// changes and the model fit would stop anywhere within a step (up to +-0.1
+// px on the survey's nearly axis-aligned crosses).
+class TemplateShading {
+ public:
+  static constexpr int kSub = 4;
+
+  explicit TemplateShading(const QuadrantLook& look)
+      : look_(look),
+        A_inv_(look.A.inverse()),
+        grad_a_(A_inv_.row(0).norm()),
+        grad_b_(A_inv_.row(1).norm()),
+        grad_r_(0.5 * (grad_a_ + grad_b_)) {}
+
+  // The value of the sub-sample at `d` px from the target's centre; with
+  // `dsum`, its derivative with respect to the template's offset added there.
+  double Value(const Eigen::Vector2d& d, Eigen::Vector2d* dsum) const {
+    Eigen::Vector2d ab;
+    Eigen::Matrix2d dab_dd = A_inv_;
+    if (look_.image_to_plane) {
+      const Eigen::Matrix3d& H = *look_.image_to_plane;
+      const Eigen::Vector3d h = H * Eigen::Vector3d(d.x(), d.y(), 1.0);
+      ab = h.head<2>() / h.z();
+      dab_dd = (H.topLeftCorner<2, 2>() - ab * H.block<1, 2>(2, 0)) / h.z();
+    } else {
+      ab = A_inv_ * d;
+    }
+    double sa = 0, sb = 0, sr = 0;
+    const double ca = Cover(ab.x() / grad_a_, &sa), cb = Cover(ab.y() / grad_b_, &sb);
+    const double rho = ab.norm();
+    const double inside = Cover((1 - rho) / grad_r_, &sr);
+    const double same = ca * cb + (1 - ca) * (1 - cb);
+    const double bright = look_.inverted ? 1 - same : same;
+    const double shade = kDark + kSpan * bright;
+    if (dsum && !(sa == 0 && sb == 0 && sr == 0)) {
+      // d value / d ab, then / d offset = -(d ab / d d)^T d value / d ab.
+      Eigen::Vector2d g = Eigen::Vector2d::Zero();
+      if (sr != 0 && rho > 1e-12) g += (shade - look_.background) * (-sr / grad_r_) * ab / rho;
+      const double phase = look_.inverted ? -1 : 1;
+      g.x() += phase * inside * kSpan * (2 * cb - 1) * sa / grad_a_;
+      g.y() += phase * inside * kSpan * (2 * ca - 1) * sb / grad_b_;
+      *dsum -= dab_dd.transpose() * g;
+    }
+    return inside * shade + (1 - inside) * look_.background;
   }
-  const Eigen::Matrix2d A_inv = look.A.inverse();
-  constexpr int kSub = 4;
-  // Each sub-sample is a box of side 1/kSub px, shaded by how much of it
-  // lies on each side of the cross and of the rim (distances in px from the
-  // plane's gradients). Point samples would quantise every edge to 1/kSub
-  // px, so the template would move in steps as its offset changes and the
-  // model fit would stop anywhere within a step (up to +-0.1 px on the
-  // survey's nearly axis-aligned crosses).
-  const double grad_a = A_inv.row(0).norm(), grad_b = A_inv.row(1).norm();
-  const double grad_r = 0.5 * (grad_a + grad_b);
-  constexpr double kW = 1.0 / kSub;
-  constexpr double kDark = 22.0, kSpan = 236.0 - 22.0;
+
+ private:
+  static constexpr double kW = 1.0 / kSub;
+  static constexpr double kDark = 22.0, kSpan = 236.0 - 22.0;
+
   // Coverage of a ramp 1/kSub px wide, and its slope (per px of distance).
-  auto cover = [](double dist_px, double* slope) {
+  static double Cover(double dist_px, double* slope) {
     const double c = 0.5 + dist_px / kW;
     if (c <= 0 || c >= 1) {
       *slope = 0;
@@ -77,41 +104,55 @@ cv::Mat1f MakeTemplate(const QuadrantLook& look, int half,
     }
     *slope = 1 / kW;
     return c;
-  };
+  }
+
+  const QuadrantLook& look_;
+  const Eigen::Matrix2d A_inv_;
+  const double grad_a_, grad_b_, grad_r_;
+};
+
+// The motion blur's line kernel along look.motion_px; empty under half a px.
+cv::Mat1f MotionKernel(const QuadrantLook& look) {
+  const double len = look.motion_px.norm();
+  cv::Mat1f kernel;
+  if (len <= 0.5) return kernel;
+  const int k = 2 * static_cast<int>(std::ceil(len / 2)) + 1;
+  kernel = cv::Mat1f::zeros(k, k);
+  const int steps = 4 * k;
+  for (int s = 0; s < steps; ++s) {
+    const double f = (s + 0.5) / steps - 0.5;
+    const int x = static_cast<int>(std::lround(k / 2 + f * look.motion_px.x()));
+    const int y = static_cast<int>(std::lround(k / 2 + f * look.motion_px.y()));
+    kernel(std::clamp(y, 0, k - 1), std::clamp(x, 0, k - 1)) += 1.0f / steps;
+  }
+  return kernel;
+}
+
+// A synthetic template of the target as the camera should see it: follows
+// the seat's rotation and scale, never the image, so it cannot drift. With
+// d_du / d_dv, also its exact derivatives with respect to `offset` (the
+// model fit's Jacobian, in the same pass).
+cv::Mat1f MakeTemplate(const QuadrantLook& look, int half,
+                       const Eigen::Vector2d& offset = Eigen::Vector2d::Zero(), cv::Mat1f* d_du = nullptr,
+                       cv::Mat1f* d_dv = nullptr) {
+  constexpr int kSub = TemplateShading::kSub;
+  const int n = 2 * half + 1;
+  cv::Mat1f t(n, n);
+  const bool derivs = d_du && d_dv;
+  if (derivs) {
+    d_du->create(n, n);
+    d_dv->create(n, n);
+  }
+  const TemplateShading shading(look);
   for (int v = 0; v < n; ++v)
     for (int u = 0; u < n; ++u) {
       double sum = 0;
-      Eigen::Vector2d dsum = Eigen::Vector2d::Zero();  // d value / d ab, summed
+      Eigen::Vector2d dsum = Eigen::Vector2d::Zero();  // d value / d offset, summed
       for (int i = 0; i < kSub; ++i)
         for (int j = 0; j < kSub; ++j) {
           const Eigen::Vector2d d(u - half - offset.x() + (i + 0.5) / kSub - 0.5,
                                   v - half - offset.y() + (j + 0.5) / kSub - 0.5);
-          Eigen::Vector2d ab;
-          Eigen::Matrix2d dab_dd = A_inv;
-          if (look.image_to_plane) {
-            const Eigen::Matrix3d& H = *look.image_to_plane;
-            const Eigen::Vector3d h = H * Eigen::Vector3d(d.x(), d.y(), 1.0);
-            ab = h.head<2>() / h.z();
-            dab_dd = (H.topLeftCorner<2, 2>() - ab * H.block<1, 2>(2, 0)) / h.z();
-          } else {
-            ab = A_inv * d;
-          }
-          double sa = 0, sb = 0, sr = 0;
-          const double ca = cover(ab.x() / grad_a, &sa), cb = cover(ab.y() / grad_b, &sb);
-          const double rho = ab.norm();
-          const double inside = cover((1 - rho) / grad_r, &sr);
-          const double same = ca * cb + (1 - ca) * (1 - cb);
-          const double bright = look.inverted ? 1 - same : same;
-          const double shade = kDark + kSpan * bright;
-          sum += inside * shade + (1 - inside) * look.background;
-          if (!derivs || (sa == 0 && sb == 0 && sr == 0)) continue;
-          // d value / d ab, then / d offset = -(d ab / d d)^T d value / d ab.
-          Eigen::Vector2d g = Eigen::Vector2d::Zero();
-          if (sr != 0 && rho > 1e-12) g += (shade - look.background) * (-sr / grad_r) * ab / rho;
-          const double phase = look.inverted ? -1 : 1;
-          g.x() += phase * inside * kSpan * (2 * cb - 1) * sa / grad_a;
-          g.y() += phase * inside * kSpan * (2 * ca - 1) * sb / grad_b;
-          dsum -= dab_dd.transpose() * g;
+          sum += shading.Value(d, derivs ? &dsum : nullptr);
         }
       t(v, u) = static_cast<float>(sum / (kSub * kSub));
       if (derivs) {
@@ -125,19 +166,7 @@ cv::Mat1f MakeTemplate(const QuadrantLook& look, int half,
     images.push_back(d_du);
     images.push_back(d_dv);
   }
-  const double len = look.motion_px.norm();
-  cv::Mat1f kernel;
-  if (len > 0.5) {
-    const int k = 2 * static_cast<int>(std::ceil(len / 2)) + 1;
-    kernel = cv::Mat1f::zeros(k, k);
-    const int steps = 4 * k;
-    for (int s = 0; s < steps; ++s) {
-      const double f = (s + 0.5) / steps - 0.5;
-      const int x = static_cast<int>(std::lround(k / 2 + f * look.motion_px.x()));
-      const int y = static_cast<int>(std::lround(k / 2 + f * look.motion_px.y()));
-      kernel(std::clamp(y, 0, k - 1), std::clamp(x, 0, k - 1)) += 1.0f / steps;
-    }
-  }
+  const cv::Mat1f kernel = MotionKernel(look);
   for (cv::Mat1f* im : images) {
     if (!kernel.empty()) cv::filter2D(*im, *im, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
     cv::GaussianBlur(*im, *im, cv::Size(0, 0), 0.7);
@@ -226,103 +255,134 @@ int TemplateHalf(const QuadrantLook& look, double radius_px) {
   return static_cast<int>(std::ceil(1.15 * radius_px + look.motion_px.norm() / 2)) + 1;
 }
 
-Located LocateQuadrant(const cv::Mat& gray, const Eigen::Vector2d& guess, double search_px,
-                       const QuadrantLook& look, double radius_px, double min_score, double max_ambiguity,
-                       const cv::Mat1f* cached_template = nullptr, bool model_refine = false,
-                       const std::vector<Eigen::Vector2d>& others = {}, Resolve resolve = {}) {
-  Located out;
-  const int half = TemplateHalf(look, radius_px);
-  const int R = static_cast<int>(std::ceil(search_px));
-  const cv::Rect window(static_cast<int>(std::lround(guess.x())) - R - half,
-                        static_cast<int>(std::lround(guess.y())) - R - half, 2 * (R + half) + 1,
-                        2 * (R + half) + 1);
-  if ((window & cv::Rect(0, 0, gray.cols, gray.rows)) != window) {
-    out.reason = "out of frame";
-    return out;
-  }
-  const cv::Mat1f templ = cached_template ? *cached_template : MakeTemplate(look, half);
-  cv::Mat patch;
-  gray(window).convertTo(patch, CV_32F);
-  // Scored on the disc only: the plate's rim and what lies beyond it change
-  // as the seat turns.
-  const cv::Mat1f mask = DiscMask(look, half, radius_px);
+// The template's normalised match over a search window around a guess, in
+// window pixels (a score at (u, v) is the template centred at window.tl() +
+// (u, v) + (half, half)).
+struct MatchScores {
+  cv::Rect window;
+  cv::Mat patch;  // the window, float
   cv::Mat1f score;
-  cv::matchTemplate(patch, templ, score, cv::TM_CCOEFF_NORMED, mask);
-  cv::patchNaNs(score, -1);
-  // The seat's other targets look the same: each is searched for only in
-  // its own cell (the points nearer its prediction than any other's), so a
-  // neighbour a few px away is neither taken nor counted as ambiguity.
+  int half = 0;
+  Eigen::Vector2d ImagePx(const cv::Point& at) const {
+    return Eigen::Vector2d(window.x + at.x + half, window.y + at.y + half);
+  }
+};
+
+// Scored on the disc only: the plate's rim and what lies beyond it change as
+// the seat turns. The seat's other targets look the same: each is searched
+// for only in its own cell (the points nearer its prediction than any
+// other's), so a neighbour a few px away is neither taken nor counted as
+// ambiguity.
+void ScoreWindow(const cv::Mat& gray, const Eigen::Vector2d& guess, const QuadrantLook& look,
+                 double radius_px, const cv::Mat1f& templ, const std::vector<Eigen::Vector2d>& others,
+                 MatchScores& m) {
+  gray(m.window).convertTo(m.patch, CV_32F);
+  const cv::Mat1f mask = DiscMask(look, m.half, radius_px);
+  cv::matchTemplate(m.patch, templ, m.score, cv::TM_CCOEFF_NORMED, mask);
+  cv::patchNaNs(m.score, -1);
   for (const Eigen::Vector2d& o : others) {
     const Eigen::Vector2d mid = 0.5 * (o + guess), dir = (o - guess).normalized();
-    for (int v = 0; v < score.rows; ++v)
-      for (int u = 0; u < score.cols; ++u) {
-        const Eigen::Vector2d q(window.x + u + half, window.y + v + half);
-        if ((q - mid).dot(dir) > 0) score(v, u) = -1;
+    for (int v = 0; v < m.score.rows; ++v)
+      for (int u = 0; u < m.score.cols; ++u) {
+        const Eigen::Vector2d q(m.window.x + u + m.half, m.window.y + v + m.half);
+        if ((q - mid).dot(dir) > 0) m.score(v, u) = -1;
       }
   }
+}
+
+// The best match, or why it is not taken: too low, a second peak away from
+// it (another target, or a look-alike) nearly as good and not resolved by
+// `resolve`, or at the window's edge.
+bool TakeBestMatch(const MatchScores& m, const Eigen::Vector2d& guess, double radius_px, double min_score,
+                   double max_ambiguity, Resolve resolve, cv::Point* at, Located& out) {
   double best = 0;
-  cv::Point at;
-  cv::minMaxLoc(score, nullptr, &best, nullptr, &at);
+  cv::minMaxLoc(m.score, nullptr, &best, nullptr, at);
   out.score = best;
-  // Second peak away from the first: another target, or a look-alike.
-  cv::Mat1b away(score.size(), 255);
-  cv::circle(away, at, static_cast<int>(std::ceil(1.2 * radius_px)) + 1, 0, -1);
+  cv::Mat1b away(m.score.size(), 255);
+  cv::circle(away, *at, static_cast<int>(std::ceil(1.2 * radius_px)) + 1, 0, -1);
   double second = 0;
   cv::Point second_at;
-  cv::minMaxLoc(score, nullptr, &second, nullptr, &second_at, away);
+  cv::minMaxLoc(m.score, nullptr, &second, nullptr, &second_at, away);
   out.second = second;
   if (!(best >= min_score)) {
     out.reason = fmt::format("low match score {:.2f} (smoke, flame or blur)", best);
-    return out;
+    return false;
   }
   if (second > max_ambiguity * best) {
-    const Eigen::Vector2d first_px(window.x + at.x + half, window.y + at.y + half);
-    const Eigen::Vector2d second_px(window.x + second_at.x + half, window.y + second_at.y + half);
-    const double d1 = (first_px - guess).norm(), d2 = (second_px - guess).norm();
+    const double d1 = (m.ImagePx(*at) - guess).norm(), d2 = (m.ImagePx(second_at) - guess).norm();
     if (!(resolve.near_px > 0 && d1 <= resolve.near_px && d2 >= d1 + 2 * resolve.near_px)) {
       out.reason = fmt::format("ambiguous match ({:.2f} vs {:.2f}; {:.1f} and {:.1f} px from the prediction)",
                                second, best, d2, d1);
-      return out;
+      return false;
     }
   }
-  if (at.x == 0 || at.y == 0 || at.x == score.cols - 1 || at.y == score.rows - 1) {
+  if (at->x == 0 || at->y == 0 || at->x == m.score.cols - 1 || at->y == m.score.rows - 1) {
     out.reason = "jump from prediction beyond the search window";
-    return out;
+    return false;
   }
-  // Contrast: least-squares amplitude of the template in the patch.
-  const cv::Mat1f p = patch(cv::Rect(at.x, at.y, templ.cols, templ.rows));
-  const double pm = cv::mean(p)[0], tm = cv::mean(templ)[0];
-  const cv::Mat1f pc = p - pm, tc = templ - tm;
-  out.amplitude = pc.dot(tc) / std::max(1e-9, tc.dot(tc));
-  const Eigen::Vector2d peak(window.x + at.x + half, window.y + at.y + half);
-  if (model_refine) {
-    // Small targets (a few px across): cornerSubPix's window is then mostly
-    // rim and often settles half a quadrant off, so the model fit starts
-    // from the match peak, refined by a parabola through its neighbours.
-    auto vertex = [](double m, double c0, double p) {
-      const double d = m - 2 * c0 + p;
-      return d < 0 ? std::clamp(0.5 * (m - p) / d, -0.5, 0.5) : 0.0;
-    };
-    out.px = peak + Eigen::Vector2d(vertex(score(at.y, at.x - 1), best, score(at.y, at.x + 1)),
-                                    vertex(score(at.y - 1, at.x), best, score(at.y + 1, at.x)));
-    if (!RefineOnModel(gray, look, half, radius_px, &out.px, &out.amplitude)) {
-      out.reason = "target model does not fit";
-      return out;
-    }
-    out.ok = true;
-    return out;
+  return true;
+}
+
+// Small targets (a few px across): cornerSubPix's window is then mostly rim
+// and often settles half a quadrant off, so the model fit starts from the
+// match peak, refined by a parabola through its neighbours.
+bool RefinePeakOnModel(const cv::Mat& gray, const QuadrantLook& look, double radius_px, const MatchScores& m,
+                       const cv::Point& at, Located& out) {
+  auto vertex = [](double minus, double c0, double plus) {
+    const double d = minus - 2 * c0 + plus;
+    return d < 0 ? std::clamp(0.5 * (minus - plus) / d, -0.5, 0.5) : 0.0;
+  };
+  const double best = out.score;
+  out.px = m.ImagePx(at) + Eigen::Vector2d(vertex(m.score(at.y, at.x - 1), best, m.score(at.y, at.x + 1)),
+                                           vertex(m.score(at.y - 1, at.x), best, m.score(at.y + 1, at.x)));
+  if (!RefineOnModel(gray, look, m.half, radius_px, &out.px, &out.amplitude)) {
+    out.reason = "target model does not fit";
+    return false;
   }
+  return true;
+}
+
+// The saddle point near the peak; the window inside the disc, whose rim
+// pulls a larger window off the saddle.
+bool RefinePeakOnSaddle(const cv::Mat& gray, double radius_px, const Eigen::Vector2d& peak, Located& out) {
   std::vector<cv::Point2f> corner{cv::Point2f(static_cast<float>(peak.x()), static_cast<float>(peak.y()))};
-  // Window inside the disc: the disc's rim pulls a larger window off the saddle.
   const int win = std::max(2, static_cast<int>(0.6 * radius_px));
   cv::cornerSubPix(gray, corner, cv::Size(win, win), cv::Size(-1, -1),
                    cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-4));
   out.px = {corner[0].x, corner[0].y};
   if ((out.px - peak).norm() > 0.8 * radius_px + 1) {
     out.reason = "saddle point not found near the match";
+    return false;
+  }
+  return true;
+}
+
+Located LocateQuadrant(const cv::Mat& gray, const Eigen::Vector2d& guess, double search_px,
+                       const QuadrantLook& look, double radius_px, double min_score, double max_ambiguity,
+                       const cv::Mat1f* cached_template = nullptr, bool model_refine = false,
+                       const std::vector<Eigen::Vector2d>& others = {}, Resolve resolve = {}) {
+  Located out;
+  MatchScores m;
+  m.half = TemplateHalf(look, radius_px);
+  const int R = static_cast<int>(std::ceil(search_px));
+  m.window = cv::Rect(static_cast<int>(std::lround(guess.x())) - R - m.half,
+                      static_cast<int>(std::lround(guess.y())) - R - m.half, 2 * (R + m.half) + 1,
+                      2 * (R + m.half) + 1);
+  if ((m.window & cv::Rect(0, 0, gray.cols, gray.rows)) != m.window) {
+    out.reason = "out of frame";
     return out;
   }
-  out.ok = true;
+  const cv::Mat1f templ = cached_template ? *cached_template : MakeTemplate(look, m.half);
+  ScoreWindow(gray, guess, look, radius_px, templ, others, m);
+  cv::Point at;
+  if (!TakeBestMatch(m, guess, radius_px, min_score, max_ambiguity, resolve, &at, out)) return out;
+  // Contrast: least-squares amplitude of the template in the patch.
+  const cv::Mat1f p = m.patch(cv::Rect(at.x, at.y, templ.cols, templ.rows));
+  const double pm = cv::mean(p)[0], tm = cv::mean(templ)[0];
+  const cv::Mat1f pc = p - pm, tc = templ - tm;
+  out.amplitude = pc.dot(tc) / std::max(1e-9, tc.dot(tc));
+  out.ok = model_refine ? RefinePeakOnModel(gray, look, radius_px, m, at, out)
+                        : RefinePeakOnSaddle(gray, radius_px, m.ImagePx(at), out);
   return out;
 }
 

@@ -16,6 +16,7 @@
 
 #include "identify/covariance.h"
 #include "identify/fit.h"
+#include "model/simulator.h"
 #include "nlohmann/json_fwd.hpp"
 
 namespace ejectid::identify {
@@ -237,7 +238,7 @@ FitResult RefitWithEffect(Film& film, const EffectRefit& refit);
 // refits of a candidate that the refit from the fitted values leaves
 // unexplained (EffectRefit::definition); nullptr: none.
 Diagnosis Diagnose(Film& film, const FitResult& nominal, const FitOptions& options,
-                   const model::EventTimes& events,
-                   const Values* definition = nullptr, const DiagnosisOptions& diagnosis = {});
+                   const model::EventTimes& events, const Values* definition = nullptr,
+                   const DiagnosisOptions& diagnosis = {});
 
 }  // namespace ejectid::identify

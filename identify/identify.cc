@@ -23,9 +23,8 @@ const char* kChannels[3] = {"x_m", "z_m", "theta_deg"};
 const char* kPhaseNames[4] = {"I (rails)", "II (rotation on the lower rollers)", "III (free flight)",
                               "IV (descent)"};
 
-model::EventTimes EventsOf(const model::SeatDefinition& seat,
-                                                     const model::ParamVector<double>& p,
-                                                     const model::Flight& flight, double t_end) {
+model::EventTimes EventsOf(const model::SeatDefinition& seat, const model::ParamVector<double>& p,
+                           const model::Flight& flight, double t_end) {
   const model::DenseRun run = model::RunDense(seat, p, flight, {}, t_end, 0.01);
   return run.sim.events;
 }
@@ -203,11 +202,13 @@ std::vector<PriorCheck> CheckPriors(const IdentifyOutcome& out) {
   return checks;
 }
 
-IdentifyOutcome Identify(const IdentifyRequest& req) {
-  IdentifyOutcome out;
+namespace {
+
+// One Film per case: the first from the request itself, each --also case's
+// with its own flight and declared wind.
+std::vector<Film> FilmsOf(const IdentifyRequest& req) {
   const int n_films = 1 + static_cast<int>(req.also.size());
-  std::vector<Film>& films = out.films;
-  films.resize(n_films);
+  std::vector<Film> films(n_films);
   for (int k = 0; k < n_films; ++k) {
     Film& film = films[k];
     film.index = k;
@@ -236,24 +237,31 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
                                                            : std::array<double, 3>{0.0, 0.0, 0.0};
     film.systematic_tau_s = req.systematic_tau_s;
   }
-  Values start;
-  start.model = model::NominalParams(req.seat, req.declared_wind_mps.value_or(0.0));
-  start.other_films.assign(n_films - 1, kNominalFilm);
-  std::vector<std::string> names =
-      req.free.empty() ? DefaultFree(!req.declared_wind_mps, req.free_chute_law) : req.free;
+  return films;
+}
+
+// The parameters --fix holds, set in `start`.
+std::vector<int> ApplyFixes(const IdentifyRequest& req, int n_films, Values& start) {
   std::vector<int> fixed;
-  for (const auto& [name, value] : req.fix) {
-    const std::vector<int> gs = Resolve(name, n_films);
-    if (gs.empty()) throw InputError("--fix", "unknown parameter '" + name + "' (see `ejectid effects`)");
+  for (const FixSpec& fix : req.fix) {
+    const std::vector<int> gs = Resolve(fix.name, n_films);
+    if (gs.empty()) throw InputError("--fix", "unknown parameter '" + fix.name + "' (see `ejectid effects`)");
     for (int g : gs) {
       const GlobalInfo info = InfoOf(g, 0, n_films);
-      if (!(value >= info.lower && value <= info.upper))
-        throw InputError("--fix", fmt::format("{} = {} is outside [{}, {}] {}", name, value, info.lower,
-                                              info.upper, info.unit));
-      start[g] = value;
+      if (!(fix.value >= info.lower && fix.value <= info.upper))
+        throw InputError("--fix", fmt::format("{} = {} is outside [{}, {}] {}", fix.name, fix.value,
+                                              info.lower, info.upper, info.unit));
+      start[g] = fix.value;
       fixed.push_back(g);
     }
   }
+  return fixed;
+}
+
+// The free globals: --free's names (or the default set) less the fixed.
+std::vector<int> FreeOf(const IdentifyRequest& req, int n_films, const std::vector<int>& fixed) {
+  const std::vector<std::string> names =
+      req.free.empty() ? DefaultFree(!req.declared_wind_mps, req.free_chute_law) : req.free;
   std::vector<int> free;
   for (const auto& name : names) {
     const std::vector<int> gs = Resolve(name, n_films);
@@ -263,20 +271,26 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
           std::find(fixed.begin(), fixed.end(), g) == fixed.end())
         free.push_back(g);
   }
-  for (int k = 0; k < n_films; ++k) {
+  return free;
+}
+
+// Each film's samples in the modelled span; at least 10 of them.
+void SelectEverySample(const IdentifyRequest& req, const Values& start, std::vector<Film>& films) {
+  for (std::size_t k = 0; k < films.size(); ++k) {
     SelectSamples(&films[k], start);
-    if (films[k].used.size() < 10) {
-      const std::string where =
-          k == 0 ? "digitised"
-                 : (req.also[k - 1].source.empty() ? req.also[k - 1].case_id : req.also[k - 1].source);
-      throw InputError(where, fmt::format("only {} samples fall in the modelled span "
-                                          "(before seat-man separation); need at least 10",
-                                          films[k].used.size()));
-    }
+    if (films[k].used.size() >= 10) continue;
+    const std::string where =
+        k == 0 ? "digitised"
+               : (req.also[k - 1].source.empty() ? req.also[k - 1].case_id : req.also[k - 1].source);
+    throw InputError(where, fmt::format("only {} samples fall in the modelled span "
+                                        "(before seat-man separation); need at least 10",
+                                        films[k].used.size()));
   }
-  FitOptions opt;
-  opt.multistart = req.multistart;
-  opt.progress = "nominal fit";
+}
+
+// --prior's priors, each on a free parameter and inside its bounds.
+std::vector<Prior> RequestedPriors(const IdentifyRequest& req, int n_films, const std::vector<int>& free) {
+  std::vector<Prior> priors;
   for (const PriorSpec& p : req.priors) {
     const std::vector<int> gs = Resolve(p.name, n_films);
     if (gs.empty()) throw InputError("--prior", "unknown parameter '" + p.name + "' (see `ejectid effects`)");
@@ -291,68 +305,88 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
                                                 info.lower, info.upper, info.unit));
       if (!(p.sd > 0) || !std::isfinite(p.sd))
         throw InputError("--prior", fmt::format("{}: sd {} is not a positive number", p.name, p.sd));
-      opt.priors.push_back({g, p.mean, p.sd});
+      priors.push_back({g, p.mean, p.sd});
     }
   }
-  // A free parameter's prior where --prior gives none: the seat file's
-  // tolerance (value +- sd), else the nominal model's nuisance prior.
+  return priors;
+}
+
+// Every prior the fits carry: --prior's; then, for a free parameter --prior
+// leaves alone, the seat file's tolerance (value +- sd), else the nominal
+// model's nuisance prior.
+std::vector<Prior> PriorsOf(const IdentifyRequest& req, int n_films, const std::vector<int>& free) {
+  std::vector<Prior> priors = RequestedPriors(req, n_films, free);
   auto has_prior = [&](int g) {
-    return std::any_of(opt.priors.begin(), opt.priors.end(), [g](const Prior& q) { return q.global == g; });
+    return std::any_of(priors.begin(), priors.end(), [g](const Prior& q) { return q.global == g; });
   };
   for (int g : free) {
     if (g >= model::kNumParams || has_prior(g) || !(req.seat.sd[g] > 0)) continue;
-    opt.priors.push_back({g, req.seat.values[g], req.seat.sd[g]});
+    priors.push_back({g, req.seat.values[g], req.seat.sd[g]});
   }
   for (const Prior& prior : NuisancePriors(req.seat))
     if (std::find(free.begin(), free.end(), prior.global) != free.end() && !has_prior(prior.global))
-      opt.priors.push_back(prior);
+      priors.push_back(prior);
+  return priors;
+}
+
+// The nominal fit, carried to convergence: a Latin hypercube where the first
+// fit ended badly, then on from where it stopped.
+FitResult FitNominal(std::vector<Film>& films, const Values& start, const std::vector<int>& free,
+                     FitOptions opt) {
   std::size_t n_samples = 0;
   for (const Film& f : films) n_samples += f.used.size();
-  ProgressLine("identify", fmt::format("nominal fit: {} film(s), {} samples, {} free parameters", n_films,
-                                       n_samples, free.size()));
-  out.nominal = Fit(films, start, free, opt);
-  // The first fit ended badly (not merely out of iterations on a model that
-  // misses physics, which the diagnosis is for): try a Latin hypercube.
-  if (!out.nominal.converged && req.multistart == 0 &&
-      (!out.nominal.eval.sim_ok || out.nominal.iterations < opt.max_iterations)) {
+  ProgressLine("identify", fmt::format("nominal fit: {} film(s), {} samples, {} free parameters",
+                                       films.size(), n_samples, free.size()));
+  FitResult nominal = Fit(films, start, free, opt);
+  // Ended badly (not merely out of iterations on a model that misses
+  // physics, which the diagnosis is for).
+  if (!nominal.converged && opt.multistart == 0 &&
+      (!nominal.eval.sim_ok || nominal.iterations < opt.max_iterations)) {
     opt.multistart = 6;
     ProgressLine("identify",
-                 "the nominal fit ended badly (" + out.nominal.message + "): trying again from 6 starts");
+                 "the nominal fit ended badly (" + nominal.message + "): trying again from 6 starts");
     FitResult again = Fit(films, start, free, opt);
-    if (again.cost < out.nominal.cost) out.nominal = again;
+    if (again.cost < nominal.cost) nominal = again;
   }
   // Out of iterations (a model that misses physics is a slow valley): carry
-  // on from where it stopped, the noise it found kept. The diagnosis measures
-  // every likelihood ratio from this fit, and a refit that merely finished
-  // converging would otherwise count as evidence for the effect it freed.
-  out.nominal = CarryOn(films, out.nominal, free, opt, kCarryOnIterations);
-  ProgressLine("identify", fmt::format("nominal fit done: {} iterations, {}", out.nominal.iterations,
-                                       out.nominal.converged ? "converged" : "not converged"));
-  out.uncertainty = UncertaintyOf(out.nominal, films);
-  auto events_of = [&](int k, const Values& v) {
-    const double t_end = films[k].record.samples.back().t_s + 0.1;
-    return EventsOf(req.seat, ModelParamsFor(films[k], v), films[k].flight, std::max(t_end, 0.2));
-  };
-  for (int k = 0; k < n_films; ++k) out.film_events.push_back(events_of(k, out.nominal.values));
-  out.events = out.film_events[0];
-  for (int k = 0; k < n_films; ++k)
-    out.film_mismatch.push_back(LocateMismatch(films[k], FilmSlice(out.nominal, k), out.film_events[k]));
+  // on, the noise it found kept. The diagnosis measures every likelihood
+  // ratio from this fit, and a refit that merely finished converging would
+  // otherwise count as evidence for the effect it freed.
+  nominal = CarryOn(films, nominal, free, opt, kCarryOnIterations);
+  ProgressLine("identify", fmt::format("nominal fit done: {} iterations, {}", nominal.iterations,
+                                       nominal.converged ? "converged" : "not converged"));
+  return nominal;
+}
 
-  // The diagnosis works on one film. Several: the first alone, fitted from
-  // the joint solution with its own nuisances and the shared parameters free.
-  out.film = films[0];
-  FitResult diag_start = out.nominal;
-  if (n_films > 1) {
-    Values v0 = out.nominal.values;
-    v0.other_films.clear();
-    std::vector<int> free0;
-    for (int g : free)
-      if (FilmOf(g, n_films) <= 0) free0.push_back(g);  // model parameters and film 0's
-    FitOptions o0 = opt;
-    o0.multistart = 0;
-    out.first_alone = Fit(out.film, v0, free0, o0);
-    diag_start = out.first_alone;
+// Each film's events under `v`, in `out.film_events`, the first's in `out.events`.
+void SetEvents(const IdentifyRequest& req, const Values& v, IdentifyOutcome& out) {
+  out.film_events.clear();
+  for (const Film& film : out.films) {
+    const double t_end = film.record.samples.back().t_s + 0.1;
+    out.film_events.push_back(EventsOf(req.seat, ModelParamsFor(film, v), film.flight, std::max(t_end, 0.2)));
   }
+  out.events = out.film_events[0];
+}
+
+// The fit the diagnosis starts from: the nominal one, or with several films
+// the first alone, fitted from the joint solution with its own nuisances and
+// the shared parameters free.
+FitResult DiagnosisStart(IdentifyOutcome& out, const std::vector<int>& free, FitOptions opt) {
+  const int n_films = static_cast<int>(out.films.size());
+  if (n_films == 1) return out.nominal;
+  Values v0 = out.nominal.values;
+  v0.other_films.clear();
+  std::vector<int> free0;
+  for (int g : free)
+    if (FilmOf(g, n_films) <= 0) free0.push_back(g);  // model parameters and film 0's
+  opt.multistart = 0;
+  return Fit(out.film, v0, free0, opt);
+}
+
+// The diagnosis of the first film from `diag_start`, or the verdict saying
+// why it was not run.
+void DiagnoseFirstFilm(const IdentifyRequest& req, const Values& start, const FitResult& diag_start,
+                       const FitOptions& opt, IdentifyOutcome& out) {
   if (req.diagnose && diag_start.eval.sim_ok) {
     Values definition = start;  // the nominal fit's own start, of the first film
     definition.other_films.clear();
@@ -361,49 +395,76 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
     out.diagnosed = true;
     ProgressLine("identify", fmt::format("diagnosis done: {} ({} effect(s) added)",
                                          OutcomeName(out.diagnosis.outcome), out.diagnosis.added.size()));
-  } else {
-    out.diagnosis.final_fit = diag_start;
-    out.diagnosis.mismatch = LocateMismatch(out.film, diag_start, out.events);
-    out.diagnosis.verdict = diag_start.eval.sim_ok ? "Diagnosis not run (--no-diagnose)."
-                                                   : "The fit failed: " + diag_start.message;
+    return;
   }
-  // What the digitiser saw of the time base (its flash against the declared
-  // ignition) is evidence the residuals cannot give: the free catapult
-  // parameters absorb a shifted time base on a single film.
+  out.diagnosis.final_fit = diag_start;
+  out.diagnosis.mismatch = LocateMismatch(out.film, diag_start, out.events);
+  out.diagnosis.verdict =
+      diag_start.eval.sim_ok ? "Diagnosis not run (--no-diagnose)." : "The fit failed: " + diag_start.message;
+}
+
+// What the verdict adds from outside the diagnosis: what the digitiser saw of
+// the time base (its flash against the declared ignition, evidence the
+// residuals cannot give: the free catapult parameters absorb a shifted time
+// base on a single film), and the parameters at their bounds.
+void AddVerdictNotes(IdentifyOutcome& out) {
   const std::string flash = digitised::kFlashDisagreesComment;
   for (const std::string& c : out.film.record.comments)
     if (c.rfind(flash, 0) == 0)
       out.diagnosis.verdict += " The film's own flash disagrees with the declared ignition (" +
                                c.substr(flash.size()) + "); the fitted t_I_s and T_I take up such an offset.";
-  out.diagnosis.verdict += VerdictAtBounds(out.nominal, n_films);
-  if (n_films > 1) {
-    // The final fit is joint: the nominal one, or refitted with the effects
-    // the diagnosis kept (their parameters are model parameters or film 0's
-    // nuisances, whose indices are the same in both layouts).
-    FitResult final_fit = out.nominal;
-    if (!out.diagnosis.added.empty()) {
-      Values v = out.nominal.values;
-      std::vector<int> free_j = free;
-      for (const AddedEffect& a : out.diagnosis.added)
-        for (std::size_t k = 0; k < a.params.size(); ++k) {
-          v[a.params[k]] = a.values[k];
-          if (std::find(free_j.begin(), free_j.end(), a.params[k]) == free_j.end())
-            free_j.push_back(a.params[k]);
-        }
-      FitOptions oj = opt;
-      oj.multistart = 0;
-      oj.reestimate_noise = false;  // keep the noise the nominal fit found
-      oj.max_iterations = 80;
-      ProgressLine("identify", "final fit: the kept effects refitted on every film together");
-      final_fit = Fit(films, v, free_j, oj);
+  out.diagnosis.verdict += VerdictAtBounds(out.nominal, static_cast<int>(out.films.size()));
+}
+
+// With several films the final fit is joint: the nominal one, or refitted
+// with the effects the diagnosis kept (their parameters are model parameters
+// or film 0's nuisances, whose indices are the same in both layouts).
+FitResult FinalJointFit(IdentifyOutcome& out, const std::vector<int>& free, FitOptions opt) {
+  if (out.diagnosis.added.empty()) return out.nominal;
+  Values v = out.nominal.values;
+  std::vector<int> free_j = free;
+  for (const AddedEffect& a : out.diagnosis.added)
+    for (std::size_t k = 0; k < a.params.size(); ++k) {
+      v[a.params[k]] = a.values[k];
+      if (std::find(free_j.begin(), free_j.end(), a.params[k]) == free_j.end()) free_j.push_back(a.params[k]);
     }
-    out.diagnosis.final_fit = final_fit;
-  }
-  const FitResult& fin = out.diagnosis.final_fit;
-  out.final_uncertainty = UncertaintyOf(fin, films);
-  out.film_events.clear();
-  for (int k = 0; k < n_films; ++k) out.film_events.push_back(events_of(k, fin.values));
-  out.events = out.film_events[0];
+  opt.multistart = 0;
+  opt.reestimate_noise = false;  // keep the noise the nominal fit found
+  opt.max_iterations = 80;
+  ProgressLine("identify", "final fit: the kept effects refitted on every film together");
+  return Fit(out.films, v, free_j, opt);
+}
+
+}  // namespace
+
+IdentifyOutcome Identify(const IdentifyRequest& req) {
+  IdentifyOutcome out;
+  out.films = FilmsOf(req);
+  const int n_films = static_cast<int>(out.films.size());
+  Values start;
+  start.model = model::NominalParams(req.seat, req.declared_wind_mps.value_or(0.0));
+  start.other_films.assign(n_films - 1, kNominalFilm);
+  const std::vector<int> fixed = ApplyFixes(req, n_films, start);
+  const std::vector<int> free = FreeOf(req, n_films, fixed);
+  SelectEverySample(req, start, out.films);
+  FitOptions opt;
+  opt.multistart = req.multistart;
+  opt.progress = "nominal fit";
+  opt.priors = PriorsOf(req, n_films, free);
+
+  out.nominal = FitNominal(out.films, start, free, opt);
+  out.uncertainty = UncertaintyOf(out.nominal, out.films);
+  SetEvents(req, out.nominal.values, out);
+  for (int k = 0; k < n_films; ++k)
+    out.film_mismatch.push_back(LocateMismatch(out.films[k], FilmSlice(out.nominal, k), out.film_events[k]));
+
+  out.film = out.films[0];
+  if (n_films > 1) out.first_alone = DiagnosisStart(out, free, opt);
+  DiagnoseFirstFilm(req, start, n_films > 1 ? out.first_alone : out.nominal, opt, out);
+  AddVerdictNotes(out);
+  if (n_films > 1) out.diagnosis.final_fit = FinalJointFit(out, free, opt);
+  out.final_uncertainty = UncertaintyOf(out.diagnosis.final_fit, out.films);
+  SetEvents(req, out.diagnosis.final_fit.values, out);
   return out;
 }
 
@@ -681,9 +742,9 @@ void WriteFirstFilmFiles(const RunContext& ctx, const model::DenseRun& nom_run,
   const Film& film = ctx.out.film;
   const Diagnosis& dg = ctx.out.diagnosis;
   const auto& events = ctx.out.events;
-  model::WriteTrajectoryCsv(nom_run, dir / "trajectory_nominal.csv");
-  model::WriteTrajectoryCsv(fin_run, dir / "trajectory_final.csv");
-  model::WriteEventsCsv(fin_run.sim, dir / "events.csv");
+  run_folder::WriteTrajectoryCsv(nom_run, dir / "trajectory_nominal.csv");
+  run_folder::WriteTrajectoryCsv(fin_run, dir / "trajectory_final.csv");
+  run_folder::WriteEventsCsv(fin_run.sim, dir / "events.csv");
   std::vector<run_folder::ResidualRow> rows;
   AppendResiduals(rows, "nominal", film, ctx.out.nominal, events);
   for (const auto& a : dg.added) AppendResiduals(rows, "after_" + a.id, film, a.fit, events);
@@ -709,8 +770,8 @@ void WriteFurtherFilmFiles(const RunContext& ctx, int k, const std::filesystem::
   const double t_end_k = std::max(f.record.samples.back().t_s + 0.05, 0.5);
   const model::DenseRun run_k =
       model::RunDense(ctx.req.seat, ModelParamsFor(f, fin.values), f.flight, {}, t_end_k);
-  model::WriteTrajectoryCsv(run_k, fdir / "trajectory_final.csv");
-  model::WriteEventsCsv(run_k.sim, fdir / "events.csv");
+  run_folder::WriteTrajectoryCsv(run_k, fdir / "trajectory_final.csv");
+  run_folder::WriteEventsCsv(run_k.sim, fdir / "events.csv");
 }
 
 // fitted.json: the final fit's model parameters and their covariance, but

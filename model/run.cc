@@ -4,7 +4,6 @@
 
 #include <cmath>
 
-#include "common/atomic_write.h"
 #include "model/loads.h"
 
 namespace ejectid::model {
@@ -36,33 +35,6 @@ EulerDeg EulerFromRotation(const Mat3<double>& r) {
   e.theta = std::asin(std::max(-1.0, std::min(1.0, r(2, 0)))) * kRad;
   e.phi = std::atan2(r(2, 1), r(2, 2)) * kRad;
   return e;
-}
-
-void WriteTrajectoryCsv(const DenseRun& run, const std::filesystem::path& file) {
-  WriteFileAtomically(file, [&](std::ostream& out) {
-    out << "t_s,phase,x_m,y_m,z_m,theta_deg,phi_deg,psi_deg,vx_mps,vz_mps,nx_g,nz_g,"
-           "fin_distance_m,dri\n";
-    for (std::size_t i = 0; i < run.sim.samples.size(); ++i) {
-      const Sample<double>& s = run.sim.samples[i];
-      out << fmt::format("{:.4f},{},{:.5f},{:.5f},{:.5f},", s.t_s, static_cast<int>(s.phase), s.p_WC(0),
-                         s.p_WC(1), s.p_WC(2));
-      if (s.phase == Phase::kDescent) {
-        out << ",,,";
-      } else {
-        const EulerDeg e = EulerFromRotation(s.R_WS);
-        out << fmt::format("{:.4f},{:.4f},{:.4f},", s.theta_rad * 180.0 / M_PI, e.phi, e.psi);
-      }
-      out << fmt::format("{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f}\n", s.v_WG(0), s.v_WG(2), s.nx_g, s.nz_g,
-                         s.fin_distance_m, run.dri[i]);
-    }
-  });
-}
-
-void WriteEventsCsv(const SimResult<double>& sim, const std::filesystem::path& file) {
-  WriteFileAtomically(file, [&](std::ostream& out) {
-    out << "event,t_s\n";
-    for (const auto& e : sim.events) out << fmt::format("{},{:.6f}\n", e.name, e.t_s);
-  });
 }
 
 }  // namespace ejectid::model

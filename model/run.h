@@ -26,11 +26,4 @@ struct EulerDeg {
 };
 EulerDeg EulerFromRotation(const Mat3<double>& R_WS);
 
-// trajectory.csv: t_s,phase,x_m,y_m,z_m,theta_deg,phi_deg,psi_deg,vx_mps,
-// vz_mps,nx_g,nz_g,fin_distance_m,dri. Positions of point C (phase IV: the
-// pilot, whose attitude is not modelled: those columns are empty).
-void WriteTrajectoryCsv(const DenseRun& run, const std::filesystem::path& file);
-// events.csv: event,t_s.
-void WriteEventsCsv(const SimResult<double>& sim, const std::filesystem::path& file);
-
 }  // namespace ejectid::model

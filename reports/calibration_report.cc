@@ -292,114 +292,143 @@ struct Box {
   }
 };
 
+constexpr double kTrajectoryZoom_s = 0.6;  // the enlarged panel's span from the film's start
+
+// The seat's back and base at its pitch every kOutlineInterval_s, their time
+// labels (every fifth; all of those in the zoom's span, which they widen)
+// and the path of C.
+struct SeatOutlines {
+  std::string outline, labels, zoom_labels, path;
+};
+SeatOutlines OutlinesOf(const std::vector<run_folder::TrajectoryRow>& traj, double t_start, Box& zoom) {
+  SeatOutlines o;
+  double next_t = std::ceil(traj.front().t_s / kOutlineInterval_s - 1e-9) * kOutlineInterval_s;
+  int count = 0;
+  for (size_t i = 0; i < traj.size(); ++i) {
+    const run_folder::TrajectoryRow& r = traj[i];
+    const bool last = i + 1 == traj.size();
+    if (r.t_s + 1e-9 < next_t && !last) continue;
+    next_t += kOutlineInterval_s;
+    if (!std::isfinite(r.theta_deg)) continue;  // attitude not tracked here
+    const double th = r.theta_deg * kPi / 180.0;
+    const double back_x = r.x_m - kSeatBackLength_m * std::sin(th);
+    const double back_z = r.z_m + kSeatBackLength_m * std::cos(th);
+    const double base_x = r.x_m + kSeatBaseLength_m * std::cos(th);
+    const double base_z = r.z_m + kSeatBaseLength_m * std::sin(th);
+    o.outline += fmt::format("{:.6g} {:.6g}\n{:.6g} {:.6g}\n{:.6g} {:.6g}\n\n", back_x, back_z, r.x_m, r.z_m,
+                             base_x, base_z);
+    const std::string label = fmt::format("{:.6g} {:.6g} \"{:.1f} s\"\n", back_x, back_z, r.t_s);
+    if (count % 5 == 0) o.labels += label;
+    if (r.t_s <= t_start + kTrajectoryZoom_s + 1e-9) {
+      o.zoom_labels += label;
+      zoom.Add(back_x, back_z);
+      zoom.Add(base_x, base_z);
+      zoom.Add(r.x_m, r.z_m);
+    }
+    ++count;
+  }
+  const size_t step = std::max<size_t>(1, traj.size() / kMaxCurvePoints);
+  for (size_t i = 0; i < traj.size(); i += step)
+    o.path += fmt::format("{:.6g} {:.6g}\n", traj[i].x_m, traj[i].z_m);
+  return o;
+}
+
+// The z(x) figure's data files and layers, whole flight and zoom, and its caption.
+struct TrajectoryLayers {
+  std::vector<PlotData> data;
+  std::vector<std::string> plots, zoom_plots;
+  std::string caption = "Trajectory z(x) of point C";
+};
+
+// The model's seat outlines and path of C, in green.
+void AddModelLayers(const run_folder::RunFolder& run, const std::vector<run_folder::TrajectoryRow>& traj,
+                    Box& zoom, TrajectoryLayers& l) {
+  SeatOutlines o = OutlinesOf(traj, run.digitised.front().t_s, zoom);
+  l.data.push_back({"outline.dat", o.outline});
+  l.data.push_back({"labels.dat", o.labels});
+  l.data.push_back({"zoom_labels.dat", o.zoom_labels});
+  l.data.push_back({"path.dat", o.path});
+  const char* which = run.trajectory_final ? "final model" : "nominal model";
+  const std::string seat = fmt::format(
+      "'outline.dat' using 1:2 with lines lw 2 lc rgb '#1b7837' title 'seat back and base, "
+      "every {:.1f} s'",
+      kOutlineInterval_s);
+  const std::string c_path =
+      fmt::format("'path.dat' using 1:2 with lines lw 1 lc rgb '#1b7837' dt 2 title 'C, {}'", which);
+  l.plots = {seat, c_path,
+             "'labels.dat' using 1:2:3 with labels offset char 0,0.8 font ',10' tc rgb "
+             "'#1b7837' notitle"};
+  l.zoom_plots = {seat, c_path,
+                  "'zoom_labels.dat' using 1:2:3 with labels offset char 0,0.8 font ',10' tc rgb "
+                  "'#1b7837' notitle"};
+  l.caption += fmt::format(
+      ", with the seat's outline (back {:.1f} m along z_es, base {:.1f} m along x_es, from "
+      "C) every {:.1f} s from the {}, in green; dashed: the path of C; dots: digitised film; "
+      "brown: the ground, where in view.",
+      kSeatBackLength_m, kSeatBaseLength_m, kOutlineInterval_s, which);
+}
+
+// Near the ground the ground itself belongs in the picture.
+void AddGroundLayer(const run_folder::RunFolder& run, Box& zoom, TrajectoryLayers& l) {
+  if (!run.report.flight || run.report.flight->altitude_m >= 20.0) return;
+  double x0 = run.digitised.front().x_m, x1 = x0;
+  for (const auto& d : run.digitised) x0 = std::min(x0, d.x_m), x1 = std::max(x1, d.x_m);
+  const double pad = 0.2 * (x1 - x0) + 1.0;
+  const double ground_z = -run.report.flight->altitude_m;
+  l.data.push_back(
+      {"ground.dat", fmt::format("{:.6g} {:.6g}\n{:.6g} {:.6g}\n", x0 - pad, ground_z, x1 + pad, ground_z)});
+  l.plots.push_back("'ground.dat' using 1:2 with lines lw 3 lc rgb '#8c510a' title 'ground'");
+  l.zoom_plots.push_back("'ground.dat' using 1:2 with lines lw 3 lc rgb '#8c510a' notitle");
+  zoom.Add(zoom.x0, ground_z);
+}
+
 // z(x) as a chronophotograph: the seat's back and base at its pitch every
 // kOutlineInterval_s, over the whole flight (left) and, where the seat is
-// still near the aircraft, the first kZoom_s at a scale where the outlines
-// are large enough to read (right). Both panels keep x and z to one scale.
+// still near the aircraft, the first kTrajectoryZoom_s at a scale where the
+// outlines are large enough to read (right). Both panels keep x and z to one scale.
 std::string TrajectoryPlot(const run_folder::RunFolder& run) {
-  constexpr double kZoom_s = 0.6;
   const auto& traj = run.trajectory_final ? run.trajectory_final : run.trajectory_nominal;
   const double t_start = run.digitised.front().t_s;
+  TrajectoryLayers l;
   std::string film;
   Box zoom;
   for (const auto& d : run.digitised) {
     film += fmt::format("{:.9g} {:.9g}\n", d.x_m, d.z_m);
-    if (d.t_s <= t_start + kZoom_s) zoom.Add(d.x_m, d.z_m);
+    if (d.t_s <= t_start + kTrajectoryZoom_s) zoom.Add(d.x_m, d.z_m);
   }
-  std::vector<PlotData> data{{"film.dat", film}};
-  std::vector<std::string> plots, zoom_plots;
-  const std::string film_plot = "'film.dat' using 1:2 with points pt 7 ps 0.3 lc rgb '#303030' title 'film'";
-  std::string caption = "Trajectory z(x) of point C";
+  l.data.push_back({"film.dat", film});
   const bool outlines = traj && !traj->empty();
   if (outlines) {
-    std::string outline, labels, zoom_labels, path;
-    double next_t = std::ceil(traj->front().t_s / kOutlineInterval_s - 1e-9) * kOutlineInterval_s;
-    int count = 0;
-    for (size_t i = 0; i < traj->size(); ++i) {
-      const run_folder::TrajectoryRow& r = (*traj)[i];
-      const bool last = i + 1 == traj->size();
-      if (r.t_s + 1e-9 < next_t && !last) continue;
-      next_t += kOutlineInterval_s;
-      if (!std::isfinite(r.theta_deg)) continue;  // attitude not tracked here
-      const double th = r.theta_deg * kPi / 180.0;
-      const double back_x = r.x_m - kSeatBackLength_m * std::sin(th);
-      const double back_z = r.z_m + kSeatBackLength_m * std::cos(th);
-      const double base_x = r.x_m + kSeatBaseLength_m * std::cos(th);
-      const double base_z = r.z_m + kSeatBaseLength_m * std::sin(th);
-      outline += fmt::format("{:.6g} {:.6g}\n{:.6g} {:.6g}\n{:.6g} {:.6g}\n\n", back_x, back_z, r.x_m, r.z_m,
-                             base_x, base_z);
-      const std::string label = fmt::format("{:.6g} {:.6g} \"{:.1f} s\"\n", back_x, back_z, r.t_s);
-      if (count % 5 == 0) labels += label;
-      if (r.t_s <= t_start + kZoom_s + 1e-9) {
-        zoom_labels += label;
-        zoom.Add(back_x, back_z);
-        zoom.Add(base_x, base_z);
-        zoom.Add(r.x_m, r.z_m);
-      }
-      ++count;
-    }
-    const size_t step = std::max<size_t>(1, traj->size() / kMaxCurvePoints);
-    for (size_t i = 0; i < traj->size(); i += step)
-      path += fmt::format("{:.6g} {:.6g}\n", (*traj)[i].x_m, (*traj)[i].z_m);
-    data.push_back({"outline.dat", outline});
-    data.push_back({"labels.dat", labels});
-    data.push_back({"zoom_labels.dat", zoom_labels});
-    data.push_back({"path.dat", path});
-    const char* which = run.trajectory_final ? "final model" : "nominal model";
-    const std::string seat = fmt::format(
-        "'outline.dat' using 1:2 with lines lw 2 lc rgb '#1b7837' title 'seat back and base, "
-        "every {:.1f} s'",
-        kOutlineInterval_s);
-    const std::string c_path =
-        fmt::format("'path.dat' using 1:2 with lines lw 1 lc rgb '#1b7837' dt 2 title 'C, {}'", which);
-    plots = {seat, c_path,
-             "'labels.dat' using 1:2:3 with labels offset char 0,0.8 font ',10' tc rgb "
-             "'#1b7837' notitle"};
-    zoom_plots = {seat, c_path,
-                  "'zoom_labels.dat' using 1:2:3 with labels offset char 0,0.8 font ',10' tc rgb "
-                  "'#1b7837' notitle"};
-    caption += fmt::format(
-        ", with the seat's outline (back {:.1f} m along z_es, base {:.1f} m along x_es, from "
-        "C) every {:.1f} s from the {}, in green; dashed: the path of C; dots: digitised film; "
-        "brown: the ground, where in view.",
-        kSeatBackLength_m, kSeatBaseLength_m, kOutlineInterval_s, which);
+    AddModelLayers(run, *traj, zoom, l);
   } else {
-    caption +=
+    l.caption +=
         " from the film only (dots; no model trajectory in the run folder); brown: the "
         "ground, where in view.";
   }
-  plots.push_back(film_plot);
-  zoom_plots.push_back(film_plot);
-  if (run.report.flight && run.report.flight->altitude_m < 20.0) {
-    // Near the ground the ground itself belongs in the picture.
-    double x0 = run.digitised.front().x_m, x1 = x0;
-    for (const auto& d : run.digitised) x0 = std::min(x0, d.x_m), x1 = std::max(x1, d.x_m);
-    const double pad = 0.2 * (x1 - x0) + 1.0;
-    const double ground_z = -run.report.flight->altitude_m;
-    data.push_back({"ground.dat",
-                    fmt::format("{:.6g} {:.6g}\n{:.6g} {:.6g}\n", x0 - pad, ground_z, x1 + pad, ground_z)});
-    plots.push_back("'ground.dat' using 1:2 with lines lw 3 lc rgb '#8c510a' title 'ground'");
-    zoom_plots.push_back("'ground.dat' using 1:2 with lines lw 3 lc rgb '#8c510a' notitle");
-    zoom.Add(zoom.x0, ground_z);
-  }
+  const std::string film_plot = "'film.dat' using 1:2 with points pt 7 ps 0.3 lc rgb '#303030' title 'film'";
+  l.plots.push_back(film_plot);
+  l.zoom_plots.push_back(film_plot);
+  AddGroundLayer(run, zoom, l);
   std::string gp =
       "set size ratio -1\nset clip two\nset xlabel 'x (m), world, + forward'\n"
       "set ylabel 'z (m), up'\n"
       "set grid lc rgb '#e0e0e0'\nunset key\n";
-  const bool zoom_helps = outlines && traj->back().t_s - traj->front().t_s > 2 * kZoom_s;
+  const bool zoom_helps = outlines && traj->back().t_s - traj->front().t_s > 2 * kTrajectoryZoom_s;
   if (!zoom_helps) {
     gp += fmt::format("set offsets graph 0.05, graph 0.05, graph 0.05, graph 0.02\nplot {}\n",
-                      fmt::join(plots, ", \\\n  "));
-    return PlotFigure("trajectory_zx", caption, gp, data, {1100, 760});
+                      fmt::join(l.plots, ", \\\n  "));
+    return PlotFigure("trajectory_zx", l.caption, gp, l.data, {1100, 760});
   }
-  caption += fmt::format(" Left: the whole flight; right: its first {:.1f} s, enlarged.", kZoom_s);
+  l.caption +=
+      fmt::format(" Left: the whole flight; right: its first {:.1f} s, enlarged.", kTrajectoryZoom_s);
   gp += fmt::format(
       "set multiplot layout 1,2\nset title 'whole film'\n"
       "set offsets graph 0.05, graph 0.05, graph 0.05, graph 0.02\nplot {}\n"
       "set offsets 0, 0, 0, 0\nunset key\nset title {}\n{}plot {}\nunset multiplot\n",
-      fmt::join(plots, ", \\\n  "), GnuplotQuote(fmt::format("first {:.1f} s, enlarged", kZoom_s)),
-      zoom.Ranges(0.5), fmt::join(zoom_plots, ", \\\n  "));
-  return PlotFigure("trajectory_zx", caption, gp, data, {1100, 820});
+      fmt::join(l.plots, ", \\\n  "),
+      GnuplotQuote(fmt::format("first {:.1f} s, enlarged", kTrajectoryZoom_s)), zoom.Ranges(0.5),
+      fmt::join(l.zoom_plots, ", \\\n  "));
+  return PlotFigure("trajectory_zx", l.caption, gp, l.data, {1100, 820});
 }
 
 std::string Frames(const run_folder::RunFolder& run) {

@@ -179,6 +179,33 @@ std::vector<DigitisedRow> ReadDigitisedRows(const fs::path& file) {
 
 }  // namespace
 
+void WriteTrajectoryCsv(const model::DenseRun& run, const fs::path& file) {
+  WriteFileAtomically(file, [&](std::ostream& out) {
+    out << "t_s,phase,x_m,y_m,z_m,theta_deg,phi_deg,psi_deg,vx_mps,vz_mps,nx_g,nz_g,"
+           "fin_distance_m,dri\n";
+    for (std::size_t i = 0; i < run.sim.samples.size(); ++i) {
+      const model::Sample<double>& s = run.sim.samples[i];
+      out << fmt::format("{:.4f},{},{:.5f},{:.5f},{:.5f},", s.t_s, static_cast<int>(s.phase), s.p_WC(0),
+                         s.p_WC(1), s.p_WC(2));
+      if (s.phase == model::Phase::kDescent) {
+        out << ",,,";
+      } else {
+        const model::EulerDeg e = model::EulerFromRotation(s.R_WS);
+        out << fmt::format("{:.4f},{:.4f},{:.4f},", s.theta_rad * 180.0 / M_PI, e.phi, e.psi);
+      }
+      out << fmt::format("{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f}\n", s.v_WG(0), s.v_WG(2), s.nx_g, s.nz_g,
+                         s.fin_distance_m, run.dri[i]);
+    }
+  });
+}
+
+void WriteEventsCsv(const model::SimResult<double>& sim, const fs::path& file) {
+  WriteFileAtomically(file, [&](std::ostream& out) {
+    out << "event,t_s\n";
+    for (const auto& e : sim.events) out << fmt::format("{},{:.6f}\n", e.name, e.t_s);
+  });
+}
+
 std::vector<Event> ReadEventsCsv(const fs::path& file) {
   CsvTable t(file, {"event", "t_s"});
   std::vector<Event> events;

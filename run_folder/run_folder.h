@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "model/run.h"
+
 namespace ejectid::run_folder {
 
 // One value per channel, keyed x_m, z_m, theta_deg (NaN: not computed,
@@ -275,6 +277,15 @@ std::vector<std::filesystem::path> RunFolderOutputs();
 // trajectory_nominal.csv, trajectory_final.csv, events.csv, frames/.
 // An optional file that is present but malformed still throws.
 RunFolder ReadRunFolder(const std::filesystem::path& dir);
+
+// A trajectory CSV (trajectory_nominal.csv, trajectory_final.csv, and
+// `simulate`'s trajectory.csv): t_s,phase,x_m,y_m,z_m,theta_deg,phi_deg,
+// psi_deg,vx_mps,vz_mps,nx_g,nz_g,fin_distance_m,dri, a row per sample of
+// `run`. Positions of point C (phase IV: the pilot, whose attitude is not
+// modelled: those columns are empty). Written atomically.
+void WriteTrajectoryCsv(const model::DenseRun& run, const std::filesystem::path& file);
+// events.csv (`event,t_s`), the run's events in order.
+void WriteEventsCsv(const model::SimResult<double>& sim, const std::filesystem::path& file);
 
 // A trajectory CSV (the columns of TrajectoryRow, times increasing), and
 // bands.csv (`t_s,quantity,p05,p50,p95`, p05 <= p50 <= p95). Both throw

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "common/input_error.h"
+#include "model/seat_definition.h"
 #include "reports/testing/synthetic_run.h"
 
 namespace ejectid::run_folder {
@@ -89,6 +90,65 @@ TEST_F(RunFolderTest, ResidualsReadBackAndWrittenAgainAreTheSame) {
   EXPECT_DOUBLE_EQ(rows[0].residual, rows[0].simulated - rows[0].measured);
   WriteResidualsCsv(rows, dir_ / "again.csv");
   EXPECT_EQ(Read(dir_ / "again.csv"), Read(dir_ / "residuals.csv"));
+}
+
+// One owner for the trajectory and events CSVs: what the writer puts down
+// from a run through all four phases, the reader gives back, sample for
+// sample, to the writer's precision; the descent's attitude stays empty.
+TEST_F(RunFolderTest, ATrajectoryAndItsEventsWrittenFromARunAreReadBack) {
+  const model::SeatDefinition def = model::BuiltinSeatDefinition("k36dm");
+  const model::DenseRun run =
+      model::RunDense(def, model::NominalParams(def, 0.0), model::Flight{}, {}, 8.0, 0.01);
+  WriteTrajectoryCsv(run, dir_ / "trajectory.csv");
+  WriteEventsCsv(run.sim, dir_ / "events.csv");
+  const std::vector<TrajectoryRow> rows = ReadTrajectoryCsv(dir_ / "trajectory.csv");
+  ASSERT_EQ(rows.size(), run.sim.samples.size());
+  bool saw_descent = false;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const model::Sample<double>& s = run.sim.samples[i];
+    EXPECT_NEAR(rows[i].t_s, s.t_s, 5e-5);
+    EXPECT_EQ(rows[i].phase, std::to_string(static_cast<int>(s.phase)));
+    EXPECT_NEAR(rows[i].x_m, s.p_WC(0), 5e-6);
+    EXPECT_NEAR(rows[i].z_m, s.p_WC(2), 5e-6);
+    EXPECT_NEAR(rows[i].nz_g, s.nz_g, 5e-5);
+    if (s.phase == model::Phase::kDescent) {
+      saw_descent = true;
+      EXPECT_TRUE(std::isnan(rows[i].theta_deg)) << "t " << s.t_s;
+    } else {
+      EXPECT_NEAR(rows[i].theta_deg, s.theta_rad * 180.0 / M_PI, 5e-5);
+    }
+  }
+  EXPECT_TRUE(saw_descent) << "the run should reach seat-man separation by 8 s";
+  const std::vector<Event> events = ReadEventsCsv(dir_ / "events.csv");
+  ASSERT_EQ(events.size(), run.sim.events.size());
+  for (std::size_t i = 0; i < events.size(); ++i) {
+    EXPECT_EQ(events[i].event, run.sim.events[i].name);
+    EXPECT_NEAR(events[i].t_s, run.sim.events[i].t_s, 5e-7);
+  }
+}
+
+// A trajectory CSV another tool wrote badly is named by file, line and column.
+TEST_F(RunFolderTest, ABadTrajectoryCsvIsNamedByLineAndColumn) {
+  const std::string header =
+      "t_s,phase,x_m,y_m,z_m,theta_deg,phi_deg,psi_deg,vx_mps,vz_mps,nx_g,nz_g,fin_distance_m,dri\n";
+  const std::string good = "0.0000,0,0,0,0,16,0,0,0,0,0,0,0,0\n";
+  auto error_of = [&](const std::string& text) {
+    const fs::path f = dir_ / "bad_trajectory.csv";
+    std::ofstream(f, std::ios::binary) << text;
+    try {
+      ReadTrajectoryCsv(f);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(error_of("t_s,phase,x_m\n0,0,1\n").find("bad_trajectory.csv"), std::string::npos);
+  const std::string x_bad = error_of(header + good + "0.0010,0,abc,0,0,16,0,0,0,0,0,0,0,0\n");
+  EXPECT_NE(x_bad.find(":3"), std::string::npos) << x_bad;
+  EXPECT_NE(x_bad.find("x_m"), std::string::npos) << x_bad;
+  const std::string t_back = error_of(header + good + good);
+  EXPECT_NE(t_back.find("not increasing"), std::string::npos) << t_back;
+  EXPECT_NE(error_of(header + "0.0000,0,0,0,0,16,0,0,0,0,0,0,0\n"), "no error");  // a field short
 }
 
 TEST(RunReportParse, BadFieldsOfAFilmAreNamed) {

@@ -332,44 +332,53 @@ std::string EncodePng(int width, int height, const std::vector<std::uint8_t>& rg
   return png;
 }
 
-void WriteSyntheticRun(const fs::path& dir, const SyntheticRunOptions& options) {
-  fs::create_directories(dir);
-  const std::vector<Point> truth = Simulate(true);
-  const std::vector<Point> nominal = NominalFit(truth);
-  std::mt19937 rng(options.seed);
-  std::normal_distribution<double> unit_normal;
+namespace {
 
-  // The film: 200 frames/s, noise growing with distance from the camera's
-  // aim point; a few frames blurred by the rocket's flame are suspect.
-  struct Sample {
-    size_t i;
-    double x, z, theta, sx, sz, stheta;
-    bool suspect;
-  };
-  std::vector<Sample> film;
+// A digitised sample of the synthetic film: truth[i] plus noise.
+struct FilmSample {
+  size_t i;
+  double x, z, theta, sx, sz, stheta;
+  bool suspect;
+};
+
+// The film: 200 frames/s, noise growing with distance from the camera's aim
+// point; a few frames blurred by the rocket's flame are suspect.
+std::vector<FilmSample> FilmOf(const std::vector<Point>& truth, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> unit_normal;
+  std::vector<FilmSample> film;
   for (size_t i = 0; i < truth.size(); i += 5) {
     const Point& p = truth[i];
-    Sample s{i,
-             0,
-             0,
-             0,
-             0.012 + 0.0015 * std::abs(p.z),
-             0.012 + 0.0015 * std::abs(p.z),
-             0.35,
-             p.t > 0.2 && p.t < 0.23};
+    FilmSample s{i,
+                 0,
+                 0,
+                 0,
+                 0.012 + 0.0015 * std::abs(p.z),
+                 0.012 + 0.0015 * std::abs(p.z),
+                 0.35,
+                 p.t > 0.2 && p.t < 0.23};
     s.x = p.x + s.sx * unit_normal(rng);
     s.z = p.z + s.sz * unit_normal(rng);
     s.theta = p.theta + s.stheta * unit_normal(rng);
     film.push_back(s);
   }
+  return film;
+}
+
+void WriteDigitised(const std::vector<Point>& truth, const std::vector<FilmSample>& film,
+                    const fs::path& file) {
   std::string digitised =
       "# ejectid-digitised/1\n# case: synthetic-ground-01\n"
       "t_s,x_m,z_m,theta_deg,sigma_x_m,sigma_z_m,sigma_theta_deg,status\n";
   for (const auto& s : film)
     digitised += fmt::format("{:.3f},{:.4f},{:.4f},{:.3f},{:.4f},{:.4f},{:.3f},{}\n", truth[s.i].t, s.x, s.z,
                              s.theta, s.sx, s.sz, s.stheta, s.suspect ? "suspect" : "ok");
-  WriteText(dir / "digitised.csv", digitised);
+  WriteText(file, digitised);
+}
 
+// Residuals of the nominal fit, the headrest step's and the final (the truth).
+void WriteResiduals(const std::vector<Point>& truth, const std::vector<Point>& nominal,
+                    const std::vector<FilmSample>& film, const fs::path& file) {
   std::vector<run_folder::ResidualRow> residuals;
   const std::vector<std::pair<std::string, const std::vector<Point>*>> fits = {
       {"nominal", &nominal}, {"after_headrest_impulse", &truth}, {"final", &truth}};
@@ -382,7 +391,67 @@ void WriteSyntheticRun(const fs::path& dir, const SyntheticRunOptions& options) 
         residuals.push_back({fit, m.t, channel, measured, simulated, simulated - measured,
                              (simulated - measured) / sigma, m.phase});
     }
-  run_folder::WriteResidualsCsv(residuals, dir / "residuals.csv");
+  run_folder::WriteResidualsCsv(residuals, file);
+}
+
+// The run's events, in report.json and events.csv.
+void WriteEvents(run_folder::RunReport& report, const fs::path& file) {
+  const std::vector<run_folder::Event> events = {{"catapult_ignition", 0.0},
+                                                 {"rail_exit", kRailExit_s},
+                                                 {"rocket_ignition", 0.175},
+                                                 {"stabiliser_deploy", 0.35},
+                                                 {"rocket_burnout", kRocketBurnout_s},
+                                                 {"headrest_release", kHeadrestOnset_s},
+                                                 {"drogue_deploy", 1.05}};
+  std::string events_csv = "event,t_s\n";
+  for (const run_folder::Event& e : events) {
+    report.events.push_back(e);
+    events_csv += fmt::format("{},{:.4f}\n", e.event, e.t_s);
+  }
+  WriteText(file, events_csv);
+}
+
+run_folder::Loads LoadsOf(const std::vector<Point>& truth) {
+  double peak_nz = 0, peak_nx = 0, peak_dri = 0, fin_min = 1e9, fin_t = 0;
+  for (const auto& p : truth) {
+    peak_nz = std::max(peak_nz, p.nz);
+    peak_nx = std::max(peak_nx, std::abs(p.nx));
+    peak_dri = std::max(peak_dri, p.dri);
+    if (p.fin < fin_min) fin_min = p.fin, fin_t = p.t;
+  }
+  return run_folder::Loads{peak_nz, peak_nx, peak_dri, fin_min, fin_t};
+}
+
+// The files identify leaves beside a film it digitised: the QA summary and
+// the film's frames.
+void WriteFilmFiles(const std::vector<Point>& truth, const fs::path& dir) {
+  WriteText(dir / "digitise_qa.txt",
+            "calibration: 4 survey targets, residual RMS 0.412 px (max 0.731), 3.1 mm (max 5.6)\n"
+            "focal length: 1650.0 px (estimated from the survey)\n"
+            "ignition frame: 10.02 (found from the flash)\n"
+            "frames: 321 read of 322 announced, 0 unreadable; 318 measured, 6 of them suspect\n"
+            "target noise (pooled): 0.180 px\n"
+            "duplicate frames: 1 140\n"
+            "dropped frames after: 1 23\n"
+            "not measured:\n"
+            "  seat hidden by smoke: 3 frames\n"
+            "note: the flash puts ignition 0.4 frames after the declared one\n");
+  fs::create_directories(dir / "frames");
+  for (double t : {0.1, 0.5, 1.0}) {
+    const Point& p = truth[static_cast<size_t>(std::lround(t / kDt_s))];
+    WriteText(dir / "frames" / fmt::format("frame_{:04d}.png", std::lround(t * 200)), Frame(p));
+  }
+}
+
+}  // namespace
+
+void WriteSyntheticRun(const fs::path& dir, const SyntheticRunOptions& options) {
+  fs::create_directories(dir);
+  const std::vector<Point> truth = Simulate(true);
+  const std::vector<Point> nominal = NominalFit(truth);
+  const std::vector<FilmSample> film = FilmOf(truth, options.seed);
+  WriteDigitised(truth, film, dir / "digitised.csv");
+  WriteResiduals(truth, nominal, film, dir / "residuals.csv");
 
   run_folder::RunReport report;
   report.case_id = "synthetic-ground-01";
@@ -397,47 +466,12 @@ void WriteSyntheticRun(const fs::path& dir, const SyntheticRunOptions& options) 
     return;
   }
   FillFitAndDiagnosis(report, static_cast<int>(film.size() * 3));
-  const std::vector<run_folder::Event> events = {{"catapult_ignition", 0.0},
-                                                              {"rail_exit", kRailExit_s},
-                                                              {"rocket_ignition", 0.175},
-                                                              {"stabiliser_deploy", 0.35},
-                                                              {"rocket_burnout", kRocketBurnout_s},
-                                                              {"headrest_release", kHeadrestOnset_s},
-                                                              {"drogue_deploy", 1.05}};
-  std::string events_csv = "event,t_s\n";
-  for (const run_folder::Event& e : events) {
-    report.events.push_back(e);
-    events_csv += fmt::format("{},{:.4f}\n", e.event, e.t_s);
-  }
-  WriteText(dir / "events.csv", events_csv);
-  double peak_nz = 0, peak_nx = 0, peak_dri = 0, fin_min = 1e9, fin_t = 0;
-  for (const auto& p : truth) {
-    peak_nz = std::max(peak_nz, p.nz);
-    peak_nx = std::max(peak_nx, std::abs(p.nx));
-    peak_dri = std::max(peak_dri, p.dri);
-    if (p.fin < fin_min) fin_min = p.fin, fin_t = p.t;
-  }
-  report.loads = run_folder::Loads{peak_nz, peak_nx, peak_dri, fin_min, fin_t};
+  WriteEvents(report, dir / "events.csv");
+  report.loads = LoadsOf(truth);
   run_folder::WriteRunReport(report, dir / "report.json");
-  // The digitiser's QA summary, as `identify` leaves it beside a film it digitised.
-  WriteText(dir / "digitise_qa.txt",
-            "calibration: 4 survey targets, residual RMS 0.412 px (max 0.731), 3.1 mm (max 5.6)\n"
-            "focal length: 1650.0 px (estimated from the survey)\n"
-            "ignition frame: 10.02 (found from the flash)\n"
-            "frames: 321 read of 322 announced, 0 unreadable; 318 measured, 6 of them suspect\n"
-            "target noise (pooled): 0.180 px\n"
-            "duplicate frames: 1 140\n"
-            "dropped frames after: 1 23\n"
-            "not measured:\n"
-            "  seat hidden by smoke: 3 frames\n"
-            "note: the flash puts ignition 0.4 frames after the declared one\n");
+  WriteFilmFiles(truth, dir);
   WriteText(dir / "trajectory_nominal.csv", TrajectoryCsv(nominal));
   WriteText(dir / "trajectory_final.csv", TrajectoryCsv(truth));
-  fs::create_directories(dir / "frames");
-  for (double t : {0.1, 0.5, 1.0}) {
-    const Point& p = truth[static_cast<size_t>(std::lround(t / kDt_s))];
-    WriteText(dir / "frames" / fmt::format("frame_{:04d}.png", std::lround(t * 200)), Frame(p));
-  }
 }
 
 std::vector<EnvelopeCondition> WriteSyntheticEnvelope(const fs::path& dir) {
