@@ -411,19 +411,17 @@ double RobustScale(const std::vector<double>& v) {
   return 1.4826 * d[d.size() / 2] / std::sqrt(2.0);
 }
 
-FitResult FitFilms(const Films& films, const Values& start, const std::vector<int>& free,
-                   const FitOptions& options_in) {
+void CheckLayout(const Films& films, const Values& start) {
   CHECK(!films.empty());
   CHECK_EQ(start.n_films(), NumFilms(films));
   for (int k = 0; k < NumFilms(films); ++k) {
     CHECK_EQ(films[k]->index, k);
     if (films.size() > 1) CHECK(films[k]->loads.empty()) << "localised loads need a single film";
   }
-  FitResult result;
-  result.free = free;
-  const int n = static_cast<int>(free.size());
-  const int n_loads = NumLoads(films), n_films = NumFilms(films);
-  // The frame's tilt and z scale always carry their priors when free.
+}
+
+// The options with the frame's tilt and z scale carrying their priors when free.
+FitOptions WithFramePriors(const FitOptions& options_in, const std::vector<int>& free, int n_films) {
   FitOptions options = options_in;
   for (int f = 0; f < n_films; ++f)
     for (const auto& [p, sd] :
@@ -434,90 +432,118 @@ FitResult FitFilms(const Films& films, const Values& start, const std::vector<in
       if (!has && std::find(free.begin(), free.end(), g) != free.end())
         options.priors.push_back({g, 0.0, sd});
     }
-  result.priors = options.priors;
-  auto scale_of = [&](int g) { return InfoOf(g, n_loads, n_films).scale; };
-  std::vector<double> best_u(n, 0.0);
-  SolveOutcome best = SolveOnce(films, start, free, options, best_u);
-  result.starts = 1;
-  result.starts_agreed = 1;
-  // Multistart: Latin hypercube over a band of the bounds around the start.
-  if (options.multistart > 0) {
-    std::mt19937 rng(12345);
-    const int k_starts = options.multistart;
-    std::vector<std::vector<double>> lhs(n, std::vector<double>(k_starts));
-    for (int d = 0; d < n; ++d) {
-      std::vector<int> perm(k_starts);
-      for (int i = 0; i < k_starts; ++i) perm[i] = i;
-      std::shuffle(perm.begin(), perm.end(), rng);
-      std::uniform_real_distribution<double> uni(0, 1);
-      const GlobalInfo info = InfoOf(free[d], n_loads, n_films);
-      const double lo = std::max(info.lower, start[free[d]] - 30 * info.scale);
-      const double hi = std::min(info.upper, start[free[d]] + 30 * info.scale);
-      for (int i = 0; i < k_starts; ++i)
-        lhs[d][i] = (lo + (hi - lo) * (perm[i] + uni(rng)) / k_starts - start[free[d]]) / info.scale;
-    }
-    std::vector<double> costs{best.cost};
-    for (int i = 0; i < k_starts; ++i) {
-      std::vector<double> u0(n);
-      for (int d = 0; d < n; ++d) u0[d] = lhs[d][i];
-      SolveOutcome o = SolveOnce(films, start, free, options, u0);
-      costs.push_back(o.cost);
-      if (o.cost < best.cost) best = o;
-      ++result.starts;
-    }
-    result.starts_agreed = 0;
-    for (double c : costs)
-      if (c <= best.cost * 1.001 + 1e-6) ++result.starts_agreed;
+  return options;
+}
+
+// `base` moved by the optimiser's scaled step u over `free`.
+Values Moved(const Films& films, const Values& base, const std::vector<int>& free,
+             const std::vector<double>& u) {
+  Values v = base;
+  for (std::size_t k = 0; k < free.size(); ++k)
+    v[free[k]] = base[free[k]] + u[k] * InfoOf(free[k], NumLoads(films), NumFilms(films)).scale;
+  return v;
+}
+
+// Solves again from `options.multistart` Latin-hypercube starts over a band
+// of the bounds around the start; keeps the best in *best and counts the
+// starts (and those that agree with the best) in *result.
+void Multistart(const Films& films, const Values& start, const std::vector<int>& free,
+                const FitOptions& options, SolveOutcome* best, FitResult* result) {
+  const int n = static_cast<int>(free.size());
+  std::mt19937 rng(12345);
+  const int k_starts = options.multistart;
+  std::vector<std::vector<double>> lhs(n, std::vector<double>(k_starts));
+  for (int d = 0; d < n; ++d) {
+    std::vector<int> perm(k_starts);
+    for (int i = 0; i < k_starts; ++i) perm[i] = i;
+    std::shuffle(perm.begin(), perm.end(), rng);
+    std::uniform_real_distribution<double> uni(0, 1);
+    const GlobalInfo info = InfoOf(free[d], NumLoads(films), NumFilms(films));
+    const double lo = std::max(info.lower, start[free[d]] - 30 * info.scale);
+    const double hi = std::min(info.upper, start[free[d]] + 30 * info.scale);
+    for (int i = 0; i < k_starts; ++i)
+      lhs[d][i] = (lo + (hi - lo) * (perm[i] + uni(rng)) / k_starts - start[free[d]]) / info.scale;
   }
-  Values v = start;
-  for (int k = 0; k < n; ++k) v[free[k]] = start[free[k]] + best.u[k] * scale_of(free[k]);
-  if (options.reestimate_noise) {
-    // Re-estimate each film's and channel's noise scale from the robust
-    // spread of its whitened residuals, then refit from the solution.
-    const Evaluation e = EvaluateFilms(films, v, {});
-    bool changed = false;
-    for (int f = 0; f < n_films; ++f) {
-      Film& film = *films[f];
-      const int a = e.film_rows[f], b = e.film_rows[f + 1];
-      for (int c = 0; c < 3; ++c) {
-        std::vector<double> rc;
-        for (int i = a + c; i < b; i += 3)
-          if (!HeldOut(film, options, (i - a) / 3)) rc.push_back(e.r(i));
-        const double s = RobustScale(rc);
-        if (s > 0 && std::isfinite(s) && std::abs(s - 1.0) > 0.05) {
-          film.noise_scale[c] *= s;
-          changed = true;
-        }
+  std::vector<double> costs{best->cost};
+  for (int i = 0; i < k_starts; ++i) {
+    std::vector<double> u0(n);
+    for (int d = 0; d < n; ++d) u0[d] = lhs[d][i];
+    SolveOutcome o = SolveOnce(films, start, free, options, u0);
+    costs.push_back(o.cost);
+    if (o.cost < best->cost) *best = o;
+    ++result->starts;
+  }
+  result->starts_agreed = 0;
+  for (double c : costs)
+    if (c <= best->cost * 1.001 + 1e-6) ++result->starts_agreed;
+}
+
+// Re-estimates each film's and channel's noise scale from the robust spread
+// of its whitened residuals at v; true when one changed by more than 5 %.
+bool ReestimateNoise(const Films& films, const Values& v, const FitOptions& options) {
+  const Evaluation e = EvaluateFilms(films, v, {});
+  bool changed = false;
+  for (int f = 0; f < NumFilms(films); ++f) {
+    Film& film = *films[f];
+    const int a = e.film_rows[f], b = e.film_rows[f + 1];
+    for (int c = 0; c < 3; ++c) {
+      std::vector<double> rc;
+      for (int i = a + c; i < b; i += 3)
+        if (!HeldOut(film, options, (i - a) / 3)) rc.push_back(e.r(i));
+      const double s = RobustScale(rc);
+      if (s > 0 && std::isfinite(s) && std::abs(s - 1.0) > 0.05) {
+        film.noise_scale[c] *= s;
+        changed = true;
       }
     }
-    if (changed) {
-      SolveOutcome again = SolveOnce(films, v, free, options, std::vector<double>(n, 0.0));
-      Values v2 = v;
-      for (int k = 0; k < n; ++k) v2[free[k]] = v[free[k]] + again.u[k] * scale_of(free[k]);
-      v = v2;
-      best.converged = again.converged;
-      best.iterations += again.iterations;
-      best.message = again.message;
-    }
   }
-  result.values = v;
-  result.converged = best.converged;
-  result.iterations = best.iterations;
-  result.message = best.message;
-  result.noise_scale = films[0]->noise_scale;
-  for (const Film* film : films) result.noise_scales.push_back(film->noise_scale);
-  result.eval = EvaluateFilms(films, v, free);
-  result.cost = 0.5 * result.eval.r.squaredNorm();
-  result.weights = Eigen::VectorXd::Ones(result.eval.r.size());
-  for (int i = 0; i + 2 < result.eval.r.size(); i += 3) {
-    const double norm = result.eval.r.segment<3>(i).norm();
+  return changed;
+}
+
+// The result at the solution v: its evaluation with the Jacobian over the
+// free parameters, the cost, the Huber weights and the noise scales.
+void Conclude(const Films& films, const Values& v, const SolveOutcome& best, const FitOptions& options,
+              FitResult* result) {
+  result->values = v;
+  result->converged = best.converged;
+  result->iterations = best.iterations;
+  result->message = best.message;
+  result->noise_scale = films[0]->noise_scale;
+  for (const Film* film : films) result->noise_scales.push_back(film->noise_scale);
+  result->eval = EvaluateFilms(films, v, result->free);
+  result->cost = 0.5 * result->eval.r.squaredNorm();
+  result->weights = Eigen::VectorXd::Ones(result->eval.r.size());
+  for (int i = 0; i + 2 < result->eval.r.size(); i += 3) {
+    const double norm = result->eval.r.segment<3>(i).norm();
     const double w = norm > options.huber ? std::sqrt(options.huber / norm) : 1.0;
-    result.weights.segment<3>(i).setConstant(w);
+    result->weights.segment<3>(i).setConstant(w);
   }
-  if (!result.eval.sim_ok) {
-    result.converged = false;
-    result.message = "the simulation failed at the solution: " + result.eval.sim_message;
+  if (!result->eval.sim_ok) {
+    result->converged = false;
+    result->message = "the simulation failed at the solution: " + result->eval.sim_message;
   }
+}
+
+FitResult FitFilms(const Films& films, const Values& start, const std::vector<int>& free,
+                   const FitOptions& options_in) {
+  CheckLayout(films, start);
+  const int n = static_cast<int>(free.size());
+  const FitOptions options = WithFramePriors(options_in, free, NumFilms(films));
+  FitResult result;
+  result.free = free;
+  result.priors = options.priors;
+  SolveOutcome best = SolveOnce(films, start, free, options, std::vector<double>(n, 0.0));
+  if (options.multistart > 0) Multistart(films, start, free, options, &best, &result);
+  Values v = Moved(films, start, free, best.u);
+  // With the noise re-estimated, refit from the solution.
+  if (options.reestimate_noise && ReestimateNoise(films, v, options)) {
+    const SolveOutcome again = SolveOnce(films, v, free, options, std::vector<double>(n, 0.0));
+    v = Moved(films, v, free, again.u);
+    best.converged = again.converged;
+    best.iterations += again.iterations;
+    best.message = again.message;
+  }
+  Conclude(films, v, best, options, &result);
   return result;
 }
 
