@@ -132,6 +132,7 @@ Evaluation EvaluateOne(const Film& film, const Values& values, const std::vector
 template <typename FilmPtr>
 Evaluation EvaluateFilms(const std::vector<FilmPtr>& films, const Values& values,
                          const std::vector<int>& dirs);
+void AddJacobian(const Films& films, const Values& values, const std::vector<int>& dirs, Evaluation* e);
 
 // Shares one simulation (per film) between all per-sample residual blocks.
 class SharedSimulation : public ceres::EvaluationCallback {
@@ -139,8 +140,20 @@ class SharedSimulation : public ceres::EvaluationCallback {
   SharedSimulation(const Films& films, const Values& base, const std::vector<int>& free, const double* u)
       : films_(films), base_(base), free_(free), u_(u) {}
 
+  // Ceres asks up to three times at one point (its projected line search's
+  // first trial, the step's cost, the Jacobian once the step is accepted):
+  // the last point's evaluation is kept, and its Jacobian added when asked.
   void PrepareForEvaluation(bool evaluate_jacobians, bool /*new_point*/) override {
-    eval_ = EvaluateFilms(films_, ValuesAt(u_), evaluate_jacobians ? free_ : std::vector<int>{});
+    const bool same_point = evaluated_ && std::equal(u_evaluated_.begin(), u_evaluated_.end(), u_);
+    if (same_point && (has_jacobian_ || !evaluate_jacobians)) return;
+    if (same_point && eval_.sim_ok) {
+      AddJacobian(films_, ValuesAt(u_), free_, &eval_);
+    } else {
+      eval_ = EvaluateFilms(films_, ValuesAt(u_), evaluate_jacobians ? free_ : std::vector<int>{});
+      u_evaluated_.assign(u_, u_ + free_.size());
+      evaluated_ = true;
+    }
+    has_jacobian_ = evaluate_jacobians;
     if (evaluate_jacobians)
       for (int k = 0; k < static_cast<int>(free_.size()); ++k) eval_.J.col(k) *= Info(free_[k]).scale;
   }
@@ -160,6 +173,8 @@ class SharedSimulation : public ceres::EvaluationCallback {
   std::vector<int> free_;
   const double* u_;
   Evaluation eval_;
+  std::vector<double> u_evaluated_;  // the point eval_ is of
+  bool evaluated_ = false, has_jacobian_ = false;
 };
 
 class SampleCost : public ceres::CostFunction {
@@ -319,21 +334,12 @@ void SetJacobianThreads(int n) { jacobian_threads.store(n > 0 ? std::min(n, 64) 
 
 namespace {
 
-// One film's residuals and, for the directions that move it (the model
-// parameters, its own nuisances, the loads it carries), their Jacobian;
-// columns of other films' nuisances stay zero.
-Evaluation EvaluateOne(const Film& film, const Values& values, const std::vector<int>& dirs) {
-  Evaluation e;
+// Film's Jacobian rows (from `row0` of *J, one column per direction) for
+// the directions that move it (the model parameters, its own nuisances, the
+// loads it carries); columns of other films' nuisances are left as they are.
+void FillJacobian(const Film& film, const Values& values, const std::vector<int>& dirs, int row0,
+                  Eigen::MatrixXd* J) {
   const int m = 3 * static_cast<int>(film.used.size());
-  e.r.resize(m);
-  e.film_rows = {0, m};
-  std::vector<double> r;
-  e.sim_ok = ResidualsT<double>(film, Seed<double>(values, {}), &r, &e.simulated, &e.sim_message);
-  ++g_runs;
-  ++t_runs;
-  for (int i = 0; i < m; ++i) e.r(i) = r[i];
-  e.J = Eigen::MatrixXd::Zero(m, dirs.size());
-  if (dirs.empty() || !e.sim_ok) return e;
   const int n_films = values.n_films();
   std::vector<int> cols;  // of `dirs` that move this film
   for (std::size_t k = 0; k < dirs.size(); ++k) {
@@ -355,7 +361,7 @@ Evaluation EvaluateOne(const Film& film, const Values& values, const std::vector
     std::vector<FitJet> rj;
     ResidualsT<FitJet>(film, Seed<FitJet>(values, chunk), &rj, nullptr, nullptr);
     for (int i = 0; i < m; ++i)
-      for (std::size_t k = 0; k < chunk.size(); ++k) e.J(i, cols[start + k]) = rj[i].v[k];
+      for (std::size_t k = 0; k < chunk.size(); ++k) (*J)(row0 + i, cols[start + k]) = rj[i].v[k];
   };
   const int n_threads = std::min(JacobianThreads(), n_chunks);
   std::vector<std::exception_ptr> failed(n_threads);
@@ -372,7 +378,30 @@ Evaluation EvaluateOne(const Film& film, const Values& values, const std::vector
   for (std::thread& h : helpers) h.join();
   for (const std::exception_ptr& f : failed)
     if (f) std::rethrow_exception(f);
+}
+
+// One film's residuals and, when `dirs` is not empty, their Jacobian.
+Evaluation EvaluateOne(const Film& film, const Values& values, const std::vector<int>& dirs) {
+  Evaluation e;
+  const int m = 3 * static_cast<int>(film.used.size());
+  e.r.resize(m);
+  e.film_rows = {0, m};
+  std::vector<double> r;
+  e.sim_ok = ResidualsT<double>(film, Seed<double>(values, {}), &r, &e.simulated, &e.sim_message);
+  ++g_runs;
+  ++t_runs;
+  for (int i = 0; i < m; ++i) e.r(i) = r[i];
+  e.J = Eigen::MatrixXd::Zero(m, dirs.size());
+  if (!dirs.empty() && e.sim_ok) FillJacobian(film, values, dirs, 0, &e.J);
   return e;
+}
+
+// The Jacobian of an evaluation made without one (every film's run ended
+// well), the same as EvaluateFilms(films, values, dirs).J.
+void AddJacobian(const Films& films, const Values& values, const std::vector<int>& dirs, Evaluation* e) {
+  e->J = Eigen::MatrixXd::Zero(e->r.size(), dirs.size());
+  for (std::size_t k = 0; k < films.size(); ++k)
+    FillJacobian(*films[k], values, dirs, e->film_rows[k], &e->J);
 }
 
 template <typename FilmPtr>
