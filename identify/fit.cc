@@ -250,8 +250,15 @@ bool HeldOut(const Film& film, const FitOptions& options, int row) {
   return options.use_holdout && !film.holdout.empty() && film.holdout[row];
 }
 
+// How a solve's projected line search (Ceres takes one on every step of a
+// bounded problem) interpolates: kFromAStart far from a solution, where it
+// shortens steps and a gradient at each trial makes the shorter step a
+// better one; kNearASolution where it only ever keeps the step or gives up
+// on it, so that its trials need their cost alone, not a Jacobian each.
+enum class LineSearch { kFromAStart, kNearASolution };
+
 SolveOutcome SolveOnce(const Films& films, const Values& base, const std::vector<int>& free,
-                       const FitOptions& options, std::vector<double> u0) {
+                       const FitOptions& options, std::vector<double> u0, LineSearch line_search) {
   const int n = static_cast<int>(free.size());
   const int n_loads = NumLoads(films), n_films = NumFilms(films);
   std::vector<double> u = std::move(u0);
@@ -288,6 +295,8 @@ SolveOutcome SolveOnce(const Films& films, const Values& base, const std::vector
   sopt.max_num_iterations = options.max_iterations;
   sopt.function_tolerance = 1e-9;
   sopt.parameter_tolerance = 1e-9;
+  sopt.line_search_interpolation_type =
+      line_search == LineSearch::kFromAStart ? ceres::CUBIC : ceres::QUADRATIC;
   sopt.num_threads = 1;
   sopt.logging_type = ceres::SILENT;
   IterationWatch watch(options);
@@ -497,7 +506,7 @@ void Multistart(const Films& films, const Values& start, const std::vector<int>&
   for (int i = 0; i < k_starts; ++i) {
     std::vector<double> u0(n);
     for (int d = 0; d < n; ++d) u0[d] = lhs[d][i];
-    SolveOutcome o = SolveOnce(films, start, free, options, u0);
+    SolveOutcome o = SolveOnce(films, start, free, options, u0, LineSearch::kFromAStart);
     costs.push_back(o.cost);
     if (o.cost < best->cost) *best = o;
     ++result->starts;
@@ -561,12 +570,16 @@ FitResult FitFilms(const Films& films, const Values& start, const std::vector<in
   FitResult result;
   result.free = free;
   result.priors = options.priors;
-  SolveOutcome best = SolveOnce(films, start, free, options, std::vector<double>(n, 0.0));
+  // A fit that re-estimates the noise starts from the caller's guess; one
+  // that keeps it carries on from (or refits near) a solution.
+  const LineSearch first = options.reestimate_noise ? LineSearch::kFromAStart : LineSearch::kNearASolution;
+  SolveOutcome best = SolveOnce(films, start, free, options, std::vector<double>(n, 0.0), first);
   if (options.multistart > 0) Multistart(films, start, free, options, &best, &result);
   Values v = Moved(films, start, free, best.u);
   // With the noise re-estimated, refit from the solution.
   if (options.reestimate_noise && ReestimateNoise(films, v, options)) {
-    const SolveOutcome again = SolveOnce(films, v, free, options, std::vector<double>(n, 0.0));
+    const SolveOutcome again =
+        SolveOnce(films, v, free, options, std::vector<double>(n, 0.0), LineSearch::kNearASolution);
     v = Moved(films, v, free, again.u);
     best.converged = again.converged;
     best.iterations += again.iterations;
