@@ -357,20 +357,31 @@ void FillJacobian(const Film& film, const Values& values, const std::vector<int>
     if (owner == film.index || (owner < 0 && (!is_load || !film.loads.empty())))
       cols.push_back(static_cast<int>(k));
   }
-  // One Jet pass per kJetWidth columns; the passes are independent (each
-  // writes its own columns of J), so they run on up to JacobianThreads().
-  const int n_chunks = static_cast<int>((cols.size() + kJetWidth - 1) / kJetWidth);
+  // One Jet pass per kJetWidth columns, the columns shared evenly, each pass
+  // on the narrowest Jet that holds its share; the passes are independent
+  // (each writes its own columns of J), so they run on up to JacobianThreads().
+  const int n_cols = static_cast<int>(cols.size());
+  const int n_chunks = (n_cols + static_cast<int>(kJetWidth) - 1) / static_cast<int>(kJetWidth);
+  const int width = n_chunks > 0 ? (n_cols + n_chunks - 1) / n_chunks : 0;
   g_jet_passes += n_chunks;
   t_jet_passes += n_chunks;
   auto pass = [&](int c) {
-    const std::size_t start = static_cast<std::size_t>(c) * kJetWidth;
+    const int start = c * width;
     std::vector<int> chunk;
-    for (std::size_t k = start; k < std::min(cols.size(), start + kJetWidth); ++k)
-      chunk.push_back(dirs[cols[k]]);
-    std::vector<FitJet> rj;
-    ResidualsT<FitJet>(film, Seed<FitJet>(values, chunk), &rj, nullptr, nullptr);
-    for (int i = 0; i < m; ++i)
-      for (std::size_t k = 0; k < chunk.size(); ++k) (*J)(row0 + i, cols[start + k]) = rj[i].v[k];
+    for (int k = start; k < std::min(n_cols, start + width); ++k) chunk.push_back(dirs[cols[k]]);
+    auto fill = [&](auto jet) {
+      using Jet = decltype(jet);
+      std::vector<Jet> rj;
+      ResidualsT<Jet>(film, Seed<Jet>(values, chunk), &rj, nullptr, nullptr);
+      for (int i = 0; i < m; ++i)
+        for (std::size_t k = 0; k < chunk.size(); ++k) (*J)(row0 + i, cols[start + k]) = rj[i].v[k];
+    };
+    if (width <= 4)
+      fill(FitJet4());
+    else if (width <= 6)
+      fill(FitJet6());
+    else
+      fill(FitJet());
   };
   const int n_threads = std::min(JacobianThreads(), n_chunks);
   std::vector<std::exception_ptr> failed(n_threads);

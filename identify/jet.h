@@ -1,16 +1,24 @@
 #pragma once
-// The fit's Jet: 8 directions per simulation pass. A fit's Jacobian takes
-// one pass per 8 free directions, and the passes run side by side on the
-// machine's cores (EvaluateOne in fit.cc): a 12-parameter fit is two
-// passes of 8 on two cores, against one pass of 16 on one.
+// The fit's Jets: at most 8 directions per simulation pass. A fit's
+// Jacobian takes one pass per 8 free directions, its columns shared evenly
+// between the passes, and each pass runs on the narrowest Jet that holds
+// its share (a 12-parameter fit: two passes of 6, not 8 and 4, since a
+// Jet's cost grows with its width, not with the directions it carries).
+// The passes run side by side on the machine's cores (FillJacobian in
+// fit.cc): a 12-parameter fit is two passes on two cores.
 
 #include <cstddef>
 
 #include "ceres/jet.h"
 
 namespace ejectid::identify {
-inline constexpr std::size_t kJetWidth = 8;
-using FitJet = ceres::Jet<double, kJetWidth>;
+inline constexpr std::size_t kJetWidth = 8;  // the widest pass
+template <int N>
+using FitJetOf = ceres::Jet<double, N>;
+using FitJet = FitJetOf<kJetWidth>;
+// The narrower passes' Jets (identify/simulator_jet.cc instantiates all three).
+using FitJet4 = FitJetOf<4>;
+using FitJet6 = FitJetOf<6>;
 
 // How many Jet passes run at once: the cores this process may use, at most
 // 4; EJECTID_THREADS (1-64) overrides it (1: one pass after another).
