@@ -179,19 +179,18 @@ std::array<T, 4> FillShapeCoefficients(const T& s) {
   const T s2 = s * s, s3 = s2 * s;
   return {T(0.5 * s2 - 0.5 * s3), T(-s - 2.5 * s2 + 1.5 * s3), T(2.0 * s + 2.0 * s2 - 2.0 * s3), T(s3 - s)};
 }
-// C(u; s) of the shaped fill. Unlike Clamp01, u exactly at 0 keeps its
-// derivative: C's slope there (a1) is not 0 off the smoothstep, and the air
-// path starts at exactly 0 with the inflation delay's derivative in it.
+// C(u; s) of the shaped fill, from its coefficients a. Unlike Clamp01, u
+// exactly at 0 keeps its derivative: C's slope there (a1) is not 0 off the
+// smoothstep, and the air path starts at exactly 0 with the inflation
+// delay's derivative in it.
 template <typename T>
-T FillShapeCorrection(const T& u, const T& s) {
-  const std::array<T, 4> a = FillShapeCoefficients(s);
+T FillShapeCorrection(const T& u, const std::array<T, 4>& a) {
   const T c = ValuePart(u) < 0 ? T(0) : ValuePart(u) > 1 ? T(1) : u;
   return c * (a[0] + c * (a[1] + c * (a[2] + c * a[3])));
 }
 // C's integral from 0 to u (constant beyond 1, where C is 0).
 template <typename T>
-T FillShapeCorrectionIntegral(const T& u, const T& s) {
-  const std::array<T, 4> a = FillShapeCoefficients(s);
+T FillShapeCorrectionIntegral(const T& u, const std::array<T, 4>& a) {
   const T c = Clamp01(u);
   return c * c * (a[0] / 2.0 + c * (a[1] / 3.0 + c * (a[2] / 4.0 + c * a[3] / 5.0)));
 }
@@ -199,19 +198,24 @@ T FillShapeCorrectionIntegral(const T& u, const T& s) {
 // SpreadSmoothStep): SpreadSmoothStep plus C averaged the same way, with the
 // same Taylor series below |d| = 1e-4 (exact for the quartic C while the
 // window stays inside [0, 1]). At s = 0 it is SpreadSmoothStep to the bit.
+// The shape enters through its coefficients (FillShapeCoefficients), which
+// a run computes once.
 template <typename T>
-T SpreadShapedFill(const T& u, const T& d, const T& s) {
+T SpreadShapedFill(const T& u, const T& d, const std::array<T, 4>& a) {
   const T base = SpreadSmoothStep(u, d);
   if (std::abs(ValuePart(d)) >= 1e-4)
-    return base + (FillShapeCorrectionIntegral(u, s) - FillShapeCorrectionIntegral(T(u - d), s)) / d;
-  if (ValuePart(u) <= 0 || ValuePart(u) >= 1) return base + FillShapeCorrection(u, s);
-  const std::array<T, 4> a = FillShapeCoefficients(s);
-  const T c0 = FillShapeCorrection(u, s);
+    return base + (FillShapeCorrectionIntegral(u, a) - FillShapeCorrectionIntegral(T(u - d), a)) / d;
+  if (ValuePart(u) <= 0 || ValuePart(u) >= 1) return base + FillShapeCorrection(u, a);
+  const T c0 = FillShapeCorrection(u, a);
   const T c1 = a[0] + u * (2.0 * a[1] + u * (3.0 * a[2] + u * 4.0 * a[3]));
   const T c2 = 2.0 * a[1] + u * (6.0 * a[2] + u * 12.0 * a[3]);
   const T c3 = 6.0 * a[2] + u * 24.0 * a[3];
   const T c4 = 24.0 * a[3];
   return base + (c0 - 0.5 * d * c1 + d * d / 6.0 * c2 - d * d * d / 24.0 * c3 + d * d * d * d / 120.0 * c4);
+}
+template <typename T>
+T SpreadShapedFill(const T& u, const T& d, const T& s) {
+  return SpreadShapedFill(u, d, FillShapeCoefficients(s));
 }
 // Raised cosine over u in [0, 1] with unit area.
 template <typename T>
@@ -352,6 +356,13 @@ struct RunFrame {
   Vec3<T> thrust2_dir_S;  // T_II's direction, eq. 34: at phi_II to the seat back
   T hr_pulse_start, roll_pulse_start;
   MassModel<T> mass;
+  // Products of the parameters alone that a derivative would otherwise
+  // recompute at every call.
+  T d_es4;                           // d_es^4, of the pitch damping (eq. 37)
+  T chute_drag_area;                 // S_p C_xp (1 + the chute drag effect), fully inflated
+  T chute_spread;                    // the fill's onset spread in units of the fill path
+  std::array<T, 4> chute_shape;      // FillShapeCoefficients(chute_shape)
+  std::array<Vec3<T>, 2> chute_C_S;  // the two chutes' points from C, seat axes (left, right)
 };
 
 // Second-stage force magnitude: piecewise linear through the knots.
@@ -474,20 +485,15 @@ Loads<T> SeatLoads(const SeatDefinition& def, const ParamVector<T>& p, const Run
   // rotation either way (the paper's Q^2 loses the sign).
   if (mode.phase != Phase::kRails) {
     const T q_frd = -w_S(1);
-    const T d4 = p[kDes] * p[kDes] * p[kDes] * p[kDes];
-    const T m_damp = -p[kDampCD] * rho * q_frd * abs(q_frd) / 64.0 * p[kWes] * d4;
+    const T m_damp = -p[kDampCD] * rho * q_frd * abs(q_frd) / 64.0 * p[kWes] * frame.d_es4;
     loads.AddCouple(Vec3<T>(T(0), -m_damp, T(0)));
   }
   // Stabilising parachutes, eqs. 30-33 and 38, each at its own point,
   // inflating over an air path (physics notes: deployment, not a switch).
   if (mode.chutes) {
-    const T fill = SpreadShapedFill(T(chute_path / p[kChuteFill]), T(p[kEffChuteSpread] / p[kChuteFill]),
-                                    p[kChuteShape]);
-    const T drag_area = p[kSp] * p[kCxp] * (T(1) + p[kEffChuteDrag]) * fill;
-    const Vec3<T> c0(p[kCmX], T(0), p[kCmZ]);
-    for (int side = -1; side <= 1; side += 2) {
-      // Paper's h_p (from the launch centre of mass, y right, z down) to ours.
-      const Vec3<T> h_C_S = c0 + Vec3<T>(p[kChuteX], double(side) * p[kChuteY], -p[kChuteZ]);
+    const T fill = SpreadShapedFill(T(chute_path / p[kChuteFill]), frame.chute_spread, frame.chute_shape);
+    const T drag_area = frame.chute_drag_area * fill;
+    for (const Vec3<T>& h_C_S : frame.chute_C_S) {
       const Vec3<T> r_GP_S = h_C_S - mp.c_S;
       const Vec3<T> v_air = v_air_S + w_S.cross(r_GP_S);
       const T speed = sqrt(v_air.squaredNorm() + 1e-12);

@@ -52,6 +52,16 @@ RunFrame<T> MakeFrame(const ParamVector<T>& p, const Flight& flight) {
   f.hr_pulse_start = p[kHeadrestTime];
   f.roll_pulse_start = T(0);
   f.mass = MassModel<T>(p);
+  f.d_es4 = p[kDes] * p[kDes] * p[kDes] * p[kDes];
+  f.chute_drag_area = p[kSp] * p[kCxp] * (T(1) + p[kEffChuteDrag]);
+  f.chute_spread = p[kEffChuteSpread] / p[kChuteFill];
+  f.chute_shape = FillShapeCoefficients(p[kChuteShape]);
+  // Paper's h_p (from the launch centre of mass, y right, z down) to ours.
+  const Vec3<T> c0(p[kCmX], T(0), p[kCmZ]);
+  for (int k = 0; k < 2; ++k) {
+    const double side = k == 0 ? -1.0 : 1.0;
+    f.chute_C_S[k] = c0 + Vec3<T>(p[kChuteX], side * p[kChuteY], -p[kChuteZ]);
+  }
   return f;
 }
 
