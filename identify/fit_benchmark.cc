@@ -1,7 +1,7 @@
 // The fit's cost: a 12-parameter fit (the default free set) of one 1.5 s
 // film at 500 fps, a synthetic digitised record of an off-nominal 0-0 run
 // with Gaussian noise, and the cost of the residuals with their Jacobian
-// by autodiff (one double run plus two Jet<double, 8> passes, what the fit
+// by autodiff (one double run plus two Jet<double, 6> passes, what the fit
 // uses, side by side on two cores and one after the other on one) against
 // central differences (one double run plus 24), measured in the same run;
 // the ratios are printed at the end. Times are wall clock: Google
