@@ -191,6 +191,31 @@ TEST(JointEvaluation, JacobianMatchesCentralDifferences) {
   ExpectJacobianMatchesCentralDifferences(films, v, dirs);
 }
 
+// A pass takes the narrowest Jet that holds its directions (4, 6 or 8):
+// three directions (one Jet<4> pass) against central differences, and the
+// same columns of a 14-direction Jacobian (two Jet<8> passes), which differ
+// from them by rounding alone.
+TEST(JointEvaluation, EveryPassWidthGivesTheSameJacobian) {
+  std::vector<Film> films = TwoFilms(0.5);
+  films.resize(1);
+  Values v = TwoFilmValues();
+  v.other_films.clear();
+  const std::vector<int> few = {model::kTI, model::kCAScale, FilmIndex(kFilmTimeOffset, 0)};
+  ExpectJacobianMatchesCentralDifferences(films, v, few);
+  std::vector<int> many = few;
+  for (int p : {model::kTIDuration, model::kTII0, model::kTII1, model::kTII2, model::kTII3, model::kTII4,
+                model::kDampCD, model::kCmX, model::kCmZ, model::kIy})
+    many.push_back(p);
+  many.push_back(FilmIndex(kFilmXOffset, 0));
+  ASSERT_EQ(many.size(), 14u);
+  const Eigen::MatrixXd J_few = Evaluate(films, v, few).J;
+  const Eigen::MatrixXd J_many = Evaluate(films, v, many).J;
+  for (int k = 0; k < static_cast<int>(few.size()); ++k)
+    EXPECT_LE((J_few.col(k) - J_many.col(k)).cwiseAbs().maxCoeff(),
+              1e-12 * J_few.col(k).cwiseAbs().maxCoeff())
+        << InfoOf(few[k], 0, 1).name;
+}
+
 // The fallback's localised loads (diagnose.cc: raised cosines 40 ms wide,
 // 20 ms apart): their amplitudes' columns, for pulses that straddle the
 // upper rollers leaving and the rail exit (0.10-0.13 s) and one in flight,
@@ -344,7 +369,7 @@ TEST(ApparentPose, JacobianMatchesCentralDifferencesAcrossEvents) {
   ExpectJacobianMatchesCentralDifferences(films, v, dirs);
 }
 
-// The Jet passes (8 directions each) give the same Jacobian, to the bit,
+// The Jet passes (up to 8 directions each) give the same Jacobian, to the bit,
 // whether they run one after another or side by side; 10 directions per
 // film here, so two passes for each.
 TEST(JointEvaluation, JacobianIsTheSameOnOneCoreAndOnSeveral) {
