@@ -156,21 +156,18 @@ void DeclareTimeBase(const synthetic::Truth& truth, const fs::path& case_dir) {
   }
 }
 
-void RunRender(const RenderArgs& a, const CLI::App& sub) {
-  const auto t_start = std::chrono::steady_clock::now();
+void CheckRenderArgs(const RenderArgs& a) {
   if (!(a.speed >= 0 && a.speed <= 400)) throw InputError("--speed", "must be in [0, 400] m/s");
   if (!(a.altitude >= 0 && a.altitude <= 15000)) throw InputError("--altitude", "must be in [0, 15000] m");
   if (!(a.bank >= -180 && a.bank <= 180)) throw InputError("--bank", "must be in [-180, 180] deg");
   if (!(a.wind >= -40 && a.wind <= 40)) throw InputError("--wind", "must be in [-40, 40] m/s");
   if (!(a.fps >= 50 && a.fps <= 20000)) throw InputError("--fps", "must be in [50, 20000]");
-  const model::SeatDefinition seat =
-      a.seat_file.empty() ? model::BuiltinSeatDefinition("k36dm") : model::ReadSeatDefinition(a.seat_file);
-  const model::Flight flight = model::LevelFlight(seat.aircraft, a.speed, a.altitude, a.bank);
-  if (model::LevelFlightIsStalled(seat.aircraft, a.speed, a.altitude))
-    std::cerr << fmt::format("ejectid: note: {} m/s is below level-flight speed; alpha held at {} deg\n",
-                             a.speed, seat.aircraft.alpha_max_deg);
-  const double declared_wind = sub.count("--wind") > 0 ? a.wind : 0.0;
+}
 
+// The true run's physics: the nominal model with the concealed effects of
+// --effect, checked against what the film needs of it.
+synthetic::Truth TruthOf(const RenderArgs& a, const model::SeatDefinition& seat, const model::Flight& flight,
+                         double declared_wind) {
   synthetic::Truth truth = synthetic::NominalTruth(seat, flight, declared_wind, a.fps);
   for (const std::string& spec : a.effects) synthetic::ApplyTruthEffectSpec(spec, &truth);
   if (truth.ignition_offset_frames != 0 && a.no_ignition_frame)
@@ -181,21 +178,29 @@ void RunRender(const RenderArgs& a, const CLI::App& sub) {
     throw InputError("--duration", fmt::format("must be in (0, {}) s: the seat's attitude is not "
                                                "modelled after seat-man separation at {} s",
                                                Num(t_sep - 0.02), Num(t_sep)));
+  return truth;
+}
 
+footage::RenderOptions FilmOptions(const RenderArgs& a, const synthetic::Truth& truth) {
   footage::RenderOptions opt = a.clean ? footage::CleanRenderOptions() : footage::RenderOptions();
   opt.seed = a.seed;
   opt.fps = truth.true_fps;
   opt.duration_s = a.duration;
   opt.write_timestamps = a.timestamps;
   opt.write_ignition_frame = !a.no_ignition_frame;
+  return opt;
+}
 
-  const fs::path out(a.out), case_dir = out / "case", truth_dir = out / "truth";
-  PrepareOutputDir(out, a.force);
-  fs::remove_all(case_dir);
-  fs::remove_all(truth_dir);
+// The true run over the film: at rest in the aircraft before ignition
+// (from the film's pre-roll), then the model to just past its end.
+struct TrueRun {
+  model::DenseRun run;
+  PoseTrack track;
+};
 
-  // The true run: at rest in the aircraft before ignition, then the model.
-  const double t_end = a.duration + 0.01;
+TrueRun SimulateTrueRun(const model::SeatDefinition& seat, const synthetic::Truth& truth,
+                        const footage::RenderOptions& opt) {
+  const double t_end = opt.duration_s + 0.01;
   const int n_pre = static_cast<int>(std::ceil((opt.pre_roll_s + 0.01) / kDt));
   std::vector<double> pre_times;
   for (int i = n_pre; i >= 1; --i) pre_times.push_back(-i * kDt);
@@ -204,18 +209,22 @@ void RunRender(const RenderArgs& a, const CLI::App& sub) {
   pre_opt.t_end_s = kDt;
   const model::SimResult<double> pre =
       model::Simulate<double>(seat, truth.p, truth.flight, truth.extra, pre_times, pre_opt);
-  const model::DenseRun run = synthetic::RunTruth(truth, t_end, kDt, kDt);
+  model::DenseRun run = synthetic::RunTruth(truth, t_end, kDt, kDt);
   if (run.sim.status != model::SimStatus::kOk) throw CommandFailed("simulation failed: " + run.sim.message);
   if (pre.samples.size() != pre_times.size() ||
       run.sim.samples.size() < static_cast<std::size_t>(std::floor(t_end / kDt)))
     throw CommandFailed("the true run ended before the film did");
   std::vector<model::Sample<double>> samples = pre.samples;
   samples.insert(samples.end(), run.sim.samples.begin(), run.sim.samples.end());
-  const PoseTrack track(-n_pre * kDt, std::move(samples));
+  PoseTrack track(-n_pre * kDt, std::move(samples));
+  return {std::move(run), std::move(track)};
+}
 
-  // Film events at the true times.
+// The charges' flashes, flames and smoke at the true run's event times.
+std::vector<footage::FilmEvent> FilmEventsOf(const model::SimResult<double>& sim,
+                                             const synthetic::Truth& truth) {
   auto event_time = [&](const char* name, double fallback) {
-    for (const auto& e : run.sim.events)
+    for (const auto& e : sim.events)
       if (e.name == name) return e.t_s;
     return fallback;
   };
@@ -225,27 +234,33 @@ void RunRender(const RenderArgs& a, const CLI::App& sub) {
     if (e.name == "rocket") e.t_s = event_time(model::kEventStage1Out, truth.p[model::kTIDuration]);
     if (e.name == "headrest") e.t_s = event_time(model::kEventHeadrest, truth.p[model::kHeadrestTime]);
   }
+  return events;
+}
 
-  // Keep the whole run in view: aim the camera at the middle of what it must
-  // see (the true path of the seat, the ground and the survey poles) and
-  // widen the lens when the default one would lose the seat at the top.
-  {
-    double x0 = -9.5, x1 = 10.0, z0 = -flight.altitude_m, z1 = 29.0;
-    for (double t = 0; t <= a.duration + 1e-9; t += 0.005) {
-      const Eigen::Vector3d p = track(t).p_WC;
-      x0 = std::min(x0, p.x() - 1.3);
-      x1 = std::max(x1, p.x() + 1.3);
-      z0 = std::min(z0, p.z() - 1.3);
-      z1 = std::max(z1, p.z() + 1.3);
-    }
-    footage::CameraPlacement& cam = opt.camera;
-    const double dist = std::abs(cam.p_WK.y());
-    const double fit =
-        std::min(opt.height_px * dist / (1.15 * (z1 - z0)), opt.width_px * dist / (1.15 * (x1 - x0)));
-    cam.focal_px = std::max(200.0, std::min(cam.focal_px, fit));
-    cam.p_W_look = Eigen::Vector3d(0.5 * (x0 + x1), 0, 0.5 * (z0 + z1));
+// Keeps the whole run in view: aims the camera at the middle of what it
+// must see (the true path of the seat, the ground and the survey poles) and
+// widens the lens when the default one would lose the seat at the top.
+void FrameTheRun(const PoseTrack& track, const model::Flight& flight, footage::RenderOptions* opt) {
+  double x0 = -9.5, x1 = 10.0, z0 = -flight.altitude_m, z1 = 29.0;
+  for (double t = 0; t <= opt->duration_s + 1e-9; t += 0.005) {
+    const Eigen::Vector3d p = track(t).p_WC;
+    x0 = std::min(x0, p.x() - 1.3);
+    x1 = std::max(x1, p.x() + 1.3);
+    z0 = std::min(z0, p.z() - 1.3);
+    z1 = std::max(z1, p.z() + 1.3);
   }
+  footage::CameraPlacement& cam = opt->camera;
+  const double dist = std::abs(cam.p_WK.y());
+  const double fit =
+      std::min(opt->height_px * dist / (1.15 * (z1 - z0)), opt->width_px * dist / (1.15 * (x1 - x0)));
+  cam.focal_px = std::max(200.0, std::min(cam.focal_px, fit));
+  cam.p_W_look = Eigen::Vector3d(0.5 * (x0 + x1), 0, 0.5 * (z0 + z1));
+}
 
+// The case as the range declares it: the flight and wind it knows of, the
+// seat file if one was given (copied into the case).
+cases::Case DeclaredCase(const RenderArgs& a, const model::Flight& flight, double declared_wind,
+                         const footage::RenderOptions& opt, const fs::path& case_dir) {
   cases::FlightCondition declared;
   declared.speed_mps = flight.speed_mps;
   declared.alpha_deg = flight.alpha_deg;
@@ -259,15 +274,40 @@ void RunRender(const RenderArgs& a, const CLI::App& sub) {
     fs::copy_file(a.seat_file, case_dir / "seat.yaml", fs::copy_options::overwrite_existing);
     c.seat = "seat.yaml";
   }
+  return c;
+}
+
+void RunRender(const RenderArgs& a, const CLI::App& sub) {
+  const auto t_start = std::chrono::steady_clock::now();
+  CheckRenderArgs(a);
+  const model::SeatDefinition seat =
+      a.seat_file.empty() ? model::BuiltinSeatDefinition("k36dm") : model::ReadSeatDefinition(a.seat_file);
+  const model::Flight flight = model::LevelFlight(seat.aircraft, a.speed, a.altitude, a.bank);
+  if (model::LevelFlightIsStalled(seat.aircraft, a.speed, a.altitude))
+    std::cerr << fmt::format("ejectid: note: {} m/s is below level-flight speed; alpha held at {} deg\n",
+                             a.speed, seat.aircraft.alpha_max_deg);
+  const double declared_wind = sub.count("--wind") > 0 ? a.wind : 0.0;
+  const synthetic::Truth truth = TruthOf(a, seat, flight, declared_wind);
+  footage::RenderOptions opt = FilmOptions(a, truth);
+
+  const fs::path out(a.out), case_dir = out / "case", truth_dir = out / "truth";
+  PrepareOutputDir(out, a.force);
+  fs::remove_all(case_dir);
+  fs::remove_all(truth_dir);
+
+  const TrueRun true_run = SimulateTrueRun(seat, truth, opt);
+  FrameTheRun(true_run.track, flight, &opt);
+  const cases::Case c = DeclaredCase(a, flight, declared_wind, opt, case_dir);
   const auto t_sim = std::chrono::steady_clock::now();
   ProgressLine("render", "filming the run into " + case_dir.string());
   footage::RenderFilm(
-      c, [&track](double t) { return track(t); }, events, opt, case_dir, truth_dir);
+      c, [&true_run](double t) { return true_run.track(t); }, FilmEventsOf(true_run.run.sim, truth), opt,
+      case_dir, truth_dir);
   ProgressLine("render", "film written");
   DeclareTimeBase(truth, case_dir);
 
-  WriteFileAtomically(truth_dir / "params.json", TruthJson(truth, a, opt, run.sim).dump(2) + "\n");
-  run_folder::WriteEventsCsv(run.sim, truth_dir / "events.csv");
+  WriteFileAtomically(truth_dir / "params.json", TruthJson(truth, a, opt, true_run.run.sim).dump(2) + "\n");
+  run_folder::WriteEventsCsv(true_run.run.sim, truth_dir / "events.csv");
   const auto t_done = std::chrono::steady_clock::now();
   std::string applied;
   for (const auto& e : truth.applied)

@@ -14,6 +14,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <thread>
@@ -639,9 +640,14 @@ class FrameWriterThread {
   std::thread thread_;
 };
 
-}  // namespace
-
-namespace {
+// The film's random draws (shake, frame faults, survey guesses, noise
+// offsets) from one generator, in the one order that makes a seed's film.
+struct FilmRandom {
+  explicit FilmRandom(unsigned seed) : rng(seed) {}
+  std::mt19937 rng;
+  std::normal_distribution<double> gauss{0, 1};
+  std::uniform_real_distribution<double> unif{0, 1};
+};
 
 // The camera of `opt` in `r`, its pixel map and the static background
 // (sky, ground, survey) with the lens's blur.
@@ -660,12 +666,11 @@ void SetUpCamera(const RenderOptions& opt, Renderer* r) {
 
 // What the range writes in case.yaml: survey image guesses a few px off,
 // the ignition frame and the intrinsics, where `opt` asks for them.
-void DeclareCase(const RenderOptions& opt, const PinholeCamera& cam, std::mt19937& rng,
-                 std::normal_distribution<double>& gauss, cases::Case* c) {
+void DeclareCase(const RenderOptions& opt, const PinholeCamera& cam, FilmRandom& rnd, cases::Case* c) {
   for (cases::SurveyTarget& s : c->survey) {
     const Eigen::Vector2d px = cam.Project({s.x_m, 0, s.z_m});
-    s.u_px = std::round((px.x() + opt.survey_guess_px * gauss(rng)) * 10) / 10;
-    s.v_px = std::round((px.y() + opt.survey_guess_px * gauss(rng)) * 10) / 10;
+    s.u_px = std::round((px.x() + opt.survey_guess_px * rnd.gauss(rnd.rng)) * 10) / 10;
+    s.v_px = std::round((px.y() + opt.survey_guess_px * rnd.gauss(rnd.rng)) * 10) / 10;
   }
   if (opt.write_ignition_frame)
     c->ignition_frame = opt.pre_roll_s * opt.fps;
@@ -821,6 +826,161 @@ nlohmann::json FilmJson(const RenderOptions& opt, const std::vector<FilmEvent>& 
   return film;
 }
 
+// The recorder: frames go to an FFV1 encoder on a thread of its own in the
+// order written; the film takes its name only once complete.
+class FilmRecorder {
+ public:
+  FilmRecorder(const std::filesystem::path& path, const RenderOptions& opt)
+      : path_(path),
+        tmp_(path.parent_path() / ("tmp-" + path.filename().string())),
+        writer_(tmp_.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('F', 'F', 'V', '1'), opt.fps,
+                cv::Size(opt.width_px, opt.height_px), false) {
+    if (!writer_.isOpened()) throw std::runtime_error("cannot write film " + tmp_.string());
+    encoder_.emplace(&writer_, 8);
+  }
+  void Write(const cv::Mat1b& frame) { encoder_->Write(frame); }
+  void Finish() {
+    encoder_->Finish();
+    writer_.release();
+    std::filesystem::rename(tmp_, path_);
+  }
+
+ private:
+  std::filesystem::path path_, tmp_;
+  cv::VideoWriter writer_;
+  std::optional<FrameWriterThread> encoder_;  // after writer_: stops before it closes
+};
+
+// What each frame of the film truly shows, in the order the recorder
+// writes the frames: a duplicated frame repeats the previous frame's rows.
+class FrameTruth {
+ public:
+  FrameTruth() {
+    traj_ << "frame,t_s,x_m,z_m,theta_deg\n";
+    targets_ << "frame,target,u_px,v_px,visible_fraction\n";
+    stamps_ << "frame,t_s\n";
+  }
+  int frames() const { return frame_; }
+  const nlohmann::json& duplicated() const { return duplicated_; }
+  const nlohmann::json& dropped() const { return dropped_; }
+  std::string stamps() const { return stamps_.str(); }
+
+  void Dropped(int exposure, double t_mid) {
+    dropped_.push_back({{"exposure", exposure}, {"t_s", t_mid}, {"after_frame", frame_ - 1}});
+  }
+  void Duplicated() {
+    duplicated_.push_back(frame_);
+    traj_ << frame_ << last_traj_row_;
+    for (const std::string& row : last_target_rows_) targets_ << frame_ << row;
+    ++frame_;
+  }
+  // The seat at mid-exposure `p`, its pitch unwrapped over the film.
+  void Exposed(double t_mid, const SeatPose& p, std::vector<std::string> target_rows) {
+    double theta = PitchDeg(p.R_WS);
+    if (!std::isnan(theta_prev_)) theta = theta_prev_ + Wrap180(theta - theta_prev_);
+    theta_prev_ = theta;
+    last_traj_row_ = fmt::format(",{:.7f},{:.6f},{:.6f},{:.5f}\n", t_mid, p.p_WC.x(), p.p_WC.z(), theta);
+    traj_ << frame_ << last_traj_row_;
+    last_target_rows_ = std::move(target_rows);
+    for (const std::string& row : last_target_rows_) targets_ << frame_ << row;
+    stamps_ << fmt::format("{},{:.7f}\n", frame_, t_mid);
+    ++frame_;
+  }
+  void Write(const std::filesystem::path& truth_dir) const {
+    WriteFileAtomically(truth_dir / "trajectory.csv", traj_.str());
+    WriteFileAtomically(truth_dir / "targets.csv", targets_.str());
+  }
+
+ private:
+  std::ostringstream traj_, targets_, stamps_;
+  nlohmann::json duplicated_ = nlohmann::json::array(), dropped_ = nlohmann::json::array();
+  int frame_ = 0;
+  std::string last_traj_row_;
+  std::vector<std::string> last_target_rows_;
+  double theta_prev_ = NAN;
+};
+
+// Camera shake: per image axis an AR(1) process of RMS shake_px (over both
+// axes) and correlation time shake_corr_frames.
+class CameraShake {
+ public:
+  explicit CameraShake(const RenderOptions& opt)
+      : rho_(opt.shake_corr_frames > 0 ? std::exp(-1.0 / opt.shake_corr_frames) : 0),
+        shake_px_(opt.shake_px) {}
+  const Eigen::Vector2d& Next(FilmRandom& rnd) {
+    offset_ = rho_ * offset_ + std::sqrt(1 - rho_ * rho_) * shake_px_ / std::sqrt(2.0) *
+                                   Eigen::Vector2d(rnd.gauss(rnd.rng), rnd.gauss(rnd.rng));
+    return offset_;
+  }
+
+ private:
+  double rho_, shake_px_;
+  Eigen::Vector2d offset_ = Eigen::Vector2d::Zero();
+};
+
+enum class FrameFault { kNone, kDrop, kDuplicate };
+
+// The recorder's faults: an exposure dropped, or the last frame written
+// once more before it; only once the run is under way, never two in a row.
+class FrameFaults {
+ public:
+  explicit FrameFaults(const RenderOptions& opt)
+      : drop_rate_(opt.drop_rate), duplicate_rate_(opt.duplicate_rate) {}
+  FrameFault Next(double draw, double t_mid, int frames_written) {
+    FrameFault fault = FrameFault::kNone;
+    if (t_mid > 0.02 && !last_fault_ && frames_written > 0) {
+      if (draw < drop_rate_)
+        fault = FrameFault::kDrop;
+      else if (draw < drop_rate_ + duplicate_rate_)
+        fault = FrameFault::kDuplicate;
+    }
+    last_fault_ = fault != FrameFault::kNone;
+    return fault;
+  }
+
+ private:
+  double drop_rate_, duplicate_rate_;
+  bool last_fault_ = true;
+};
+
+int NumExposures(const RenderOptions& opt) {
+  return static_cast<int>(std::ceil((opt.pre_roll_s + opt.duration_s) * opt.fps));
+}
+
+// Films every exposure: the camera's shake, the recorder's faults, the
+// exposure itself and what it truly shows.
+void FilmExposures(const RenderOptions& opt, Renderer& r, const cases::Case& c,
+                   const std::function<SeatPose(double t_s)>& pose_at, FilmRandom& rnd, FilmRecorder* film,
+                   FrameTruth* truth) {
+  const double dt = 1.0 / opt.fps, ignition_exposure = opt.pre_roll_s * opt.fps;
+  const double half = opt.motion_blur ? 0.5 * opt.shutter * dt : 0.0;
+  CameraShake shake(opt);
+  FrameFaults faults(opt);
+  SensorNoise noise(opt, opt.seed);
+  cv::Mat1b last_frame;
+  for (int e = 0; e < NumExposures(opt); ++e) {
+    const double t_mid = (e - ignition_exposure) * dt;
+    const Eigen::Vector2d offset = shake.Next(rnd);
+    const FrameFault fault = faults.Next(rnd.unif(rnd.rng), t_mid, truth->frames());
+    if (fault == FrameFault::kDrop) {
+      truth->Dropped(e, t_mid);
+      continue;
+    }
+    if (fault == FrameFault::kDuplicate) {
+      film->Write(last_frame);
+      truth->Duplicated();
+    }
+    double flash = 0;
+    last_frame = ExposeFrame(opt, r, ExposurePoses(pose_at, c, r.cam, t_mid, half), t_mid, offset, noise,
+                             rnd.rng, &flash);
+    film->Write(last_frame);
+    const SeatPose p = pose_at(t_mid);
+    truth->Exposed(
+        t_mid, p,
+        TargetTruthRows(opt, r, c, p, t_mid, opt.shake_px > 0 ? offset : Eigen::Vector2d::Zero(), flash));
+  }
+}
+
 }  // namespace
 
 void RenderFilm(const cases::Case& c_in, const std::function<SeatPose(double t_s)>& pose_at,
@@ -838,90 +998,22 @@ void RenderFilm(const cases::Case& c_in, const std::function<SeatPose(double t_s
   Renderer r(c, opt, opt.seed);
   r.events = events;
   SetUpCamera(opt, &r);
-  std::mt19937 rng(opt.seed);
-  std::normal_distribution<double> gauss(0, 1);
-  std::uniform_real_distribution<double> unif(0, 1);
-  r.EmitSmoke(pose_at, rng);
-  DeclareCase(opt, r.cam, rng, gauss, &c);
-  const double ignition_exposure = opt.pre_roll_s * opt.fps;
+  FilmRandom rnd(opt.seed);
+  r.EmitSmoke(pose_at, rnd.rng);
+  DeclareCase(opt, r.cam, rnd, &c);
 
-  const std::filesystem::path film_path = case_dir / c.film_file;
-  const std::filesystem::path film_tmp = case_dir / ("tmp-" + c.film_file);
-  cv::VideoWriter writer(film_tmp.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('F', 'F', 'V', '1'),
-                         opt.fps, cv::Size(opt.width_px, opt.height_px), false);
-  if (!writer.isOpened()) throw std::runtime_error("cannot write film " + film_tmp.string());
-  FrameWriterThread encoder(&writer, 8);
+  FilmRecorder film(case_dir / c.film_file, opt);
+  FrameTruth truth;
+  FilmExposures(opt, r, c, pose_at, rnd, &film, &truth);
+  film.Finish();
 
-  const int n_exposures = static_cast<int>(std::ceil((opt.pre_roll_s + opt.duration_s) * opt.fps));
-  const double dt = 1.0 / opt.fps;
-  std::ostringstream traj, targets_csv, stamps;
-  traj << "frame,t_s,x_m,z_m,theta_deg\n";
-  targets_csv << "frame,target,u_px,v_px,visible_fraction\n";
-  stamps << "frame,t_s\n";
-  nlohmann::json duplicated = nlohmann::json::array(), dropped = nlohmann::json::array();
-  Eigen::Vector2d shake(0, 0);
-  const double rho = opt.shake_corr_frames > 0 ? std::exp(-1.0 / opt.shake_corr_frames) : 0;
-  double theta_prev = NAN;
-  int frame = 0;
-  std::string last_traj_row;
-  std::vector<std::string> last_target_rows;
-  cv::Mat1b last_frame;
-  bool last_fault = true;
-  SensorNoise noise(opt, opt.seed);
-  for (int e = 0; e < n_exposures; ++e) {
-    const double t_mid = (e - ignition_exposure) * dt;
-    shake = rho * shake + std::sqrt(1 - rho * rho) * opt.shake_px / std::sqrt(2.0) *
-                              Eigen::Vector2d(gauss(rng), gauss(rng));
-    // Frame faults only once the run is under way, never two in a row.
-    const double fault_draw = unif(rng);
-    bool duplicated_now = false;
-    if (t_mid > 0.02 && !last_fault && frame > 0) {
-      if (fault_draw < opt.drop_rate) {
-        dropped.push_back({{"exposure", e}, {"t_s", t_mid}, {"after_frame", frame - 1}});
-        last_fault = true;
-        continue;
-      }
-      if (fault_draw < opt.drop_rate + opt.duplicate_rate) {
-        // The recorder writes the last frame once more; this exposure
-        // follows as the next frame.
-        encoder.Write(last_frame);
-        duplicated.push_back(frame);
-        traj << frame << last_traj_row;
-        for (const std::string& row : last_target_rows) targets_csv << frame << row;
-        ++frame;
-        duplicated_now = true;
-      }
-    }
-    last_fault = duplicated_now;
-    const double half = opt.motion_blur ? 0.5 * opt.shutter * dt : 0.0;
-    double flash = 0;
-    const cv::Mat1b out =
-        ExposeFrame(opt, r, ExposurePoses(pose_at, c, r.cam, t_mid, half), t_mid, shake, noise, rng, &flash);
-    encoder.Write(out);
-    last_frame = out.clone();
-
-    // Truth at mid-exposure.
-    const SeatPose p = pose_at(t_mid);
-    double theta = PitchDeg(p.R_WS);
-    if (!std::isnan(theta_prev)) theta = theta_prev + Wrap180(theta - theta_prev);
-    theta_prev = theta;
-    last_traj_row = fmt::format(",{:.7f},{:.6f},{:.6f},{:.5f}\n", t_mid, p.p_WC.x(), p.p_WC.z(), theta);
-    traj << frame << last_traj_row;
-    last_target_rows =
-        TargetTruthRows(opt, r, c, p, t_mid, opt.shake_px > 0 ? shake : Eigen::Vector2d::Zero(), flash);
-    for (const std::string& row : last_target_rows) targets_csv << frame << row;
-    stamps << fmt::format("{},{:.7f}\n", frame, t_mid);
-    ++frame;
-  }
-  encoder.Finish();
-  writer.release();
-  std::filesystem::rename(film_tmp, film_path);
-  if (opt.write_timestamps) WriteFileAtomically(case_dir / "timestamps.csv", stamps.str());
+  if (opt.write_timestamps) WriteFileAtomically(case_dir / "timestamps.csv", truth.stamps());
   cases::WriteCase(c, case_dir);
-  WriteFileAtomically(truth_dir / "trajectory.csv", traj.str());
-  WriteFileAtomically(truth_dir / "targets.csv", targets_csv.str());
-  WriteFileAtomically(truth_dir / "film.json",
-                      FilmJson(opt, events, r.cam, frame, n_exposures, duplicated, dropped).dump(2) + "\n");
+  truth.Write(truth_dir);
+  WriteFileAtomically(truth_dir / "film.json", FilmJson(opt, events, r.cam, truth.frames(), NumExposures(opt),
+                                                        truth.duplicated(), truth.dropped())
+                                                       .dump(2) +
+                                                   "\n");
 }
 
 }  // namespace ejectid::footage
