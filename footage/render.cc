@@ -324,26 +324,28 @@ struct Renderer {
     return roi;
   }
 
-  // Smoke optical depth at a pixel, at time t.
-  double SmokeDepth(double u, double v, double t_s,
-                    const std::vector<std::pair<Eigen::Vector2d, double>>& disc,
-                    const std::vector<double>& dens, const std::vector<double>& offs) const {
-    double tau = 0;
-    for (size_t i = 0; i < disc.size(); ++i) {
-      const double du = u - disc[i].first.x(), dv = v - disc[i].first.y();
-      const double r = disc[i].second;
-      const double q = (du * du + dv * dv) / (r * r);
-      if (q >= 1) continue;
-      const double tex = 0.6 + 0.8 * noise.Fractal(du / r * 2.2 + offs[i], dv / r * 2.2 + t_s * 3, 3);
-      tau += dens[i] * (1 - q) * (1 - q) * std::max(0.0, tex);
-    }
-    return tau;
-  }
-
   struct SmokeView {
     std::vector<std::pair<Eigen::Vector2d, double>> disc;  // centre px, radius px
     std::vector<double> dens, offs;
   };
+
+  // Optical depth of puff i of `view` at (du, dv) px from its centre at
+  // time t_s; 0 outside it.
+  double PuffDepth(const SmokeView& view, size_t i, double du, double dv, double t_s) const {
+    const double r = view.disc[i].second;
+    const double q = (du * du + dv * dv) / (r * r);
+    if (q >= 1) return 0;
+    const double tex = 0.6 + 0.8 * noise.Fractal(du / r * 2.2 + view.offs[i], dv / r * 2.2 + t_s * 3, 3);
+    return view.dens[i] * (1 - q) * (1 - q) * std::max(0.0, tex);
+  }
+
+  // Smoke optical depth at a pixel, at time t_s.
+  double SmokeDepth(double u, double v, double t_s, const SmokeView& view) const {
+    double tau = 0;
+    for (size_t i = 0; i < view.disc.size(); ++i)
+      tau += PuffDepth(view, i, u - view.disc[i].first.x(), v - view.disc[i].first.y(), t_s);
+    return tau;
+  }
 
   SmokeView SmokeAt(double t_s) const {
     SmokeView view;
@@ -379,13 +381,32 @@ struct Renderer {
                                   static_cast<int>(box.width) + 2, static_cast<int>(box.height) + 2) &
                          cv::Rect(0, 0, img.cols, img.rows);
     const double shade = std::min(255.0, 168 + 120 * flash);
-    for (int v = roi.y; v < roi.y + roi.height; ++v)
+    struct Span {
+      size_t puff;
+      int u0, u1;  // a pixel span of the row holding all the puff covers, and a pixel more
+    };
+    std::vector<Span> row_puffs;
+    for (int v = roi.y; v < roi.y + roi.height; ++v) {
+      // Only the puffs this row crosses add to its pixels' depth.
+      row_puffs.clear();
+      for (size_t i = 0; i < view.disc.size(); ++i) {
+        const double dv = v - view.disc[i].first.y(), r = view.disc[i].second;
+        if (dv * dv < r * r)
+          row_puffs.push_back({i, static_cast<int>(std::floor(view.disc[i].first.x() - r)) - 1,
+                               static_cast<int>(std::ceil(view.disc[i].first.x() + r)) + 1});
+      }
+      if (row_puffs.empty()) continue;
       for (int u = roi.x; u < roi.x + roi.width; ++u) {
-        const double tau = SmokeDepth(u, v, t_s, view.disc, view.dens, view.offs);
+        double tau = 0;
+        for (const Span& p : row_puffs)
+          if (u >= p.u0 && u <= p.u1)
+            tau += PuffDepth(view, p.puff, u - view.disc[p.puff].first.x(), v - view.disc[p.puff].first.y(),
+                             t_s);
         if (tau <= 0) continue;
         const double alpha = 1 - std::exp(-tau);
         img(v, u) = static_cast<float>((1 - alpha) * img(v, u) + alpha * shade);
       }
+    }
   }
 
   // Transmission of smoke averaged over a target disc of radius r_px.
@@ -397,8 +418,7 @@ struct Renderer {
     for (int i = -2; i <= 2; ++i)
       for (int j = -2; j <= 2; ++j) {
         if (i * i + j * j > 5) continue;
-        sum += std::exp(-SmokeDepth(centre.x() + 0.45 * i * r_px, centre.y() + 0.45 * j * r_px, t_s,
-                                    view.disc, view.dens, view.offs));
+        sum += std::exp(-SmokeDepth(centre.x() + 0.45 * i * r_px, centre.y() + 0.45 * j * r_px, t_s, view));
         ++n;
       }
     return sum / n;
@@ -599,10 +619,22 @@ class FrameWriterThread {
   FrameWriterThread(cv::VideoWriter* writer, std::size_t capacity)
       : writer_(writer), capacity_(capacity), thread_([this] { Loop(); }) {}
   ~FrameWriterThread() { Finish(); }
+  // Copies `frame` into a buffer the encoder has finished with.
   void Write(const cv::Mat& frame) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    room_.wait(lock, [this] { return queue_.size() < capacity_; });
-    queue_.push_back(frame.clone());
+    cv::Mat copy;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      room_.wait(lock, [this] { return queue_.size() < capacity_; });
+      if (!spare_.empty()) {
+        copy = std::move(spare_.back());
+        spare_.pop_back();
+      }
+    }
+    frame.copyTo(copy);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      queue_.push_back(std::move(copy));
+    }
     ready_.notify_one();
   }
   // Waits until every frame is written.
@@ -629,6 +661,8 @@ class FrameWriterThread {
       }
       room_.notify_one();
       writer_->write(frame);
+      std::lock_guard<std::mutex> lock(mutex_);
+      spare_.push_back(std::move(frame));
     }
   }
   cv::VideoWriter* writer_;
@@ -636,6 +670,7 @@ class FrameWriterThread {
   std::mutex mutex_;
   std::condition_variable ready_, room_;
   std::deque<cv::Mat> queue_;
+  std::vector<cv::Mat> spare_;  // written frames' buffers, for the next ones
   bool done_ = false;
   std::thread thread_;
 };
@@ -714,13 +749,23 @@ std::vector<SeatPose> ExposurePoses(const std::function<SeatPose(double t_s)>& p
   return poses;
 }
 
-// One exposure as the sensor records it: seat (with the lens's blur),
-// smoke, flash, shake, noise and compression. *flash: the flash over it.
-cv::Mat1b ExposeFrame(const RenderOptions& opt, Renderer& r, const std::vector<SeatPose>& poses, double t_mid,
-                      const Eigen::Vector2d& shake, SensorNoise& noise, std::mt19937& rng, double* flash) {
-  const double dt = 1.0 / opt.fps;
-  cv::Mat1f img, shaken_img;
+// The frame buffers an exposure is drawn in, kept from one exposure to the
+// next: a full frame allocated afresh each time costs more in page faults
+// than the drawing into it.
+struct FrameBuffers {
+  cv::Mat1f img, shaken;
   cv::Mat1b out;
+  std::vector<uchar> jpeg;
+};
+
+// One exposure as the sensor records it: seat (with the lens's blur),
+// smoke, flash, shake, noise and compression, into buf->out. *flash: the
+// flash over it.
+const cv::Mat1b& ExposeFrame(const RenderOptions& opt, Renderer& r, const std::vector<SeatPose>& poses,
+                             double t_mid, const Eigen::Vector2d& shake, SensorNoise& noise,
+                             std::mt19937& rng, double* flash, FrameBuffers* buf) {
+  const double dt = 1.0 / opt.fps;
+  cv::Mat1f& img = buf->img;
   r.background.copyTo(img);
   // Only the seat's region changes; the background already has the PSF.
   const cv::Rect drawn = r.DrawSeat(img, poses);
@@ -735,23 +780,23 @@ cv::Mat1b ExposeFrame(const RenderOptions& opt, Renderer& r, const std::vector<S
   const double exp_half = 0.5 * opt.shutter * dt;
   *flash = r.FlashOver(t_mid - exp_half, t_mid + exp_half);
   r.DrawSmoke(img, t_mid, *flash);
-  if (*flash > 1e-4) img = img * (1 + 0.6 * *flash) + 255.0 * *flash;
+  if (*flash > 1e-4) img.convertTo(img, -1, 1 + 0.6 * *flash, 255.0 * *flash);
+  const cv::Mat1f* sensed = &img;
   if (opt.shake_px > 0) {
-    cv::sepFilter2D(img, shaken_img, CV_32F, ShiftKernel(shake.x()), ShiftKernel(shake.y()),
+    cv::sepFilter2D(img, buf->shaken, CV_32F, ShiftKernel(shake.x()), ShiftKernel(shake.y()),
                     cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
-    std::swap(img, shaken_img);
+    sensed = &buf->shaken;
   }
   if (opt.read_noise_dn > 0 || opt.shot_noise_gain > 0) {
-    noise.AddTo(img, out, rng);
+    noise.AddTo(*sensed, buf->out, rng);
   } else {
-    img.convertTo(out, CV_8U);
+    sensed->convertTo(buf->out, CV_8U);
   }
   if (opt.jpeg_quality > 0) {
-    std::vector<uchar> buf;
-    cv::imencode(".jpg", out, buf, {cv::IMWRITE_JPEG_QUALITY, opt.jpeg_quality});
-    out = cv::imdecode(buf, cv::IMREAD_GRAYSCALE);
+    cv::imencode(".jpg", buf->out, buf->jpeg, {cv::IMWRITE_JPEG_QUALITY, opt.jpeg_quality});
+    cv::imdecode(buf->jpeg, cv::IMREAD_GRAYSCALE, &buf->out);
   }
-  return out;
+  return buf->out;
 }
 
 // targets.csv's rows of one frame (after its frame number): each target's
@@ -957,7 +1002,7 @@ void FilmExposures(const RenderOptions& opt, Renderer& r, const cases::Case& c,
   CameraShake shake(opt);
   FrameFaults faults(opt);
   SensorNoise noise(opt, opt.seed);
-  cv::Mat1b last_frame;
+  FrameBuffers buf;  // buf.out: the last frame written
   for (int e = 0; e < NumExposures(opt); ++e) {
     const double t_mid = (e - ignition_exposure) * dt;
     const Eigen::Vector2d offset = shake.Next(rnd);
@@ -967,13 +1012,12 @@ void FilmExposures(const RenderOptions& opt, Renderer& r, const cases::Case& c,
       continue;
     }
     if (fault == FrameFault::kDuplicate) {
-      film->Write(last_frame);
+      film->Write(buf.out);
       truth->Duplicated();
     }
     double flash = 0;
-    last_frame = ExposeFrame(opt, r, ExposurePoses(pose_at, c, r.cam, t_mid, half), t_mid, offset, noise,
-                             rnd.rng, &flash);
-    film->Write(last_frame);
+    film->Write(ExposeFrame(opt, r, ExposurePoses(pose_at, c, r.cam, t_mid, half), t_mid, offset, noise,
+                            rnd.rng, &flash, &buf));
     const SeatPose p = pose_at(t_mid);
     truth->Exposed(
         t_mid, p,
