@@ -109,8 +109,10 @@ struct UndistortMap {
     for (int v = 0; v < h; ++v)
       for (int u = 0; u < w; ++u) pts.emplace_back(static_cast<float>(u), static_cast<float>(v));
     const cv::Matx33d K(cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
+    std::vector<double> dist = cam.dist;  // OpenCV takes 4 or 5: k1 (k2) alone mean p1 = p2 = 0
+    if (dist.size() < 4) dist.resize(4, 0.0);
     std::vector<cv::Point2f> und;
-    cv::undistortPoints(pts, und, K, cam.dist, cv::noArray(), cv::noArray(),
+    cv::undistortPoints(pts, und, K, dist, cv::noArray(), cv::noArray(),
                         cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 1e-9));
     for (int v = 0, i = 0; v < h; ++v)
       for (int u = 0; u < w; ++u, ++i) {
@@ -516,6 +518,7 @@ void CheckOptions(const RenderOptions& o) {
   if (!(o.pre_roll_s >= 0)) bad("pre_roll_s", "must be >= 0");
   if (!(o.shutter > 0 && o.shutter <= 1)) bad("shutter", "must be in (0, 1]");
   if (o.jpeg_quality < 0 || o.jpeg_quality > 100) bad("jpeg_quality", "must be 0..100");
+  if (o.camera.dist.size() > 5) bad("camera.dist", "must be at most k1 k2 p1 p2 k3: 5 values");
   if (!(o.duplicate_rate >= 0 && o.duplicate_rate < 0.2) || !(o.drop_rate >= 0 && o.drop_rate < 0.2))
     bad("duplicate_rate/drop_rate", "must be in [0, 0.2)");
 }

@@ -97,6 +97,26 @@ TEST(Render, BadOptionsAreInputErrors) {
   RenderOptions opt = Short();
   opt.fps = 0;
   EXPECT_THROW(Render("bad", opt), InputError);
+  opt = Short();
+  opt.camera.dist = {-0.04, 0.016, 0, 0, 0, 0.1};  // the camera model has no k4
+  EXPECT_THROW(Render("bad_dist", opt), InputError);
+}
+
+// A lens given by k1 and k2 alone, as a range's calibration often is, is
+// filmed as k1 k2 with no tangential terms (OpenCV's own undistortion takes
+// no fewer than four values).
+TEST(Render, RadialDistortionAloneIsALens) {
+  RenderOptions opt = Short();
+  opt.camera.dist = {-0.04, 0.016};
+  const auto a = Render("k1k2", opt);
+  opt.camera.dist = {-0.04, 0.016, 0, 0};
+  const auto b = Render("k1k2p1p2", opt);
+  EXPECT_EQ(Slurp(a / "truth" / "targets.csv"), Slurp(b / "truth" / "targets.csv"));
+  cv::VideoCapture fa((a / "case" / "film.mkv").string(), cv::CAP_FFMPEG);
+  cv::VideoCapture fb((b / "case" / "film.mkv").string(), cv::CAP_FFMPEG);
+  cv::Mat ia, ib;
+  ASSERT_TRUE(fa.read(ia) && fb.read(ib));
+  EXPECT_EQ(cv::norm(ia, ib, cv::NORM_INF), 0);
 }
 
 }  // namespace

@@ -43,6 +43,9 @@ def main():
     if len(sys.argv) != 3:
         sys.exit(__doc__)
     old, new = pathlib.Path(sys.argv[1]), pathlib.Path(sys.argv[2])
+    for d in (old, new):
+        if not (d / "case" / "case.yaml").is_file() or not (d / "truth" / "film.json").is_file():
+            sys.exit(f"{d}: not a complete render folder (case/case.yaml, truth/film.json)")
     ok = True
     names = sorted({p.relative_to(old) for p in old.rglob("*") if p.is_file()} |
                    {p.relative_to(new) for p in new.rglob("*") if p.is_file()})
