@@ -11,7 +11,7 @@ struct IdentifyArgs {
   std::vector<std::string> also;            // more case folders fitted together
   std::vector<std::string> also_digitised;  // empty, or one CSV per --also ("-": digitise it)
   int multistart = 0;
-  bool force = false, diagnose = true, free_chute_law = false;
+  bool force = false, diagnose = true, free_chute_law = false, free_forms = false;
   std::vector<double> systematic;  // empty, or x_m, z_m, theta_deg, tau_s
 };
 

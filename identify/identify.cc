@@ -76,11 +76,17 @@ void AppendResiduals(std::vector<run_folder::ResidualRow>& rows, const std::stri
 
 }  // namespace
 
-std::vector<std::string> DefaultFree(bool wind_unknown, bool chute_law) {
+std::vector<std::string> FormTerms() {
+  return {"chute_shape", "chute_fill_m", "catapult_rise_s", "catapult_exit_push"};
+}
+
+std::vector<std::string> DefaultFree(bool wind_unknown, bool chute_law, bool forms) {
   std::vector<std::string> free = {"T_I_N",    "t_I_s",           "T_II_0_N",        "T_II_1_N",
                                    "T_II_2_N", "T_II_3_N",        "T_II_4_N",        "C_D",
                                    "CA_scale", "film_x_offset_m", "film_z_offset_m", "film_theta_bias_deg"};
-  if (chute_law) {
+  if (forms) {
+    for (const std::string& name : FormTerms()) free.push_back(name);
+  } else if (chute_law) {
     free.push_back("chute_shape");
     free.push_back("chute_fill_m");
   }
@@ -89,8 +95,11 @@ std::vector<std::string> DefaultFree(bool wind_unknown, bool chute_law) {
 }
 
 std::vector<Prior> NuisancePriors(const model::SeatDefinition& seat) {
+  const double rise = seat.values[model::kCatapultRise];
   return {{model::kChuteShape, seat.values[model::kChuteShape], kChuteShapePriorSd},
-          {model::kChuteFill, seat.values[model::kChuteFill], kChuteFillPriorSd_m}};
+          {model::kChuteFill, seat.values[model::kChuteFill], kChuteFillPriorSd_m},
+          {model::kCatapultRise, rise > 0 ? rise : kCatapultRisePriorMean_s, kCatapultRisePriorSd_s},
+          {model::kCatapultExitPush, seat.values[model::kCatapultExitPush], kCatapultExitPushPriorSd}};
 }
 
 namespace {
@@ -260,8 +269,11 @@ std::vector<int> ApplyFixes(const IdentifyRequest& req, int n_films, Values& sta
 
 // The free globals: --free's names (or the default set) less the fixed.
 std::vector<int> FreeOf(const IdentifyRequest& req, int n_films, const std::vector<int>& fixed) {
-  const std::vector<std::string> names =
-      req.free.empty() ? DefaultFree(!req.declared_wind_mps, req.free_chute_law) : req.free;
+  std::vector<std::string> names =
+      req.free.empty() ? DefaultFree(!req.declared_wind_mps, req.free_chute_law, req.free_forms) : req.free;
+  if (req.free.empty() && req.free_forms)
+    for (int i = 0; i < model::kNumParams; ++i)
+      if (req.seat.sd[i] > 0) names.emplace_back(model::ParamInfos()[i].name);
   std::vector<int> free;
   for (const auto& name : names) {
     const std::vector<int> gs = Resolve(name, n_films);
@@ -451,6 +463,10 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
   opt.multistart = req.multistart;
   opt.progress = "nominal fit";
   opt.priors = PriorsOf(req, n_films, free);
+  // A step catapult's rise has no derivative: a freed rise starts where its prior is.
+  for (const Prior& prior : opt.priors)
+    if (prior.global == model::kCatapultRise && !(start.model[model::kCatapultRise] > 0))
+      start.model[model::kCatapultRise] = prior.mean;
 
   out.nominal = FitNominal(out.films, start, free, opt);
   out.uncertainty = UncertaintyOf(out.nominal, out.films);

@@ -53,6 +53,9 @@ struct IdentifyRequest {
   std::vector<std::string> free;  // empty: the default set
   // With the default set: add chute_shape and chute_fill_m to it.
   bool free_chute_law = false;
+  // With the default set: add every open form's terms (FormTerms) and every
+  // seat value the seat file gives a tolerance (`sd`) for, each under its prior.
+  bool free_forms = false;
   std::vector<FixSpec> fix;  // also removes from free
   // Each on a free parameter (an InputError otherwise); every fit, the
   // diagnosis' refits included, carries them.
@@ -80,7 +83,11 @@ struct IdentifyRequest {
 // own concealed-effects records they take up a 30 mm T_II offset's pitching
 // (ConcealedEffects.ALargeNozzleOffsetIsNamedNotALocalisedLoad then names
 // nothing), docs/accuracy/identify.md.
-std::vector<std::string> DefaultFree(bool wind_unknown, bool chute_law = false);
+std::vector<std::string> DefaultFree(bool wind_unknown, bool chute_law = false, bool forms = false);
+// The nuisance terms of the forms the paper leaves open (`--free-forms`): the
+// parachutes' fill shape and distance, the catapult's rise and its push after
+// rail exit (docs/accuracy/identify.md).
+std::vector<std::string> FormTerms();
 
 // The parachutes' inflation law is not the paper's: when the fit frees its
 // terms they carry Gaussian nuisance priors, applied when neither --prior
@@ -89,6 +96,15 @@ std::vector<std::string> DefaultFree(bool wind_unknown, bool chute_law = false);
 // their filling distance (chute_fill_m, an assumption in the seat file).
 inline constexpr double kChuteShapePriorSd = 1.0;
 inline constexpr double kChuteFillPriorSd_m = 5.0;
+// The catapult's rise time constant where the seat file gives none (a step):
+// a cartridge's pressure builds over milliseconds, 5 +- 5 ms covers a
+// 10-25 ms build-up; the fit starts it there, since at a step its
+// derivative is 0.
+inline constexpr double kCatapultRisePriorMean_s = 0.005;
+inline constexpr double kCatapultRisePriorSd_s = 0.005;
+// The share of T_I after rail exit: 1 +- 0.5 spans venting at rail exit (0)
+// to pushing until t_I (1).
+inline constexpr double kCatapultExitPushPriorSd = 0.5;
 // (parameter, (mean, sd)) with the means from the seat definition.
 std::vector<Prior> NuisancePriors(const model::SeatDefinition& seat);
 

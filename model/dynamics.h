@@ -455,9 +455,15 @@ Loads<T> SeatLoads(const SeatDefinition& def, const ParamVector<T>& p, const Run
   const T rho = AirDensity(flight, T(flight.altitude_m) + k.p_WC(2) + k.r_CG_W(2));
 
   // Catapult (T_I) at C along the rails; roller friction while on them.
+  // Its open forms: a first-order rise (the cartridge's pressure builds over
+  // milliseconds) and the share still pushing once the rails are left (the
+  // telescoping tube may vent at rail exit or end its stroke before t_I).
   if (mode.stage1) {
+    using std::exp;
     T thrust = p[kTI];
+    if (ValuePart(p[kCatapultRise]) > 0) thrust *= T(1) - exp(T(-t / p[kCatapultRise]));
     if (mode.phase != Phase::kFree) thrust *= T(1) - p[kEffRailFriction];
+    if (mode.phase == Phase::kFree) thrust *= p[kCatapultExitPush];
     loads.AddForce(k.R_WS.transpose() * (thrust * frame.e_rail_W), Vec3<T>(-mp.c_S));
   }
   // Rocket (T_II), eq. 34: at phi_II to the seat back, through G unless the

@@ -69,10 +69,10 @@ FittedParams ParseFittedParamsUnchecked(const std::string& text, const std::stri
   const auto& infos = ParamInfos();
   for (int i = 0; i < kNumParams; ++i) {
     const std::string key(infos[i].name);
-    // chute_shape may be absent (a file of a model without it): 0 is the
-    // smoothstep fill that model had.
-    if (i == kChuteShape && !params.contains(key)) {
-      f.values[i] = 0.0;
+    // An open form's parameter may be absent (a file of a model without it):
+    // its default is the form that model had.
+    if (IsOptionalForm(i) && !params.contains(key)) {
+      f.values[i] = OptionalFormDefault(i);
       continue;
     }
     if (!params.contains(key)) throw InputError(name + ": parameters." + key, "missing");

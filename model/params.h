@@ -56,6 +56,10 @@ namespace ejectid::model {
   X(kDampCD, "C_D", "-", 0, 10, "flat-plate drag coefficient of the pitch damping moment (eq. 37)")          \
   X(kTI, "T_I_N", "N", 0, 80000, "first-stage (catapult) force")                                             \
   X(kTIDuration, "t_I_s", "s", 0.02, 0.6, "first-stage burn time; the second stage starts then")             \
+  X(kCatapultRise, "catapult_rise_s", "s", 0, 0.05,                                                          \
+    "time constant of the catapult force's first-order rise from ignition (0: a step, docs/model.md)")       \
+  X(kCatapultExitPush, "catapult_exit_push", "-", 0, 1.5,                                                    \
+    "share of T_I still pushing after rail exit, until t_I (1: to t_I, 0: the tube vents at rail exit)")     \
   X(kTII0, "T_II_0_N", "N", 0, 80000, "second-stage force, knot 0 of its profile")                           \
   X(kTII1, "T_II_1_N", "N", 0, 80000, "second-stage force, knot 1")                                          \
   X(kTII2, "T_II_2_N", "N", 0, 80000, "second-stage force, knot 2")                                          \
@@ -119,6 +123,13 @@ Param ParamFromName(std::string_view name);
 
 template <typename T>
 using ParamVector = std::array<T, kNumParams>;
+
+// The open forms' parameters a seat file or fitted.json may leave out, and
+// the value that stands for each then: the form the paper's model has.
+inline constexpr bool IsOptionalForm(int i) {
+  return i == kChuteShape || i == kCatapultRise || i == kCatapultExitPush;
+}
+inline constexpr double OptionalFormDefault(int i) { return i == kCatapultExitPush ? 1.0 : 0.0; }
 
 // Knot positions of the T_II profile as fractions of its burn time.
 inline constexpr std::array<double, 6> kThrust2Knots = {0.0, 0.05, 0.15, 0.35, 0.65, 1.0};

@@ -67,13 +67,15 @@ SeatDefinition ParseSeatDefinitionUnchecked(const std::string& yaml_text, const 
     const std::string key(infos[i].name);
     const std::string field = "parameters." + key;
     const YAML::Node entry = params[key];
-    const bool optional = key.rfind("eff_", 0) == 0 || i == kWind || i == kChuteShape;
+    const bool optional = key.rfind("eff_", 0) == 0 || i == kWind || IsOptionalForm(i);
     if (!entry) {
       if (!optional) r.Fail(field, "missing");
-      def.values[i] = 0.0;
-      def.sources[i] = i == kWind         ? "flight condition: set from the case"
-                       : i == kChuteShape ? "nominal model: the smoothstep fill curve"
-                                          : "nominal model: effect absent";
+      def.values[i] = IsOptionalForm(i) ? OptionalFormDefault(i) : 0.0;
+      def.sources[i] = i == kWind               ? "flight condition: set from the case"
+                       : i == kChuteShape       ? "nominal model: the smoothstep fill curve"
+                       : i == kCatapultRise     ? "nominal model: the catapult force a step"
+                       : i == kCatapultExitPush ? "nominal model: the catapult pushes until t_I"
+                                                : "nominal model: effect absent";
       continue;
     }
     if (!entry.IsMap()) r.Fail(field, entry, "expected {value: <number>, source: \"<text>\"}");

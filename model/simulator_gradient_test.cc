@@ -232,9 +232,13 @@ double CheckSimulatorGradient(const Case& c, const std::vector<int>& params, boo
   return worst_all;
 }
 
+// Every parameter but the catapult's rise time, whose nominal 0 (a step) is
+// its bound, where a rise of any length drops the first RK stage's push: it
+// has no derivative there; EveryParameterWithTheCatapultsForms checks it.
 std::vector<int> AllParams() {
   std::vector<int> v;
-  for (int i = 0; i < kNumParams; ++i) v.push_back(i);
+  for (int i = 0; i < kNumParams; ++i)
+    if (i != kCatapultRise) v.push_back(i);
   return v;
 }
 
@@ -343,6 +347,24 @@ TEST(SimulatorGradient, EveryParameterWithChuteShape) {
       {"shape 0.6", f, 3.0, 0.02, 1.48, 1.5, 0.0, {{kChuteShape, 0.6}, {kChuteFill, 12.0}}}, AllParams(),
       true);
   std::printf("[ gradient ] chute shape: worst relative error over all parameters %.2e, %.2e\n", worst,
+              worst100);
+}
+
+// The catapult's open forms: a first-order rise and a share of T_I after
+// rail exit (pushing from rail exit at ~0.13 s to t_I), at 0-0 (rolled
+// 10 N m s at rail exit, so that the out-of-plane parameters act to first
+// order) and at 100 m/s, with the rise's own derivative included.
+TEST(SimulatorGradient, EveryParameterWithTheCatapultsForms) {
+  std::vector<int> params = AllParams();
+  params.push_back(kCatapultRise);
+  const double worst = CheckSimulatorGradient(
+      {"catapult", Flight{}, 3.0, 0.02, 1.48, 1.5, 10.0, {{kCatapultRise, 0.006}, {kCatapultExitPush, 0.6}}},
+      params, true);
+  const Flight f = LevelFlight(Def().aircraft, 100, 0, 0);
+  const double worst100 = CheckSimulatorGradient(
+      {"cat 100", f, 3.0, 0.02, 1.48, 1.5, 0.0, {{kCatapultRise, 0.012}, {kCatapultExitPush, 0.2}}}, params,
+      true);
+  std::printf("[ gradient ] catapult forms: worst relative error over all parameters %.2e, %.2e\n", worst,
               worst100);
 }
 

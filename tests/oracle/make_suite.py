@@ -2,11 +2,12 @@
 """Write a suite of digitised records from the oracle's physics.
 
   make_suite.py OUT --seed S --nulls N --effects ID[,ID...] [--form random |
-                --form NAME=VALUE ...] [--no-seat-errors] [--correlated]
+                --form NAME=VALUE ...] [--no-seat-errors] [--seat-sd] [--correlated]
 
 Per record OUT/<name>/:
   case/case.yaml      ejectid-case/1 (seat: seat.yaml, film 500 fps, survey, targets)
-  case/seat.yaml      the NOMINAL declared seat (what the range believes)
+  case/seat.yaml      the NOMINAL declared seat (what the range believes); with
+                      --seat-sd its toleranced values carry `sd` (below)
   digitised.csv       ejectid-digitised/1, C and pitch, 1.5 s, honest sigmas
   truth/truth.json    forms drawn, true seat numbers, effect id and value
 """
@@ -107,6 +108,34 @@ def seat_errors(rng, p, on):
     return true, err
 
 
+# The seat values the errors above perturb, as a range would state them: the
+# declared value with the sd of the error's distribution (uniform over the
+# tolerance: half-width / sqrt(3)).
+def seat_tolerances(p):
+    tol = {}
+    for k in ("m_pilot_kg", "m_seat_kg"):
+        tol[k] = 0.02 * p[k] / math.sqrt(3)
+    for k in ("x_mc_m", "z_mc_m"):
+        tol[k] = 0.01 / math.sqrt(3)
+    for k in ("I_x_kgm2", "I_y_kgm2", "I_z_kgm2"):
+        tol[k] = 0.05 * p[k] / math.sqrt(3)
+    return tol
+
+
+def write_seat(path, p, with_sd):
+    if not with_sd:
+        shutil.copyfile(SEAT, path)
+        return
+    with open(SEAT) as f:
+        doc = yaml.safe_load(f)
+    for k, sd in seat_tolerances(p).items():
+        entry = doc["parameters"][k]
+        entry["sd"] = float("%.6g" % sd)
+        entry["source"] = entry["source"] + "; sd: the range's stated tolerance"
+    with open(path, "w") as f:
+        yaml.safe_dump(doc, f, sort_keys=False)
+
+
 def camera_px(x, z):
     # camera 40 m to the pilot's left (+y), looking -y at (4, 12); world +x to image left
     fx = fy = 1450.0
@@ -146,7 +175,8 @@ def ou_noise(rng, n, dt, tau, sigma):
     return e
 
 
-def make_record(out, name, seed, effect, fixed_forms, random_forms, errors_on, correlated):
+def make_record(out, name, seed, effect, fixed_forms, random_forms, errors_on, correlated,
+                seat_sd=False):
     rng = np.random.default_rng(seed)
     doc, p = ss.load_seat(SEAT)
     forms, fp, shape = draw_forms(rng, fixed_forms, random_forms)
@@ -181,7 +211,7 @@ def make_record(out, name, seed, effect, fixed_forms, random_forms, errors_on, c
         os.makedirs(os.path.join(rdir, sub), exist_ok=True)
     with open(os.path.join(rdir, "case", "case.yaml"), "w") as f:
         yaml.safe_dump(case_yaml(name), f, sort_keys=False)
-    shutil.copyfile(SEAT, os.path.join(rdir, "case", "seat.yaml"))
+    write_seat(os.path.join(rdir, "case", "seat.yaml"), p, seat_sd)
     with open(os.path.join(rdir, "digitised.csv"), "w") as f:
         f.write("# ejectid-digitised/1\n# case: %s\n" % name)
         f.write("t_s,x_m,z_m,theta_deg,sigma_x_m,sigma_z_m,sigma_theta_deg,status\n")
@@ -223,6 +253,8 @@ def main(argv=None):
     ap.add_argument("--form", action="append", default=[],
                     help="'random' (draw every form per record) or NAME=VALUE (fix one)")
     ap.add_argument("--no-seat-errors", action="store_true")
+    ap.add_argument("--seat-sd", action="store_true",
+                    help="state the seat errors' tolerances in seat.yaml as {value, sd}")
     ap.add_argument("--correlated", action="store_true")
     a = ap.parse_args(argv)
     random_forms = "random" in a.form
@@ -243,7 +275,7 @@ def main(argv=None):
     for i, (name, eff) in enumerate(jobs):
         seed = a.seed * 1000 + i
         tr = make_record(a.out, name, seed, eff, fixed, random_forms,
-                         not a.no_seat_errors, a.correlated)
+                         not a.no_seat_errors, a.correlated, a.seat_sd)
         print("%-18s seed %d forms %s" % (name, seed,
               ",".join("%s=%s" % kv for kv in tr["forms"].items() if ss.NOMINAL_FORMS[kv[0]] != kv[1])))
 
