@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <random>
@@ -679,6 +680,44 @@ TEST(NominalPriors, NuisanceSeatToleranceAndCommandLine) {
   int n_fill = 0;
   for (const Prior& q : out.nominal.priors) n_fill += q.global == model::kChuteFill;
   EXPECT_EQ(n_fill, 1);
+}
+
+// --free-forms: the default set, every open form's terms and each seat value
+// with a tolerance, under their priors; the catapult's rise (a step in the
+// seat) starts at its prior's mean, where it has a derivative.
+TEST(NominalPriors, FreeFormsAddsTheFormTermsAndTheTolerancedSeatValues) {
+  IdentifyRequest req;
+  req.case_id = "forms";
+  req.seat = Seat();
+  req.seat.sd[model::kIy] = 1.0;
+  req.flight = ZeroZero();
+  req.declared_wind_mps = 0.0;
+  req.record = RecordOf(ZeroZero(), 0.0, 0.0, 0.5, 7);
+  req.diagnose = false;
+  req.free_forms = true;
+  EXPECT_EQ(DefaultFree(false).size() + FormTerms().size(), DefaultFree(false, false, true).size());
+  const IdentifyOutcome out = Identify(req);
+  auto is_free = [&](int g) {
+    return std::find(out.nominal.free.begin(), out.nominal.free.end(), g) != out.nominal.free.end();
+  };
+  for (int g : {model::kChuteShape, model::kChuteFill, model::kCatapultRise, model::kCatapultExitPush,
+                model::kIy, model::kTI})
+    EXPECT_TRUE(is_free(g)) << model::ParamInfos()[g].name;
+  EXPECT_FALSE(is_free(model::kIx));
+  auto prior_of = [&](int g) -> std::optional<std::pair<double, double>> {
+    for (const Prior& p : out.nominal.priors)
+      if (p.global == g) return std::make_pair(p.mean, p.sd);
+    return std::nullopt;
+  };
+  ASSERT_TRUE(prior_of(model::kCatapultRise));
+  EXPECT_EQ(*prior_of(model::kCatapultRise),
+            std::make_pair(kCatapultRisePriorMean_s, kCatapultRisePriorSd_s));
+  ASSERT_TRUE(prior_of(model::kCatapultExitPush));
+  EXPECT_EQ(*prior_of(model::kCatapultExitPush), std::make_pair(1.0, kCatapultExitPushPriorSd));
+  ASSERT_TRUE(prior_of(model::kIy));
+  EXPECT_EQ(*prior_of(model::kIy), std::make_pair(req.seat.values[model::kIy], 1.0));
+  // The record is the paper's step catapult: the fit takes the rise from its 5 ms start to near 0.
+  EXPECT_LT(out.nominal.values.model[model::kCatapultRise], 0.002);
 }
 
 }  // namespace

@@ -177,6 +177,25 @@ TEST(SeatDefinition, ToleranceIsReadAndOptional) {
   EXPECT_DOUBLE_EQ(shaped.sd[kChuteShape], 0.5);
 }
 
+// The catapult's open forms may be left out: a step (rise 0) pushing until
+// t_I (share after rail exit 1), the paper's model.
+TEST(SeatDefinition, CatapultFormsDefaultToThePapersModel) {
+  const SeatDefinition plain = BuiltinSeatDefinition("k36dm");
+  EXPECT_EQ(plain.values[kCatapultRise], 0.0);
+  EXPECT_EQ(plain.values[kCatapultExitPush], 1.0);
+  const SeatDefinition vented = ParseSeatDefinition(
+      std::regex_replace(Builtin(), std::regex("parameters:\n"),
+                         "parameters:\n  catapult_exit_push: {value: 0, source: \"assumption: vents at rail "
+                         "exit\"}\n  catapult_rise_s: {value: 0.01, sd: 0.004, source: \"range\"}\n"),
+      "seat.yaml");
+  EXPECT_EQ(vented.values[kCatapultExitPush], 0.0);
+  EXPECT_DOUBLE_EQ(vented.values[kCatapultRise], 0.01);
+  EXPECT_DOUBLE_EQ(vented.sd[kCatapultRise], 0.004);
+  ExpectRejected(std::regex_replace(Builtin(), std::regex("parameters:\n"),
+                                    "parameters:\n  catapult_rise_s: {value: 0.2, source: \"x\"}\n"),
+                 "parameters.catapult_rise_s.value");
+}
+
 TEST(SeatDefinition, BadToleranceIsNamedWithItsLine) {
   auto with = [](const std::string& sd) {
     return std::regex_replace(Builtin(), std::regex("m_pilot_kg: \\{value: 78,"),
