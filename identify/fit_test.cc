@@ -714,8 +714,6 @@ TEST(NominalPriors, FreeFormsAddsTheFormTermsAndTheTolerancedSeatValues) {
             std::make_pair(kCatapultRisePriorMean_s, kCatapultRisePriorSd_s));
   ASSERT_TRUE(prior_of(model::kCatapultExitPush));
   EXPECT_EQ(*prior_of(model::kCatapultExitPush), std::make_pair(1.0, kCatapultExitPushPriorSd));
-  ASSERT_TRUE(prior_of(model::kDampCD));
-  EXPECT_EQ(*prior_of(model::kDampCD), std::make_pair(req.seat.values[model::kDampCD], kDampCDFormsPriorSd));
   ASSERT_TRUE(prior_of(model::kIy));
   EXPECT_EQ(*prior_of(model::kIy), std::make_pair(req.seat.values[model::kIy], 1.0));
   // The record is the paper's step catapult: the fit takes the rise from its 5 ms start to near 0.

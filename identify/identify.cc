@@ -94,15 +94,12 @@ std::vector<std::string> DefaultFree(bool wind_unknown, bool chute_law, bool for
   return free;
 }
 
-std::vector<Prior> NuisancePriors(const model::SeatDefinition& seat, bool forms) {
+std::vector<Prior> NuisancePriors(const model::SeatDefinition& seat) {
   const double rise = seat.values[model::kCatapultRise];
-  std::vector<Prior> priors = {
-      {model::kChuteShape, seat.values[model::kChuteShape], kChuteShapePriorSd},
-      {model::kChuteFill, seat.values[model::kChuteFill], kChuteFillPriorSd_m},
-      {model::kCatapultRise, rise > 0 ? rise : kCatapultRisePriorMean_s, kCatapultRisePriorSd_s},
-      {model::kCatapultExitPush, seat.values[model::kCatapultExitPush], kCatapultExitPushPriorSd}};
-  if (forms) priors.push_back({model::kDampCD, seat.values[model::kDampCD], kDampCDFormsPriorSd});
-  return priors;
+  return {{model::kChuteShape, seat.values[model::kChuteShape], kChuteShapePriorSd},
+          {model::kChuteFill, seat.values[model::kChuteFill], kChuteFillPriorSd_m},
+          {model::kCatapultRise, rise > 0 ? rise : kCatapultRisePriorMean_s, kCatapultRisePriorSd_s},
+          {model::kCatapultExitPush, seat.values[model::kCatapultExitPush], kCatapultExitPushPriorSd}};
 }
 
 namespace {
@@ -338,7 +335,7 @@ std::vector<Prior> PriorsOf(const IdentifyRequest& req, int n_films, const std::
     if (g >= model::kNumParams || has_prior(g) || !(req.seat.sd[g] > 0)) continue;
     priors.push_back({g, req.seat.values[g], req.seat.sd[g]});
   }
-  for (const Prior& prior : NuisancePriors(req.seat, req.free_forms))
+  for (const Prior& prior : NuisancePriors(req.seat))
     if (std::find(free.begin(), free.end(), prior.global) != free.end() && !has_prior(prior.global))
       priors.push_back(prior);
   return priors;

@@ -105,14 +105,8 @@ inline constexpr double kCatapultRisePriorSd_s = 0.005;
 // The share of T_I after rail exit: 1 +- 0.5 spans venting at rail exit (0)
 // to pushing until t_I (1).
 inline constexpr double kCatapultExitPushPriorSd = 0.5;
-// With the open forms freed, C_D too: eq. 37's damping is ~1 N m at 0-0,
-// so a 0-0 film leaves C_D to whatever else pitches the seat and the fit
-// parks it at 0 or 10; a flat plate's drag coefficient is 1.2-2 by its
-// aspect ratio, which the seat value +- 1 covers.
-inline constexpr double kDampCDFormsPriorSd = 1.0;
-// (parameter, (mean, sd)) with the means from the seat definition; the C_D
-// prior only with `forms`.
-std::vector<Prior> NuisancePriors(const model::SeatDefinition& seat, bool forms = false);
+// (parameter, (mean, sd)) with the means from the seat definition.
+std::vector<Prior> NuisancePriors(const model::SeatDefinition& seat);
 
 struct IdentifyOutcome {
   Film film;                // the first film (what the diagnosis works on)
