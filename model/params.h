@@ -57,7 +57,8 @@ namespace ejectid::model {
   X(kTI, "T_I_N", "N", 0, 80000, "first-stage (catapult) force")                                             \
   X(kTIDuration, "t_I_s", "s", 0.02, 0.6, "first-stage burn time; the second stage starts then")             \
   X(kCatapultRise, "catapult_rise_s", "s", 0, 0.05,                                                          \
-    "time constant of the catapult force's first-order rise from ignition (0: a step, docs/model.md)")       \
+    "time constant of the catapult force's first-order rise from ignition (0: a step; "                      \
+    "docs/accuracy/identify.md)")                                                                            \
   X(kCatapultExitPush, "catapult_exit_push", "-", 0, 1.5,                                                    \
     "share of T_I still pushing after rail exit, until t_I (1: to t_I, 0: the tube vents at rail exit)")     \
   X(kTII0, "T_II_0_N", "N", 0, 80000, "second-stage force, knot 0 of its profile")                           \
