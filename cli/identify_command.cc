@@ -238,11 +238,13 @@ void RegisterIdentify(CLI::App& app) {
                 "add the stabilising parachutes' fill-curve shape and filling distance "
                 "(chute_shape, chute_fill_m) to the default free set, under their nuisance "
                 "priors: for a film whose parachutes may follow another inflation law");
-  sub->add_flag("--free-forms", a->free_forms,
-                "add every open form's nuisance terms (the parachutes' fill shape and distance, "
-                "the catapult's rise time and its push after rail exit) and every seat value the "
-                "seat file gives an sd to the default free set, each under its prior: for a film "
-                "from physics this model did not write");
+  sub->add_flag(
+      "--free-forms", a->free_forms,
+      "add every open form's nuisance terms (the parachutes' fill shape and distance, "
+      "the catapult's rise time and its push after rail exit, the pitching-moment table's offset and "
+      "scale) and every seat value the "
+      "seat file gives an sd to the default free set, each under its prior: for a film "
+      "from physics this model did not write");
   sub->callback([a] { RunIdentifyCommand(*a); });
 }
 

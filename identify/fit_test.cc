@@ -701,7 +701,7 @@ TEST(NominalPriors, FreeFormsAddsTheFormTermsAndTheTolerancedSeatValues) {
     return std::find(out.nominal.free.begin(), out.nominal.free.end(), g) != out.nominal.free.end();
   };
   for (int g : {model::kChuteShape, model::kChuteFill, model::kCatapultRise, model::kCatapultExitPush,
-                model::kIy, model::kTI})
+                model::kCmOffset, model::kCmScale, model::kIy, model::kTI})
     EXPECT_TRUE(is_free(g)) << model::ParamInfos()[g].name;
   EXPECT_FALSE(is_free(model::kIx));
   auto prior_of = [&](int g) -> std::optional<std::pair<double, double>> {
@@ -714,6 +714,10 @@ TEST(NominalPriors, FreeFormsAddsTheFormTermsAndTheTolerancedSeatValues) {
             std::make_pair(kCatapultRisePriorMean_s, kCatapultRisePriorSd_s));
   ASSERT_TRUE(prior_of(model::kCatapultExitPush));
   EXPECT_EQ(*prior_of(model::kCatapultExitPush), std::make_pair(1.0, kCatapultExitPushPriorSd));
+  ASSERT_TRUE(prior_of(model::kCmOffset));
+  EXPECT_EQ(*prior_of(model::kCmOffset), std::make_pair(0.0, kCmOffsetFormsPriorSd));
+  ASSERT_TRUE(prior_of(model::kCmScale));
+  EXPECT_EQ(*prior_of(model::kCmScale), std::make_pair(1.0, kCmScaleFormsPriorSd));
   ASSERT_TRUE(prior_of(model::kIy));
   EXPECT_EQ(*prior_of(model::kIy), std::make_pair(req.seat.values[model::kIy], 1.0));
   // The record is the paper's step catapult: the fit takes the rise from its 5 ms start to near 0.

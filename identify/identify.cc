@@ -77,7 +77,7 @@ void AppendResiduals(std::vector<run_folder::ResidualRow>& rows, const std::stri
 }  // namespace
 
 std::vector<std::string> FormTerms() {
-  return {"chute_shape", "chute_fill_m", "catapult_rise_s", "catapult_exit_push"};
+  return {"chute_shape", "chute_fill_m", "catapult_rise_s", "catapult_exit_push", "Cm_offset", "Cm_scale"};
 }
 
 std::vector<std::string> DefaultFree(bool wind_unknown, bool chute_law, bool forms) {
@@ -94,12 +94,18 @@ std::vector<std::string> DefaultFree(bool wind_unknown, bool chute_law, bool for
   return free;
 }
 
-std::vector<Prior> NuisancePriors(const model::SeatDefinition& seat) {
+std::vector<Prior> NuisancePriors(const model::SeatDefinition& seat, bool forms) {
   const double rise = seat.values[model::kCatapultRise];
-  return {{model::kChuteShape, seat.values[model::kChuteShape], kChuteShapePriorSd},
-          {model::kChuteFill, seat.values[model::kChuteFill], kChuteFillPriorSd_m},
-          {model::kCatapultRise, rise > 0 ? rise : kCatapultRisePriorMean_s, kCatapultRisePriorSd_s},
-          {model::kCatapultExitPush, seat.values[model::kCatapultExitPush], kCatapultExitPushPriorSd}};
+  std::vector<Prior> priors = {
+      {model::kChuteShape, seat.values[model::kChuteShape], kChuteShapePriorSd},
+      {model::kChuteFill, seat.values[model::kChuteFill], kChuteFillPriorSd_m},
+      {model::kCatapultRise, rise > 0 ? rise : kCatapultRisePriorMean_s, kCatapultRisePriorSd_s},
+      {model::kCatapultExitPush, seat.values[model::kCatapultExitPush], kCatapultExitPushPriorSd}};
+  if (forms) {
+    priors.push_back({model::kCmOffset, seat.values[model::kCmOffset], kCmOffsetFormsPriorSd});
+    priors.push_back({model::kCmScale, seat.values[model::kCmScale], kCmScaleFormsPriorSd});
+  }
+  return priors;
 }
 
 namespace {
@@ -335,7 +341,7 @@ std::vector<Prior> PriorsOf(const IdentifyRequest& req, int n_films, const std::
     if (g >= model::kNumParams || has_prior(g) || !(req.seat.sd[g] > 0)) continue;
     priors.push_back({g, req.seat.values[g], req.seat.sd[g]});
   }
-  for (const Prior& prior : NuisancePriors(req.seat))
+  for (const Prior& prior : NuisancePriors(req.seat, req.free_forms))
     if (std::find(free.begin(), free.end(), prior.global) != free.end() && !has_prior(prior.global))
       priors.push_back(prior);
   return priors;

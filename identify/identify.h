@@ -86,7 +86,8 @@ struct IdentifyRequest {
 std::vector<std::string> DefaultFree(bool wind_unknown, bool chute_law = false, bool forms = false);
 // The nuisance terms of the forms the paper leaves open (`--free-forms`): the
 // parachutes' fill shape and distance, the catapult's rise and its push after
-// rail exit (docs/accuracy/identify.md).
+// rail exit, the pitching-moment table's offset and scale
+// (docs/accuracy/identify.md).
 std::vector<std::string> FormTerms();
 
 // The parachutes' inflation law is not the paper's: when the fit frees its
@@ -105,8 +106,14 @@ inline constexpr double kCatapultRisePriorSd_s = 0.005;
 // The share of T_I after rail exit: 1 +- 0.5 spans venting at rail exit (0)
 // to pushing until t_I (1).
 inline constexpr double kCatapultExitPushPriorSd = 0.5;
-// (parameter, (mean, sd)) with the means from the seat definition.
-std::vector<Prior> NuisancePriors(const model::SeatDefinition& seat);
+// The pitching-moment table's offset and scale, freed with the open forms:
+// a reference point of the moments 5 cm off the centre of mass moves C_m by
+// ~0.04 C_A (d_es 1.24 m), as much as the table's own 0.05 amplitude.
+inline constexpr double kCmOffsetFormsPriorSd = 0.05;
+inline constexpr double kCmScaleFormsPriorSd = 0.5;
+// (parameter, (mean, sd)) with the means from the seat definition; the C_m
+// priors only with `forms`.
+std::vector<Prior> NuisancePriors(const model::SeatDefinition& seat, bool forms = false);
 
 struct IdentifyOutcome {
   Film film;                // the first film (what the diagnosis works on)
