@@ -76,11 +76,17 @@ void AppendResiduals(std::vector<run_folder::ResidualRow>& rows, const std::stri
 
 }  // namespace
 
-std::vector<std::string> DefaultFree(bool wind_unknown, bool chute_law) {
+std::vector<std::string> FormTerms() {
+  return {"chute_shape", "chute_fill_m", "catapult_rise_s", "catapult_exit_push", "Cm_offset", "Cm_scale"};
+}
+
+std::vector<std::string> DefaultFree(bool wind_unknown, bool chute_law, bool forms) {
   std::vector<std::string> free = {"T_I_N",    "t_I_s",           "T_II_0_N",        "T_II_1_N",
                                    "T_II_2_N", "T_II_3_N",        "T_II_4_N",        "C_D",
                                    "CA_scale", "film_x_offset_m", "film_z_offset_m", "film_theta_bias_deg"};
-  if (chute_law) {
+  if (forms) {
+    for (const std::string& name : FormTerms()) free.push_back(name);
+  } else if (chute_law) {
     free.push_back("chute_shape");
     free.push_back("chute_fill_m");
   }
@@ -88,9 +94,18 @@ std::vector<std::string> DefaultFree(bool wind_unknown, bool chute_law) {
   return free;
 }
 
-std::vector<Prior> NuisancePriors(const model::SeatDefinition& seat) {
-  return {{model::kChuteShape, seat.values[model::kChuteShape], kChuteShapePriorSd},
-          {model::kChuteFill, seat.values[model::kChuteFill], kChuteFillPriorSd_m}};
+std::vector<Prior> NuisancePriors(const model::SeatDefinition& seat, bool forms) {
+  const double rise = seat.values[model::kCatapultRise];
+  std::vector<Prior> priors = {
+      {model::kChuteShape, seat.values[model::kChuteShape], kChuteShapePriorSd},
+      {model::kChuteFill, seat.values[model::kChuteFill], kChuteFillPriorSd_m},
+      {model::kCatapultRise, rise > 0 ? rise : kCatapultRisePriorMean_s, kCatapultRisePriorSd_s},
+      {model::kCatapultExitPush, seat.values[model::kCatapultExitPush], kCatapultExitPushPriorSd}};
+  if (forms) {
+    priors.push_back({model::kCmOffset, seat.values[model::kCmOffset], kCmOffsetFormsPriorSd});
+    priors.push_back({model::kCmScale, seat.values[model::kCmScale], kCmScaleFormsPriorSd});
+  }
+  return priors;
 }
 
 namespace {
@@ -260,8 +275,11 @@ std::vector<int> ApplyFixes(const IdentifyRequest& req, int n_films, Values& sta
 
 // The free globals: --free's names (or the default set) less the fixed.
 std::vector<int> FreeOf(const IdentifyRequest& req, int n_films, const std::vector<int>& fixed) {
-  const std::vector<std::string> names =
-      req.free.empty() ? DefaultFree(!req.declared_wind_mps, req.free_chute_law) : req.free;
+  std::vector<std::string> names =
+      req.free.empty() ? DefaultFree(!req.declared_wind_mps, req.free_chute_law, req.free_forms) : req.free;
+  if (req.free.empty() && req.free_forms)
+    for (int i = 0; i < model::kNumParams; ++i)
+      if (req.seat.sd[i] > 0) names.emplace_back(model::ParamInfos()[i].name);
   std::vector<int> free;
   for (const auto& name : names) {
     const std::vector<int> gs = Resolve(name, n_films);
@@ -323,7 +341,7 @@ std::vector<Prior> PriorsOf(const IdentifyRequest& req, int n_films, const std::
     if (g >= model::kNumParams || has_prior(g) || !(req.seat.sd[g] > 0)) continue;
     priors.push_back({g, req.seat.values[g], req.seat.sd[g]});
   }
-  for (const Prior& prior : NuisancePriors(req.seat))
+  for (const Prior& prior : NuisancePriors(req.seat, req.free_forms))
     if (std::find(free.begin(), free.end(), prior.global) != free.end() && !has_prior(prior.global))
       priors.push_back(prior);
   return priors;
@@ -451,6 +469,10 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
   opt.multistart = req.multistart;
   opt.progress = "nominal fit";
   opt.priors = PriorsOf(req, n_films, free);
+  // A step catapult's rise has no derivative: a freed rise starts where its prior is.
+  for (const Prior& prior : opt.priors)
+    if (prior.global == model::kCatapultRise && !(start.model[model::kCatapultRise] > 0))
+      start.model[model::kCatapultRise] = prior.mean;
 
   out.nominal = FitNominal(out.films, start, free, opt);
   out.uncertainty = UncertaintyOf(out.nominal, out.films);
