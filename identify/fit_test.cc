@@ -645,6 +645,35 @@ TEST(VerdictAtBounds, NamesEachFreeParameterOnABound) {
   EXPECT_EQ(VerdictAtBounds(fit, 1), "");
 }
 
+// The open forms are said as the physics they stand for; a step catapult and
+// one that vents at rail exit sit on their terms' lower bounds, and those
+// bounds are forms, not a model compensating.
+TEST(VerdictAtBounds, FormsAtTheirNaturalBoundsAreSaidAsPhysics) {
+  FitResult fit;
+  fit.values.model = model::NominalParams(Seat(), 0.0);
+  fit.free = {model::kCatapultRise, model::kCatapultExitPush, model::kChuteShape};
+  fit.values.model[model::kCatapultRise] = 0.0;
+  fit.values.model[model::kCatapultExitPush] = 0.0;
+  fit.values.model[model::kChuteShape] = -1.1;
+  EXPECT_EQ(VerdictAtBounds(fit, 1), "");
+  EXPECT_EQ(
+      FormsFitted(fit),
+      " Open forms as fitted: the catapult's force rose as a step; it stopped pushing at rail exit; the "
+      "parachutes inflated along an earlier curve than the model's smoothstep.");
+  fit.values.model[model::kCatapultRise] = 0.0052;
+  fit.values.model[model::kCatapultExitPush] = 0.84;
+  fit.values.model[model::kChuteShape] = 0.0;
+  EXPECT_EQ(
+      FormsFitted(fit),
+      " Open forms as fitted: the catapult's force rose with a 5.2 ms time constant; after rail exit it "
+      "pushed at 84 % until t_I (a stroke that ends before t_I).");
+  // At its upper bound the push is strain again.
+  fit.values.model[model::kCatapultExitPush] = 1.5;
+  EXPECT_NE(VerdictAtBounds(fit, 1).find("catapult_exit_push at its upper bound"), std::string::npos);
+  fit.free = {model::kTI};
+  EXPECT_EQ(FormsFitted(fit), "");
+}
+
 // The priors a nominal fit carries: the parachutes' shape and filling
 // distance as the nominal model's nuisance priors (means from the seat),
 // a seat value's tolerance (`sd`) on a freed parameter, and --prior over

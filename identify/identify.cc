@@ -432,6 +432,7 @@ void AddVerdictNotes(IdentifyOutcome& out) {
       out.diagnosis.verdict += " The film's own flash disagrees with the declared ignition (" +
                                c.substr(flash.size()) + "); the fitted t_I_s and T_I take up such an offset.";
   out.diagnosis.verdict += VerdictAtBounds(out.nominal, static_cast<int>(out.films.size()));
+  out.diagnosis.verdict += FormsFitted(out.nominal);
 }
 
 // With several films the final fit is joint: the nominal one, or refitted
@@ -537,6 +538,35 @@ run_folder::Bound BoundOf(double value, const GlobalInfo& info) {
 
 }  // namespace
 
+std::string FormsFitted(const FitResult& fit) {
+  auto is_free = [&](int g) { return std::find(fit.free.begin(), fit.free.end(), g) != fit.free.end(); };
+  std::vector<std::string> said;
+  if (is_free(model::kCatapultRise)) {
+    const double tau_ms = 1e3 * fit.values[model::kCatapultRise];
+    said.push_back(tau_ms < 0.05
+                       ? "the catapult's force rose as a step"
+                       : fmt::format("the catapult's force rose with a {:.1f} ms time constant", tau_ms));
+  }
+  if (is_free(model::kCatapultExitPush)) {
+    const double e = fit.values[model::kCatapultExitPush];
+    said.push_back(e <= 0.1   ? "it stopped pushing at rail exit"
+                   : e >= 0.9 ? "it pushed on after rail exit until t_I"
+                              : fmt::format("after rail exit it pushed at {:.0f} % until t_I (a stroke that "
+                                            "ends before t_I)",
+                                            100 * e));
+  }
+  if (is_free(model::kChuteShape)) {
+    const double s = fit.values[model::kChuteShape];
+    if (s <= -0.5)
+      said.push_back("the parachutes inflated along an earlier curve than the model's smoothstep");
+    if (s >= 0.5) said.push_back("the parachutes inflated along a later curve than the model's smoothstep");
+  }
+  if (said.empty()) return "";
+  std::string out = " Open forms as fitted: " + said[0];
+  for (std::size_t i = 1; i < said.size(); ++i) out += "; " + said[i];
+  return out + ".";
+}
+
 std::string VerdictAtBounds(const FitResult& fit, int n_films) {
   std::string out;
   for (int g : fit.free) {
@@ -544,6 +574,8 @@ std::string VerdictAtBounds(const FitResult& fit, int n_films) {
     const run_folder::Bound b = BoundOf(fit.values[g], info);
     if (b == run_folder::Bound::kNone) continue;
     const bool lower = b == run_folder::Bound::kLower;
+    // A step catapult and one that vents at rail exit are forms, not strain.
+    if (lower && (g == model::kCatapultRise || g == model::kCatapultExitPush)) continue;
     const std::string unit = info.unit.empty() || info.unit == "-" ? "" : " " + info.unit;
     out += fmt::format(" {} at its {} bound {:g}{}: the model is compensating for something.", info.name,
                        lower ? "lower" : "upper", lower ? info.lower : info.upper, unit);

@@ -145,8 +145,16 @@ IdentifyOutcome Identify(const IdentifyRequest& request);
 // their range (report.json's fit.parameters[].at_bound), one each, e.g.
 // " C_D at its upper bound 10: the model is compensating for something.";
 // empty when none is. A parameter pinned at its bound is the optimiser
-// using it for a misfit its physics does not stand for.
+// using it for a misfit its physics does not stand for, except where the
+// bound is itself a form the term spans (the catapult's step, its venting at
+// rail exit): FormsFitted says those.
 std::string VerdictAtBounds(const FitResult& fit, int n_films);
+
+// The verdict's sentence on the open forms a fit freed (--free-forms,
+// --free-chute-law), as the physics each value stands for, e.g. " Open forms
+// as fitted: the catapult's force rose as a step; it stopped pushing at rail
+// exit."; empty when none is free.
+std::string FormsFitted(const FitResult& fit);
 
 // A prior set against what the film says of its parameter: the fitted value
 // and sigma (with the prior), and how far the film alone puts it from the
