@@ -66,8 +66,9 @@ def oracle_rows():
 def commit():
     sha = subprocess.run(["git", "rev-parse", "--short=12", "HEAD"], cwd=ROOT, capture_output=True,
                          text=True).stdout.strip()
-    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT,
-                           capture_output=True, text=True).stdout.strip()
+    # The table's own file does not count: it is what this script rewrites.
+    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".",
+                            ":!docs/diagnosis.md"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
     return sha + ("-dirty" if dirty else "")
 
 
