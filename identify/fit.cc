@@ -135,6 +135,14 @@ Evaluation EvaluateFilms(const std::vector<FilmPtr>& films, const Values& values
 void AddJacobian(const Films& films, const Values& values, const std::vector<int>& dirs, Evaluation* e);
 
 // Shares one simulation (per film) between all per-sample residual blocks.
+// `base` moved by the optimiser's scaled step u over `free`.
+Values Moved(const Films& films, const Values& base, const std::vector<int>& free, const double* u) {
+  Values v = base;
+  for (std::size_t k = 0; k < free.size(); ++k)
+    v[free[k]] = base[free[k]] + u[k] * InfoOf(free[k], NumLoads(films), NumFilms(films)).scale;
+  return v;
+}
+
 class SharedSimulation : public ceres::EvaluationCallback {
  public:
   SharedSimulation(const Films& films, const Values& base, const std::vector<int>& free, const double* u)
@@ -158,12 +166,7 @@ class SharedSimulation : public ceres::EvaluationCallback {
       for (int k = 0; k < static_cast<int>(free_.size()); ++k) eval_.J.col(k) *= Info(free_[k]).scale;
   }
 
-  Values ValuesAt(const double* u) const {
-    Values v = base_;
-    for (std::size_t k = 0; k < free_.size(); ++k)
-      v[free_[k]] = base_[free_[k]] + u[k] * Info(free_[k]).scale;
-    return v;
-  }
+  Values ValuesAt(const double* u) const { return Moved(films_, base_, free_, u); }
   const Evaluation& eval() const { return eval_; }
 
  private:
@@ -484,15 +487,6 @@ FitOptions WithFramePriors(const FitOptions& options_in, const std::vector<int>&
   return options;
 }
 
-// `base` moved by the optimiser's scaled step u over `free`.
-Values Moved(const Films& films, const Values& base, const std::vector<int>& free,
-             const std::vector<double>& u) {
-  Values v = base;
-  for (std::size_t k = 0; k < free.size(); ++k)
-    v[free[k]] = base[free[k]] + u[k] * InfoOf(free[k], NumLoads(films), NumFilms(films)).scale;
-  return v;
-}
-
 // Solves again from `options.multistart` Latin-hypercube starts over a band
 // of the bounds around the start; keeps the best in *best and counts the
 // starts (and those that agree with the best) in *result.
@@ -586,12 +580,12 @@ FitResult FitFilms(const Films& films, const Values& start, const std::vector<in
   const LineSearch first = options.reestimate_noise ? LineSearch::kFromAStart : LineSearch::kNearASolution;
   SolveOutcome best = SolveOnce(films, start, free, options, std::vector<double>(n, 0.0), first);
   if (options.multistart > 0) Multistart(films, start, free, options, &best, &result);
-  Values v = Moved(films, start, free, best.u);
+  Values v = Moved(films, start, free, best.u.data());
   // With the noise re-estimated, refit from the solution.
   if (options.reestimate_noise && ReestimateNoise(films, v, options)) {
     const SolveOutcome again =
         SolveOnce(films, v, free, options, std::vector<double>(n, 0.0), LineSearch::kNearASolution);
-    v = Moved(films, v, free, again.u);
+    v = Moved(films, v, free, again.u.data());
     best.converged = again.converged;
     best.iterations += again.iterations;
     best.message = again.message;

@@ -264,27 +264,32 @@ TEST(SimulatorGradient, EveryParameterThreeD) {
   std::printf("[ gradient ] 3-D: worst relative error over all parameters %.2e\n", worst);
 }
 
+// The effect parameters the diagnosis refits, at sizes it finds, switched
+// on at 0-0 with a 10 N m s roll.
+Case EffectsOn(const char* name) {
+  return {name,
+          Flight{},
+          3.0,
+          0.02,
+          1.48,
+          1.5,
+          10.0,
+          {{kEffChuteDelay, 0.05},
+           {kEffChuteDrag, -0.3},
+           {kEffChuteSpread, 8.0},
+           {kEffThrust2Offset, 0.02},
+           {kEffMass, 15.0},
+           {kEffCmX, 0.02},
+           {kEffHeadrestImpulse, 60.0},
+           {kEffRailFriction, 0.1},
+           {kEffRollYaw, 8.0}}};
+}
+
 // Away from today's model: the effect parameters the diagnosis refits, at
 // sizes it finds (a later parachute inflation is then a time event of its
 // own, a T_II line of action off the centre of mass, a heavier pilot...).
 TEST(SimulatorGradient, EveryParameterWithEffectsSwitchedOn) {
-  const double worst = CheckSimulatorGradient({"effects",
-                                               Flight{},
-                                               3.0,
-                                               0.02,
-                                               1.48,
-                                               1.5,
-                                               10.0,
-                                               {{kEffChuteDelay, 0.05},
-                                                {kEffChuteDrag, -0.3},
-                                                {kEffChuteSpread, 8.0},
-                                                {kEffThrust2Offset, 0.02},
-                                                {kEffMass, 15.0},
-                                                {kEffCmX, 0.02},
-                                                {kEffHeadrestImpulse, 60.0},
-                                                {kEffRailFriction, 0.1},
-                                                {kEffRollYaw, 8.0}}},
-                                              AllParams(), true);
+  const double worst = CheckSimulatorGradient(EffectsOn("effects"), AllParams(), true);
   std::printf("[ gradient ] effects on: worst relative error over all parameters %.2e\n", worst);
 }
 
@@ -313,22 +318,7 @@ TEST(SimulatorGradient, EveryParameterAtTheFitsStepLevelFlight100) {
 }
 
 TEST(SimulatorGradient, EveryParameterAtTheFitsStepWithEffectsSwitchedOn) {
-  Case c{"eff 2ms",
-         Flight{},
-         3.0,
-         0.02,
-         1.48,
-         1.5,
-         10.0,
-         {{kEffChuteDelay, 0.05},
-          {kEffChuteDrag, -0.3},
-          {kEffChuteSpread, 8.0},
-          {kEffThrust2Offset, 0.02},
-          {kEffMass, 15.0},
-          {kEffCmX, 0.02},
-          {kEffHeadrestImpulse, 60.0},
-          {kEffRailFriction, 0.1},
-          {kEffRollYaw, 8.0}}};
+  Case c = EffectsOn("eff 2ms");
   c.step_s = kDefaultStep_s;
   c.extrapolate = true;
   const double worst = CheckSimulatorGradient(c, AllParams(), true);
