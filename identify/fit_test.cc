@@ -670,6 +670,10 @@ TEST(VerdictAtBounds, FormsAtTheirNaturalBoundsAreSaidAsPhysics) {
   // At its upper bound the push is strain again.
   fit.values.model[model::kCatapultExitPush] = 1.5;
   EXPECT_NE(VerdictAtBounds(fit, 1).find("catapult_exit_push at its upper bound"), std::string::npos);
+  // The push alone names the catapult itself.
+  fit.free = {model::kCatapultExitPush};
+  fit.values.model[model::kCatapultExitPush] = 0.0;
+  EXPECT_EQ(FormsFitted(fit), " Open forms as fitted: the catapult stopped pushing at rail exit.");
   fit.free = {model::kTI};
   EXPECT_EQ(FormsFitted(fit), "");
 }

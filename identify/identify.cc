@@ -549,11 +549,12 @@ std::string FormsFitted(const FitResult& fit) {
   }
   if (is_free(model::kCatapultExitPush)) {
     const double e = fit.values[model::kCatapultExitPush];
-    said.push_back(e <= 0.1   ? "it stopped pushing at rail exit"
-                   : e >= 0.9 ? "it pushed on after rail exit until t_I"
-                              : fmt::format("after rail exit it pushed at {:.0f} % until t_I (a stroke that "
+    const std::string it = said.empty() ? "the catapult" : "it";  // the rise named it first
+    said.push_back(e <= 0.1   ? it + " stopped pushing at rail exit"
+                   : e >= 0.9 ? it + " pushed on after rail exit until t_I"
+                              : fmt::format("after rail exit {} pushed at {:.0f} % until t_I (a stroke that "
                                             "ends before t_I)",
-                                            100 * e));
+                                            it, 100 * e));
   }
   if (is_free(model::kChuteShape)) {
     const double s = fit.values[model::kChuteShape];
