@@ -386,12 +386,10 @@ void SetEvents(const IdentifyRequest& req, const Values& v, IdentifyOutcome& out
   out.events = out.film_events[0];
 }
 
-// The fit the diagnosis starts from: the nominal one, or with several films
-// the first alone, fitted from the joint solution with its own nuisances and
-// the shared parameters free.
-FitResult DiagnosisStart(IdentifyOutcome& out, const std::vector<int>& free, FitOptions opt) {
+// Of a joint fit, the first film alone (the diagnosis' start), fitted from
+// the joint solution with its own nuisances and the shared parameters free.
+FitResult FirstFilmAlone(IdentifyOutcome& out, const std::vector<int>& free, FitOptions opt) {
   const int n_films = static_cast<int>(out.films.size());
-  if (n_films == 1) return out.nominal;
   Values v0 = out.nominal.values;
   v0.other_films.clear();
   std::vector<int> free0;
@@ -482,7 +480,7 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
     out.film_mismatch.push_back(LocateMismatch(out.films[k], FilmSlice(out.nominal, k), out.film_events[k]));
 
   out.film = out.films[0];
-  if (n_films > 1) out.first_alone = DiagnosisStart(out, free, opt);
+  if (n_films > 1) out.first_alone = FirstFilmAlone(out, free, opt);
   DiagnoseFirstFilm(req, start, n_films > 1 ? out.first_alone : out.nominal, opt, out);
   AddVerdictNotes(out);
   if (n_films > 1) out.diagnosis.final_fit = FinalJointFit(out, free, opt);
