@@ -383,9 +383,9 @@ Values AtDefinition(const EffectRefit& q, int n_loads) {
 // starts are taken as one after another: a further start only while the
 // best so far has gained less than enough_of_expected of the expected
 // likelihood ratio, the definition's only when the best of them costs more
-// than enough_cost. A start whose turn is not yet known is begun anyway and
-// cancelled once the starts before it say it is not needed, so the result is
-// that of the starts one after another.
+// than enough_cost or sits prior_conflict_sd or more from a prior. A start whose turn is not yet known is
+// begun anyway and cancelled once the starts before it say it is not needed, so the result is that of the
+// starts one after another.
 class RefitStarts {
  public:
   RefitStarts(const Film& film, const EffectRefit& q) : film_(film), q_(q) {
@@ -465,7 +465,9 @@ class RefitStarts {
     }
     for (int j = i; j < n_starts_; ++j) t.wanted[j] = 0;
     if (n > n_starts_) {
-      const bool definition = std::isfinite(best_cost) && best_cost > q_.enough_cost;
+      const bool definition =
+          std::isfinite(best_cost) &&
+          (best_cost > q_.enough_cost || std::abs(WorstPrior(*fits_[t.best]).z) >= q_.prior_conflict_sd);
       t.wanted[n_starts_] = definition ? 1 : 0;
       if (definition) {
         if (!fits_[n_starts_]) return t;
@@ -501,7 +503,9 @@ class RefitStarts {
     }
   }
 
-  double Cost(const FitResult& f) const { return WeightedCost(f.eval, q_.weights, film_, false); }
+  double Cost(const FitResult& f) const {
+    return WeightedCost(f.eval, q_.weights, film_, false) + 0.5 * PriorResiduals(f).squaredNorm();
+  }
 
   const Film& film_;
   const EffectRefit& q_;
@@ -933,7 +937,8 @@ class Diagnoser {
     PriorOff prior_off;  // the prior from elsewhere the current fit sits furthest from
     bool prior_conflict = false;
     int refitted = 0;
-    double top_score = 0;           // the score of the round's first refit
+    std::vector<CandidateScore*> deferred;  // ranked below the refits the round allows (Gate)
+    double top_score = 0;                   // the score of the round's first refit
     std::optional<double> ho_base;  // held-out cost without the round's candidates (fitted once, when needed)
     CandidateScore* best_cs = nullptr;  // the effect kept so far
     AddedEffect best_added;
@@ -1017,6 +1022,11 @@ class Diagnoser {
     sims0 = SimulationsSoFar();
     std::vector<Refitted> refits = RefitAll(&r, plan);
     for (std::size_t k = 0; k < plan.size(); ++k) AssessRefit(&r, *plan[k].cs, std::move(refits[k]));
+    if (!r.best_cs) {
+      const std::vector<Planned> next = PlanDeferred(&r);
+      refits = RefitAll(&r, next);
+      for (std::size_t k = 0; k < next.size(); ++k) AssessRefit(&r, *next[k].cs, std::move(refits[k]));
+    }
     ApplyRivalRule(&r);
     if (!plan.empty())
       ProgressLine("identify", fmt::format("diagnosis round {}: refits and tests in {:.1f} s ({}){}", index,
@@ -1037,6 +1047,23 @@ class Diagnoser {
     return plan;
   }
 
+  // When none of the round's refits passed: the candidates ranked below them
+  // whose score is beyond doubt, as many more, with the further starts where
+  // they rival the round's first. A film from other physics can bend the
+  // nominal fit so that the first few candidates take up that bend and fail,
+  // the effect it hides ranked just below them.
+  std::vector<Planned> PlanDeferred(Round* r) const {
+    std::vector<Planned> plan;
+    for (CandidateScore* cs : r->deferred) {
+      if (cs->p_value >= o_.beyond_doubt_p || static_cast<int>(plan.size()) >= o_.max_refits_per_round)
+        continue;
+      cs->decision = Decision::kCandidate;
+      cs->reason.clear();
+      plan.push_back({cs, cs->score >= o_.rival_score * r->top_score});
+    }
+    return plan;
+  }
+
   // The round's refits, which depend on the fit the round starts from
   // alone, side by side (RefitThreads); with them, the held-out fit of the
   // model without the candidates, which the first to pass the other tests
@@ -1046,7 +1073,7 @@ class Diagnoser {
     std::vector<std::function<void()>> tasks;
     for (std::size_t k = 0; k < plan.size(); ++k)
       tasks.push_back([this, r, &plan, &out, k] { out[k] = RefitCandidate(*r, plan[k]); });
-    if (!plan.empty()) tasks.push_back([this, r] { r->ho_base = HeldOutBaseCost(*r); });
+    if (!plan.empty() && !r->ho_base) tasks.push_back([this, r] { r->ho_base = HeldOutBaseCost(*r); });
     RunTasks(tasks, RefitThreads());
     return out;
   }
@@ -1223,6 +1250,7 @@ class Diagnoser {
     if (r->refitted++ >= o_.max_refits_per_round) {
       cs.decision = Decision::kNotSignificant;
       cs.reason = "ranked below the three candidates refitted";
+      r->deferred.push_back(&cs);
       return false;
     }
     return true;
@@ -1246,9 +1274,13 @@ class Diagnoser {
     q.options = refit_options_;
     q.weights = r.w;
     q.expected_white_lr = starts ? cs.white_score : 1e-300;
-    q.cost_at = r.cost0;
+    // The starts are ranked by the fit's own objective: the priors' part
+    // (none without priors) is added to both costs.
+    const double prior_cost = 0.5 * r.z0.squaredNorm();
+    q.cost_at = r.cost0 + prior_cost;
     q.definition = starts ? definition_ : nullptr;
-    q.enough_cost = explained_cost;
+    q.enough_cost = explained_cost + prior_cost;
+    q.prior_conflict_sd = o_.prior_conflict_sd;
     q.start_band = o_.start_band;
     q.enough_of_expected = o_.enough_of_expected;
     q.threads = RefitThreads();

@@ -39,7 +39,8 @@ struct DiagnosisOptions {
   double prior_conflict_sd = 3.0;  // a fit this many sd from a prior from elsewhere contradicts it
   double prior_agreed_sd = 2.0;    // a prior-driven effect must bring the fit within this many sd of it
   int max_effects = 3;             // rounds of the diagnosis, each adding at most one effect
-  int max_refits_per_round = 3;    // candidates refitted per round, best score first
+  int max_refits_per_round = 3;    // candidates refitted per round, best score first (as many more
+                                   // beyond doubt when none of them passes)
   // Refitting a candidate.
   int refit_iterations = 80;         // a refit's iterations before it is carried on (kCarryOnIterations)
   double start_band = 30;            // further refit starts at +- this many parameter scales (InfoOf)
@@ -216,7 +217,9 @@ struct EffectRefit {
   double expected_white_lr = 0;
   double cost_at = 0;
   // The nominal fit's own start (the seat definition's values): when the
-  // best refit still costs more than `enough_cost`, one more from it (the
+  // best refit still costs more than `enough_cost`, or still sits
+  // `prior_conflict_sd` or more from a prior (open forms bent to take up an
+  // effect stay bent in a refit from the fitted values), one more from it (the
   // model's free parameters back at their definition values, the effects
   // added before, the localised loads and the effect's own as in `at`). A
   // large effect bends the nominal fit into a valley a refit from the fitted
@@ -224,12 +227,14 @@ struct EffectRefit {
   // nullptr: no such start.
   const Values* definition = nullptr;
   double enough_cost = 0;
+  double prior_conflict_sd = DiagnosisOptions().prior_conflict_sd;
   double start_band = DiagnosisOptions().start_band;                  // EffectStarts'
   double enough_of_expected = DiagnosisOptions().enough_of_expected;  // see expected_white_lr
   int threads = 1;  // starts fitted at once (those found not needed are cancelled)
 };
 // The refit from the EffectStarts starts (and the definition's), each
-// carried on when it runs out of iterations; the best by the weighted cost.
+// carried on when it runs out of iterations; the best by the fit's own
+// objective (the weighted cost and the priors').
 // The result is the same whatever `threads`.
 FitResult RefitWithEffect(Film& film, const EffectRefit& refit);
 

@@ -645,6 +645,30 @@ TEST(VerdictAtBounds, NamesEachFreeParameterOnABound) {
   EXPECT_EQ(VerdictAtBounds(fit, 1), "");
 }
 
+// A parameter on a bound whose 95 % interval is wider than its range (C_D on
+// a 0-0 film, whose eq. 37 moment is a few N m) is said as one the film does
+// not place, not as strain; with a sigma that places it, it is strain.
+TEST(VerdictAtBounds, AParameterTheFilmDoesNotPlaceIsNotStrain) {
+  FitResult fit;
+  fit.values.model = model::NominalParams(Seat(), 0.0);
+  fit.free = {model::kDampCD, model::kCAScale};
+  fit.values.model[model::kDampCD] = 10.0;
+  fit.values.model[model::kCAScale] = 0.2;
+  Uncertainty u;
+  u.cov = Eigen::Vector2d(14.0 * 14.0, 0.05 * 0.05).asDiagonal();
+  u.cut = {0, 0};
+  EXPECT_EQ(VerdictAtBounds(fit, 1, &u),
+            " C_D ended at its upper bound 10, but this film does not place it within its range 0 to 10 "
+            "(sigma 14)."
+            " CA_scale at its lower bound 0.2: the model is compensating for something.");
+  u.cov(0, 0) = 0.5 * 0.5;
+  EXPECT_EQ(VerdictAtBounds(fit, 1, &u).find("C_D at its upper bound 10: the model is compensating"), 0u + 1);
+  // A cut direction has no sigma: said as strain, as without `u`.
+  u.cov(0, 0) = 14.0 * 14.0;
+  u.cut = {1, 0};
+  EXPECT_EQ(VerdictAtBounds(fit, 1, &u), VerdictAtBounds(fit, 1));
+}
+
 // The open forms are said as the physics they stand for; a step catapult and
 // one that vents at rail exit sit on their terms' lower bounds, and those
 // bounds are forms, not a model compensating.

@@ -422,15 +422,21 @@ void DiagnoseFirstFilm(const IdentifyRequest& req, const Values& start, const Fi
 // What the verdict adds from outside the diagnosis: what the digitiser saw of
 // the time base (its flash against the declared ignition, evidence the
 // residuals cannot give: the free catapult parameters absorb a shifted time
-// base on a single film), and the parameters at their bounds.
+// base on a single film), and the parameters at their bounds and the open
+// forms as the model the verdict names fitted them: the nominal one, or the
+// one with the effects the diagnosis added (an effect the nominal fit lacked
+// bends the forms, which it then no longer needs).
 void AddVerdictNotes(IdentifyOutcome& out) {
   const std::string flash = digitised::kFlashDisagreesComment;
   for (const std::string& c : out.film.record.comments)
     if (c.rfind(flash, 0) == 0)
       out.diagnosis.verdict += " The film's own flash disagrees with the declared ignition (" +
                                c.substr(flash.size()) + "); the fitted t_I_s and T_I take up such an offset.";
-  out.diagnosis.verdict += VerdictAtBounds(out.nominal, static_cast<int>(out.films.size()));
-  out.diagnosis.verdict += FormsFitted(out.nominal);
+  const bool nominal = out.diagnosis.added.empty();
+  const FitResult& told = nominal ? out.nominal : out.diagnosis.final_fit;
+  out.diagnosis.verdict += VerdictAtBounds(told, static_cast<int>(out.films.size()),
+                                           nominal ? &out.uncertainty : &out.final_uncertainty);
+  out.diagnosis.verdict += FormsFitted(told);
 }
 
 // With several films the final fit is joint: the nominal one, or refitted
@@ -482,9 +488,9 @@ IdentifyOutcome Identify(const IdentifyRequest& req) {
   out.film = out.films[0];
   if (n_films > 1) out.first_alone = FirstFilmAlone(out, free, opt);
   DiagnoseFirstFilm(req, start, n_films > 1 ? out.first_alone : out.nominal, opt, out);
-  AddVerdictNotes(out);
   if (n_films > 1) out.diagnosis.final_fit = FinalJointFit(out, free, opt);
   out.final_uncertainty = UncertaintyOf(out.diagnosis.final_fit, out.films);
+  AddVerdictNotes(out);
   SetEvents(req, out.diagnosis.final_fit.values, out);
   return out;
 }
@@ -566,9 +572,10 @@ std::string FormsFitted(const FitResult& fit) {
   return out + ".";
 }
 
-std::string VerdictAtBounds(const FitResult& fit, int n_films) {
+std::string VerdictAtBounds(const FitResult& fit, int n_films, const Uncertainty* u) {
   std::string out;
-  for (int g : fit.free) {
+  for (std::size_t k = 0; k < fit.free.size(); ++k) {
+    const int g = fit.free[k];
     const GlobalInfo info = InfoOf(g, 0, n_films);
     const run_folder::Bound b = BoundOf(fit.values[g], info);
     if (b == run_folder::Bound::kNone) continue;
@@ -576,8 +583,21 @@ std::string VerdictAtBounds(const FitResult& fit, int n_films) {
     // A step catapult and one that vents at rail exit are forms, not strain.
     if (lower && (g == model::kCatapultRise || g == model::kCatapultExitPush)) continue;
     const std::string unit = info.unit.empty() || info.unit == "-" ? "" : " " + info.unit;
-    out += fmt::format(" {} at its {} bound {:g}{}: the model is compensating for something.", info.name,
-                       lower ? "lower" : "upper", lower ? info.lower : info.upper, unit);
+    const double bound = lower ? info.lower : info.upper;
+    // A parameter whose 95 % interval is wider than its whole range is one
+    // the film does not place: the fit wandered to the bound, nothing
+    // strained it there.
+    const double sigma = u && k < static_cast<std::size_t>(u->cov.rows()) && !u->cut[k]
+                             ? std::sqrt(std::max(u->cov(k, k), 0.0))
+                             : 0;
+    if (4 * sigma > info.upper - info.lower)
+      out += fmt::format(
+          " {} ended at its {} bound {:g}{}, but this film does not place it within its range {:g} to {:g} "
+          "(sigma {:.2g}).",
+          info.name, lower ? "lower" : "upper", bound, unit, info.lower, info.upper, sigma);
+    else
+      out += fmt::format(" {} at its {} bound {:g}{}: the model is compensating for something.", info.name,
+                         lower ? "lower" : "upper", bound, unit);
   }
   return out;
 }

@@ -147,8 +147,10 @@ IdentifyOutcome Identify(const IdentifyRequest& request);
 // empty when none is. A parameter pinned at its bound is the optimiser
 // using it for a misfit its physics does not stand for, except where the
 // bound is itself a form the term spans (the catapult's step, its venting at
-// rail exit): FormsFitted says those.
-std::string VerdictAtBounds(const FitResult& fit, int n_films);
+// rail exit): FormsFitted says those. With `u` (the fit's uncertainty), a
+// parameter whose 95 % interval is wider than its range is said as one the
+// film does not place, not as strain.
+std::string VerdictAtBounds(const FitResult& fit, int n_films, const Uncertainty* u = nullptr);
 
 // The verdict's sentence on the open forms a fit freed (--free-forms,
 // --free-chute-law), as the physics each value stands for, e.g. " Open forms

@@ -6,3 +6,11 @@ if(ORACLE_PYTHON)
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(oracle_seatsim_test PROPERTIES TIMEOUT 120 LABELS oracle)
 endif()
+# A concealed effect on film from the oracle's physics, every open form drawn
+# at random (oracle seed 9503, its headrest record), named with --free-forms.
+if(ORACLE_PYTHON AND TARGET ejectid)
+  add_test(NAME OracleForms.AHeadrestChargeUnderRandomFormsIsNamed
+           COMMAND ${ORACLE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/named_under_forms.py $<TARGET_FILE:ejectid>
+                   ${CMAKE_CURRENT_BINARY_DIR}/named_under_forms --seed 9503010 --effect headrest_impulse)
+  set_tests_properties(OracleForms.AHeadrestChargeUnderRandomFormsIsNamed PROPERTIES TIMEOUT 900 LABELS "slow;oracle")
+endif()

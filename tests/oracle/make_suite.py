@@ -61,6 +61,26 @@ LIB_PARAM = {"headrest_impulse": "eff_hr_pitch_impulse_Nms", "roll_impulse": "ef
              "mass": "eff_mass_kg", "time_offset": "film_time_offset_s"}
 
 
+# The truth in the library parameter's own terms, where the two differ: the
+# oracle pushes the headrest's reaction down the back at the headrest, the
+# library's impulse acts at the centre of mass, so the nose-up angular impulse
+# about the centre of mass (just before the headrest leaves) is the oracle's
+# couple plus the push times its lever, x_cm - x_headrest. A time scale is the
+# library's factor on the film's times. Otherwise the value.
+def library_equivalent(effect, cfg):
+    if not effect:
+        return None
+    value = EFFECTS[effect][1]
+    if effect == "time_scale":  # the library's t_model = film_time_scale * t_film
+        value = 1.0 / (1.0 + value)
+    if effect == "headrest_impulse":
+        sim = ss.Sim(cfg)
+        _, r_cm, _ = sim.mass_props_f(1.0, 1.0, False)
+        lever = float(r_cm[0] - sim.pt["hr"][1][0])
+        value = cfg.eff["headrest_pitch_Nms"] + lever * cfg.eff["headrest_force_Ns"]
+    return float(value)
+
+
 def draw_forms(rng, fixed, random_forms):
     forms = dict(ss.NOMINAL_FORMS)
     if random_forms:
@@ -186,6 +206,7 @@ def make_record(out, name, seed, effect, fixed_forms, random_forms, errors_on, c
                     aero_shape=shape)
     cfg.declared_r0 = np.array([p["x_mc_m"], 0.0, p["z_mc_m"]])
     sim = ss.simulate(cfg, t_end=T_REC + 0.01)
+    library_value = library_equivalent(effect, cfg)
     n = int(round(T_REC * FPS)) + 1
     t_rec = np.arange(n) / FPS
     if effect == "time_scale":
@@ -228,7 +249,7 @@ def make_record(out, name, seed, effect, fixed_forms, random_forms, errors_on, c
         "name": name, "seed": seed, "oracle_commit": rev,
         "effect": None if not effect else {
             "id": effect, "value": EFFECTS[effect][1], "unit": EFFECTS[effect][2],
-            "library_parameter": LIB_PARAM[effect],
+            "library_parameter": LIB_PARAM[effect], "library_value": library_value,
             "oracle_setting": EFFECTS[effect][0], "words": EFFECTS[effect][3]},
         "forms": forms, "form_params": fp,
         "aero_shape": shape, "seat_errors": err,

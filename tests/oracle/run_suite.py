@@ -25,6 +25,39 @@ EJECTID = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "
 FORM_LIKE = {"chute_spread", "chute_drag", "thrust2_scale", "pitch_moment", "cm_offset"}
 
 
+# The truth in the terms of the library's first parameter of the effect:
+# truth.json's `library_value` where the two implementations define it apart
+# (the headrest's impulse about the centre of mass), the rail friction as the
+# share of T_I it took, otherwise the effect's value.
+def truth_value(truth):
+    e = truth["effect"]
+    if not e:
+        return None
+    if e["id"] == "rail_friction":
+        return truth.get("rail_friction_share_of_T_I", e["value"])
+    v = e.get("library_value")
+    if v is None and e["id"] == "time_scale":  # records written before library_value
+        v = 1.0 / (1.0 + e["value"])
+    return e["value"] if v is None else v
+
+
+# The issue's aim for a named effect: its fitted magnitude within 2 sigma or
+# 20 % of the truth (magnitudes: the two implementations' signs of a roll or
+# a time scale differ). None when the truth was not named.
+# A factor (nominal 1) is compared by its departure from 1.
+FACTOR_PARAMS = {"film_time_scale"}
+
+
+def magnitude_ok(row):
+    params = row["named_params"].get(row["truth"]) if row["truth"] else None
+    if not params:
+        return None
+    nominal = 1.0 if params[0]["name"] in FACTOR_PARAMS else 0.0
+    fitted = abs(params[0]["value"] - nominal)
+    truth = abs(row["truth_value"] - nominal)
+    return abs(fitted - truth) <= max(2 * (params[0].get("sigma") or 0.0), 0.2 * truth)
+
+
 def run_one(ejectid, rdir, extra, rerun):
     out = os.path.join(rdir, "identify")
     rep = os.path.join(out, "report.json")
@@ -99,7 +132,7 @@ def main(argv=None):
         truth = json.load(open(os.path.join(rdir, "truth", "truth.json")))
         rep_p = os.path.join(rdir, "identify", "report.json")
         row = {"record": r, "truth": truth["effect"]["id"] if truth["effect"] else None,
-               "truth_value": truth["effect"]["value"] if truth["effect"] else None}
+               "truth_value": truth_value(truth)}
         try:
             tline = open(os.path.join(rdir, "identify_time_s.txt")).read().split()
             row["time_s"], row["rc"] = float(tline[0]), int(tline[1])
@@ -124,8 +157,11 @@ def main(argv=None):
             row["truth_rank"] = ids.index(row["truth"]) + 1
             row["truth_decision"] = c.get("decision")
             row["truth_reason"] = c.get("reason")
+        row["magnitude_ok"] = magnitude_ok(row)
+        row["rms_after"] = next((e.get("rms_after") for e in added if e["id"] == row["truth"]), None)
         row["mismatch"] = dg.get("mismatch", [])
         row["rms"] = fit.get("rms")
+        row["converged"] = fit.get("converged")
         row["at_bounds"] = at_bounds(fit.get("parameters", []))
         row["fit_parameters"] = {p["name"]: p["value"] for p in fit.get("parameters", [])}
         row["forms"] = {k: v for k, v in truth["forms"].items()}
@@ -144,8 +180,10 @@ def main(argv=None):
     for r in rows:
         for n in r.get("at_bounds", []):
             s["at_bounds_count"][n] = s["at_bounds_count"].get(n, 0) + 1
+    s["nominal_not_converged"] = sum(r.get("converged") is False for r in rows)
     s["effects"] = len(effs)
     s["effects_named_right_pct"] = 100.0 * sum(r["truth"] in r["named"] for r in effs) / max(len(effs), 1)
+    s["effects_named_right_magnitude_ok"] = sum(r.get("magnitude_ok") is True for r in effs)
     s["effects_named_first_right"] = sum(bool(r["named"]) and r["named"][0] == r["truth"] for r in effs)
     times = [r["time_s"] for r in rows if r.get("time_s")]
     s["time_per_case_s"] = sum(times) / len(times) if times else None
