@@ -937,8 +937,7 @@ class Diagnoser {
     PriorOff prior_off;  // the prior from elsewhere the current fit sits furthest from
     bool prior_conflict = false;
     int refitted = 0;
-    std::vector<CandidateScore*> deferred;  // ranked below the refits the round allows (Gate)
-    double top_score = 0;                   // the score of the round's first refit
+    double top_score = 0;           // the score of the round's first refit
     std::optional<double> ho_base;  // held-out cost without the round's candidates (fitted once, when needed)
     CandidateScore* best_cs = nullptr;  // the effect kept so far
     AddedEffect best_added;
@@ -1022,11 +1021,6 @@ class Diagnoser {
     sims0 = SimulationsSoFar();
     std::vector<Refitted> refits = RefitAll(&r, plan);
     for (std::size_t k = 0; k < plan.size(); ++k) AssessRefit(&r, *plan[k].cs, std::move(refits[k]));
-    if (!r.best_cs) {
-      const std::vector<Planned> next = PlanDeferred(&r);
-      refits = RefitAll(&r, next);
-      for (std::size_t k = 0; k < next.size(); ++k) AssessRefit(&r, *next[k].cs, std::move(refits[k]));
-    }
     ApplyRivalRule(&r);
     if (!plan.empty())
       ProgressLine("identify", fmt::format("diagnosis round {}: refits and tests in {:.1f} s ({}){}", index,
@@ -1047,23 +1041,6 @@ class Diagnoser {
     return plan;
   }
 
-  // When none of the round's refits passed: the candidates ranked below them
-  // whose score is beyond doubt, as many more, with the further starts where
-  // they rival the round's first. A film from other physics can bend the
-  // nominal fit so that the first few candidates take up that bend and fail,
-  // the effect it hides ranked just below them.
-  std::vector<Planned> PlanDeferred(Round* r) const {
-    std::vector<Planned> plan;
-    for (CandidateScore* cs : r->deferred) {
-      if (cs->p_value >= o_.beyond_doubt_p || static_cast<int>(plan.size()) >= o_.max_refits_per_round)
-        continue;
-      cs->decision = Decision::kCandidate;
-      cs->reason.clear();
-      plan.push_back({cs, cs->score >= o_.rival_score * r->top_score});
-    }
-    return plan;
-  }
-
   // The round's refits, which depend on the fit the round starts from
   // alone, side by side (RefitThreads); with them, the held-out fit of the
   // model without the candidates, which the first to pass the other tests
@@ -1073,7 +1050,7 @@ class Diagnoser {
     std::vector<std::function<void()>> tasks;
     for (std::size_t k = 0; k < plan.size(); ++k)
       tasks.push_back([this, r, &plan, &out, k] { out[k] = RefitCandidate(*r, plan[k]); });
-    if (!plan.empty() && !r->ho_base) tasks.push_back([this, r] { r->ho_base = HeldOutBaseCost(*r); });
+    if (!plan.empty()) tasks.push_back([this, r] { r->ho_base = HeldOutBaseCost(*r); });
     RunTasks(tasks, RefitThreads());
     return out;
   }
@@ -1250,7 +1227,6 @@ class Diagnoser {
     if (r->refitted++ >= o_.max_refits_per_round) {
       cs.decision = Decision::kNotSignificant;
       cs.reason = "ranked below the three candidates refitted";
-      r->deferred.push_back(&cs);
       return false;
     }
     return true;

@@ -39,8 +39,7 @@ struct DiagnosisOptions {
   double prior_conflict_sd = 3.0;  // a fit this many sd from a prior from elsewhere contradicts it
   double prior_agreed_sd = 2.0;    // a prior-driven effect must bring the fit within this many sd of it
   int max_effects = 3;             // rounds of the diagnosis, each adding at most one effect
-  int max_refits_per_round = 3;    // candidates refitted per round, best score first (as many more
-                                   // beyond doubt when none of them passes)
+  int max_refits_per_round = 3;    // candidates refitted per round, best score first
   // Refitting a candidate.
   int refit_iterations = 80;         // a refit's iterations before it is carried on (kCarryOnIterations)
   double start_band = 30;            // further refit starts at +- this many parameter scales (InfoOf)
