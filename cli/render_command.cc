@@ -42,7 +42,7 @@ using synthetic::TruthEffect;
 using synthetic::TruthEffects;
 
 struct RenderArgs {
-  std::string out, seat_file;
+  std::string out, seat_file, style = "default";
   std::vector<std::string> effects;
   double speed = 0, altitude = 2.6, bank = 0, wind = 0, duration = 1.5, fps = 500;
   unsigned seed = 1;
@@ -182,7 +182,8 @@ synthetic::Truth TruthOf(const RenderArgs& a, const model::SeatDefinition& seat,
 }
 
 footage::RenderOptions FilmOptions(const RenderArgs& a, const synthetic::Truth& truth) {
-  footage::RenderOptions opt = a.clean ? footage::CleanRenderOptions() : footage::RenderOptions();
+  footage::RenderOptions opt = a.style == "range" ? footage::RangeRenderOptions() : footage::RenderOptions();
+  if (a.clean) opt = footage::CleanRenderOptions(opt);
   opt.seed = a.seed;
   opt.fps = truth.true_fps;
   opt.duration_s = a.duration;
@@ -238,10 +239,21 @@ std::vector<footage::FilmEvent> FilmEventsOf(const model::SimResult<double>& sim
 }
 
 // Keeps the whole run in view: aims the camera at the middle of what it
-// must see (the true path of the seat, the ground and the survey poles) and
-// widens the lens when the default one would lose the seat at the top.
-void FrameTheRun(const PoseTrack& track, const model::Flight& flight, footage::RenderOptions* opt) {
+// must see (the true path of the seat, the ground and the survey) and
+// widens the lens when the default one would lose the seat at the top (the
+// range style's long lens stays: its camera moves back instead).
+void FrameTheRun(const PoseTrack& track, const model::Flight& flight, const cases::Case& c,
+                 footage::RenderOptions* opt) {
   double x0 = -9.5, x1 = 10.0, z0 = -flight.altitude_m, z1 = 29.0;
+  if (opt->style == footage::FilmStyle::kRange) {
+    x0 = x1 = 0;
+    z1 = 0;
+    for (const cases::SurveyTarget& s : c.survey) {
+      x0 = std::min(x0, s.x_m - 0.6);
+      x1 = std::max(x1, s.x_m + 0.6);
+      z1 = std::max(z1, s.z_m + 0.6);
+    }
+  }
   for (double t = 0; t <= opt->duration_s + 1e-9; t += 0.005) {
     const Eigen::Vector3d p = track(t).p_WC;
     x0 = std::min(x0, p.x() - 1.3);
@@ -253,7 +265,11 @@ void FrameTheRun(const PoseTrack& track, const model::Flight& flight, footage::R
   const double dist = std::abs(cam.p_WK.y());
   const double fit =
       std::min(opt->height_px * dist / (1.15 * (z1 - z0)), opt->width_px * dist / (1.15 * (x1 - x0)));
-  cam.focal_px = std::max(200.0, std::min(cam.focal_px, fit));
+  if (opt->style == footage::FilmStyle::kRange) {
+    cam.p_WK.y() *= std::max(1.0, cam.focal_px / fit);
+  } else {
+    cam.focal_px = std::max(200.0, std::min(cam.focal_px, fit));
+  }
   cam.p_W_look = Eigen::Vector3d(0.5 * (x0 + x1), 0, 0.5 * (z0 + z1));
 }
 
@@ -296,8 +312,8 @@ void RunRender(const RenderArgs& a, const CLI::App& sub) {
   fs::remove_all(truth_dir);
 
   const TrueRun true_run = SimulateTrueRun(seat, truth, opt);
-  FrameTheRun(true_run.track, flight, &opt);
   const cases::Case c = DeclaredCase(a, flight, declared_wind, opt, case_dir);
+  FrameTheRun(true_run.track, flight, c, &opt);
   const auto t_sim = std::chrono::steady_clock::now();
   ProgressLine("render", "filming the run into " + case_dir.string());
   footage::RenderFilm(
@@ -344,6 +360,13 @@ void RegisterRender(CLI::App& app) {
   sub->add_option("--seed", args->seed, "random seed of the film's noise and faults")->capture_default_str();
   sub->add_option("--duration", args->duration, "film after ignition, s")->capture_default_str();
   sub->add_option("--fps", args->fps, "nominal frame rate, declared in case.yaml")->capture_default_str();
+  sub->add_option(
+         "--style", args->style,
+         "how the range and its film look: default (grey FFV1, four 0.1 m targets on a dark seat, "
+         "survey on two poles) or range (colour MJPG, the spec's two 0.17 m targets on a light seat, "
+         "survey plates placed irregularly, a long lens with k1/k2 from ~64 m)")
+      ->check(CLI::IsMember({"default", "range"}))
+      ->capture_default_str();
   sub->add_flag("--clean", args->clean, "no blur, noise, compression, shake or frame faults");
   sub->add_flag("--no-ignition-frame", args->no_ignition_frame,
                 "leave the ignition frame out of case.yaml (the digitiser finds the flash)");

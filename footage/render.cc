@@ -132,6 +132,46 @@ struct UndistortMap {
   }
 };
 
+// A colour, BGR in DN; a grey style's are alike in all three.
+using Colour = Eigen::Array3d;
+Colour Grey(double v) { return Colour::Constant(v); }
+Colour Bgr(double b, double g, double r) { return {b, g, r}; }
+
+// What a style draws (RenderOptions::style): the frame's channels, the
+// seat's side plane and shades, the survey's boards and posts, and each
+// quadrant target's phase.
+struct StyleLook {
+  FilmStyle style = FilmStyle::kDefault;
+  int channels = 1;  // 1 grey, 3 BGR
+  double side_y = kSideY;
+  Colour seat = Grey(kSeatShade), board = Grey(128), post = Grey(58);
+  double board_half = 1.3;  // board half-side, target radii
+  double fine_half = 1.4;   // half-side sampled finely in the background, target radii
+  double post_half_m = 0.06;
+  std::vector<bool> survey_inverted, seat_inverted;  // per case target: the other quadrant phase
+};
+
+// The range style's look: every second target of the case (by its order)
+// in the other quadrant phase.
+StyleLook LookOf(const RenderOptions& opt, const cases::Case& c) {
+  StyleLook look;
+  look.style = opt.style;
+  look.survey_inverted.assign(c.survey.size(), false);
+  look.seat_inverted.assign(c.targets.size(), false);
+  if (opt.style == FilmStyle::kDefault) return look;
+  look.channels = 3;
+  look.side_y = kRangeSideY;
+  look.seat = Bgr(170, 174, 177);
+  look.board = Bgr(192, 226, 238);  // cream
+  look.post = Bgr(66, 74, 84);
+  look.board_half = 1.5;  // 1.05 m square for a 0.35 m target
+  look.fine_half = 1.6;
+  look.post_half_m = 0.05;
+  for (size_t i = 1; i < c.survey.size(); i += 2) look.survey_inverted[i] = true;
+  for (size_t i = 1; i < c.targets.size(); i += 2) look.seat_inverted[i] = true;
+  return look;
+}
+
 struct SmokePuff {
   double t_born;
   Eigen::Vector3d p_W0, v_W0;
@@ -142,21 +182,23 @@ struct SmokePuff {
 struct Renderer {
   const cases::Case& c;
   const RenderOptions& opt;
+  StyleLook look;
   PinholeCamera cam;
   UndistortMap map;
   ValueNoise noise;
-  cv::Mat1f background;
+  cv::Mat background;  // CV_32F, look.channels
   std::vector<SmokePuff> puffs;
   std::vector<FilmEvent> events;
 
   Renderer(const cases::Case& c_in, const RenderOptions& o, unsigned seed)
-      : c(c_in), opt(o), noise(seed * 7919u + 13u) {}
+      : c(c_in), opt(o), look(LookOf(o, c_in)), noise(seed * 7919u + 13u) {}
 
   Eigen::Vector3d RayW(const Eigen::Vector2d& n) const {
     return cam.R_KW.transpose() * Eigen::Vector3d(n.x(), n.y(), 1.0);
   }
 
-  double SkyOrGround(const Eigen::Vector3d& d_W) const {
+  Colour SkyOrGround(const Eigen::Vector3d& d_W) const {
+    if (look.style == FilmStyle::kRange) return RangeSkyOrGround(d_W);
     const double ground_z = -c.flight.altitude_m;
     const Eigen::Vector3d d = d_W.normalized();
     if (d.z() < 0 && cam.p_WK.z() > ground_z) {
@@ -165,39 +207,80 @@ struct Renderer {
       const double tex = 18 * noise.Fractal(g.x() * 0.35, g.y() * 0.35, 4) +
                          8 * noise.Fractal(g.x() * 3.1 + 40, g.y() * 3.1, 2);
       const double haze = std::min(1.0, s / 400.0);
-      return (1 - haze) * (92 + tex) + haze * 175;
+      return Grey((1 - haze) * (92 + tex) + haze * 175);
     }
     const double elev = std::asin(std::clamp(d.z(), -1.0, 1.0));
     const double az = std::atan2(d.x(), -d.y());
     const double cloud = noise.Fractal(az * 6 + 100, elev * 9, 5);
-    return 188 - 40 * elev + 22 * std::max(0.0, cloud);
+    return Grey(188 - 40 * elev + 22 * std::max(0.0, cloud));
   }
 
-  // Survey boards, poles and quadrant discs in the plane y = 0; NaN: none.
-  double SurveyPlane(const Eigen::Vector3d& d_W) const {
-    if (std::abs(d_W.y()) < 1e-12) return NAN;
+  // The range style's: a concrete runway (slab joints every 7.5 m, a
+  // dashed centre line) in grass, a tree line on the horizon, a blue sky
+  // with white clouds.
+  Colour RangeSkyOrGround(const Eigen::Vector3d& d_W) const {
+    const double ground_z = -c.flight.altitude_m;
+    const Eigen::Vector3d d = d_W.normalized();
+    const double elev = std::asin(std::clamp(d.z(), -1.0, 1.0));
+    const double az = std::atan2(d.x(), -d.y());
+    if (d.z() < 0 && cam.p_WK.z() > ground_z) {
+      const double s = (ground_z - cam.p_WK.z()) / d.z();
+      const Eigen::Vector3d g = cam.p_WK + s * d;
+      const double tex = noise.Fractal(g.x() * 0.5 + 300, g.y() * 0.5, 4) +
+                         0.5 * noise.Fractal(g.x() * 4.3 + 90, g.y() * 4.3, 2);
+      Colour ground;
+      if (std::abs(g.y()) < 22) {
+        ground = Bgr(136, 139, 141) + 16 * tex;
+        const double jx = std::fmod(std::abs(g.x()), 7.5), jy = std::fmod(std::abs(g.y() + 3.75), 7.5);
+        if (jx < 0.08 || jy < 0.08) ground *= 0.78;
+        if (std::abs(g.y() + 7.5) < 0.3 && std::fmod(g.x() + 600, 12.0) < 7) ground = Bgr(214, 220, 224);
+      } else {
+        ground = Bgr(58, 112, 98) + Bgr(14, 30, 26) * tex;
+      }
+      const double haze = std::min(1.0, s / 900.0);
+      return (1 - haze) * ground + haze * Bgr(206, 196, 184);
+    }
+    if (elev < 0.006 + 0.004 * noise(az * 300 + 20, 3.5)) return Bgr(46, 78, 62);  // trees
+    const Colour sky = Bgr(226 - 70 * elev, 184 - 50 * elev, 142 - 45 * elev);
+    const double cloud = std::clamp(3 * (noise.Fractal(az * 5 + 250, elev * 8 + 30, 5) - 0.05), 0.0, 1.0);
+    return (1 - cloud) * sky + cloud * Bgr(238, 240, 242);
+  }
+
+  // Survey boards, poles and quadrant discs in the plane y = 0; false: none.
+  bool SurveyPlane(const Eigen::Vector3d& d_W, Colour* out) const {
+    if (std::abs(d_W.y()) < 1e-12) return false;
     const double s = -cam.p_WK.y() / d_W.y();
-    if (s <= 0) return NAN;
+    if (s <= 0) return false;
     const double x = cam.p_WK.x() + s * d_W.x(), z = cam.p_WK.z() + s * d_W.z();
     const double ground_z = -c.flight.altitude_m;
-    for (const cases::SurveyTarget& t : c.survey) {
+    for (size_t i = 0; i < c.survey.size(); ++i) {
+      const cases::SurveyTarget& t = c.survey[i];
       const double dx = x - t.x_m, dz = z - t.z_m;
       const double r = t.radius_m;
-      if (dx * dx + dz * dz < r * r) return QuadrantShade(dx, dz);
-      if (std::abs(dx) < 1.3 * r && std::abs(dz) < 1.3 * r) return 128;
-      if (std::abs(dx) < 0.06 && z < t.z_m && z > ground_z) return 58;
+      if (dx * dx + dz * dz < r * r) {
+        *out = Grey(QuadrantShade(dx, dz, look.survey_inverted[i]));
+        return true;
+      }
+      if (std::abs(dx) < look.board_half * r && std::abs(dz) < look.board_half * r) {
+        *out = look.board;
+        return true;
+      }
+      if (std::abs(dx) < look.post_half_m && z < t.z_m && z > ground_z) {
+        *out = look.post;
+        return true;
+      }
     }
-    return NAN;
+    return false;
   }
 
   void BuildBackground() {
-    const int w = opt.width_px, h = opt.height_px;
-    background.create(h, w);
+    const int w = opt.width_px, h = opt.height_px, nc = look.channels;
+    background.create(h, w, CV_32FC(nc));
     // Survey boards in the image, where the plane needs fine sampling.
     std::vector<cv::Rect> boards;
     for (const cases::SurveyTarget& t : c.survey) {
       const Eigen::Vector2d p = cam.Project({t.x_m, 0, t.z_m});
-      const Eigen::Vector2d q = cam.Project({t.x_m + 1.4 * t.radius_m, 0, t.z_m});
+      const Eigen::Vector2d q = cam.Project({t.x_m + look.fine_half * t.radius_m, 0, t.z_m});
       const int r = static_cast<int>((q - p).norm() * 1.5) + 4;
       boards.emplace_back(static_cast<int>(p.x()) - r, static_cast<int>(p.y()) - r, 2 * r, 2 * r);
       const Eigen::Vector2d g = cam.Project({t.x_m, 0, -c.flight.altitude_m});
@@ -205,27 +288,31 @@ struct Renderer {
                           static_cast<int>(std::abs(g.y() - p.y())) + 2);
     }
     for (int v = 0; v < h; ++v) {
+      float* row = background.ptr<float>(v);
       for (int u = 0; u < w; ++u) {
         bool fine = false;
         for (const cv::Rect& b : boards) fine = fine || b.contains({u, v});
         const int n = fine ? 6 : 2;
-        double sum = 0;
+        Colour sum = Colour::Zero();
         for (int i = 0; i < n; ++i)
           for (int j = 0; j < n; ++j) {
             const Eigen::Vector3d d = RayW(map.At(u, v, (i + 0.5) / n - 0.5, (j + 0.5) / n - 0.5));
-            const double s = SurveyPlane(d);
-            sum += std::isnan(s) ? SkyOrGround(d) : s;
+            Colour s;
+            sum += SurveyPlane(d, &s) ? s : SkyOrGround(d);
           }
-        background(v, u) = static_cast<float>(sum / (n * n));
+        for (int k = 0; k < nc; ++k) row[u * nc + k] = static_cast<float>(sum(k) / (n * n));
       }
     }
   }
 
-  static double QuadrantShade(double a, double b) { return a * b > 0 ? 236.0 : 22.0; }
+  // White where a * b > 0 (the other phase: where a * b < 0).
+  static double QuadrantShade(double a, double b, bool inverted) {
+    return (a * b > 0) != inverted ? 236.0 : 22.0;
+  }
 
   // Flame of a burning charge in the seat's mid plane (seat axes a = x_es,
   // b = z_es); brightness or NaN.
-  double Flame(double t_s, double a, double b) const {
+  double FlameBrightness(double t_s, double a, double b) const {
     for (const FilmEvent& e : events) {
       if (e.flame_length_m <= 0 || t_s < e.t_s || t_s > e.t_s + e.burn_s) continue;
       const Eigen::Vector2d dir(e.flame_dir_S.x(), e.flame_dir_S.z());
@@ -239,31 +326,54 @@ struct Renderer {
     return NAN;
   }
 
-  // One sample of the seat (side plate, targets, pilot, flame); NaN: the
+  // The pilot in the seat's mid plane; false: none there.
+  bool Pilot(double a, double b, Colour* out) const {
+    if (look.style == FilmStyle::kDefault) {
+      const double pilot = PilotShade(a, b);
+      if (std::isnan(pilot)) return false;
+      *out = Grey(pilot);
+      return true;
+    }
+    static const Colour kParts[] = {Bgr(222, 226, 228), Bgr(62, 104, 98), Bgr(34, 36, 40)};
+    const int part = RangePilotPart(a, b);
+    if (part < 0) return false;
+    *out = kParts[part];
+    return true;
+  }
+
+  // One sample of the seat (side plate, targets, pilot, flame); false: the
   // ray misses the seat.
-  double SeatSample(const Eigen::Matrix3d& G_side_inv, const Eigen::Matrix3d& G_mid_inv,
-                    const Eigen::Vector2d& n, double t_s) const {
+  bool SeatSample(const Eigen::Matrix3d& G_side_inv, const Eigen::Matrix3d& G_mid_inv,
+                  const Eigen::Vector2d& n, double t_s, Colour* out) const {
     const Eigen::Vector3d h(n.x(), n.y(), 1.0);
     Eigen::Vector3d ab = G_side_inv * h;
     if (ab.z() > 0) {
       const double a = ab.x() / ab.z(), b = ab.y() / ab.z();
-      if (InSeatSide(a, b)) {
-        for (const cases::SeatTarget& t : c.targets) {
+      if (look.style == FilmStyle::kDefault ? InSeatSide(a, b) : InRangeSeatSide(a, b)) {
+        for (size_t j = 0; j < c.targets.size(); ++j) {
+          const cases::SeatTarget& t = c.targets[j];
           const double da = a - t.x_es_m, db = b - t.z_es_m;
-          if (da * da + db * db < t.radius_m * t.radius_m) return QuadrantShade(da, db);
+          if (da * da + db * db < t.radius_m * t.radius_m) {
+            *out = Grey(QuadrantShade(da, db, look.seat_inverted[j]));
+            return true;
+          }
         }
-        return kSeatShade;
+        *out = look.seat;
+        return true;
       }
     }
     ab = G_mid_inv * h;
     if (ab.z() > 0) {
       const double a = ab.x() / ab.z(), b = ab.y() / ab.z();
-      const double pilot = PilotShade(a, b);
-      if (!std::isnan(pilot)) return pilot;
-      const double flame = Flame(t_s, a, b);
-      if (!std::isnan(flame)) return flame;
+      if (Pilot(a, b, out)) return true;
+      const double flame = FlameBrightness(t_s, a, b);
+      if (!std::isnan(flame)) {
+        // The range's flame is orange-yellow; the grey style's white.
+        *out = look.style == FilmStyle::kDefault ? Grey(flame) : Colour(flame * Bgr(0.55, 0.85, 1.0));
+        return true;
+      }
     }
-    return NAN;
+    return false;
   }
 
   // Homography of a seat plane y_es = y (coordinates x_es, z_es) into
@@ -279,12 +389,12 @@ struct Renderer {
 
   // Renders the seat over `img` for one exposure.
   // Returns the region drawn (empty if none).
-  cv::Rect DrawSeat(cv::Mat1f& img, const std::vector<SeatPose>& poses) const {
+  cv::Rect DrawSeat(cv::Mat& img, const std::vector<SeatPose>& poses) const {
     double u0 = 1e9, v0 = 1e9, u1 = -1e9, v1 = -1e9;
     for (const SeatPose& p : poses) {
       for (double a : {-0.7, 1.1})
         for (double b : {-1.0, 1.4}) {
-          const Eigen::Vector3d q = p.p_WC + p.R_WS * Eigen::Vector3d(a, kSideY, b);
+          const Eigen::Vector3d q = p.p_WC + p.R_WS * Eigen::Vector3d(a, look.side_y, b);
           if (cam.ToCamera(q).z() <= 0.1) return {};
           const Eigen::Vector2d px = cam.Project(q);
           u0 = std::min(u0, px.x());
@@ -299,28 +409,32 @@ struct Renderer {
     if (roi.area() <= 0) return {};
     std::vector<Eigen::Matrix3d> side, mid;
     for (const SeatPose& p : poses) {
-      side.push_back(SeatPlaneInv(p, kSideY));
+      side.push_back(SeatPlaneInv(p, look.side_y));
       mid.push_back(SeatPlaneInv(p, 0.0));
     }
     constexpr int kSub = 4;
-    const int n_samples = kSub * kSub * static_cast<int>(poses.size());
+    const int n_samples = kSub * kSub * static_cast<int>(poses.size()), nc = look.channels;
     for (int v = roi.y; v < roi.y + roi.height; ++v) {
+      float* row = img.ptr<float>(v);
       for (int u = roi.x; u < roi.x + roi.width; ++u) {
-        double sum = 0;
+        Colour sum = Colour::Zero();
         int hits = 0;
         for (int i = 0; i < kSub; ++i)
           for (int j = 0; j < kSub; ++j) {
             const Eigen::Vector2d n = map.At(u, v, (i + 0.5) / kSub - 0.5, (j + 0.5) / kSub - 0.5);
             for (size_t k = 0; k < poses.size(); ++k) {
-              const double s = SeatSample(side[k], mid[k], n, poses[k].t_s);
-              if (!std::isnan(s)) {
+              Colour s;
+              if (SeatSample(side[k], mid[k], n, poses[k].t_s, &s)) {
                 sum += s;
                 ++hits;
               }
             }
           }
         if (hits == 0) continue;
-        img(v, u) = static_cast<float>((sum + (n_samples - hits) * img(v, u)) / n_samples);
+        for (int ch = 0; ch < nc; ++ch) {
+          float& px = row[u * nc + ch];
+          px = static_cast<float>((sum(ch) + (n_samples - hits) * px) / n_samples);
+        }
       }
     }
     return roi;
@@ -370,7 +484,7 @@ struct Renderer {
     return view;
   }
 
-  void DrawSmoke(cv::Mat1f& img, double t_s, double flash) const {
+  void DrawSmoke(cv::Mat& img, double t_s, double flash) const {
     const SmokeView view = SmokeAt(t_s);
     if (view.disc.empty()) return;
     cv::Rect2d box;
@@ -382,7 +496,11 @@ struct Renderer {
     const cv::Rect roi = cv::Rect(static_cast<int>(box.x), static_cast<int>(box.y),
                                   static_cast<int>(box.width) + 2, static_cast<int>(box.height) + 2) &
                          cv::Rect(0, 0, img.cols, img.rows);
-    const double shade = std::min(255.0, 168 + 120 * flash);
+    // The range's smoke is a little warmer than white.
+    const Colour shade = look.style == FilmStyle::kDefault
+                             ? Grey(std::min(255.0, 168 + 120 * flash))
+                             : Colour(std::min(255.0, 176 + 120 * flash) * Bgr(0.95, 0.98, 1));
+    const int nc = look.channels;
     struct Span {
       size_t puff;
       int u0, u1;  // a pixel span of the row holding all the puff covers, and a pixel more
@@ -398,6 +516,7 @@ struct Renderer {
                                static_cast<int>(std::ceil(view.disc[i].first.x() + r)) + 1});
       }
       if (row_puffs.empty()) continue;
+      float* row = img.ptr<float>(v);
       for (int u = roi.x; u < roi.x + roi.width; ++u) {
         double tau = 0;
         for (const Span& p : row_puffs)
@@ -406,7 +525,10 @@ struct Renderer {
                              t_s);
         if (tau <= 0) continue;
         const double alpha = 1 - std::exp(-tau);
-        img(v, u) = static_cast<float>((1 - alpha) * img(v, u) + alpha * shade);
+        for (int ch = 0; ch < nc; ++ch) {
+          float& px = row[u * nc + ch];
+          px = static_cast<float>((1 - alpha) * px + alpha * shade(ch));
+        }
       }
     }
   }
@@ -530,8 +652,7 @@ double PitchDeg(const Eigen::Matrix3d& R_WS) {
   return std::atan2(x_es.z(), x_es.x()) * 180.0 / kPi;
 }
 
-RenderOptions CleanRenderOptions() {
-  RenderOptions o;
+RenderOptions CleanRenderOptions(RenderOptions o) {
   o.motion_blur = false;
   o.read_noise_dn = 0;
   o.shot_noise_gain = 0;
@@ -542,12 +663,41 @@ RenderOptions CleanRenderOptions() {
   return o;
 }
 
+RenderOptions RangeRenderOptions() {
+  RenderOptions o;
+  o.style = FilmStyle::kRange;
+  o.camera.p_WK = {3.0, 62.0, -0.8};  // 1.8 m above the runway
+  o.camera.p_W_look = {0.5, 0.0, 15.0};
+  o.camera.focal_px = 2000;
+  o.camera.principal_offset_px = {-5.0, 4.0};
+  o.camera.dist = {-0.04, 0.016, 0, 0};  // k1, k2 (case.yaml takes at least 4)
+  o.jpeg_quality = 85;
+  o.optics_blur_px = 0.55;
+  return o;
+}
+
 cases::Case DefaultCase(const cases::FlightCondition& flight, const RenderOptions& opt) {
   cases::Case c;
-  c.id = fmt::format("synthetic-seed{}", opt.seed);
-  c.film_file = "film.mkv";
   c.fps = opt.fps;
   c.flight = flight;
+  if (opt.style == FilmStyle::kRange) {
+    c.id = fmt::format("synthetic-range-seed{}", opt.seed);
+    c.film_file = "film.avi";
+    // Plates on posts and masts on both sides of the run, none in line, at
+    // heights from the ground to the top of the climb; none where the seat
+    // flies (x from -5.5 to 1.6 m).
+    auto mm = [](double v) { return std::round(v * 1000) / 1000; };
+    const double g = -flight.altitude_m;
+    const double place[6][2] = {{-8.3, mm(g + 1.7)}, {-6.9, 12.4}, {-10.2, 23.6},
+                                {4.6, mm(g + 4.7)},  {9.8, 9.1},   {6.2, 27.8}};
+    for (int k = 0; k < 6; ++k)
+      c.survey.push_back(
+          {fmt::format("P{}", k + 1), place[k][0], place[k][1], 0.35, std::nullopt, std::nullopt});
+    c.targets = SeatTargetsRange();
+    return c;
+  }
+  c.id = fmt::format("synthetic-seed{}", opt.seed);
+  c.film_file = "film.mkv";
   // Poles on both sides of the run, targets from near the ground up to the
   // top of the climb, all in the plane y = 0.
   const double ground_z = -flight.altitude_m;
@@ -756,19 +906,35 @@ std::vector<SeatPose> ExposurePoses(const std::function<SeatPose(double t_s)>& p
 // next: a full frame allocated afresh each time costs more in page faults
 // than the drawing into it.
 struct FrameBuffers {
-  cv::Mat1f img, shaken;
-  cv::Mat1b out;
+  cv::Mat img, shaken;  // CV_32F, the style's channels
+  cv::Mat1f mosaic;     // kRange: the sensor's Bayer samples
+  cv::Mat1b raw;
+  cv::Mat out;  // 8-bit, grey or BGR
   std::vector<uchar> jpeg;
 };
 
+// A colour sensor's samples: an RGGB Bayer mosaic of the BGR image.
+void BayerMosaic(const cv::Mat& bgr, cv::Mat1f* mosaic) {
+  mosaic->create(bgr.rows, bgr.cols);
+  for (int v = 0; v < bgr.rows; ++v) {
+    const float* in = bgr.ptr<float>(v);
+    float* o = mosaic->ptr<float>(v);
+    for (int u = 0; u < bgr.cols; ++u) {
+      const int ch = v % 2 == 0 ? (u % 2 == 0 ? 2 : 1) : (u % 2 == 0 ? 1 : 0);  // R G / G B
+      o[u] = in[3 * u + ch];
+    }
+  }
+}
+
 // One exposure as the sensor records it: seat (with the lens's blur),
-// smoke, flash, shake, noise and compression, into buf->out. *flash: the
-// flash over it.
-const cv::Mat1b& ExposeFrame(const RenderOptions& opt, Renderer& r, const std::vector<SeatPose>& poses,
-                             double t_mid, const Eigen::Vector2d& shake, SensorNoise& noise,
-                             std::mt19937& rng, double* flash, FrameBuffers* buf) {
+// smoke, flash, shake, noise (kRange: on a Bayer mosaic, then demosaiced)
+// and compression (kRange: MJPG's, in the recorder), into buf->out. *flash:
+// the flash over it.
+const cv::Mat& ExposeFrame(const RenderOptions& opt, Renderer& r, const std::vector<SeatPose>& poses,
+                           double t_mid, const Eigen::Vector2d& shake, SensorNoise& noise, std::mt19937& rng,
+                           double* flash, FrameBuffers* buf) {
   const double dt = 1.0 / opt.fps;
-  cv::Mat1f& img = buf->img;
+  cv::Mat& img = buf->img;
   r.background.copyTo(img);
   // Only the seat's region changes; the background already has the PSF.
   const cv::Rect drawn = r.DrawSeat(img, poses);
@@ -776,7 +942,7 @@ const cv::Mat1b& ExposeFrame(const RenderOptions& opt, Renderer& r, const std::v
     const int m = static_cast<int>(std::ceil(3 * opt.optics_blur_px)) + 1;
     const cv::Rect roi = cv::Rect(drawn.x - m, drawn.y - m, drawn.width + 2 * m, drawn.height + 2 * m) &
                          cv::Rect(0, 0, img.cols, img.rows);
-    cv::Mat1f diff = img(roi) - r.background(roi);
+    cv::Mat diff = img(roi) - r.background(roi);
     cv::GaussianBlur(diff, diff, cv::Size(0, 0), opt.optics_blur_px);
     cv::add(r.background(roi), diff, img(roi));
   }
@@ -784,18 +950,28 @@ const cv::Mat1b& ExposeFrame(const RenderOptions& opt, Renderer& r, const std::v
   *flash = r.FlashOver(t_mid - exp_half, t_mid + exp_half);
   r.DrawSmoke(img, t_mid, *flash);
   if (*flash > 1e-4) img.convertTo(img, -1, 1 + 0.6 * *flash, 255.0 * *flash);
-  const cv::Mat1f* sensed = &img;
+  const cv::Mat* sensed = &img;
   if (opt.shake_px > 0) {
     cv::sepFilter2D(img, buf->shaken, CV_32F, ShiftKernel(shake.x()), ShiftKernel(shake.y()),
                     cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
     sensed = &buf->shaken;
   }
-  if (opt.read_noise_dn > 0 || opt.shot_noise_gain > 0) {
-    noise.AddTo(*sensed, buf->out, rng);
-  } else {
-    sensed->convertTo(buf->out, CV_8U);
+  if (r.look.channels == 3) {
+    BayerMosaic(*sensed, &buf->mosaic);
+    if (opt.read_noise_dn > 0 || opt.shot_noise_gain > 0)
+      noise.AddTo(buf->mosaic, buf->raw, rng);
+    else
+      buf->mosaic.convertTo(buf->raw, CV_8U);
+    cv::cvtColor(buf->raw, buf->out, cv::COLOR_BayerBG2BGR);  // OpenCV's name for RGGB
+    return buf->out;
   }
-  if (opt.jpeg_quality > 0) {
+  if (opt.read_noise_dn > 0 || opt.shot_noise_gain > 0) {
+    noise.AddTo(*sensed, buf->raw, rng);
+  } else {
+    sensed->convertTo(buf->raw, CV_8U);
+  }
+  buf->out = buf->raw;
+  if (opt.jpeg_quality > 0) {  // the grey style's FFV1 is lossless: the compression is done here
     cv::imencode(".jpg", buf->out, buf->jpeg, {cv::IMWRITE_JPEG_QUALITY, opt.jpeg_quality});
     cv::imdecode(buf->jpeg, cv::IMREAD_GRAYSCALE, &buf->out);
   }
@@ -836,6 +1012,7 @@ nlohmann::json FilmJson(const RenderOptions& opt, const std::vector<FilmEvent>& 
                         const PinholeCamera& cam, int frames, int n_exposures,
                         const nlohmann::json& duplicated, const nlohmann::json& dropped) {
   nlohmann::json film;
+  if (opt.style == FilmStyle::kRange) film["style"] = "range";  // absent: the default style
   film["seed"] = opt.seed;
   film["fps"] = opt.fps;
   film["frames"] = frames;
@@ -874,19 +1051,40 @@ nlohmann::json FilmJson(const RenderOptions& opt, const std::vector<FilmEvent>& 
   return film;
 }
 
-// The recorder: frames go to an FFV1 encoder on a thread of its own in the
+// The film's encoding: grey FFV1 (kDefault), or colour MJPG at the JPEG
+// quality (kRange; FFV1 without compression).
+struct FilmCodec {
+  int api = cv::CAP_FFMPEG;
+  int fourcc = cv::VideoWriter::fourcc('F', 'F', 'V', '1');
+  bool colour = false;
+  int quality = 0;  // MJPG's; 0: none set
+};
+FilmCodec CodecOf(const RenderOptions& opt) {
+  FilmCodec codec;
+  if (opt.style == FilmStyle::kDefault) return codec;
+  codec.colour = true;
+  if (opt.jpeg_quality > 0) {
+    codec.api = cv::CAP_OPENCV_MJPEG;
+    codec.fourcc = cv::VideoWriter::fourcc('M', 'J', 'P', 'G');
+    codec.quality = opt.jpeg_quality;
+  }
+  return codec;
+}
+
+// The recorder: frames go to the encoder on a thread of its own in the
 // order written; the film takes its name only once complete.
 class FilmRecorder {
  public:
-  FilmRecorder(const std::filesystem::path& path, const RenderOptions& opt)
+  FilmRecorder(const std::filesystem::path& path, const RenderOptions& opt, const FilmCodec& codec)
       : path_(path),
         tmp_(path.parent_path() / ("tmp-" + path.filename().string())),
-        writer_(tmp_.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('F', 'F', 'V', '1'), opt.fps,
-                cv::Size(opt.width_px, opt.height_px), false) {
+        writer_(tmp_.string(), codec.api, codec.fourcc, opt.fps, cv::Size(opt.width_px, opt.height_px),
+                codec.colour) {
     if (!writer_.isOpened()) throw std::runtime_error("cannot write film " + tmp_.string());
+    if (codec.quality > 0) writer_.set(cv::VIDEOWRITER_PROP_QUALITY, codec.quality);
     encoder_.emplace(&writer_, 8);
   }
-  void Write(const cv::Mat1b& frame) { encoder_->Write(frame); }
+  void Write(const cv::Mat& frame) { encoder_->Write(frame); }
   void Finish() {
     encoder_->Finish();
     writer_.release();
@@ -1040,7 +1238,7 @@ void RenderFilm(const cases::Case& c_in, const std::function<SeatPose(double t_s
   std::filesystem::create_directories(truth_dir);
   cases::Case c = c_in;
   c.fps = opt.fps;
-  if (c.film_file.empty()) c.film_file = "film.mkv";
+  if (c.film_file.empty()) c.film_file = opt.style == FilmStyle::kDefault ? "film.mkv" : "film.avi";
 
   Renderer r(c, opt, opt.seed);
   r.events = events;
@@ -1049,7 +1247,7 @@ void RenderFilm(const cases::Case& c_in, const std::function<SeatPose(double t_s
   r.EmitSmoke(pose_at, rnd.rng);
   DeclareCase(opt, r.cam, rnd, &c);
 
-  FilmRecorder film(case_dir / c.film_file, opt);
+  FilmRecorder film(case_dir / c.film_file, opt, CodecOf(opt));
   FrameTruth truth;
   FilmExposures(opt, r, c, pose_at, rnd, &film, &truth);
   film.Finish();

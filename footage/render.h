@@ -50,7 +50,17 @@ struct CameraPlacement {
   std::vector<double> dist;                        // k1 k2 p1 p2 k3; empty: an ideal lens
 };
 
+// How the range and its film look. kDefault: the project's own range (grey
+// FFV1 in film.mkv, four 0.10 m targets on a dark seat, eight survey targets
+// on two poles, f ~ 1060 px from 30 m, an ideal lens). kRange: another
+// range's footage (colour from a Bayer sensor, MJPG in film.avi, the spec's
+// two 0.17 m targets on a light grey seat, six survey targets on cream
+// plates on posts placed irregularly, f = 2000 px from ~64 m with k1/k2
+// distortion, a blue sky over a runway and grass).
+enum class FilmStyle { kDefault, kRange };
+
 struct RenderOptions {
+  FilmStyle style = FilmStyle::kDefault;
   unsigned seed = 1;
   int width_px = 1024;  // portrait: a 30 m climb stays in view
   int height_px = 1280;
@@ -62,7 +72,7 @@ struct RenderOptions {
   double optics_blur_px = 0.6;    // Gaussian sigma of the lens PSF
   double read_noise_dn = 1.5;     // sensor noise, 8-bit digital numbers
   double shot_noise_gain = 0.04;  // variance per DN of signal
-  int jpeg_quality = 88;          // lossy compression of each frame; 0: none
+  int jpeg_quality = 88;          // lossy compression of each frame (kRange: MJPG's); 0: none
   double shake_px = 0.3;          // RMS image shake; 0: none
   double shake_corr_frames = 20;  // correlation time of the shake
   double duplicate_rate = 0.004;  // per frame after ignition
@@ -74,13 +84,20 @@ struct RenderOptions {
   CameraPlacement camera;
 };
 
-// A clean film: no blur, noise, compression, shake or frame faults.
-RenderOptions CleanRenderOptions();
+// `base` as a clean film: no blur, noise, compression, shake or frame faults.
+RenderOptions CleanRenderOptions(RenderOptions base = {});
 
-// A case for a flight filmed with `opt`: film.mkv, survey targets on poles
-// in the plane y = 0 around the run, four quadrant targets on the seat's
-// left side (y_es = 0.30 m). Image guesses of the survey are filled in by
-// RenderFilm.
+// The kRange style's film: its camera (p_WK (3, 62, -0.8) m, f = 2000 px,
+// k1 = -0.04, k2 = 0.016), MJPG quality 85, optics blur 0.55 px; the rest
+// as RenderOptions{}.
+RenderOptions RangeRenderOptions();
+
+// A case for a flight filmed with `opt`. kDefault: film.mkv, eight survey
+// targets on two poles in the plane y = 0 around the run, four quadrant
+// targets of 0.10 m on the seat's left side (y_es = 0.30 m). kRange:
+// film.avi, six survey targets placed irregularly around the run, the
+// spec's two targets of 0.17 m, head and base, at y_es = 0.31 m. Image
+// guesses of the survey are filled in by RenderFilm.
 cases::Case DefaultCase(const cases::FlightCondition& flight, const RenderOptions& opt);
 
 // The K-36DM sequence: catapult at t = 0, rocket at 0.2 s, headrest
@@ -92,8 +109,8 @@ std::vector<FilmEvent> DefaultEvents();
 // At rest (C0, theta = 16 deg) before t = 0.
 SeatPose AnalyticZeroZeroPose(double t_s);
 
-// Renders the film and writes `case_dir` (case.yaml, film.mkv (FFV1),
-// timestamps.csv if asked) and `truth_dir` (trajectory.csv, targets.csv,
+// Renders the film and writes `case_dir` (case.yaml, the film (kDefault:
+// grey FFV1; kRange: colour MJPG), timestamps.csv if asked) and `truth_dir` (trajectory.csv, targets.csv,
 // film.json). `c` gives the survey and seat targets and the flight; its
 // film and camera blocks are filled in from `opt`. Throws InputError when
 // `opt` is out of range, std::runtime_error if the film cannot be written.
