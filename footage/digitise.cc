@@ -839,9 +839,12 @@ struct RigidFit {
   bool ok = false;
 };
 
+// `noise_scale`: per used target, its noise against its size's level (see
+// Tracker::FitDroppingOutliers); empty: 1 for all. The levels themselves
+// come from the residuals unscaled.
 RigidFit FitSeat(const Calibration& cal, const std::vector<cases::SeatTarget>& targets,
                  const std::vector<int>& used, const std::vector<Eigen::Vector2d>& ideal_px,
-                 const Eigen::Vector3d& start) {
+                 const Eigen::Vector3d& start, const std::vector<double>& noise_scale = {}) {
   RigidFit fit;
   fit.state = start;
   const int n = static_cast<int>(used.size());
@@ -883,7 +886,8 @@ RigidFit FitSeat(const Calibration& cal, const std::vector<cases::SeatTarget>& t
   fit.cov_group.assign(groups.n, Eigen::Matrix3d::Zero());
   for (int k = 0; k < n; ++k) {
     const Eigen::Matrix<double, 3, 2> G = fit.cov_unit * J.middleRows<2>(2 * k).transpose();
-    fit.cov_group[groups.of_target[used[k]]] += G * G.transpose();
+    const double scale = noise_scale.empty() ? 1.0 : noise_scale[k];
+    fit.cov_group[groups.of_target[used[k]]] += scale * scale * G * G.transpose();
   }
   return fit;
 }
@@ -1575,7 +1579,15 @@ class Tracker {
       const std::vector<cv::Point2f> und = Undistort(cal_, det->seen);
       ideal->clear();
       for (const auto& p : und) ideal->emplace_back(p.x, p.y);
-      const RigidFit fit = FitSeat(cal_, c_.targets, det->used, *ideal, start);
+      // A target dimmed by smoke to contrast c (of its own at rest) counts in
+      // the pose's covariance with its size's level over c: its centre is
+      // that much noisier, and the smoke's uneven veil moves it by a bias
+      // that its residual cannot show when two targets fix the pose (on the
+      // range style's 0.3 s film up to 0.16 px across the line between them
+      // under the catapult's smoke: docs/accuracy/digitise.md).
+      std::vector<double> scale;
+      for (int j : det->used) scale.push_back(1 / std::clamp(fr->targets[j].contrast, 0.3, 1.0));
+      const RigidFit fit = FitSeat(cal_, c_.targets, det->used, *ideal, start, scale);
       if (!fit.ok || det->used.size() < 3) return fit;
       const auto worst = std::max_element(fit.residual_px.begin(), fit.residual_px.end());
       if (*worst < opt_.outlier_sigma * sigma_px_run_) return fit;

@@ -1,5 +1,6 @@
 #include "footage/digitise.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -12,9 +13,11 @@
 #include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <sstream>
 
 #include "common/input_error.h"
+#include "footage/camera_model.h"
 #include "footage/film_reader.h"
 #include "footage/render.h"
 #include "footage/survey_finder.h"
@@ -611,6 +614,129 @@ TEST(DigitiseNoIntrinsics, FocalLengthFromTheSurvey) {
   const Rendered r = RenderAndDigitise("nointrinsics", opt);
   EXPECT_TRUE(r.result.qa.focal_estimated);
   EXPECT_NEAR(r.result.qa.focal_px, opt.camera.focal_px, 0.05 * opt.camera.focal_px);
+}
+
+// Tracks of a seat with two target sizes (two of 0.17 m, two of 0.08 m, as
+// the oracle's range-c seat) from a camera 64 m off (f = 2000 px), made
+// from the true pixels with a known noise per size: 400 frames of the
+// analytic 0-0 flight, the survey at its true pixels in case.yaml.
+struct SizedTracks {
+  cases::Case c;
+  std::vector<TrackPoint> tracks;
+  std::map<int, Eigen::Vector3d> truth;  // frame -> x, z, theta
+};
+SizedTracks TracksOfTwoSizes(double large_noise_px, double small_noise_px, double small_radius_m) {
+  SizedTracks s;
+  PinholeCamera cam;
+  cam.fx = cam.fy = 2000;
+  cam.cx = 511.5;
+  cam.cy = 639.5;
+  cam.p_WK = {3.0, 64.0, -0.8};
+  cam.R_KW = LookAt(cam.p_WK, {0.5, 0.0, 14.0});
+  cases::Case& c = s.c;
+  c.id = "two-sizes";
+  c.film_file = "film.avi";  // not in the folder: the survey's pixels are taken as measured
+  c.dir = std::filesystem::temp_directory_path() / ("ejectid_two_sizes_" + std::to_string(getpid()));
+  c.fps = 500;
+  c.ignition_frame = 10;
+  c.flight.altitude_m = 2.6;
+  cases::CameraIntrinsics k;
+  k.fx = cam.fx;
+  k.fy = cam.fy;
+  k.cx = cam.cx;
+  k.cy = cam.cy;
+  c.camera = k;
+  const double place[6][2] = {{-8.3, -0.9}, {-6.9, 12.4}, {-10.2, 23.6}, {4.6, 2.1}, {9.8, 9.1}, {6.2, 27.8}};
+  for (int i = 0; i < 6; ++i) {
+    const Eigen::Vector2d px = cam.Project({place[i][0], 0, place[i][1]});
+    c.survey.push_back({fmt::format("P{}", i + 1), place[i][0], place[i][1], 0.35, px.x(), px.y()});
+  }
+  c.targets = {{"head", 0.08, 0.31, 0.95, 0.17},
+               {"base", 0.35, 0.31, 0.10, 0.17},
+               {"side_hi", 0.10, 0.31, 0.58, small_radius_m},
+               {"side_lo", -0.06, 0.31, 0.20, small_radius_m}};
+  std::mt19937 rng(5);
+  std::normal_distribution<double> unit(0, 1);
+  for (int f = 0; f < 400; ++f) {
+    const SeatPose p = AnalyticZeroZeroPose((f - *c.ignition_frame) / c.fps);
+    s.truth[f] = {p.p_WC.x(), p.p_WC.z(), PitchDeg(p.R_WS)};
+    for (const cases::SeatTarget& t : c.targets) {
+      const Eigen::Vector2d px = cam.Project(p.p_WC + p.R_WS * Eigen::Vector3d(t.x_es_m, t.y_es_m, t.z_es_m));
+      const double sd = t.radius_m > 0.12 ? large_noise_px : small_noise_px;
+      TrackPoint tp;
+      tp.frame = f;
+      tp.target = t.name;
+      tp.u_px = px.x() + sd * unit(rng);
+      tp.v_px = px.y() + sd * unit(rng);
+      s.tracks.push_back(tp);
+    }
+  }
+  return s;
+}
+
+// The sd of (measured - truth) / sigma per channel (about its mean).
+Eigen::Vector3d NormalisedSd(const SizedTracks& s, const digitised::Record& r) {
+  std::vector<Eigen::Vector3d> z;
+  for (const digitised::Sample& smp : r.samples) {
+    const Eigen::Vector3d& t = s.truth.at(std::stoi(smp.extra.at("frame")));
+    z.emplace_back((smp.x_m - t.x()) / smp.sigma_x_m, (smp.z_m - t.y()) / smp.sigma_z_m,
+                   (smp.theta_deg - t.z()) / smp.sigma_theta_deg);
+  }
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero(), ss = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& v : z) mean += v / static_cast<double>(z.size());
+  for (const Eigen::Vector3d& v : z) ss += (v - mean).cwiseAbs2();
+  return (ss / static_cast<double>(z.size() - 1)).cwiseSqrt();
+}
+
+// Targets of two sizes with different noise: each size's level comes out
+// near its own noise (qa.size_noise, docs/accuracy/digitise.md "Sigma"),
+// and the sigmas built from them are honest; one level pooled over all
+// four targets would overstate the large targets', which fix most of the
+// pose.
+TEST(DigitiseSizeNoise, EachTargetSizeGetsItsOwnLevel) {
+  const SizedTracks s = TracksOfTwoSizes(0.05, 0.15, 0.08);
+  const DigitiseResult r = DigitiseTracks(s.c, s.tracks, "tracks.csv", DigitiseOptions{});
+  ASSERT_GT(r.record.samples.size(), 390u) << r.qa.Summary();
+  ASSERT_EQ(r.qa.size_noise.size(), 2u) << r.qa.Summary();
+  // Numbered from the smallest radius up.
+  EXPECT_DOUBLE_EQ(r.qa.size_noise[0].radius_m, 0.08);
+  EXPECT_EQ(r.qa.size_noise[0].targets, (std::vector<std::string>{"side_hi", "side_lo"}));
+  EXPECT_NEAR(r.qa.size_noise[0].noise_px, 0.15, 0.15 * 0.1);
+  EXPECT_NEAR(r.qa.size_noise[1].noise_px, 0.05, 0.05 * 0.15);
+  const Eigen::Vector3d sd = NormalisedSd(s, r.record);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(sd[k], 1.0, 0.15) << "channel " << k << ": " << sd.transpose();
+  // The pooled level lies between the two and is no size's own.
+  EXPECT_GT(r.qa.sigma_px, 0.07);
+  EXPECT_LT(r.qa.sigma_px, 0.14);
+  std::cout << "levels " << r.qa.size_noise[0].noise_px << " px (0.08 m), " << r.qa.size_noise[1].noise_px
+            << " px (0.17 m), pooled " << r.qa.sigma_px << " px; normalised sd " << sd.transpose() << "\n";
+}
+
+// One noise for all targets: the levels per size agree with the pooled
+// one, and so do the sigmas, which are then those of the same tracks with
+// all four targets one size (one level, pooled).
+TEST(DigitiseSizeNoise, OneNoiseForAllSizesGivesThePooledSigmas) {
+  const SizedTracks two = TracksOfTwoSizes(0.1, 0.1, 0.08);
+  const SizedTracks one = TracksOfTwoSizes(0.1, 0.1, 0.17);
+  const DigitiseResult r2 = DigitiseTracks(two.c, two.tracks, "tracks.csv", DigitiseOptions{});
+  const DigitiseResult r1 = DigitiseTracks(one.c, one.tracks, "tracks.csv", DigitiseOptions{});
+  ASSERT_EQ(r1.qa.size_noise.size(), 1u);
+  ASSERT_EQ(r2.qa.size_noise.size(), 2u);
+  EXPECT_NEAR(r1.qa.size_noise[0].noise_px, 0.1, 0.01);
+  EXPECT_NEAR(r1.qa.sigma_px, 0.1, 0.01);
+  for (const SizeNoiseQa& q : r2.qa.size_noise) EXPECT_NEAR(q.noise_px, r1.qa.sigma_px, 0.1 * r1.qa.sigma_px);
+  ASSERT_EQ(r1.record.samples.size(), r2.record.samples.size());
+  // The same pixels: the poses are equal, the sigmas within the levels' sampling.
+  for (size_t i = 0; i < r1.record.samples.size(); ++i) {
+    const digitised::Sample &a = r1.record.samples[i], &b = r2.record.samples[i];
+    ASSERT_EQ(a.extra.at("frame"), b.extra.at("frame"));
+    EXPECT_NEAR(b.x_m, a.x_m, 1e-9);
+    EXPECT_NEAR(b.sigma_x_m / a.sigma_x_m, 1.0, 0.15) << "frame " << a.extra.at("frame");
+    EXPECT_NEAR(b.sigma_z_m / a.sigma_z_m, 1.0, 0.15) << "frame " << a.extra.at("frame");
+    EXPECT_NEAR(b.sigma_theta_deg / a.sigma_theta_deg, 1.0, 0.15) << "frame " << a.extra.at("frame");
+  }
+  const Eigen::Vector3d sd = NormalisedSd(one, r1.record);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(sd[k], 1.0, 0.15) << "channel " << k << ": " << sd.transpose();
 }
 
 }  // namespace

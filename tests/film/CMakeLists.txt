@@ -12,3 +12,12 @@ ejectid_test(concealed_film_test concealed_film_test.cc LIBS nlohmann_json::nloh
 # (tests/oracle/film), scored against its truth with the range-b aims
 # (slow: ~25 s of rendering in Python, then digitise).
 ejectid_test(oracle_film_test oracle_film_test.cc LABELS slow)
+# The digitiser on the renderer's range style (render --style range: another
+# range's film), 0.3 s rendered, digitised and scored against the render's
+# truth with the aims of issue 23 (slow: ~13 s).
+ejectid_test(range_film_test range_film_test.cc
+  LIBS ejectid_case ejectid_digitised nlohmann_json::nlohmann_json fmt::fmt LABELS slow)
+# score_film RENDER_DIR DIGITISED.csv: the same score of any render's record.
+add_executable(score_film score_film.cc)
+target_include_directories(score_film PRIVATE ${CMAKE_SOURCE_DIR})
+target_link_libraries(score_film PRIVATE ejectid_case ejectid_digitised nlohmann_json::nlohmann_json fmt::fmt)
