@@ -364,7 +364,7 @@ void RegisterRender(CLI::App& app) {
          "--style", args->style,
          "how the range and its film look: default (grey FFV1, four 0.1 m targets on a dark seat, "
          "survey on two poles) or range (colour MJPG, the spec's two 0.17 m targets on a light seat, "
-         "survey plates placed irregularly, a long lens with k1/k2 from ~64 m)")
+         "survey plates placed irregularly, a 2000 px lens with k1/k2 from 62 m or more)")
       ->check(CLI::IsMember({"default", "range"}))
       ->capture_default_str();
   sub->add_flag("--clean", args->clean, "no blur, noise, compression, shake or frame faults");

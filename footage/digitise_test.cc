@@ -634,22 +634,23 @@ SizedTracks TracksOfTwoSizes(double large_noise_px, double small_noise_px, doubl
   cam.p_WK = {3.0, 64.0, -0.8};
   cam.R_KW = LookAt(cam.p_WK, {0.5, 0.0, 14.0});
   cases::Case& c = s.c;
+  cases::FlightCondition flight;
+  flight.altitude_m = 2.6;
+  c = DefaultCase(flight, RangeRenderOptions());  // its survey: six targets placed irregularly
   c.id = "two-sizes";
-  c.film_file = "film.avi";  // not in the folder: the survey's pixels are taken as measured
+  // The film is not in the folder: the survey's pixels are taken as measured.
   c.dir = std::filesystem::temp_directory_path() / ("ejectid_two_sizes_" + std::to_string(getpid()));
-  c.fps = 500;
   c.ignition_frame = 10;
-  c.flight.altitude_m = 2.6;
   cases::CameraIntrinsics k;
   k.fx = cam.fx;
   k.fy = cam.fy;
   k.cx = cam.cx;
   k.cy = cam.cy;
   c.camera = k;
-  const double place[6][2] = {{-8.3, -0.9}, {-6.9, 12.4}, {-10.2, 23.6}, {4.6, 2.1}, {9.8, 9.1}, {6.2, 27.8}};
-  for (int i = 0; i < 6; ++i) {
-    const Eigen::Vector2d px = cam.Project({place[i][0], 0, place[i][1]});
-    c.survey.push_back({fmt::format("P{}", i + 1), place[i][0], place[i][1], 0.35, px.x(), px.y()});
+  for (cases::SurveyTarget& t : c.survey) {
+    const Eigen::Vector2d px = cam.Project({t.x_m, 0, t.z_m});
+    t.u_px = px.x();
+    t.v_px = px.y();
   }
   c.targets = {{"head", 0.08, 0.31, 0.95, 0.17},
                {"base", 0.35, 0.31, 0.10, 0.17},

@@ -52,10 +52,10 @@ struct CameraPlacement {
 
 // How the range and its film look. kDefault: the project's own range (grey
 // FFV1 in film.mkv, four 0.10 m targets on a dark seat, eight survey targets
-// on two poles, f ~ 1060 px from 30 m, an ideal lens). kRange: another
+// on two poles, f <= 1060 px from 30 m, an ideal lens). kRange: another
 // range's footage (colour from a Bayer sensor, MJPG in film.avi, the spec's
 // two 0.17 m targets on a light grey seat, six survey targets on cream
-// plates on posts placed irregularly, f = 2000 px from ~64 m with k1/k2
+// plates on posts placed irregularly, f = 2000 px from 62 m or more with k1/k2
 // distortion, a blue sky over a runway and grass).
 enum class FilmStyle { kDefault, kRange };
 

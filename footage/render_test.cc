@@ -6,9 +6,11 @@
 #include <Eigen/LU>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include <sstream>
 
+#include "case/case_file.h"
 #include "common/input_error.h"
 
 namespace ejectid::footage {
@@ -117,6 +119,63 @@ TEST(Render, RadialDistortionAloneIsALens) {
   cv::Mat ia, ib;
   ASSERT_TRUE(fa.read(ia) && fb.read(ib));
   EXPECT_EQ(cv::norm(ia, ib, cv::NORM_INF), 0);
+}
+
+// The range style: colour MJPG in film.avi with the range's own case (the
+// spec's two 0.17 m targets at y_es 0.31 m, six survey targets, k1/k2
+// declared), and the truth's seat targets on quadrant targets in the film:
+// around each true centre, opposite quarters alike and neighbours apart.
+TEST(Render, RangeStyleIsColourMjpgWithItsOwnCase) {
+  RenderOptions opt = RangeRenderOptions();
+  opt.duration_s = 0.02;
+  opt.shake_px = 0;
+  const auto root = Render("range", opt);
+  const cases::Case c = cases::ReadCase(root / "case");
+  EXPECT_EQ(c.film_file, "film.avi");
+  ASSERT_EQ(c.targets.size(), 2u);
+  for (const cases::SeatTarget& t : c.targets) {
+    EXPECT_DOUBLE_EQ(t.radius_m, 0.17);
+    EXPECT_DOUBLE_EQ(t.y_es_m, 0.31);
+  }
+  EXPECT_EQ(c.survey.size(), 6u);
+  ASSERT_TRUE(c.camera.has_value());
+  EXPECT_EQ(c.camera->dist, (std::vector<double>{-0.04, 0.016, 0, 0}));
+  nlohmann::json film;
+  std::ifstream(root / "truth" / "film.json") >> film;
+  EXPECT_EQ(film["style"], "range");
+  cv::VideoCapture cap((root / "case" / "film.avi").string(), cv::CAP_FFMPEG);
+  ASSERT_TRUE(cap.isOpened());
+  EXPECT_EQ(static_cast<int>(cap.get(cv::CAP_PROP_FOURCC)), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'));
+  cv::Mat img;
+  ASSERT_TRUE(cap.read(img));
+  ASSERT_EQ(img.channels(), 3);
+  const cv::Scalar sky = cv::mean(img(cv::Rect(0, 0, img.cols, 100)));
+  EXPECT_GT(sky[0] - sky[2], 30) << "a blue sky (BGR) " << sky;
+  cv::Mat grey;
+  cv::cvtColor(img, grey, cv::COLOR_BGR2GRAY);
+  std::ifstream targets(root / "truth" / "targets.csv");
+  std::string line;
+  std::getline(targets, line);
+  int checked = 0;
+  while (std::getline(targets, line)) {
+    char name[64];
+    int frame = 0;
+    double u = 0, v = 0, vis = 0;
+    if (std::sscanf(line.c_str(), "%d,%63[^,],%lf,%lf,%lf", &frame, name, &u, &v, &vis) != 5 || frame != 0)
+      continue;
+    if (std::string(name) != "head" && std::string(name) != "base") continue;
+    // The quarters' middles, 2.5 px out along the diagonals (~5.5 px radius).
+    auto at = [&](double du, double dv) {
+      return static_cast<double>(
+          grey.at<uchar>(static_cast<int>(std::lround(v + dv)), static_cast<int>(std::lround(u + du))));
+    };
+    const double q1 = at(-1.8, -1.8), q2 = at(1.8, -1.8), q3 = at(1.8, 1.8), q4 = at(-1.8, 1.8);
+    EXPECT_LT(std::abs(q1 - q3), 60) << name;
+    EXPECT_LT(std::abs(q2 - q4), 60) << name;
+    EXPECT_GT(std::abs(q1 + q3 - q2 - q4) / 2, 100) << name;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 2);
 }
 
 }  // namespace

@@ -1,7 +1,7 @@
 // The digitiser on the project renderer's second style, another range's
 // footage (`ejectid render --style range`: colour MJPG, the spec's two
 // 0.17 m targets on a light grey seat, six survey targets on plates placed
-// irregularly, f = 2000 px from ~64 m with k1/k2), end to end through
+// irregularly, f = 2000 px from 62 m with k1/k2), end to end through
 // build/ejectid and scored against the render's truth with the aims of
 // issue 23 (tests/film/film_score.h).
 //
