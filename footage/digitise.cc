@@ -1579,14 +1579,19 @@ class Tracker {
       const std::vector<cv::Point2f> und = Undistort(cal_, det->seen);
       ideal->clear();
       for (const auto& p : und) ideal->emplace_back(p.x, p.y);
-      // A target dimmed by smoke to contrast c (of its own at rest) counts in
-      // the pose's covariance with its size's level over c: its centre is
-      // that much noisier, and the smoke's uneven veil moves it by a bias
-      // that its residual cannot show when two targets fix the pose (on the
-      // range style's 0.3 s film up to 0.16 px across the line between them
-      // under the catapult's smoke: docs/accuracy/digitise.md).
+      // Two targets fix the pose with one residual, along the line between
+      // them, which cannot show what smoke does across it: its uneven veil
+      // moves a dimmed target's centre (on the range style's 0.3 s film up to
+      // 0.16 px under the catapult's smoke: docs/accuracy/digitise.md). So
+      // there a target dimmed to contrast c (of its own at rest) below
+      // suspect_contrast counts in the pose's covariance with its size's
+      // level over c. With more targets the residuals show it in the levels.
       std::vector<double> scale;
-      for (int j : det->used) scale.push_back(1 / std::clamp(fr->targets[j].contrast, 0.3, 1.0));
+      if (det->used.size() == 2)
+        for (int j : det->used) {
+          const double contrast = fr->targets[j].contrast;
+          scale.push_back(contrast < opt_.suspect_contrast ? 1 / std::max(contrast, 0.3) : 1.0);
+        }
       const RigidFit fit = FitSeat(cal_, c_.targets, det->used, *ideal, start, scale);
       if (!fit.ok || det->used.size() < 3) return fit;
       const auto worst = std::max_element(fit.residual_px.begin(), fit.residual_px.end());
