@@ -6,9 +6,10 @@
 // record), at least 95 % of the frames with every seat target in view
 // measured (in view: at least half visible, truth/targets.csv's
 // visible_fraction >= 0.5, behind no more smoke or glare than that; a
-// duplicated frame, which repeats an exposure, does not count), each normalised error's sd (about its mean) within 1 +- 0.3, no
-// frame more than 1 m off. The same aims as tests/oracle/film's
-// score_digitised.py --aims range-b, on this renderer's truth layout.
+// duplicated frame, which repeats an exposure, does not count), each
+// normalised error's sd (about its mean) within 1 +- 0.3, no frame more
+// than 1 m off. The same aims as tests/oracle/film's score_digitised.py
+// --aims range-b, on this renderer's truth layout.
 
 #include <fmt/format.h>
 
