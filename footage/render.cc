@@ -7,13 +7,13 @@
 #include <cmath>
 #include <condition_variable>
 #include <deque>
+#include <exception>
 #include <fstream>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
 #include <optional>
 #include <random>
 #include <sstream>
@@ -23,6 +23,7 @@
 #include "common/input_error.h"
 #include "common/units.h"
 #include "footage/camera_model.h"
+#include "footage/film_writer.h"
 #include "footage/seat_drawing.h"
 
 namespace ejectid::footage {
@@ -614,20 +615,21 @@ SeatPose AnalyticZeroZeroPose(double t_s) {
 
 namespace {
 
-// Encodes frames on a thread of its own while the next ones are drawn
-// (FFV1 of noisy frames is about 40 % of a render). Frames are written in
-// the order given; at most `capacity` wait.
+// Encodes frames on a thread of its own while the next ones are drawn.
+// Frames are written in the order given; at most `capacity` wait. An
+// encoder's error is rethrown by the next Write() or by Finish().
 class FrameWriterThread {
  public:
-  FrameWriterThread(cv::VideoWriter* writer, std::size_t capacity)
+  FrameWriterThread(LosslessFilmWriter* writer, std::size_t capacity)
       : writer_(writer), capacity_(capacity), thread_([this] { Loop(); }) {}
-  ~FrameWriterThread() { Finish(); }
+  ~FrameWriterThread() { Stop(); }
   // Copies `frame` into a buffer the encoder has finished with.
   void Write(const cv::Mat& frame) {
     cv::Mat copy;
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      room_.wait(lock, [this] { return queue_.size() < capacity_; });
+      room_.wait(lock, [this] { return queue_.size() < capacity_ || error_; });
+      if (error_) std::rethrow_exception(error_);
       if (!spare_.empty()) {
         copy = std::move(spare_.back());
         spare_.pop_back();
@@ -642,6 +644,12 @@ class FrameWriterThread {
   }
   // Waits until every frame is written.
   void Finish() {
+    Stop();
+    if (error_) std::rethrow_exception(error_);
+  }
+
+ private:
+  void Stop() {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       if (done_) return;
@@ -650,30 +658,36 @@ class FrameWriterThread {
     ready_.notify_one();
     thread_.join();
   }
-
- private:
   void Loop() {
     while (true) {
       cv::Mat frame;
       {
         std::unique_lock<std::mutex> lock(mutex_);
         ready_.wait(lock, [this] { return done_ || !queue_.empty(); });
-        if (queue_.empty()) return;
+        if (queue_.empty() || error_) return;
         frame = std::move(queue_.front());
         queue_.pop_front();
       }
       room_.notify_one();
-      writer_->write(frame);
+      try {
+        writer_->Write(frame);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        error_ = std::current_exception();
+        room_.notify_all();
+        return;
+      }
       std::lock_guard<std::mutex> lock(mutex_);
       spare_.push_back(std::move(frame));
     }
   }
-  cv::VideoWriter* writer_;
+  LosslessFilmWriter* writer_;
   std::size_t capacity_;
   std::mutex mutex_;
   std::condition_variable ready_, room_;
   std::deque<cv::Mat> queue_;
   std::vector<cv::Mat> spare_;  // written frames' buffers, for the next ones
+  std::exception_ptr error_;
   bool done_ = false;
   std::thread thread_;
 };
@@ -874,28 +888,27 @@ nlohmann::json FilmJson(const RenderOptions& opt, const std::vector<FilmEvent>& 
   return film;
 }
 
-// The recorder: frames go to an FFV1 encoder on a thread of its own in the
-// order written; the film takes its name only once complete.
+// The recorder: frames go to a lossless encoder (film_writer.h) on a
+// thread of its own in the order written; the film takes its name only
+// once complete.
 class FilmRecorder {
  public:
   FilmRecorder(const std::filesystem::path& path, const RenderOptions& opt)
       : path_(path),
         tmp_(path.parent_path() / ("tmp-" + path.filename().string())),
-        writer_(tmp_.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('F', 'F', 'V', '1'), opt.fps,
-                cv::Size(opt.width_px, opt.height_px), false) {
-    if (!writer_.isOpened()) throw std::runtime_error("cannot write film " + tmp_.string());
+        writer_(tmp_, opt.fps, cv::Size(opt.width_px, opt.height_px)) {
     encoder_.emplace(&writer_, 8);
   }
   void Write(const cv::Mat1b& frame) { encoder_->Write(frame); }
   void Finish() {
     encoder_->Finish();
-    writer_.release();
+    writer_.Close();
     std::filesystem::rename(tmp_, path_);
   }
 
  private:
   std::filesystem::path path_, tmp_;
-  cv::VideoWriter writer_;
+  LosslessFilmWriter writer_;
   std::optional<FrameWriterThread> encoder_;  // after writer_: stops before it closes
 };
 

@@ -10,6 +10,7 @@ packages=(
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libopencv-dev ffmpeg gnuplot-nox
+  libavcodec-dev libavformat-dev libavutil-dev pkgconf  # the film writer (footage/film_writer.cc)
   libssl-dev                # SHA-256 of the inputs, for the report's traceability
   clang libclang-rt-14-dev  # fuzzing (libFuzzer) and the sanitizer build
   chromium                  # headless screenshot of the HTML report in a test
