@@ -1854,7 +1854,7 @@ DigitiseResult Digitise(const cases::Case& c, const DigitiseOptions& opt, const 
   const std::string where = (c.dir / "case.yaml").string();
   if (c.targets.empty()) throw InputError(where + ": targets", "no seat targets");
   if (!(c.fps > 0)) throw InputError(where + ": film.fps", "must be > 0");
-  FilmReader film(c.dir / c.film_file);
+  FilmReader film(c.dir / c.film_file, /*read_ahead=*/4);  // decodes while a frame is tracked
   qa.frames_expected = film.AnnouncedFrames();
   std::vector<cases::FrameTimestamp> stamps;
   if (std::filesystem::exists(c.dir / "timestamps.csv"))
