@@ -17,5 +17,6 @@ if(EJECTID_BENCHMARKS)
 endif()
 ejectid_test(render_test render_test.cc LIBS ejectid_footage LABELS slow)
 ejectid_test(tracks_csv_test tracks_csv_test.cc LIBS ejectid_footage)
+ejectid_test(film_reader_test film_reader_test.cc LIBS ejectid_footage)
 # Imported tracks against the digitiser on one rendered film.
 ejectid_test(import_tracks_test import_tracks_test.cc LIBS ejectid_footage LABELS slow)

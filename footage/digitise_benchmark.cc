@@ -1,5 +1,7 @@
-// Frames digitised per second at the render's frame size, one core, and
-// the ratio to decoding the same film alone, timed in the same run:
+// Frames digitised per second at the render's frame size, OpenCV's own
+// parallel loops on one thread, and the ratio to decoding the same film
+// alone through the same reader (4 frames read ahead, as the digitiser
+// reads), timed in the same run:
 //   build/footage/digitise_benchmark --benchmark_min_time=1
 #include <benchmark/benchmark.h>
 
@@ -32,7 +34,7 @@ const cases::Case& BenchmarkCase() {
 
 double DecodeSeconds(const cases::Case& c, int* frames) {
   const auto t0 = std::chrono::steady_clock::now();
-  FilmReader film(c.dir / c.film_file);
+  FilmReader film(c.dir / c.film_file, /*read_ahead=*/4);
   cv::Mat gray;
   *frames = 0;
   while (film.Next(&gray)) ++*frames;

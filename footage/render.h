@@ -92,7 +92,7 @@ std::vector<FilmEvent> DefaultEvents();
 // At rest (C0, theta = 16 deg) before t = 0.
 SeatPose AnalyticZeroZeroPose(double t_s);
 
-// Renders the film and writes `case_dir` (case.yaml, film.mkv (FFV1),
+// Renders the film and writes `case_dir` (case.yaml, film.mkv (FFVHUFF),
 // timestamps.csv if asked) and `truth_dir` (trajectory.csv, targets.csv,
 // film.json). `c` gives the survey and seat targets and the flight; its
 // film and camera blocks are filled in from `opt`. Throws InputError when

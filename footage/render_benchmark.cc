@@ -1,5 +1,5 @@
 // The time to film one frame at the demo's frame size with everything real
-// film has (seat, smoke, flash, shake, noise, JPEG, FFV1), the scene's
+// film has (seat, smoke, flash, shake, noise, JPEG, FFVHUFF), the scene's
 // set-up left out: a film of many exposures less one of a single exposure.
 //   build/footage/render_benchmark
 // Reported time: wall per frame; cpu_ms_per_frame counts the encoder's
