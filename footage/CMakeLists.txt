@@ -1,5 +1,5 @@
 # Film rendering and digitising: the only stage that links OpenCV.
-add_library(ejectid_footage render.cc film_writer.cc film_reader.cc digitise.cc tracks_csv.cc survey_finder.cc)
+add_library(ejectid_footage render.cc film_writer.cc frame_writer_thread.cc film_reader.cc digitise.cc tracks_csv.cc survey_finder.cc)
 target_link_libraries(ejectid_footage PUBLIC ejectid_case ejectid_digitised
   ${OpenCV_LIBS} Eigen3::Eigen glog::glog fmt::fmt nlohmann_json::nlohmann_json)
 target_include_directories(ejectid_footage PUBLIC ${OpenCV_INCLUDE_DIRS})

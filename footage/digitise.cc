@@ -9,10 +9,6 @@
 #include <cctype>
 #include <climits>
 #include <cmath>
-#include <condition_variable>
-#include <deque>
-#include <exception>
-#include <mutex>
 #include <numeric>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -20,12 +16,12 @@
 #include <opencv2/videoio.hpp>
 #include <optional>
 #include <sstream>
-#include <thread>
 
 #include "common/input_error.h"
 #include "common/units.h"
 #include "footage/camera_model.h"
 #include "footage/film_reader.h"
+#include "footage/frame_writer_thread.h"
 #include "footage/seat_drawing.h"
 
 namespace ejectid::footage {
@@ -1686,8 +1682,7 @@ void WriteFirstFrame(const cv::Mat& gray, const DigitiseQa& qa, const std::files
 
 // The film with the detections drawn, and a few of its frames as PNG. The
 // frames are drawn on the caller's thread and MJPG-encoded in order on a
-// thread of its own (at most 4 wait); an encoder's error is rethrown by the
-// next Add() or by Close().
+// thread of its own (frame_writer_thread.h).
 class OverlayWriter {
  public:
   OverlayWriter(const DigitiseOptions& opt, int frames_expected, double fps)
@@ -1698,7 +1693,6 @@ class OverlayWriter {
     tmp_.replace_filename("tmp-" + opt.overlay_file.filename().string());
     if (!opt.frames_dir.empty()) std::filesystem::create_directories(opt.frames_dir);
   }
-  ~OverlayWriter() { Stop(); }
   void Add(const cv::Mat& gray, const FrameResult& fr, const Calibration& cal, const cases::Case& c) {
     if (opt_.overlay_file.empty() && opt_.frames_dir.empty()) return;
     cv::Mat canvas;
@@ -1711,68 +1705,25 @@ class OverlayWriter {
       video_.open(tmp_.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
                   std::min(fps_, 60.0), canvas.size(), true);
       if (!video_.isOpened()) throw std::runtime_error("cannot write " + opt_.overlay_file.string());
-      encoder_ = std::thread([this] { Encode(); });
+      encoder_.emplace([this](const cv::Mat& frame) { video_.write(frame); }, 4);
     }
-    std::unique_lock<std::mutex> lock(mutex_);
-    room_.wait(lock, [this] { return queue_.size() < 4 || error_; });
-    if (error_) std::rethrow_exception(error_);
-    queue_.push_back(std::move(canvas));
-    lock.unlock();
-    ready_.notify_one();
+    encoder_->Take(std::move(canvas));
   }
   // The overlay film whole, or not there.
   void Close() {
-    Stop();
-    if (error_) std::rethrow_exception(error_);
+    if (encoder_) encoder_->Finish();
     video_.release();
     if (!opt_.overlay_file.empty() && std::filesystem::exists(tmp_))
       std::filesystem::rename(tmp_, opt_.overlay_file);
   }
 
  private:
-  void Stop() {
-    if (!encoder_.joinable()) return;
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      done_ = true;
-    }
-    ready_.notify_one();
-    encoder_.join();
-  }
-  void Encode() {
-    while (true) {
-      cv::Mat canvas;
-      {
-        std::unique_lock<std::mutex> lock(mutex_);
-        ready_.wait(lock, [this] { return done_ || !queue_.empty(); });
-        if (queue_.empty()) return;
-        canvas = std::move(queue_.front());
-        queue_.pop_front();
-      }
-      room_.notify_one();
-      try {
-        video_.write(canvas);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mutex_);
-        error_ = std::current_exception();
-        queue_.clear();
-        room_.notify_all();
-        return;
-      }
-    }
-  }
-
   const DigitiseOptions& opt_;
   double fps_;
   int snapshot_every_;
   std::filesystem::path tmp_;
   cv::VideoWriter video_;
-  std::mutex mutex_;
-  std::condition_variable ready_, room_;
-  std::deque<cv::Mat> queue_;
-  std::exception_ptr error_;
-  bool done_ = false;
-  std::thread encoder_;  // last: stops before the rest goes
+  std::optional<FrameWriterThread> encoder_;  // after video_: stops before it closes
 };
 
 // The film's first readable frame; InputError when none can be read.

@@ -7,7 +7,6 @@
 #include <cmath>
 #include <condition_variable>
 #include <deque>
-#include <exception>
 #include <fstream>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -24,6 +23,7 @@
 #include "common/units.h"
 #include "footage/camera_model.h"
 #include "footage/film_writer.h"
+#include "footage/frame_writer_thread.h"
 #include "footage/seat_drawing.h"
 
 namespace ejectid::footage {
@@ -615,83 +615,6 @@ SeatPose AnalyticZeroZeroPose(double t_s) {
 
 namespace {
 
-// Encodes frames on a thread of its own while the next ones are drawn.
-// Frames are written in the order given; at most `capacity` wait. An
-// encoder's error is rethrown by the next Write() or by Finish().
-class FrameWriterThread {
- public:
-  FrameWriterThread(LosslessFilmWriter* writer, std::size_t capacity)
-      : writer_(writer), capacity_(capacity), thread_([this] { Loop(); }) {}
-  ~FrameWriterThread() { Stop(); }
-  // Copies `frame` into a buffer the encoder has finished with.
-  void Write(const cv::Mat& frame) {
-    cv::Mat copy;
-    {
-      std::unique_lock<std::mutex> lock(mutex_);
-      room_.wait(lock, [this] { return queue_.size() < capacity_ || error_; });
-      if (error_) std::rethrow_exception(error_);
-      if (!spare_.empty()) {
-        copy = std::move(spare_.back());
-        spare_.pop_back();
-      }
-    }
-    frame.copyTo(copy);
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      queue_.push_back(std::move(copy));
-    }
-    ready_.notify_one();
-  }
-  // Waits until every frame is written.
-  void Finish() {
-    Stop();
-    if (error_) std::rethrow_exception(error_);
-  }
-
- private:
-  void Stop() {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (done_) return;
-      done_ = true;
-    }
-    ready_.notify_one();
-    thread_.join();
-  }
-  void Loop() {
-    while (true) {
-      cv::Mat frame;
-      {
-        std::unique_lock<std::mutex> lock(mutex_);
-        ready_.wait(lock, [this] { return done_ || !queue_.empty(); });
-        if (queue_.empty() || error_) return;
-        frame = std::move(queue_.front());
-        queue_.pop_front();
-      }
-      room_.notify_one();
-      try {
-        writer_->Write(frame);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mutex_);
-        error_ = std::current_exception();
-        room_.notify_all();
-        return;
-      }
-      std::lock_guard<std::mutex> lock(mutex_);
-      spare_.push_back(std::move(frame));
-    }
-  }
-  LosslessFilmWriter* writer_;
-  std::size_t capacity_;
-  std::mutex mutex_;
-  std::condition_variable ready_, room_;
-  std::deque<cv::Mat> queue_;
-  std::vector<cv::Mat> spare_;  // written frames' buffers, for the next ones
-  std::exception_ptr error_;
-  bool done_ = false;
-  std::thread thread_;
-};
-
 // The film's random draws (shake, frame faults, survey guesses, noise
 // offsets) from one generator, in the one order that makes a seed's film.
 struct FilmRandom {
@@ -897,7 +820,7 @@ class FilmRecorder {
       : path_(path),
         tmp_(path.parent_path() / ("tmp-" + path.filename().string())),
         writer_(tmp_, opt.fps, cv::Size(opt.width_px, opt.height_px)) {
-    encoder_.emplace(&writer_, 8);
+    encoder_.emplace([this](const cv::Mat& frame) { writer_.Write(frame); }, 8);
   }
   void Write(const cv::Mat1b& frame) { encoder_->Write(frame); }
   void Finish() {
