@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
@@ -67,6 +68,19 @@ TEST_F(FilmReaderTest, TheFramesWrittenComeBackPixelForPixel) {
     EXPECT_FALSE(got.back().first);
     EXPECT_TRUE(r.AtEnd());
   }
+}
+
+TEST_F(FilmReaderTest, TheSameFramesMakeTheSameBytes) {
+  const auto again = dir_ / "again.mkv";
+  {
+    LosslessFilmWriter w(again, 500, frames_[0].size());
+    for (const cv::Mat1b& f : frames_) w.Write(f);
+  }  // closed by the destructor
+  auto bytes = [](const std::filesystem::path& p) {
+    std::ifstream f(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(f), {});
+  };
+  EXPECT_EQ(bytes(again), bytes(film_));
 }
 
 TEST_F(FilmReaderTest, ADamagedFilmReadsTheSameWithReadAhead) {

@@ -53,6 +53,7 @@ LosslessFilmWriter::LosslessFilmWriter(const std::filesystem::path& path, double
   if (!(fps > 0) || size.width <= 0 || size.height <= 0) fail("bad frame rate or size", 0);
   int err = avformat_alloc_output_context2(&av_->format, nullptr, nullptr, file.c_str());
   if (err < 0 || !av_->format) fail("no container format for the file's extension", err);
+  av_->format->flags |= AVFMT_FLAG_BITEXACT;  // no random UIDs: the same frames, the same bytes
   const AVCodec* codec = avcodec_find_encoder(AV_CODEC_ID_FFVHUFF);
   if (!codec) fail("no FFVHUFF encoder in this libavcodec", 0);
   av_->stream = avformat_new_stream(av_->format, nullptr);
@@ -64,6 +65,7 @@ LosslessFilmWriter::LosslessFilmWriter(const std::filesystem::path& path, double
   c->width = size.width;
   c->height = size.height;
   c->pix_fmt = AV_PIX_FMT_GRAY8;
+  c->flags |= AV_CODEC_FLAG_BITEXACT;
   c->framerate = av_d2q(fps, 1 << 20);
   c->time_base = av_inv_q(c->framerate);
   if (av_->format->oformat->flags & AVFMT_GLOBALHEADER) c->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
