@@ -21,6 +21,7 @@
 #include "common/units.h"
 #include "footage/camera_model.h"
 #include "footage/film_reader.h"
+#include "footage/frame_writer_thread.h"
 #include "footage/seat_drawing.h"
 
 namespace ejectid::footage {
@@ -1696,7 +1697,9 @@ void WriteFirstFrame(const cv::Mat& gray, const DigitiseQa& qa, const std::files
   cv::imwrite(file.string(), canvas);
 }
 
-// The film with the detections drawn, and a few of its frames as PNG.
+// The film with the detections drawn, and a few of its frames as PNG. The
+// frames are drawn on the caller's thread and MJPG-encoded in order on a
+// thread of its own (frame_writer_thread.h).
 class OverlayWriter {
  public:
   OverlayWriter(const DigitiseOptions& opt, int frames_expected, double fps)
@@ -1712,19 +1715,20 @@ class OverlayWriter {
     cv::Mat canvas;
     cv::cvtColor(gray, canvas, cv::COLOR_GRAY2BGR);
     DrawOverlay(canvas, fr, cal, c);
-    if (!opt_.overlay_file.empty()) {
-      if (!video_.isOpened()) {
-        video_.open(tmp_.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
-                    std::min(fps_, 60.0), canvas.size(), true);
-        if (!video_.isOpened()) throw std::runtime_error("cannot write " + opt_.overlay_file.string());
-      }
-      video_.write(canvas);
-    }
     if (!opt_.frames_dir.empty() && fr.frame % snapshot_every_ == snapshot_every_ / 2)
       cv::imwrite((opt_.frames_dir / fmt::format("frame_{:04d}.png", fr.frame)).string(), canvas);
+    if (opt_.overlay_file.empty()) return;
+    if (!video_.isOpened()) {
+      video_.open(tmp_.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
+                  std::min(fps_, 60.0), canvas.size(), true);
+      if (!video_.isOpened()) throw std::runtime_error("cannot write " + opt_.overlay_file.string());
+      encoder_.emplace([this](const cv::Mat& frame) { video_.write(frame); }, 4);
+    }
+    encoder_->Take(std::move(canvas));
   }
   // The overlay film whole, or not there.
   void Close() {
+    if (encoder_) encoder_->Finish();
     video_.release();
     if (!opt_.overlay_file.empty() && std::filesystem::exists(tmp_))
       std::filesystem::rename(tmp_, opt_.overlay_file);
@@ -1736,6 +1740,7 @@ class OverlayWriter {
   int snapshot_every_;
   std::filesystem::path tmp_;
   cv::VideoWriter video_;
+  std::optional<FrameWriterThread> encoder_;  // after video_: stops before it closes
 };
 
 // The film's first readable frame; InputError when none can be read.
@@ -1871,7 +1876,7 @@ DigitiseResult Digitise(const cases::Case& c, const DigitiseOptions& opt, const 
   const std::string where = (c.dir / "case.yaml").string();
   if (c.targets.empty()) throw InputError(where + ": targets", "no seat targets");
   if (!(c.fps > 0)) throw InputError(where + ": film.fps", "must be > 0");
-  FilmReader film(c.dir / c.film_file);
+  FilmReader film(c.dir / c.film_file, /*read_ahead=*/4);  // decodes while a frame is tracked
   qa.frames_expected = film.AnnouncedFrames();
   std::vector<cases::FrameTimestamp> stamps;
   if (std::filesystem::exists(c.dir / "timestamps.csv"))

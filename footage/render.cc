@@ -23,6 +23,8 @@
 #include "common/input_error.h"
 #include "common/units.h"
 #include "footage/camera_model.h"
+#include "footage/film_writer.h"
+#include "footage/frame_writer_thread.h"
 #include "footage/seat_drawing.h"
 
 namespace ejectid::footage {
@@ -764,70 +766,6 @@ SeatPose AnalyticZeroZeroPose(double t_s) {
 
 namespace {
 
-// Encodes frames on a thread of its own while the next ones are drawn
-// (FFV1 of noisy frames is about 40 % of a render). Frames are written in
-// the order given; at most `capacity` wait.
-class FrameWriterThread {
- public:
-  FrameWriterThread(cv::VideoWriter* writer, std::size_t capacity)
-      : writer_(writer), capacity_(capacity), thread_([this] { Loop(); }) {}
-  ~FrameWriterThread() { Finish(); }
-  // Copies `frame` into a buffer the encoder has finished with.
-  void Write(const cv::Mat& frame) {
-    cv::Mat copy;
-    {
-      std::unique_lock<std::mutex> lock(mutex_);
-      room_.wait(lock, [this] { return queue_.size() < capacity_; });
-      if (!spare_.empty()) {
-        copy = std::move(spare_.back());
-        spare_.pop_back();
-      }
-    }
-    frame.copyTo(copy);
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      queue_.push_back(std::move(copy));
-    }
-    ready_.notify_one();
-  }
-  // Waits until every frame is written.
-  void Finish() {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (done_) return;
-      done_ = true;
-    }
-    ready_.notify_one();
-    thread_.join();
-  }
-
- private:
-  void Loop() {
-    while (true) {
-      cv::Mat frame;
-      {
-        std::unique_lock<std::mutex> lock(mutex_);
-        ready_.wait(lock, [this] { return done_ || !queue_.empty(); });
-        if (queue_.empty()) return;
-        frame = std::move(queue_.front());
-        queue_.pop_front();
-      }
-      room_.notify_one();
-      writer_->write(frame);
-      std::lock_guard<std::mutex> lock(mutex_);
-      spare_.push_back(std::move(frame));
-    }
-  }
-  cv::VideoWriter* writer_;
-  std::size_t capacity_;
-  std::mutex mutex_;
-  std::condition_variable ready_, room_;
-  std::deque<cv::Mat> queue_;
-  std::vector<cv::Mat> spare_;  // written frames' buffers, for the next ones
-  bool done_ = false;
-  std::thread thread_;
-};
-
 // The film's random draws (shake, frame faults, survey guesses, noise
 // offsets) from one generator, in the one order that makes a seed's film.
 struct FilmRandom {
@@ -1051,12 +989,13 @@ nlohmann::json FilmJson(const RenderOptions& opt, const std::vector<FilmEvent>& 
   return film;
 }
 
-// The film's encoding: grey FFV1 (kDefault), or colour MJPG at the JPEG
-// quality (kRange; FFV1 without compression).
+// The film's encoding: grey FFVHUFF through the lossless writer
+// (kDefault), or colour through OpenCV's writer: MJPG at the JPEG quality
+// (kRange), FFV1 when the style is rendered without compression.
 struct FilmCodec {
+  bool colour = false;
   int api = cv::CAP_FFMPEG;
   int fourcc = cv::VideoWriter::fourcc('F', 'F', 'V', '1');
-  bool colour = false;
   int quality = 0;  // MJPG's; 0: none set
 };
 FilmCodec CodecOf(const RenderOptions& opt) {
@@ -1076,25 +1015,32 @@ FilmCodec CodecOf(const RenderOptions& opt) {
 class FilmRecorder {
  public:
   FilmRecorder(const std::filesystem::path& path, const RenderOptions& opt, const FilmCodec& codec)
-      : path_(path),
-        tmp_(path.parent_path() / ("tmp-" + path.filename().string())),
-        writer_(tmp_.string(), codec.api, codec.fourcc, opt.fps, cv::Size(opt.width_px, opt.height_px),
-                codec.colour) {
-    if (!writer_.isOpened()) throw std::runtime_error("cannot write film " + tmp_.string());
-    if (codec.quality > 0) writer_.set(cv::VIDEOWRITER_PROP_QUALITY, codec.quality);
-    encoder_.emplace(&writer_, 8);
+      : path_(path), tmp_(path.parent_path() / ("tmp-" + path.filename().string())), colour_(codec.colour) {
+    const cv::Size size(opt.width_px, opt.height_px);
+    if (colour_) {
+      colour_writer_.open(tmp_.string(), codec.api, codec.fourcc, opt.fps, size, true);
+      if (!colour_writer_.isOpened()) throw std::runtime_error("cannot write film " + tmp_.string());
+      if (codec.quality > 0) colour_writer_.set(cv::VIDEOWRITER_PROP_QUALITY, codec.quality);
+      encoder_.emplace([this](const cv::Mat& frame) { colour_writer_.write(frame); }, 8);
+    } else {
+      grey_writer_.emplace(tmp_, opt.fps, size);
+      encoder_.emplace([this](const cv::Mat& frame) { grey_writer_->Write(frame); }, 8);
+    }
   }
   void Write(const cv::Mat& frame) { encoder_->Write(frame); }
   void Finish() {
     encoder_->Finish();
-    writer_.release();
+    if (grey_writer_) grey_writer_->Close();
+    if (colour_) colour_writer_.release();
     std::filesystem::rename(tmp_, path_);
   }
 
  private:
   std::filesystem::path path_, tmp_;
-  cv::VideoWriter writer_;
-  std::optional<FrameWriterThread> encoder_;  // after writer_: stops before it closes
+  bool colour_;
+  std::optional<LosslessFilmWriter> grey_writer_;
+  cv::VideoWriter colour_writer_;
+  std::optional<FrameWriterThread> encoder_;  // after the writers: stops before they close
 };
 
 // What each frame of the film truly shows, in the order the recorder

@@ -110,7 +110,8 @@ std::vector<FilmEvent> DefaultEvents();
 SeatPose AnalyticZeroZeroPose(double t_s);
 
 // Renders the film and writes `case_dir` (case.yaml, the film (kDefault:
-// grey FFV1; kRange: colour MJPG), timestamps.csv if asked) and `truth_dir` (trajectory.csv, targets.csv,
+// grey FFVHUFF in film.mkv; kRange: colour MJPG in film.avi), timestamps.csv
+// if asked) and `truth_dir` (trajectory.csv, targets.csv,
 // film.json). `c` gives the survey and seat targets and the flight; its
 // film and camera blocks are filled in from `opt`. Throws InputError when
 // `opt` is out of range, std::runtime_error if the film cannot be written.
