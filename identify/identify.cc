@@ -587,7 +587,7 @@ std::string VerdictAtBounds(const FitResult& fit, int n_films, const Uncertainty
     // A parameter whose 95 % interval is wider than its whole range is one
     // the film does not place: the fit wandered to the bound, nothing
     // strained it there.
-    const double sigma = u && k < static_cast<std::size_t>(u->cov.rows()) && !u->cut[k]
+    const double sigma = u && k < static_cast<std::size_t>(u->cov.rows()) && !(k < u->cut.size() && u->cut[k])
                              ? std::sqrt(std::max(u->cov(k, k), 0.0))
                              : 0;
     if (4 * sigma > info.upper - info.lower)
