@@ -362,7 +362,8 @@ void RegisterRender(CLI::App& app) {
   sub->add_option("--fps", args->fps, "nominal frame rate, declared in case.yaml")->capture_default_str();
   sub->add_option(
          "--style", args->style,
-         "how the range and its film look: default (grey FFV1, four 0.1 m targets on a dark seat, "
+         "how the range and its film look: default (grey lossless FFVHUFF, four 0.1 m targets on a dark "
+         "seat, "
          "survey on two poles) or range (colour MJPG, the spec's two 0.17 m targets on a light seat, "
          "survey plates placed irregularly, a 2000 px lens with k1/k2 from 62 m or more)")
       ->check(CLI::IsMember({"default", "range"}))

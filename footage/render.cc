@@ -909,7 +909,7 @@ const cv::Mat& ExposeFrame(const RenderOptions& opt, Renderer& r, const std::vec
     sensed->convertTo(buf->raw, CV_8U);
   }
   buf->out = buf->raw;
-  if (opt.jpeg_quality > 0) {  // the grey style's FFV1 is lossless: the compression is done here
+  if (opt.jpeg_quality > 0) {  // the grey style's film is lossless: the compression is done here
     cv::imencode(".jpg", buf->out, buf->jpeg, {cv::IMWRITE_JPEG_QUALITY, opt.jpeg_quality});
     cv::imdecode(buf->jpeg, cv::IMREAD_GRAYSCALE, &buf->out);
   }
@@ -1015,9 +1015,9 @@ FilmCodec CodecOf(const RenderOptions& opt) {
 class FilmRecorder {
  public:
   FilmRecorder(const std::filesystem::path& path, const RenderOptions& opt, const FilmCodec& codec)
-      : path_(path), tmp_(path.parent_path() / ("tmp-" + path.filename().string())), colour_(codec.colour) {
+      : path_(path), tmp_(path.parent_path() / ("tmp-" + path.filename().string())) {
     const cv::Size size(opt.width_px, opt.height_px);
-    if (colour_) {
+    if (codec.colour) {
       colour_writer_.open(tmp_.string(), codec.api, codec.fourcc, opt.fps, size, true);
       if (!colour_writer_.isOpened()) throw std::runtime_error("cannot write film " + tmp_.string());
       if (codec.quality > 0) colour_writer_.set(cv::VIDEOWRITER_PROP_QUALITY, codec.quality);
@@ -1030,15 +1030,16 @@ class FilmRecorder {
   void Write(const cv::Mat& frame) { encoder_->Write(frame); }
   void Finish() {
     encoder_->Finish();
-    if (grey_writer_) grey_writer_->Close();
-    if (colour_) colour_writer_.release();
+    if (grey_writer_)
+      grey_writer_->Close();
+    else
+      colour_writer_.release();
     std::filesystem::rename(tmp_, path_);
   }
 
  private:
   std::filesystem::path path_, tmp_;
-  bool colour_;
-  std::optional<LosslessFilmWriter> grey_writer_;
+  std::optional<LosslessFilmWriter> grey_writer_;  // the grey style's; else colour_writer_
   cv::VideoWriter colour_writer_;
   std::optional<FrameWriterThread> encoder_;  // after the writers: stops before they close
 };

@@ -51,7 +51,7 @@ struct CameraPlacement {
 };
 
 // How the range and its film look. kDefault: the project's own range (grey
-// FFV1 in film.mkv, four 0.10 m targets on a dark seat, eight survey targets
+// FFVHUFF in film.mkv, four 0.10 m targets on a dark seat, eight survey targets
 // on two poles, f <= 1060 px from 30 m, an ideal lens). kRange: another
 // range's footage (colour from a Bayer sensor, MJPG in film.avi, the spec's
 // two 0.17 m targets on a light grey seat, six survey targets on cream

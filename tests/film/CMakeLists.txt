@@ -1,6 +1,7 @@
 # The digitiser on the demo's kind of film, rendered and digitised through
 # build/ejectid (slow: a 1.5 s film is rendered).
-ejectid_test(demo_film_test demo_film_test.cc LIBS ejectid_digitised LABELS slow)
+ejectid_test(demo_film_test demo_film_test.cc
+  LIBS ejectid_case ejectid_digitised nlohmann_json::nlohmann_json fmt::fmt LABELS slow)
 # Recovery of an off-nominal seat from its rendered, digitised film (slow).
 ejectid_test(film_recovery_test film_recovery_test.cc LIBS nlohmann_json::nlohmann_json LABELS slow)
 # Concealed effects on rendered films that the digitised suite does not

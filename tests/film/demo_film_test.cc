@@ -9,13 +9,12 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <map>
-#include <sstream>
 #include <string>
 
 #include "digitised/digitised_csv.h"
 #include "tests/cli/cli_test_util.h"
+#include "tests/film/film_score.h"
 
 namespace {
 
@@ -30,19 +29,8 @@ struct TruePose {
 // truth/trajectory.csv: frame,t_s,x_m,z_m,theta_deg, one row per film frame.
 std::map<int, TruePose> ReadTruth(const fs::path& file) {
   std::map<int, TruePose> out;
-  std::ifstream in(file);
-  std::string line;
-  std::getline(in, line);
-  while (std::getline(in, line)) {
-    std::istringstream s(line);
-    std::string f, t, x, z, th;
-    std::getline(s, f, ',');
-    std::getline(s, t, ',');
-    std::getline(s, x, ',');
-    std::getline(s, z, ',');
-    std::getline(s, th, ',');
-    out[std::stoi(f)] = {std::stod(x), std::stod(z), std::stod(th)};
-  }
+  for (const auto& r : ejectid::testing::ReadCsvRows(file))
+    out[std::stoi(r.at(0))] = {std::stod(r.at(2)), std::stod(r.at(3)), std::stod(r.at(4))};
   return out;
 }
 
