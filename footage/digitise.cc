@@ -1591,7 +1591,7 @@ class Tracker {
       if (det->used.size() == 2)
         for (int j : det->used) {
           const double contrast = fr->targets[j].contrast;
-          scale.push_back(contrast < opt_.suspect_contrast ? 1 / std::max(contrast, 0.3) : 1.0);
+          scale.push_back(contrast < opt_.suspect_contrast ? 1 / contrast : 1.0);  // >= reject_contrast
         }
       const RigidFit fit = FitSeat(cal_, c_.targets, det->used, *ideal, start, scale);
       if (!fit.ok || det->used.size() < 3) return fit;
