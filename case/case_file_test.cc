@@ -319,6 +319,21 @@ TEST(CaseFileTest, RejectsNonUtf8NamingLineAndColumn) {
             "case.yaml:2: column 10: not UTF-8 text (invalid byte)");
 }
 
+// yaml-cpp reads the escapes \N and \_ as the single bytes 0x85 and 0xA0,
+// not UTF-8: refused, naming the field, instead of written out as a case
+// that does not read back (found by tests/fuzz/case_fuzz); \u0085 reads.
+TEST(CaseFileTest, RejectsEscapesThatAreNotUtf8NamingTheField) {
+  EXPECT_ERROR(Edited("id: range-2018-03", R"(id: "range\N2018")"), "id",
+               "its escapes give bytes that are not text");
+  EXPECT_ERROR(Edited("id: range-2018-03", R"(id: "range\_2018")"), "id",
+               "its escapes give bytes that are not text");
+  const Case c = ParseCase(Edited("id: range-2018-03", R"(id: "range\u00852018")"), "case.yaml");
+  EXPECT_EQ(c.id,
+            "range\xC2\x85"
+            "2018");
+  EXPECT_EQ(ParseCase(FormatCase(c), "rewritten.yaml").id, c.id);
+}
+
 TEST(CaseFileTest, ReadsTimestamps) {
   const fs::path dir = TempDir("timestamps");
   std::ofstream(dir / "timestamps.csv") << "frame,t_s\r\n0,-0.024\r\n1,-0.022\r\n# gap\n5,-0.014\n";

@@ -79,13 +79,20 @@ std::string YamlReader::String(const YAML::Node& parent, const std::string& pare
   const YAML::Node node = Find(parent, key);
   const std::string path = Join(parent_path, key);
   if (!node.IsDefined() || node.IsNull()) Fail(path, parent, "missing field");
-  if (!node.IsScalar()) Fail(path, node, "expected text");
-  if (node.Scalar().empty()) Fail(path, node, "is empty");
-  return node.Scalar();
+  if (node.IsScalar() && node.Scalar().empty()) Fail(path, node, "is empty");
+  return Text(node, path);
 }
 
+// The file is UTF-8 (LoadYaml), but yaml-cpp reads the escapes \N and \_
+// of a double-quoted scalar as the single bytes 0x85 and 0xA0, which are
+// not, and \0 as a NUL, which no text holds: such text is refused here
+// rather than carried into what is written.
 std::string YamlReader::Text(const YAML::Node& node, const std::string& path) const {
   if (!node.IsScalar()) Fail(path, node, "expected text");
+  if (FindBadByte(node.Scalar()))
+    Fail(path, node,
+         "its escapes give bytes that are not text (\\0; \\N and \\_, read as single bytes: write \\u0085, "
+         "\\u00a0)");
   return node.Scalar();
 }
 
