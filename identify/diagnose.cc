@@ -240,9 +240,9 @@ bool DiagnosisOptions::Check() const {
          max_effects >= 0 && max_refits_per_round > 0 && refit_iterations > 0 && start_band >= 0 &&
          share(enough_of_expected) && share(rival_score) && share(explained_share) &&
          share(min_misfit_share) && min_sigma > 0 && share(named_left_share) &&
-         share(confounded_left_share) && prior_heldout_slack >= 0 && share(near_tie) && pulse_step_s > 0 &&
-         max_pulses > 0 && seen_after_s >= 0 && pulse_prior_force_Ns > 0 && pulse_prior_moment_Nms > 0 &&
-         fallback_iterations > 0;
+         share(confounded_left_share) && prior_heldout_slack >= 0 && share(near_tie) && detect_power >= 0.5 &&
+         detect_power < 1 && pulse_step_s > 0 && max_pulses > 0 && seen_after_s >= 0 &&
+         pulse_prior_force_Ns > 0 && pulse_prior_moment_Nms > 0 && fallback_iterations > 0;
 }
 
 const char* OutcomeName(Outcome o) {
@@ -334,6 +334,52 @@ std::string VerdictNotTestable(const Diagnosis& d) {
       " Not testable on this film, their signature being the free parameters' "
       "(had one acted, the fitted values would have taken it): {}.",
       JoinList(ids));
+}
+
+double TwoSidedZ(double p) {
+  if (!(p > 0)) return std::numeric_limits<double>::infinity();
+  if (p >= 1) return 0.0;
+  double lo = 0, hi = 40;  // erfc(z / sqrt 2) falls from 1 to ~0 over it
+  for (int k = 0; k < 200 && hi - lo > 1e-12; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    (std::erfc(mid / std::sqrt(2.0)) > p ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+std::string SizeWords(const std::string& name, const std::string& unit, double size) {
+  if (name == "film_time_scale" || (unit == "-" && name != "eff_rail_friction"))
+    return fmt::format("{:.2g} %", 100 * size);
+  if (unit == "m" && size < 0.1) return fmt::format("{:.2g} mm", 1000 * size);
+  if (unit == "s" && size < 0.1) return fmt::format("{:.2g} ms", 1000 * size);
+  if (unit == "-") return fmt::format("{:.2g}", size);
+  return fmt::format("{:.2g} {}", size, unit);
+}
+
+std::string VerdictSmallestNamed(const Diagnosis& d, int n_loads, double power) {
+  std::vector<std::string> items, beyond;
+  for (const EffectSpec& spec : EffectLibrary())
+    for (const CandidateScore& c : d.candidates) {
+      if (c.id != spec.id || c.decision == Decision::kIndistinguishable || c.decision == Decision::kNotTried)
+        continue;
+      const GlobalInfo info = InfoOf(GlobalFromName(spec.params.front(), n_loads), n_loads);
+      if (c.smallest_named > 0 && c.smallest_named <= std::max(info.upper, -info.lower))
+        items.push_back(c.id + " " + SizeWords(info.name, info.unit, c.smallest_named));
+      else
+        beyond.push_back(c.id);
+    }
+  std::string out;
+  if (!items.empty())
+    out = fmt::format(
+        " To first order, the smallest size of each effect this film names {:.0f} % of the time "
+        "(smaller ones it leaves room for): {}.",
+        100 * power, JoinList(items));
+  if (!beyond.empty())
+    out += fmt::format(
+        " To first order it shows no size within their range of {} (one seen at second order only, as a "
+        "roll out of the plane of C and pitch is, shows when large).",
+        JoinList(beyond));
+  return out;
 }
 
 std::vector<std::vector<double>> EffectStarts(const Values& at, const std::vector<int>& dirs, int n_loads,
@@ -1108,7 +1154,9 @@ class Diagnoser {
         S.col(k).head(n_data) =
             sens.J.col(std::find(all_dirs.begin(), all_dirs.end(), dirs[k]) - all_dirs.begin());
       for (int i = 0; i < n_data; ++i) S.row(i) *= r->w(i);
-      ScoreTest(J, qr, S, res, n_data, &cs);
+      const Eigen::MatrixXd St = ScoreTest(J, qr, S, res, n_data, &cs);
+      if (r->index == 0 && cs.decision != Decision::kIndistinguishable)
+        SmallestNamed(St.col(0), res, n_data, &cs);
       r->scores.push_back(cs);
     }
     std::sort(r->scores.begin(), r->scores.end(), [](const auto& a, const auto& b) {
@@ -1126,9 +1174,10 @@ class Diagnoser {
   // a signature of its own competes, one with between min_own and
   // own_signature of its own may compete, kept only when its refit leaves
   // (almost) no mismatch, one with less cannot be told from the free
-  // parameters on this film.
-  void ScoreTest(const Eigen::MatrixXd& J, const Eigen::ColPivHouseholderQR<Eigen::MatrixXd>& qr,
-                 const Eigen::MatrixXd& S, const Eigen::VectorXd& res, int n_data, CandidateScore* cs) const {
+  // parameters on this film. Returns St.
+  Eigen::MatrixXd ScoreTest(const Eigen::MatrixXd& J, const Eigen::ColPivHouseholderQR<Eigen::MatrixXd>& qr,
+                            const Eigen::MatrixXd& S, const Eigen::VectorXd& res, int n_data,
+                            CandidateScore* cs) const {
     const int n_prior = static_cast<int>(res.size()) - n_data;
     const Eigen::MatrixXd St = S - J * qr.solve(S);
     cs->distinguishable_ratio = S.norm() > 0 ? St.norm() / S.norm() : 0;
@@ -1160,6 +1209,25 @@ class Diagnoser {
     } else {
       cs->decision = Decision::kCandidate;
     }
+    return St;
+  }
+
+  // What the film can show of a candidate's first parameter alone, from its
+  // column s0 of the projected weighted sensitivities: its sigma (the
+  // samples' part inflated by the residuals' autocorrelation along s0), and
+  // the size whose score statistic, noncentral chi-square with 1 dof and
+  // noncentrality (size / sigma)^2, exceeds the critical value of the p its
+  // first-round gate asks with probability detect_power.
+  void SmallestNamed(const Eigen::VectorXd& s0, const Eigen::VectorXd& res, int n_data,
+                     CandidateScore* cs) const {
+    const double f = s0.squaredNorm();
+    if (!(f > 0)) return;
+    const double f_data = s0.head(n_data).squaredNorm();
+    const double inflate =
+        (ColouredVarianceFactor(s0.head(n_data), res.head(n_data)) * f_data + (f - f_data)) / f;
+    cs->sigma_alone = std::sqrt(inflate / f);
+    const double p = cs->distinguishable ? o_.max_p : o_.beyond_doubt_p;
+    cs->smallest_named = (TwoSidedZ(p) + TwoSidedZ(2 * (1 - o_.detect_power))) * cs->sigma_alone;
   }
 
   // What the round's gates ask of the fit it starts from: its mismatch, and
@@ -1605,7 +1673,13 @@ class Diagnoser {
     else
       for (const auto& s : r->scores)
         for (auto& c : d_.candidates)
-          if (c.id == s.id && (s.decision == Decision::kAdded || s.decision == Decision::kRejected)) c = s;
+          if (c.id == s.id && (s.decision == Decision::kAdded || s.decision == Decision::kRejected)) {
+            // What the film can show stays the first round's (SmallestNamed).
+            const CandidateScore first = c;
+            c = s;
+            c.sigma_alone = first.sigma_alone;
+            c.smallest_named = first.smallest_named;
+          }
     if (!kept) return false;
     return !LocateMismatch(film_, current_, events_, o_).empty();
   }
@@ -1652,6 +1726,7 @@ class Diagnoser {
                                              "explains them.") +
                                              VerdictRefittedNotKept(d_);
       d_.verdict += VerdictNotTestable(d_);
+      d_.verdict += VerdictSmallestNamed(d_, n_loads_, o_.detect_power);
     }
   }
 

@@ -54,6 +54,9 @@ struct DiagnosisOptions {
   double prior_heldout_slack =
       0.5;                // held-out cost a prior-driven effect may lose (one parameter's chance gain)
   double near_tie = 0.8;  // share of the kept effect's LR that names a rejected one as a near tie
+  // What the film can show: an effect's smallest size named is the one its
+  // score test flags with this probability (at the p its gate asks).
+  double detect_power = 0.9;
   // The fallback's localised load.
   double pulse_step_s = 0.02;          // spacing of the pulses, s (each two steps wide)
   int max_pulses = 30;                 // pulses in the longest load described
@@ -108,6 +111,17 @@ struct CandidateScore {
   double white_score = 0;
   double distinguishable_ratio = 0;  // |S~| / |S|
   bool distinguishable = false;
+  // What this film can show of the effect's first parameter alone (the
+  // others held at zero), linearised at the first round's fit: its sigma
+  // with the free parameters' signature taken out (coloured-residual
+  // corrected), and the smallest |value - nominal| its score test flags
+  // with probability detect_power at the p its first-round gate asks with
+  // no mismatch to explain (max_p with a signature of its own,
+  // beyond_doubt_p without). Both 0 when its first-order signature
+  // vanishes or the film cannot tell it from the free parameters
+  // (kIndistinguishable).
+  double sigma_alone = 0;
+  double smallest_named = 0;
   Decision decision = Decision::kCandidate;
   Rejection rejection = Rejection::kNone;  // when decision is kRejected after a refit
   std::string reason;                      // the decision in words
@@ -192,6 +206,15 @@ std::vector<MismatchWindow> LocateMismatch(const Film& film, const FitResult& fi
 // Empty when there is nothing to say.
 std::string VerdictNearTies(const Diagnosis& d, double near_tie = DiagnosisOptions().near_tie);
 std::string VerdictNotTestable(const Diagnosis& d);
+// For an "adequate" verdict: each first-round candidate the film could
+// name, with the smallest size it would (CandidateScore::smallest_named):
+// what the film leaves room for. Empty when there is none.
+std::string VerdictSmallestNamed(const Diagnosis& d, int n_loads, double power);
+// A size of a parameter in the unit a test engineer reads: mm below 0.1 m,
+// ms below 0.1 s, a relative change or frame-rate factor in %.
+std::string SizeWords(const std::string& name, const std::string& unit, double size);
+// The two-sided normal quantile z with P(|Z| > z) = p.
+double TwoSidedZ(double p);
 
 // Refit starts for an effect's parameters `dirs` (global indices) from the
 // values `at`: `at` itself, then each parameter alone moved by

@@ -128,6 +128,56 @@ TEST(Verdict, AnAdequateVerdictNamesWhatTheFilmCouldNotTest) {
   EXPECT_EQ(s.find("undeclared_wind"), std::string::npos) << s;
 }
 
+TEST(Verdict, SizesAreInTheUnitsATestEngineerReads) {
+  EXPECT_EQ(SizeWords("eff_T2_offset_m", "m", 0.0052), "5.2 mm");
+  EXPECT_EQ(SizeWords("eff_chute_spread_m", "m", 32), "32 m");
+  EXPECT_EQ(SizeWords("film_time_offset_s", "s", 0.027), "27 ms");
+  EXPECT_EQ(SizeWords("eff_chute_delay_s", "s", 0.65), "0.65 s");
+  EXPECT_EQ(SizeWords("film_time_scale", "-", 0.011), "1.1 %");
+  EXPECT_EQ(SizeWords("eff_chute_drag", "-", 0.47), "47 %");
+  EXPECT_EQ(SizeWords("eff_rail_friction", "-", 0.023), "0.023");
+  EXPECT_EQ(SizeWords("eff_mass_kg", "kg", 23.2), "23 kg");
+}
+
+TEST(Verdict, TwoSidedQuantilesAreTheNormals) {
+  EXPECT_NEAR(TwoSidedZ(1e-3), 3.2905, 1e-4);
+  EXPECT_NEAR(TwoSidedZ(1e-6), 4.8916, 1e-4);
+  EXPECT_NEAR(TwoSidedZ(0.2), 1.2816, 1e-4);  // one-sided 0.1: the 90 % power term
+  EXPECT_EQ(TwoSidedZ(1.0), 0.0);
+}
+
+// An adequate verdict says what the film leaves room for: each candidate
+// with a first-order size within its range, those without one, and none of
+// those the free parameters take (said by VerdictNotTestable) or already free.
+TEST(Verdict, AnAdequateVerdictGivesTheSmallestSizeEachEffectIsNamedAt) {
+  Diagnosis d;
+  EXPECT_EQ(VerdictSmallestNamed(d, 0, 0.9), "");
+  CandidateScore c;
+  c.decision = Decision::kNotSignificant;
+  c.id = "mass";
+  c.smallest_named = 23.2;
+  d.candidates.push_back(c);
+  c.id = "headrest_impulse";
+  c.smallest_named = 3.6;
+  d.candidates.push_back(c);
+  c.id = "rail_friction";
+  c.smallest_named = 3.7;  // beyond its range of -0.5 to 0.9
+  d.candidates.push_back(c);
+  c.id = "roll_impulse";
+  c.smallest_named = 0;  // no first-order signature
+  d.candidates.push_back(c);
+  c.id = "thrust2_scale";
+  c.decision = Decision::kIndistinguishable;
+  d.candidates.push_back(c);
+  const std::string s = VerdictSmallestNamed(d, 0, 0.9);
+  EXPECT_NE(s.find("names 90 % of the time (smaller ones it leaves room for): headrest_impulse 3.6 N m s, "
+                   "mass 23 kg."),
+            std::string::npos)
+      << s;
+  EXPECT_NE(s.find("no size within their range of roll_impulse, rail_friction"), std::string::npos) << s;
+  EXPECT_EQ(s.find("thrust2_scale"), std::string::npos) << s;
+}
+
 // The measure the confounded-candidate rule compares: length times the
 // standardised mean square beyond 1; windows at the noise count nothing.
 TEST(MismatchSeverity, LengthTimesTheExcessMeanSquare) {

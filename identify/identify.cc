@@ -718,6 +718,11 @@ run_folder::Candidate CandidateOf(const CandidateScore& c) {
   out.reason = c.reason;
   if (c.lr >= 0) out.likelihood_ratio = c.lr;  // refitted candidates only
   if (c.left_share >= 0) out.mismatch_left_share = c.left_share;
+  if (c.smallest_named > 0) {
+    const std::string& first = FindEffect(c.id)->params.front();
+    const GlobalInfo info = InfoOf(GlobalFromName(first, 0), 0);  // a model or film parameter
+    out.detectable = run_folder::Detectable{info.name, info.unit, c.sigma_alone, c.smallest_named};
+  }
   return out;
 }
 

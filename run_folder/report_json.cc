@@ -144,6 +144,11 @@ json DiagnosisJson(const RunReport& r) {
     if (c.own_signature) e["own_signature"] = *c.own_signature;
     if (c.likelihood_ratio) e["likelihood_ratio"] = *c.likelihood_ratio;
     if (c.mismatch_left_share) e["mismatch_left_share"] = *c.mismatch_left_share;
+    if (c.detectable)
+      e["detectable"] = {{"parameter", c.detectable->parameter},
+                         {"unit", c.detectable->unit},
+                         {"sigma", c.detectable->sigma},
+                         {"smallest_named", c.detectable->smallest_named}};
     cands.push_back(e);
   }
   diag["candidates"] = cands;
@@ -470,6 +475,15 @@ void ReadDiagnosisSection(const JsonReader& r, const json& d, RunReport& out) {
     c.reason = r.OptString(cands[i], "reason", p);
     c.likelihood_ratio = r.OptNumber(cands[i], "likelihood_ratio", p);
     c.mismatch_left_share = r.OptNumber(cands[i], "mismatch_left_share", p);
+    if (const json* dt = r.Optional(cands[i], "detectable")) {
+      const std::string pd = JsonReader::Join(p, "detectable");
+      Detectable d;
+      d.parameter = r.String(*dt, "parameter", pd);
+      d.unit = r.String(*dt, "unit", pd);
+      d.sigma = r.Number(*dt, "sigma", pd);
+      d.smallest_named = r.Number(*dt, "smallest_named", pd);
+      c.detectable = d;
+    }
     out.candidates.push_back(std::move(c));
   }
   if (const json* f = r.Optional(d, "fallback")) out.fallback = ReadFallback(r, *f);

@@ -90,6 +90,14 @@ struct EffectAdded {
   std::optional<double> delta_bic, likelihood_ratio;
 };
 
+// What a film can show of a candidate's first parameter (report.json's
+// diagnosis.candidates[].detectable).
+struct Detectable {
+  std::string parameter, unit;
+  double sigma = 0;           // its sigma on this film beside the free parameters, to first order
+  double smallest_named = 0;  // the |value - nominal| the diagnosis names 90 % of the time, to first order
+};
+
 struct Candidate {
   std::string id, physics;
   std::optional<double> score, p_value;
@@ -98,6 +106,7 @@ struct Candidate {
   std::string decision, reason;
   std::optional<double> likelihood_ratio;     // refitted candidates only
   std::optional<double> mismatch_left_share;  // measured candidates only
+  std::optional<Detectable> detectable;       // none: the free parameters take it at any size
 };
 
 struct LoadComponent {

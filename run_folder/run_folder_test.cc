@@ -60,6 +60,7 @@ TEST_F(RunFolderTest, EveryFieldOfAJointRunSurvivesTheRoundTrip) {
   r.fixed[0].source = "weighed";
   r.candidates[0].own_signature = 0.8;
   r.candidates[0].likelihood_ratio = 120;
+  r.candidates[0].detectable = Detectable{"eff_mass_kg", "kg", 4.4, 27.1};
   r.diagnosis_scope = "the first film";
   r.diagnosis_run = true;
   r.outcome = "effects";
@@ -82,6 +83,9 @@ TEST_F(RunFolderTest, EveryFieldOfAJointRunSurvivesTheRoundTrip) {
   ASSERT_EQ(back.films.size(), 1u);
   EXPECT_EQ(back.films[0].observation->targets.size(), 2u);
   EXPECT_EQ(back.parameters[0].film_case, "second");
+  ASSERT_TRUE(back.candidates[0].detectable);
+  EXPECT_EQ(back.candidates[0].detectable->parameter, "eff_mass_kg");
+  EXPECT_EQ(back.candidates[0].detectable->smallest_named, 27.1);
 }
 
 TEST_F(RunFolderTest, ResidualsReadBackAndWrittenAgainAreTheSame) {
@@ -173,6 +177,28 @@ TEST(RunReportParse, BadFieldsOfAFilmAreNamed) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("fit.priors[0].mean"), std::string::npos) << e.what();
   }
+}
+
+// What a film can show of a candidate: each field checked and named.
+TEST(RunReportParse, BadFieldsOfWhatACandidateCouldShowAreNamed) {
+  const std::string head = R"({"format": "ejectid-report/1", "case": "c", "fit": {"parameters": []},
+      "diagnosis": {"candidates": [{"id": "mass", "detectable": )";
+  auto error_of = [&](const std::string& detectable) {
+    try {
+      ParseRunReport(head + detectable + "}]}}", "r.json");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(error_of(R"({"parameter": "eff_mass_kg", "unit": "kg", "sigma": 4})")
+                .find("r.json: diagnosis.candidates[0].detectable.smallest_named"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"parameter": "eff_mass_kg", "unit": "kg", "sigma": "4", "smallest_named": 20})")
+                .find("diagnosis.candidates[0].detectable.sigma"),
+            std::string::npos);
+  EXPECT_NE(error_of("7").find("diagnosis.candidates[0].detectable"), std::string::npos);
+  EXPECT_EQ(error_of("null"), "no error");  // not said
 }
 
 TEST(RunReportParse, AnUnknownBoundIsNamed) {

@@ -18,6 +18,20 @@
 namespace ejectid::testing {
 namespace {
 
+std::filesystem::path FolderFor(const std::string& tag) {
+  return std::filesystem::temp_directory_path() / ("ejectid_" + tag + "_" + std::to_string(getpid()));
+}
+
+// RunConcealed with its run folder written to `dir` (emptied first).
+synthetic::ConcealedOutcome RunConcealedInto(const std::filesystem::path& dir, const std::string& truth_id,
+                                             double value, unsigned seed) {
+  std::filesystem::remove_all(dir);
+  setenv("EJECTID_CONCEALED_OUT", dir.c_str(), 1);
+  synthetic::ConcealedOutcome o = synthetic::RunConcealed(truth_id, value, seed);
+  unsetenv("EJECTID_CONCEALED_OUT");
+  return o;
+}
+
 TEST(ConcealedEffects, NullCaseEndsModelAdequate) {
   const synthetic::ConcealedOutcome o = synthetic::RunConcealed("none", 0.0, 7);
   EXPECT_EQ(o.named, "none") << o.verdict;
@@ -53,12 +67,8 @@ TEST(ConcealedEffects, ALargeNozzleOffsetIsNamedNotALocalisedLoad) {
 // The run folder's residuals.csv carries the load's fit beside the nominal
 // and final ones (which, no effect being kept, are the same).
 TEST(ConcealedEffects, AnUnlistedBlowIsLocatedAndDescribedByTheFallback) {
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / ("ejectid_canopy_" + std::to_string(getpid()));
-  std::filesystem::remove_all(dir);
-  setenv("EJECTID_CONCEALED_OUT", dir.c_str(), 1);
-  const synthetic::ConcealedOutcome o = synthetic::RunConcealed("canopy_strike", 60, 7);
-  unsetenv("EJECTID_CONCEALED_OUT");
+  const std::filesystem::path dir = FolderFor("canopy");
+  const synthetic::ConcealedOutcome o = RunConcealedInto(dir, "canopy_strike", 60, 7);
   EXPECT_EQ(o.named, "fallback") << o.verdict;
   // Read as `ejectid report` reads a run folder.
   std::map<std::string, int> rows;
@@ -150,6 +160,26 @@ TEST(ConcealedEffects, RailFrictionIsNamedAgainstABenchTestOfTheCatapult) {
   const synthetic::ConcealedOutcome null =
       synthetic::RunConcealed("none", 0.0, 561, synthetic::Noise{}, {}, bench);
   EXPECT_EQ(null.named, "none") << null.verdict;
+}
+
+// What an adequate verdict says a film leaves room for is what the
+// diagnosis names: a headwind of twice the smallest size a null film of
+// the same seed gives for undeclared_wind is named, one of a third of it is
+// not (the film is then adequate).
+TEST(ConcealedEffects, TheSmallestWindANullFilmGivesIsWhereTheWindIsNamed) {
+  const std::filesystem::path dir = FolderFor("smallest");
+  const synthetic::ConcealedOutcome null = RunConcealedInto(dir, "none", 0.0, 7);
+  ASSERT_EQ(null.named, "none") << null.verdict;
+  double smallest = 0;
+  for (const run_folder::Candidate& c : run_folder::ReadRunFolder(dir).report.candidates)
+    if (c.id == "undeclared_wind" && c.detectable) smallest = c.detectable->smallest_named;
+  std::filesystem::remove_all(dir);
+  ASSERT_GT(smallest, 0) << null.verdict;
+  EXPECT_NE(null.verdict.find("undeclared_wind"), std::string::npos) << null.verdict;
+  const synthetic::ConcealedOutcome above = synthetic::RunConcealed("headwind", 2 * smallest, 7);
+  EXPECT_EQ(above.named, "undeclared_wind") << smallest << " m/s: " << above.verdict;
+  const synthetic::ConcealedOutcome below = synthetic::RunConcealed("headwind", smallest / 3, 7);
+  EXPECT_EQ(below.named, "none") << smallest << " m/s: " << below.verdict;
 }
 
 }  // namespace

@@ -106,6 +106,20 @@ def at_bounds(params):
     return hits
 
 
+# What the record's film can show of the truth's effect: the first-round
+# candidate's first-order smallest size named (report.json's
+# candidates[].detectable), the truth's size in the same terms, and whether
+# the truth reaches it. None where the report gives no size (the free
+# parameters take the effect, or it shows at second order only).
+def within_reach(row, cand):
+    d = cand.get("detectable") if cand else None
+    if not d or row["truth_value"] is None:
+        return None, None
+    nominal = 1.0 if d["parameter"] in FACTOR_PARAMS else 0.0
+    size = abs(row["truth_value"] - nominal)
+    return d["smallest_named"], size >= d["smallest_named"]
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("suite")
@@ -158,6 +172,8 @@ def main(argv=None):
             row["truth_decision"] = c.get("decision")
             row["truth_reason"] = c.get("reason")
         row["magnitude_ok"] = magnitude_ok(row)
+        row["truth_smallest_named"], row["truth_within_reach"] = within_reach(
+            row, next((c for c in cands if c["id"] == row["truth"]), None))
         row["rms_after"] = next((e.get("rms_after") for e in added if e["id"] == row["truth"]), None)
         row["mismatch"] = dg.get("mismatch", [])
         row["rms"] = fit.get("rms")
@@ -184,6 +200,12 @@ def main(argv=None):
     s["effects"] = len(effs)
     s["effects_named_right_pct"] = 100.0 * sum(r["truth"] in r["named"] for r in effs) / max(len(effs), 1)
     s["effects_named_right_magnitude_ok"] = sum(r.get("magnitude_ok") is True for r in effs)
+    reach = [r for r in effs if r.get("truth_within_reach") is True]
+    s["effects_within_reach"] = len(reach)
+    s["effects_within_reach_named_right"] = sum(r["truth"] in r["named"] for r in reach)
+    s["effects_out_of_reach"] = sum(r.get("truth_within_reach") is False for r in effs)
+    s["effects_out_of_reach_named_right"] = sum(
+        r["truth"] in r["named"] for r in effs if r.get("truth_within_reach") is False)
     s["effects_named_first_right"] = sum(bool(r["named"]) and r["named"][0] == r["truth"] for r in effs)
     times = [r["time_s"] for r in rows if r.get("time_s")]
     s["time_per_case_s"] = sum(times) / len(times) if times else None
