@@ -752,6 +752,7 @@ class LocalisedLoad {
           std::clamp(values_[current_.free[k]] + step(static_cast<int>(k)), info.lower, info.upper);
     }
     for (int i = 0; i < 3 * nl; ++i) v_gn.loads[i] = step(static_cast<int>(current_.free.size()) + i);
+    FitNull(v_gn);
     fit_ = Fit(film_, values_, free_, options_);
     LOG(INFO) << "fallback fit from zero: " << fit_.message << " (" << fit_.iterations
               << " iterations), cost " << Cost(fit_, film_);
@@ -762,6 +763,26 @@ class LocalisedLoad {
       fit_ = std::move(fb_gn);
     }
     return fit_.eval.sim_ok;
+  }
+
+  // What the load is judged against: the fit without it, or the free
+  // parameters alone refitted from the Gauss-Newton step's values (the
+  // amplitudes dropped) with the load fit's iterations, whichever costs
+  // less. A nominal fit stopped in a slow valley gains from that step
+  // without any load, and that gain is not the load's.
+  void FitNull(const Values& v_gn) {
+    Film bare = film_;
+    bare.loads.clear();
+    Values start = v_gn;
+    start.loads.clear();
+    FitOptions options = refit_options_;
+    options.max_iterations = o_.fallback_iterations;
+    const FitResult null_fit = Fit(bare, start, current_.free, options);
+    cost_null_ = Cost(current_, film_);
+    if (null_fit.eval.sim_ok) cost_null_ = std::min(cost_null_, Cost(null_fit, bare));
+    LOG(INFO) << "fallback null: the free parameters alone from the Gauss-Newton step cost "
+              << Cost(null_fit, bare) << " (" << null_fit.iterations << " iterations), the fit scored "
+              << Cost(current_, film_);
   }
 
   // The grid puts a blow's time no closer than half a step: the cluster
@@ -789,7 +810,7 @@ class LocalisedLoad {
   bool Assess(Fallback* f) {
     const int n_used = static_cast<int>(film_.used.size());
     const int nl = Pulses();
-    const double cost0 = Cost(current_, film_);
+    const double cost0 = cost_null_;
     const double cost1 = Cost(fit_, film_);
     const double inflate =
         std::max(1.0, ColouredVarianceFactor(Weighted(current_) - Weighted(fit_), Weighted(current_)));
@@ -904,6 +925,7 @@ class LocalisedLoad {
   FitOptions options_;  // the cluster's fit
   FitResult fit_;
   double lr_ = 0, dbic_ = 0;
+  double cost_null_ = 0;  // FitNull's
 };
 
 }  // namespace

@@ -92,9 +92,20 @@ bool ResidualsT(const Film& film, const TypedValues<T>& v, std::vector<T>* r, st
   const model::SimResult<T> sim = model::Simulate<T>(*film.seat, params, film.flight, extra, times, opt);
   r->assign(3 * film.used.size(), T(kFailedResidual));
   if (simulated) simulated->assign(3 * film.used.size(), std::nan(""));
-  const bool ok = sim.status == model::SimStatus::kOk && sim.samples.size() == times.size();
+  bool ok = sim.status == model::SimStatus::kOk && sim.samples.size() == times.size();
   if (!ok && message) *message = sim.message.empty() ? "the run ended before the film" : sim.message;
   for (std::size_t k = 0; k < sim.samples.size() && k < film.used.size(); ++k) {
+    // A run that went non-finite (parameters far outside any seat's) is a
+    // failed run from that sample on, not NaN residuals the optimiser takes
+    // for a cost.
+    if (!std::isfinite(model::ValuePart(sim.samples[k].p_WC(0))) ||
+        !std::isfinite(model::ValuePart(sim.samples[k].p_WC(2))) ||
+        !std::isfinite(model::ValuePart(sim.samples[k].theta_rad))) {
+      if (ok && message)
+        *message = fmt::format("the run went non-finite by t = {:.3f} s", samples[film.used[k]].t_s);
+      ok = false;
+      break;
+    }
     const digitised::Sample& m = samples[film.used[k]];
     const double inflate = m.status == digitised::SampleStatus::kSuspect ? 3.0 : 1.0;
     const auto& s = sim.samples[k];
@@ -245,6 +256,7 @@ struct SolveOutcome {
   std::vector<double> u;
   double cost;
   bool converged;
+  bool failed;  // the solver could not evaluate the problem (its cost is no cost)
   int iterations;
   std::string message;
 };
@@ -310,6 +322,7 @@ SolveOutcome SolveOnce(const Films& films, const Values& base, const std::vector
   out.u = u;
   out.cost = summary.final_cost;
   out.converged = summary.termination_type == ceres::CONVERGENCE;
+  out.failed = summary.termination_type == ceres::FAILURE || !std::isfinite(summary.final_cost);
   out.iterations = static_cast<int>(summary.iterations.size());
   out.message = summary.message;
   return out;
@@ -512,9 +525,10 @@ void Multistart(const Films& films, const Values& start, const std::vector<int>&
     std::vector<double> u0(n);
     for (int d = 0; d < n; ++d) u0[d] = lhs[d][i];
     SolveOutcome o = SolveOnce(films, start, free, options, u0, LineSearch::kFromAStart);
+    ++result->starts;
+    if (o.failed) continue;  // a start where the run fails at once
     costs.push_back(o.cost);
     if (o.cost < best->cost) *best = o;
-    ++result->starts;
   }
   result->starts_agreed = 0;
   for (double c : costs)

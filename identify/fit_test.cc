@@ -483,6 +483,73 @@ TEST(CarryOn, AFitOutOfIterationsIsFinishedWithTheNoiseItFound) {
   EXPECT_EQ(again.cost, done.cost);
 }
 
+// A run that goes non-finite is a failed run: finite residuals the
+// optimiser backs off from, not NaN it would take for a cost (a Latin
+// hypercube start far from any seat picked such a start as its best).
+TEST(Evaluate, ARunThatGoesNonFiniteIsAFailedRun) {
+  std::vector<Film> films(1);
+  films[0].flight = ZeroZero();
+  films[0].record = RecordOf(ZeroZero(), 0.0, 0.0, 1.5, 3);
+  films[0].seat = &Seat();
+  Values v;
+  v.model = model::NominalParams(Seat(), 0.0);
+  SelectSamples(&films[0], v);
+  ASSERT_TRUE(Evaluate(films, v, {}).sim_ok);
+  // Where a Latin hypercube start of `identify --free-forms --multistart 2`
+  // went: a seat of 1.3 kg m^2 in pitch with its centre of mass 0.29 m aft.
+  const std::vector<std::pair<int, double>> start = {{model::kPilotMass, 52.738973643184835},
+                                                     {model::kSeatMass, 193.49443415723601},
+                                                     {model::kIx, 82.78995546408007},
+                                                     {model::kIy, 1.3075185493285844},
+                                                     {model::kIz, 14.656113851532792},
+                                                     {model::kCmX, -0.2936821570480256},
+                                                     {model::kCmZ, 0.1410364906788527},
+                                                     {model::kChuteFill, 73.18060488847783},
+                                                     {model::kChuteShape, -0.07220809609306489},
+                                                     {model::kDampCD, 2.6262198922478626},
+                                                     {model::kTI, 31414.05149622284},
+                                                     {model::kTIDuration, 0.10087584331778209},
+                                                     {model::kCatapultRise, 0.010519575430021886},
+                                                     {model::kCatapultExitPush, 1.0462347938045207},
+                                                     {model::kTII0, 45676.250313195924},
+                                                     {model::kTII0 + 1, 36719.36053775383},
+                                                     {model::kTII0 + 2, 24201.319171265455},
+                                                     {model::kTII0 + 3, 12109.33062003007},
+                                                     {model::kTII0 + 4, 24338.286899915667},
+                                                     {model::kCAScale, 1.8437108860729525},
+                                                     {model::kCmScale, 2.245666698938434},
+                                                     {model::kCmOffset, 0.2430568223618445}};
+  for (const auto& [p, value] : start) v.model[p] = value;
+  const Evaluation e = Evaluate(films, v, {model::kTI});
+  EXPECT_FALSE(e.sim_ok);
+  EXPECT_FALSE(e.sim_message.empty());
+  EXPECT_TRUE(e.r.allFinite());
+  EXPECT_TRUE(e.J.allFinite());
+}
+
+// Multistart keeps the best start that ran: never worse than the nominal
+// start alone, its residuals finite, every start counted.
+TEST(Multistart, AStartWhoseRunFailsIsNeverTheBest) {
+  std::vector<Film> films(1);
+  films[0].flight = ZeroZero();
+  films[0].record = RecordOf(ZeroZero(), 0.0, 0.0, 0.6, 4);
+  films[0].seat = &Seat();
+  Values start;
+  start.model = model::NominalParams(Seat(), 0.0);
+  SelectSamples(&films[0], start);
+  const std::vector<int> free = {model::kTI, model::kTIDuration, FilmIndex(kFilmXOffset, 0),
+                                 FilmIndex(kFilmZOffset, 0)};
+  FitOptions opt;
+  opt.max_iterations = 20;
+  const FitResult one = Fit(films, start, free, opt);
+  opt.multistart = 6;
+  const FitResult many = Fit(films, start, free, opt);
+  ASSERT_TRUE(many.eval.sim_ok) << many.message;
+  EXPECT_TRUE(many.eval.r.allFinite());
+  EXPECT_LE(many.cost, one.cost * (1 + 1e-6));
+  EXPECT_EQ(many.starts, 7);
+}
+
 TEST(Covariance, IndependentRecordsEachKeepTheirOwnAutocorrelation) {
   // Coloured residuals (AR(1), 0.8) on a random Jacobian.
   std::mt19937 rng(3);
