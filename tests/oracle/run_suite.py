@@ -106,18 +106,33 @@ def at_bounds(params):
     return hits
 
 
-# What the record's film can show of the truth's effect: the first-round
-# candidate's first-order smallest size named (report.json's
-# candidates[].detectable), the truth's size in the same terms, and whether
-# the truth reaches it. None where the report gives no size (the free
-# parameters take the effect, or it shows at second order only).
-def within_reach(row, cand):
-    d = cand.get("detectable") if cand else None
-    if not d or row["truth_value"] is None:
-        return None, None
-    nominal = 1.0 if d["parameter"] in FACTOR_PARAMS else 0.0
-    size = abs(row["truth_value"] - nominal)
-    return d["smallest_named"], size >= d["smallest_named"]
+# What films like the suite's show of each effect: the median over the
+# suite's null records of the first-order smallest size each is named at
+# (report.json's candidates[].detectable.smallest_named), in the effect's
+# first parameter. An effect record's own fit has taken up part of its
+# effect (its size there is larger), so reach is judged on the nulls'.
+def smallest_on_nulls(rows, reports):
+    # A median beyond the parameter's range: no first-order size (a roll is
+    # seen at second order only), not judged.
+    sizes, params = {}, {}
+    for r in rows:
+        if r["truth"] is None and r["record"] in reports:
+            for c in reports[r["record"]].get("diagnosis", {}).get("candidates", []):
+                if c.get("detectable"):
+                    sizes.setdefault(c["id"], []).append(c["detectable"]["smallest_named"])
+                    params[c["id"]] = c["detectable"]["parameter"]
+    out = {}
+    for k, v in sizes.items():
+        median = sorted(v)[len(v) // 2]
+        lo, hi = BOUNDS.get(params[k], (-float("inf"), float("inf")))
+        if median <= max(abs(lo), abs(hi)):
+            out[k] = median
+    return out
+
+
+def truth_size(row):
+    nominal = 1.0 if row["truth"] == "time_scale" else 0.0
+    return abs(row["truth_value"] - nominal)
 
 
 def main(argv=None):
@@ -141,6 +156,7 @@ def main(argv=None):
             if rc is not None:
                 print("ran %-20s rc %d %.0f s" % (os.path.basename(rdir), rc, dt), flush=True)
     rows = []
+    reports = {}
     for r in recs:
         rdir = os.path.join(a.suite, r)
         truth = json.load(open(os.path.join(rdir, "truth", "truth.json")))
@@ -172,8 +188,10 @@ def main(argv=None):
             row["truth_decision"] = c.get("decision")
             row["truth_reason"] = c.get("reason")
         row["magnitude_ok"] = magnitude_ok(row)
-        row["truth_smallest_named"], row["truth_within_reach"] = within_reach(
-            row, next((c for c in cands if c["id"] == row["truth"]), None))
+        reports[r] = rep
+        own = next((c for c in cands if c["id"] == row["truth"]), None)
+        if own and own.get("detectable"):
+            row["truth_smallest_named_own"] = own["detectable"]["smallest_named"]
         row["rms_after"] = next((e.get("rms_after") for e in added if e["id"] == row["truth"]), None)
         row["mismatch"] = dg.get("mismatch", [])
         row["rms"] = fit.get("rms")
@@ -182,6 +200,12 @@ def main(argv=None):
         row["fit_parameters"] = {p["name"]: p["value"] for p in fit.get("parameters", [])}
         row["forms"] = {k: v for k, v in truth["forms"].items()}
         rows.append(row)
+    # what the nulls say each effect is named from, and whether each truth reaches it
+    reach_at = smallest_on_nulls(rows, reports)
+    for row in rows:
+        if row["truth"] and row.get("truth_value") is not None and row["truth"] in reach_at:
+            row["truth_smallest_named"] = reach_at[row["truth"]]
+            row["truth_within_reach"] = truth_size(row) >= reach_at[row["truth"]]
     # scores
     nulls = [r for r in rows if r["truth"] is None and "named" in r]
     effs = [r for r in rows if r["truth"] is not None and "named" in r]
@@ -206,6 +230,7 @@ def main(argv=None):
     s["effects_out_of_reach"] = sum(r.get("truth_within_reach") is False for r in effs)
     s["effects_out_of_reach_named_right"] = sum(
         r["truth"] in r["named"] for r in effs if r.get("truth_within_reach") is False)
+    s["smallest_named_on_nulls"] = reach_at
     s["effects_named_first_right"] = sum(bool(r["named"]) and r["named"][0] == r["truth"] for r in effs)
     times = [r["time_s"] for r in rows if r.get("time_s")]
     s["time_per_case_s"] = sum(times) / len(times) if times else None
