@@ -105,7 +105,7 @@ template <typename T>
 Mat3<T> QuaternionToRotation(const T& w, const T& x, const T& y, const T& z) {
   const T ww = w * w, xx = x * x, yy = y * y, zz = z * z;
   const T wx = w * x, wy = w * y, wz = w * z, xy = x * y, xz = x * z, yz = y * z;
-  const T s = T(1) / (ww + xx + yy + zz), s2 = 2.0 * s;
+  const T s = 1.0 / (ww + xx + yy + zz), s2 = 2.0 * s;
   Mat3<T> r;
   r << (ww + xx - yy - zz) * s, (xy - wz) * s2, (xz + wy) * s2, (xy + wz) * s2, (ww - xx + yy - zz) * s,
       (yz - wx) * s2, (xz - wy) * s2, (yz + wx) * s2, (ww - xx - yy + zz) * s;
@@ -274,24 +274,20 @@ class MassModel {
       left_[gone] = full_;
       for (int k = 0; k < 3; ++k)
         if (gone & (1 << k)) left_[gone].Add(*parts[k], T(-1));
+      still_[gone] = Properties(left_[gone]);
     }
   }
 
   // The charges lose mass linearly over their burns; the headrest leaves
-  // whole.
+  // whole. With no charge burning, the properties do not change with t.
   MassProperties<T> At(const Mode& mode, const T& t) const {
-    Body b = left_[(mode.stage1 ? 0 : 1) | (mode.stage2_done ? 2 : 0) | (mode.headrest_gone ? 4 : 0)];
+    const int gone = (mode.stage1 ? 0 : 1) | (mode.stage2_done ? 2 : 0) | (mode.headrest_gone ? 4 : 0);
+    const bool stage2_burning = mode.stage2 && !mode.stage2_done;
+    if (!mode.stage1 && !stage2_burning) return still_[gone];
+    Body b = left_[gone];
     if (mode.stage1) b.Add(stage1_, T(-Clamp01(T(t / t_I_))));
-    if (mode.stage2 && !mode.stage2_done) b.Add(stage2_, T(-Clamp01(T((t - t_I_) / t_II_))));
-    MassProperties<T> out;
-    out.mass = b.mass;
-    const T cx = b.m_x / b.mass, cz = b.m_z / b.mass;
-    out.c_S = Vec3<T>(cx, T(0), cz);
-    // About G: J = I_C - m S(c), S(c) = |c|^2 I - c c^T.
-    const T xz = b.i_xz + b.mass * cx * cz;
-    out.J_S << b.i_xx - b.mass * cz * cz, T(0), xz, T(0), b.i_yy - b.mass * (cx * cx + cz * cz), T(0), xz,
-        T(0), b.i_zz - b.mass * cx * cx;
-    return out;
+    if (stage2_burning) b.Add(stage2_, T(-Clamp01(T((t - t_I_) / t_II_))));
+    return Properties(b);
   }
 
  private:
@@ -308,6 +304,17 @@ class MassModel {
       i_xz += fraction * part.i_xz;
     }
   };
+  static MassProperties<T> Properties(const Body& b) {
+    MassProperties<T> out;
+    out.mass = b.mass;
+    const T cx = b.m_x / b.mass, cz = b.m_z / b.mass;
+    out.c_S = Vec3<T>(cx, T(0), cz);
+    // About G: J = I_C - m S(c), S(c) = |c|^2 I - c c^T.
+    const T xz = b.i_xz + b.mass * cx * cz;
+    out.J_S << b.i_xx - b.mass * cz * cz, T(0), xz, T(0), b.i_yy - b.mass * (cx * cx + cz * cz), T(0), xz,
+        T(0), b.i_zz - b.mass * cx * cx;
+    return out;
+  }
   // A point mass at (x, 0, z) from C: m S(r), S(r) = |r|^2 I - r r^T.
   static Body PointMass(const T& m, const T& x, const T& z) {
     Body b;
@@ -323,7 +330,8 @@ class MassModel {
 
   T t_I_ = T(1), t_II_ = T(1);  // burn times of the two stages
   Body stage1_, stage2_, headrest_, full_;
-  Body left_[8];  // full_ less the parts gone, by bit
+  Body left_[8];                // full_ less the parts gone, by bit
+  MassProperties<T> still_[8];  // of left_, while no charge burns
 };
 
 // J^-1 b and J w for an inertia J of that plane-symmetric form.
@@ -336,6 +344,13 @@ Vec3<T> PlaneInertiaSolve(const Mat3<T>& J, const Vec3<T>& b) {
 template <typename T>
 Vec3<T> PlaneInertiaTimes(const Mat3<T>& J, const Vec3<T>& w) {
   return Vec3<T>(J(0, 0) * w(0) + J(0, 2) * w(2), J(1, 1) * w(1), J(0, 2) * w(0) + J(2, 2) * w(2));
+}
+
+// a x c for a c in the seat's x-z plane (c_y = 0, as every centre of mass
+// of the mass model is): Eigen's cross less the products with c_y.
+template <typename T>
+Vec3<T> CrossPlane(const Vec3<T>& a, const Vec3<T>& c) {
+  return Vec3<T>(a(1) * c(2), a(2) * c(0) - a(0) * c(2), -(a(1) * c(0)));
 }
 
 template <typename T>
@@ -423,29 +438,27 @@ struct SeatKinematics {
 template <typename T>
 SeatKinematics<T> SeatKinematicsAt(const RunFrame<T>& frame, const Mode& mode, const T& t,
                                    const State<T>& x) {
-  SeatKinematics<T> k;
-  k.mass = frame.mass.At(mode, t);
-  k.R_WS = SeatRotation(frame, mode, x);
+  // Each member built in place: a Jet default-constructed is zeroed first.
+  const bool free = mode.phase == Phase::kFree;
+  // C on the rails: p_C = C0(t) + s e_r, the aircraft flying straight.
+  SeatKinematics<T> k{
+      frame.mass.At(mode, t),
+      SeatRotation(frame, mode, x),
+      free ? Vec3<T>(x.template segment<3>(0)) : Vec3<T>(frame.v_ap_W * t + x(0) * frame.e_rail_W),
+      free ? Vec3<T>(x.template segment<3>(3)) : Vec3<T>(frame.v_ap_W + x(1) * frame.e_rail_W),
+      free ? Vec3<T>(x.template segment<3>(10))
+           : Vec3<T>(T(0), mode.phase == Phase::kRotation ? x(3) : T(0), T(0)),
+      Vec3<T>::Zero()};
   k.r_CG_W = k.R_WS.col(0) * k.mass.c_S(0) + k.R_WS.col(2) * k.mass.c_S(2);  // c_y = 0
-  if (mode.phase == Phase::kFree) {
-    k.p_WC = x.template segment<3>(0);
-    k.v_WC = x.template segment<3>(3);
-    k.w_S = x.template segment<3>(10);
-  } else {
-    // C on the rails: p_C = C0(t) + s e_r, the aircraft flying straight.
-    k.p_WC = frame.v_ap_W * t + x(0) * frame.e_rail_W;
-    k.v_WC = frame.v_ap_W + x(1) * frame.e_rail_W;
-    k.w_S = Vec3<T>(T(0), mode.phase == Phase::kRotation ? x(3) : T(0), T(0));
-  }
   return k;
 }
 
 // Everything acting on the seat but gravity and the rails, given its
-// kinematics and the air velocity of G in seat axes.
+// kinematics and the air velocity of G in seat axes (v_air2 its square).
 template <typename T>
 Loads<T> SeatLoads(const SeatDefinition& def, const ParamVector<T>& p, const RunFrame<T>& frame,
                    const Flight& flight, const std::vector<ExtraLoad<T>>& extra, const Mode& mode, const T& t,
-                   const SeatKinematics<T>& k, const Vec3<T>& v_air_S, const T& chute_path) {
+                   const SeatKinematics<T>& k, const Vec3<T>& v_air_S, const T& v_air2, const T& chute_path) {
   using std::abs;
   using std::atan2;
   using std::sqrt;
@@ -474,7 +487,7 @@ Loads<T> SeatLoads(const SeatDefinition& def, const ParamVector<T>& p, const Run
 
   // Seat aerodynamics, eqs. 29, 36, 39, with the paper's coefficients in
   // its axes (y right, z down): F_S = (-C_A, -C_y, +C_N) q S.
-  const T v2 = v_air_S.squaredNorm();
+  const T& v2 = v_air2;
   if (ValuePart(v2) > 1e-10) {
     const T qbar = 0.5 * rho * v2;
     const T alpha = atan2(-v_air_S(2), v_air_S(0));
@@ -499,11 +512,12 @@ Loads<T> SeatLoads(const SeatDefinition& def, const ParamVector<T>& p, const Run
   if (mode.chutes) {
     const T fill = SpreadShapedFill(T(chute_path / p[kChuteFill]), frame.chute_spread, frame.chute_shape);
     const T drag_area = frame.chute_drag_area * fill;
+    const T drag_per_speed = -0.5 * rho * drag_area;  // times speed and v_air
     for (const Vec3<T>& h_C_S : frame.chute_C_S) {
       const Vec3<T> r_GP_S = h_C_S - mp.c_S;
       const Vec3<T> v_air = v_air_S + w_S.cross(r_GP_S);
       const T speed = sqrt(v_air.squaredNorm() + 1e-12);
-      loads.AddForce(Vec3<T>(-0.5 * rho * drag_area * speed * v_air), r_GP_S);
+      loads.AddForce(Vec3<T>(drag_per_speed * speed * v_air), r_GP_S);
     }
   }
   // Library effects that act as pulses or steady moments.
@@ -535,7 +549,6 @@ EJECTID_FLATTEN State<T> SeatDerivative(const SeatDefinition& def, const ParamVe
                                         const RunFrame<T>& frame, const Flight& flight,
                                         const std::vector<ExtraLoad<T>>& extra, const Mode& mode, const T& t,
                                         const State<T>& x, DerivativeOutputs<T>* out = nullptr) {
-  const Vec3<T> g_W(T(0), T(0), T(-kG0));
   const SeatKinematics<T> k = SeatKinematicsAt(frame, mode, t, x);
   const MassProperties<T>& mp = k.mass;
   const Mat3<T>& R_WS = k.R_WS;
@@ -543,17 +556,19 @@ EJECTID_FLATTEN State<T> SeatDerivative(const SeatDefinition& def, const ParamVe
   const Vec3<T>& v_WC = k.v_WC;
   const Vec3<T>& w_S = k.w_S;
   const Vec3<T>& r_CG_W = k.r_CG_W;
-  const Vec3<T> v_air_S = R_WS.transpose() * (v_WC - frame.wind_W) + w_S.cross(mp.c_S);  // of G
-  const Loads<T> loads = SeatLoads(def, p, frame, flight, extra, mode, t, k, v_air_S, x(13));
+  const Vec3<T> v_air_S = R_WS.transpose() * (v_WC - frame.wind_W) + CrossPlane(w_S, mp.c_S);  // of G
+  const T v_air2 = v_air_S.squaredNorm();
+  const Loads<T> loads = SeatLoads(def, p, frame, flight, extra, mode, t, k, v_air_S, v_air2, x(13));
   const Vec3<T> force_W = R_WS * loads.force_S;
   State<T> dx = State<T>::Zero();
   Vec3<T> a_G;
   if (mode.phase == Phase::kFree) {
     // eq. 22 for G, eq. 23 about G; C follows rigidly.
-    a_G = force_W / mp.mass + g_W;
+    a_G = force_W / mp.mass;
+    a_G(2) -= kG0;
     const Vec3<T> dw_S =
         PlaneInertiaSolve(mp.J_S, Vec3<T>(loads.moment_G_S - w_S.cross(PlaneInertiaTimes(mp.J_S, w_S))));
-    const Vec3<T> a_GC_S = dw_S.cross(mp.c_S) + w_S.cross(w_S.cross(mp.c_S));  // a_G - a_C
+    const Vec3<T> a_GC_S = CrossPlane(dw_S, mp.c_S) + w_S.cross(CrossPlane(w_S, mp.c_S));  // a_G - a_C
     dx.template segment<3>(0) = v_WC;
     dx.template segment<3>(3) = a_G - R_WS * a_GC_S;
     // q' = q (x) (0, w) / 2
@@ -565,7 +580,8 @@ EJECTID_FLATTEN State<T> SeatDerivative(const SeatDefinition& def, const ParamVe
     dx.template segment<3>(10) = dw_S;
   } else {
     const T s = x(0), ds = x(1), deps = w_S(1);
-    const Vec3<T> f_W = force_W + mp.mass * g_W;
+    Vec3<T> f_W = force_W;  // and gravity
+    f_W(2) += mp.mass * -kG0;
     const Vec3<T>& e = frame.e_rail_W;
     // Generalised forces: Q_s = F . e_r; Q_eps = n . (moments about C).
     const T q_s = f_W.dot(e);
@@ -598,10 +614,11 @@ EJECTID_FLATTEN State<T> SeatDerivative(const SeatDefinition& def, const ParamVe
   if (mode.chutes) {
     // Air path of the parachutes: that of G, a documented simplification.
     using std::sqrt;
-    dx(13) = sqrt(v_air_S.squaredNorm() + 1e-12);
+    dx(13) = sqrt(v_air2 + 1e-12);
   }
   if (out) {
     out->a_G_W = a_G;
+    const Vec3<T> g_W(T(0), T(0), T(-kG0));
     out->specific_force_S = R_WS.transpose() * (a_G - g_W);
     out->R_WS = R_WS;
     out->p_WC = p_WC;

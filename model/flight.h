@@ -6,6 +6,7 @@
 // body axes have y right and z down, so its coefficients are converted at
 // the aerodynamics).
 
+#include <cmath>
 #include <optional>
 
 #include "Eigen/Core"
@@ -37,13 +38,14 @@ Flight LevelFlight(const AircraftModel& aircraft, double speed_mps, double altit
 bool LevelFlightIsStalled(const AircraftModel& aircraft, double speed_mps, double altitude_m);
 
 // US Standard Atmosphere 1976 troposphere from the ground's T and p:
-// T = T0 - 0.0065 h, p = p0 (T/T0)^5.2559, rho = p / (287.05 T).
+// T = T0 - 0.0065 h, p = p0 (T/T0)^5.2559, rho = p / (287.05 T). In double,
+// with d rho/dh = -0.0065 (5.2559 - 1) rho / T chained to a Jet's height.
 template <typename T>
 T AirDensity(const Flight& f, const T& height_m) {
-  using std::pow;
-  const T temp = f.temperature_K - 0.0065 * height_m;
-  const T p = f.pressure_Pa * pow(temp / f.temperature_K, 5.2559);
-  return p / (287.05 * temp);
+  const double temp = f.temperature_K - 0.0065 * ValuePart(height_m);
+  const double p = f.pressure_Pa * std::pow(temp / f.temperature_K, 5.2559);
+  const double rho = p / (287.05 * temp);
+  return ChainRule(height_m, rho, -0.0065 * (5.2559 - 1.0) * rho / temp);
 }
 
 }  // namespace ejectid::model

@@ -74,13 +74,13 @@ struct Rk4Step {
 // The step h may be a double when T is a Jet (a step with no derivative).
 template <typename D, typename T, typename H>
 Rk4Step<T> StepRk4(const D& deriv, const T& t, const State<T>& x, const H& h) {
-  Rk4Step<T> s;
-  s.k[0] = deriv(t, x);
-  s.k[1] = deriv(t + 0.5 * h, State<T>(x + (0.5 * h) * s.k[0]));
-  s.k[2] = deriv(t + 0.5 * h, State<T>(x + (0.5 * h) * s.k[1]));
-  s.k[3] = deriv(t + h, State<T>(x + h * s.k[2]));
-  s.x1 = x + (h / 6.0) * (s.k[0] + 2.0 * s.k[1] + 2.0 * s.k[2] + s.k[3]);
-  return s;
+  // Each stage constructed from its value, not default-constructed and
+  // assigned: a default Jet is zeroed first.
+  const State<T> k0 = deriv(t, x);
+  const State<T> k1 = deriv(t + 0.5 * h, State<T>(x + (0.5 * h) * k0));
+  const State<T> k2 = deriv(t + 0.5 * h, State<T>(x + (0.5 * h) * k1));
+  const State<T> k3 = deriv(t + h, State<T>(x + h * k2));
+  return Rk4Step<T>{x + (h / 6.0) * (k0 + 2.0 * k1 + 2.0 * k2 + k3), {k0, k1, k2, k3}};
 }
 
 // Third-order continuous extension of classical RK4 at theta in [0, 1].
@@ -427,7 +427,7 @@ class Simulation {
   // Frames before ignition: the seat at rest in the moving aircraft.
   void SampleBeforeIgnition() {
     while (next_sample_ < sample_times_.size() && ValuePart(sample_times_[next_sample_]) < 0) {
-      result_.samples.push_back(MakeSample(sample_times_[next_sample_], x_));
+      AddSample(sample_times_[next_sample_], x_);
       ++next_sample_;
     }
   }
@@ -441,9 +441,8 @@ class Simulation {
       const double ts = ValuePart(sample_times_[next_sample_]);
       if (ts > ValuePart(t1) || (ts == ValuePart(t1) && !last)) break;
       const T th = ValuePart(h) > 0 ? (sample_times_[next_sample_] - t_) / h : T(0);
-      result_.samples.push_back(
-          MakeSample(sample_times_[next_sample_],
-                     IsConstant(h) ? DenseRk4(x_, step, ValuePart(h), th) : DenseRk4(x_, step, h, th)));
+      AddSample(sample_times_[next_sample_],
+                IsConstant(h) ? DenseRk4(x_, step, ValuePart(h), th) : DenseRk4(x_, step, h, th));
       ++next_sample_;
     }
   }
@@ -452,25 +451,24 @@ class Simulation {
   void SampleAtEnd() {
     while (next_sample_ < sample_times_.size() &&
            std::abs(ValuePart(sample_times_[next_sample_]) - ValuePart(t_)) < 1e-12) {
-      result_.samples.push_back(MakeSample(sample_times_[next_sample_], x_));
+      AddSample(sample_times_[next_sample_], x_);
       ++next_sample_;
     }
   }
 
   // The sampled pose and velocity come from the kinematics alone; the
-  // derivative (for the loads) only when they are asked for.
-  Sample<T> MakeSample(const T& t, const State<T>& x) {
-    Sample<T> s;
+  // derivative (for the loads) only when they are asked for. The sample is
+  // filled where it is stored (a Jet default-constructed is zeroed first).
+  void AddSample(const T& t, const State<T>& x) {
+    Sample<T>& s = result_.samples.emplace_back();
     s.t_s = t;
     s.phase = mode_.phase;
-    DerivativeOutputs<T> out;
     if (mode_.phase == Phase::kDescent) {
       s.p_WC = x.template segment<3>(0);  // the pilot
       s.p_WG = s.p_WC;
       s.v_WG = x.template segment<3>(3);
       // Phase IV does not model the pilot's attitude: the seat's last one stands in.
       s.R_WS = R_last_;
-      if (options_.loads) DescentDerivative(p_, frame_, flight_, x, &out);
     } else {
       const SeatKinematics<T> k = SeatKinematicsAt(frame_, mode_, t, x);
       s.p_WC = k.p_WC;
@@ -478,11 +476,16 @@ class Simulation {
       s.R_WS = k.R_WS;
       s.v_WG = k.v_WC + (k.R_WS * k.w_S).cross(k.r_CG_W);
       R_last_ = k.R_WS;
-      if (options_.loads) SeatDerivative(def_, p_, frame_, flight_, extra_, mode_, t, x, &out);
     }
     s.theta_rad = UnwrappedPitch(s.R_WS);
-    if (options_.loads) AddLoads(t, out.specific_force_S, &s);
-    return s;
+    if (options_.loads) {
+      DerivativeOutputs<T> out;
+      if (mode_.phase == Phase::kDescent)
+        DescentDerivative(p_, frame_, flight_, x, &out);
+      else
+        SeatDerivative(def_, p_, frame_, flight_, extra_, mode_, t, x, &out);
+      AddLoads(t, out.specific_force_S, &s);
+    }
   }
 
   // The spec's pitch, unwrapped: the seat may tumble past +-180 deg.
