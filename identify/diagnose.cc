@@ -44,6 +44,15 @@ double ChiSquareSf(double x, int dof) {
 }
 // Chi-square at p = 1e-3 for 1, 2 and 3 or more dof.
 double ChiSquareCritical(int dof) { return dof == 1 ? 10.83 : dof == 2 ? 13.82 : 16.27; }
+// The x with ChiSquareSf(x, dof) = p.
+double ChiSquareQuantile(double p, int dof) {
+  double lo = 0, hi = 1e4;
+  for (int k = 0; k < 200 && hi - lo > 1e-9 * hi; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    (ChiSquareSf(mid, dof) > p ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
 
 Eigen::VectorXd Weighted(const FitResult& f) { return f.eval.r.cwiseProduct(f.weights); }
 
@@ -1104,7 +1113,7 @@ class Diagnoser {
     for (CandidateScore& cs : r->scores) {
       if (cs.decision != Decision::kCandidate || !Gate(r, cs)) continue;
       if (plan.empty()) r->top_score = cs.score;
-      plan.push_back({&cs, plan.empty() || cs.score >= o_.rival_score * r->top_score});
+      plan.push_back({&cs, plan.empty() || cs.score >= o_.rival_score * r->top_score || cs.second_order});
     }
     return plan;
   }
@@ -1158,6 +1167,12 @@ class Diagnoser {
       for (int g : EffectDirs(spec, n_loads_))
         if (!Contains(all_dirs, g) && !Contains(current_.free, g)) all_dirs.push_back(g);
     const Evaluation sens = Evaluate(film_, current_.values, all_dirs);
+    // The largest free column, each in its parameter's scale: what a
+    // first-order signature is measured against.
+    double J_scale = 0;
+    for (std::size_t k = 0; k < current_.free.size(); ++k)
+      J_scale =
+          std::max(J_scale, J.col(static_cast<int>(k)).norm() * InfoOf(current_.free[k], n_loads_).scale);
     for (const EffectSpec& spec : EffectLibrary()) {
       CandidateScore cs;
       cs.id = spec.id;
@@ -1176,8 +1191,15 @@ class Diagnoser {
         S.col(k).head(n_data) =
             sens.J.col(std::find(all_dirs.begin(), all_dirs.end(), dirs[k]) - all_dirs.begin());
       for (int i = 0; i < n_data; ++i) S.row(i) *= r->w(i);
+      // An effect seen at second order only (a roll, out of the plane of C
+      // and pitch) has no first-order signature where it is zero: it is
+      // scored on its sensitivities one parameter scale away, the shape of
+      // what it does there. What the film can show is first-order, so it
+      // gets no size (SmallestNamed).
+      cs.second_order = SecondOrderOnly(S, dirs, J_scale);
+      if (cs.second_order) S = SensitivitiesAway(dirs, r->w, static_cast<int>(J.rows()), n_data);
       const Eigen::MatrixXd St = ScoreTest(J, qr, S, res, n_data, &cs);
-      if (r->index == 0 && cs.decision != Decision::kIndistinguishable)
+      if (r->index == 0 && cs.decision != Decision::kIndistinguishable && !cs.second_order)
         SmallestNamed(St.col(0), res, n_data, &cs);
       r->scores.push_back(cs);
     }
@@ -1186,6 +1208,28 @@ class Diagnoser {
       if (ca != cb) return ca;
       return a.score > b.score;
     });
+  }
+
+  // True when none of a candidate's weighted columns S (physical units)
+  // reaches 1e-9 of the largest free column, each in its parameter's scale.
+  bool SecondOrderOnly(const Eigen::MatrixXd& S, const std::vector<int>& dirs, double J_scale) const {
+    for (std::size_t k = 0; k < dirs.size(); ++k)
+      if (S.col(static_cast<int>(k)).norm() * InfoOf(dirs[k], n_loads_).scale > 1e-9 * J_scale) return false;
+    return true;
+  }
+
+  // A candidate's weighted sensitivities (rows as ScoreCandidates' J) with
+  // its first parameter one scale from its value in the current fit.
+  Eigen::MatrixXd SensitivitiesAway(const std::vector<int>& dirs, const Eigen::VectorXd& w, int rows,
+                                    int n_data) const {
+    Values v = current_.values;
+    v[dirs[0]] += InfoOf(dirs[0], n_loads_).scale;
+    const Evaluation e = Evaluate(film_, v, dirs);
+    Eigen::MatrixXd S = Eigen::MatrixXd::Zero(rows, static_cast<int>(dirs.size()));
+    if (!e.sim_ok) return S;
+    S.topRows(n_data) = e.J;
+    for (int i = 0; i < n_data; ++i) S.row(i) *= w(i);
+    return S;
   }
 
   // The score statistic r' St (St'St)^-1 St' r of a candidate's weighted
@@ -1335,6 +1379,9 @@ class Diagnoser {
     Assessed a;
     EffectRefit q;
     q.at = current_.values;
+    // From zero an effect seen at second order only sits on a saddle (its
+    // gradient is zero there): its refit starts one scale away.
+    if (cs.second_order) q.at[try_dirs[0]] += InfoOf(try_dirs[0], n_loads_).scale;
     q.free = Union(current_.free, try_dirs);
     q.dirs = try_dirs;
     q.options = refit_options_;
@@ -1455,9 +1502,20 @@ class Diagnoser {
     const double beyond_noise = (r.cost0 - 0.5 * 3.0 * n_used_) + 0.5 * (r.z0.squaredNorm() - r.z0.size());
     const bool prior_driven = PriorDriven(r, cs);
     if (!with.eval.sim_ok) return {Rejection::kSimulationFailed, "the refit's simulation failed"};
-    if (a.lr < ChiSquareCritical(n_dirs))
+    // Where the fit without it shows no long mismatch (a film its model fits
+    // to the noise, as far as the windows tell), the open forms' misfit alone
+    // gives some candidate a likelihood ratio of 20 or so: the ratio must then
+    // be beyond doubt (beyond_doubt_p), as the first round's gate asks of a
+    // score with no window to explain. A prior-driven candidate is judged on
+    // its prior instead.
+    const double critical = r.long_window || prior_driven ? ChiSquareCritical(n_dirs)
+                                                          : ChiSquareQuantile(o_.beyond_doubt_p, n_dirs);
+    if (a.lr < critical)
       return {Rejection::kLikelihoodRatio,
-              fmt::format("likelihood ratio {:.1f} below {:.1f}", a.lr, ChiSquareCritical(n_dirs))};
+              fmt::format("likelihood ratio {:.1f} below {:.1f}{}", a.lr, critical,
+                          r.long_window || prior_driven
+                              ? ""
+                              : " (beyond doubt: the fit without it shows no long mismatch)")};
     if (a.dbic >= 0) return {Rejection::kBic, fmt::format("BIC does not improve ({:+.1f})", a.dbic)};
     // Against a badly wrong model any term is "significant": an effect must
     // also explain a real share of the misfit beyond the noise.

@@ -111,6 +111,10 @@ struct CandidateScore {
   double white_score = 0;
   double distinguishable_ratio = 0;  // |S~| / |S|
   bool distinguishable = false;
+  // No first-order signature where it is zero (a roll, out of the plane of
+  // C and pitch): scored one parameter scale away, and its refit, which
+  // from zero sits on a saddle, is given the further starts.
+  bool second_order = false;
   // What this film can show of the effect's first parameter alone (the
   // others held at zero), linearised at the first round's fit: its sigma
   // with the free parameters' signature taken out (coloured-residual

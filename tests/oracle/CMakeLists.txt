@@ -13,4 +13,10 @@ if(ORACLE_PYTHON AND TARGET ejectid)
            COMMAND ${ORACLE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/named_under_forms.py $<TARGET_FILE:ejectid>
                    ${CMAKE_CURRENT_BINARY_DIR}/named_under_forms --seed 9503010 --effect headrest_impulse)
   set_tests_properties(OracleForms.AHeadrestChargeUnderRandomFormsIsNamed PROPERTIES TIMEOUT 900 LABELS "slow;oracle")
+  # Seed 9702's null-00: the open forms' misfit alone gives time_scale a
+  # likelihood ratio of 20 where the nominal fit shows no long mismatch.
+  add_test(NAME OracleForms.ANullWhoseFormsGiveAnEffectARatioOf20NamesNone
+           COMMAND ${ORACLE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/named_under_forms.py $<TARGET_FILE:ejectid>
+                   ${CMAKE_CURRENT_BINARY_DIR}/null_under_forms --seed 9702000 --effect none)
+  set_tests_properties(OracleForms.ANullWhoseFormsGiveAnEffectARatioOf20NamesNone PROPERTIES TIMEOUT 900 LABELS "slow;oracle")
 endif()

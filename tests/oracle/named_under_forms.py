@@ -2,9 +2,11 @@
 """One oracle record with every open form drawn at random and the seat errors
 stated, identified with `--free-forms`: exit 0 when the diagnosis names the
 concealed effect and its fitted size is within 2 sigma or 20 % of the truth
-(in the library parameter's terms, make_suite.library_equivalent).
+(in the library parameter's terms, make_suite.library_equivalent); with
+`--effect none` (a null record), when it names no effect other than a form
+term (run_suite.FORM_LIKE).
 
-  named_under_forms.py EJECTID OUT_DIR --seed RECORD_SEED --effect ID
+  named_under_forms.py EJECTID OUT_DIR --seed RECORD_SEED --effect ID|none
 
 A record of a suite `make_suite.py --seed S --nulls N` is RECORD_SEED
 S * 1000 + its index (the nulls first, then the effects in EFFECTS' order).
@@ -27,9 +29,10 @@ def main():
     ap.add_argument("ejectid")
     ap.add_argument("out")
     ap.add_argument("--seed", type=int, required=True)
-    ap.add_argument("--effect", required=True, choices=sorted(ms.EFFECTS))
+    ap.add_argument("--effect", required=True, choices=sorted(ms.EFFECTS) + ["none"])
     a = ap.parse_args()
-    truth = ms.make_record(a.out, a.effect, a.seed, a.effect, {}, True, True, False, seat_sd=True)
+    effect = None if a.effect == "none" else a.effect
+    truth = ms.make_record(a.out, a.effect, a.seed, effect, {}, True, True, False, seat_sd=True)
     rdir = os.path.join(a.out, a.effect)
     rc = subprocess.run([a.ejectid, "identify", os.path.join(rdir, "case"), "--digitised",
                          os.path.join(rdir, "digitised.csv"), "--out", os.path.join(rdir, "identify"),
@@ -43,6 +46,10 @@ def main():
            "named_params": {e["id"]: e.get("parameters", []) for e in added}}
     print("forms:", truth["forms"])
     print("verdict:", rep["diagnosis"]["verdict"])
+    if effect is None:
+        physics = [e["id"] for e in added if e["id"] not in rs.FORM_LIKE]
+        print("FAIL: a null record names %s" % physics if physics else "no effect named")
+        return 1 if physics else 0
     if a.effect not in row["named_params"]:
         print("FAIL: %s not named (named: %s)" % (a.effect, [e["id"] for e in added]))
         return 1
