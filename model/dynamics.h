@@ -37,11 +37,17 @@ inline constexpr int kStateSize = 14;
 
 // On the derivatives, the hot loop: every call inside them is inlined,
 // ceres::Jet's arithmetic too (GCC declines those on its own, and they are
-// most of a Jacobian's time).
+// most of a Jacobian's time). Each phase of the seat has its own derivative,
+// and the loads that act rarely (effect pulses, extra loads) and the outputs
+// for the samples' loads are their own functions, flattened inside but not
+// inlined into the derivative (EJECTID_FLATTEN_APART): the hot function
+// holds only what a step of its phase runs.
 #if defined(__GNUC__)
 #define EJECTID_FLATTEN __attribute__((flatten))
+#define EJECTID_FLATTEN_APART __attribute__((flatten, noinline))
 #else
 #define EJECTID_FLATTEN
+#define EJECTID_FLATTEN_APART
 #endif
 template <typename T>
 using State = Eigen::Matrix<T, kStateSize, 1>;
@@ -346,6 +352,39 @@ Vec3<T> PlaneInertiaTimes(const Mat3<T>& J, const Vec3<T>& w) {
   return Vec3<T>(J(0, 0) * w(0) + J(0, 2) * w(2), J(1, 1) * w(1), J(0, 2) * w(0) + J(2, 2) * w(2));
 }
 
+// The 3-vector products a seat derivative takes several times. For a Jet
+// each is one function, flattened inside and called from every site, so
+// that the derivative, whose code runs straight through once a call, has
+// less of it to fetch; in double they are inlined.
+template <typename T>
+struct VectorProducts {
+  EJECTID_FLATTEN_APART static Vec3<T> Times(const Mat3<T>& m, const Vec3<T>& v) { return m * v; }
+  EJECTID_FLATTEN_APART static Vec3<T> TransposeTimes(const Mat3<T>& m, const Vec3<T>& v) {
+    return m.transpose() * v;
+  }
+  EJECTID_FLATTEN_APART static Vec3<T> Cross(const Vec3<T>& a, const Vec3<T>& b) { return a.cross(b); }
+};
+template <>
+struct VectorProducts<double> {
+  static Vec3<double> Times(const Mat3<double>& m, const Vec3<double>& v) { return m * v; }
+  static Vec3<double> TransposeTimes(const Mat3<double>& m, const Vec3<double>& v) {
+    return m.transpose() * v;
+  }
+  static Vec3<double> Cross(const Vec3<double>& a, const Vec3<double>& b) { return a.cross(b); }
+};
+template <typename T>
+Vec3<T> Times(const Mat3<T>& m, const Vec3<T>& v) {
+  return VectorProducts<T>::Times(m, v);
+}
+template <typename T>
+Vec3<T> TransposeTimes(const Mat3<T>& m, const Vec3<T>& v) {
+  return VectorProducts<T>::TransposeTimes(m, v);
+}
+template <typename T>
+Vec3<T> Cross(const Vec3<T>& a, const Vec3<T>& b) {
+  return VectorProducts<T>::Cross(a, b);
+}
+
 // a x c for a c in the seat's x-z plane (c_y = 0, as every centre of mass
 // of the mass model is): Eigen's cross less the products with c_y.
 template <typename T>
@@ -402,7 +441,7 @@ struct Loads {
 
   void AddForce(const Vec3<T>& f_S, const Vec3<T>& r_GP_S) {  // acting at r_GP_S from G
     force_S += f_S;
-    moment_G_S += r_GP_S.cross(f_S);
+    moment_G_S += Cross(r_GP_S, f_S);
   }
   void AddCouple(const Vec3<T>& m_S) { moment_G_S += m_S; }
 };
@@ -417,11 +456,17 @@ struct DerivativeOutputs {
   MassProperties<T> mass;
 };
 
+template <Phase P, typename T>
+Mat3<T> SeatRotationIn(const RunFrame<T>& frame, const State<T>& x) {
+  if constexpr (P == Phase::kRails) return frame.R_WS0;
+  if constexpr (P == Phase::kRotation) return RotationAboutAxis<T>(frame.n_W, x(2)) * frame.R_WS0;
+  if constexpr (P == Phase::kFree) return QuaternionToRotation(x(6), x(7), x(8), x(9));
+}
 template <typename T>
 Mat3<T> SeatRotation(const RunFrame<T>& frame, const Mode& mode, const State<T>& x) {
-  if (mode.phase == Phase::kRails) return frame.R_WS0;
-  if (mode.phase == Phase::kRotation) return RotationAboutAxis<T>(frame.n_W, x(2)) * frame.R_WS0;
-  return QuaternionToRotation(x(6), x(7), x(8), x(9));
+  if (mode.phase == Phase::kRails) return SeatRotationIn<Phase::kRails>(frame, x);
+  if (mode.phase == Phase::kRotation) return SeatRotationIn<Phase::kRotation>(frame, x);
+  return SeatRotationIn<Phase::kFree>(frame, x);
 }
 
 // Where the body is and how it moves in phases I-III: the state's
@@ -435,27 +480,63 @@ struct SeatKinematics {
   Vec3<T> r_CG_W;  // from C to the centre of mass, world axes
 };
 
-template <typename T>
-SeatKinematics<T> SeatKinematicsAt(const RunFrame<T>& frame, const Mode& mode, const T& t,
+// P is mode.phase, known at compile time.
+template <Phase P, typename T>
+SeatKinematics<T> SeatKinematicsIn(const RunFrame<T>& frame, const Mode& mode, const T& t,
                                    const State<T>& x) {
   // Each member built in place: a Jet default-constructed is zeroed first.
-  const bool free = mode.phase == Phase::kFree;
+  constexpr bool free = P == Phase::kFree;
   // C on the rails: p_C = C0(t) + s e_r, the aircraft flying straight.
   SeatKinematics<T> k{
       frame.mass.At(mode, t),
-      SeatRotation(frame, mode, x),
+      SeatRotationIn<P>(frame, x),
       free ? Vec3<T>(x.template segment<3>(0)) : Vec3<T>(frame.v_ap_W * t + x(0) * frame.e_rail_W),
       free ? Vec3<T>(x.template segment<3>(3)) : Vec3<T>(frame.v_ap_W + x(1) * frame.e_rail_W),
-      free ? Vec3<T>(x.template segment<3>(10))
-           : Vec3<T>(T(0), mode.phase == Phase::kRotation ? x(3) : T(0), T(0)),
+      free ? Vec3<T>(x.template segment<3>(10)) : Vec3<T>(T(0), P == Phase::kRotation ? x(3) : T(0), T(0)),
       Vec3<T>::Zero()};
   k.r_CG_W = k.R_WS.col(0) * k.mass.c_S(0) + k.R_WS.col(2) * k.mass.c_S(2);  // c_y = 0
   return k;
 }
+template <typename T>
+SeatKinematics<T> SeatKinematicsAt(const RunFrame<T>& frame, const Mode& mode, const T& t,
+                                   const State<T>& x) {
+  if (mode.phase == Phase::kRails) return SeatKinematicsIn<Phase::kRails>(frame, mode, t, x);
+  if (mode.phase == Phase::kRotation) return SeatKinematicsIn<Phase::kRotation>(frame, mode, t, x);
+  return SeatKinematicsIn<Phase::kFree>(frame, mode, t, x);
+}
+
+// The effect pulses of the headrest charge and of the roll, while one is on.
+template <typename T>
+EJECTID_FLATTEN_APART void AddEffectPulses(const ParamVector<T>& p, const RunFrame<T>& frame,
+                                           const Mode& mode, const T& t, Loads<T>* loads) {
+  if (mode.hr_pulse) {
+    const T shape = PulseShape((t - frame.hr_pulse_start) / kEffectPulse_s) / kEffectPulse_s;
+    loads->AddCouple(Vec3<T>(T(0), -p[kEffHeadrestImpulse] * shape, T(0)));
+    loads->force_S(2) += p[kEffHeadrestForce] * shape;  // at G
+  }
+  if (mode.roll_pulse) {
+    const T shape = PulseShape((t - frame.roll_pulse_start) / kEffectPulse_s) / kEffectPulse_s;
+    loads->AddCouple(Vec3<T>(p[kEffRollImpulse] * shape, T(0), p[kEffRollYaw] * shape));
+  }
+}
+
+// The extra loads that are on, for a centre of mass c_S.
+template <typename T>
+EJECTID_FLATTEN_APART void AddExtraLoads(const std::vector<ExtraLoad<T>>& extra, const Mode& mode, const T& t,
+                                         const Vec3<T>& c_S, Loads<T>* loads) {
+  for (std::size_t i = 0; i < extra.size(); ++i) {
+    if (!mode.extra[i]) continue;
+    const ExtraLoad<T>& e = extra[i];
+    const T u = (t - e.t_start_s) / e.duration_s;
+    const T shape = e.impulse ? PulseShape(u) / e.duration_s : T(1);
+    loads->AddForce(e.force * shape, Vec3<T>(e.point_C - c_S));
+    loads->AddCouple(e.moment * shape);
+  }
+}
 
 // Everything acting on the seat but gravity and the rails, given its
 // kinematics and the air velocity of G in seat axes (v_air2 its square).
-template <typename T>
+template <Phase P, typename T>
 Loads<T> SeatLoads(const SeatDefinition& def, const ParamVector<T>& p, const RunFrame<T>& frame,
                    const Flight& flight, const std::vector<ExtraLoad<T>>& extra, const Mode& mode, const T& t,
                    const SeatKinematics<T>& k, const Vec3<T>& v_air_S, const T& v_air2, const T& chute_path) {
@@ -475,9 +556,9 @@ Loads<T> SeatLoads(const SeatDefinition& def, const ParamVector<T>& p, const Run
     using std::exp;
     T thrust = p[kTI];
     if (ValuePart(p[kCatapultRise]) > 0) thrust *= T(1) - exp(T(-t / p[kCatapultRise]));
-    if (mode.phase != Phase::kFree) thrust *= T(1) - p[kEffRailFriction];
-    if (mode.phase == Phase::kFree) thrust *= p[kCatapultExitPush];
-    loads.AddForce(k.R_WS.transpose() * (thrust * frame.e_rail_W), Vec3<T>(-mp.c_S));
+    if constexpr (P != Phase::kFree) thrust *= T(1) - p[kEffRailFriction];
+    if constexpr (P == Phase::kFree) thrust *= p[kCatapultExitPush];
+    loads.AddForce(TransposeTimes(k.R_WS, Vec3<T>(thrust * frame.e_rail_W)), Vec3<T>(-mp.c_S));
   }
   // Rocket (T_II), eq. 34: at phi_II to the seat back, through G unless the
   // effect moves its line of action forward.
@@ -502,7 +583,7 @@ Loads<T> SeatLoads(const SeatDefinition& def, const ParamVector<T>& p, const Run
   }
   // Pitch damping of a flat plate, eq. 37, with Q|Q| so that it opposes the
   // rotation either way (the paper's Q^2 loses the sign).
-  if (mode.phase != Phase::kRails) {
+  if constexpr (P != Phase::kRails) {
     const T q_frd = -w_S(1);
     const T m_damp = -p[kDampCD] * rho * q_frd * abs(q_frd) / 64.0 * p[kWes] * frame.d_es4;
     loads.AddCouple(Vec3<T>(T(0), -m_damp, T(0)));
@@ -515,62 +596,61 @@ Loads<T> SeatLoads(const SeatDefinition& def, const ParamVector<T>& p, const Run
     const T drag_per_speed = -0.5 * rho * drag_area;  // times speed and v_air
     for (const Vec3<T>& h_C_S : frame.chute_C_S) {
       const Vec3<T> r_GP_S = h_C_S - mp.c_S;
-      const Vec3<T> v_air = v_air_S + w_S.cross(r_GP_S);
+      const Vec3<T> v_air = v_air_S + Cross(w_S, r_GP_S);
       const T speed = sqrt(v_air.squaredNorm() + 1e-12);
       loads.AddForce(Vec3<T>(drag_per_speed * speed * v_air), r_GP_S);
     }
   }
   // Library effects that act as pulses or steady moments.
-  if (mode.hr_pulse) {
-    const T shape = PulseShape((t - frame.hr_pulse_start) / kEffectPulse_s) / kEffectPulse_s;
-    loads.AddCouple(Vec3<T>(T(0), -p[kEffHeadrestImpulse] * shape, T(0)));
-    loads.force_S(2) += p[kEffHeadrestForce] * shape;  // at G
-  }
-  if (mode.roll_pulse) {
-    const T shape = PulseShape((t - frame.roll_pulse_start) / kEffectPulse_s) / kEffectPulse_s;
-    loads.AddCouple(Vec3<T>(p[kEffRollImpulse] * shape, T(0), p[kEffRollYaw] * shape));
-  }
-  if (mode.phase == Phase::kFree)  // also at 0: its derivative there ranks the effect
+  if (mode.hr_pulse || mode.roll_pulse) AddEffectPulses(p, frame, mode, t, &loads);
+  if constexpr (P == Phase::kFree)  // also at 0: its derivative there ranks the effect
     loads.AddCouple(Vec3<T>(T(0), -p[kEffPitchMoment], T(0)));
-  for (std::size_t i = 0; i < extra.size(); ++i) {
-    if (!mode.extra[i]) continue;
-    const ExtraLoad<T>& e = extra[i];
-    const T u = (t - e.t_start_s) / e.duration_s;
-    const T shape = e.impulse ? PulseShape(u) / e.duration_s : T(1);
-    loads.AddForce(e.force * shape, Vec3<T>(e.point_C - mp.c_S));
-    loads.AddCouple(e.moment * shape);
-  }
+  if (!extra.empty()) AddExtraLoads(extra, mode, t, mp.c_S, &loads);
   return loads;
 }
 
-// dx/dt in phases I-III.
+// The outputs alongside a seat derivative, from its kinematics and a_G.
 template <typename T>
-EJECTID_FLATTEN State<T> SeatDerivative(const SeatDefinition& def, const ParamVector<T>& p,
-                                        const RunFrame<T>& frame, const Flight& flight,
-                                        const std::vector<ExtraLoad<T>>& extra, const Mode& mode, const T& t,
-                                        const State<T>& x, DerivativeOutputs<T>* out = nullptr) {
-  const SeatKinematics<T> k = SeatKinematicsAt(frame, mode, t, x);
+EJECTID_FLATTEN_APART void SeatOutputs(const SeatKinematics<T>& k, const Vec3<T>& a_G,
+                                       DerivativeOutputs<T>* out) {
+  out->a_G_W = a_G;
+  const Vec3<T> g_W(T(0), T(0), T(-kG0));
+  out->specific_force_S = k.R_WS.transpose() * (a_G - g_W);
+  out->R_WS = k.R_WS;
+  out->p_WC = k.p_WC;
+  out->v_WC = k.v_WC;
+  out->p_WG = k.p_WC + k.r_CG_W;
+  out->mass = k.mass;
+}
+
+// dx/dt in phase P of I-III (mode.phase).
+template <Phase P, typename T>
+EJECTID_FLATTEN_APART State<T> SeatDerivativeIn(const SeatDefinition& def, const ParamVector<T>& p,
+                                                const RunFrame<T>& frame, const Flight& flight,
+                                                const std::vector<ExtraLoad<T>>& extra, const Mode& mode,
+                                                const T& t, const State<T>& x, DerivativeOutputs<T>* out) {
+  const SeatKinematics<T> k = SeatKinematicsIn<P>(frame, mode, t, x);
   const MassProperties<T>& mp = k.mass;
   const Mat3<T>& R_WS = k.R_WS;
-  const Vec3<T>& p_WC = k.p_WC;
   const Vec3<T>& v_WC = k.v_WC;
   const Vec3<T>& w_S = k.w_S;
   const Vec3<T>& r_CG_W = k.r_CG_W;
-  const Vec3<T> v_air_S = R_WS.transpose() * (v_WC - frame.wind_W) + CrossPlane(w_S, mp.c_S);  // of G
+  const Vec3<T> v_air_S =
+      TransposeTimes(R_WS, Vec3<T>(v_WC - frame.wind_W)) + CrossPlane(w_S, mp.c_S);  // of G
   const T v_air2 = v_air_S.squaredNorm();
-  const Loads<T> loads = SeatLoads(def, p, frame, flight, extra, mode, t, k, v_air_S, v_air2, x(13));
-  const Vec3<T> force_W = R_WS * loads.force_S;
+  const Loads<T> loads = SeatLoads<P>(def, p, frame, flight, extra, mode, t, k, v_air_S, v_air2, x(13));
+  const Vec3<T> force_W = Times(R_WS, loads.force_S);
   State<T> dx = State<T>::Zero();
   Vec3<T> a_G;
-  if (mode.phase == Phase::kFree) {
+  if constexpr (P == Phase::kFree) {
     // eq. 22 for G, eq. 23 about G; C follows rigidly.
     a_G = force_W / mp.mass;
     a_G(2) -= kG0;
     const Vec3<T> dw_S =
-        PlaneInertiaSolve(mp.J_S, Vec3<T>(loads.moment_G_S - w_S.cross(PlaneInertiaTimes(mp.J_S, w_S))));
-    const Vec3<T> a_GC_S = CrossPlane(dw_S, mp.c_S) + w_S.cross(CrossPlane(w_S, mp.c_S));  // a_G - a_C
+        PlaneInertiaSolve(mp.J_S, Vec3<T>(loads.moment_G_S - Cross(w_S, PlaneInertiaTimes(mp.J_S, w_S))));
+    const Vec3<T> a_GC_S = CrossPlane(dw_S, mp.c_S) + Cross(w_S, CrossPlane(w_S, mp.c_S));  // a_G - a_C
     dx.template segment<3>(0) = v_WC;
-    dx.template segment<3>(3) = a_G - R_WS * a_GC_S;
+    dx.template segment<3>(3) = a_G - Times(R_WS, a_GC_S);
     // q' = q (x) (0, w) / 2
     const T qw = x(6), qx = x(7), qy = x(8), qz = x(9);
     dx(6) = 0.5 * (-qx * w_S(0) - qy * w_S(1) - qz * w_S(2));
@@ -586,7 +666,7 @@ EJECTID_FLATTEN State<T> SeatDerivative(const SeatDefinition& def, const ParamVe
     // Generalised forces: Q_s = F . e_r; Q_eps = n . (moments about C).
     const T q_s = f_W.dot(e);
     T dds, ddeps = T(0);
-    if (mode.phase == Phase::kRails) {
+    if constexpr (P == Phase::kRails) {
       dds = q_s / mp.mass;  // eq. 7
       // The rails' stops hold a seat that is not yet pushed out.
       if (ValuePart(s) <= 0 && ValuePart(ds) <= 0 && ValuePart(dds) < 0) dds = T(0);
@@ -594,9 +674,9 @@ EJECTID_FLATTEN State<T> SeatDerivative(const SeatDefinition& def, const ParamVe
       // Lagrange, two coordinates (s, eps): with rho = R c, d = n x rho,
       //   m s'' + m (e.d) eps''            = Q_s + m eps'^2 (e.rho)
       //   m (e.d) s'' + (I_y + m R^2) eps'' = Q_eps
-      const Vec3<T> d = frame.n_W.cross(r_CG_W);
+      const Vec3<T> d = Cross(frame.n_W, r_CG_W);
       // About C, gravity's included: M_C = M_G + r_CG x F.
-      const T q_eps = frame.n_W.dot(Vec3<T>(R_WS * loads.moment_G_S + r_CG_W.cross(f_W)));
+      const T q_eps = frame.n_W.dot(Vec3<T>(Times(R_WS, loads.moment_G_S) + Cross(r_CG_W, f_W)));
       const T m11 = mp.mass, m12 = mp.mass * e.dot(d);
       const T m22 = mp.J_S(1, 1) + mp.mass * r_CG_W.squaredNorm();
       const T b1 = q_s + mp.mass * deps * deps * e.dot(r_CG_W), b2 = q_eps;
@@ -609,24 +689,28 @@ EJECTID_FLATTEN State<T> SeatDerivative(const SeatDefinition& def, const ParamVe
     dx(2) = deps;
     dx(3) = ddeps;
     const Vec3<T> n = frame.n_W, a_C = dds * e;
-    a_G = a_C + (ddeps * n).cross(r_CG_W) + (deps * n).cross((deps * n).cross(r_CG_W));
+    const Vec3<T> deps_n = deps * n;
+    a_G = a_C + Cross(Vec3<T>(ddeps * n), r_CG_W) + Cross(deps_n, Cross(deps_n, r_CG_W));
   }
   if (mode.chutes) {
     // Air path of the parachutes: that of G, a documented simplification.
     using std::sqrt;
     dx(13) = sqrt(v_air2 + 1e-12);
   }
-  if (out) {
-    out->a_G_W = a_G;
-    const Vec3<T> g_W(T(0), T(0), T(-kG0));
-    out->specific_force_S = R_WS.transpose() * (a_G - g_W);
-    out->R_WS = R_WS;
-    out->p_WC = p_WC;
-    out->v_WC = v_WC;
-    out->p_WG = p_WC + r_CG_W;
-    out->mass = mp;
-  }
+  if (out) SeatOutputs(k, a_G, out);
   return dx;
+}
+
+// dx/dt in phases I-III.
+template <typename T>
+State<T> SeatDerivative(const SeatDefinition& def, const ParamVector<T>& p, const RunFrame<T>& frame,
+                        const Flight& flight, const std::vector<ExtraLoad<T>>& extra, const Mode& mode,
+                        const T& t, const State<T>& x, DerivativeOutputs<T>* out = nullptr) {
+  if (mode.phase == Phase::kFree)
+    return SeatDerivativeIn<Phase::kFree>(def, p, frame, flight, extra, mode, t, x, out);
+  if (mode.phase == Phase::kRotation)
+    return SeatDerivativeIn<Phase::kRotation>(def, p, frame, flight, extra, mode, t, x, out);
+  return SeatDerivativeIn<Phase::kRails>(def, p, frame, flight, extra, mode, t, x, out);
 }
 
 // Phase IV: the pilot (with the rescue container) as a point mass under the
