@@ -20,6 +20,7 @@
 #include "footage/camera_model.h"
 #include "footage/film_reader.h"
 #include "footage/render.h"
+#include "footage/seat_drawing.h"
 #include "footage/survey_finder.h"
 
 namespace ejectid::footage {
@@ -641,21 +642,15 @@ SizedTracks TracksOfTwoSizes(double large_noise_px, double small_noise_px, doubl
   // The film is not in the folder: the survey's pixels are taken as measured.
   c.dir = std::filesystem::temp_directory_path() / ("ejectid_two_sizes_" + std::to_string(getpid()));
   c.ignition_frame = 10;
-  cases::CameraIntrinsics k;
-  k.fx = cam.fx;
-  k.fy = cam.fy;
-  k.cx = cam.cx;
-  k.cy = cam.cy;
-  c.camera = k;
+  c.camera = cases::CameraIntrinsics{cam.fx, cam.fy, cam.cx, cam.cy, {}};
   for (cases::SurveyTarget& t : c.survey) {
     const Eigen::Vector2d px = cam.Project({t.x_m, 0, t.z_m});
     t.u_px = px.x();
     t.v_px = px.y();
   }
-  c.targets = {{"head", 0.08, 0.31, 0.95, 0.17},
-               {"base", 0.35, 0.31, 0.10, 0.17},
-               {"side_hi", 0.10, 0.31, 0.58, small_radius_m},
-               {"side_lo", -0.06, 0.31, 0.20, small_radius_m}};
+  // The range case's head and base (0.17 m, SeatTargetsRange), and two more.
+  c.targets.push_back({"side_hi", 0.10, kRangeSideY, 0.58, small_radius_m});
+  c.targets.push_back({"side_lo", -0.06, kRangeSideY, 0.20, small_radius_m});
   std::mt19937 rng(5);
   std::normal_distribution<double> unit(0, 1);
   for (int f = 0; f < 400; ++f) {

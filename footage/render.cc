@@ -803,13 +803,7 @@ void DeclareCase(const RenderOptions& opt, const PinholeCamera& cam, FilmRandom&
   else
     c->ignition_frame.reset();
   if (opt.write_intrinsics) {
-    cases::CameraIntrinsics k;
-    k.fx = cam.fx;
-    k.fy = cam.fy;
-    k.cx = cam.cx;
-    k.cy = cam.cy;
-    k.dist = cam.dist;
-    c->camera = k;
+    c->camera = cases::CameraIntrinsics{cam.fx, cam.fy, cam.cx, cam.cy, cam.dist};
   } else {
     c->camera.reset();
   }

@@ -56,6 +56,15 @@ double ChiSquareQuantile(double p, int dof) {
 
 Eigen::VectorXd Weighted(const FitResult& f) { return f.eval.r.cwiseProduct(f.weights); }
 
+// The variance factor of a direction `v` over the samples' rows (the first
+// n_data, inflated by the residuals' autocorrelation along it) and the
+// priors' (white), each weighted by its share of |v|^2; 1 for v = 0.
+double InflationAlong(const Eigen::VectorXd& v, const Eigen::VectorXd& res, int n_data) {
+  const double all = v.squaredNorm(), data = v.head(n_data).squaredNorm();
+  if (!(all > 0)) return 1.0;
+  return (ColouredVarianceFactor(v.head(n_data), res.head(n_data)) * data + (all - data)) / all;
+}
+
 // Half the sum of squared weighted residuals over the samples fitted
 // (holdout_only false) or over the held-out ones (true).
 double WeightedCost(const Evaluation& e, const Eigen::VectorXd& w, const Film& film, bool holdout_only) {
@@ -348,12 +357,7 @@ std::string VerdictNotTestable(const Diagnosis& d) {
 double TwoSidedZ(double p) {
   if (!(p > 0)) return std::numeric_limits<double>::infinity();
   if (p >= 1) return 0.0;
-  double lo = 0, hi = 40;  // erfc(z / sqrt 2) falls from 1 to ~0 over it
-  for (int k = 0; k < 200 && hi - lo > 1e-12; ++k) {
-    const double mid = 0.5 * (lo + hi);
-    (std::erfc(mid / std::sqrt(2.0)) > p ? lo : hi) = mid;
-  }
-  return 0.5 * (lo + hi);
+  return std::sqrt(ChiSquareQuantile(p, 1));  // P(|Z| > z) = P(Z^2 > z^2)
 }
 
 std::string SizeWords(const std::string& name, const std::string& unit, double size) {
@@ -1251,13 +1255,7 @@ class Diagnoser {
     const Eigen::VectorXd g = St.transpose() * res;
     const Eigen::MatrixXd F = St.transpose() * St;
     const Eigen::VectorXd a = F.ldlt().solve(g);
-    const Eigen::VectorXd dir = St * a;
-    const double dir_data = dir.head(n_data).squaredNorm(), dir_prior = dir.tail(n_prior).squaredNorm();
-    const double inflate =
-        dir_data + dir_prior > 0
-            ? (ColouredVarianceFactor(dir.head(n_data), res.head(n_data)) * dir_data + dir_prior) /
-                  (dir_data + dir_prior)
-            : 1.0;
+    const double inflate = InflationAlong(St * a, res, n_data);
     cs->white_score = F.norm() > 0 ? g.dot(a) : 0;
     cs->score = cs->white_score / inflate;
     cs->p_value = ChiSquareSf(cs->score, static_cast<int>(S.cols()));
@@ -1288,10 +1286,7 @@ class Diagnoser {
                      CandidateScore* cs) const {
     const double f = s0.squaredNorm();
     if (!(f > 0)) return;
-    const double f_data = s0.head(n_data).squaredNorm();
-    const double inflate =
-        (ColouredVarianceFactor(s0.head(n_data), res.head(n_data)) * f_data + (f - f_data)) / f;
-    cs->sigma_alone = std::sqrt(inflate / f);
+    cs->sigma_alone = std::sqrt(InflationAlong(s0, res, n_data) / f);
     const double p = cs->distinguishable ? o_.max_p : o_.beyond_doubt_p;
     cs->smallest_named = (TwoSidedZ(p) + TwoSidedZ(2 * (1 - o_.detect_power))) * cs->sigma_alone;
   }
@@ -1508,14 +1503,13 @@ class Diagnoser {
     // be beyond doubt (beyond_doubt_p), as the first round's gate asks of a
     // score with no window to explain. A prior-driven candidate is judged on
     // its prior instead.
-    const double critical = r.long_window || prior_driven ? ChiSquareCritical(n_dirs)
-                                                          : ChiSquareQuantile(o_.beyond_doubt_p, n_dirs);
+    const bool beyond_doubt = !r.long_window && !prior_driven;
+    const double critical =
+        beyond_doubt ? ChiSquareQuantile(o_.beyond_doubt_p, n_dirs) : ChiSquareCritical(n_dirs);
     if (a.lr < critical)
       return {Rejection::kLikelihoodRatio,
               fmt::format("likelihood ratio {:.1f} below {:.1f}{}", a.lr, critical,
-                          r.long_window || prior_driven
-                              ? ""
-                              : " (beyond doubt: the fit without it shows no long mismatch)")};
+                          beyond_doubt ? " (beyond doubt: the fit without it shows no long mismatch)" : "")};
     if (a.dbic >= 0) return {Rejection::kBic, fmt::format("BIC does not improve ({:+.1f})", a.dbic)};
     // Against a badly wrong model any term is "significant": an effect must
     // also explain a real share of the misfit beyond the noise.

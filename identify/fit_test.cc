@@ -91,6 +91,18 @@ Values TwoFilmValues() {
   return v;
 }
 
+// One 0-0 film of `duration` s (noise seed `seed`), its samples chosen at
+// the nominal values, which *nominal* receives.
+std::vector<Film> OneFilm(double duration, unsigned seed, Values* nominal) {
+  std::vector<Film> films(1);
+  films[0].flight = ZeroZero();
+  films[0].record = RecordOf(ZeroZero(), 0.0, 0.0, duration, seed);
+  films[0].seat = &Seat();
+  nominal->model = model::NominalParams(Seat(), 0.0);
+  SelectSamples(&films[0], *nominal);
+  return films;
+}
+
 // Every column of the autodiff Jacobian against central differences of the
 // residuals (steps 1e-3 of each parameter's scale).
 void ExpectJacobianMatchesCentralDifferences(const std::vector<Film>& films, const Values& v,
@@ -437,13 +449,8 @@ TEST(JointFit, RecoversEachFilmsTimeOffsetOnShortRecords) {
 // where it stopped and with the noise it found; a converged one is left as
 // it is.
 TEST(CarryOn, AFitOutOfIterationsIsFinishedWithTheNoiseItFound) {
-  std::vector<Film> films(1);
-  films[0].flight = ZeroZero();
-  films[0].record = RecordOf(ZeroZero(), 0.0, 0.0, 1.0, 3);
-  films[0].seat = &Seat();
   Values start;
-  start.model = model::NominalParams(Seat(), 0.0);
-  SelectSamples(&films[0], start);
+  std::vector<Film> films = OneFilm(1.0, 3, &start);
   // The catapult and the rocket's profile far off: the slow valley where
   // T_I, t_I and the knots trade off.
   start.model[model::kTI] *= 1.3;
@@ -487,13 +494,8 @@ TEST(CarryOn, AFitOutOfIterationsIsFinishedWithTheNoiseItFound) {
 // optimiser backs off from, not NaN it would take for a cost (a Latin
 // hypercube start far from any seat picked such a start as its best).
 TEST(Evaluate, ARunThatGoesNonFiniteIsAFailedRun) {
-  std::vector<Film> films(1);
-  films[0].flight = ZeroZero();
-  films[0].record = RecordOf(ZeroZero(), 0.0, 0.0, 1.5, 3);
-  films[0].seat = &Seat();
   Values v;
-  v.model = model::NominalParams(Seat(), 0.0);
-  SelectSamples(&films[0], v);
+  const std::vector<Film> films = OneFilm(1.5, 3, &v);
   ASSERT_TRUE(Evaluate(films, v, {}).sim_ok);
   // Where a Latin hypercube start of `identify --free-forms --multistart 2`
   // went: a seat of 1.3 kg m^2 in pitch with its centre of mass 0.29 m aft.
@@ -527,27 +529,26 @@ TEST(Evaluate, ARunThatGoesNonFiniteIsAFailedRun) {
   EXPECT_TRUE(e.J.allFinite());
 }
 
-// Multistart keeps the best start that ran: never worse than the nominal
-// start alone, its residuals finite, every start counted.
-TEST(Multistart, AStartWhoseRunFailsIsNeverTheBest) {
-  std::vector<Film> films(1);
-  films[0].flight = ZeroZero();
-  films[0].record = RecordOf(ZeroZero(), 0.0, 0.0, 0.6, 4);
-  films[0].seat = &Seat();
+// Multistart's contract: never worse than the nominal start alone, its
+// residuals finite, every start counted (one the solver cannot evaluate
+// is counted and skipped; no start here is one: the guard that keeps a
+// non-finite run from being taken for a cost is the test above's).
+TEST(Multistart, EndsNoWorseThanTheNominalStartAndCountsEveryStart) {
   Values start;
-  start.model = model::NominalParams(Seat(), 0.0);
-  SelectSamples(&films[0], start);
-  const std::vector<int> free = {model::kTI, model::kTIDuration, FilmIndex(kFilmXOffset, 0),
-                                 FilmIndex(kFilmZOffset, 0)};
+  std::vector<Film> films = OneFilm(1.5, 4, &start);
+  std::vector<int> free = {model::kIy, model::kCmX, model::kCmZ, model::kTI, model::kTIDuration};
+  for (int k = 0; k < 5; ++k) free.push_back(model::kTII0 + k);
   FitOptions opt;
   opt.max_iterations = 20;
   const FitResult one = Fit(films, start, free, opt);
-  opt.multistart = 6;
+  opt.multistart = 8;
   const FitResult many = Fit(films, start, free, opt);
+  std::printf("[ multistart ] one start: cost %.6g; 9 starts: cost %.6g, %d agreed\n", one.cost, many.cost,
+              many.starts_agreed);
   ASSERT_TRUE(many.eval.sim_ok) << many.message;
   EXPECT_TRUE(many.eval.r.allFinite());
   EXPECT_LE(many.cost, one.cost * (1 + 1e-6));
-  EXPECT_EQ(many.starts, 7);
+  EXPECT_EQ(many.starts, 9);
 }
 
 TEST(Covariance, IndependentRecordsEachKeepTheirOwnAutocorrelation) {

@@ -106,7 +106,8 @@ struct Candidate {
   std::string decision, reason;
   std::optional<double> likelihood_ratio;     // refitted candidates only
   std::optional<double> mismatch_left_share;  // measured candidates only
-  std::optional<Detectable> detectable;       // none: the free parameters take it at any size
+  std::optional<Detectable> detectable;       // none: no first-order size (the free parameters take it,
+                                              // or it shows at second order only)
 };
 
 struct LoadComponent {
