@@ -235,21 +235,45 @@ class PriorCost : public ceres::CostFunction {
   double base_, scale_, mean_, sd_;
 };
 
-// At each iteration of a solve: its progress line (FitOptions::progress)
-// and whether it is cancelled (FitOptions::cancel).
+}  // namespace
+
+bool Stalled(const std::vector<double>& costs, double stall_cost) {
+  const std::size_t n = costs.size();
+  return stall_cost > 0 && n > kStallSteps && costs[n - 1 - kStallSteps] - costs[n - 1] < stall_cost;
+}
+
+namespace {
+
+// Per iteration: the progress line, the caller's cancel, and the stall
+// rule. The cost is half the whitened chi-square, so a change in it is a
+// statement about the evidence: when the last kStallSteps successful steps
+// together lowered it by less than FitOptions::stall_cost, the fit has
+// stopped learning from the film (a likelihood ratio moves by twice that)
+// and ends as converged. Ceres' own relative tolerance (1e-9 of a cost near
+// 1100) is 1e-6 of a chi-square unit, which a fit crawling at 2.5e-5 a step
+// through a kinked valley meets only after thousands of steps.
 class IterationWatch : public ceres::IterationCallback {
  public:
   explicit IterationWatch(const FitOptions& options) : options_(options) {}
-  bool needed() const { return !options_.progress.empty() || options_.cancel; }
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
     if (!options_.progress.empty())
       ProgressLine("identify",
                    fmt::format("{}, iteration {}, cost {:.6g}", options_.progress, s.iteration, s.cost));
-    return options_.cancel && options_.cancel->load() ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
+    if (options_.cancel && options_.cancel->load()) return ceres::SOLVER_ABORT;
+    if (s.iteration == 0 || !s.step_is_successful) return ceres::SOLVER_CONTINUE;
+    costs_.push_back(s.cost);
+    if (Stalled(costs_, options_.stall_cost)) {
+      stalled_ = true;
+      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    }
+    return ceres::SOLVER_CONTINUE;
   }
+  bool stalled() const { return stalled_; }
 
  private:
   const FitOptions& options_;
+  std::vector<double> costs_;  // after each successful step
+  bool stalled_ = false;
 };
 
 struct SolveOutcome {
@@ -272,39 +296,61 @@ bool HeldOut(const Film& film, const FitOptions& options, int row) {
 // on it, so that its trials need their cost alone, not a Jacobian each.
 enum class LineSearch { kFromAStart, kNearASolution };
 
-SolveOutcome SolveOnce(const Films& films, const Values& base, const std::vector<int>& free,
-                       const FitOptions& options, std::vector<double> u0, LineSearch line_search) {
-  const int n = static_cast<int>(free.size());
-  const int n_loads = NumLoads(films), n_films = NumFilms(films);
-  std::vector<double> u = std::move(u0);
-  SharedSimulation shared(films, base, free, u.data());
-  ceres::Problem::Options popt;
-  popt.evaluation_callback = &shared;
-  popt.cost_function_ownership = ceres::TAKE_OWNERSHIP;
-  popt.loss_function_ownership = ceres::TAKE_OWNERSHIP;
-  ceres::Problem problem(popt);
-  int offset = 0;  // samples of the films before this one
-  for (const Film* film : films) {
-    for (int row = 0; row < static_cast<int>(film->used.size()); ++row) {
-      if (HeldOut(*film, options, row)) continue;
-      problem.AddResidualBlock(new SampleCost(shared, offset + row, n), new ceres::HuberLoss(options.huber),
-                               u.data());
+// One solve's problem over the scaled free parameters u: a residual block
+// per sample (Huber), one per prior, and the parameters' bounds.
+struct SolveProblem {
+  SolveProblem(const Films& films, const Values& base, const std::vector<int>& free,
+               const FitOptions& options, std::vector<double> u0)
+      : u(std::move(u0)), shared(films, base, free, u.data()), problem(ProblemOptions(&shared)) {
+    const int n = static_cast<int>(free.size());
+    const int n_loads = NumLoads(films), n_films = NumFilms(films);
+    int offset = 0;  // samples of the films before this one
+    for (const Film* film : films) {
+      for (int row = 0; row < static_cast<int>(film->used.size()); ++row) {
+        if (HeldOut(*film, options, row)) continue;
+        problem.AddResidualBlock(new SampleCost(shared, offset + row, n),
+                                 new ceres::HuberLoss(options.huber), u.data());
+      }
+      offset += static_cast<int>(film->used.size());
     }
-    offset += static_cast<int>(film->used.size());
+    for (const Prior& prior : options.priors) {
+      const int g = prior.global;
+      const auto it = std::find(free.begin(), free.end(), g);
+      if (it == free.end()) continue;
+      const int k = static_cast<int>(it - free.begin());
+      auto* cost = new PriorCost(k, n, base[g], InfoOf(g, n_loads, n_films).scale, prior.mean, prior.sd);
+      problem.AddResidualBlock(cost, nullptr, u.data());
+    }
+    for (int k = 0; k < n; ++k) {
+      const GlobalInfo info = InfoOf(free[k], n_loads, n_films);
+      lower.push_back((info.lower - base[free[k]]) / info.scale);
+      upper.push_back((info.upper - base[free[k]]) / info.scale);
+      problem.SetParameterLowerBound(u.data(), k, lower.back());
+      problem.SetParameterUpperBound(u.data(), k, upper.back());
+    }
   }
-  for (const Prior& prior : options.priors) {
-    const int g = prior.global;
-    const auto it = std::find(free.begin(), free.end(), g);
-    if (it == free.end()) continue;
-    const int k = static_cast<int>(it - free.begin());
-    auto* cost = new PriorCost(k, n, base[g], InfoOf(g, n_loads, n_films).scale, prior.mean, prior.sd);
-    problem.AddResidualBlock(cost, nullptr, u.data());
+  static ceres::Problem::Options ProblemOptions(SharedSimulation* shared) {
+    ceres::Problem::Options popt;
+    popt.evaluation_callback = shared;
+    popt.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+    popt.loss_function_ownership = ceres::TAKE_OWNERSHIP;
+    return popt;
   }
-  for (int k = 0; k < n; ++k) {
-    const GlobalInfo info = InfoOf(free[k], n_loads, n_films);
-    problem.SetParameterLowerBound(u.data(), k, (info.lower - base[free[k]]) / info.scale);
-    problem.SetParameterUpperBound(u.data(), k, (info.upper - base[free[k]]) / info.scale);
-  }
+
+  std::vector<double> u;
+  SharedSimulation shared;
+  ceres::Problem problem;
+  std::vector<double> lower, upper;
+};
+
+// One Levenberg-Marquardt solve from u0, the coordinates in `held` kept
+// where they start.
+SolveOutcome SolveOnce(const Films& films, const Values& base, const std::vector<int>& free,
+                       const FitOptions& options, std::vector<double> u0, LineSearch line_search,
+                       const std::vector<int>& held = {}) {
+  SolveProblem p(films, base, free, options, std::move(u0));
+  if (!held.empty())
+    p.problem.SetManifold(p.u.data(), new ceres::SubsetManifold(static_cast<int>(free.size()), held));
   ceres::Solver::Options sopt;
   sopt.linear_solver_type = ceres::DENSE_QR;
   sopt.max_num_iterations = options.max_iterations;
@@ -315,17 +361,68 @@ SolveOutcome SolveOnce(const Films& films, const Values& base, const std::vector
   sopt.num_threads = 1;
   sopt.logging_type = ceres::SILENT;
   IterationWatch watch(options);
-  if (watch.needed()) sopt.callbacks.push_back(&watch);
+  sopt.callbacks.push_back(&watch);
   ceres::Solver::Summary summary;
-  ceres::Solve(sopt, &problem, &summary);
+  ceres::Solve(sopt, &p.problem, &summary);
   SolveOutcome out;
-  out.u = u;
+  out.u = p.u;
   out.cost = summary.final_cost;
-  out.converged = summary.termination_type == ceres::CONVERGENCE;
+  out.converged = summary.termination_type == ceres::CONVERGENCE || watch.stalled();
   out.failed = summary.termination_type == ceres::FAILURE || !std::isfinite(summary.final_cost);
   out.iterations = static_cast<int>(summary.iterations.size());
-  out.message = summary.message;
+  out.message = watch.stalled() ? fmt::format("Stalled: the last {} steps lowered the cost by less than {:g} together.",
+                                              kStallSteps, options.stall_cost)
+                                : summary.message;
   return out;
+}
+
+// The coordinates of u on a bound the cost's gradient presses against (at
+// the lower bound with the cost rising inward, or at the upper).
+std::vector<int> PressedBounds(const Films& films, const Values& base, const std::vector<int>& free,
+                               const FitOptions& options, const std::vector<double>& u) {
+  SolveProblem p(films, base, free, options, u);
+  double cost = 0;
+  std::vector<double> g;
+  std::vector<int> pressed;
+  if (!p.problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, &g, nullptr)) return pressed;
+  for (int k = 0; k < static_cast<int>(u.size()); ++k) {
+    const double tol = 1e-9 * (p.upper[k] - p.lower[k]);
+    if ((u[k] <= p.lower[k] + tol && g[k] > 0) || (u[k] >= p.upper[k] - tol && g[k] < 0)) pressed.push_back(k);
+  }
+  return pressed;
+}
+
+// A solve, and where it ran out of iterations with parameters pressed on
+// their bounds, a second from where it stopped with those held there.
+// Ceres projects each Levenberg-Marquardt step onto the bounds: with a
+// parameter pressed on one (C_D at 0 or 10), the step it computes wants to
+// cross it and what is left after projection lowers the cost a few 1e-4 a
+// step, for hundreds of steps. Held, the step is the face's own Gauss-Newton
+// step. A held parameter the gradient no longer presses is let go in a
+// last solve.
+SolveOutcome Solve(const Films& films, const Values& base, const std::vector<int>& free,
+                   const FitOptions& options, std::vector<double> u0, LineSearch line_search) {
+  SolveOutcome out = SolveOnce(films, base, free, options, std::move(u0), line_search);
+  if (out.converged || out.failed || !options.hold_pressed_bounds || (options.cancel && options.cancel->load()))
+    return out;
+  const std::vector<int> held = PressedBounds(films, base, free, options, out.u);
+  if (held.empty()) return out;
+  SolveOutcome on = SolveOnce(films, base, free, options, out.u, LineSearch::kNearASolution, held);
+  if (on.failed || on.cost > out.cost) return out;
+  std::string names;
+  for (int k : held) names += (names.empty() ? "" : ", ") + InfoOf(free[k], NumLoads(films), NumFilms(films)).name;
+  LOG(INFO) << "solve ran out of iterations at cost " << out.cost << " with " << names
+            << " pressed on a bound; held there: " << on.message << ", cost " << on.cost;
+  on.iterations += out.iterations;
+  const std::vector<int> still = PressedBounds(films, base, free, options, on.u);
+  if (on.converged && std::includes(still.begin(), still.end(), held.begin(), held.end())) {
+    on.message += " (" + names + " held at a bound)";
+    return on;
+  }
+  SolveOutcome last = SolveOnce(films, base, free, options, on.u, LineSearch::kNearASolution);
+  if (last.failed || last.cost > on.cost) return on;
+  last.iterations += on.iterations;
+  return last;
 }
 
 int DefaultJacobianThreads() {
@@ -592,13 +689,13 @@ FitResult FitFilms(const Films& films, const Values& start, const std::vector<in
   // A fit that re-estimates the noise starts from the caller's guess; one
   // that keeps it carries on from (or refits near) a solution.
   const LineSearch first = options.reestimate_noise ? LineSearch::kFromAStart : LineSearch::kNearASolution;
-  SolveOutcome best = SolveOnce(films, start, free, options, std::vector<double>(n, 0.0), first);
+  SolveOutcome best = Solve(films, start, free, options, std::vector<double>(n, 0.0), first);
   if (options.multistart > 0) Multistart(films, start, free, options, &best, &result);
   Values v = Moved(films, start, free, best.u.data());
   // With the noise re-estimated, refit from the solution.
   if (options.reestimate_noise && ReestimateNoise(films, v, options)) {
     const SolveOutcome again =
-        SolveOnce(films, v, free, options, std::vector<double>(n, 0.0), LineSearch::kNearASolution);
+        Solve(films, v, free, options, std::vector<double>(n, 0.0), LineSearch::kNearASolution);
     v = Moved(films, v, free, again.u.data());
     best.converged = again.converged;
     best.iterations += again.iterations;

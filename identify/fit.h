@@ -169,6 +169,13 @@ struct Prior {
 
 struct FitOptions {
   int max_iterations = 40;
+  // Converged when the last kStallSteps successful steps together lowered
+  // the cost (half the whitened chi-square) by less than this; 0: Ceres'
+  // own tolerances alone. FitResult::message says which rule ended a fit.
+  double stall_cost = 1e-3;
+  // A solve that runs out of iterations with parameters pressed on their
+  // bounds carries on with them held there (fit.cc, Solve).
+  bool hold_pressed_bounds = true;
   double huber = 3.0;  // on a sample's whitened norm
   bool reestimate_noise = true;
   int multistart = 0;        // extra starts (Latin hypercube) beyond the nominal
@@ -222,6 +229,12 @@ FitResult Fit(std::vector<Film>& films, const Values& start, const std::vector<i
 // How many more iterations the nominal fit and the diagnosis' refits are
 // carried on for (beyond their own 40 and 80).
 inline constexpr int kCarryOnIterations = 160;
+// A fit ends as converged, stalled, when its last kStallSteps successful
+// steps together lowered the cost by less than FitOptions::stall_cost.
+inline constexpr std::size_t kStallSteps = 10;
+// Whether costs after successive successful steps (the newest last) end in
+// a stall: the last kStallSteps lowered the cost by less than stall_cost.
+bool Stalled(const std::vector<double>& costs, double stall_cost);
 FitResult CarryOn(Film& film, const FitResult& stopped, const std::vector<int>& free,
                   const FitOptions& options, int more_iterations);
 FitResult CarryOn(std::vector<Film>& films, const FitResult& stopped, const std::vector<int>& free,

@@ -30,13 +30,15 @@ const model::SeatDefinition& Seat() {
 // A digitised record of the nominal run at `flight` with headwind `wind`:
 // 500 fps from -0.02 s to `duration`, film times = model times - `offset`
 // (so film_time_offset_s = offset recovers the model's), Gaussian noise.
+// `truth` when given is the run's parameters instead of the nominal's.
 digitised::Record RecordOf(const model::Flight& flight, double wind, double offset, double duration,
-                           unsigned seed) {
+                           unsigned seed, const model::ParamVector<double>* truth = nullptr) {
   std::vector<double> t;
   for (int i = -10; i / 500.0 <= duration; ++i) t.push_back(i / 500.0);
   model::SimOptions opt;
   opt.t_end_s = t.back() + 1e-3;
-  const auto sim = model::Simulate<double>(Seat(), model::NominalParams(Seat(), wind), flight, {}, t, opt);
+  const model::ParamVector<double> p = truth ? *truth : model::NominalParams(Seat(), wind);
+  const auto sim = model::Simulate<double>(Seat(), p, flight, {}, t, opt);
   std::mt19937 rng(seed);
   std::normal_distribution<double> n01;
   digitised::Record rec;
@@ -448,24 +450,30 @@ TEST(JointFit, RecoversEachFilmsTimeOffsetOnShortRecords) {
 // A fit stopped by its iteration limit is carried on to convergence, from
 // where it stopped and with the noise it found; a converged one is left as
 // it is.
+// The catapult and the rocket's profile far off on a 1 s film: the slow
+// valley where T_I, t_I and the knots trade off.
+std::vector<Film> SlowValley(Values* start, std::vector<int>* free) {
+  std::vector<Film> films = OneFilm(1.0, 3, start);
+  start->model[model::kTI] *= 1.3;
+  start->model[model::kTIDuration] *= 0.7;
+  *free = {model::kTI,
+           model::kTIDuration,
+           model::kDampCD,
+           model::kCAScale,
+           FilmIndex(kFilmXOffset, 0),
+           FilmIndex(kFilmZOffset, 0),
+           FilmIndex(kFilmThetaBias, 0)};
+  for (int k = 0; k < 5; ++k) {
+    start->model[model::kTII0 + k] *= k % 2 ? 0.6 : 1.4;
+    free->push_back(model::kTII0 + k);
+  }
+  return films;
+}
+
 TEST(CarryOn, AFitOutOfIterationsIsFinishedWithTheNoiseItFound) {
   Values start;
-  std::vector<Film> films = OneFilm(1.0, 3, &start);
-  // The catapult and the rocket's profile far off: the slow valley where
-  // T_I, t_I and the knots trade off.
-  start.model[model::kTI] *= 1.3;
-  start.model[model::kTIDuration] *= 0.7;
-  std::vector<int> free = {model::kTI,
-                           model::kTIDuration,
-                           model::kDampCD,
-                           model::kCAScale,
-                           FilmIndex(kFilmXOffset, 0),
-                           FilmIndex(kFilmZOffset, 0),
-                           FilmIndex(kFilmThetaBias, 0)};
-  for (int k = 0; k < 5; ++k) {
-    start.model[model::kTII0 + k] *= k % 2 ? 0.6 : 1.4;
-    free.push_back(model::kTII0 + k);
-  }
+  std::vector<int> free;
+  std::vector<Film> films = SlowValley(&start, &free);
   FitOptions opt;
   opt.max_iterations = 3;
   const FitResult stopped = Fit(films, start, free, opt);
@@ -488,6 +496,76 @@ TEST(CarryOn, AFitOutOfIterationsIsFinishedWithTheNoiseItFound) {
   const FitResult again = CarryOn(films, done, free, opt, 200);
   EXPECT_EQ(again.iterations, done.iterations);
   EXPECT_EQ(again.cost, done.cost);
+}
+
+// The stall rule: the last kStallSteps successful steps together lowered
+// the cost by less than the rule's amount.
+TEST(Stalled, WhenTheLastStepsTogetherLowerTheCostByLessThanTheRule) {
+  std::vector<double> costs;
+  for (std::size_t k = 0; k <= kStallSteps; ++k) costs.push_back(1100.0 - 2e-4 * k);
+  EXPECT_FALSE(Stalled(costs, 1e-3));  // 2e-3 together: beyond a rule of 1e-3 ...
+  EXPECT_TRUE(Stalled(costs, 3e-3));   // ... within one of 3e-3
+  EXPECT_FALSE(Stalled(costs, 0.0));   // 0: no stall rule
+  costs.pop_back();                    // fewer steps than the rule counts
+  EXPECT_FALSE(Stalled(costs, 1.0));
+  // Only the last steps count: a fast start does not hide a stall.
+  costs = {2000.0, 1500.0};
+  for (std::size_t k = 0; k <= kStallSteps; ++k) costs.push_back(1100.0 - 1e-5 * k);
+  EXPECT_TRUE(Stalled(costs, 1e-3));
+}
+
+// A stalled fit ends as converged, and where the fit without the rule
+// would have gone on, it ends within a few of the rule's amounts of that
+// fit's cost, in fewer iterations.
+TEST(Stalled, ASlowValleyEndsConvergedNearTheCostOfTheFitWithoutTheRule) {
+  Values start;
+  std::vector<int> free;
+  std::vector<Film> films = SlowValley(&start, &free);
+  FitOptions rule, none;
+  rule.max_iterations = none.max_iterations = 400;
+  none.stall_cost = 0;
+  std::vector<Film> films_none = films;
+  const FitResult with = Fit(films, start, free, rule);
+  const FitResult without = Fit(films_none, start, free, none);
+  std::printf("[ stalled ] with the rule: %s, %d iterations, cost %.8g\n", with.message.c_str(),
+              with.iterations, with.cost);
+  std::printf("[ stalled ] without: %s, %d iterations, cost %.8g\n", without.message.c_str(),
+              without.iterations, without.cost);
+  ASSERT_TRUE(with.converged) << with.message;
+  EXPECT_LE(with.iterations, without.iterations);
+  EXPECT_LT(with.cost - without.cost, 10 * rule.stall_cost);
+}
+
+// A film whose pitch damping is three times the strongest C_D allows:
+// the fit presses C_D on its upper bound. Held there once the first solve
+// runs out of iterations, the fit converges, at a cost no higher than the
+// same fit without the hold carried on as long.
+TEST(Solve, AParameterPressedOnItsBoundIsHeldThereAndTheFitConverges) {
+  Values start;
+  std::vector<Film> films = OneFilm(1.5, 3, &start);
+  model::ParamVector<double> truth = start.model;
+  truth[model::kDampCD] = 30;
+  films[0].record = RecordOf(ZeroZero(), 0.0, 0.0, 1.5, 3, &truth);
+  const std::vector<int> free = {model::kTI,
+                                 model::kDampCD,
+                                 model::kCAScale,
+                                 model::kCNScale,
+                                 FilmIndex(kFilmXOffset, 0),
+                                 FilmIndex(kFilmZOffset, 0),
+                                 FilmIndex(kFilmThetaBias, 0)};
+  FitOptions held, plain;
+  plain.hold_pressed_bounds = false;
+  std::vector<Film> films_plain = films;
+  const FitResult with = Fit(films, start, free, held);
+  const FitResult without = Fit(films_plain, start, free, plain);
+  std::printf("[ held ] %s, %d iterations, cost %.8g, C_D %g\n", with.message.c_str(), with.iterations,
+              with.cost, with.values[model::kDampCD]);
+  std::printf("[ held ] without: %s, %d iterations, cost %.8g, C_D %g\n", without.message.c_str(),
+              without.iterations, without.cost, without.values[model::kDampCD]);
+  EXPECT_EQ(with.values[model::kDampCD], 10.0);
+  EXPECT_TRUE(with.converged) << with.message;
+  EXPECT_FALSE(without.converged) << without.message;
+  EXPECT_LE(with.cost, without.cost);
 }
 
 // A run that goes non-finite is a failed run: finite residuals the
