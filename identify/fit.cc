@@ -666,6 +666,7 @@ void Conclude(const Films& films, const Values& v, const SolveOutcome& best, con
   for (const Film* film : films) result->noise_scales.push_back(film->noise_scale);
   result->eval = EvaluateFilms(films, v, result->free);
   result->cost = 0.5 * result->eval.r.squaredNorm();
+  result->objective = best.cost;
   result->weights = Eigen::VectorXd::Ones(result->eval.r.size());
   for (int i = 0; i + 2 < result->eval.r.size(); i += 3) {
     const double norm = result->eval.r.segment<3>(i).norm();
@@ -698,6 +699,7 @@ FitResult FitFilms(const Films& films, const Values& start, const std::vector<in
         Solve(films, v, free, options, std::vector<double>(n, 0.0), LineSearch::kNearASolution);
     v = Moved(films, v, free, again.u.data());
     best.converged = again.converged;
+    best.cost = again.cost;
     best.iterations += again.iterations;
     best.message = again.message;
   }
@@ -842,9 +844,11 @@ FitResult CarryOnFilms(const Films& films, const FitResult& stopped, const std::
   more.reestimate_noise = false;
   more.max_iterations = more_iterations;
   FitResult cont = FitFilms(films, stopped.values, free, more);
-  LOG(INFO) << "fit carried on: " << cont.message << " (" << cont.iterations << " more iterations), cost "
-            << stopped.cost << " -> " << cont.cost;
-  if (!cont.eval.sim_ok || cont.cost > stopped.cost) return stopped;
+  LOG(INFO) << "fit carried on: " << cont.message << " (" << cont.iterations << " more iterations), objective "
+            << stopped.objective << " -> " << cont.objective << ", cost " << stopped.cost << " -> " << cont.cost;
+  // Judged on what the solver minimises: with outliers the Huber weights
+  // change as it goes, and the unweighted cost can rise while it falls.
+  if (!cont.eval.sim_ok || cont.objective > stopped.objective) return stopped;
   cont.iterations += stopped.iterations;
   cont.starts = stopped.starts;
   cont.starts_agreed = stopped.starts_agreed;

@@ -196,6 +196,9 @@ struct FitResult {
   bool converged = false;
   std::string message;
   double cost = 0;  // 1/2 sum of squared whitened residuals (no loss)
+  // What the solver minimised at the solution: the Huber-weighted cost of
+  // the samples and the priors' (the films' noise as the fit left it).
+  double objective = 0;
   int iterations = 0;
   int starts = 1, starts_agreed = 1;
   Evaluation eval;                                  // at the solution, with J over `free`
