@@ -32,7 +32,7 @@ struct BatchArgs {
   std::vector<std::string> cases;
   std::string out, digitised, free;
   int jobs = 2;
-  bool force = false, diagnose = true, free_chute_law = false;
+  bool force = false, diagnose = true, free_chute_law = false, free_forms = false;
 };
 
 struct CaseRun {
@@ -49,6 +49,7 @@ std::string IdentifyCommandLine(const BatchArgs& a, const CaseRun& r) {
   if (!a.diagnose) cmd += " --no-diagnose";
   if (!a.free.empty()) cmd += " --free " + ShellQuoted(a.free);
   if (a.free_chute_law) cmd += " --free-chute-law";
+  if (a.free_forms) cmd += " --free-forms";
   if (!a.digitised.empty()) cmd += " --digitised " + ShellQuoted((r.c.dir / a.digitised).string());
   return cmd + " >" + ShellQuoted(r.log.string()) + " 2>&1";
 }
@@ -178,6 +179,7 @@ void RegisterBatch(CLI::App& app) {
                   "a record's file name inside each case folder, used instead of digitising its film");
   sub->add_option("--free", a->free, "as identify's --free, for every case");
   sub->add_flag("--free-chute-law", a->free_chute_law, "as identify's --free-chute-law, for every case");
+  sub->add_flag("--free-forms", a->free_forms, "as identify's --free-forms, for every case");
   sub->add_option("--jobs", a->jobs, "cases run at once")->capture_default_str();
   sub->add_flag("!--no-diagnose", a->diagnose, "fit only; skip the diagnosis");
   sub->add_flag("--force", a->force, "replace an earlier batch (and each case's run folder)");

@@ -288,6 +288,29 @@ TEST(Batch, RunsEveryCaseAndSummarisesThem) {
   fs::remove_all(b);
 }
 
+// batch hands identify's fit options to every case: with --free-forms each
+// run frees the open forms' terms (the catapult's rise among them).
+TEST(Batch, HandsTheFitsOptionsToEveryCase) {
+  const fs::path a = CaseFolder("batch_forms", ZeroZeroFlight());
+  WriteSmallCsv(a / "rest.csv");
+  const fs::path out = a.parent_path() / ("ejectid_cli_batch_forms_out_" + std::to_string(getpid()));
+  fs::remove_all(out);
+  std::string err;
+  ASSERT_EQ(RunEjectid("batch " + a.string() + " --digitised rest.csv --free-forms --no-diagnose --out " +
+                           out.string(),
+                       &err),
+            0)
+      << err;
+  const nlohmann::json r = nlohmann::json::parse(ReadText(out / "batch_forms" / "report.json"));
+  EXPECT_NE(r["trace"]["command_line"].get<std::string>().find(" --free-forms"), std::string::npos)
+      << r["trace"];
+  bool rise_free = false;
+  for (const auto& p : r["fit"]["parameters"]) rise_free |= p["name"] == "catapult_rise_s";
+  EXPECT_TRUE(rise_free) << r["fit"]["parameters"];
+  fs::remove_all(out);
+  fs::remove_all(a);
+}
+
 }  // namespace
 
 namespace {
