@@ -281,6 +281,9 @@ struct SolveOutcome {
   double cost;
   bool converged;
   bool failed;  // the solver could not evaluate the problem (its cost is no cost)
+  // Converged on a step too short to move the parameters: what a trust
+  // region shrunk by steps the bounds cut short ends on, as well as a minimum.
+  bool step_collapsed = false;
   int iterations;
   std::string message;
 };
@@ -369,6 +372,8 @@ SolveOutcome SolveOnce(const Films& films, const Values& base, const std::vector
   out.cost = summary.final_cost;
   out.converged = summary.termination_type == ceres::CONVERGENCE || watch.stalled();
   out.failed = summary.termination_type == ceres::FAILURE || !std::isfinite(summary.final_cost);
+  out.step_collapsed = summary.termination_type == ceres::CONVERGENCE &&
+                       summary.message.rfind("Parameter tolerance", 0) == 0;
   out.iterations = static_cast<int>(summary.iterations.size());
   out.message = watch.stalled() ? fmt::format("Stalled: the last {} steps lowered the cost by less than {:g} together.",
                                               kStallSteps, options.stall_cost)
@@ -392,18 +397,22 @@ std::vector<int> PressedBounds(const Films& films, const Values& base, const std
   return pressed;
 }
 
-// A solve, and where it ran out of iterations with parameters pressed on
-// their bounds, a second from where it stopped with those held there.
+// A solve, and where it ran out of iterations or its steps collapsed with
+// parameters pressed on their bounds, a second from where it stopped with
+// those held there.
 // Ceres projects each Levenberg-Marquardt step onto the bounds: with a
 // parameter pressed on one (C_D at 0 or 10), the step it computes wants to
 // cross it and what is left after projection lowers the cost a few 1e-4 a
-// step, for hundreds of steps. Held, the step is the face's own Gauss-Newton
-// step. A held parameter the gradient no longer presses is let go in a
-// last solve.
+// step, for hundreds of steps, or nothing, until the trust region has
+// shrunk to a step too short to move the parameters (Ceres then reports
+// convergence on its parameter tolerance). Held, the step is the face's own
+// Gauss-Newton step. A held parameter the gradient no longer presses is let
+// go in a last solve.
 SolveOutcome Solve(const Films& films, const Values& base, const std::vector<int>& free,
                    const FitOptions& options, std::vector<double> u0, LineSearch line_search) {
   SolveOutcome out = SolveOnce(films, base, free, options, std::move(u0), line_search);
-  if (out.converged || out.failed || !options.hold_pressed_bounds || (options.cancel && options.cancel->load()))
+  if ((out.converged && !out.step_collapsed) || out.failed || !options.hold_pressed_bounds ||
+      (options.cancel && options.cancel->load()))
     return out;
   const std::vector<int> held = PressedBounds(films, base, free, options, out.u);
   if (held.empty()) return out;
@@ -411,7 +420,8 @@ SolveOutcome Solve(const Films& films, const Values& base, const std::vector<int
   if (on.failed || on.cost > out.cost) return out;
   std::string names;
   for (int k : held) names += (names.empty() ? "" : ", ") + InfoOf(free[k], NumLoads(films), NumFilms(films)).name;
-  LOG(INFO) << "solve ran out of iterations at cost " << out.cost << " with " << names
+  LOG(INFO) << "solve " << (out.converged ? "ended on a collapsed step" : "ran out of iterations") << " at cost "
+            << out.cost << " with " << names
             << " pressed on a bound; held there: " << on.message << ", cost " << on.cost;
   on.iterations += out.iterations;
   const std::vector<int> still = PressedBounds(films, base, free, options, on.u);
