@@ -62,6 +62,27 @@ enable_testing()
 # every Jet add. Forced inline, a Jacobian pass costs 2.6x less
 # (docs/accuracy/identify.md, "Speed").
 set(EJECTID_HOT_EIGEN "EIGEN_STRONG_INLINE=inline __attribute__((always_inline))")
+# The same files are compiled for AVX2 when the machine that builds them has
+# it: a Jet's 12 derivatives then take 3 vector operations, not 6, and a
+# Jacobian pass costs half (docs/accuracy/identify.md, "Speed"). The rest of
+# the build stays plain x86-64; `ejectid` refuses to start, with a message,
+# on a machine without AVX2. -DEJECTID_AVX2=OFF builds for any x86-64.
+option(EJECTID_AVX2 "Compile the simulator for AVX2 when the build machine has it" ON)
+set(EJECTID_HOT_FLAGS "")
+if(EJECTID_AVX2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  include(CheckCXXSourceRuns)
+  set(CMAKE_REQUIRED_FLAGS -mavx2)
+  check_cxx_source_runs("int main() { __builtin_cpu_init(); return __builtin_cpu_supports(\"avx2\") ? 0 : 1; }"
+                        EJECTID_BUILD_HOST_HAS_AVX2)
+  unset(CMAKE_REQUIRED_FLAGS)
+  if(EJECTID_BUILD_HOST_HAS_AVX2)
+    # Eigen's fixed-size types keep the 16-byte alignment of the rest of the
+    # build (and of Ceres): with AVX's own 32 their layout would differ
+    # between these files and the others that share them.
+    set(EJECTID_HOT_FLAGS -mavx2 -DEIGEN_MAX_ALIGN_BYTES=16)
+  endif()
+endif()
+message(STATUS "ejectid: simulator compiled with '${EJECTID_HOT_FLAGS}' beside the default flags")
 include(GoogleTest)
 
 # ejectid_test(name src... LIBS lib...): one GoogleTest binary registered with ctest.

@@ -13,6 +13,10 @@
 add_library(ejectid_cli dispatch.cc)
 target_link_libraries(ejectid_cli PUBLIC ejectid_common CLI11::CLI11 glog::glog)
 
+# main.cc checks the machine has what the simulator was compiled for (EJECTID_HOT_FLAGS).
+if(EJECTID_HOT_FLAGS MATCHES "avx2")
+  set_source_files_properties(main.cc PROPERTIES COMPILE_DEFINITIONS "EJECTID_SIMULATOR_AVX2=1")
+endif()
 add_executable(ejectid
   main.cc
   case_setup.cc

@@ -10,6 +10,15 @@
 #include "cli/trace.h"
 
 int main(int argc, char** argv) {
+#if EJECTID_SIMULATOR_AVX2
+  // The simulator was compiled for the AVX2 of the machine that built it.
+  __builtin_cpu_init();
+  if (!__builtin_cpu_supports("avx2")) {
+    std::cerr << "ejectid: error: this build's simulator needs AVX2, which this machine lacks; "
+                 "rebuild here, or with cmake -DEJECTID_AVX2=OFF\n";
+    return 1;
+  }
+#endif
   FLAGS_logtostderr = true;
   FLAGS_minloglevel = google::GLOG_WARNING;
   google::InitGoogleLogging(argv[0]);

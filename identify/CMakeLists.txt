@@ -5,7 +5,8 @@ target_link_libraries(ejectid_identify PUBLIC ejectid_model ejectid_digitised ej
                       glog::glog fmt::fmt nlohmann_json::nlohmann_json)
 set(EJECTID_STAGE_LIBS ${EJECTID_STAGE_LIBS} ejectid_identify PARENT_SCOPE)
 # The Jet simulator is where a fit spends its time (see EJECTID_HOT_EIGEN).
-set_source_files_properties(simulator_jet.cc PROPERTIES COMPILE_DEFINITIONS "${EJECTID_HOT_EIGEN}")
+set_source_files_properties(simulator_jet.cc PROPERTIES COMPILE_DEFINITIONS "${EJECTID_HOT_EIGEN}"
+                            COMPILE_OPTIONS "${EJECTID_HOT_FLAGS}")
 # The joint fit's layout, evaluation, Jacobian and covariance records.
 ejectid_test(fit_test fit_test.cc LIBS ejectid_identify)
 if(EJECTID_BENCHMARKS)

@@ -6,7 +6,8 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS seats/k36dm.yaml)
 
 add_library(ejectid_model params.cc seat_definition.cc flight.cc simulator.cc loads.cc run.cc
             fitted_params.cc bands.cc sweep.cc)
-set_source_files_properties(simulator.cc PROPERTIES COMPILE_DEFINITIONS "${EJECTID_HOT_EIGEN}")
+set_source_files_properties(simulator.cc PROPERTIES COMPILE_DEFINITIONS "${EJECTID_HOT_EIGEN}"
+                            COMPILE_OPTIONS "${EJECTID_HOT_FLAGS}")
 find_package(Threads REQUIRED)
 target_include_directories(ejectid_model PUBLIC ${CMAKE_SOURCE_DIR}
                            ${CMAKE_CURRENT_BINARY_DIR}/generated)
@@ -24,7 +25,8 @@ ejectid_test(dynamics_test dynamics_test.cc LIBS ejectid_model)
 if(EJECTID_BENCHMARKS)
   add_executable(simulator_benchmark simulator_benchmark.cc)
   # Its Jet instantiation is timed as the fit's is built (EJECTID_HOT_EIGEN).
-  set_source_files_properties(simulator_benchmark.cc PROPERTIES COMPILE_DEFINITIONS "${EJECTID_HOT_EIGEN}")
+  set_source_files_properties(simulator_benchmark.cc PROPERTIES COMPILE_DEFINITIONS "${EJECTID_HOT_EIGEN}"
+                              COMPILE_OPTIONS "${EJECTID_HOT_FLAGS}")
   target_link_libraries(simulator_benchmark PRIVATE ejectid_model Ceres::ceres benchmark::benchmark)
   # The 16-condition envelope on one thread and on two.
   add_executable(envelope_benchmark envelope_benchmark.cc)
