@@ -63,7 +63,7 @@ enable_testing()
 # (docs/accuracy/identify.md, "Speed").
 set(EJECTID_HOT_EIGEN "EIGEN_STRONG_INLINE=inline __attribute__((always_inline))")
 # The same files are compiled for AVX2 when the machine that builds them has
-# it: a Jet's 12 derivatives then take 3 vector operations, not 6, and a
+# it: a Jet's derivatives then take half the vector operations, and a
 # Jacobian pass costs half (docs/accuracy/identify.md, "Speed"). The rest of
 # the build stays plain x86-64; `ejectid` refuses to start, with a message,
 # on a machine without AVX2. -DEJECTID_AVX2=OFF builds for any x86-64.

@@ -173,8 +173,9 @@ struct FitOptions {
   // the cost (half the whitened chi-square) by less than this; 0: Ceres'
   // own tolerances alone. FitResult::message says which rule ended a fit.
   double stall_cost = 1e-3;
-  // A solve that runs out of iterations with parameters pressed on their
-  // bounds carries on with them held there (fit.cc, Solve).
+  // A solve that runs out of iterations, or whose steps collapse, with
+  // parameters pressed on their bounds carries on with them held there
+  // (fit.cc, Solve).
   bool hold_pressed_bounds = true;
   double huber = 3.0;  // on a sample's whitened norm
   bool reestimate_noise = true;
@@ -232,16 +233,17 @@ FitResult Fit(std::vector<Film>& films, const Values& start, const std::vector<i
 // How many more iterations the nominal fit and the diagnosis' refits are
 // carried on for (beyond their own 40 and 80).
 inline constexpr int kCarryOnIterations = 160;
+FitResult CarryOn(Film& film, const FitResult& stopped, const std::vector<int>& free,
+                  const FitOptions& options, int more_iterations);
+FitResult CarryOn(std::vector<Film>& films, const FitResult& stopped, const std::vector<int>& free,
+                  const FitOptions& options, int more_iterations);
+
 // A fit ends as converged, stalled, when its last kStallSteps successful
 // steps together lowered the cost by less than FitOptions::stall_cost.
 inline constexpr std::size_t kStallSteps = 10;
 // Whether costs after successive successful steps (the newest last) end in
 // a stall: the last kStallSteps lowered the cost by less than stall_cost.
 bool Stalled(const std::vector<double>& costs, double stall_cost);
-FitResult CarryOn(Film& film, const FitResult& stopped, const std::vector<int>& free,
-                  const FitOptions& options, int more_iterations);
-FitResult CarryOn(std::vector<Film>& films, const FitResult& stopped, const std::vector<int>& free,
-                  const FitOptions& options, int more_iterations);
 
 // Film k's share of a joint fit (its residuals, weights and Jacobian rows,
 // every column kept), as a FitResult over that film alone.
