@@ -415,7 +415,7 @@ SolveOutcome Solve(const Films& films, const Values& base, const std::vector<int
       (options.cancel && options.cancel->load()))
     return out;
   const std::vector<int> held = PressedBounds(films, base, free, options, out.u);
-  if (held.empty()) return out;
+  if (held.empty() || held.size() == free.size()) return out;  // nothing to hold, or nothing left to move
   SolveOutcome on = SolveOnce(films, base, free, options, out.u, LineSearch::kNearASolution, held);
   if (on.failed || on.cost > out.cost) return out;
   std::string names;
