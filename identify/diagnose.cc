@@ -42,8 +42,6 @@ double ChiSquareSf(double x, int dof) {
   const double z = (std::cbrt(x / k) - (1 - 2 / (9 * k))) / std::sqrt(2 / (9 * k));
   return 0.5 * std::erfc(z / std::sqrt(2.0));
 }
-// Chi-square at p = 1e-3 for 1, 2 and 3 or more dof.
-double ChiSquareCritical(int dof) { return dof == 1 ? 10.83 : dof == 2 ? 13.82 : 16.27; }
 // The x with ChiSquareSf(x, dof) = p.
 double ChiSquareQuantile(double p, int dof) {
   double lo = 0, hi = 1e4;
@@ -53,6 +51,8 @@ double ChiSquareQuantile(double p, int dof) {
   }
   return 0.5 * (lo + hi);
 }
+// Chi-square at p = 1e-3 (10.83 for 1 dof, 13.82 for 2, 16.27 for 3).
+double ChiSquareCritical(int dof) { return ChiSquareQuantile(1e-3, dof); }
 
 Eigen::VectorXd Weighted(const FitResult& f) { return f.eval.r.cwiseProduct(f.weights); }
 

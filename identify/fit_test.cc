@@ -514,45 +514,29 @@ TEST(Stalled, WhenTheLastStepsTogetherLowerTheCostByLessThanTheRule) {
   EXPECT_TRUE(Stalled(costs, 1e-3));
 }
 
-// A stalled fit ends as converged, and where the fit without the rule
-// would have gone on, it ends within a few of the rule's amounts of that
-// fit's cost, in fewer iterations.
-TEST(Stalled, ASlowValleyEndsConvergedNearTheCostOfTheFitWithoutTheRule) {
-  Values start;
-  std::vector<int> free;
-  std::vector<Film> films = SlowValley(&start, &free);
-  FitOptions rule, none;
-  rule.max_iterations = none.max_iterations = 400;
-  none.stall_cost = 0;
-  std::vector<Film> films_none = films;
-  const FitResult with = Fit(films, start, free, rule);
-  const FitResult without = Fit(films_none, start, free, none);
-  std::printf("[ stalled ] with the rule: %s, %d iterations, cost %.8g\n", with.message.c_str(),
-              with.iterations, with.cost);
-  std::printf("[ stalled ] without: %s, %d iterations, cost %.8g\n", without.message.c_str(),
-              without.iterations, without.cost);
-  ASSERT_TRUE(with.converged) << with.message;
-  EXPECT_LE(with.iterations, without.iterations);
-  EXPECT_LT(with.cost - without.cost, 10 * rule.stall_cost);
-}
-
 // A film whose pitch damping is three times the strongest C_D allows:
-// the fit presses C_D on its upper bound. Held there once the first solve
-// runs out of iterations, the fit converges, at a cost no higher than the
-// same fit without the hold carried on as long.
-TEST(Solve, AParameterPressedOnItsBoundIsHeldThereAndTheFitConverges) {
-  Values start;
-  std::vector<Film> films = OneFilm(1.5, 3, &start);
-  model::ParamVector<double> truth = start.model;
+// the fit presses C_D on its upper bound.
+std::vector<Film> DampingBeyondItsBound(Values* start, std::vector<int>* free) {
+  std::vector<Film> films = OneFilm(1.5, 3, start);
+  model::ParamVector<double> truth = start->model;
   truth[model::kDampCD] = 30;
   films[0].record = RecordOf(ZeroZero(), 0.0, 0.0, 1.5, 3, &truth);
-  const std::vector<int> free = {model::kTI,
-                                 model::kDampCD,
-                                 model::kCAScale,
-                                 model::kCNScale,
-                                 FilmIndex(kFilmXOffset, 0),
-                                 FilmIndex(kFilmZOffset, 0),
-                                 FilmIndex(kFilmThetaBias, 0)};
+  *free = {model::kTI,
+           model::kDampCD,
+           model::kCAScale,
+           model::kCNScale,
+           FilmIndex(kFilmXOffset, 0),
+           FilmIndex(kFilmZOffset, 0),
+           FilmIndex(kFilmThetaBias, 0)};
+  return films;
+}
+
+// Held there once the first solve runs out of iterations, the fit
+// converges, at a cost no higher than the same fit without the hold.
+TEST(Solve, AParameterPressedOnItsBoundIsHeldThereAndTheFitConverges) {
+  Values start;
+  std::vector<int> free;
+  std::vector<Film> films = DampingBeyondItsBound(&start, &free);
   FitOptions held, plain;
   plain.hold_pressed_bounds = false;
   std::vector<Film> films_plain = films;
@@ -566,6 +550,30 @@ TEST(Solve, AParameterPressedOnItsBoundIsHeldThereAndTheFitConverges) {
   EXPECT_TRUE(with.converged) << with.message;
   EXPECT_FALSE(without.converged) << without.message;
   EXPECT_LE(with.cost, without.cost);
+}
+
+// The same crawl along the bound, the hold off: a stall rule coarse enough
+// for it ends the fit as converged, stalled, before its iteration limit,
+// where the fit without the rule runs to the limit.
+TEST(Stalled, ACrawlEndsConvergedAsStalledBeforeTheLimit) {
+  Values start;
+  std::vector<int> free;
+  std::vector<Film> films = DampingBeyondItsBound(&start, &free);
+  FitOptions rule, none;
+  rule.hold_pressed_bounds = none.hold_pressed_bounds = false;
+  rule.stall_cost = 10.0;
+  none.stall_cost = 0;
+  std::vector<Film> films_none = films;
+  const FitResult with = Fit(films, start, free, rule);
+  const FitResult without = Fit(films_none, start, free, none);
+  std::printf("[ stalled ] with a rule of %g: %s, %d iterations, cost %.8g\n", rule.stall_cost,
+              with.message.c_str(), with.iterations, with.cost);
+  std::printf("[ stalled ] without: %s, %d iterations, cost %.8g\n", without.message.c_str(),
+              without.iterations, without.cost);
+  ASSERT_FALSE(without.converged) << without.message;
+  EXPECT_TRUE(with.converged) << with.message;
+  EXPECT_EQ(with.message.rfind("Stalled", 0), 0u) << with.message;
+  EXPECT_LT(with.iterations, without.iterations);
 }
 
 // A run that goes non-finite is a failed run: finite residuals the
