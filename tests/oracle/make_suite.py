@@ -10,6 +10,9 @@ Per record OUT/<name>/:
                       --seat-sd its toleranced values carry `sd` (below)
   digitised.csv       ejectid-digitised/1, C and pitch, 1.5 s, honest sigmas
   truth/truth.json    forms drawn, true seat numbers, effect id and value
+  truth/traj.csv      C and the seat's pose (pitch, roll, yaw, quaternion) every 1 ms of
+                      film time, noise-free, and truth/events.json: what
+                      film/render_suite.py renders a record's film from
 """
 
 import argparse
@@ -209,13 +212,7 @@ def make_record(out, name, seed, effect, fixed_forms, random_forms, errors_on, c
     library_value = library_equivalent(effect, cfg)
     n = int(round(T_REC * FPS)) + 1
     t_rec = np.arange(n) / FPS
-    if effect == "time_scale":
-        t_true = t_rec / (1 + EFFECTS[effect][1])
-    elif effect == "time_offset":
-        t_true = t_rec - EFFECTS[effect][1]
-    else:
-        t_true = t_rec
-    samp = sim.sample(np.clip(t_true, 0.0, None))
+    samp = sim.sample(np.clip(true_time(effect, t_rec), 0.0, None))
     x, z, th = samp[:, 0], samp[:, 2], np.degrees(samp[:, 3])
     nx = rng.normal(0, SIG_XZ, n)
     nz = rng.normal(0, SIG_XZ, n)
@@ -262,7 +259,48 @@ def make_record(out, name, seed, effect, fixed_forms, random_forms, errors_on, c
     }
     with open(os.path.join(rdir, "truth", "truth.json"), "w") as f:
         json.dump(truth, f, indent=1, default=float)
+    write_pose(os.path.join(rdir, "truth"), sim, cfg, effect)
     return truth
+
+
+# The run's clock from the film's, and back: what a time-scale or
+# time-offset effect does to the recorded times.
+def true_time(effect, t_film):
+    if effect == "time_scale":
+        return t_film / (1 + EFFECTS[effect][1])
+    if effect == "time_offset":
+        return t_film - EFFECTS[effect][1]
+    return t_film
+
+
+def film_time(effect, t_true):
+    if effect == "time_scale":
+        return t_true * (1 + EFFECTS[effect][1])
+    if effect == "time_offset":
+        return t_true + EFFECTS[effect][1]
+    return t_true
+
+
+# truth/traj.csv (C and the seat's pose every 1 ms of film time, noise-free)
+# and truth/events.json (when the catapult gases, flame, parachutes and
+# headrest show, in film time): what tests/oracle/film/render_film.py draws.
+def write_pose(tdir, sim, cfg, effect):
+    t_film = np.arange(int(round(T_REC * 1000)) + 11) / 1000.0
+    pose = sim.sample_pose(np.clip(true_time(effect, t_film), 0.0, T_REC + 0.01))
+    with open(os.path.join(tdir, "traj.csv"), "w") as f:
+        f.write("t_s,x_m,y_m,z_m,theta_deg,roll_deg,yaw_deg,qw,qx,qy,qz\n")
+        for t, r in zip(t_film, pose):
+            f.write("%.4f,%.6f,%.6f,%.6f,%.5f,%.5f,%.5f,%.9f,%.9f,%.9f,%.9f\n" % (
+                t, r[0], r[1], r[2], math.degrees(r[3]), math.degrees(r[4]), math.degrees(r[5]), *r[6:]))
+    p = sim.p
+    ev = {"rocket_on": p["t_I_s"], "rocket_off": p["t_I_s"] + p["t_II_s"], "headrest_jettison": p["t_hr_s"]}
+    if "t_exit" in sim.events_log:
+        ev["rail_exit"] = sim.events_log["t_exit"]
+    if sim.t_release is not None:
+        ev["drogues_deploy"] = sim.t_release + cfg.fp["chute_lag_s"] + cfg.eff["chute_delay_s"]
+    ev = {k: film_time(effect, float(v)) for k, v in ev.items()}
+    with open(os.path.join(tdir, "events.json"), "w") as f:
+        json.dump(ev, f, indent=1)
 
 
 def main(argv=None):

@@ -4,7 +4,9 @@
   run_suite.py SUITE [--ejectid PATH] [--jobs 2] [--rerun] [--extra "ARGS"]
 
 Per record: nice -n 10 ejectid identify SUITE/<r>/case --digitised SUITE/<r>/digitised.csv
---out SUITE/<r>/identify ; then reads identify/report.json and truth/truth.json.
+--out SUITE/<r>/identify (without --digitised where the record is a film, made by
+film/render_suite.py: identify digitises it); then reads identify/report.json and
+truth/truth.json.
 Writes SUITE/scores.json and SUITE/scores.md and prints the table.
 """
 
@@ -63,8 +65,10 @@ def run_one(ejectid, rdir, extra, rerun):
     rep = os.path.join(out, "report.json")
     if os.path.exists(rep) and not rerun:
         return rdir, None, 0.0
+    # a filmed record (film/render_suite.py) has no digitised.csv: identify digitises its film
+    dig = os.path.join(rdir, "digitised.csv")
     cmd = ["nice", "-n", "10", ejectid, "identify", os.path.join(rdir, "case"),
-           "--digitised", os.path.join(rdir, "digitised.csv"), "--out", out, "--force"] + extra
+           "--out", out, "--force"] + (["--digitised", dig] if os.path.exists(dig) else []) + extra
     t0 = time.time()
     with open(os.path.join(rdir, "identify.log"), "w") as log:
         env = dict(os.environ, EJECTID_THREADS=os.environ.get("EJECTID_THREADS", "1"))

@@ -765,6 +765,50 @@ class Sim:
         out[:, 3] = np.unwrap(out[:, 3])
         return out
 
+    def sample_pose(self, ts):
+        """x, y, z of C, projected pitch theta (rad, unwrapped, as `sample`),
+        roll and yaw (rad), and the attitude quaternion (w, x, y, z; body to
+        world, each sample on the last one's side) at times ts. The angles
+        are R = Rz(yaw) Ry(-Euler pitch) Rx(roll) with the Euler pitch from
+        theta and yaw, for reading; they are singular where x_es points at
+        the camera (yaw +-90 deg). The quaternion is the pose a film
+        renderer draws the seat in."""
+        ts = np.asarray(ts, float)
+        out = np.zeros((len(ts), 10))
+        last_yaw, last_q = 0.0, np.array([1.0, 0.0, 0.0, 0.0])
+        for i, t in enumerate(ts):
+            for (t0, t1, sol, kind) in self.segs:
+                if t0 - 1e-12 <= t <= t1 + 1e-12:
+                    y = sol.sol(min(max(t, t0), t1))
+                    break
+            else:
+                raise ValueError("time %g outside the run" % t)
+            if kind in (1, 2):
+                pC, vC, theta, thd = self.planar_state_out(y)
+                q = mat_to_quat(rot_y_pitch(theta))
+                out[i, :6] = [pC[0], pC[1], pC[2], theta, 0.0, 0.0]
+            else:
+                q = y[6:10] / np.linalg.norm(y[6:10])
+                R = quat_to_mat(q)
+                th = math.atan2(R[2, 0], R[0, 0])
+                # of the two yaws that give R with the projected pitch th, the
+                # one nearer the last sample's (no 180 deg flip as the seat
+                # pitches through the vertical)
+                ya = math.atan2(R[1, 0] * (1.0 if R[0, 0] >= 0 else -1.0), abs(R[0, 0]))
+                if abs(math.remainder(ya + math.pi - last_yaw, 2 * math.pi)) < abs(
+                        math.remainder(ya - last_yaw, 2 * math.pi)):
+                    ya = math.remainder(ya + math.pi, 2 * math.pi)
+                last_yaw = ya
+                the = math.atan2(math.sin(th) * math.cos(ya), math.cos(th))
+                Rx = (np.array([[math.cos(ya), -math.sin(ya), 0], [math.sin(ya), math.cos(ya), 0], [0, 0, 1]])
+                      @ rot_y_pitch(the)).T @ R
+                out[i, :6] = [y[0], y[1], y[2], th, math.atan2(Rx[2, 1], Rx[2, 2]), ya]
+            last_q = q if np.dot(q, last_q) >= 0 else -q
+            out[i, 6:] = last_q
+        for k in (3, 4, 5):
+            out[:, k] = np.unwrap(out[:, k])
+        return out
+
     def energy(self, t, y, phase):
         """Kinetic + gravitational potential energy (aircraft frame) for tests."""
         if phase in (1, 2):

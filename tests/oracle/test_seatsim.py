@@ -155,5 +155,28 @@ class WholeRun(unittest.TestCase):
                 self.assertAlmostEqual(at.coeffs(0.0, b)["C_y"], cfg.seat.tab["C_y"][i], places=9)
 
 
+class Pose(unittest.TestCase):
+    """sample_pose, what a film of the run is drawn from."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.sim = ss.simulate(make(effects={"roll_Nms": 20.0}), t_end=1.2)
+        cls.ts = np.arange(0.0, 1.2, 0.001)
+        cls.pose = cls.sim.sample_pose(cls.ts)
+
+    def test_position_and_pitch_are_samples(self):
+        np.testing.assert_allclose(self.pose[:, :4], self.sim.sample(self.ts)[:, :4], atol=1e-12)
+
+    def test_quaternion_gives_the_pitch(self):
+        for r in self.pose[::5]:
+            xe = ss.quat_to_mat(r[6:])[:, 0]
+            self.assertAlmostEqual(math.remainder(math.atan2(xe[2], xe[0]) - r[3], 2 * math.pi), 0.0, places=9)
+
+    def test_quaternion_continuous_through_the_vertical(self):
+        self.assertLess(self.pose[:, 3].min(), -math.pi / 2)   # pitches through -90 deg
+        self.assertGreater(np.abs(self.pose[:, 4]).max(), 1.0)   # and rolls
+        # 1 ms apart: no sign flip (a flip is a step of ~2)
+        self.assertLess(np.abs(np.diff(self.pose[:, 6:], axis=0)).max(), 0.02)
+
 if __name__ == "__main__":
     unittest.main()

@@ -194,6 +194,8 @@ def read_traj(path):
 
     names = dict(t="t_s", x="x_m", z="z_m", th="theta_deg", y=get("y_m"),
                  roll=get("roll_deg", "phi_deg"), yaw=get("yaw_deg", "psi_deg"))
+    if all(q in col for q in ("qw", "qx", "qy", "qz")):  # the attitude itself (see seat_rotation)
+        names.update(qw="qw", qx="qx", qy="qy", qz="qz")
     out = {k: [] for k in names}
     for r in rows:
         try:
@@ -217,7 +219,7 @@ class Trajectory:
 
     def __init__(self, d):
         self.t = d["t"]
-        self.ch = {k: d[k] for k in ("x", "y", "z", "th", "roll", "yaw")}
+        self.ch = {k: d[k] for k in ("x", "y", "z", "th", "roll", "yaw", "qw", "qx", "qy", "qz") if k in d}
         self.m = {k: self._slopes(v) for k, v in self.ch.items()}
 
     def _slopes(self, y):
@@ -246,6 +248,20 @@ class Trajectory:
             out[k] = h00 * y[i] + h10 * h * m[i] + h01 * y[i + 1] + h11 * h * m[i + 1]
             # before the first sample: the seat at rest (hold); after the last: hold
         return out
+
+
+def seat_rotation(ev, i):
+    """R_WS of sample i of a Trajectory.eval: from the attitude quaternion
+    (qw, qx, qy, qz columns, body to world) where the trajectory has one, else
+    from its angles (rot_seat), which are singular where x_es points along y."""
+    if "qw" not in ev:
+        return rot_seat(ev["th"][i], ev["roll"][i], ev["yaw"][i])
+    w, x, y, z = (ev[k][i] for k in ("qw", "qx", "qy", "qz"))
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w / n, x / n, y / n, z / n
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
 
 
 def rot_seat(theta_deg, roll_deg, yaw_deg):
@@ -540,7 +556,7 @@ class Scene:
         ev = self.traj.eval(t)
         pts = []
         for i in range(len(t)):
-            R = rot_seat(ev["th"][i], ev["roll"][i], ev["yaw"][i])
+            R = seat_rotation(ev, i)
             C = np.array([ev["x"][i], ev["y"][i], ev["z"][i]])
             for xe, ze in ((-0.25, -0.9), (0.9, -0.9), (0.9, 1.45), (-0.25, 1.45)):
                 pts.append(C + R @ np.array([xe, 0.3, ze]))
@@ -673,7 +689,7 @@ class Scene:
                 puffs.append((t0, P, v, 0.15, 1.2, 0.30, 0.9))
             for t0 in np.arange(r0, r1, 0.003):
                 ev = self.traj.eval([t0])
-                R = rot_seat(ev["th"][0], ev["roll"][0], ev["yaw"][0])
+                R = seat_rotation(ev, 0)
                 C = np.array([ev["x"][0], ev["y"][0], ev["z"][0]])
                 noz = C + R @ np.array([0.06, 0.0, -0.9])
                 dirn = R @ np.array([0.0, 0.0, -1.0])
@@ -866,7 +882,7 @@ class Scene:
     def seat_polys(self, t, frame_rng):
         st, cam = self.st, self.cam
         ev = self.traj.eval([t])
-        R = rot_seat(ev["th"][0], ev["roll"][0], ev["yaw"][0])
+        R = seat_rotation(ev, 0)
         C = np.array([ev["x"][0], ev["y"][0], ev["z"][0]])
         sun = np.array(st["sun"]) / np.linalg.norm(st["sun"])
         nrm = R @ np.array([0, 1.0, 0])
@@ -910,9 +926,9 @@ class Scene:
                 e0 = self.traj.eval([tj - 1e-3, tj, tj + 1e-3])
                 Ps = []
                 for k in range(3):
-                    Rk = rot_seat(e0["th"][k], e0["roll"][k], e0["yaw"][k])
+                    Rk = seat_rotation(e0, k)
                     Ps.append(np.array([e0["x"][k], e0["y"][k], e0["z"][k]]) + Rk @ np.array([0.0, 0.0, 1.31]))
-                Rj = rot_seat(e0["th"][1], e0["roll"][1], e0["yaw"][1])
+                Rj = seat_rotation(e0, 1)
                 vj = (Ps[2] - Ps[0]) / 2e-3 + Rj @ np.array([0.0, 0.0, 6.0])
                 self._hr0 = (Ps[1], vj, e0["th"][1], e0["roll"][1], e0["yaw"][1])
             P0, v0, th0, ro0, ya0 = self._hr0
@@ -939,7 +955,7 @@ class Scene:
 
     def truth_at(self, t):
         ev = self.traj.eval([t])
-        R = rot_seat(ev["th"][0], ev["roll"][0], ev["yaw"][0])
+        R = seat_rotation(ev, 0)
         C = np.array([ev["x"][0], ev["y"][0], ev["z"][0]])
         xe = R @ np.array([1.0, 0, 0])
         th_proj = math.degrees(math.atan2(xe[2], xe[0]))
