@@ -33,6 +33,9 @@ import seatsim as ss  # noqa: E402
 SEAT = os.path.join(HERE, "..", "..", "model", "seats", "k36dm.yaml")
 FPS = 500.0
 T_REC = 1.5
+# the pose is written this far past the record: a film runs some frames past
+# it (render_film.py: 8 at 500 fps), and a renderer holds the last pose beyond
+T_FILM_AFTER = 0.04
 SIG_XZ = 0.010
 SIG_TH = 0.30
 
@@ -208,7 +211,7 @@ def make_record(out, name, seed, effect, fixed_forms, random_forms, errors_on, c
     cfg = ss.Config(ss.Seat(doc, ptrue), forms=forms, form_params=fp, effects=eff,
                     aero_shape=shape)
     cfg.declared_r0 = np.array([p["x_mc_m"], 0.0, p["z_mc_m"]])
-    sim = ss.simulate(cfg, t_end=T_REC + 0.01)
+    sim = ss.simulate(cfg, t_end=T_REC + T_FILM_AFTER + 0.01)
     library_value = library_equivalent(effect, cfg)
     n = int(round(T_REC * FPS)) + 1
     t_rec = np.arange(n) / FPS
@@ -285,8 +288,8 @@ def film_time(effect, t_true):
 # and truth/events.json (when the catapult gases, flame, parachutes and
 # headrest show, in film time): what tests/oracle/film/render_film.py draws.
 def write_pose(tdir, sim, cfg, effect):
-    t_film = np.arange(int(round(T_REC * 1000)) + 11) / 1000.0
-    pose = sim.sample_pose(np.clip(true_time(effect, t_film), 0.0, T_REC + 0.01))
+    t_film = np.arange(int(round((T_REC + T_FILM_AFTER) * 1000)) + 1) / 1000.0
+    pose = sim.sample_pose(np.clip(true_time(effect, t_film), 0.0, None))
     with open(os.path.join(tdir, "traj.csv"), "w") as f:
         f.write("t_s,x_m,y_m,z_m,theta_deg,roll_deg,yaw_deg,qw,qx,qy,qz\n")
         for t, r in zip(t_film, pose):

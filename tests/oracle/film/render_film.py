@@ -1117,6 +1117,10 @@ def main():
     ign = st["ignition_frame"]
     frames = a.frames if a.frames else int(ign + round(a.t_end * fps) + 8)
     events = read_events(a.traj)
+    t_last = (frames - 1 - ign) / fps
+    if t_last > traj_d["t"][-1] + 1e-9:
+        print(f"warning: {a.traj} ends at {traj_d['t'][-1]:.4f} s and the film at {t_last:.4f} s: "
+              f"the seat is held still for the frames beyond", file=sys.stderr, flush=True)
     if a.rocket:
         r0, r1 = map(float, a.rocket.split(","))
         events["rocket_on"], events["rocket_off"] = r0, r1
