@@ -12,6 +12,7 @@ Writes SUITE/scores.json and SUITE/scores.md and prints the table.
 
 import argparse
 import concurrent.futures as cf
+import csv
 import json
 import os
 import shlex
@@ -58,6 +59,28 @@ def magnitude_ok(row):
     fitted = abs(params[0]["value"] - nominal)
     truth = abs(row["truth_value"] - nominal)
     return abs(fitted - truth) <= max(2 * (params[0].get("sigma") or 0.0), 0.2 * truth)
+
+
+# How far the record's seat turned out of the plane of the film by 1.5 s: the
+# largest |roll| or |yaw| (deg) of truth/traj.csv (make_suite.py writes it);
+# None for a record without it. The planar model takes such a turn, seen as a
+# changed pitch, only as a roll effect.
+def out_of_plane_deg(rdir):
+    p = os.path.join(rdir, "truth", "traj.csv")
+    if not os.path.exists(p):
+        p = os.path.join(rdir, "traj", "traj.csv")  # a filmed record's copy
+    if not os.path.exists(p):
+        return None
+    worst = 0.0
+    with open(p) as f:
+        for row in csv.DictReader(f):
+            if float(row["t_s"]) > 1.5:
+                break
+            worst = max(worst, abs(float(row["roll_deg"])), abs(float(row["yaw_deg"])))
+    return worst
+
+
+TURNED_DEG = 5.0  # a null turned out of the plane by more than this is scored apart
 
 
 def run_one(ejectid, rdir, extra, rerun):
@@ -203,6 +226,7 @@ def main(argv=None):
         row["at_bounds"] = at_bounds(fit.get("parameters", []))
         row["fit_parameters"] = {p["name"]: p["value"] for p in fit.get("parameters", [])}
         row["forms"] = {k: v for k, v in truth["forms"].items()}
+        row["out_of_plane_deg"] = out_of_plane_deg(rdir)
         rows.append(row)
     # what the nulls say each effect is named from, and whether each truth reaches it
     reach_at = smallest_on_nulls(rows, reports)
@@ -220,6 +244,11 @@ def main(argv=None):
     s["nulls_adequate_or_form_terms_only"] = sum(
         bool(r.get("outcome") == "adequate" or (r["named"] and not phys_named(r))) for r in nulls)
     s["nulls_unexplained"] = sum(r.get("outcome") == "unexplained" for r in nulls)
+    ok = lambda r: r.get("outcome") == "adequate" or bool(r["named"] and not phys_named(r))
+    turned = [r for r in nulls if (r.get("out_of_plane_deg") or 0.0) > TURNED_DEG]
+    s["nulls_turned_out_of_plane"] = len(turned)
+    s["nulls_turned_adequate_or_form_terms_only"] = sum(ok(r) for r in turned)
+    s["nulls_planar_adequate_or_form_terms_only"] = sum(ok(r) for r in nulls if r not in turned)
     s["at_bounds_count"] = {}
     for r in rows:
         for n in r.get("at_bounds", []):
@@ -240,11 +269,12 @@ def main(argv=None):
     s["time_per_case_s"] = sum(times) / len(times) if times else None
     out = {"scores": s, "rows": rows}
     json.dump(out, open(os.path.join(a.suite, "scores.json"), "w"), indent=1)
-    lines = ["| record | truth | outcome | named | fitted (named effect) | truth's rank, decision | at bounds | time s |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = ["| record | truth | outcome | named | fitted (named effect) | truth's rank, decision | at bounds | "
+             "out of plane, deg | time s |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if "named" not in r:
-            lines.append("| %s | %s | (%s) | | | | | %s |" % (r["record"], r["truth"], r.get("error"), r.get("time_s")))
+            lines.append("| %s | %s | (%s) | | | | | | %s |" % (r["record"], r["truth"], r.get("error"), r.get("time_s")))
             continue
         fitted = ""
         if r["truth"] in r["named_params"]:
@@ -255,9 +285,10 @@ def main(argv=None):
             fitted = "; ".join("%s: " % k + ", ".join("%s %.4g" % (p["name"], p["value"]) for p in v)
                                for k, v in r["named_params"].items())
         rk = "%s, %s" % (r.get("truth_rank"), r.get("truth_decision")) if r["truth"] else "-"
-        lines.append("| %s | %s | %s | %s | %s | %s | %s | %.0f |" % (
+        oop = r.get("out_of_plane_deg")
+        lines.append("| %s | %s | %s | %s | %s | %s | %s | %s | %.0f |" % (
             r["record"], r["truth"] or "-", r.get("outcome"), ",".join(r["named"]) or "-", fitted, rk,
-            ",".join(r["at_bounds"]) or "-", r["time_s"] or 0))
+            ",".join(r["at_bounds"]) or "-", "-" if oop is None else "%.0f" % oop, r["time_s"] or 0))
     lines.append("")
     lines.append("scores: " + json.dumps(s))
     txt = "\n".join(lines)
