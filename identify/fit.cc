@@ -689,9 +689,21 @@ void Conclude(const Films& films, const Values& v, const SolveOutcome& best, con
   }
 }
 
-FitResult FitFilms(const Films& films, const Values& start, const std::vector<int>& free,
+// `v` with each free parameter moved into its fit's bounds (a seat's step
+// catapult, rise 0, starts at kCatapultRiseFitLower_s).
+Values WithinBounds(const Films& films, const Values& v, const std::vector<int>& free) {
+  Values out = v;
+  for (int g : free) {
+    const GlobalInfo info = InfoOf(g, NumLoads(films), NumFilms(films));
+    out[g] = std::clamp(out[g], info.lower, info.upper);
+  }
+  return out;
+}
+
+FitResult FitFilms(const Films& films, const Values& start_in, const std::vector<int>& free,
                    const FitOptions& options_in) {
-  CheckLayout(films, start);
+  CheckLayout(films, start_in);
+  const Values start = WithinBounds(films, start_in, free);
   const int n = static_cast<int>(free.size());
   const FitOptions options = WithFramePriors(options_in, free, NumFilms(films));
   FitResult result;
@@ -732,7 +744,7 @@ GlobalInfo InfoOf(int g, int n_loads, int n_films) {
     const model::ParamInfo& p = model::ParamInfos()[g];
     info.name = std::string(p.name);
     info.unit = std::string(p.unit);
-    info.lower = p.lower;
+    info.lower = g == model::kCatapultRise ? kCatapultRiseFitLower_s : p.lower;
     info.upper = p.upper;
     const double span = p.upper - p.lower;
     info.scale = std::max(span * 0.01, 1e-6);

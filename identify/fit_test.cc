@@ -498,6 +498,32 @@ TEST(CarryOn, AFitOutOfIterationsIsFinishedWithTheNoiseItFound) {
   EXPECT_EQ(again.cost, done.cost);
 }
 
+// A step catapult (the seat's rise 0) fitted with its rise free from the
+// prior's 5 ms: the rise ends on the fit's bound, a step but for RK4's first
+// stage, and the rest is fitted there (at 0 the trajectory jumps by that
+// stage's push, and a fit that reached it stopped on its parameter
+// tolerance).
+TEST(CatapultRise, AStepIsFittedOnTheRisesBoundWithTheRestFitted) {
+  EXPECT_EQ(InfoOf(model::kCatapultRise, 0).lower, kCatapultRiseFitLower_s);
+  Values start;
+  std::vector<Film> films = OneFilm(0.6, 5, &start);
+  start.model[model::kCatapultRise] = 0.005;
+  start.model[model::kTI] *= 1.03;
+  const std::vector<int> free = {model::kTI, model::kTIDuration, model::kCatapultRise, model::kCatapultExitPush};
+  const FitResult fit = Fit(films, start, free, FitOptions());
+  const int n = static_cast<int>(fit.eval.r.size());
+  std::printf("[ rise     ] %s, %d iterations: rise %.2g s, T_I %.1f N, chi2/n %.3f\n", fit.message.c_str(),
+              fit.iterations, fit.values[model::kCatapultRise], fit.values[model::kTI], 2 * fit.cost / n);
+  EXPECT_TRUE(fit.converged) << fit.message;
+  EXPECT_EQ(fit.values[model::kCatapultRise], kCatapultRiseFitLower_s);
+  EXPECT_LT(2 * fit.cost / n, 1.2);  // at the noise
+  const double truth = model::NominalParams(Seat(), 0.0)[model::kTI];
+  EXPECT_NEAR(fit.values[model::kTI], truth, 0.005 * truth);
+  // A seat's step, 0, as the start is moved onto the bound.
+  start.model[model::kCatapultRise] = 0.0;
+  EXPECT_TRUE(Fit(films, start, free, FitOptions()).eval.sim_ok);
+}
+
 // The stall rule: the last kStallSteps successful steps together lowered
 // the cost by less than the rule's amount.
 TEST(Stalled, WhenTheLastStepsTogetherLowerTheCostByLessThanTheRule) {

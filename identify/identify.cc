@@ -547,7 +547,7 @@ std::string FormsFitted(const FitResult& fit) {
   std::vector<std::string> said;
   if (is_free(model::kCatapultRise)) {
     const double tau_ms = 1e3 * fit.values[model::kCatapultRise];
-    said.push_back(tau_ms < 0.05
+    said.push_back(tau_ms <= 1e3 * kCatapultRiseFitLower_s * (1 + 1e-6)
                        ? "the catapult's force rose as a step"
                        : fmt::format("the catapult's force rose with a {:.1f} ms time constant", tau_ms));
   }

@@ -20,3 +20,14 @@ if(ORACLE_PYTHON AND TARGET ejectid)
                    ${CMAKE_CURRENT_BINARY_DIR}/null_under_forms --seed 9702000 --effect none)
   set_tests_properties(OracleForms.ANullWhoseFormsGiveAnEffectARatioOf20NamesNone PROPERTIES TIMEOUT 900 LABELS "slow;oracle")
 endif()
+# A step catapult on the oracle's film (seed 9922's null-01, its digitised
+# record stored): the nominal fit with the open forms free reaches the noise
+# (x, z 2.0 mm, pitch 0.19 deg RMS; the film's error is 1.7-2.2 mm, 0.13-0.19
+# deg). A fit whose rise may reach 0 stopped there at x 25.7 mm, 3.3 deg.
+if(ORACLE_PYTHON AND TARGET ejectid)
+  add_test(NAME OracleFilm.AStepCatapultIsFittedToTheFilmsNoise
+           COMMAND ${ORACLE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/fit_recorded.py $<TARGET_FILE:ejectid>
+                   ${CMAKE_CURRENT_SOURCE_DIR}/data/film9922_null01 ${CMAKE_CURRENT_BINARY_DIR}/film9922_null01
+                   --max-xz-mm 3 --max-pitch-deg 0.25)
+  set_tests_properties(OracleFilm.AStepCatapultIsFittedToTheFilmsNoise PROPERTIES TIMEOUT 300 LABELS oracle)
+endif()
