@@ -111,18 +111,18 @@ struct Film {
   double systematic_tau_s = 0.1;
 };
 
+// The fit's lower bound of catapult_rise_s (the seat's may be 0, a step): a
+// rise this short is a step but for RK4's first stage at ignition, where any
+// rise pushes nothing and a step pushes in full. At 0 the trajectory jumps by
+// that stage's push, and a fit that reached 0 stopped there on its parameter
+// tolerance with the rest unfitted (OracleFilm.AStepCatapultIsFittedToTheFilmsNoise:
+// x 25.7 mm RMS left with the bound at 0, 2.0 mm with this one).
+inline constexpr double kCatapultRiseFitLower_s = 2e-4;
+
 // What `ejectid digitise` leaves of a slowly varying error of C on rendered
 // film (its 0.1 s window means: 0.36-0.43 mm in x, 0.26-0.29 mm in z, and
 // ~0.02 deg of pitch; docs/accuracy/digitise.md), rounded up: the default
 // for a record it wrote.
-// The fit's lower bound of catapult_rise_s (the seat's may be 0, a step): a
-// rise this short is a step but for RK4's first stage at ignition, where any
-// rise pushes nothing and a step pushes in full. At 0 the trajectory jumps by
-// that stage's push, so a fit that reached 0 stopped there on its parameter
-// tolerance with the rest unfitted (the oracle's film of seed 9922, null-01:
-// x 25.7 mm RMS left, 2.0 mm with the rise held at this bound).
-inline constexpr double kCatapultRiseFitLower_s = 2e-4;
-
 inline constexpr std::array<double, 3> kEjectidDigitiserSystematicSd{5e-4, 5e-4, 0.02};
 inline constexpr double kEjectidDigitiserSystematicTauS = 0.1;
 // True when the record's comments say ejectid digitised it.
