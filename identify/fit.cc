@@ -689,21 +689,9 @@ void Conclude(const Films& films, const Values& v, const SolveOutcome& best, con
   }
 }
 
-// `v` with each free parameter moved into its fit's bounds (a seat's step
-// catapult, rise 0, starts at kCatapultRiseFitLower_s).
-Values WithinBounds(const Films& films, const Values& v, const std::vector<int>& free) {
-  Values out = v;
-  for (int g : free) {
-    const GlobalInfo info = InfoOf(g, NumLoads(films), NumFilms(films));
-    out[g] = std::clamp(out[g], info.lower, info.upper);
-  }
-  return out;
-}
-
-FitResult FitFilms(const Films& films, const Values& start_in, const std::vector<int>& free,
+FitResult FitFilms(const Films& films, const Values& start, const std::vector<int>& free,
                    const FitOptions& options_in) {
-  CheckLayout(films, start_in);
-  const Values start = WithinBounds(films, start_in, free);
+  CheckLayout(films, start);
   const int n = static_cast<int>(free.size());
   const FitOptions options = WithFramePriors(options_in, free, NumFilms(films));
   FitResult result;

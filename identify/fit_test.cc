@@ -498,11 +498,13 @@ TEST(CarryOn, AFitOutOfIterationsIsFinishedWithTheNoiseItFound) {
   EXPECT_EQ(again.cost, done.cost);
 }
 
-// A step catapult (the seat's rise 0) fitted with its rise free from the
-// prior's 5 ms: the rise ends on the fit's bound, a step but for RK4's first
-// stage, and the rest is fitted there (at 0 the trajectory jumps by that
-// stage's push, and a fit that reached it stopped on its parameter
-// tolerance).
+// A step catapult (the seat's rise 0) fitted with its rise free, from the
+// prior's 5 ms and from the seat's 0 (below the fit's bound; Ceres starts
+// it on the bound):
+// each ends with the rise on the bound, a step but for RK4's first stage,
+// and the rest fitted to the noise. (The fit stopping short at 0 that the
+// bound is for does not happen on this film; OracleFilm.AStepCatapult-
+// IsFittedToTheFilmsNoise holds it on the record where it did.)
 TEST(CatapultRise, AStepIsFittedOnTheRisesBoundWithTheRestFitted) {
   EXPECT_EQ(InfoOf(model::kCatapultRise, 0).lower, kCatapultRiseFitLower_s);
   Values start;
@@ -510,18 +512,19 @@ TEST(CatapultRise, AStepIsFittedOnTheRisesBoundWithTheRestFitted) {
   start.model[model::kCatapultRise] = 0.005;
   start.model[model::kTI] *= 1.03;
   const std::vector<int> free = {model::kTI, model::kTIDuration, model::kCatapultRise, model::kCatapultExitPush};
-  const FitResult fit = Fit(films, start, free, FitOptions());
-  const int n = static_cast<int>(fit.eval.r.size());
-  std::printf("[ rise     ] %s, %d iterations: rise %.2g s, T_I %.1f N, chi2/n %.3f\n", fit.message.c_str(),
-              fit.iterations, fit.values[model::kCatapultRise], fit.values[model::kTI], 2 * fit.cost / n);
-  EXPECT_TRUE(fit.converged) << fit.message;
-  EXPECT_EQ(fit.values[model::kCatapultRise], kCatapultRiseFitLower_s);
-  EXPECT_LT(2 * fit.cost / n, 1.2);  // at the noise
   const double truth = model::NominalParams(Seat(), 0.0)[model::kTI];
-  EXPECT_NEAR(fit.values[model::kTI], truth, 0.005 * truth);
-  // A seat's step, 0, as the start is moved onto the bound.
-  start.model[model::kCatapultRise] = 0.0;
-  EXPECT_TRUE(Fit(films, start, free, FitOptions()).eval.sim_ok);
+  for (const double rise0 : {0.005, 0.0}) {
+    start.model[model::kCatapultRise] = rise0;
+    const FitResult fit = Fit(films, start, free, FitOptions());
+    const int n = static_cast<int>(fit.eval.r.size());
+    std::printf("[ rise     ] from %g s: %s, %d iterations: rise %.2g s, T_I %.1f N, chi2/n %.3f\n", rise0,
+                fit.message.c_str(), fit.iterations, fit.values[model::kCatapultRise], fit.values[model::kTI],
+                2 * fit.cost / n);
+    EXPECT_TRUE(fit.converged) << fit.message;
+    EXPECT_NEAR(fit.values[model::kCatapultRise], kCatapultRiseFitLower_s, 1e-9);
+    EXPECT_LT(2 * fit.cost / n, 1.2);  // at the noise
+    EXPECT_NEAR(fit.values[model::kTI], truth, 0.005 * truth);
+  }
 }
 
 // The stall rule: the last kStallSteps successful steps together lowered

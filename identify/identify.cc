@@ -547,7 +547,9 @@ std::string FormsFitted(const FitResult& fit) {
   std::vector<std::string> said;
   if (is_free(model::kCatapultRise)) {
     const double tau_ms = 1e3 * fit.values[model::kCatapultRise];
-    said.push_back(tau_ms <= 1e3 * kCatapultRiseFitLower_s * (1 + 1e-6)
+    // On its fit bound (kCatapultRiseFitLower_s) or a seat's 0.
+    said.push_back(BoundOf(fit.values[model::kCatapultRise], InfoOf(model::kCatapultRise, 0)) ==
+                           run_folder::Bound::kLower
                        ? "the catapult's force rose as a step"
                        : fmt::format("the catapult's force rose with a {:.1f} ms time constant", tau_ms));
   }

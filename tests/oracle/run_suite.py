@@ -241,10 +241,9 @@ def main(argv=None):
     s = {}
     s["nulls"] = len(nulls)
     s["nulls_naming_any_pct"] = 100.0 * sum(bool(phys_named(r)) for r in nulls) / max(len(nulls), 1)
-    s["nulls_adequate_or_form_terms_only"] = sum(
-        bool(r.get("outcome") == "adequate" or (r["named"] and not phys_named(r))) for r in nulls)
-    s["nulls_unexplained"] = sum(r.get("outcome") == "unexplained" for r in nulls)
     ok = lambda r: r.get("outcome") == "adequate" or bool(r["named"] and not phys_named(r))
+    s["nulls_adequate_or_form_terms_only"] = sum(ok(r) for r in nulls)
+    s["nulls_unexplained"] = sum(r.get("outcome") == "unexplained" for r in nulls)
     turned = [r for r in nulls if (r.get("out_of_plane_deg") or 0.0) > TURNED_DEG]
     s["nulls_turned_out_of_plane"] = len(turned)
     s["nulls_turned_adequate_or_form_terms_only"] = sum(ok(r) for r in turned)

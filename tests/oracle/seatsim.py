@@ -741,18 +741,20 @@ class Sim:
         return float(np.trapezoid(v, ts)) if hasattr(np, "trapezoid") else float(np.trapz(v, ts))
 
     # ---------------- output ----------------
+    def _state_at(self, t):
+        """The run's state vector at time t and its segment's kind."""
+        for (t0, t1, sol, kind) in self.segs:
+            if t0 - 1e-12 <= t <= t1 + 1e-12:
+                return sol.sol(min(max(t, t0), t1)), kind
+        raise ValueError("time %g outside the run" % t)
+
     def sample(self, ts):
         """x, y, z of C, pitch theta (rad, unwrapped; projection of x_es on x-z),
         roll (rad, about x_es, for information) at times ts."""
         ts = np.asarray(ts, float)
         out = np.zeros((len(ts), 5))
         for i, t in enumerate(ts):
-            for (t0, t1, sol, kind) in self.segs:
-                if t0 - 1e-12 <= t <= t1 + 1e-12:
-                    y = sol.sol(min(max(t, t0), t1))
-                    break
-            else:
-                raise ValueError("time %g outside the run" % t)
+            y, kind = self._state_at(t)
             if kind in (1, 2):
                 pC, vC, theta, thd = self.planar_state_out(y)
                 out[i] = [pC[0], pC[1], pC[2], theta, 0.0]
@@ -777,12 +779,7 @@ class Sim:
         out = np.zeros((len(ts), 10))
         last_yaw, last_q = 0.0, np.array([1.0, 0.0, 0.0, 0.0])
         for i, t in enumerate(ts):
-            for (t0, t1, sol, kind) in self.segs:
-                if t0 - 1e-12 <= t <= t1 + 1e-12:
-                    y = sol.sol(min(max(t, t0), t1))
-                    break
-            else:
-                raise ValueError("time %g outside the run" % t)
+            y, kind = self._state_at(t)
             if kind in (1, 2):
                 pC, vC, theta, thd = self.planar_state_out(y)
                 q = mat_to_quat(rot_y_pitch(theta))
