@@ -255,7 +255,7 @@ bool DiagnosisOptions::Check() const {
          holdout_every > 1 && max_p > 0 && max_p < 1 && beyond_doubt_p > 0 && beyond_doubt_p <= max_p &&
          share(own_signature) && min_own >= 0 && min_own <= own_signature && share(prior_own_share) &&
          prior_conflict_sd > 0 && prior_agreed_sd > 0 && prior_agreed_sd <= prior_conflict_sd &&
-         max_effects >= 0 && max_refits_per_round > 0 && refit_iterations > 0 && start_band >= 0 &&
+         max_effects >= 0 && max_refits_per_round > 0 && max_second_order_refits >= 0 && refit_iterations > 0 && start_band >= 0 &&
          share(enough_of_expected) && share(rival_score) && share(explained_share) &&
          share(min_misfit_share) && min_sigma > 0 && share(named_left_share) &&
          share(confounded_left_share) && prior_heldout_slack >= 0 && share(near_tie) && detect_power >= 0.5 &&
@@ -1017,7 +1017,8 @@ class Diagnoser {
     double severity = 0;                          // MismatchSeverity of it
     PriorOff prior_off;  // the prior from elsewhere the current fit sits furthest from
     bool prior_conflict = false;
-    int refitted = 0;
+    int refitted = 0;               // first-order candidates refitted
+    int refitted_second_order = 0;  // and those seen at second order only
     double top_score = 0;           // the score of the round's first refit
     std::optional<double> ho_base;  // held-out cost without the round's candidates (fitted once, when needed)
     CandidateScore* best_cs = nullptr;  // the effect kept so far
@@ -1353,9 +1354,12 @@ class Diagnoser {
           o_.remaining_rms, o_.beyond_doubt_p, 100 * cs.distinguishable_ratio, cs.p_value);
       return false;
     }
-    if (r->refitted++ >= o_.max_refits_per_round) {
+    int& refitted = cs.second_order ? r->refitted_second_order : r->refitted;
+    const int cap = cs.second_order ? o_.max_second_order_refits : o_.max_refits_per_round;
+    if (refitted++ >= cap) {
       cs.decision = Decision::kNotSignificant;
-      cs.reason = "ranked below the three candidates refitted";
+      cs.reason = fmt::format("ranked below the {} {}candidates refitted", cap,
+                              cs.second_order ? "second-order " : "");
       return false;
     }
     return true;

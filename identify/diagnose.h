@@ -40,6 +40,10 @@ struct DiagnosisOptions {
   double prior_agreed_sd = 2.0;    // a prior-driven effect must bring the fit within this many sd of it
   int max_effects = 3;             // rounds of the diagnosis, each adding at most one effect
   int max_refits_per_round = 3;    // candidates refitted per round, best score first
+  // Candidates seen at second order only (a turn out of the plane), scored
+  // one scale away and so not on the first-order scores' footing: refitted
+  // per round beside those, best score first.
+  int max_second_order_refits = 2;
   // Refitting a candidate.
   int refit_iterations = 80;         // a refit's iterations before it is carried on (kCarryOnIterations)
   double start_band = 30;            // further refit starts at +- this many parameter scales (InfoOf)

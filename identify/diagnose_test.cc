@@ -213,6 +213,11 @@ TEST(EffectMeaning, SaysWhatTheFittedValuesMeanForTheSeat) {
             std::string::npos)
       << s;
   EXPECT_EQ(s.find("its back"), std::string::npos) << s;
+  // The side asymmetry's coefficients, the yaw's sign in words.
+  s = EffectMeaning("side_asymmetry", {-0.0223, -0.0256}, {0.0046, 0.0034}, 500);
+  EXPECT_NE(s.find("coefficients of 0.0223 +- 0.0046 (left side down) and 0.0256 +- 0.0034 (nose left)"),
+            std::string::npos)
+      << s;
   // A spread of either sign is a more gradual inflation; a negative one starts earlier.
   s = EffectMeaning("chute_spread", {21.4}, {0.8}, 500);
   EXPECT_NE(s.find("spread over 21.4 +- 0.8 m more of air path than the model assumes, so"),

@@ -19,6 +19,14 @@ const std::vector<EffectSpec>& EffectLibrary() {
        "impulse about the seat's longitudinal axis (roll) and about its back (yaw), as a blow "
        "off the plane of symmetry gives",
        {"eff_roll_impulse_Nms", "eff_roll_yaw_Nms"}},
+      // A form of the side tables the paper leaves open (their values at
+      // zero sideslip): the seat's lateral mode diverges from any asymmetry,
+      // so a small one turns the seat out of the plane within the record.
+      {"side_asymmetry",
+       "the seat and pilot not symmetric about their plane (an arm or a leg out, equipment on one "
+       "side): rolling and yawing moments at zero sideslip, which the lateral mode the side tables "
+       "give lets grow into a turn out of the plane",
+       {"eff_side_Cl", "eff_side_Cn"}},
       {"undeclared_wind", "a steady headwind other than the one declared", {"wind_mps"}},
       {"vertical_wind", "a steady vertical wind (updraft or downdraft)", {"eff_vertical_wind_mps"}},
       {"thrust2_offset",
@@ -107,6 +115,17 @@ std::string EffectMeaning(const std::string& id, const std::vector<double>& v, c
         "the film's plane",
         PlusMinus(a, s[0], 1), v[0] >= 0 ? "right side down" : "left side down",
         PlusMinus(std::abs(v[1]), s[1], 1), v[1] >= 0 ? "left" : "right");
+  if (id == "side_asymmetry" && held1)
+    return fmt::format(
+        "the seat was not symmetric about its plane: a rolling-moment coefficient of {} ({}) at zero "
+        "sideslip, added to the side tables, turned it out of the film's plane",
+        PlusMinus(a, s[0], 4), v[0] >= 0 ? "right side down" : "left side down");
+  if (id == "side_asymmetry")
+    return fmt::format(
+        "the seat was not symmetric about its plane: rolling- and yawing-moment coefficients of {} ({}) "
+        "and {} (nose {}) at zero sideslip, added to the side tables, turned it out of the film's plane",
+        PlusMinus(a, s[0], 4), v[0] >= 0 ? "right side down" : "left side down",
+        PlusMinus(std::abs(v[1]), s[1], 4), v[1] >= 0 ? "right" : "left");
   if (id == "undeclared_wind")
     return fmt::format("a steady {} of {} m/s acted, where the case declared none or another",
                        v[0] >= 0 ? "headwind" : "tailwind", PlusMinus(a, s[0], 1));

@@ -576,7 +576,10 @@ Loads<T> SeatLoads(const SeatDefinition& def, const ParamVector<T>& p, const Run
     const T ca = p[kCAScale] * def.aero.ca(alpha) + p[kCAOffset];
     const T cn = p[kCNScale] * def.aero.cn(alpha) + p[kCNOffset];
     const T cm = p[kCmScale] * def.aero.cm(alpha) + p[kCmOffset];
-    const T cy = def.aero.cy(beta), cl = def.aero.cl(beta), cnn = def.aero.cn_yaw(beta);
+    // The side tables plus the effect's moments at zero sideslip (a seat
+    // and pilot not symmetric about their plane).
+    const T cy = def.aero.cy(beta), cl = def.aero.cl(beta) + p[kEffSideCl],
+            cnn = def.aero.cn_yaw(beta) + p[kEffSideCn];
     const T qs = qbar * p[kSes], qsd = qs * p[kDes];
     loads.force_S += Vec3<T>(-ca * qs, -cy * qs, cn * qs);  // at G
     loads.AddCouple(Vec3<T>(cl * qsd, -cm * qsd, -cnn * qsd));

@@ -102,7 +102,11 @@ namespace ejectid::model {
   X(kEffThrust2Scale, "eff_T2_scale", "-", -0.9, 2, "relative change of the whole T_II profile")             \
   X(kEffPitchMoment, "eff_pitch_moment_Nm", "N m", -500, 500,                                                \
     "steady pitching moment (nose up +) in free flight")                                                     \
-  X(kEffVerticalWind, "eff_vertical_wind_mps", "m/s", -20, 20, "steady vertical wind (updraft +)")
+  X(kEffVerticalWind, "eff_vertical_wind_mps", "m/s", -20, 20, "steady vertical wind (updraft +)")         \
+  X(kEffSideCl, "eff_side_Cl", "-", -0.05, 0.05,                                                             \
+    "rolling-moment coefficient at zero sideslip (right side down +), added to the C_l table")               \
+  X(kEffSideCn, "eff_side_Cn", "-", -0.05, 0.05,                                                             \
+    "yawing-moment coefficient at zero sideslip (nose right +), added to the C_n table")
 
 enum Param : int {
 #define EJECTID_ENUM(id, name, unit, lo, hi, what) id,

@@ -282,7 +282,9 @@ Case EffectsOn(const char* name) {
            {kEffCmX, 0.02},
            {kEffHeadrestImpulse, 60.0},
            {kEffRailFriction, 0.1},
-           {kEffRollYaw, 8.0}}};
+           {kEffRollYaw, 8.0},
+           {kEffSideCl, 0.003},
+           {kEffSideCn, -0.003}}};
 }
 
 // Away from today's model: the effect parameters the diagnosis refits, at

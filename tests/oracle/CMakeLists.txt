@@ -19,6 +19,13 @@ if(ORACLE_PYTHON AND TARGET ejectid)
            COMMAND ${ORACLE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/named_under_forms.py $<TARGET_FILE:ejectid>
                    ${CMAKE_CURRENT_BINARY_DIR}/null_under_forms --seed 9702000 --effect none)
   set_tests_properties(OracleForms.ANullWhoseFormsGiveAnEffectARatioOf20NamesNone PROPERTIES TIMEOUT 900 LABELS "slow;oracle")
+  # Seed 9903's null-04: the oracle's side tables perturbed (rolling and
+  # yawing moments at zero sideslip) turn the seat out of the plane; with
+  # no side_asymmetry in the library, a roll impulse at rail exit was named.
+  add_test(NAME OracleForms.ASeatTurnedByItsSideTablesNamesNoImpulse
+           COMMAND ${ORACLE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/named_under_forms.py $<TARGET_FILE:ejectid>
+                   ${CMAKE_CURRENT_BINARY_DIR}/turned_null --seed 9903004 --effect none)
+  set_tests_properties(OracleForms.ASeatTurnedByItsSideTablesNamesNoImpulse PROPERTIES TIMEOUT 600 LABELS oracle)
 endif()
 # A step catapult on the oracle's film (seed 9922's null-01, its digitised
 # record stored): the nominal fit with the open forms free reaches the noise

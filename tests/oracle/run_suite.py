@@ -25,7 +25,7 @@ EJECTID = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "
 # physical effect concealed in the run); filled from `ejectid effects` wording
 # (they stand for a declared number or a form being off, not for physics the
 # model lacks): a null record naming only these still "ends in form terms"
-FORM_LIKE = {"chute_spread", "chute_drag", "thrust2_scale", "pitch_moment", "cm_offset"}
+FORM_LIKE = {"chute_spread", "chute_drag", "thrust2_scale", "pitch_moment", "cm_offset", "side_asymmetry"}
 
 
 # The truth in the terms of the library's first parameter of the effect:
