@@ -20,12 +20,13 @@ const std::vector<EffectSpec>& EffectLibrary() {
        "off the plane of symmetry gives",
        {"eff_roll_impulse_Nms", "eff_roll_yaw_Nms"}},
       // A form of the side tables the paper leaves open (their values at
-      // zero sideslip): the seat's lateral mode diverges from any asymmetry,
-      // so a small one turns the seat out of the plane within the record.
+      // zero sideslip): the lateral motion those tables give grows some
+      // thirtyfold over the first second (docs/model.md), so a small
+      // asymmetry turns the seat out of the plane within the record.
       {"side_asymmetry",
        "the seat and pilot not symmetric about their plane (an arm or a leg out, equipment on one "
-       "side): rolling and yawing moments at zero sideslip, which the lateral mode the side tables "
-       "give lets grow into a turn out of the plane",
+       "side): rolling and yawing moments at zero sideslip, which the lateral motion the side "
+       "tables give lets grow into a turn out of the plane",
        {"eff_side_Cl", "eff_side_Cn"}},
       {"undeclared_wind", "a steady headwind other than the one declared", {"wind_mps"}},
       {"vertical_wind", "a steady vertical wind (updraft or downdraft)", {"eff_vertical_wind_mps"}},

@@ -57,6 +57,20 @@ TEST(FittedParams, ChuteShapeMayBeAbsent) {
   ExpectRejected(j, "parameters.chute_shape");
 }
 
+// A file of a model without the side tables' asymmetry reads as none.
+TEST(FittedParams, SideAsymmetryMayBeAbsent) {
+  nlohmann::json j = Valid();
+  j["parameters"]["eff_side_Cl"] = 0.004;
+  EXPECT_DOUBLE_EQ(ParseFittedParams(j.dump(), "fitted.json").values[kEffSideCl], 0.004);
+  j["parameters"].erase("eff_side_Cl");
+  j["parameters"].erase("eff_side_Cn");
+  const FittedParams f = ParseFittedParams(j.dump(), "fitted.json");
+  EXPECT_EQ(f.values[kEffSideCl], 0.0);
+  EXPECT_EQ(f.values[kEffSideCn], 0.0);
+  j["parameters"]["eff_side_Cn"] = "left";
+  ExpectRejected(j, "parameters.eff_side_Cn");
+}
+
 TEST(FittedParams, BadInputNamesTheKey) {
   nlohmann::json j = Valid();
   j["parameters"]["warp_factor"] = 9;

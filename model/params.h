@@ -130,9 +130,10 @@ template <typename T>
 using ParamVector = std::array<T, kNumParams>;
 
 // The open forms' parameters a seat file or fitted.json may leave out, and
-// the value that stands for each then: the form the paper's model has.
+// the value that stands for each then: the form the paper's model has (the
+// side tables as given: no asymmetry at zero sideslip).
 inline constexpr bool IsOptionalForm(int i) {
-  return i == kChuteShape || i == kCatapultRise || i == kCatapultExitPush;
+  return i == kChuteShape || i == kCatapultRise || i == kCatapultExitPush || i == kEffSideCl || i == kEffSideCn;
 }
 inline constexpr double OptionalFormDefault(int i) { return i == kCatapultExitPush ? 1.0 : 0.0; }
 
