@@ -255,9 +255,9 @@ bool DiagnosisOptions::Check() const {
          holdout_every > 1 && max_p > 0 && max_p < 1 && beyond_doubt_p > 0 && beyond_doubt_p <= max_p &&
          share(own_signature) && min_own >= 0 && min_own <= own_signature && share(prior_own_share) &&
          prior_conflict_sd > 0 && prior_agreed_sd > 0 && prior_agreed_sd <= prior_conflict_sd &&
-         max_effects >= 0 && max_refits_per_round > 0 && max_second_order_refits >= 0 && refit_iterations > 0 && start_band >= 0 &&
-         share(enough_of_expected) && share(rival_score) && share(explained_share) &&
-         share(min_misfit_share) && min_sigma > 0 && share(named_left_share) &&
+         max_effects >= 0 && max_refits_per_round > 0 && max_second_order_refits >= 0 &&
+         refit_iterations > 0 && start_band >= 0 && share(enough_of_expected) && share(rival_score) &&
+         share(explained_share) && share(min_misfit_share) && min_sigma > 0 && share(named_left_share) &&
          share(confounded_left_share) && prior_heldout_slack >= 0 && share(near_tie) && detect_power >= 0.5 &&
          detect_power < 1 && pulse_step_s > 0 && max_pulses > 0 && seen_after_s >= 0 &&
          pulse_prior_force_Ns > 0 && pulse_prior_moment_Nms > 0 && fallback_iterations > 0;

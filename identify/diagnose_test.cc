@@ -218,6 +218,11 @@ TEST(EffectMeaning, SaysWhatTheFittedValuesMeanForTheSeat) {
   EXPECT_NE(s.find("coefficients of 0.0223 +- 0.0046 (left side down) and 0.0256 +- 0.0034 (nose left)"),
             std::string::npos)
       << s;
+  s = EffectMeaning("side_asymmetry", {0.004, 0}, {0.001, 0}, 500);  // the yaw held at zero
+  EXPECT_NE(s.find("a rolling-moment coefficient of 0.0040 +- 0.0010 (right side down) at zero"),
+            std::string::npos)
+      << s;
+  EXPECT_EQ(s.find("yawing"), std::string::npos) << s;
   // A spread of either sign is a more gradual inflation; a negative one starts earlier.
   s = EffectMeaning("chute_spread", {21.4}, {0.8}, 500);
   EXPECT_NE(s.find("spread over 21.4 +- 0.8 m more of air path than the model assumes, so"),

@@ -511,7 +511,8 @@ TEST(CatapultRise, AStepIsFittedOnTheRisesBoundWithTheRestFitted) {
   std::vector<Film> films = OneFilm(0.6, 5, &start);
   start.model[model::kCatapultRise] = 0.005;
   start.model[model::kTI] *= 1.03;
-  const std::vector<int> free = {model::kTI, model::kTIDuration, model::kCatapultRise, model::kCatapultExitPush};
+  const std::vector<int> free = {model::kTI, model::kTIDuration, model::kCatapultRise,
+                                 model::kCatapultExitPush};
   const double truth = model::NominalParams(Seat(), 0.0)[model::kTI];
   for (const double rise0 : {0.005, 0.0}) {
     start.model[model::kCatapultRise] = rise0;

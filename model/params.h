@@ -102,7 +102,7 @@ namespace ejectid::model {
   X(kEffThrust2Scale, "eff_T2_scale", "-", -0.9, 2, "relative change of the whole T_II profile")             \
   X(kEffPitchMoment, "eff_pitch_moment_Nm", "N m", -500, 500,                                                \
     "steady pitching moment (nose up +) in free flight")                                                     \
-  X(kEffVerticalWind, "eff_vertical_wind_mps", "m/s", -20, 20, "steady vertical wind (updraft +)")         \
+  X(kEffVerticalWind, "eff_vertical_wind_mps", "m/s", -20, 20, "steady vertical wind (updraft +)")           \
   X(kEffSideCl, "eff_side_Cl", "-", -0.05, 0.05,                                                             \
     "rolling-moment coefficient at zero sideslip (right side down +), added to the C_l table")               \
   X(kEffSideCn, "eff_side_Cn", "-", -0.05, 0.05,                                                             \
@@ -133,7 +133,8 @@ using ParamVector = std::array<T, kNumParams>;
 // the value that stands for each then: the form the paper's model has (the
 // side tables as given: no asymmetry at zero sideslip).
 inline constexpr bool IsOptionalForm(int i) {
-  return i == kChuteShape || i == kCatapultRise || i == kCatapultExitPush || i == kEffSideCl || i == kEffSideCn;
+  return i == kChuteShape || i == kCatapultRise || i == kCatapultExitPush || i == kEffSideCl ||
+         i == kEffSideCn;
 }
 inline constexpr double OptionalFormDefault(int i) { return i == kCatapultExitPush ? 1.0 : 0.0; }
 

@@ -63,8 +63,9 @@ def magnitude_ok(row):
 
 # How far the record's seat turned out of the plane of the film by 1.5 s: the
 # largest |roll| or |yaw| (deg) of truth/traj.csv (make_suite.py writes it);
-# None for a record without it. The planar model takes such a turn, seen as a
-# changed pitch, only as a roll effect.
+# None for a record without it. Those are Euler angles, singular where the
+# seat pitches through -90 deg: a size to read loosely, but a seat that did
+# not turn has exactly 0, so the split at TURNED_DEG holds.
 def out_of_plane_deg(rdir):
     p = os.path.join(rdir, "truth", "traj.csv")
     if not os.path.exists(p):
