@@ -609,6 +609,16 @@ std::vector<MismatchWindow> LocateMismatch(const Film& film, const FitResult& fi
   const int n = static_cast<int>(film.used.size());
   const int win = options.window_samples;
   for (int c = 0; c < 3; ++c) {
+    // Unit noise correlated rho_h at lag h: a window's mean has variance
+    // f1 / W and its mean square sd sqrt(2 f2 / W), with f1 = 1 + 2 sum
+    // (1 - h/W) rho_h and f2 the same in rho_h^2 (white: both 1).
+    double f1 = 1, f2 = 1;
+    const std::vector<double>& rho = fit.noise_correlation[c];
+    for (std::size_t h = 1; h <= rho.size() && static_cast<int>(h) < win; ++h) {
+      const double taper = 1.0 - static_cast<double>(h) / win;
+      f1 += 2 * taper * rho[h - 1];
+      f2 += 2 * taper * rho[h - 1] * rho[h - 1];
+    }
     std::vector<char> flagged(n, 0);
     for (int start = 0; start + win <= n; start += win / 5) {
       double sum = 0, sum2 = 0;
@@ -617,8 +627,7 @@ std::vector<MismatchWindow> LocateMismatch(const Film& film, const FitResult& fi
         sum2 += e(3 * k + c) * e(3 * k + c);
       }
       const double mean = sum / win, ms = sum2 / win;
-      // White unit noise: mean ~ N(0, 1/W), mean square ~ 1 +- sqrt(2/W).
-      if (std::abs(mean) > 5.0 / std::sqrt(win) || ms > 1.0 + 6.0 * std::sqrt(2.0 / win))
+      if (std::abs(mean) > 5.0 * std::sqrt(f1 / win) || ms > 1.0 + 6.0 * std::sqrt(2.0 * f2 / win))
         for (int k = start; k < start + win; ++k) flagged[k] = 1;
     }
     for (int k = 0; k < n;) {
@@ -1416,16 +1425,45 @@ class Diagnoser {
     return a;
   }
 
+  // Whether a refit that passed the tests takes the round's place from the
+  // effect kept so far: by its likelihood ratio, except between two
+  // candidates seen at second order only (a turn out of the plane), where an
+  // open form within near_tie of a concealed event's ratio is the one kept,
+  // the film not telling them apart (OracleForms.ASeatTurnedByItsSideTablesNamesNoImpulse).
+  bool Outranks(const Round& r, const CandidateScore& cs, double lr) const {
+    if (!r.best_cs) return lr > r.best_lr;
+    if (cs.second_order && r.best_cs->second_order) {
+      const EffectSpec* spec = FindEffect(cs.id);
+      const EffectSpec* best = FindEffect(r.best_cs->id);
+      const bool form = spec && spec->open_form, best_form = best && best->open_form;
+      if (form && !best_form) return lr >= o_.near_tie * r.best_lr;
+      if (!form && best_form) return o_.near_tie * lr > r.best_lr;
+    }
+    return lr > r.best_lr;
+  }
+
   // An effect's further parameters (after its first) that this film cannot
   // tell from zero are held there and the effect refitted without them (a
   // roll started at rail exit shows on the C and pitch of a digitised
-  // record, its yaw part only on film). Returns those held, in words.
+  // record, its yaw part only on film); of an effect whose parameters are
+  // peers (EffectSpec::peers), any such, the first too, while one is left.
+  // Returns those held, in words.
   std::vector<std::string> HoldUnresolved(Film& film, const Round& r, const CandidateScore& cs,
                                           std::vector<int>* dirs, Assessed* a, bool starts) const {
     std::vector<std::string> held;
     if (!a->with.eval.sim_ok || a->min_z >= o_.min_sigma || dirs->size() <= 1) return held;
-    std::vector<int> fewer = {(*dirs)[0]};
-    for (std::size_t k = 1; k < dirs->size(); ++k)
+    const EffectSpec* spec = FindEffect(cs.id);
+    const bool peers = spec && spec->peers;
+    std::size_t first = 1;
+    if (peers) {
+      first = 0;
+      bool any_resolved = false;
+      for (std::size_t k = 0; k < dirs->size(); ++k) any_resolved = any_resolved || a->z[k] >= o_.min_sigma;
+      if (!any_resolved) return held;
+    }
+    std::vector<int> fewer;
+    if (!peers) fewer.push_back((*dirs)[0]);
+    for (std::size_t k = first; k < dirs->size(); ++k)
       if (a->z[k] >= o_.min_sigma)
         fewer.push_back((*dirs)[k]);
       else
@@ -1458,13 +1496,17 @@ class Diagnoser {
     MismatchLeft left(*this, *r, a.with, cs);
     Failed failed = Judge(*r, cs, a, &left);
     double ho_cost = 0;
-    if (failed.reason.empty() && a.lr > r->best_lr) {
+    if (failed.reason.empty() && Outranks(*r, cs, a.lr)) {
       failed.reason = HeldOut(r, cs, a.with, free, &ho_cost);
       if (!failed.reason.empty()) failed.rejection = Rejection::kHeldOut;
     } else if (failed.reason.empty()) {
       failed = {Rejection::kOutranked,
-                fmt::format("another candidate explains more (likelihood ratio {:.0f} vs {:.0f})", a.lr,
-                            r->best_lr)};
+                r->best_lr >= a.lr
+                    ? fmt::format("another candidate explains more (likelihood ratio {:.0f} vs {:.0f})", a.lr,
+                                  r->best_lr)
+                    : fmt::format("the film does not tell it from {}, an open form, which is kept (likelihood "
+                                  "ratio {:.0f} vs {:.0f})",
+                                  r->best_cs->id, a.lr, r->best_lr)};
     }
     const double longest_samples = left.LongestSamples();
     LOG(INFO) << "round " << r->index << " refit " << cs.id << ": likelihood ratio " << a.lr << ", "
@@ -1622,7 +1664,11 @@ class Diagnoser {
       r->best_cs->decision = Decision::kRejected;
       r->best_cs->rejection = Rejection::kOutranked;
       r->best_cs->reason =
-          fmt::format("{} explains more (likelihood ratio {:.0f} vs {:.0f})", cs.id, a.lr, r->best_lr);
+          a.lr >= r->best_lr
+              ? fmt::format("{} explains more (likelihood ratio {:.0f} vs {:.0f})", cs.id, a.lr, r->best_lr)
+              : fmt::format("the film does not tell it from {}, an open form, which is kept (likelihood ratio "
+                            "{:.0f} vs {:.0f})",
+                            cs.id, r->best_lr, a.lr);
     }
     cs.decision = Decision::kAdded;
     cs.rejection = Rejection::kNone;

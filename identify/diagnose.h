@@ -200,7 +200,10 @@ struct Diagnosis {
 // Physical RMS of the residuals (x m, z m, theta deg) of a fit.
 std::array<double, 3> PhysicalRms(const Film& film, const Evaluation& e);
 
-// Windows of the residuals that the noise does not explain.
+// Windows of the residuals that the noise does not explain: a window
+// (window_samples long, every fifth of it) whose whitened mean or mean
+// square is beyond 5 or 6 sd of what the fit's noise gives, with that
+// noise's correlation from frame to frame (fit.noise_correlation).
 std::vector<MismatchWindow> LocateMismatch(const Film& film, const FitResult& fit,
                                            const model::EventTimes& events,
                                            const DiagnosisOptions& options = {});

@@ -7,6 +7,11 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
+#include <cmath>
+#include <random>
+#include <vector>
+
 #include "identify/effects.h"
 #include "model/params.h"
 #include "model/seat_definition.h"
@@ -223,6 +228,12 @@ TEST(EffectMeaning, SaysWhatTheFittedValuesMeanForTheSeat) {
             std::string::npos)
       << s;
   EXPECT_EQ(s.find("yawing"), std::string::npos) << s;
+  s = EffectMeaning("side_asymmetry", {0, 0.0031}, {0, 0.0009}, 500);  // the roll held at zero (peers)
+  EXPECT_NE(s.find("a yawing-moment coefficient of 0.0031 +- 0.0009 (nose right) at zero"), std::string::npos)
+      << s;
+  EXPECT_EQ(s.find("rolling"), std::string::npos) << s;
+  EXPECT_TRUE(FindEffect("side_asymmetry")->peers);
+  EXPECT_FALSE(FindEffect("roll_impulse")->peers);  // its roll is the primary part
   // A spread of either sign is a more gradual inflation; a negative one starts earlier.
   s = EffectMeaning("chute_spread", {21.4}, {0.8}, 500);
   EXPECT_NE(s.find("spread over 21.4 +- 0.8 m more of air path than the model assumes, so"),
@@ -267,4 +278,62 @@ TEST(Decision, SerialisesAsItsName) {
   EXPECT_STREQ(DecisionName(Decision::kNotTried), "not tried");
 }
 
+}  // namespace ejectid::identify
+
+namespace ejectid::identify {
+namespace {
+
+// A film of n samples at 500 fps whose fit leaves whitened residuals `r`
+// (3 a sample), weights 1, with the noise correlation `rho` in every channel.
+struct Residuals {
+  Film film;
+  FitResult fit;
+};
+Residuals ResidualsOf(const Eigen::VectorXd& r, const std::vector<double>& rho) {
+  Residuals out;
+  const int n = static_cast<int>(r.size() / 3);
+  for (int k = 0; k < n; ++k) {
+    digitised::Sample s;
+    s.t_s = k / 500.0;
+    out.film.record.samples.push_back(s);
+    out.film.used.push_back(k);
+  }
+  out.fit.eval.r = r;
+  out.fit.weights = Eigen::VectorXd::Ones(r.size());
+  for (auto& c : out.fit.noise_correlation) c = rho;
+  return out;
+}
+
+// Unit noise correlated 0.7 from sample to sample (AR(1)) over 4 s: taken
+// as white, the locate step flags windows of it; with its correlation at
+// lags 1-4 (what the fit's noise estimate gives at 500 fps), none. A real
+// mismatch, a mean of 3 over 0.2 s in x (6 sd of a window's mean of this
+// noise), is flagged with it.
+TEST(LocateMismatch, CorrelatedNoiseIsNotAMismatchAndAMismatchInItStillIs) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n01;
+  const int n = 2000;
+  Eigen::VectorXd r(3 * n);
+  std::array<double, 3> u{n01(rng), n01(rng), n01(rng)};
+  for (int k = 0; k < n; ++k)
+    for (int c = 0; c < 3; ++c) {
+      if (k > 0) u[c] = 0.7 * u[c] + std::sqrt(1 - 0.49) * n01(rng);
+      r(3 * k + c) = u[c];
+    }
+  const std::vector<double> rho{0.7, 0.49, 0.343, 0.2401};
+  EXPECT_GT(LocateMismatch(ResidualsOf(r, {}).film, ResidualsOf(r, {}).fit, {}).size(), 0u);
+  const Residuals noise = ResidualsOf(r, rho);
+  EXPECT_EQ(LocateMismatch(noise.film, noise.fit, {}).size(), 0u);
+
+  Eigen::VectorXd with = r;
+  for (int k = 1000; k < 1100; ++k) with(3 * k) += 3.0;
+  const Residuals mismatch = ResidualsOf(with, rho);
+  const std::vector<MismatchWindow> w = LocateMismatch(mismatch.film, mismatch.fit, {});
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_EQ(w[0].channel, "x_m");
+  EXPECT_NEAR(w[0].t_start_s, 2.0, 0.05);  // within a window (25 samples)
+  EXPECT_NEAR(w[0].t_end_s, 2.2, 0.05);
+}
+
+}  // namespace
 }  // namespace ejectid::identify

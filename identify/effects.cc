@@ -27,7 +27,9 @@ const std::vector<EffectSpec>& EffectLibrary() {
        "the seat and pilot not symmetric about their plane (an arm or a leg out, equipment on one "
        "side): rolling and yawing moments at zero sideslip, which the lateral motion the side "
        "tables give lets grow into a turn out of the plane",
-       {"eff_side_Cl", "eff_side_Cn"}},
+       {"eff_side_Cl", "eff_side_Cn"},
+       /*peers=*/true,
+       /*open_form=*/true},
       {"undeclared_wind", "a steady headwind other than the one declared", {"wind_mps"}},
       {"vertical_wind", "a steady vertical wind (updraft or downdraft)", {"eff_vertical_wind_mps"}},
       {"thrust2_offset",
@@ -116,6 +118,11 @@ std::string EffectMeaning(const std::string& id, const std::vector<double>& v, c
         "the film's plane",
         PlusMinus(a, s[0], 1), v[0] >= 0 ? "right side down" : "left side down",
         PlusMinus(std::abs(v[1]), s[1], 1), v[1] >= 0 ? "left" : "right");
+  if (id == "side_asymmetry" && v[0] == 0 && s[0] == 0 && v.size() > 1)
+    return fmt::format(
+        "the seat was not symmetric about its plane: a yawing-moment coefficient of {} (nose {}) at zero "
+        "sideslip, added to the side tables, turned it out of the film's plane",
+        PlusMinus(std::abs(v[1]), s[1], 4), v[1] >= 0 ? "right" : "left");
   if (id == "side_asymmetry" && held1)
     return fmt::format(
         "the seat was not symmetric about its plane: a rolling-moment coefficient of {} ({}) at zero "

@@ -12,6 +12,15 @@ struct EffectSpec {
   std::string id;                   // stable snake_case, as in report.json
   std::string physics;              // what it is, in a sentence
   std::vector<std::string> params;  // global parameter names it frees
+  // Its parameters are peers (none is its primary one): any the film cannot
+  // tell from zero may be held there, the first too (false: only those after
+  // the first; the diagnosis' HoldUnresolved).
+  bool peers = false;
+  // A form of the nominal model that the paper leaves open (the side tables'
+  // values at zero sideslip), not a concealed event: where the film cannot
+  // tell it from an event seen at second order as it is, it is the one
+  // named (the diagnosis' Outranks).
+  bool open_form = false;
 };
 
 const std::vector<EffectSpec>& EffectLibrary();

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <exception>
+#include <limits>
 #include <memory>
 #include <random>
 #include <thread>
@@ -575,13 +576,41 @@ Evaluation EvaluateFilms(const std::vector<FilmPtr>& films, const Values& values
   return e;
 }
 
-double RobustScale(const std::vector<double>& v) {
-  if (v.size() < 8) return 1.0;
+// Half the mean square of a series' differences `lag` samples apart, from
+// their median absolute value (1.4826 MAD, squared, halved): the variogram
+// at that lag, robust to outliers; NaN when the series is too short.
+double RobustVariogram(const std::vector<double>& v, int lag) {
+  if (v.size() < 8 + static_cast<std::size_t>(lag)) return std::numeric_limits<double>::quiet_NaN();
   std::vector<double> d;
-  for (std::size_t i = 1; i < v.size(); ++i) d.push_back(std::abs(v[i] - v[i - 1]));
+  for (std::size_t i = lag; i < v.size(); ++i) d.push_back(std::abs(v[i] - v[i - lag]));
   std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
-  return 1.4826 * d[d.size() / 2] / std::sqrt(2.0);
+  const double s = 1.4826 * d[d.size() / 2];
+  return 0.5 * s * s;
 }
+
+// kNoiseLag_s in samples at the film's median step between used samples, at least 1.
+int NoiseLag(const Film& film) {
+  std::vector<double> dt;
+  for (std::size_t k = 1; k < film.used.size(); ++k)
+    dt.push_back(film.record.samples[film.used[k]].t_s - film.record.samples[film.used[k - 1]].t_s);
+  if (dt.empty()) return 1;
+  std::nth_element(dt.begin(), dt.begin() + dt.size() / 2, dt.end());
+  const double step = dt[dt.size() / 2];
+  return step > 0 ? std::max(1, static_cast<int>(std::lround(kNoiseLag_s / step))) : 1;
+}
+
+}  // namespace
+
+NoiseEstimate EstimateNoise(const std::vector<double>& v, int lag) {
+  NoiseEstimate e;
+  const double sill = RobustVariogram(v, lag);
+  if (!(sill > 0) || !std::isfinite(sill)) return e;
+  e.scale = std::sqrt(sill);
+  for (int h = 1; h < lag; ++h) e.correlation.push_back(std::clamp(1.0 - RobustVariogram(v, h) / sill, 0.0, 1.0));
+  return e;
+}
+
+namespace {
 
 void CheckLayout(const Films& films, const Values& start) {
   CHECK(!films.empty());
@@ -642,21 +671,24 @@ void Multistart(const Films& films, const Values& start, const std::vector<int>&
     if (c <= best->cost * 1.001 + 1e-6) ++result->starts_agreed;
 }
 
-// Re-estimates each film's and channel's noise scale from the robust spread
-// of its whitened residuals at v; true when one changed by more than 5 %.
+// Re-estimates each film's and channel's noise scale and its correlation
+// from frame to frame from its whitened residuals at v (EstimateNoise at
+// NoiseLag); true when a scale changed by more than 5 %.
 bool ReestimateNoise(const Films& films, const Values& v, const FitOptions& options) {
   const Evaluation e = EvaluateFilms(films, v, {});
   bool changed = false;
   for (int f = 0; f < NumFilms(films); ++f) {
     Film& film = *films[f];
     const int a = e.film_rows[f], b = e.film_rows[f + 1];
+    const int lag = NoiseLag(film);
     for (int c = 0; c < 3; ++c) {
       std::vector<double> rc;
       for (int i = a + c; i < b; i += 3)
         if (!HeldOut(film, options, (i - a) / 3)) rc.push_back(e.r(i));
-      const double s = RobustScale(rc);
-      if (s > 0 && std::isfinite(s) && std::abs(s - 1.0) > 0.05) {
-        film.noise_scale[c] *= s;
+      const NoiseEstimate n = EstimateNoise(rc, lag);
+      film.noise_correlation[c] = n.correlation;
+      if (n.scale > 0 && std::isfinite(n.scale) && std::abs(n.scale - 1.0) > 0.05) {
+        film.noise_scale[c] *= n.scale;
         changed = true;
       }
     }
@@ -674,6 +706,8 @@ void Conclude(const Films& films, const Values& v, const SolveOutcome& best, con
   result->message = best.message;
   result->noise_scale = films[0]->noise_scale;
   for (const Film* film : films) result->noise_scales.push_back(film->noise_scale);
+  result->noise_correlation = films[0]->noise_correlation;
+  for (const Film* film : films) result->noise_correlations.push_back(film->noise_correlation);
   result->eval = EvaluateFilms(films, v, result->free);
   result->cost = 0.5 * result->eval.r.squaredNorm();
   result->objective = best.cost;
@@ -887,6 +921,7 @@ FitResult FilmSlice(const FitResult& joint, int k) {
   s.eval.film_rows = {0, rows};
   s.weights = joint.weights.segment(a, rows);
   if (k < static_cast<int>(joint.noise_scales.size())) s.noise_scale = joint.noise_scales[k];
+  if (k < static_cast<int>(joint.noise_correlations.size())) s.noise_correlation = joint.noise_correlations[k];
   s.cost = 0.5 * s.eval.r.squaredNorm();
   return s;
 }

@@ -89,6 +89,18 @@ struct Values {
   double operator[](int global) const;
 };
 
+// A film's noise from frame to frame, per channel (x, z, theta): its
+// correlation at lags 1, 2, ... samples, up to (not including) the lag
+// kNoiseLag_s at which the noise scale is measured; empty: white.
+using NoiseCorrelation = std::array<std::vector<double>, 3>;
+
+// The lag at which the fit measures a film's noise: the digitiser's error
+// on film is correlated over a few frames (ejectid's own on the oracle's
+// films: its variogram levels off by 10 ms, where differences of
+// neighbouring frames see 0.5-0.8 of its variance; docs/accuracy/identify.md),
+// while a smooth misfit changes little over 10 ms.
+inline constexpr double kNoiseLag_s = 0.01;
+
 // One film and what the model needs to simulate it.
 struct Film {
   std::string case_id;
@@ -101,6 +113,7 @@ struct Film {
   digitised::Record record;
   std::vector<int> used;                             // indices of record.samples entering the fit
   std::array<double, 3> noise_scale{1.0, 1.0, 1.0};  // x, z, theta
+  NoiseCorrelation noise_correlation;                // as the fit re-estimated it with noise_scale
   std::vector<LocalLoad> loads;                      // only in a single-film fit
   std::vector<char> holdout;                         // per used sample: 1 = left out of the fit
   // A slowly varying error of the record (x m, z m, theta deg; exponential
@@ -111,13 +124,13 @@ struct Film {
   double systematic_tau_s = 0.1;
 };
 
-// The fit's lower bound of catapult_rise_s (the seat's may be 0, a step): a
-// rise this short is a step but for RK4's first stage at ignition, where any
-// rise pushes nothing and a step pushes in full. At 0 the trajectory jumps by
-// that stage's push, and a fit that reached 0 stopped there on its parameter
-// tolerance with the rest unfitted (OracleFilm.AStepCatapultIsFittedToTheFilmsNoise:
-// x 25.7 mm RMS left with the bound at 0, 2.0 mm with this one).
-inline constexpr double kCatapultRiseFitLower_s = 2e-4;
+// The fit's lower bound of catapult_rise_s (the seat's may be 0, a step): the
+// integrator resolves a rise this short (steps of tau / 2 from the stops'
+// release), which ends within 2 mm of the step's run by 0.9 s
+// (Simulator.AShortCatapultRiseTendsToTheStep). At 0 the rise has no
+// derivative, and a fit that reached 0 stopped there on its parameter
+// tolerance with the rest unfitted (OracleFilm.AStepCatapultIsFittedToTheFilmsNoise).
+inline constexpr double kCatapultRiseFitLower_s = 1e-5;
 
 // What `ejectid digitise` leaves of a slowly varying error of C on rendered
 // film (its 0.1 s window means: 0.36-0.43 mm in x, 0.26-0.29 mm in z, and
@@ -125,6 +138,16 @@ inline constexpr double kCatapultRiseFitLower_s = 2e-4;
 // for a record it wrote.
 inline constexpr std::array<double, 3> kEjectidDigitiserSystematicSd{5e-4, 5e-4, 0.02};
 inline constexpr double kEjectidDigitiserSystematicTauS = 0.1;
+// A series' noise as EstimateNoise measures it: its scale (the square
+// root of its variogram at `lag` samples, robust) and its correlation at
+// the lags below that, each 1 - variogram(h) / variogram(lag) clamped to
+// [0, 1]; scale 0 when the series is too short to tell (8 + lag samples).
+struct NoiseEstimate {
+  double scale = 0;
+  std::vector<double> correlation;  // lags 1 ... lag - 1
+};
+NoiseEstimate EstimateNoise(const std::vector<double>& v, int lag);
+
 // True when the record's comments say ejectid digitised it.
 bool DigitisedByEjectid(const digitised::Record& record);
 
@@ -214,6 +237,8 @@ struct FitResult {
   Eigen::VectorXd weights;                          // per residual: sqrt of the Huber weight
   std::array<double, 3> noise_scale{1, 1, 1};       // film 0's
   std::vector<std::array<double, 3>> noise_scales;  // per film
+  NoiseCorrelation noise_correlation;               // film 0's
+  std::vector<NoiseCorrelation> noise_correlations;  // per film
   // The Gaussian priors the fit applied (the options' and the frame's own).
   std::vector<Prior> priors;
 };

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <optional>
 #include <random>
@@ -29,10 +30,12 @@ const model::SeatDefinition& Seat() {
 
 // A digitised record of the nominal run at `flight` with headwind `wind`:
 // 500 fps from -0.02 s to `duration`, film times = model times - `offset`
-// (so film_time_offset_s = offset recovers the model's), Gaussian noise.
+// (so film_time_offset_s = offset recovers the model's), Gaussian noise of
+// the stated sigmas (correlation `rho` from frame to frame: AR(1)).
 // `truth` when given is the run's parameters instead of the nominal's.
 digitised::Record RecordOf(const model::Flight& flight, double wind, double offset, double duration,
-                           unsigned seed, const model::ParamVector<double>* truth = nullptr) {
+                           unsigned seed, const model::ParamVector<double>* truth = nullptr,
+                           double rho = 0.0) {
   std::vector<double> t;
   for (int i = -10; i / 500.0 <= duration; ++i) t.push_back(i / 500.0);
   model::SimOptions opt;
@@ -41,13 +44,16 @@ digitised::Record RecordOf(const model::Flight& flight, double wind, double offs
   const auto sim = model::Simulate<double>(Seat(), p, flight, {}, t, opt);
   std::mt19937 rng(seed);
   std::normal_distribution<double> n01;
+  std::array<double, 3> u{n01(rng), n01(rng), n01(rng)};  // unit variance, stationary from the start
   digitised::Record rec;
   for (std::size_t k = 0; k < sim.samples.size(); ++k) {
+    if (k > 0)
+      for (double& uc : u) uc = rho * uc + std::sqrt(1 - rho * rho) * n01(rng);
     digitised::Sample s;
     s.t_s = t[k] - offset;
-    s.x_m = sim.samples[k].p_WC(0) + 0.005 * n01(rng);
-    s.z_m = sim.samples[k].p_WC(2) + 0.005 * n01(rng);
-    s.theta_deg = sim.samples[k].theta_rad * 180 / M_PI + 0.3 * n01(rng);
+    s.x_m = sim.samples[k].p_WC(0) + 0.005 * u[0];
+    s.z_m = sim.samples[k].p_WC(2) + 0.005 * u[1];
+    s.theta_deg = sim.samples[k].theta_rad * 180 / M_PI + 0.3 * u[2];
     s.sigma_x_m = s.sigma_z_m = 0.005;
     s.sigma_theta_deg = 0.3;
     rec.samples.push_back(s);
@@ -498,6 +504,84 @@ TEST(CarryOn, AFitOutOfIterationsIsFinishedWithTheNoiseItFound) {
   EXPECT_EQ(again.cost, done.cost);
 }
 
+// A series' noise (EstimateNoise at 5 samples, 10 ms at 500 fps): white
+// unit noise is scale 1 with no correlation; AR(1) noise of correlation
+// 0.5 from sample to sample is its whole scale with correlations 0.5, 0.25,
+// ... at lags 1-4 (each 1 - variogram(h) / variogram(5), so a little
+// under: 0.48, 0.23, ...).
+TEST(EstimateNoise, IsTheWholeNoiseAndItsCorrelationOverTheLagsBelowTheOneMeasured) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n01;
+  std::vector<double> white, ar;
+  double u = n01(rng);
+  for (int i = 0; i < 20000; ++i) {
+    white.push_back(n01(rng));
+    u = 0.5 * u + std::sqrt(0.75) * n01(rng);
+    ar.push_back(u);
+  }
+  const NoiseEstimate w = EstimateNoise(white, 5), a = EstimateNoise(ar, 5);
+  EXPECT_NEAR(w.scale, 1.0, 0.03);
+  EXPECT_NEAR(a.scale, 1.0, 0.03);
+  ASSERT_EQ(w.correlation.size(), 4u);
+  ASSERT_EQ(a.correlation.size(), 4u);
+  for (int h = 1; h <= 4; ++h) {
+    EXPECT_LT(w.correlation[h - 1], 0.05) << h;
+    EXPECT_NEAR(a.correlation[h - 1], std::pow(0.5, h), 0.06) << h;
+  }
+  // Lag 1: no lags below it, the scale of neighbouring differences, which
+  // sees only half the AR(1) noise's variance.
+  EXPECT_TRUE(EstimateNoise(ar, 1).correlation.empty());
+  EXPECT_NEAR(EstimateNoise(ar, 1).scale, std::sqrt(0.5), 0.03);
+  // Too short to tell.
+  EXPECT_EQ(EstimateNoise(std::vector<double>(10, 1.0), 5).scale, 0.0);
+}
+
+// The noise a fit re-estimates is the film's whole per-frame noise when the
+// error is correlated over a few frames (AR(1), 0.5 from frame to frame at
+// 500 fps; the digitiser's error on the oracle's films is so correlated):
+// differences of neighbouring frames would see half its variance (a scale
+// of 0.35), differences 10 ms apart see it all. The records' sigmas are
+// stated twice the truth, so the scale found is the noise's, 0.5, and the
+// correlation at lag 1 the noise's, 0.5; white noise, the same scale and
+// none.
+TEST(NoiseScale, IsTheWholeNoiseWhenTheErrorIsCorrelatedOverAFewFrames) {
+  std::vector<Film> films(1);
+  films[0].flight = ZeroZero();
+  films[0].record = RecordOf(ZeroZero(), 0.0, 0.0, 1.4, 1, nullptr, 0.5);
+  for (digitised::Sample& s : films[0].record.samples) {
+    s.sigma_x_m *= 2;
+    s.sigma_z_m *= 2;
+    s.sigma_theta_deg *= 2;
+  }
+  films[0].seat = &Seat();
+  Values start;
+  start.model = model::NominalParams(Seat(), 0.0);
+  SelectSamples(&films[0], start);
+  const FitResult fit = Fit(films, start, {model::kTI, model::kTIDuration}, FitOptions());
+  ASSERT_TRUE(fit.eval.sim_ok);
+  for (int c = 0; c < 3; ++c) {
+    std::printf("[ noise    ] AR(1) 0.5, channel %d: scale %.3f (truth 0.5), lag-1 correlation %.2f\n", c,
+                fit.noise_scale[c], fit.noise_correlation[c].empty() ? 0.0 : fit.noise_correlation[c][0]);
+    EXPECT_NEAR(fit.noise_scale[c], 0.5, 0.05) << c;
+    ASSERT_EQ(fit.noise_correlation[c].size(), 4u) << c;
+    EXPECT_NEAR(fit.noise_correlation[c][0], 0.5, 0.12) << c;
+  }
+  // White noise: the same scale, and no correlation.
+  films[0].record = RecordOf(ZeroZero(), 0.0, 0.0, 1.4, 1);
+  for (digitised::Sample& s : films[0].record.samples) {
+    s.sigma_x_m *= 2;
+    s.sigma_z_m *= 2;
+    s.sigma_theta_deg *= 2;
+  }
+  films[0].noise_scale = {1, 1, 1};
+  const FitResult white = Fit(films, start, {model::kTI, model::kTIDuration}, FitOptions());
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_NEAR(white.noise_scale[c], 0.5, 0.05) << c;
+    ASSERT_EQ(white.noise_correlation[c].size(), 4u) << c;
+    EXPECT_LT(white.noise_correlation[c][0], 0.15) << c;
+  }
+}
+
 // A step catapult (the seat's rise 0) fitted with its rise free, from the
 // prior's 5 ms and from the seat's 0 (below the fit's bound; Ceres starts
 // it on the bound):
@@ -518,13 +602,21 @@ TEST(CatapultRise, AStepIsFittedOnTheRisesBoundWithTheRestFitted) {
     start.model[model::kCatapultRise] = rise0;
     const FitResult fit = Fit(films, start, free, FitOptions());
     const int n = static_cast<int>(fit.eval.r.size());
-    std::printf("[ rise     ] from %g s: %s, %d iterations: rise %.2g s, T_I %.1f N, chi2/n %.3f\n", rise0,
-                fit.message.c_str(), fit.iterations, fit.values[model::kCatapultRise], fit.values[model::kTI],
-                2 * fit.cost / n);
+    std::vector<std::string> names;
+    std::vector<double> scales;
+    for (int g : free) {
+      names.push_back(InfoOf(g, 0).name);
+      scales.push_back(InfoOf(g, 0).scale);
+    }
+    const double sigma = std::sqrt(ComputeUncertainty(fit.eval.J, fit.eval.r, names, scales).cov(0, 0));
+    std::printf("[ rise     ] from %g s: %s, %d iterations: rise %.2g s, T_I %.1f +- %.0f N (truth %.0f), chi2/n "
+                "%.3f\n",
+                rise0, fit.message.c_str(), fit.iterations, fit.values[model::kCatapultRise],
+                fit.values[model::kTI], sigma, truth, 2 * fit.cost / n);
     EXPECT_TRUE(fit.converged) << fit.message;
     EXPECT_NEAR(fit.values[model::kCatapultRise], kCatapultRiseFitLower_s, 1e-9);
     EXPECT_LT(2 * fit.cost / n, 1.2);  // at the noise
-    EXPECT_NEAR(fit.values[model::kTI], truth, 0.005 * truth);
+    EXPECT_LE(std::abs(fit.values[model::kTI] - truth), 3 * sigma);
   }
 }
 

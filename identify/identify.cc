@@ -77,7 +77,8 @@ void AppendResiduals(std::vector<run_folder::ResidualRow>& rows, const std::stri
 }  // namespace
 
 std::vector<std::string> FormTerms() {
-  return {"chute_shape", "chute_fill_m", "catapult_rise_s", "catapult_exit_push", "Cm_offset", "Cm_scale"};
+  return {"chute_shape",        "chute_fill_m", "catapult_rise_s", "catapult_rise_shape",
+          "catapult_exit_push", "Cm_offset",    "Cm_scale"};
 }
 
 std::vector<std::string> DefaultFree(bool wind_unknown, bool chute_law, bool forms) {
@@ -100,6 +101,7 @@ std::vector<Prior> NuisancePriors(const model::SeatDefinition& seat, bool forms)
       {model::kChuteShape, seat.values[model::kChuteShape], kChuteShapePriorSd},
       {model::kChuteFill, seat.values[model::kChuteFill], kChuteFillPriorSd_m},
       {model::kCatapultRise, rise > 0 ? rise : kCatapultRisePriorMean_s, kCatapultRisePriorSd_s},
+      {model::kCatapultRiseShape, seat.values[model::kCatapultRiseShape], kCatapultRiseShapePriorSd},
       {model::kCatapultExitPush, seat.values[model::kCatapultExitPush], kCatapultExitPushPriorSd}};
   if (forms) {
     priors.push_back({model::kCmOffset, seat.values[model::kCmOffset], kCmOffsetFormsPriorSd});
@@ -547,11 +549,21 @@ std::string FormsFitted(const FitResult& fit) {
   std::vector<std::string> said;
   if (is_free(model::kCatapultRise)) {
     const double tau_ms = 1e3 * fit.values[model::kCatapultRise];
+    const double shape = fit.values[model::kCatapultRiseShape];
     // On its fit bound (kCatapultRiseFitLower_s) or a seat's 0.
-    said.push_back(BoundOf(fit.values[model::kCatapultRise], InfoOf(model::kCatapultRise, 0)) ==
-                           run_folder::Bound::kLower
-                       ? "the catapult's force rose as a step"
-                       : fmt::format("the catapult's force rose with a {:.1f} ms time constant", tau_ms));
+    if (BoundOf(fit.values[model::kCatapultRise], InfoOf(model::kCatapultRise, 0)) == run_folder::Bound::kLower)
+      said.push_back("the catapult's force rose as a step");
+    else if (!is_free(model::kCatapultRiseShape) || shape <= 0.1)
+      said.push_back(fmt::format("the catapult's force rose with a {:.1f} ms time constant", tau_ms));
+    else if (shape >= 0.9)
+      said.push_back(fmt::format(
+          "the catapult's force rose S-shaped, as a linear ramp over {:.1f} ms would (third-order, {:.1f} ms)",
+          2 * tau_ms, tau_ms));
+    else
+      said.push_back(fmt::format(
+          "the catapult's force rose with a {:.1f} ms time constant, {:.0f} % of the way from first-order to "
+          "S-shaped (a linear ramp over {:.1f} ms)",
+          tau_ms, 100 * shape, 2 * tau_ms));
   }
   if (is_free(model::kCatapultExitPush)) {
     const double e = fit.values[model::kCatapultExitPush];
@@ -584,6 +596,7 @@ std::string VerdictAtBounds(const FitResult& fit, int n_films, const Uncertainty
     const bool lower = b == run_folder::Bound::kLower;
     // A step catapult and one that vents at rail exit are forms, not strain.
     if (lower && (g == model::kCatapultRise || g == model::kCatapultExitPush)) continue;
+    if (g == model::kCatapultRiseShape) continue;  // first-order and S-shaped: its range is the forms'
     const std::string unit = info.unit.empty() || info.unit == "-" ? "" : " " + info.unit;
     const double bound = lower ? info.lower : info.upper;
     // A parameter whose 95 % interval is wider than its whole range is one
@@ -665,6 +678,11 @@ void FillFit(const RunContext& ctx, run_folder::RunReport& report) {
   report.n_obs = static_cast<int>(3 * n_used);  // every film's
   report.rms = RmsValues(out.films.size() > 1 ? JointRms(out.films, nom) : PhysicalRms(film, nom.eval));
   report.noise_scale = RmsValues(nom.noise_scale);  // the first film's; per film in films[]
+  // Measured with the noise (empty when the fit kept the stated noise or its lag is one sample).
+  bool any_correlation = false;
+  for (const std::vector<double>& lags : nom.noise_correlation) any_correlation = any_correlation || !lags.empty();
+  if (any_correlation)
+    for (int c = 0; c < 3; ++c) report.noise_correlation[kChannels[c]] = nom.noise_correlation[c];
   // The first film's stated slowly varying error, in the sigmas (0: none).
   report.systematic_error = run_folder::SystematicError{film.systematic_sd[0], film.systematic_sd[1],
                                                         film.systematic_sd[2], film.systematic_tau_s};

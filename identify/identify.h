@@ -103,6 +103,9 @@ inline constexpr double kChuteFillPriorSd_m = 5.0;
 // derivative is 0.
 inline constexpr double kCatapultRisePriorMean_s = 0.005;
 inline constexpr double kCatapultRisePriorSd_s = 0.005;
+// The catapult's rise shape, 0 first-order to 1 S-shaped: the seat's
+// value (0 where the seat file gives none) +- 1 leaves the film to choose.
+inline constexpr double kCatapultRiseShapePriorSd = 1.0;
 // The share of T_I after rail exit: 1 +- 0.5 spans venting at rail exit (0)
 // to pushing until t_I (1).
 inline constexpr double kCatapultExitPushPriorSd = 0.5;

@@ -454,6 +454,9 @@ struct DerivativeOutputs {
   Mat3<T> R_WS;
   Vec3<T> p_WC, v_WC, p_WG;
   MassProperties<T> mass;
+  // Phase I: the push along the rails per unit mass (m/s^2), before the
+  // rails' stops hold a seat it does not yet move; 0 in other phases.
+  T rail_push = T(0);
 };
 
 template <Phase P, typename T>
@@ -549,13 +552,24 @@ Loads<T> SeatLoads(const SeatDefinition& def, const ParamVector<T>& p, const Run
   const T rho = AirDensity(flight, T(flight.altitude_m) + k.p_WC(2) + k.r_CG_W(2));
 
   // Catapult (T_I) at C along the rails; roller friction while on them.
-  // Its open forms: a first-order rise (the cartridge's pressure builds over
+  // Its open forms: the rise (the cartridge's pressure builds over
   // milliseconds) and the share still pushing once the rails are left (the
   // telescoping tube may vent at rail exit or end its stroke before t_I).
+  // The rise blends a first-order lag, 1 - exp(-t / tau), with an S-shaped
+  // third-order one of the same lost impulse T_I tau, 1 - exp(-x) (1 + x +
+  // x^2 / 2) at x = 3 t / tau, whose lost impulse is centred where a linear
+  // ramp over 2 tau has it (2 tau / 3; the first-order lag's at tau), and
+  // which, unlike the ramp, has no kink for the integrator to step across.
   if (mode.stage1) {
     using std::exp;
     T thrust = p[kTI];
-    if (ValuePart(p[kCatapultRise]) > 0) thrust *= T(1) - exp(T(-t / p[kCatapultRise]));
+    if (ValuePart(p[kCatapultRise]) > 0) {
+      const T& tau = p[kCatapultRise];
+      const T first_order = T(1) - exp(T(-t / tau));
+      const T x = 3.0 * t / tau;
+      const T third_order = T(1) - exp(-x) * (T(1) + x + 0.5 * x * x);
+      thrust *= first_order + p[kCatapultRiseShape] * (third_order - first_order);
+    }
     if constexpr (P != Phase::kFree) thrust *= T(1) - p[kEffRailFriction];
     if constexpr (P == Phase::kFree) thrust *= p[kCatapultExitPush];
     loads.AddForce(TransposeTimes(k.R_WS, Vec3<T>(thrust * frame.e_rail_W)), Vec3<T>(-mp.c_S));
@@ -671,7 +685,10 @@ EJECTID_FLATTEN_APART State<T> SeatDerivativeIn(const SeatDefinition& def, const
     T dds, ddeps = T(0);
     if constexpr (P == Phase::kRails) {
       dds = q_s / mp.mass;  // eq. 7
-      // The rails' stops hold a seat that is not yet pushed out.
+      if (out) out->rail_push = dds;
+      // The rails' stops hold a seat that is not yet pushed out (until the
+      // catapult's rising force overcomes them: the time event
+      // kStopsRelease ends a step there, StopsReleaseTime).
       if (ValuePart(s) <= 0 && ValuePart(ds) <= 0 && ValuePart(dds) < 0) dds = T(0);
     } else {
       // Lagrange, two coordinates (s, eps): with rho = R c, d = n x rho,

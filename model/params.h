@@ -106,7 +106,10 @@ namespace ejectid::model {
   X(kEffSideCl, "eff_side_Cl", "-", -0.05, 0.05,                                                             \
     "rolling-moment coefficient at zero sideslip (right side down +), added to the C_l table")               \
   X(kEffSideCn, "eff_side_Cn", "-", -0.05, 0.05,                                                             \
-    "yawing-moment coefficient at zero sideslip (nose right +), added to the C_n table")
+    "yawing-moment coefficient at zero sideslip (nose right +), added to the C_n table")                    \
+  X(kCatapultRiseShape, "catapult_rise_shape", "-", 0, 1,                                                    \
+    "shape of the catapult force's rise: 0 first-order, 1 S-shaped (third-order, the same impulse lost, "    \
+    "centred as a ramp over 2 catapult_rise_s has it; docs/model.md)")
 
 enum Param : int {
 #define EJECTID_ENUM(id, name, unit, lo, hi, what) id,
@@ -134,7 +137,7 @@ using ParamVector = std::array<T, kNumParams>;
 // side tables as given: no asymmetry at zero sideslip).
 inline constexpr bool IsOptionalForm(int i) {
   return i == kChuteShape || i == kCatapultRise || i == kCatapultExitPush || i == kEffSideCl ||
-         i == kEffSideCn;
+         i == kEffSideCn || i == kCatapultRiseShape;
 }
 inline constexpr double OptionalFormDefault(int i) { return i == kCatapultExitPush ? 1.0 : 0.0; }
 

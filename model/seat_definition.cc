@@ -75,6 +75,7 @@ SeatDefinition ParseSeatDefinitionUnchecked(const std::string& yaml_text, const 
                        : i == kChuteShape       ? "nominal model: the smoothstep fill curve"
                        : i == kCatapultRise     ? "nominal model: the catapult force a step"
                        : i == kCatapultExitPush ? "nominal model: the catapult pushes until t_I"
+                       : i == kCatapultRiseShape ? "nominal model: the catapult force rises first-order"
                                                 : "nominal model: effect absent";
       continue;
     }

@@ -22,7 +22,10 @@ enum class TimeEventKind {
   kRollPulseEnd,
   kExtraOn,
   kExtraOff,
-  kKnot  // a kink of the T_II profile: steps end there, nothing switches
+  kKnot,  // a kink of the T_II profile: steps end there, nothing switches
+  // The catapult's rising force overcomes the rails' stops: the seat's
+  // acceleration has a kink there; steps end there, nothing switches.
+  kStopsRelease
 };
 
 template <typename T>
@@ -153,6 +156,7 @@ class Simulation {
 
   SimResult<T> Run() {
     if (!ParametersFinite()) return std::move(result_);
+    AddStopsRelease();
     SampleBeforeIgnition();
     StepOutcome outcome = StepOutcome::kGoOn;
     while (outcome == StepOutcome::kGoOn && ValuePart(t_) < options_.t_end_s) outcome = Step();
@@ -193,6 +197,48 @@ class Simulation {
       return StepOutcome::kLanded;
     }
     return StepOutcome::kGoOn;
+  }
+
+  // A catapult whose force rises from 0 (catapult_rise_s > 0) leaves the
+  // seat held by the rails' stops until its push along them turns positive,
+  // where the seat's acceleration has a kink. A step ends there, so that the
+  // run is smooth in the parameters that move it (the rise's time and shape,
+  // the masses, T_I). Found in double by bisection on the push at rest, then
+  // one Newton step in T for its derivatives; none when the seat moves from
+  // ignition or is still held at t_I.
+  void AddStopsRelease() {
+    if (!(ValuePart(p_[kCatapultRise]) > 0) || mode_.phase != Phase::kRails) return;
+    auto push = [this](const T& t) {
+      DerivativeOutputs<T> out;
+      Derivative(t, x_, &out);
+      return out.rail_push;
+    };
+    const double t_I = ValuePart(p_[kTIDuration]);
+    double lo = 0, hi = std::min(t_I, 0.5 * options_.step_s);
+    if (ValuePart(push(T(1e-9))) >= 0) return;  // moves from ignition
+    while (ValuePart(push(T(hi))) < 0) {
+      lo = hi;
+      hi *= 2;
+      if (hi >= t_I) return;  // still held when the catapult burns out
+    }
+    for (int i = 0; i < 60 && hi - lo > 1e-13; ++i) {
+      const double mid = 0.5 * (lo + hi);
+      (ValuePart(push(T(mid))) < 0 ? lo : hi) = mid;
+    }
+    const double t_r = 0.5 * (lo + hi), dt = 1e-7 * std::max(t_r, 1e-6);
+    const double slope = (ValuePart(push(T(t_r + dt))) - ValuePart(push(T(t_r - dt)))) / (2 * dt);
+    if (!(slope > 0)) return;
+    const T release = T(t_r) - push(T(t_r)) / slope;
+    time_events_.push_back({release, TimeEventKind::kStopsRelease});
+    // A rise faster than the step is resolved by steps of tau / 2 over
+    // 5 tau from the release, so that a short rise tends to the step it
+    // approaches: RK4 over an unresolved rise would drop its first stage's
+    // push (a jump at tau -> 0).
+    const T& tau = p_[kCatapultRise];
+    if (0.5 * ValuePart(tau) < options_.step_s)
+      for (int k = 1; k <= 10; ++k)
+        if (ValuePart(release) + 0.5 * k * ValuePart(tau) < t_I)
+          time_events_.push_back({release + 0.5 * k * tau, TimeEventKind::kStopsRelease});
   }
 
   bool ParametersFinite() {
@@ -415,6 +461,7 @@ class Simulation {
         mode_.extra[e.index] = 0;
         break;
       case TimeEventKind::kKnot:
+      case TimeEventKind::kStopsRelease:
         break;
       case TimeEventKind::kSeparation:
         if (mode_.phase == Phase::kFree) HandOverToDescent(e.t);  // still on the rails: ignored

@@ -402,3 +402,66 @@ TEST(Simulator, LoadsSwitchedAtTheRailExitAreAppliedAtEveryStep) {
 
 }  // namespace
 }  // namespace ejectid::model
+
+namespace ejectid::model {
+namespace {
+
+// A catapult whose force rises S-shaped (catapult_rise_shape 1, 12 ms)
+// leaves the seat on the rails' stops until T_I g(t) = m g0 cos(phi_es),
+// the seat's weight along the rails at 0-0, with g = 1 - exp(-x) (1 + x +
+// x^2 / 2), x = 3 t / tau: it has not moved 0.2 ms before that and has
+// 0.5 ms after (a step ends there: SimulatorGradient.EveryParameterWithTheCatapultsForms).
+TEST(Simulator, ARisingCatapultMovesTheSeatWhenItsPushOvercomesTheWeightAlongTheRails) {
+  const SeatDefinition def = BuiltinSeatDefinition("k36dm");
+  ParamVector<double> p = NominalParams(def, 0.0);
+  p[kCatapultRise] = 0.012;
+  p[kCatapultRiseShape] = 1.0;
+  const double along = (p[kPilotMass] + p[kSeatMass]) * 9.80665 * std::cos(p[kSeatAngle] * M_PI / 180) / p[kTI];
+  auto g = [&](double t) {
+    const double x = 3 * t / p[kCatapultRise];
+    return 1 - std::exp(-x) * (1 + x + 0.5 * x * x);
+  };
+  double lo = 0, hi = 0.012;
+  for (int i = 0; i < 60; ++i) (g(0.5 * (lo + hi)) < along ? lo : hi) = 0.5 * (lo + hi);
+  const double t_r = 0.5 * (lo + hi);
+  SimOptions opt;
+  opt.t_end_s = 0.05;
+  const SimResult<double> r = Simulate<double>(def, p, Flight{}, {}, {0.0, t_r - 2e-4, t_r + 5e-4}, opt);
+  ASSERT_EQ(r.samples.size(), 3u);
+  const double before = (r.samples[1].p_WC - r.samples[0].p_WC).norm();
+  const double after = (r.samples[2].p_WC - r.samples[0].p_WC).norm();
+  std::printf("[ stops    ] S-shaped rise over 12 ms: released at %.2f ms; travel %.1e m before, %.1e m after\n",
+              1e3 * t_r, before, after);
+  EXPECT_GT(t_r, 1e-3);  // held for more than two of the default steps
+  EXPECT_EQ(before, 0.0);
+  EXPECT_GT(after, 0.0);
+}
+
+// A rise far shorter than the step tends to the step's run as the rise does
+// to 0 (the impulse T_I tau it loses): it is resolved by steps of tau / 2,
+// not integrated over by one step that would drop its first stage's push
+// (without them C is 49 mm from the step's at 0.9 s whatever the rise).
+// What is left at 0.001 ms, 0.5 mm, is that loss and RK4's error on the
+// grid of steps the release shifts.
+TEST(Simulator, AShortCatapultRiseTendsToTheStep) {
+  const SeatDefinition def = BuiltinSeatDefinition("k36dm");
+  SimOptions opt;
+  opt.t_end_s = 1.0;
+  auto c_at = [&](double rise) {
+    ParamVector<double> p = NominalParams(def, 0.0);
+    p[kCatapultRise] = rise;
+    const SimResult<double> r = Simulate<double>(def, p, Flight{}, {}, {0.9}, opt);
+    EXPECT_EQ(r.samples.size(), 1u);
+    return r.samples.empty() ? Vec3<double>::Zero().eval() : r.samples[0].p_WC;
+  };
+  const Vec3<double> step = c_at(0.0);
+  const double d10 = (c_at(1e-5) - step).norm(), d1 = (c_at(1e-6) - step).norm();
+  std::printf("[ rise     ] C at 0.9 s from the step's: %.3f mm with a 0.01 ms rise, %.3f mm with 0.001 ms\n",
+              1e3 * d10, 1e3 * d1);
+  EXPECT_LT(d10, 3e-3);
+  EXPECT_LT(d1, 1e-3);
+  EXPECT_LT(d1, 0.5 * d10);
+}
+
+}  // namespace
+}  // namespace ejectid::model

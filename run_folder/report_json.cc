@@ -68,6 +68,11 @@ json FitJson(const RunReport& r) {
   if (r.n_obs) fit["n_obs"] = *r.n_obs;
   if (!r.rms.empty()) fit["rms"] = ChannelJson(r.rms);
   if (!r.noise_scale.empty()) fit["noise_scale"] = ChannelJson(r.noise_scale);
+  if (!r.noise_correlation.empty()) {
+    json corr = json::object();
+    for (const auto& [channel, lags] : r.noise_correlation) corr[channel] = lags;
+    fit["noise_correlation"] = corr;
+  }
   if (const auto& s = r.systematic_error)
     fit["systematic_error"] = {
         {"x_m", s->x_m}, {"z_m", s->z_m}, {"theta_deg", s->theta_deg}, {"tau_s", s->tau_s}};
@@ -365,6 +370,20 @@ void ReadFitSection(const JsonReader& r, const json& fit, RunReport& out) {
   out.iterations = r.OptInt(fit, "iterations", path);
   out.rms = r.NumberMap(fit, "rms", path);
   out.noise_scale = r.NumberMap(fit, "noise_scale", path);
+  if (const json* c = r.Optional(fit, "noise_correlation")) {
+    const std::string p = "fit.noise_correlation";
+    if (!c->is_object()) r.Fail(p, "expected an object");
+    for (auto it = c->begin(); it != c->end(); ++it) {
+      const std::string q = p + "." + it.key();
+      if (!it.value().is_array()) r.Fail(q, "expected an array of correlations");
+      std::vector<double>& lags = out.noise_correlation[it.key()];
+      for (std::size_t i = 0; i < it.value().size(); ++i) {
+        const double v = r.Number(it.value()[i], JsonReader::Index(q, i));
+        if (v < 0 || v > 1) r.Fail(JsonReader::Index(q, i), fmt::format("correlation {} outside [0, 1]", v));
+        lags.push_back(v);
+      }
+    }
+  }
   if (const json* s = r.Optional(fit, "systematic_error")) {
     const std::string p = "fit.systematic_error";
     out.systematic_error = SystematicError{r.Number(*s, "x_m", p), r.Number(*s, "z_m", p),

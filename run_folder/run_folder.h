@@ -179,6 +179,10 @@ struct RunReport {
   std::string fit_message;
   std::optional<int> n_obs, iterations;
   ChannelValues rms, noise_scale;
+  // Per channel, the noise's correlation from sample to sample at lags 1, 2,
+  // ... below the 10 ms its scale is measured at (the first film's; absent
+  // when the fit kept the stated noise or that lag is one sample).
+  std::map<std::string, std::vector<double>> noise_correlation;
   std::optional<SystematicError> systematic_error;
   std::optional<int> multistart_starts, multistart_agreed;
   std::vector<ParameterEstimate> parameters;

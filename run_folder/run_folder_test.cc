@@ -52,6 +52,7 @@ TEST_F(RunFolderTest, ReportJsonReadBackAndWrittenAgainIsTheSame) {
 TEST_F(RunFolderTest, EveryFieldOfAJointRunSurvivesTheRoundTrip) {
   RunReport r = ParseRunReport(Read(dir_ / "report.json"), "report.json");
   r.noise_scale = {{"x_m", 1.2}, {"z_m", 0.9}, {"theta_deg", std::nan("")}};
+  r.noise_correlation = {{"x_m", {0.5, 0.25, 0.1, 0.0}}, {"z_m", {}}, {"theta_deg", {0.3}}};
   r.systematic_error = SystematicError{0.0005, 0.0005, 0.02, 0.1};
   r.iterations = 17;
   r.priors = std::vector<PriorCheck>{{"T_I_N", 27000, 500, "N", 27400, 300, 1.1}};
@@ -80,6 +81,8 @@ TEST_F(RunFolderTest, EveryFieldOfAJointRunSurvivesTheRoundTrip) {
   const RunReport back = ParseRunReport(once, "report.json");
   EXPECT_EQ(FormatRunReport(back), once);
   EXPECT_TRUE(std::isnan(back.noise_scale.at("theta_deg")));  // null, read as not computed
+  EXPECT_EQ(back.noise_correlation.at("x_m"), (std::vector<double>{0.5, 0.25, 0.1, 0.0}));
+  EXPECT_TRUE(back.noise_correlation.at("z_m").empty());
   ASSERT_EQ(back.films.size(), 1u);
   EXPECT_EQ(back.films[0].observation->targets.size(), 2u);
   EXPECT_EQ(back.parameters[0].film_case, "second");
@@ -198,6 +201,27 @@ TEST(RunReportParse, BadFieldsOfWhatACandidateCouldShowAreNamed) {
                 .find("diagnosis.candidates[0].detectable.sigma"),
             std::string::npos);
   EXPECT_NE(error_of("7").find("diagnosis.candidates[0].detectable"), std::string::npos);
+  EXPECT_EQ(error_of("null"), "no error");  // not said
+}
+
+TEST(RunReportParse, BadNoiseCorrelationsAreNamed) {
+  auto error_of = [&](const std::string& corr) {
+    try {
+      ParseRunReport(R"({"format": "ejectid-report/1", "case": "c", "fit": {"parameters": [],
+                      "noise_correlation": )" + corr + "}}",
+                     "r.json");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(error_of("[0.5]").find("r.json: fit.noise_correlation: expected an object"), std::string::npos);
+  EXPECT_NE(error_of(R"({"x_m": 0.5})").find("fit.noise_correlation.x_m: expected an array"), std::string::npos);
+  EXPECT_NE(error_of(R"({"x_m": [0.5, "a"]})").find("fit.noise_correlation.x_m[1]: expected a number"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"x_m": [1.5]})").find("fit.noise_correlation.x_m[0]: correlation 1.5 outside [0, 1]"),
+            std::string::npos);
+  EXPECT_EQ(error_of(R"({"x_m": [0.5, 0.2], "z_m": []})"), "no error");
   EXPECT_EQ(error_of("null"), "no error");  // not said
 }
 

@@ -17,12 +17,17 @@
 // together, so the check instants (and channels) of one seed are not
 // independent trials: the truth's count is held to the binomial range of
 // one trial per seed (conservative). The samples' noise is independent from
-// sample to sample and large against the parameter band, so their count is
-// held to the binomial range over every sample. Ranges at 99.9 %.
+// sample to sample and large against the parameter band, but the noise the
+// bands are widened by is the fit's estimate, one per seed and channel (its
+// sd ~4 % a record), which moves all of a seed's samples together: their
+// count is held to the wider of the binomial range over every sample and the
+// range the seeds' own spread gives their mean (Student's t, 19 dof). Ranges
+// at 99.9 %.
 
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -168,6 +173,7 @@ SeedOutcome RunSeed(unsigned seed) {
 
 TEST(BandCoverage, ParameterBandsHoldTheTruthAndPredictiveBandsTheSamples) {
   std::array<Count, 3> all, param, pred;
+  std::array<std::vector<double>, 3> pred_by_seed;
   Count checks;
   for (int s = 1; s <= kSeeds; ++s) {
     const SeedOutcome o = RunSeed(s);
@@ -186,6 +192,7 @@ TEST(BandCoverage, ParameterBandsHoldTheTruthAndPredictiveBandsTheSamples) {
       all[c] += o.truth_all[c];
       param[c] += o.samples_param[c];
       pred[c] += o.samples_pred[c];
+      pred_by_seed[c].push_back(o.samples_pred[c].Fraction());
     }
   }
   // The truth: one trial per seed for the range (the conservative count).
@@ -202,17 +209,25 @@ TEST(BandCoverage, ParameterBandsHoldTheTruthAndPredictiveBandsTheSamples) {
     EXPECT_GE(all[c].Fraction(), double(lo) / kSeeds) << kChannel[c];
     EXPECT_LE(all[c].Fraction(), double(hi) / kSeeds) << kChannel[c];
   }
+  constexpr double kT19 = 3.883;  // Student's t, 19 dof, two-sided 99.9 %
   for (int c = 0; c < 3; ++c) {
     const auto [plo, phi] = BinomialRange(pred[c].total, kNominal, kAlpha);
+    double mean = 0, ss = 0;
+    for (double f : pred_by_seed[c]) mean += f / kSeeds;
+    for (double f : pred_by_seed[c]) ss += (f - mean) * (f - mean);
+    const double half_seeds = kT19 * std::sqrt(ss / (kSeeds - 1) / kSeeds);
+    const double lo_frac = std::min(double(plo) / pred[c].total, kNominal - half_seeds);
+    const double hi_frac = std::max(double(phi) / pred[c].total, kNominal + half_seeds);
     std::printf(
         "[ samples ] %s: in the parameter band %.1f %%, in the predictive band %d of %d "
-        "(%.2f %%; binomial range %.2f-%.2f %%)\n",
+        "(%.2f %%; binomial range %.2f-%.2f %%, from the seeds' spread %.2f-%.2f %%)\n",
         kChannel[c], 100 * param[c].Fraction(), pred[c].inside, pred[c].total, 100 * pred[c].Fraction(),
-        100.0 * plo / pred[c].total, 100.0 * phi / pred[c].total);
+        100.0 * plo / pred[c].total, 100.0 * phi / pred[c].total, 100 * (kNominal - half_seeds),
+        100 * (kNominal + half_seeds));
     // Parameter-only: the noise (5 mm, 0.3 deg) is far wider than the band.
     EXPECT_LT(param[c].Fraction(), 0.5) << kChannel[c];
-    EXPECT_GE(pred[c].inside, plo) << kChannel[c];
-    EXPECT_LE(pred[c].inside, phi) << kChannel[c];
+    EXPECT_GE(pred[c].Fraction(), lo_frac) << kChannel[c];
+    EXPECT_LE(pred[c].Fraction(), hi_frac) << kChannel[c];
   }
 }
 
