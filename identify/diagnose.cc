@@ -1428,16 +1428,19 @@ class Diagnoser {
   // Whether a refit that passed the tests takes the round's place from the
   // effect kept so far: by its likelihood ratio, except between two
   // candidates seen at second order only (a turn out of the plane), where an
-  // open form within near_tie of a concealed event's ratio is the one kept,
-  // the film not telling them apart (OracleForms.ASeatTurnedByItsSideTablesNamesNoImpulse).
+  // open form is the one kept unless the concealed event's ratio is the
+  // larger by a chi-square of one parameter at max_p (10.8), the film not
+  // telling them apart otherwise (OracleForms.ASeatTurnedByItsSideTablesNamesNoImpulse:
+  // 85 against 75; the own suite's roll of 20 N m s is told from the form).
   bool Outranks(const Round& r, const CandidateScore& cs, double lr) const {
     if (!r.best_cs) return lr > r.best_lr;
     if (cs.second_order && r.best_cs->second_order) {
       const EffectSpec* spec = FindEffect(cs.id);
       const EffectSpec* best = FindEffect(r.best_cs->id);
       const bool form = spec && spec->open_form, best_form = best && best->open_form;
-      if (form && !best_form) return lr >= o_.near_tie * r.best_lr;
-      if (!form && best_form) return o_.near_tie * lr > r.best_lr;
+      const double apart = ChiSquareCritical(1);
+      if (form && !best_form) return lr > r.best_lr - apart;
+      if (!form && best_form) return lr >= r.best_lr + apart;
     }
     return lr > r.best_lr;
   }
