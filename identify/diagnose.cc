@@ -1429,7 +1429,7 @@ class Diagnoser {
   // effect kept so far: by its likelihood ratio, except between two
   // candidates seen at second order only (a turn out of the plane), where an
   // open form is the one kept unless the concealed event's ratio is the
-  // larger by a chi-square of one parameter at max_p (10.8), the film not
+  // larger by a chi-square of one parameter at p 0.001 (10.8), the film not
   // telling them apart otherwise (OracleForms.ASeatTurnedByItsSideTablesNamesNoImpulse:
   // 85 against 75; the own suite's roll of 20 N m s is told from the form).
   bool Outranks(const Round& r, const CandidateScore& cs, double lr) const {
@@ -1457,21 +1457,14 @@ class Diagnoser {
     if (!a->with.eval.sim_ok || a->min_z >= o_.min_sigma || dirs->size() <= 1) return held;
     const EffectSpec* spec = FindEffect(cs.id);
     const bool peers = spec && spec->peers;
-    std::size_t first = 1;
-    if (peers) {
-      first = 0;
-      bool any_resolved = false;
-      for (std::size_t k = 0; k < dirs->size(); ++k) any_resolved = any_resolved || a->z[k] >= o_.min_sigma;
-      if (!any_resolved) return held;
-    }
     std::vector<int> fewer;
-    if (!peers) fewer.push_back((*dirs)[0]);
-    for (std::size_t k = first; k < dirs->size(); ++k)
-      if (a->z[k] >= o_.min_sigma)
+    for (std::size_t k = 0; k < dirs->size(); ++k)
+      if ((k == 0 && !peers) || a->z[k] >= o_.min_sigma)
         fewer.push_back((*dirs)[k]);
       else
         held.push_back(
             fmt::format("{} (only {:.1f} sigma from zero)", InfoOf((*dirs)[k], n_loads_).name, a->z[k]));
+    if (fewer.empty()) return {};  // peers, none resolved: nothing to keep
     if (fewer.size() < dirs->size()) {
       Assessed b = Refit(film, r, cs, fewer, starts);
       if (b.with.eval.sim_ok) {

@@ -967,6 +967,20 @@ TEST(VerdictAtBounds, FormsAtTheirNaturalBoundsAreSaidAsPhysics) {
       FormsFitted(fit),
       " Open forms as fitted: the catapult's force rose with a 5.2 ms time constant; after rail exit it "
       "pushed at 84 % until t_I (a stroke that ends before t_I).");
+  // The rise's shape, freed: at either end of its range a form, not strain.
+  fit.free.push_back(model::kCatapultRiseShape);
+  fit.values.model[model::kCatapultRiseShape] = 1.0;
+  EXPECT_EQ(VerdictAtBounds(fit, 1), "");
+  EXPECT_NE(FormsFitted(fit).find(
+                "the catapult's force rose S-shaped, as a linear ramp over 10.4 ms would (third-order, 5.2 ms)"),
+            std::string::npos)
+      << FormsFitted(fit);
+  fit.values.model[model::kCatapultRiseShape] = 0.5;
+  EXPECT_NE(FormsFitted(fit).find("a 5.2 ms time constant, 50 % of the way from first-order to S-shaped"),
+            std::string::npos)
+      << FormsFitted(fit);
+  fit.values.model[model::kCatapultRiseShape] = 0.0;
+  fit.free.pop_back();
   // At its upper bound the push is strain again.
   fit.values.model[model::kCatapultExitPush] = 1.5;
   EXPECT_NE(VerdictAtBounds(fit, 1).find("catapult_exit_push at its upper bound"), std::string::npos);

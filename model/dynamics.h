@@ -565,9 +565,10 @@ Loads<T> SeatLoads(const SeatDefinition& def, const ParamVector<T>& p, const Run
     T thrust = p[kTI];
     if (ValuePart(p[kCatapultRise]) > 0) {
       const T& tau = p[kCatapultRise];
-      const T first_order = T(1) - exp(T(-t / tau));
+      const T e1 = exp(T(-t / tau));  // exp(-x) = e1^3
+      const T first_order = T(1) - e1;
       const T x = 3.0 * t / tau;
-      const T third_order = T(1) - exp(-x) * (T(1) + x + 0.5 * x * x);
+      const T third_order = T(1) - e1 * e1 * e1 * (T(1) + x + 0.5 * x * x);
       thrust *= first_order + p[kCatapultRiseShape] * (third_order - first_order);
     }
     if constexpr (P != Phase::kFree) thrust *= T(1) - p[kEffRailFriction];
@@ -687,8 +688,8 @@ EJECTID_FLATTEN_APART State<T> SeatDerivativeIn(const SeatDefinition& def, const
       dds = q_s / mp.mass;  // eq. 7
       if (out) out->rail_push = dds;
       // The rails' stops hold a seat that is not yet pushed out (until the
-      // catapult's rising force overcomes them: the time event
-      // kStopsRelease ends a step there, StopsReleaseTime).
+      // catapult's rising force overcomes them: a step ends there,
+      // Simulation::AddRiseSteps).
       if (ValuePart(s) <= 0 && ValuePart(ds) <= 0 && ValuePart(dds) < 0) dds = T(0);
     } else {
       // Lagrange, two coordinates (s, eps): with rho = R c, d = n x rho,

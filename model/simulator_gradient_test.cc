@@ -343,20 +343,22 @@ TEST(SimulatorGradient, EveryParameterWithChuteShape) {
 }
 
 // The catapult's open forms: a rise between first-order and S-shaped and a
-// share of T_I after rail exit (pushing from rail exit at ~0.13 s to t_I), at 0-0 (rolled
+// share of T_I after rail exit (pushing from rail exit at ~0.13 s to t_I),
+// at 0-0 (rolled
 // 10 N m s at rail exit, so that the out-of-plane parameters act to first
 // order) and at 100 m/s, with the rise's own derivative included.
 TEST(SimulatorGradient, EveryParameterWithTheCatapultsForms) {
   std::vector<int> params = AllParams();
   params.push_back(kCatapultRise);
   const double worst = CheckSimulatorGradient(
-      {"catapult", Flight{}, 3.0, 0.02, 1.48, 1.5, 10.0, {{kCatapultRise, 0.006}, {kCatapultExitPush, 0.6}, {kCatapultRiseShape, 0.4}}},
+      {"catapult", Flight{}, 3.0, 0.02, 1.48, 1.5, 10.0,
+       {{kCatapultRise, 0.006}, {kCatapultExitPush, 0.6}, {kCatapultRiseShape, 0.4}}},
       params, true);
   const Flight f = LevelFlight(Def().aircraft, 100, 0, 0);
   const double worst100 = CheckSimulatorGradient(
-      {"cat 100", f, 3.0, 0.02, 1.48, 1.5, 0.0, {{kCatapultRise, 0.012}, {kCatapultExitPush, 0.2}, {kCatapultRiseShape, 0.7}}},
-      params,
-      true);
+      {"cat 100", f, 3.0, 0.02, 1.48, 1.5, 0.0,
+       {{kCatapultRise, 0.012}, {kCatapultExitPush, 0.2}, {kCatapultRiseShape, 0.7}}},
+      params, true);
   // A rise shorter than the step, resolved by steps of tau / 2 from the
   // stops' release.
   const double worst_short = CheckSimulatorGradient(

@@ -23,9 +23,10 @@ enum class TimeEventKind {
   kExtraOn,
   kExtraOff,
   kKnot,  // a kink of the T_II profile: steps end there, nothing switches
-  // The catapult's rising force overcomes the rails' stops: the seat's
-  // acceleration has a kink there; steps end there, nothing switches.
-  kStopsRelease
+  // A step boundary of the catapult's rise (AddRiseSteps): where its force
+  // overcomes the rails' stops (a kink of the seat's acceleration) and the
+  // short steps that resolve a fast rise; nothing switches.
+  kRiseStep
 };
 
 template <typename T>
@@ -156,7 +157,7 @@ class Simulation {
 
   SimResult<T> Run() {
     if (!ParametersFinite()) return std::move(result_);
-    AddStopsRelease();
+    AddRiseSteps();
     SampleBeforeIgnition();
     StepOutcome outcome = StepOutcome::kGoOn;
     while (outcome == StepOutcome::kGoOn && ValuePart(t_) < options_.t_end_s) outcome = Step();
@@ -206,7 +207,7 @@ class Simulation {
   // the masses, T_I). Found in double by bisection on the push at rest, then
   // one Newton step in T for its derivatives; none when the seat moves from
   // ignition or is still held at t_I.
-  void AddStopsRelease() {
+  void AddRiseSteps() {
     if (!(ValuePart(p_[kCatapultRise]) > 0) || mode_.phase != Phase::kRails) return;
     auto push = [this](const T& t) {
       DerivativeOutputs<T> out;
@@ -229,7 +230,7 @@ class Simulation {
     const double slope = (ValuePart(push(T(t_r + dt))) - ValuePart(push(T(t_r - dt)))) / (2 * dt);
     if (!(slope > 0)) return;
     const T release = T(t_r) - push(T(t_r)) / slope;
-    time_events_.push_back({release, TimeEventKind::kStopsRelease});
+    time_events_.push_back({release, TimeEventKind::kRiseStep});
     // A rise faster than the step is resolved by steps of tau / 2 over
     // 5 tau from the release, so that a short rise tends to the step it
     // approaches: RK4 over an unresolved rise would drop its first stage's
@@ -238,7 +239,7 @@ class Simulation {
     if (0.5 * ValuePart(tau) < options_.step_s)
       for (int k = 1; k <= 10; ++k)
         if (ValuePart(release) + 0.5 * k * ValuePart(tau) < t_I)
-          time_events_.push_back({release + 0.5 * k * tau, TimeEventKind::kStopsRelease});
+          time_events_.push_back({release + 0.5 * k * tau, TimeEventKind::kRiseStep});
   }
 
   bool ParametersFinite() {
@@ -461,7 +462,7 @@ class Simulation {
         mode_.extra[e.index] = 0;
         break;
       case TimeEventKind::kKnot:
-      case TimeEventKind::kStopsRelease:
+      case TimeEventKind::kRiseStep:
         break;
       case TimeEventKind::kSeparation:
         if (mode_.phase == Phase::kFree) HandOverToDescent(e.t);  // still on the rails: ignored
