@@ -7,6 +7,8 @@
 #include "cli/commands.h"
 #include "identify/effects.h"
 #include "identify/fit.h"
+#include "identify/identify.h"
+#include "model/params.h"
 
 namespace ejectid::cli {
 
@@ -23,6 +25,15 @@ void RegisterEffects(CLI::App& app) {
       }
       std::cout << "\n";
     }
+    auto form = [](int g) {
+      const auto info = identify::InfoOf(g, 0);
+      std::cout << fmt::format("  {:<28} {:<7} [{}, {}]  {}\n", info.name, info.unit, info.lower, info.upper,
+                               model::ParamInfos()[g].what);
+    };
+    std::cout << "\nOpen forms (what the paper leaves open; --free-forms frees them, each under its prior):\n";
+    for (const std::string& name : identify::FormTerms()) form(identify::GlobalFromName(name, 0));
+    std::cout << "\nOpen forms freed by name only (--free NAME; docs/model.md):\n";
+    for (int g = model::kTIIKnot1Shift; g <= model::kTIISmooth; ++g) form(g);
     std::cout << "\nParameters (for --free / --fix):\n";
     for (int g = 0; g < identify::NumGlobal(0); ++g) {
       const auto info = identify::InfoOf(g, 0);

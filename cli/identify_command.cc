@@ -241,8 +241,8 @@ void RegisterIdentify(CLI::App& app) {
   sub->add_flag(
       "--free-forms", a->free_forms,
       "add every open form's nuisance terms (the parachutes' fill shape and distance, "
-      "the catapult's rise time and its push after rail exit, the pitching-moment table's offset and "
-      "scale) and every seat value the "
+      "the catapult's rise time, rise shape and push after rail exit, the pitching-moment table's offset "
+      "and scale) and every seat value the "
       "seat file gives an sd to the default free set, each under its prior: for a film "
       "from physics this model did not write");
   sub->callback([a] { RunIdentifyCommand(*a); });

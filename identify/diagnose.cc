@@ -14,6 +14,7 @@
 #include <utility>
 
 #include "Eigen/QR"
+#include "common/chi_square.h"
 #include "common/progress.h"
 #include "fmt/format.h"
 #include "fmt/ranges.h"
@@ -32,25 +33,6 @@ const char* kChannels[3] = {"x_m", "z_m", "theta_deg"};
 const char* kChannelWords[3] = {"horizontal position", "height", "pitch"};
 const char* kChannelUnits[3] = {"m", "m", "deg"};
 
-double ChiSquareSf(double x, int dof) {
-  // Survival function of chi-square with 1 or 2 dof (all the library needs).
-  if (x <= 0) return 1.0;
-  if (dof == 1) return std::erfc(std::sqrt(x / 2.0));
-  if (dof == 2) return std::exp(-x / 2.0);
-  // Wilson-Hilferty for more.
-  const double k = dof;
-  const double z = (std::cbrt(x / k) - (1 - 2 / (9 * k))) / std::sqrt(2 / (9 * k));
-  return 0.5 * std::erfc(z / std::sqrt(2.0));
-}
-// The x with ChiSquareSf(x, dof) = p.
-double ChiSquareQuantile(double p, int dof) {
-  double lo = 0, hi = 1e4;
-  for (int k = 0; k < 200 && hi - lo > 1e-9 * hi; ++k) {
-    const double mid = 0.5 * (lo + hi);
-    (ChiSquareSf(mid, dof) > p ? lo : hi) = mid;
-  }
-  return 0.5 * (lo + hi);
-}
 // Chi-square at p = 1e-3 (10.83 for 1 dof, 13.82 for 2, 16.27 for 3).
 double ChiSquareCritical(int dof) { return ChiSquareQuantile(1e-3, dof); }
 

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "ceres/ceres.h"
+#include "common/chi_square.h"
 #include "common/progress.h"
 #include "common/units.h"
 #include "fmt/format.h"
@@ -118,9 +119,10 @@ bool ResidualsT(const Film& film, const TypedValues<T>& v, std::vector<T>* r, st
     const T x = seen.x_m + nuis[kFilmXOffset] + nuis[kFilmFrameTilt] * seen.z_m;
     const T z = seen.z_m * (1.0 + nuis[kFilmZScale]) + nuis[kFilmZOffset];
     const T th = seen.theta_rad / kDegToRad + nuis[kFilmThetaBias];
-    (*r)[3 * k] = (x - m.x_m) / (m.sigma_x_m * inflate * film.noise_scale[0]);
-    (*r)[3 * k + 1] = (z - m.z_m) / (m.sigma_z_m * inflate * film.noise_scale[1]);
-    (*r)[3 * k + 2] = (th - m.theta_deg) / (m.sigma_theta_deg * inflate * film.noise_scale[2]);
+    const NoiseProfile& along = film.noise_profile;
+    (*r)[3 * k] = (x - m.x_m) / (m.sigma_x_m * inflate * film.noise_scale[0] * along.At(0, m.t_s));
+    (*r)[3 * k + 1] = (z - m.z_m) / (m.sigma_z_m * inflate * film.noise_scale[1] * along.At(1, m.t_s));
+    (*r)[3 * k + 2] = (th - m.theta_deg) / (m.sigma_theta_deg * inflate * film.noise_scale[2] * along.At(2, m.t_s));
     if (simulated) {
       (*simulated)[3 * k] = model::ValuePart(x);
       (*simulated)[3 * k + 1] = model::ValuePart(z);
@@ -588,6 +590,20 @@ double RobustVariogram(const std::vector<double>& v, int lag) {
   return 0.5 * s * s;
 }
 
+// A series' second differences `lag` samples apart over [a, b), their mean
+// square from their median absolute value (1.4826 MAD, squared), over 6: the
+// variance of white noise; a trend linear over two lags leaves no trace.
+// NaN when the range is too short.
+double RobustCurvatureVariance(const std::vector<double>& v, std::size_t a, std::size_t b, int lag) {
+  const std::size_t l = static_cast<std::size_t>(lag);
+  if (b < a + 8 + 2 * l) return std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> d;
+  for (std::size_t i = a + 2 * l; i < b; ++i) d.push_back(std::abs(v[i] - 2 * v[i - l] + v[i - 2 * l]));
+  std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+  const double s = 1.4826 * d[d.size() / 2];
+  return s * s / 6.0;
+}
+
 // kNoiseLag_s in samples at the film's median step between used samples, at least 1.
 int NoiseLag(const Film& film) {
   std::vector<double> dt;
@@ -608,6 +624,83 @@ NoiseEstimate EstimateNoise(const std::vector<double>& v, int lag) {
   e.scale = std::sqrt(sill);
   for (int h = 1; h < lag; ++h) e.correlation.push_back(std::clamp(1.0 - RobustVariogram(v, h) / sill, 0.0, 1.0));
   return e;
+}
+
+double NoiseProfile::At(int channel, double t) const {
+  const std::vector<double>& f = factor[channel];
+  if (f.empty()) return 1.0;
+  if (t <= t_s.front()) return f.front();
+  if (t >= t_s.back()) return f.back();
+  const std::size_t k = std::upper_bound(t_s.begin(), t_s.end(), t) - t_s.begin();
+  const double w = (t - t_s[k - 1]) / (t_s[k] - t_s[k - 1]);
+  return (1 - w) * f[k - 1] + w * f[k];
+}
+
+namespace {
+
+// The noise's correlation at lag h from EstimateNoise's (lags 1 ... below
+// the one measured; 0 beyond).
+double CorrelationAt(const std::vector<double>& rho, int h) {
+  h = std::abs(h);
+  if (h == 0) return 1.0;
+  return h <= static_cast<int>(rho.size()) ? rho[h - 1] : 0.0;
+}
+
+}  // namespace
+
+// The spread of a block's log scale: the median of |second differences| of
+// n Gaussian values has a relative sd of 1.166 / sqrt(n) (so its log too),
+// times the variance factor of their correlation from one to the next.
+// Second differences `lag` apart overlap (-2/3 at one lag, 1/6 at two, and
+// the noise's own correlation), and the absolute values of two Gaussians of
+// correlation r correlate (2/pi)(r asin r + sqrt(1 - r^2) - 1) / (1 - 2/pi).
+NoiseShape EstimateNoiseShape(const std::vector<double>& t_s, const std::vector<double>& v, int lag,
+                              const std::vector<double>& correlation) {
+  NoiseShape shape;
+  const std::size_t n = v.size();
+  if (n < 2 || t_s.size() != n || lag < 1) return shape;
+  const double step = (t_s.back() - t_s.front()) / static_cast<double>(n - 1);
+  if (!(step > 0)) return shape;
+  const std::size_t per_block = std::max<std::size_t>(
+      kNoiseBlockMinSamples + 2 * lag, static_cast<std::size_t>(std::ceil(kNoiseBlock_s / step)));
+  const std::size_t blocks = n / per_block;
+  if (blocks < 3) return shape;
+  double factor_abs = 1;
+  {
+    const double gamma0 = 6 - 8 * CorrelationAt(correlation, lag) + 2 * CorrelationAt(correlation, 2 * lag);
+    for (int h = 1; h <= 3 * lag; ++h) {
+      const double g = 6 * CorrelationAt(correlation, h) -
+                       4 * (CorrelationAt(correlation, lag - h) + CorrelationAt(correlation, lag + h)) +
+                       CorrelationAt(correlation, 2 * lag - h) + CorrelationAt(correlation, 2 * lag + h);
+      const double r = std::clamp(g / gamma0, -1.0, 1.0);
+      factor_abs += 2 * (2 / kPi) * (r * std::asin(r) + std::sqrt(1 - r * r) - 1) / (1 - 2 / kPi);
+    }
+  }
+  std::vector<double> log_s, w;
+  for (std::size_t j = 0; j < blocks; ++j) {
+    const std::size_t a = j * per_block, b = j + 1 == blocks ? n : a + per_block;
+    const double var = RobustCurvatureVariance(v, a, b, lag);
+    if (!(var > 0) || !std::isfinite(var)) return NoiseShape{};
+    const double m = static_cast<double>(b - a - 2 * lag);
+    log_s.push_back(0.5 * std::log(var));
+    w.push_back(m / (1.166 * 1.166 * factor_abs));
+    double t = 0;
+    for (std::size_t i = a; i < b; ++i) t += t_s[i];
+    shape.t_s.push_back(t / static_cast<double>(b - a));
+  }
+  double sw = 0, swl = 0;
+  for (std::size_t j = 0; j < blocks; ++j) {
+    sw += w[j];
+    swl += w[j] * log_s[j];
+  }
+  const double mean = swl / sw;
+  for (std::size_t j = 0; j < blocks; ++j) {
+    shape.statistic += w[j] * (log_s[j] - mean) * (log_s[j] - mean);
+    shape.factor.push_back(std::exp(log_s[j] - mean));
+  }
+  shape.critical = ChiSquareQuantile(kNoiseShapeP, static_cast<int>(blocks) - 1);
+  shape.varies = shape.statistic > shape.critical;
+  return shape;
 }
 
 namespace {
@@ -671,9 +764,11 @@ void Multistart(const Films& films, const Values& start, const std::vector<int>&
     if (c <= best->cost * 1.001 + 1e-6) ++result->starts_agreed;
 }
 
-// Re-estimates each film's and channel's noise scale and its correlation
-// from frame to frame from its whitened residuals at v (EstimateNoise at
-// NoiseLag); true when a scale changed by more than 5 %.
+// Re-estimates each film's and channel's noise from its whitened residuals
+// at v: along the film (EstimateNoiseShape, kept in the film's noise_profile
+// where the blocks differ), then its scale and correlation from frame to
+// frame (EstimateNoise at NoiseLag); true when the profile changed or a
+// scale by more than 5 %.
 bool ReestimateNoise(const Films& films, const Values& v, const FitOptions& options) {
   const Evaluation e = EvaluateFilms(films, v, {});
   bool changed = false;
@@ -681,10 +776,46 @@ bool ReestimateNoise(const Films& films, const Values& v, const FitOptions& opti
     Film& film = *films[f];
     const int a = e.film_rows[f], b = e.film_rows[f + 1];
     const int lag = NoiseLag(film);
+    std::array<NoiseShape, 3> shapes;
+    std::array<std::vector<double>, 3> residuals;
     for (int c = 0; c < 3; ++c) {
-      std::vector<double> rc;
+      std::vector<double>& rc = residuals[c];
+      std::vector<double> tc;
       for (int i = a + c; i < b; i += 3)
-        if (!HeldOut(film, options, (i - a) / 3)) rc.push_back(e.r(i));
+        if (!HeldOut(film, options, (i - a) / 3)) {
+          rc.push_back(e.r(i));
+          tc.push_back(film.record.samples[film.used[(i - a) / 3]].t_s);
+        }
+      // Along the film first: where the stated sigmas do not follow the
+      // noise, the film-wide scale is measured on the residuals evened out.
+      shapes[c] = EstimateNoiseShape(tc, rc, lag, EstimateNoise(rc, lag).correlation);
+      if (shapes[c].varies) {
+        const auto [lo, hi] = std::minmax_element(shapes[c].factor.begin(), shapes[c].factor.end());
+        LOG(INFO) << "film " << film.case_id << ", channel " << c << ": the stated sigmas do not follow the noise "
+                  << "along the film (blocks " << *lo << "-" << *hi << " of its level, chi-square "
+                  << shapes[c].statistic << " against " << shapes[c].critical << "): taken per block";
+        NoiseProfile block{shapes[c].t_s, {}};
+        block.factor[0] = shapes[c].factor;
+        for (std::size_t i = 0; i < rc.size(); ++i) rc[i] /= block.At(0, tc[i]);
+      }
+    }
+    if (shapes[0].varies || shapes[1].varies || shapes[2].varies) {
+      // The blocks are the same for every channel (the same samples).
+      const std::vector<double>& centres = std::find_if(shapes.begin(), shapes.end(), [](const NoiseShape& s) {
+                                             return s.varies;
+                                           })->t_s;
+      NoiseProfile next{centres, {}};
+      for (int c = 0; c < 3; ++c) {
+        if (!shapes[c].varies && film.noise_profile.factor[c].empty()) continue;
+        for (std::size_t j = 0; j < centres.size(); ++j)
+          next.factor[c].push_back(film.noise_profile.At(c, centres[j]) *
+                                   (shapes[c].varies ? shapes[c].factor[j] : 1.0));
+      }
+      film.noise_profile = next;
+      changed = true;
+    }
+    for (int c = 0; c < 3; ++c) {
+      const std::vector<double>& rc = residuals[c];
       const NoiseEstimate n = EstimateNoise(rc, lag);
       film.noise_correlation[c] = n.correlation;
       if (n.scale > 0 && std::isfinite(n.scale) && std::abs(n.scale - 1.0) > 0.05) {
@@ -708,6 +839,8 @@ void Conclude(const Films& films, const Values& v, const SolveOutcome& best, con
   for (const Film* film : films) result->noise_scales.push_back(film->noise_scale);
   result->noise_correlation = films[0]->noise_correlation;
   for (const Film* film : films) result->noise_correlations.push_back(film->noise_correlation);
+  result->noise_profile = films[0]->noise_profile;
+  for (const Film* film : films) result->noise_profiles.push_back(film->noise_profile);
   result->eval = EvaluateFilms(films, v, result->free);
   result->cost = 0.5 * result->eval.r.squaredNorm();
   result->objective = best.cost;
@@ -922,6 +1055,7 @@ FitResult FilmSlice(const FitResult& joint, int k) {
   s.weights = joint.weights.segment(a, rows);
   if (k < static_cast<int>(joint.noise_scales.size())) s.noise_scale = joint.noise_scales[k];
   if (k < static_cast<int>(joint.noise_correlations.size())) s.noise_correlation = joint.noise_correlations[k];
+  if (k < static_cast<int>(joint.noise_profiles.size())) s.noise_profile = joint.noise_profiles[k];
   s.cost = 0.5 * s.eval.r.squaredNorm();
   return s;
 }

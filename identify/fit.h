@@ -101,6 +101,42 @@ using NoiseCorrelation = std::array<std::vector<double>, 3>;
 // while a smooth misfit changes little over 10 ms.
 inline constexpr double kNoiseLag_s = 0.01;
 
+// How a film's noise runs along it beyond what its stated sigmas say: a
+// factor on each channel's sigmas (beside the film-wide noise_scale), linear
+// in time between the centres of the blocks it was measured in and constant
+// beyond the first and last; a channel with no factors: 1 all along.
+struct NoiseProfile {
+  std::vector<double> t_s;                    // the blocks' centres
+  std::array<std::vector<double>, 3> factor;  // x, z, theta: empty or one per t_s
+  double At(int channel, double t) const;
+  bool Empty() const { return factor[0].empty() && factor[1].empty() && factor[2].empty(); }
+};
+
+// The blocks of consecutive used samples in which the fit measures a
+// channel's noise along the film: each spans at least kNoiseBlock_s and
+// kNoiseBlockMinSamples plus two lags. A film of fewer than three is not
+// measured along.
+inline constexpr double kNoiseBlock_s = 0.2;
+inline constexpr int kNoiseBlockMinSamples = 40;
+
+// A channel's noise along a film (EstimateNoiseShape): per block its scale
+// against the film's, from the second differences of the whitened residuals
+// `lag` samples apart (robust, and blind to a misfit that is linear over two
+// lags, as a missed impulse's is), and whether the blocks differ by more
+// than their sampling spread allows beyond doubt (their log scales'
+// chi-square at kNoiseShapeP): only then does the fit take `factor`. The
+// spread counts the noise's correlation (`correlation`, as EstimateNoise
+// gives it). Beyond doubt, not at 0.001: a profile taken where the sigmas
+// were nearly right only reweights the form error the fit cannot follow.
+inline constexpr double kNoiseShapeP = 1e-6;
+struct NoiseShape {
+  std::vector<double> t_s, factor;  // per block: its mean time, its scale over the film's
+  double statistic = 0, critical = 0;
+  bool varies = false;
+};
+NoiseShape EstimateNoiseShape(const std::vector<double>& t_s, const std::vector<double>& v, int lag,
+                              const std::vector<double>& correlation);
+
 // One film and what the model needs to simulate it.
 struct Film {
   std::string case_id;
@@ -114,6 +150,7 @@ struct Film {
   std::vector<int> used;                             // indices of record.samples entering the fit
   std::array<double, 3> noise_scale{1.0, 1.0, 1.0};  // x, z, theta
   NoiseCorrelation noise_correlation;                // as the fit re-estimated it with noise_scale
+  NoiseProfile noise_profile;                        // along the film, where the stated sigmas are off
   std::vector<LocalLoad> loads;                      // only in a single-film fit
   std::vector<char> holdout;                         // per used sample: 1 = left out of the fit
   // A slowly varying error of the record (x m, z m, theta deg; exponential
@@ -239,6 +276,8 @@ struct FitResult {
   std::vector<std::array<double, 3>> noise_scales;  // per film
   NoiseCorrelation noise_correlation;               // film 0's
   std::vector<NoiseCorrelation> noise_correlations;  // per film
+  NoiseProfile noise_profile;                        // film 0's
+  std::vector<NoiseProfile> noise_profiles;          // per film
   // The Gaussian priors the fit applied (the options' and the frame's own).
   std::vector<Prior> priors;
 };

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <optional>
 #include <random>
 
@@ -536,6 +537,28 @@ TEST(EstimateNoise, IsTheWholeNoiseAndItsCorrelationOverTheLagsBelowTheOneMeasur
   EXPECT_EQ(EstimateNoise(std::vector<double>(10, 1.0), 5).scale, 0.0);
 }
 
+// A 1.4 s 0-0 record at 500 fps (noise AR(1) `rho` from frame to frame),
+// its stated sigmas `stated(t)` times the truth's, fitted with T_I and t_I
+// free and the noise re-estimated; `films` keeps the film as the fit left it.
+FitResult FitWithStatedSigmas(std::vector<Film>* films, unsigned seed, double rho,
+                              const std::function<double(double)>& stated) {
+  films->assign(1, Film{});
+  Film& film = (*films)[0];
+  film.flight = ZeroZero();
+  film.record = RecordOf(ZeroZero(), 0.0, 0.0, 1.4, seed, nullptr, rho);
+  for (digitised::Sample& s : film.record.samples) {
+    const double k = stated(s.t_s);
+    s.sigma_x_m *= k;
+    s.sigma_z_m *= k;
+    s.sigma_theta_deg *= k;
+  }
+  film.seat = &Seat();
+  Values start;
+  start.model = model::NominalParams(Seat(), 0.0);
+  SelectSamples(&film, start);
+  return Fit(*films, start, {model::kTI, model::kTIDuration}, FitOptions());
+}
+
 // The noise a fit re-estimates is the film's whole per-frame noise when the
 // error is correlated over a few frames (AR(1), 0.5 from frame to frame at
 // 500 fps; the digitiser's error on the oracle's films is so correlated):
@@ -545,19 +568,8 @@ TEST(EstimateNoise, IsTheWholeNoiseAndItsCorrelationOverTheLagsBelowTheOneMeasur
 // correlation at lag 1 the noise's, 0.5; white noise, the same scale and
 // none.
 TEST(NoiseScale, IsTheWholeNoiseWhenTheErrorIsCorrelatedOverAFewFrames) {
-  std::vector<Film> films(1);
-  films[0].flight = ZeroZero();
-  films[0].record = RecordOf(ZeroZero(), 0.0, 0.0, 1.4, 1, nullptr, 0.5);
-  for (digitised::Sample& s : films[0].record.samples) {
-    s.sigma_x_m *= 2;
-    s.sigma_z_m *= 2;
-    s.sigma_theta_deg *= 2;
-  }
-  films[0].seat = &Seat();
-  Values start;
-  start.model = model::NominalParams(Seat(), 0.0);
-  SelectSamples(&films[0], start);
-  const FitResult fit = Fit(films, start, {model::kTI, model::kTIDuration}, FitOptions());
+  std::vector<Film> films;
+  const FitResult fit = FitWithStatedSigmas(&films, 1, 0.5, [](double) { return 2.0; });
   ASSERT_TRUE(fit.eval.sim_ok);
   for (int c = 0; c < 3; ++c) {
     std::printf("[ noise    ] AR(1) 0.5, channel %d: scale %.3f (truth 0.5), lag-1 correlation %.2f\n", c,
@@ -567,18 +579,103 @@ TEST(NoiseScale, IsTheWholeNoiseWhenTheErrorIsCorrelatedOverAFewFrames) {
     EXPECT_NEAR(fit.noise_correlation[c][0], 0.5, 0.12) << c;
   }
   // White noise: the same scale, and no correlation.
-  films[0].record = RecordOf(ZeroZero(), 0.0, 0.0, 1.4, 1);
-  for (digitised::Sample& s : films[0].record.samples) {
-    s.sigma_x_m *= 2;
-    s.sigma_z_m *= 2;
-    s.sigma_theta_deg *= 2;
-  }
-  films[0].noise_scale = {1, 1, 1};
-  const FitResult white = Fit(films, start, {model::kTI, model::kTIDuration}, FitOptions());
+  const FitResult white = FitWithStatedSigmas(&films, 1, 0.0, [](double) { return 2.0; });
   for (int c = 0; c < 3; ++c) {
     EXPECT_NEAR(white.noise_scale[c], 0.5, 0.05) << c;
     ASSERT_EQ(white.noise_correlation[c].size(), 4u) << c;
     EXPECT_LT(white.noise_correlation[c][0], 0.15) << c;
+  }
+}
+
+// A film's noise along it (EstimateNoiseShape at 5 samples, 500 fps, 1.5
+// s: seven blocks of 0.2 s). Stated sigmas that follow the noise, white or
+// AR(1) 0.5, are left as they are: the test's level is kNoiseShapeP a
+// channel, and its spread is the theory's, which is wider than the blocks'
+// own (0.13 / 0.16 of a log scale for AR(1) 0.5, 0.12 / 0.13 white).
+TEST(NoiseShape, StatedSigmasThatFollowTheNoiseAreLeftAsTheyAre) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> n01;
+  std::vector<double> t;
+  for (int i = 0; i < 750; ++i) t.push_back(i / 500.0);
+  int varies_white = 0, varies_ar = 0;
+  const int records = 400;
+  for (int k = 0; k < records; ++k) {
+    std::vector<double> white, ar;
+    double u = n01(rng);
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      white.push_back(n01(rng));
+      u = 0.5 * u + std::sqrt(0.75) * n01(rng);
+      ar.push_back(u);
+    }
+    const NoiseShape w = EstimateNoiseShape(t, white, 5, EstimateNoise(white, 5).correlation);
+    const NoiseShape a = EstimateNoiseShape(t, ar, 5, EstimateNoise(ar, 5).correlation);
+    ASSERT_EQ(w.factor.size(), 7u);
+    varies_white += w.varies;
+    varies_ar += a.varies;
+  }
+  std::printf("[ noise along ] stated sigmas right: %d (white) and %d (AR(1) 0.5) of %d taken as varying\n",
+              varies_white, varies_ar, records);
+  // Under 0.001 expected of each; 4 would be 1 %.
+  EXPECT_LE(varies_white, 4);
+  EXPECT_LE(varies_ar, 4);
+}
+
+// Where the stated sigmas do not follow the noise (the noise falls to a
+// quarter of what they say after 0.8 s, as on a seat whose digitiser counts
+// its planar fit's misfit as noise), the blocks' factors are the noise's,
+// and a missed impulse (a ramp of 20 sigma per 10 ms from 0.5 s, which
+// first differences would take for noise) leaves no trace.
+TEST(NoiseShape, IsTheNoiseAlongTheFilmWhereTheStatedSigmasAreOffAndNotAMissedImpulse) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n01;
+  std::vector<double> t, v, ramp;
+  double u = n01(rng);
+  for (int i = 0; i < 750; ++i) {
+    t.push_back(i / 500.0);
+    u = 0.5 * u + std::sqrt(0.75) * n01(rng);
+    v.push_back((t.back() < 0.8 ? 1.0 : 0.25) * u);
+    ramp.push_back(u + (t.back() > 0.5 ? 2000.0 * (t.back() - 0.5) : 0.0));
+  }
+  const NoiseShape shape = EstimateNoiseShape(t, v, 5, EstimateNoise(v, 5).correlation);
+  ASSERT_TRUE(shape.varies);
+  ASSERT_EQ(shape.factor.size(), 7u);
+  std::printf("[ noise along ] statistic %.0f (critical %.1f); factors", shape.statistic, shape.critical);
+  for (double f : shape.factor) std::printf(" %.2f", f);
+  std::printf("\n");
+  // Blocks wholly before and after 0.8 s (0-0.2-0.4-0.6-0.8 | 1.0-1.2-1.5 s):
+  // a ratio of 4 between them, within 20 %.
+  const double before = std::cbrt(shape.factor[0] * shape.factor[1] * shape.factor[2]);
+  const double after = std::sqrt(shape.factor[5] * shape.factor[6]);
+  EXPECT_NEAR(before / after, 4.0, 0.8);
+  const NoiseShape missed = EstimateNoiseShape(t, ramp, 5, EstimateNoise(ramp, 5).correlation);
+  EXPECT_FALSE(missed.varies) << missed.statistic << " of " << missed.critical;
+  // Too short to measure along: under three blocks.
+  EXPECT_FALSE(EstimateNoiseShape({t.begin(), t.begin() + 200}, {v.begin(), v.begin() + 200}, 5, {}).varies);
+}
+
+// A fit whose record's stated sigmas are right until 0.7 s and four times
+// the noise after: the fit takes the noise along the film, so its whitened
+// residuals are the noise's in both parts (their RMS 1 within 15 %), where
+// one film-wide scale would leave them at ~1.6 and ~0.4.
+TEST(NoiseScale, FollowsTheNoiseAlongTheFilmWhereTheStatedSigmasDoNot) {
+  std::vector<Film> films;
+  const FitResult fit = FitWithStatedSigmas(&films, 3, 0.5, [](double t) { return t > 0.7 ? 4.0 : 1.0; });
+  ASSERT_TRUE(fit.eval.sim_ok);
+  ASSERT_FALSE(fit.noise_profile.Empty());
+  for (int c = 0; c < 3; ++c) {
+    double ss[2] = {0, 0};
+    int n[2] = {0, 0};
+    for (std::size_t k = 0; k < films[0].used.size(); ++k) {
+      const double t = films[0].record.samples[films[0].used[k]].t_s;
+      if (std::abs(t - 0.7) < 0.2) continue;  // the blocks across the change
+      const int part = t > 0.7;
+      ss[part] += fit.eval.r(3 * k + c) * fit.eval.r(3 * k + c);
+      ++n[part];
+    }
+    const double before = std::sqrt(ss[0] / n[0]), after = std::sqrt(ss[1] / n[1]);
+    std::printf("[ noise along ] channel %d: whitened RMS %.2f before 0.5 s, %.2f after 0.9 s\n", c, before, after);
+    EXPECT_NEAR(before, 1.0, 0.15) << c;
+    EXPECT_NEAR(after, 1.0, 0.15) << c;
   }
 }
 
@@ -989,6 +1086,29 @@ TEST(VerdictAtBounds, FormsAtTheirNaturalBoundsAreSaidAsPhysics) {
   fit.values.model[model::kCatapultExitPush] = 0.0;
   EXPECT_EQ(FormsFitted(fit), " Open forms as fitted: the catapult stopped pushing at rail exit.");
   fit.free = {model::kTI};
+  EXPECT_EQ(FormsFitted(fit), "");
+  // T_II's knots moved: said in ms of the burn (0.4 s), those within 2 ms left out.
+  fit.free = {model::kTIIKnot1Shift, model::kTIIKnot2Shift, model::kTIIKnot3Shift};
+  fit.values.model[model::kTIIDuration] = 0.4;
+  fit.values.model[model::kTIIKnot1Shift] = -0.02;
+  fit.values.model[model::kTIIKnot2Shift] = 0.004;
+  fit.values.model[model::kTIIKnot3Shift] = 0.03;
+  EXPECT_EQ(FormsFitted(fit),
+            " Open forms as fitted: T_II's profile kinked at other times than its table's (knot 1 -8 ms, "
+            "knot 3 +12 ms).");
+  // Its bow towards the spline through them: a form at either end of its range.
+  fit.free = {model::kTIISmooth};
+  fit.values.model[model::kTIISmooth] = 1.0;
+  EXPECT_EQ(VerdictAtBounds(fit, 1), "");
+  EXPECT_EQ(FormsFitted(fit),
+            " Open forms as fitted: T_II ran along the smooth curve through its knots (a cubic spline), not "
+            "straight between.");
+  fit.values.model[model::kTIISmooth] = 0.4;
+  EXPECT_EQ(FormsFitted(fit),
+            " Open forms as fitted: T_II ran 40 % of the way from straight between its knots to the cubic spline "
+            "through them.");
+  fit.values.model[model::kTIISmooth] = 0.0;
+  EXPECT_EQ(VerdictAtBounds(fit, 1), "");
   EXPECT_EQ(FormsFitted(fit), "");
 }
 

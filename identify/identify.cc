@@ -138,13 +138,14 @@ std::optional<CorrelatedError> SystematicOf(const std::vector<Film>& films, cons
     const Film& f = films[k];
     const int a = fit.eval.film_rows[k];
     const std::array<double, 3>& ns = k < fit.noise_scales.size() ? fit.noise_scales[k] : f.noise_scale;
+    const NoiseProfile& along = k < fit.noise_profiles.size() ? fit.noise_profiles[k] : f.noise_profile;
     for (std::size_t i = 0; i < f.used.size() && a + 3 * static_cast<int>(i) + 2 < rows; ++i) {
       const digitised::Sample& m = f.record.samples[f.used[i]];
       const double inflate = m.status == digitised::SampleStatus::kSuspect ? 3.0 : 1.0;
       const double sig[3] = {m.sigma_x_m, m.sigma_z_m, m.sigma_theta_deg};
       for (int c = 0; c < 3; ++c) {
         const int row = a + 3 * static_cast<int>(i) + c;
-        e.sd(row) = f.systematic_sd[c] / (sig[c] * inflate * ns[c]);
+        e.sd(row) = f.systematic_sd[c] / (sig[c] * inflate * ns[c] * along.At(c, m.t_s));
         e.t_s[row] = m.t_s;
         any = any || f.systematic_sd[c] > 0;
       }
@@ -574,6 +575,27 @@ std::string FormsFitted(const FitResult& fit) {
                                             "ends before t_I)",
                                             it, 100 * e));
   }
+  {
+    std::vector<std::string> moved;
+    for (int g = model::kTIIKnot1Shift; g <= model::kTIIKnot4Shift; ++g) {
+      const double shift = fit.values[g];
+      if (!is_free(g) || !(std::abs(shift * fit.values[model::kTIIDuration]) >= 0.002)) continue;
+      const int k = g - model::kTIIKnot1Shift + 1;
+      moved.push_back(fmt::format("knot {} {:+.0f} ms", k, 1e3 * shift * fit.values[model::kTIIDuration]));
+    }
+    if (!moved.empty()) {
+      std::string list = moved[0];
+      for (std::size_t i = 1; i < moved.size(); ++i) list += ", " + moved[i];
+      said.push_back("T_II's profile kinked at other times than its table's (" + list + ")");
+    }
+    const double smooth = fit.values[model::kTIISmooth];
+    if (is_free(model::kTIISmooth) && smooth >= 0.9)
+      said.push_back("T_II ran along the smooth curve through its knots (a cubic spline), not straight between");
+    else if (is_free(model::kTIISmooth) && smooth > 0.1)
+      said.push_back(fmt::format(
+          "T_II ran {:.0f} % of the way from straight between its knots to the cubic spline through them",
+          100 * smooth));
+  }
   if (is_free(model::kChuteShape)) {
     const double s = fit.values[model::kChuteShape];
     if (s <= -0.5)
@@ -596,7 +618,8 @@ std::string VerdictAtBounds(const FitResult& fit, int n_films, const Uncertainty
     const bool lower = b == run_folder::Bound::kLower;
     // A step catapult and one that vents at rail exit are forms, not strain.
     if (lower && (g == model::kCatapultRise || g == model::kCatapultExitPush)) continue;
-    if (g == model::kCatapultRiseShape) continue;  // first-order and S-shaped: its range is the forms'
+    // First-order and S-shaped, straight and a spline: their ranges are the forms'.
+    if (g == model::kCatapultRiseShape || g == model::kTIISmooth) continue;
     const std::string unit = info.unit.empty() || info.unit == "-" ? "" : " " + info.unit;
     const double bound = lower ? info.lower : info.upper;
     // A parameter whose 95 % interval is wider than its whole range is one
@@ -683,6 +706,12 @@ void FillFit(const RunContext& ctx, run_folder::RunReport& report) {
   for (const std::vector<double>& lags : nom.noise_correlation) any_correlation = any_correlation || !lags.empty();
   if (any_correlation)
     for (int c = 0; c < 3; ++c) report.noise_correlation[kChannels[c]] = nom.noise_correlation[c];
+  if (!nom.noise_profile.Empty()) {
+    run_folder::RunReport::NoiseProfile along{nom.noise_profile.t_s, {}};
+    for (int c = 0; c < 3; ++c)
+      if (!nom.noise_profile.factor[c].empty()) along.factor[kChannels[c]] = nom.noise_profile.factor[c];
+    report.noise_profile = along;
+  }
   // The first film's stated slowly varying error, in the sigmas (0: none).
   report.systematic_error = run_folder::SystematicError{film.systematic_sd[0], film.systematic_sd[1],
                                                         film.systematic_sd[2], film.systematic_tau_s};

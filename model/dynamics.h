@@ -417,18 +417,55 @@ struct RunFrame {
   T chute_spread;                    // the fill's onset spread in units of the fill path
   std::array<T, 4> chute_shape;      // FillShapeCoefficients(chute_shape)
   std::array<Vec3<T>, 2> chute_C_S;  // the two chutes' points from C, seat axes (left, right)
+  std::array<T, 6> thrust2_curvature;  // Thrust2Curvature(p)
 };
 
-// Second-stage force magnitude: piecewise linear through the knots.
+// The natural cubic spline through T_II's knots (Thrust2Knot, the burn's
+// fraction; T_II_k_N): its second derivatives at the knots (0 at both ends),
+// times T_II_smooth, the share of the spline's bow the profile takes.
 template <typename T>
-T Thrust2(const ParamVector<T>& p, const T& t) {
+std::array<T, 6> Thrust2Curvature(const ParamVector<T>& p) {
+  constexpr int n = static_cast<int>(kThrust2Knots.size());
+  std::array<T, n> m;
+  m.fill(T(0));
+  std::array<T, n> x, h;
+  for (int k = 0; k < n; ++k) x[k] = Thrust2Knot(p, k);
+  for (int k = 0; k + 1 < n; ++k) h[k] = x[k + 1] - x[k];
+  // Interior rows k = 1 ... n - 2: h[k-1] m[k-1] + 2 (h[k-1] + h[k]) m[k] +
+  // h[k] m[k+1] = 6 (slope k - slope k-1); Thomas' algorithm.
+  std::array<T, n> c, d;
+  for (int k = 1; k + 1 < n; ++k) {
+    const T rhs = 6.0 * ((p[kTII0 + k + 1] - p[kTII0 + k]) / h[k] - (p[kTII0 + k] - p[kTII0 + k - 1]) / h[k - 1]);
+    const T diag = 2.0 * (h[k - 1] + h[k]) - (k > 1 ? h[k - 1] * c[k - 1] : T(0));
+    c[k] = h[k] / diag;
+    d[k] = (rhs - (k > 1 ? h[k - 1] * d[k - 1] : T(0))) / diag;
+  }
+  for (int k = n - 2; k >= 1; --k) m[k] = d[k] - (k + 2 < n ? c[k] * m[k + 1] : T(0));
+  for (T& v : m) v *= p[kTIISmooth];
+  return m;
+}
+
+// Second-stage force magnitude: straight through the knots (Thrust2Knot),
+// bowed towards their natural cubic spline by `curvature` (Thrust2Curvature;
+// zeros: the straight lines).
+template <typename T>
+T Thrust2(const ParamVector<T>& p, const T& t, const std::array<T, 6>& curvature) {
   const T tau = Clamp01((t - p[kTIDuration]) / p[kTIIDuration]);
   const double u = ValuePart(tau);
   int k = 0;
-  while (k + 2 < static_cast<int>(kThrust2Knots.size()) && u > kThrust2Knots[k + 1]) ++k;
+  while (k + 2 < static_cast<int>(kThrust2Knots.size()) && u > ValuePart(Thrust2Knot(p, k + 1))) ++k;
   const T a = p[kTII0 + k], b = p[kTII0 + k + 1];
-  const T w = (tau - kThrust2Knots[k]) / (kThrust2Knots[k + 1] - kThrust2Knots[k]);
-  return (a + (b - a) * w) * (T(1) + p[kEffThrust2Scale]);
+  const T k0 = Thrust2Knot(p, k), k1 = Thrust2Knot(p, k + 1);
+  const T h = k1 - k0;
+  const T w = (tau - k0) / h;
+  const T v = 1.0 - w;
+  // The spline's bow over the straight line: ((v^3 - v) m_k + (w^3 - w) m_k+1) h^2 / 6.
+  const T bow = ((v * v * v - v) * curvature[k] + (w * w * w - w) * curvature[k + 1]) * h * h / 6.0;
+  return (a + (b - a) * w + bow) * (T(1) + p[kEffThrust2Scale]);
+}
+template <typename T>
+T Thrust2(const ParamVector<T>& p, const T& t) {
+  return Thrust2(p, t, Thrust2Curvature(p));
 }
 
 // What acts on the body but gravity and the constraints, in seat axes: the
@@ -578,7 +615,8 @@ Loads<T> SeatLoads(const SeatDefinition& def, const ParamVector<T>& p, const Run
   // Rocket (T_II), eq. 34: at phi_II to the seat back, through G unless the
   // effect moves its line of action forward.
   if (mode.stage2) {
-    loads.AddForce(Thrust2(p, t) * frame.thrust2_dir_S, Vec3<T>(p[kEffThrust2Offset], T(0), T(0)));
+    loads.AddForce(Thrust2(p, t, frame.thrust2_curvature) * frame.thrust2_dir_S,
+                   Vec3<T>(p[kEffThrust2Offset], T(0), T(0)));
   }
 
   // Seat aerodynamics, eqs. 29, 36, 39, with the paper's coefficients in

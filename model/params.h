@@ -109,7 +109,14 @@ namespace ejectid::model {
     "yawing-moment coefficient at zero sideslip (nose right +), added to the C_n table")                    \
   X(kCatapultRiseShape, "catapult_rise_shape", "-", 0, 1,                                                    \
     "shape of the catapult force's rise: 0 first-order, 1 S-shaped (third-order, the same impulse lost, "    \
-    "centred as a ramp over 2 catapult_rise_s has it; docs/model.md)")
+    "centred as a ramp over 2 catapult_rise_s has it; docs/model.md)")                                     \
+  X(kTIIKnot1Shift, "T_II_knot_1_shift", "-", -0.045, 0.045,                                                 \
+    "T_II's knot 1 moved in time, as a fraction of the burn (its profile measured at other times)")          \
+  X(kTIIKnot2Shift, "T_II_knot_2_shift", "-", -0.045, 0.045, "T_II's knot 2 moved in time, as knot 1")        \
+  X(kTIIKnot3Shift, "T_II_knot_3_shift", "-", -0.045, 0.045, "T_II's knot 3 moved in time, as knot 1")        \
+  X(kTIIKnot4Shift, "T_II_knot_4_shift", "-", -0.045, 0.045, "T_II's knot 4 moved in time, as knot 1")        \
+  X(kTIISmooth, "T_II_smooth", "-", 0, 1,                                                                      \
+    "T_II between its knots: 0 straight lines, 1 the natural cubic spline through them")
 
 enum Param : int {
 #define EJECTID_ENUM(id, name, unit, lo, hi, what) id,
@@ -137,12 +144,19 @@ using ParamVector = std::array<T, kNumParams>;
 // side tables as given: no asymmetry at zero sideslip).
 inline constexpr bool IsOptionalForm(int i) {
   return i == kChuteShape || i == kCatapultRise || i == kCatapultExitPush || i == kEffSideCl ||
-         i == kEffSideCn || i == kCatapultRiseShape;
+         i == kEffSideCn || i == kCatapultRiseShape || (i >= kTIIKnot1Shift && i <= kTIISmooth);
 }
 inline constexpr double OptionalFormDefault(int i) { return i == kCatapultExitPush ? 1.0 : 0.0; }
 
-// Knot positions of the T_II profile as fractions of its burn time.
+// Knot positions of the T_II profile as fractions of its burn time; the
+// interior four each moved by its T_II_knot_k_shift (at most 0.045, under
+// half the closest spacing, so they keep their order).
 inline constexpr std::array<double, 6> kThrust2Knots = {0.0, 0.05, 0.15, 0.35, 0.65, 1.0};
+template <typename T>
+T Thrust2Knot(const ParamVector<T>& p, int k) {
+  if (k == 0 || k + 1 == static_cast<int>(kThrust2Knots.size())) return T(kThrust2Knots[k]);
+  return kThrust2Knots[k] + p[kTIIKnot1Shift + k - 1];
+}
 
 template <typename U, typename T>
 ParamVector<U> CastParams(const ParamVector<T>& p) {

@@ -76,6 +76,8 @@ SeatDefinition ParseSeatDefinitionUnchecked(const std::string& yaml_text, const 
                        : i == kCatapultRise     ? "nominal model: the catapult force a step"
                        : i == kCatapultExitPush ? "nominal model: the catapult pushes until t_I"
                        : i == kCatapultRiseShape ? "nominal model: the catapult force rises first-order"
+                       : i >= kTIIKnot1Shift && i <= kTIIKnot4Shift ? "nominal model: T_II's knots as tabled"
+                       : i == kTIISmooth ? "nominal model: T_II straight between its knots"
                                                 : "nominal model: effect absent";
       continue;
     }

@@ -368,6 +368,21 @@ TEST(SimulatorGradient, EveryParameterWithTheCatapultsForms) {
               worst100, worst_short);
 }
 
+// T_II's knots moved in time (each its own way, knot 1 to 0.015 of the
+// burn) and its profile bowed 0.6 of the way to their spline, at 0-0 and at
+// 100 m/s: the knots' events move with them.
+TEST(SimulatorGradient, EveryParameterWithTheRocketsKnotsMoved) {
+  const std::vector<std::pair<int, double>> moved = {{kTIIKnot1Shift, -0.035}, {kTIIKnot2Shift, 0.03},
+                                                     {kTIIKnot3Shift, -0.02},  {kTIIKnot4Shift, 0.04},
+                                                     {kTIISmooth, 0.6}};
+  const double worst =
+      CheckSimulatorGradient({"knots", Flight{}, 3.0, 0.02, 1.48, 1.5, 10.0, moved}, AllParams(), true);
+  const double worst100 = CheckSimulatorGradient(
+      {"knots 100", LevelFlight(Def().aircraft, 100, 0, 0), 3.0, 0.02, 1.48, 1.5, 0.0, moved}, AllParams(), true);
+  std::printf("[ gradient ] rocket knots moved, profile bowed: worst relative error over all parameters %.2e, %.2e\n", worst,
+              worst100);
+}
+
 // The phase IV parameters and t_sep do nothing before 1.5 s (separation at
 // 1.6 s), so the 0-1.5 s checks above only see 0 = 0 for them: check them
 // again over 1.7-4 s, in the descent.

@@ -60,6 +60,7 @@ RunFrame<T> MakeFrame(const ParamVector<T>& p, const Flight& flight) {
   f.chute_drag_area = p[kSp] * p[kCxp] * (T(1) + p[kEffChuteDrag]);
   f.chute_spread = p[kEffChuteSpread] / p[kChuteFill];
   f.chute_shape = FillShapeCoefficients(p[kChuteShape]);
+  f.thrust2_curvature = Thrust2Curvature(p);
   // Paper's h_p (from the launch centre of mass, y right, z down) to ours.
   const Vec3<T> c0(p[kCmX], T(0), p[kCmZ]);
   for (int k = 0; k < 2; ++k) {
@@ -126,7 +127,7 @@ std::vector<TimeEvent<T>> InitialTimeEvents(const ParamVector<T>& p, const std::
         {extra[i].t_start_s + extra[i].duration_s, TimeEventKind::kExtraOff, static_cast<int>(i)});
   }
   for (std::size_t k = 1; k + 1 < kThrust2Knots.size(); ++k)
-    events.push_back({p[kTIDuration] + kThrust2Knots[k] * p[kTIIDuration], TimeEventKind::kKnot});
+    events.push_back({p[kTIDuration] + Thrust2Knot(p, static_cast<int>(k)) * p[kTIIDuration], TimeEventKind::kKnot});
   for (TimeEvent<T>& e : events) e.done = ValuePart(e.t) <= 1e-12;
   return events;
 }

@@ -406,6 +406,58 @@ TEST(Simulator, LoadsSwitchedAtTheRailExitAreAppliedAtEveryStep) {
 namespace ejectid::model {
 namespace {
 
+// T_II's knot 2 moved to 0.18 of the burn: the profile reaches T_II_2 there
+// and runs straight from knot 1 to it, so at the table's 0.15 it is 10/13 of
+// the way; the other knots stay where they were.
+TEST(Simulator, AMovedRocketKnotMovesTheProfilesKink) {
+  const SeatDefinition def = BuiltinSeatDefinition("k36dm");
+  ParamVector<double> p = NominalParams(def, 0.0);
+  p[kTIIKnot2Shift] = 0.03;
+  const double t0 = p[kTIDuration], burn = p[kTIIDuration];
+  EXPECT_NEAR(Thrust2(p, t0 + 0.18 * burn), p[kTII2], 1e-9 * p[kTII2]);
+  EXPECT_NEAR(Thrust2(p, t0 + 0.15 * burn), p[kTII1] + (p[kTII2] - p[kTII1]) * (0.10 / 0.13), 1e-6 * p[kTII2]);
+  EXPECT_NEAR(Thrust2(p, t0 + 0.05 * burn), p[kTII1], 1e-9 * p[kTII1]);
+  EXPECT_NEAR(Thrust2(p, t0 + 0.35 * burn), p[kTII3], 1e-9 * p[kTII3]);
+}
+
+// T_II_smooth 1 (knot 2 moved too): the profile is the natural cubic
+// spline through the knots, so it passes through every value, its slope and
+// its curvature are continuous across the interior knots and its curvature
+// is 0 at both ends of the burn; at 0.5 it runs halfway between the spline
+// and the straight lines.
+TEST(Simulator, ASmoothRocketProfileIsTheNaturalSplineThroughItsKnots) {
+  const SeatDefinition def = BuiltinSeatDefinition("k36dm");
+  ParamVector<double> p = NominalParams(def, 0.0);
+  p[kTIIKnot2Shift] = 0.02;
+  p[kTIISmooth] = 1.0;
+  const double t0 = p[kTIDuration], burn = p[kTIIDuration];
+  auto f = [&](double u) { return Thrust2(p, t0 + u * burn); };
+  // Differences over h = 1e-4 of the burn: slopes off by the curvature
+  // times h, curvatures by its change over 2h (h over the spacing, < 1 %).
+  const double h = 1e-4, scale = p[kTII1];
+  double curvature = 0;
+  for (double m : Thrust2Curvature(p)) curvature = std::max(curvature, std::abs(m));
+  ASSERT_GT(curvature, 0.0);
+  for (int k = 0; k < 6; ++k) EXPECT_NEAR(f(Thrust2Knot(p, k)), p[kTII0 + k], 1e-9 * scale) << k;
+  for (int k = 1; k < 5; ++k) {
+    const double x = Thrust2Knot(p, k);
+    const double slope_l = (f(x) - f(x - h)) / h, slope_r = (f(x + h) - f(x)) / h;
+    const double curv_l = (f(x) - 2 * f(x - h) + f(x - 2 * h)) / (h * h);
+    const double curv_r = (f(x + 2 * h) - 2 * f(x + h) + f(x)) / (h * h);
+    EXPECT_NEAR(slope_l, slope_r, 2 * h * curvature) << k;
+    EXPECT_NEAR(curv_l, curv_r, 1e-2 * curvature) << k;
+  }
+  EXPECT_NEAR((f(2 * h) - 2 * f(h) + f(0)) / (h * h), 0.0, 1e-2 * curvature);
+  EXPECT_NEAR((f(1) - 2 * f(1 - h) + f(1 - 2 * h)) / (h * h), 0.0, 1e-2 * curvature);
+  const double u = 0.25;  // between knots 2 (0.17) and 3 (0.35)
+  const double spline = f(u);
+  p[kTIISmooth] = 0.0;
+  const double straight = f(u);
+  p[kTIISmooth] = 0.5;
+  EXPECT_NEAR(f(u), 0.5 * (spline + straight), 1e-9 * scale);
+  EXPECT_GT(std::abs(spline - straight), 1e-3 * scale);  // the spline bows away from the line there
+}
+
 // A catapult whose force rises S-shaped (catapult_rise_shape 1, 12 ms)
 // leaves the seat on the rails' stops until T_I g(t) = m g0 cos(phi_es),
 // the seat's weight along the rails at 0-0, with g = 1 - exp(-x) (1 + x +

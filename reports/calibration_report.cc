@@ -15,6 +15,7 @@
 #include "common/input_error.h"
 #include "common/progress.h"
 #include "common/units.h"
+#include "model/dynamics.h"
 #include "model/params.h"
 #include "reports/gnuplot.h"
 #include "reports/html.h"
@@ -612,10 +613,12 @@ std::optional<std::pair<double, double>> ValueOf(const run_folder::RunReport& r,
   return std::nullopt;
 }
 
-// The two stages' force as fitted: T_I constant over t_I, then T_II linear
-// through its knots (model::kThrust2Knots) over t_II, scaled by
-// 1 + eff_T2_scale when the fit has it. The band is each force value's own
-// 95 % interval (its sigma alone; the times held at their fitted values).
+// The two stages' force as fitted: T_I constant over t_I, then T_II through
+// its knots over t_II as the model runs it (model::Thrust2: each interior
+// knot moved by T_II_knot_k_shift, bowed by T_II_smooth, scaled by
+// 1 + eff_T2_scale, where the report has them). The band is each knot
+// value's own 95 % interval (its sigma alone; the times held at their
+// fitted values).
 std::string ThrustPlot(const run_folder::RunFolder& run) {
   const run_folder::RunReport& r = run.report;
   const auto t1 = ValueOf(r, "T_I_N"), d1 = ValueOf(r, "t_I_s"), d2 = ValueOf(r, "t_II_s");
@@ -624,22 +627,40 @@ std::string ThrustPlot(const run_folder::RunFolder& run) {
     if (const auto v = ValueOf(r, fmt::format("T_II_{}_N", k))) knots.push_back(*v);
   if (!t1 || !d1 || !d2 || knots.size() != model::kThrust2Knots.size())
     return Na("Thrust curves (T_I_N, t_I_s, T_II_k_N and t_II_s in report.json)");
-  const double scale = 1 + ValueOf(r, "eff_T2_scale").value_or(std::make_pair(0.0, 0.0)).first;
-  std::string d = fmt::format("0 {0:.9g} {1:.9g} {2:.9g}\n{3:.9g} {0:.9g} {1:.9g} {2:.9g}\n\n", t1->first,
-                              t1->first - 1.96 * t1->second, t1->first + 1.96 * t1->second, d1->first);
+  auto value_or_0 = [&](const std::string& name) {
+    return ValueOf(r, name).value_or(std::make_pair(0.0, 0.0)).first;
+  };
+  model::ParamVector<double> p{};
+  p[model::kTIDuration] = d1->first;
+  p[model::kTIIDuration] = d2->first;
+  for (size_t k = 0; k < knots.size(); ++k) p[model::kTII0 + k] = knots[k].first;
+  for (int g = model::kTIIKnot1Shift; g <= model::kTIIKnot4Shift; ++g)
+    p[g] = value_or_0(std::string(model::ParamInfos()[g].name));
+  p[model::kTIISmooth] = value_or_0("T_II_smooth");
+  p[model::kEffThrust2Scale] = value_or_0("eff_T2_scale");
+  const double scale = 1 + p[model::kEffThrust2Scale];
+  // Block 0: the band at T_I and at T_II's knots; block 1: the force.
+  std::string band = fmt::format("0 {0:.9g} {1:.9g}\n{2:.9g} {0:.9g} {1:.9g}\n\n", t1->first - 1.96 * t1->second,
+                                 t1->first + 1.96 * t1->second, d1->first);
   for (size_t k = 0; k < knots.size(); ++k) {
     const auto& [v, s] = knots[k];
-    d += fmt::format("{:.9g} {:.9g} {:.9g} {:.9g}\n", d1->first + model::kThrust2Knots[k] * d2->first,
-                     v * scale, (v - 1.96 * s) * scale, (v + 1.96 * s) * scale);
+    band += fmt::format("{:.9g} {:.9g} {:.9g}\n", d1->first + model::Thrust2Knot(p, static_cast<int>(k)) * d2->first,
+                        (v - 1.96 * s) * scale, (v + 1.96 * s) * scale);
+  }
+  std::string force = fmt::format("0 {0:.9g}\n{1:.9g} {0:.9g}\n\n", t1->first, d1->first);
+  const int n = 200;
+  for (int i = 0; i <= n; ++i) {
+    const double t = d1->first + d2->first * i / n;
+    force += fmt::format("{:.9g} {:.9g}\n", t, model::Thrust2(p, t));
   }
   const std::string gp =
       "set xlabel 't (s), from catapult ignition'\nset ylabel 'force (N)'\nset grid lc rgb '#e0e0e0'\n"
       "set key outside top horizontal center box lc rgb '#c0c0c0'\n"
-      "plot 'thrust.dat' using 1:3:4 with filledcurves fc rgb '#9ecae1' fs solid 0.5 noborder "
-      "title '95 % of each value', 'thrust.dat' using 1:2 with linespoints lw 2 pt 7 ps 0.7 "
+      "plot 'thrust_band.dat' using 1:2:3 with filledcurves fc rgb '#9ecae1' fs solid 0.5 noborder "
+      "title '95 % of each value', 'thrust.dat' using 1:2 with lines lw 2 "
       "lc rgb '#08519c' title 'T_I then T_II, as fitted'\n";
   return PlotFigure("thrust", "The catapult's force T_I and the rocket's T_II through its knots, as fitted.",
-                    gp, {{"thrust.dat", d}}, {1100, 420});
+                    gp, {{"thrust.dat", force}, {"thrust_band.dat", band}}, {1100, 420});
 }
 
 std::string ParametersSection(const run_folder::RunFolder& run) {
@@ -733,7 +754,22 @@ std::string AssumptionsSection(const run_folder::RunFolder& run) {
   h += "<tr><td class=\"text\">Noise scale found (× the record's σ)</td>" +
        (r.noise_scale.empty() ? std::string("<td colspan=\"3\">not available</td>")
                               : ChannelCells(r.noise_scale)) +
-       "<td></td></tr>\n</table>\n";
+       "<td></td></tr>\n";
+  if (const auto& along = r.noise_profile) {
+    h += "<tr><td class=\"text\">Along the film (× the scale, where the record's σ do not follow its noise; "
+         "report.json: fit.noise_profile)</td>";
+    for (const char* c : {"x_m", "z_m", "theta_deg"}) {
+      auto it = along->factor.find(c);
+      if (it == along->factor.end() || it->second.empty()) {
+        h += "<td>1</td>";
+        continue;
+      }
+      const auto [lo, hi] = std::minmax_element(it->second.begin(), it->second.end());
+      h += fmt::format("<td>{}–{}</td>", Num(*lo, 2), Num(*hi, 2));
+    }
+    h += "<td></td></tr>\n";
+  }
+  h += "</table>\n";
   std::vector<std::string> bound;
   for (const auto& p : r.parameters)
     if (p.at_bound && *p.at_bound != run_folder::Bound::kNone)

@@ -73,6 +73,11 @@ json FitJson(const RunReport& r) {
     for (const auto& [channel, lags] : r.noise_correlation) corr[channel] = lags;
     fit["noise_correlation"] = corr;
   }
+  if (const auto& np = r.noise_profile) {
+    json along = {{"t_s", np->t_s}};
+    for (const auto& [channel, factor] : np->factor) along[channel] = factor;
+    fit["noise_profile"] = along;
+  }
   if (const auto& s = r.systematic_error)
     fit["systematic_error"] = {
         {"x_m", s->x_m}, {"z_m", s->z_m}, {"theta_deg", s->theta_deg}, {"tau_s", s->tau_s}};
@@ -383,6 +388,33 @@ void ReadFitSection(const JsonReader& r, const json& fit, RunReport& out) {
         lags.push_back(v);
       }
     }
+  }
+  if (const json* np = r.Optional(fit, "noise_profile")) {
+    const std::string p = "fit.noise_profile";
+    if (!np->is_object()) r.Fail(p, "expected an object");
+    RunReport::NoiseProfile along;
+    auto numbers = [&](const json& a, const std::string& q) {
+      if (!a.is_array()) r.Fail(q, "expected an array of numbers");
+      std::vector<double> out;
+      for (std::size_t i = 0; i < a.size(); ++i) out.push_back(r.Number(a[i], JsonReader::Index(q, i)));
+      return out;
+    };
+    if (!np->contains("t_s")) r.Fail(p + ".t_s", "missing");
+    along.t_s = numbers(np->at("t_s"), p + ".t_s");
+    for (std::size_t i = 1; i < along.t_s.size(); ++i)
+      if (!(along.t_s[i] > along.t_s[i - 1]))
+        r.Fail(JsonReader::Index(p + ".t_s", i), "times must increase");
+    for (auto it = np->begin(); it != np->end(); ++it) {
+      if (it.key() == "t_s") continue;
+      const std::string q = p + "." + it.key();
+      std::vector<double> f = numbers(it.value(), q);
+      if (f.size() != along.t_s.size())
+        r.Fail(q, fmt::format("{} factors for {} times", f.size(), along.t_s.size()));
+      for (std::size_t i = 0; i < f.size(); ++i)
+        if (!(f[i] > 0)) r.Fail(JsonReader::Index(q, i), fmt::format("factor {} is not positive", f[i]));
+      along.factor[it.key()] = std::move(f);
+    }
+    out.noise_profile = std::move(along);
   }
   if (const json* s = r.Optional(fit, "systematic_error")) {
     const std::string p = "fit.systematic_error";

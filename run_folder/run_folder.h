@@ -183,6 +183,14 @@ struct RunReport {
   // ... below the 10 ms its scale is measured at (the first film's; absent
   // when the fit kept the stated noise or that lag is one sample).
   std::map<std::string, std::vector<double>> noise_correlation;
+  // Where the record's stated sigmas do not follow its noise along the film:
+  // per channel, a factor on them (beside noise_scale) at each time, linear
+  // between (the first film's; absent when the film-wide scale held).
+  struct NoiseProfile {
+    std::vector<double> t_s;
+    std::map<std::string, std::vector<double>> factor;
+  };
+  std::optional<NoiseProfile> noise_profile;
   std::optional<SystematicError> systematic_error;
   std::optional<int> multistart_starts, multistart_agreed;
   std::vector<ParameterEstimate> parameters;

@@ -53,6 +53,7 @@ TEST_F(RunFolderTest, EveryFieldOfAJointRunSurvivesTheRoundTrip) {
   RunReport r = ParseRunReport(Read(dir_ / "report.json"), "report.json");
   r.noise_scale = {{"x_m", 1.2}, {"z_m", 0.9}, {"theta_deg", std::nan("")}};
   r.noise_correlation = {{"x_m", {0.5, 0.25, 0.1, 0.0}}, {"z_m", {}}, {"theta_deg", {0.3}}};
+  r.noise_profile = RunReport::NoiseProfile{{0.1, 0.3, 0.5}, {{"z_m", {1.4, 1.0, 0.3}}}};
   r.systematic_error = SystematicError{0.0005, 0.0005, 0.02, 0.1};
   r.iterations = 17;
   r.priors = std::vector<PriorCheck>{{"T_I_N", 27000, 500, "N", 27400, 300, 1.1}};
@@ -83,6 +84,10 @@ TEST_F(RunFolderTest, EveryFieldOfAJointRunSurvivesTheRoundTrip) {
   EXPECT_TRUE(std::isnan(back.noise_scale.at("theta_deg")));  // null, read as not computed
   EXPECT_EQ(back.noise_correlation.at("x_m"), (std::vector<double>{0.5, 0.25, 0.1, 0.0}));
   EXPECT_TRUE(back.noise_correlation.at("z_m").empty());
+  ASSERT_TRUE(back.noise_profile.has_value());
+  EXPECT_EQ(back.noise_profile->t_s, (std::vector<double>{0.1, 0.3, 0.5}));
+  EXPECT_EQ(back.noise_profile->factor.at("z_m"), (std::vector<double>{1.4, 1.0, 0.3}));
+  EXPECT_EQ(back.noise_profile->factor.count("x_m"), 0u);
   ASSERT_EQ(back.films.size(), 1u);
   EXPECT_EQ(back.films[0].observation->targets.size(), 2u);
   EXPECT_EQ(back.parameters[0].film_case, "second");
@@ -204,17 +209,21 @@ TEST(RunReportParse, BadFieldsOfWhatACandidateCouldShowAreNamed) {
   EXPECT_EQ(error_of("null"), "no error");  // not said
 }
 
+// The error ParseRunReport gives for a report whose fit has `key` set to
+// `value` (JSON text); "no error" when it reads.
+std::string FitKeyError(const std::string& key, const std::string& value) {
+  try {
+    ParseRunReport(R"({"format": "ejectid-report/1", "case": "c", "fit": {"parameters": [], ")" + key +
+                       "\": " + value + "}}",
+                   "r.json");
+  } catch (const InputError& e) {
+    return std::string(e.what());
+  }
+  return std::string("no error");
+}
+
 TEST(RunReportParse, BadNoiseCorrelationsAreNamed) {
-  auto error_of = [&](const std::string& corr) {
-    try {
-      ParseRunReport(R"({"format": "ejectid-report/1", "case": "c", "fit": {"parameters": [],
-                      "noise_correlation": )" + corr + "}}",
-                     "r.json");
-    } catch (const InputError& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
+  auto error_of = [](const std::string& corr) { return FitKeyError("noise_correlation", corr); };
   EXPECT_NE(error_of("[0.5]").find("r.json: fit.noise_correlation: expected an object"), std::string::npos);
   EXPECT_NE(error_of(R"({"x_m": 0.5})").find("fit.noise_correlation.x_m: expected an array"), std::string::npos);
   EXPECT_NE(error_of(R"({"x_m": [0.5, "a"]})").find("fit.noise_correlation.x_m[1]: expected a number"),
@@ -222,6 +231,22 @@ TEST(RunReportParse, BadNoiseCorrelationsAreNamed) {
   EXPECT_NE(error_of(R"({"x_m": [1.5]})").find("fit.noise_correlation.x_m[0]: correlation 1.5 outside [0, 1]"),
             std::string::npos);
   EXPECT_EQ(error_of(R"({"x_m": [0.5, 0.2], "z_m": []})"), "no error");
+  EXPECT_EQ(error_of("null"), "no error");  // not said
+}
+
+TEST(RunReportParse, BadNoiseProfilesAreNamed) {
+  auto error_of = [](const std::string& along) { return FitKeyError("noise_profile", along); };
+  EXPECT_NE(error_of("[1]").find("r.json: fit.noise_profile: expected an object"), std::string::npos);
+  EXPECT_NE(error_of(R"({"x_m": [1]})").find("fit.noise_profile.t_s: missing"), std::string::npos);
+  EXPECT_NE(error_of(R"({"t_s": [0.1, 0.1], "x_m": [1, 1]})").find("fit.noise_profile.t_s[1]: times must increase"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"t_s": [0.1, 0.3], "x_m": [1]})").find("fit.noise_profile.x_m: 1 factors for 2 times"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"t_s": [0.1, 0.3], "z_m": [1, 0]})").find("fit.noise_profile.z_m[1]: factor 0 is not"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"t_s": [0.1, "a"]})").find("fit.noise_profile.t_s[1]: expected a number"),
+            std::string::npos);
+  EXPECT_EQ(error_of(R"({"t_s": [0.1, 0.3], "x_m": [1.5, 0.5]})"), "no error");
   EXPECT_EQ(error_of("null"), "no error");  // not said
 }
 

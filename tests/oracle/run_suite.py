@@ -13,6 +13,7 @@ Writes SUITE/scores.json and SUITE/scores.md and prints the table.
 import argparse
 import concurrent.futures as cf
 import csv
+import math
 import json
 import os
 import shlex
@@ -62,10 +63,11 @@ def magnitude_ok(row):
 
 
 # How far the record's seat turned out of the plane of the film by 1.5 s: the
-# largest |roll| or |yaw| (deg) of truth/traj.csv (make_suite.py writes it);
-# None for a record without it. Those are Euler angles, singular where the
-# seat pitches through -90 deg: a size to read loosely, but a seat that did
-# not turn has exactly 0, so the split at TURNED_DEG holds.
+# largest angle (deg) between its lateral axis y_es and the world's y, from
+# the attitude quaternion of truth/traj.csv (make_suite.py writes it); from
+# the largest |roll| or |yaw| where a trajectory has no quaternion (Euler
+# angles, singular where the seat pitches through -90 deg); None for a
+# record without either.
 def out_of_plane_deg(rdir):
     p = os.path.join(rdir, "truth", "traj.csv")
     if not os.path.exists(p):
@@ -77,7 +79,12 @@ def out_of_plane_deg(rdir):
         for row in csv.DictReader(f):
             if float(row["t_s"]) > 1.5:
                 break
-            worst = max(worst, abs(float(row["roll_deg"])), abs(float(row["yaw_deg"])))
+            if "qw" in row:
+                qx, qz = float(row["qx"]), float(row["qz"])
+                cos_y = max(-1.0, min(1.0, 1.0 - 2.0 * (qx * qx + qz * qz)))  # R_WS[1][1]
+                worst = max(worst, math.degrees(math.acos(cos_y)))
+            else:
+                worst = max(worst, abs(float(row["roll_deg"])), abs(float(row["yaw_deg"])))
     return worst
 
 
