@@ -578,30 +578,41 @@ Evaluation EvaluateFilms(const std::vector<FilmPtr>& films, const Values& values
   return e;
 }
 
-// Half the mean square of a series' differences `lag` samples apart, from
-// their median absolute value (1.4826 MAD, squared, halved): the variogram
-// at that lag, robust to outliers; NaN when the series is too short.
+// The mean square of differences from their median absolute value
+// (1.4826 MAD, squared): robust to outliers. Reorders `d`.
+double RobustMeanSquare(std::vector<double>& d) {
+  std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+  const double s = 1.4826 * d[d.size() / 2];
+  return s * s;
+}
+
+// Half the mean square of a series' differences `lag` samples apart: the
+// variogram at that lag, robust to outliers; NaN when the series is too short.
 double RobustVariogram(const std::vector<double>& v, int lag) {
   if (v.size() < 8 + static_cast<std::size_t>(lag)) return std::numeric_limits<double>::quiet_NaN();
   std::vector<double> d;
   for (std::size_t i = lag; i < v.size(); ++i) d.push_back(std::abs(v[i] - v[i - lag]));
-  std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
-  const double s = 1.4826 * d[d.size() / 2];
-  return 0.5 * s * s;
+  return 0.5 * RobustMeanSquare(d);
 }
 
-// A series' second differences `lag` samples apart over [a, b), their mean
-// square from their median absolute value (1.4826 MAD, squared), over 6: the
-// variance of white noise; a trend linear over two lags leaves no trace.
-// NaN when the range is too short.
+// A series' second differences `lag` samples apart over [a, b), their
+// robust mean square over 6: the variance of white noise; a trend linear
+// over two lags leaves no trace. NaN when the range is too short.
 double RobustCurvatureVariance(const std::vector<double>& v, std::size_t a, std::size_t b, int lag) {
   const std::size_t l = static_cast<std::size_t>(lag);
   if (b < a + 8 + 2 * l) return std::numeric_limits<double>::quiet_NaN();
   std::vector<double> d;
   for (std::size_t i = a + 2 * l; i < b; ++i) d.push_back(std::abs(v[i] - 2 * v[i - l] + v[i - 2 * l]));
-  std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
-  const double s = 1.4826 * d[d.size() / 2];
-  return s * s / 6.0;
+  return RobustMeanSquare(d) / 6.0;
+}
+
+// f, given at increasing times t, at `x`: linear between, constant beyond.
+double PiecewiseLinear(const std::vector<double>& t, const std::vector<double>& f, double x) {
+  if (x <= t.front()) return f.front();
+  if (x >= t.back()) return f.back();
+  const std::size_t k = std::upper_bound(t.begin(), t.end(), x) - t.begin();
+  const double w = (x - t[k - 1]) / (t[k] - t[k - 1]);
+  return (1 - w) * f[k - 1] + w * f[k];
 }
 
 // kNoiseLag_s in samples at the film's median step between used samples, at least 1.
@@ -627,13 +638,7 @@ NoiseEstimate EstimateNoise(const std::vector<double>& v, int lag) {
 }
 
 double NoiseProfile::At(int channel, double t) const {
-  const std::vector<double>& f = factor[channel];
-  if (f.empty()) return 1.0;
-  if (t <= t_s.front()) return f.front();
-  if (t >= t_s.back()) return f.back();
-  const std::size_t k = std::upper_bound(t_s.begin(), t_s.end(), t) - t_s.begin();
-  const double w = (t - t_s[k - 1]) / (t_s[k] - t_s[k - 1]);
-  return (1 - w) * f[k - 1] + w * f[k];
+  return factor[channel].empty() ? 1.0 : PiecewiseLinear(t_s, factor[channel], t);
 }
 
 namespace {
@@ -777,10 +782,9 @@ bool ReestimateNoise(const Films& films, const Values& v, const FitOptions& opti
     const int a = e.film_rows[f], b = e.film_rows[f + 1];
     const int lag = NoiseLag(film);
     std::array<NoiseShape, 3> shapes;
-    std::array<std::vector<double>, 3> residuals;
+    std::array<NoiseEstimate, 3> noise;
     for (int c = 0; c < 3; ++c) {
-      std::vector<double>& rc = residuals[c];
-      std::vector<double> tc;
+      std::vector<double> rc, tc;
       for (int i = a + c; i < b; i += 3)
         if (!HeldOut(film, options, (i - a) / 3)) {
           rc.push_back(e.r(i));
@@ -788,15 +792,15 @@ bool ReestimateNoise(const Films& films, const Values& v, const FitOptions& opti
         }
       // Along the film first: where the stated sigmas do not follow the
       // noise, the film-wide scale is measured on the residuals evened out.
-      shapes[c] = EstimateNoiseShape(tc, rc, lag, EstimateNoise(rc, lag).correlation);
+      noise[c] = EstimateNoise(rc, lag);
+      shapes[c] = EstimateNoiseShape(tc, rc, lag, noise[c].correlation);
       if (shapes[c].varies) {
         const auto [lo, hi] = std::minmax_element(shapes[c].factor.begin(), shapes[c].factor.end());
         LOG(INFO) << "film " << film.case_id << ", channel " << c << ": the stated sigmas do not follow the noise "
                   << "along the film (blocks " << *lo << "-" << *hi << " of its level, chi-square "
                   << shapes[c].statistic << " against " << shapes[c].critical << "): taken per block";
-        NoiseProfile block{shapes[c].t_s, {}};
-        block.factor[0] = shapes[c].factor;
-        for (std::size_t i = 0; i < rc.size(); ++i) rc[i] /= block.At(0, tc[i]);
+        for (std::size_t i = 0; i < rc.size(); ++i) rc[i] /= PiecewiseLinear(shapes[c].t_s, shapes[c].factor, tc[i]);
+        noise[c] = EstimateNoise(rc, lag);
       }
     }
     if (shapes[0].varies || shapes[1].varies || shapes[2].varies) {
@@ -815,8 +819,7 @@ bool ReestimateNoise(const Films& films, const Values& v, const FitOptions& opti
       changed = true;
     }
     for (int c = 0; c < 3; ++c) {
-      const std::vector<double>& rc = residuals[c];
-      const NoiseEstimate n = EstimateNoise(rc, lag);
+      const NoiseEstimate& n = noise[c];
       film.noise_correlation[c] = n.correlation;
       if (n.scale > 0 && std::isfinite(n.scale) && std::abs(n.scale - 1.0) > 0.05) {
         film.noise_scale[c] *= n.scale;

@@ -397,6 +397,14 @@ MassProperties<T> MassAt(const ParamVector<T>& p, const Mode& mode, const T& t) 
   return MassModel<T>(p).At(mode, t);
 }
 
+// T_II's profile for a run: its knots' times (Thrust2Knot, as fractions of
+// the burn) and the natural cubic spline's second derivatives at them (0 at
+// both ends) times T_II_smooth, the share of the spline's bow it takes.
+template <typename T>
+struct Thrust2Profile {
+  std::array<T, kThrust2Knots.size()> knot, curvature;
+};
+
 // Fixed quantities of a run: frames, flight-derived vectors and the mass
 // model, in T.
 template <typename T>
@@ -417,18 +425,16 @@ struct RunFrame {
   T chute_spread;                    // the fill's onset spread in units of the fill path
   std::array<T, 4> chute_shape;      // FillShapeCoefficients(chute_shape)
   std::array<Vec3<T>, 2> chute_C_S;  // the two chutes' points from C, seat axes (left, right)
-  std::array<T, 6> thrust2_curvature;  // Thrust2Curvature(p)
+  Thrust2Profile<T> thrust2;          // MakeThrust2Profile(p)
 };
 
-// The natural cubic spline through T_II's knots (Thrust2Knot, the burn's
-// fraction; T_II_k_N): its second derivatives at the knots (0 at both ends),
-// times T_II_smooth, the share of the spline's bow the profile takes.
 template <typename T>
-std::array<T, 6> Thrust2Curvature(const ParamVector<T>& p) {
+Thrust2Profile<T> MakeThrust2Profile(const ParamVector<T>& p) {
   constexpr int n = static_cast<int>(kThrust2Knots.size());
-  std::array<T, n> m;
-  m.fill(T(0));
-  std::array<T, n> x, h;
+  Thrust2Profile<T> f;
+  f.curvature.fill(T(0));
+  std::array<T, n>& x = f.knot;
+  std::array<T, n> h;
   for (int k = 0; k < n; ++k) x[k] = Thrust2Knot(p, k);
   for (int k = 0; k + 1 < n; ++k) h[k] = x[k + 1] - x[k];
   // Interior rows k = 1 ... n - 2: h[k-1] m[k-1] + 2 (h[k-1] + h[k]) m[k] +
@@ -440,32 +446,32 @@ std::array<T, 6> Thrust2Curvature(const ParamVector<T>& p) {
     c[k] = h[k] / diag;
     d[k] = (rhs - (k > 1 ? h[k - 1] * d[k - 1] : T(0))) / diag;
   }
+  std::array<T, n>& m = f.curvature;
   for (int k = n - 2; k >= 1; --k) m[k] = d[k] - (k + 2 < n ? c[k] * m[k + 1] : T(0));
   for (T& v : m) v *= p[kTIISmooth];
-  return m;
+  return f;
 }
 
-// Second-stage force magnitude: straight through the knots (Thrust2Knot),
-// bowed towards their natural cubic spline by `curvature` (Thrust2Curvature;
-// zeros: the straight lines).
+// Second-stage force magnitude: straight through the knots, bowed towards
+// their natural cubic spline (`profile`, MakeThrust2Profile: once a run).
 template <typename T>
-T Thrust2(const ParamVector<T>& p, const T& t, const std::array<T, 6>& curvature) {
+T Thrust2(const ParamVector<T>& p, const T& t, const Thrust2Profile<T>& profile) {
   const T tau = Clamp01((t - p[kTIDuration]) / p[kTIIDuration]);
   const double u = ValuePart(tau);
   int k = 0;
-  while (k + 2 < static_cast<int>(kThrust2Knots.size()) && u > ValuePart(Thrust2Knot(p, k + 1))) ++k;
+  while (k + 2 < static_cast<int>(kThrust2Knots.size()) && u > ValuePart(profile.knot[k + 1])) ++k;
   const T a = p[kTII0 + k], b = p[kTII0 + k + 1];
-  const T k0 = Thrust2Knot(p, k), k1 = Thrust2Knot(p, k + 1);
-  const T h = k1 - k0;
-  const T w = (tau - k0) / h;
+  const T h = profile.knot[k + 1] - profile.knot[k];
+  const T w = (tau - profile.knot[k]) / h;
   const T v = 1.0 - w;
   // The spline's bow over the straight line: ((v^3 - v) m_k + (w^3 - w) m_k+1) h^2 / 6.
-  const T bow = ((v * v * v - v) * curvature[k] + (w * w * w - w) * curvature[k + 1]) * h * h / 6.0;
+  const T bow =
+      ((v * v * v - v) * profile.curvature[k] + (w * w * w - w) * profile.curvature[k + 1]) * h * h / 6.0;
   return (a + (b - a) * w + bow) * (T(1) + p[kEffThrust2Scale]);
 }
 template <typename T>
 T Thrust2(const ParamVector<T>& p, const T& t) {
-  return Thrust2(p, t, Thrust2Curvature(p));
+  return Thrust2(p, t, MakeThrust2Profile(p));
 }
 
 // What acts on the body but gravity and the constraints, in seat axes: the
@@ -615,7 +621,7 @@ Loads<T> SeatLoads(const SeatDefinition& def, const ParamVector<T>& p, const Run
   // Rocket (T_II), eq. 34: at phi_II to the seat back, through G unless the
   // effect moves its line of action forward.
   if (mode.stage2) {
-    loads.AddForce(Thrust2(p, t, frame.thrust2_curvature) * frame.thrust2_dir_S,
+    loads.AddForce(Thrust2(p, t, frame.thrust2) * frame.thrust2_dir_S,
                    Vec3<T>(p[kEffThrust2Offset], T(0), T(0)));
   }
 

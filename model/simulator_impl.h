@@ -60,7 +60,7 @@ RunFrame<T> MakeFrame(const ParamVector<T>& p, const Flight& flight) {
   f.chute_drag_area = p[kSp] * p[kCxp] * (T(1) + p[kEffChuteDrag]);
   f.chute_spread = p[kEffChuteSpread] / p[kChuteFill];
   f.chute_shape = FillShapeCoefficients(p[kChuteShape]);
-  f.thrust2_curvature = Thrust2Curvature(p);
+  f.thrust2 = MakeThrust2Profile(p);
   // Paper's h_p (from the launch centre of mass, y right, z down) to ours.
   const Vec3<T> c0(p[kCmX], T(0), p[kCmZ]);
   for (int k = 0; k < 2; ++k) {

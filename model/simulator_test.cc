@@ -436,7 +436,7 @@ TEST(Simulator, ASmoothRocketProfileIsTheNaturalSplineThroughItsKnots) {
   // times h, curvatures by its change over 2h (h over the spacing, < 1 %).
   const double h = 1e-4, scale = p[kTII1];
   double curvature = 0;
-  for (double m : Thrust2Curvature(p)) curvature = std::max(curvature, std::abs(m));
+  for (double m : MakeThrust2Profile(p).curvature) curvature = std::max(curvature, std::abs(m));
   ASSERT_GT(curvature, 0.0);
   for (int k = 0; k < 6; ++k) EXPECT_NEAR(f(Thrust2Knot(p, k)), p[kTII0 + k], 1e-9 * scale) << k;
   for (int k = 1; k < 5; ++k) {
