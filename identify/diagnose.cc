@@ -7,6 +7,7 @@
 #include <exception>
 #include <functional>
 #include <limits>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -46,6 +47,24 @@ double InflationAlong(const Eigen::VectorXd& v, const Eigen::VectorXd& res, int 
   if (!(all > 0)) return 1.0;
   return (ColouredVarianceFactor(v.head(n_data), res.head(n_data)) * data + (all - data)) / all;
 }
+
+}  // namespace
+
+double ScoreGiven(const Eigen::MatrixXd& S, const Eigen::VectorXd& res, const Eigen::MatrixXd& given) {
+  Eigen::MatrixXd St = S;
+  Eigen::VectorXd r = res;
+  if (given.cols() > 0) {
+    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(given);
+    St -= given * qr.solve(S);
+    r -= given * qr.solve(res);
+  }
+  const Eigen::MatrixXd F = St.transpose() * St;
+  if (!(F.norm() > 1e-12 * S.squaredNorm())) return 0;
+  const Eigen::VectorXd g = St.transpose() * r;
+  return g.dot(F.ldlt().solve(g));
+}
+
+namespace {
 
 // Half the sum of squared weighted residuals over the samples fitted
 // (holdout_only false) or over the held-out ones (true).
@@ -1011,6 +1030,11 @@ class Diagnoser {
     int refitted = 0;               // first-order candidates refitted
     int refitted_second_order = 0;  // and those seen at second order only
     double top_score = 0;           // the score of the round's first refit
+    // Each scored candidate's projected weighted sensitivities (ScoreTest's
+    // St) and the residuals they were scored on: what PlanRefits conditions
+    // the later candidates on.
+    std::map<std::string, Eigen::MatrixXd> signature;
+    Eigen::VectorXd scored_res;
     std::optional<double> ho_base;  // held-out cost without the round's candidates (fitted once, when needed)
     CandidateScore* best_cs = nullptr;  // the effect kept so far
     AddedEffect best_added;
@@ -1102,16 +1126,51 @@ class Diagnoser {
     return EndRound(&r);
   }
 
-  // The candidates the gates let through, best score first; the first and
-  // those whose score rivals it (rival_score) get the further starts.
+  // The candidates the gates let through, best first: the best score, then
+  // each time the candidate whose score is the highest given those already
+  // planned (its signature and the residuals with theirs taken out), so
+  // that three candidates imitating one another (a mass, a time scale, a
+  // vertical wind on one broad misfit) do not take every refit from one
+  // with a signature of another shape (RefitsTryExplanationsOfDifferentShapes).
+  // The first and those whose own score rivals it (rival_score) get the
+  // further starts.
   std::vector<Planned> PlanRefits(Round* r) const {
     std::vector<Planned> plan;
-    for (CandidateScore& cs : r->scores) {
-      if (cs.decision != Decision::kCandidate || !Gate(r, cs)) continue;
+    std::vector<CandidateScore*> left;
+    for (CandidateScore& cs : r->scores)
+      if (cs.decision == Decision::kCandidate) left.push_back(&cs);
+    Eigen::MatrixXd chosen(r->scored_res.size(), 0);  // the planned candidates' signatures
+    while (!left.empty()) {
+      std::size_t best = 0;
+      double best_score = -1;
+      for (std::size_t k = 0; k < left.size(); ++k) {
+        const double s = chosen.cols() == 0 ? left[k]->score : ScoreGiven(*r, *left[k], chosen);
+        if (s > best_score) best = k, best_score = s;
+      }
+      CandidateScore& cs = *left[best];
+      left.erase(left.begin() + static_cast<std::ptrdiff_t>(best));
+      if (!Gate(r, cs)) {
+        if (!plan.empty() && cs.reason.rfind("ranked below", 0) == 0)
+          cs.reason += fmt::format(" (given theirs, its score {:.1f})", best_score);
+        continue;
+      }
       if (plan.empty()) r->top_score = cs.score;
       plan.push_back({&cs, plan.empty() || cs.score >= o_.rival_score * r->top_score || cs.second_order});
+      const auto it = r->signature.find(cs.id);
+      if (it == r->signature.end()) continue;
+      Eigen::MatrixXd grown(chosen.rows(), chosen.cols() + it->second.cols());
+      grown << chosen, it->second;
+      chosen = std::move(grown);
     }
     return plan;
+  }
+
+  // A candidate's score beside the signatures `chosen` (ScoreGiven), the
+  // samples' part of its variance inflated as its own score's was.
+  static double ScoreGiven(const Round& r, const CandidateScore& cs, const Eigen::MatrixXd& chosen) {
+    const auto it = r.signature.find(cs.id);
+    if (it == r.signature.end() || !(cs.white_score > 0)) return cs.score;
+    return identify::ScoreGiven(it->second, r.scored_res, chosen) * (cs.score / cs.white_score);
   }
 
   // The round's refits, which depend on the fit the round starts from
@@ -1163,6 +1222,7 @@ class Diagnoser {
       for (int g : EffectDirs(spec, n_loads_))
         if (!Contains(all_dirs, g) && !Contains(current_.free, g)) all_dirs.push_back(g);
     const Evaluation sens = Evaluate(film_, current_.values, all_dirs);
+    r->scored_res = res;
     // The largest free column, each in its parameter's scale: what a
     // first-order signature is measured against.
     double J_scale = 0;
@@ -1195,6 +1255,7 @@ class Diagnoser {
       cs.second_order = SecondOrderOnly(S, dirs, J_scale);
       if (cs.second_order) S = SensitivitiesAway(dirs, r->w, static_cast<int>(J.rows()), n_data);
       const Eigen::MatrixXd St = ScoreTest(J, qr, S, res, n_data, &cs);
+      if (cs.decision == Decision::kCandidate) r->signature[cs.id] = St;
       if (r->index == 0 && cs.decision != Decision::kIndistinguishable && !cs.second_order)
         SmallestNamed(St.col(0), res, n_data, &cs);
       r->scores.push_back(cs);

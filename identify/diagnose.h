@@ -226,6 +226,12 @@ std::string VerdictSmallestNamed(const Diagnosis& d, int n_loads, double power);
 std::string SizeWords(const std::string& name, const std::string& unit, double size);
 // The two-sided normal quantile z with P(|Z| > z) = p.
 double TwoSidedZ(double p);
+// The score statistic r' S (S'S)^-1 S' r of a candidate's signature columns
+// `S` on residuals `res` (both already orthogonal to the free parameters'
+// signature, as ScoreTest makes them), with the columns `given` taken out of
+// both: what the candidate adds beside candidates already planned (the
+// score of the two together is the given's plus this). 0 when `given` spans S.
+double ScoreGiven(const Eigen::MatrixXd& S, const Eigen::VectorXd& res, const Eigen::MatrixXd& given);
 
 // Refit starts for an effect's parameters `dirs` (global indices) from the
 // values `at`: `at` itself, then each parameter alone moved by

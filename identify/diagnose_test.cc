@@ -185,6 +185,36 @@ TEST(Verdict, AnAdequateVerdictGivesTheSmallestSizeEachEffectIsNamedAt) {
 
 // The measure the confounded-candidate rule compares: length times the
 // standardised mean square beyond 1; windows at the noise count nothing.
+// The refits of a round go to the best score, then each time to the best
+// score beside the candidates already planned: a near copy of a planned
+// signature adds almost nothing, one of another shape keeps its own.
+TEST(ScoreGiven, ACandidateScoresWhatItAddsToThoseBeforeIt) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n01;
+  const int n = 400;
+  Eigen::VectorXd a(n), b(n), e(n), wobble(n);
+  for (int i = 0; i < n; ++i) a(i) = n01(rng), b(i) = n01(rng), e(i) = n01(rng), wobble(i) = n01(rng);
+  const Eigen::VectorXd near_a = a + 0.05 * wobble;
+  const Eigen::VectorXd res = 0.6 * a + 0.4 * b + e;
+  const Eigen::MatrixXd none(n, 0);
+  const double alone_a = ScoreGiven(a, res, none);
+  EXPECT_NEAR(alone_a, std::pow(a.dot(res), 2) / a.squaredNorm(), 1e-9 * alone_a);
+  // Beside a, its near copy scores a small part of its own score; b, of
+  // another shape, keeps most of its own.
+  const double near_alone = ScoreGiven(near_a, res, none), near_given = ScoreGiven(near_a, res, a);
+  const double b_alone = ScoreGiven(b, res, none), b_given = ScoreGiven(b, res, a);
+  EXPECT_GT(near_alone, 20);
+  EXPECT_LT(near_given, 0.05 * near_alone);
+  EXPECT_GT(b_given, 0.8 * b_alone);
+  EXPECT_GT(b_given, near_given);
+  // The score of two together is the first's plus the second's beside it.
+  Eigen::MatrixXd ab(n, 2);
+  ab << a, b;
+  EXPECT_NEAR(ScoreGiven(ab, res, none), alone_a + b_given, 1e-9 * (alone_a + b_given));
+  // A candidate whose signature the given ones span adds nothing.
+  EXPECT_EQ(ScoreGiven(a, res, ab), 0.0);
+}
+
 TEST(MismatchSeverity, LengthTimesTheExcessMeanSquare) {
   EXPECT_EQ(MismatchSeverity({}), 0.0);
   std::vector<MismatchWindow> w(2);

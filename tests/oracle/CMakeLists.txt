@@ -38,3 +38,15 @@ if(ORACLE_PYTHON AND TARGET ejectid)
                    --max-xz-mm 3 --max-pitch-deg 0.25)
   set_tests_properties(OracleFilm.AStepCatapultIsFittedToTheFilmsNoise PROPERTIES TIMEOUT 300 LABELS oracle)
 endif()
+# Seed 9925's 3 m/s headwind on film (its digitised record stored): the mass,
+# first on its score, is refitted and fails; the vertical wind and the
+# parachutes' drag, which imitate it, come next on their own scores, so the
+# headwind, ranked by its score beside the mass, is refitted instead and named
+# (2.8 +- 0.4 m/s). Refitted on their own scores, the three named a downdraft.
+if(ORACLE_PYTHON AND TARGET ejectid)
+  add_test(NAME OracleFilm.ACandidateLikeOneRefittedGivesWayToOneOfAnotherShape
+           COMMAND ${ORACLE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/fit_recorded.py $<TARGET_FILE:ejectid>
+                   ${CMAKE_CURRENT_SOURCE_DIR}/data/film9925_headwind ${CMAKE_CURRENT_BINARY_DIR}/film9925_headwind
+                   --names undeclared_wind)
+  set_tests_properties(OracleFilm.ACandidateLikeOneRefittedGivesWayToOneOfAnotherShape PROPERTIES TIMEOUT 300 LABELS oracle)
+endif()
