@@ -48,6 +48,18 @@ double InflationAlong(const Eigen::VectorXd& v, const Eigen::VectorXd& res, int 
   return (ColouredVarianceFactor(v.head(n_data), res.head(n_data)) * data + (all - data)) / all;
 }
 
+// The share of a signature's norm outside the span of `given`'s columns.
+double ShareOutside(const Eigen::MatrixXd& S, const Eigen::MatrixXd& given) {
+  const double all = S.norm();
+  if (!(all > 0)) return 0;
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(given);
+  return (S - given * qr.solve(S)).norm() / all;
+}
+
+// Below this share outside another's, two candidates' signatures are one
+// to first order (a parachute delay and a slower fill: 0 to rounding).
+constexpr double kTwinShare = 0.01;
+
 }  // namespace
 
 double ScoreGiven(const Eigen::MatrixXd& S, const Eigen::VectorXd& res, const Eigen::MatrixXd& given) {
@@ -1140,12 +1152,21 @@ class Diagnoser {
     for (CandidateScore& cs : r->scores)
       if (cs.decision == Decision::kCandidate) left.push_back(&cs);
     Eigen::MatrixXd chosen(r->scored_res.size(), 0);  // the planned candidates' signatures
+    const Eigen::MatrixXd* last = nullptr;  // the signature chosen last
     while (!left.empty()) {
       std::size_t best = 0;
       double best_score = -1;
+      bool twin = false;
       for (std::size_t k = 0; k < left.size(); ++k) {
+        // A candidate whose signature is the last one's, to first order (a
+        // parachute delay and a slower fill at zero), ties it on any score:
+        // only the refits tell them apart, so it comes next
+        // (LateChutesFilm.TheBestFittingSpreadFillIsNamedAlone).
+        const auto it = r->signature.find(left[k]->id);
+        const bool is_twin = last && it != r->signature.end() && ShareOutside(it->second, *last) < kTwinShare;
         const double s = chosen.cols() == 0 ? left[k]->score : ScoreGiven(*r, *left[k], chosen);
-        if (s > best_score) best = k, best_score = s;
+        const double rank = is_twin ? left[k]->score : s;
+        if (is_twin > twin || (is_twin == twin && rank > best_score)) best = k, best_score = rank, twin = is_twin;
       }
       CandidateScore& cs = *left[best];
       left.erase(left.begin() + static_cast<std::ptrdiff_t>(best));
@@ -1158,6 +1179,7 @@ class Diagnoser {
       plan.push_back({&cs, plan.empty() || cs.score >= o_.rival_score * r->top_score || cs.second_order});
       const auto it = r->signature.find(cs.id);
       if (it == r->signature.end()) continue;
+      last = &it->second;
       Eigen::MatrixXd grown(chosen.rows(), chosen.cols() + it->second.cols());
       grown << chosen, it->second;
       chosen = std::move(grown);

@@ -114,8 +114,20 @@ bool ResidualsT(const Film& film, const TypedValues<T>& v, std::vector<T>* r, st
     // What the record measured: C and the pitch, or, when its digitiser says
     // so, what a rigid fit in the plane sees of the 3-D attitude.
     PlanarPose<T> seen{s.p_WC(0), s.p_WC(2), s.theta_rad};
-    if (film.record.pose)
+    if (film.record.pose) {
       seen = ApparentPose<T>(*film.record.pose, m.pose_targets, s.p_WC, s.R_WS, s.theta_rad);
+      // Where the digitiser's plane fit has no answer (the seat thrown
+      // behind the camera by a step far from any seat's values), the run
+      // has failed from that sample on, as a non-finite run has.
+      if (!std::isfinite(model::ValuePart(seen.x_m)) || !std::isfinite(model::ValuePart(seen.z_m)) ||
+          !std::isfinite(model::ValuePart(seen.theta_rad))) {
+        if (ok && message)
+          *message = fmt::format("the seat's apparent pose in the film's plane went non-finite by t = {:.3f} s",
+                                 m.t_s);
+        ok = false;
+        break;
+      }
+    }
     const T x = seen.x_m + nuis[kFilmXOffset] + nuis[kFilmFrameTilt] * seen.z_m;
     const T z = seen.z_m * (1.0 + nuis[kFilmZScale]) + nuis[kFilmZOffset];
     const T th = seen.theta_rad / kDegToRad + nuis[kFilmThetaBias];

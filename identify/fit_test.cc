@@ -391,6 +391,32 @@ TEST(ApparentPose, JacobianMatchesCentralDifferencesAcrossEvents) {
   ExpectJacobianMatchesCentralDifferences(films, v, dirs);
 }
 
+// A pose the plane fit cannot solve (here each sample's mask leaves one
+// target, three unknowns from two pixels) fails the run from there, with
+// finite residuals and a message, as a run that went non-finite does: NaN
+// residuals are what Ceres reports as a broken cost function.
+TEST(ApparentPose, APoseThePlaneFitCannotSolveIsAFailedRunNotNaNResiduals) {
+  Film f;
+  f.case_id = "one target";
+  f.flight = ZeroZero();
+  f.seat = &Seat();
+  f.record = RecordOf(ZeroZero(), 0.0, 0.0, 0.6, 3);
+  f.record.pose = FourTargets();
+  for (std::size_t k = 0; k < f.record.samples.size(); ++k) f.record.samples[k].pose_targets = 0b0001;
+  Values v;
+  v.model = model::NominalParams(Seat(), 0.0);
+  v.model[model::kEffRollImpulse] = 25.0;  // off the plane: the iterations run
+  SelectSamples(&f, v);
+  const Evaluation e = Evaluate(f, v, {model::kTI});
+  EXPECT_FALSE(e.sim_ok);
+  EXPECT_NE(e.sim_message.find("apparent pose"), std::string::npos) << e.sim_message;
+  EXPECT_TRUE(e.r.allFinite());
+  EXPECT_TRUE(e.J.allFinite());
+  // Before the roll the seat is in the plane and seen as it is.
+  v.model[model::kEffRollImpulse] = 0.0;
+  EXPECT_TRUE(Evaluate(f, v, {model::kTI}).sim_ok);
+}
+
 // The Jet passes (up to 8 directions each) give the same Jacobian, to the bit,
 // whether they run one after another or side by side; 10 directions per
 // film here, so two passes for each.
