@@ -1143,7 +1143,8 @@ class Diagnoser {
   // planned (its signature and the residuals with theirs taken out), so
   // that three candidates imitating one another (a mass, a time scale, a
   // vertical wind on one broad misfit) do not take every refit from one
-  // with a signature of another shape (RefitsTryExplanationsOfDifferentShapes).
+  // with a signature of another shape
+  // (OracleFilm.ACandidateLikeOneRefittedGivesWayToOneOfAnotherShape).
   // The first and those whose own score rivals it (rival_score) get the
   // further starts.
   std::vector<Planned> PlanRefits(Round* r) const {
@@ -1154,25 +1155,26 @@ class Diagnoser {
     Eigen::MatrixXd chosen(r->scored_res.size(), 0);  // the planned candidates' signatures
     const Eigen::MatrixXd* last = nullptr;  // the signature chosen last
     while (!left.empty()) {
+      // Ranked by (twin of the last chosen, score): a candidate whose
+      // signature is the last one's to first order (a parachute delay and a
+      // slower fill at zero) ties it on any score, and only the refits tell
+      // them apart, so it comes next on its own score
+      // (LateChutesFilm.TheBestFittingSpreadFillIsNamedAlone).
       std::size_t best = 0;
-      double best_score = -1;
-      bool twin = false;
+      std::pair<bool, double> best_rank{false, -1};
+      double best_given = 0;  // its score beside those chosen
       for (std::size_t k = 0; k < left.size(); ++k) {
-        // A candidate whose signature is the last one's, to first order (a
-        // parachute delay and a slower fill at zero), ties it on any score:
-        // only the refits tell them apart, so it comes next
-        // (LateChutesFilm.TheBestFittingSpreadFillIsNamedAlone).
         const auto it = r->signature.find(left[k]->id);
-        const bool is_twin = last && it != r->signature.end() && ShareOutside(it->second, *last) < kTwinShare;
-        const double s = chosen.cols() == 0 ? left[k]->score : ScoreGiven(*r, *left[k], chosen);
-        const double rank = is_twin ? left[k]->score : s;
-        if (is_twin > twin || (is_twin == twin && rank > best_score)) best = k, best_score = rank, twin = is_twin;
+        const bool twin = last && it != r->signature.end() && ShareOutside(it->second, *last) < kTwinShare;
+        const double given = chosen.cols() == 0 ? left[k]->score : ScoreGiven(*r, *left[k], chosen);
+        const std::pair<bool, double> rank{twin, twin ? left[k]->score : given};
+        if (rank > best_rank) best = k, best_rank = rank, best_given = given;
       }
       CandidateScore& cs = *left[best];
       left.erase(left.begin() + static_cast<std::ptrdiff_t>(best));
       if (!Gate(r, cs)) {
         if (!plan.empty() && cs.reason.rfind("ranked below", 0) == 0)
-          cs.reason += fmt::format(" (given theirs, its score {:.1f})", best_score);
+          cs.reason += fmt::format(" (given theirs, its score {:.1f})", best_given);
         continue;
       }
       if (plan.empty()) r->top_score = cs.score;

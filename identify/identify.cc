@@ -1,6 +1,7 @@
 #include "identify/identify.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <glog/logging.h>
 
 #include <algorithm>
@@ -583,11 +584,9 @@ std::string FormsFitted(const FitResult& fit) {
       const int k = g - model::kTIIKnot1Shift + 1;
       moved.push_back(fmt::format("knot {} {:+.0f} ms", k, 1e3 * shift * fit.values[model::kTIIDuration]));
     }
-    if (!moved.empty()) {
-      std::string list = moved[0];
-      for (std::size_t i = 1; i < moved.size(); ++i) list += ", " + moved[i];
-      said.push_back("T_II's profile kinked at other times than its table's (" + list + ")");
-    }
+    if (!moved.empty())
+      said.push_back(fmt::format("T_II's profile kinked at other times than its table's ({})",
+                                 fmt::join(moved, ", ")));
     const double smooth = fit.values[model::kTIISmooth];
     if (is_free(model::kTIISmooth) && smooth >= 0.9)
       said.push_back("T_II ran along the smooth curve through its knots (a cubic spline), not straight between");

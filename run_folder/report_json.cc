@@ -229,6 +229,13 @@ class JsonReader {
   double Number(const json& j, const char* key, const std::string& path) const {
     return Number(Required(j, key, path), Join(path, key));
   }
+  // An array of finite numbers.
+  std::vector<double> Numbers(const json& a, const std::string& path) const {
+    if (!a.is_array()) Fail(path, "expected an array of numbers");
+    std::vector<double> out;
+    for (std::size_t i = 0; i < a.size(); ++i) out.push_back(Number(a[i], Index(path, i)));
+    return out;
+  }
   std::optional<double> OptNumber(const json& j, const char* key, const std::string& path) const {
     const json* v = Optional(j, key);
     if (!v) return std::nullopt;
@@ -380,34 +387,26 @@ void ReadFitSection(const JsonReader& r, const json& fit, RunReport& out) {
     if (!c->is_object()) r.Fail(p, "expected an object");
     for (auto it = c->begin(); it != c->end(); ++it) {
       const std::string q = p + "." + it.key();
-      if (!it.value().is_array()) r.Fail(q, "expected an array of correlations");
-      std::vector<double>& lags = out.noise_correlation[it.key()];
-      for (std::size_t i = 0; i < it.value().size(); ++i) {
-        const double v = r.Number(it.value()[i], JsonReader::Index(q, i));
-        if (v < 0 || v > 1) r.Fail(JsonReader::Index(q, i), fmt::format("correlation {} outside [0, 1]", v));
-        lags.push_back(v);
-      }
+      std::vector<double> lags = r.Numbers(it.value(), q);
+      for (std::size_t i = 0; i < lags.size(); ++i)
+        if (lags[i] < 0 || lags[i] > 1)
+          r.Fail(JsonReader::Index(q, i), fmt::format("correlation {} outside [0, 1]", lags[i]));
+      out.noise_correlation[it.key()] = std::move(lags);
     }
   }
   if (const json* np = r.Optional(fit, "noise_profile")) {
     const std::string p = "fit.noise_profile";
     if (!np->is_object()) r.Fail(p, "expected an object");
     RunReport::NoiseProfile along;
-    auto numbers = [&](const json& a, const std::string& q) {
-      if (!a.is_array()) r.Fail(q, "expected an array of numbers");
-      std::vector<double> out;
-      for (std::size_t i = 0; i < a.size(); ++i) out.push_back(r.Number(a[i], JsonReader::Index(q, i)));
-      return out;
-    };
     if (!np->contains("t_s")) r.Fail(p + ".t_s", "missing");
-    along.t_s = numbers(np->at("t_s"), p + ".t_s");
+    along.t_s = r.Numbers(np->at("t_s"), p + ".t_s");
     for (std::size_t i = 1; i < along.t_s.size(); ++i)
       if (!(along.t_s[i] > along.t_s[i - 1]))
         r.Fail(JsonReader::Index(p + ".t_s", i), "times must increase");
     for (auto it = np->begin(); it != np->end(); ++it) {
       if (it.key() == "t_s") continue;
       const std::string q = p + "." + it.key();
-      std::vector<double> f = numbers(it.value(), q);
+      std::vector<double> f = r.Numbers(it.value(), q);
       if (f.size() != along.t_s.size())
         r.Fail(q, fmt::format("{} factors for {} times", f.size(), along.t_s.size()));
       for (std::size_t i = 0; i < f.size(); ++i)
@@ -561,9 +560,7 @@ FilmSummary ReadFilm(const JsonReader& r, const json& f, const std::string& p) {
     obs.kind = r.OptString(*o, "kind", op);
     if (const json* cam = r.Optional(*o, "camera_m")) {
       if (!cam->is_array() || cam->size() != 3) r.Fail(op + ".camera_m", "expected [x, y, z]");
-      obs.camera_m.emplace();
-      for (size_t i = 0; i < 3; ++i)
-        obs.camera_m->push_back(r.Number((*cam)[i], JsonReader::Index(op + ".camera_m", i)));
+      obs.camera_m = r.Numbers(*cam, op + ".camera_m");
     }
     obs.targets = r.OptStrings(*o, "targets", op);
     film.observation = std::move(obs);
